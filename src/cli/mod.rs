@@ -1,0 +1,69 @@
+//! The `rrtrace` command line. `main.rs` only calls [`main_exit_code`]; exit codes are
+//! decided here, in one place.
+
+mod plan;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Exit code: solved / success.
+pub const EXIT_OK: u8 = 0;
+/// Exit code: any other failure (I/O, internal).
+pub const EXIT_FAILURE: u8 = 1;
+/// Exit code: bad command line or bad input (map, parameters).
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code: no solution within the budget (recordings still written).
+pub const EXIT_NO_SOLUTION: u8 = 3;
+
+/// Sampling-based motion planners, fully instrumented: every step recorded to MCAP and Rerun .rrd.
+#[derive(Debug, Parser)]
+#[command(name = "rrtrace", version, about, long_about = None, after_help = EXIT_CODES_HELP)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success)\n  1  any other failure (I/O, internal)\n  2  bad command line or input (map file, parameters)\n  3  no solution within the budget (recordings are still written)";
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Plan on a map and record every step.
+    Plan(plan::PlanArgs),
+}
+
+/// An error that is the user's input, not ours: exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(pub String);
+
+fn is_input_error(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.is::<InputError>()
+            || c.is::<rrtrace::map::MapError>()
+            || c.is::<rrtrace::planner::ParamError>()
+            || c.is::<rrtrace::read::ReadError>()
+    })
+}
+
+/// Parses arguments, runs the command and maps the result to an exit code.
+pub fn main_exit_code() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { EXIT_OK });
+        }
+    };
+    let result = match cli.command {
+        Command::Plan(args) => plan::run(&args),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(if is_input_error(&e) { EXIT_BAD_INPUT } else { EXIT_FAILURE })
+        }
+    }
+}

@@ -1,0 +1,251 @@
+//! Obstacles as parry2d shapes with a BVH broad phase.
+
+use super::{Collision, MotionChecker};
+use crate::map::obstacle_geometry::{point_in_polygon, segment_hits_circle};
+use crate::map::Obstacle;
+use parry2d_f64::bounding_volume::Aabb;
+use parry2d_f64::math::{Pose, Vector};
+use parry2d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use parry2d_f64::query::{intersection_test, Ray, RayCast};
+use parry2d_f64::shape::{Ball, ConvexPolygon, Cuboid, Polyline, Segment, Shape};
+
+enum Part {
+    /// A disc: verdict by the tutorial's exact formula, contact point by parry's ray cast.
+    Circle { center: [f64; 2], radius: f64, ball: Ball },
+    /// A convex shape (rect, convex polygon) or a wall segment, placed at `pose`.
+    Convex { shape: Box<dyn Shape>, pose: Pose },
+    /// A non-convex polygon: its closed boundary plus an inside test.
+    Concave { points: Vec<[f64; 2]>, boundary: Polyline },
+}
+
+fn v(p: [f64; 2]) -> Vector {
+    Vector::new(p[0], p[1])
+}
+
+fn is_convex(points: &[[f64; 2]]) -> bool {
+    let n = points.len();
+    let mut sign = 0.0f64;
+    for i in 0..n {
+        let (a, b, c) = (points[i], points[(i + 1) % n], points[(i + 2) % n]);
+        let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
+        if cross != 0.0 {
+            if sign != 0.0 && cross.signum() != sign {
+                return false;
+            }
+            sign = cross.signum();
+        }
+    }
+    true
+}
+
+/// A map's obstacles, ready for queries. Obstacle ids are map-file indices.
+pub struct ObstacleWorld {
+    parts: Vec<Part>,
+    bvh: Bvh,
+}
+
+impl std::fmt::Debug for ObstacleWorld {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ObstacleWorld {{ {} obstacles }}", self.parts.len())
+    }
+}
+
+impl ObstacleWorld {
+    /// Builds shapes and the broad phase for `obstacles`.
+    pub fn new(obstacles: &[Obstacle]) -> Self {
+        let parts: Vec<Part> = obstacles
+            .iter()
+            .map(|o| match o {
+                Obstacle::Circle { center, radius } => Part::Circle { center: *center, radius: *radius, ball: Ball::new(*radius) },
+                Obstacle::Rect { min, max } => Part::Convex {
+                    shape: Box::new(Cuboid::new(Vector::new((max[0] - min[0]) / 2.0, (max[1] - min[1]) / 2.0))),
+                    pose: Pose::from_translation(Vector::new((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0)),
+                },
+                Obstacle::Segment { a, b } => Part::Convex { shape: Box::new(Segment::new(v(*a), v(*b))), pose: Pose::IDENTITY },
+                Obstacle::Polygon { points } => {
+                    let verts: Vec<Vector> = points.iter().map(|p| v(*p)).collect();
+                    match is_convex(points).then(|| ConvexPolygon::from_convex_hull(&verts)).flatten() {
+                        Some(poly) => Part::Convex { shape: Box::new(poly), pose: Pose::IDENTITY },
+                        None => {
+                            let n = verts.len() as u32;
+                            let idx = (0..n).map(|i| [i, (i + 1) % n]).collect();
+                            Part::Concave { points: points.clone(), boundary: Polyline::new(verts, Some(idx)) }
+                        }
+                    }
+                }
+            })
+            .collect();
+        let aabbs: Vec<Aabb> = obstacles
+            .iter()
+            .map(|o| {
+                let (lo, hi) = o.aabb();
+                Aabb::new(v(lo), v(hi))
+            })
+            .collect();
+        let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &aabbs);
+        ObstacleWorld { parts, bvh }
+    }
+
+    /// Number of obstacles.
+    pub fn len(&self) -> usize {
+        self.parts.len()
+    }
+
+    /// Whether there are no obstacles.
+    pub fn is_empty(&self) -> bool {
+        self.parts.is_empty()
+    }
+
+    fn candidates(&self, a: [f64; 2], b: [f64; 2]) -> impl Iterator<Item = usize> + '_ {
+        let aabb = Aabb::new(Vector::new(a[0].min(b[0]), a[1].min(b[1])), Vector::new(a[0].max(b[0]), a[1].max(b[1])));
+        let hits: Vec<u32> = self.bvh.intersect_aabb(&aabb).collect();
+        hits.into_iter().map(|i| i as usize)
+    }
+
+    fn part_hits(&self, part: &Part, a: [f64; 2], b: [f64; 2]) -> bool {
+        match part {
+            Part::Circle { center, radius, .. } => segment_hits_circle(a, b, *center, *radius),
+            Part::Convex { shape, pose } => {
+                if a == b {
+                    return shape.contains_point(pose, v(a));
+                }
+                let seg = Segment::new(v(a), v(b));
+                intersection_test(&Pose::IDENTITY, &seg, pose, shape.as_ref()).map_or(true, |r| r.intersecting)
+            }
+            Part::Concave { points, boundary } => {
+                if point_in_polygon(a, points) {
+                    return true;
+                }
+                if a == b {
+                    return false;
+                }
+                let seg = Segment::new(v(a), v(b));
+                intersection_test(&Pose::IDENTITY, &seg, &Pose::IDENTITY, boundary).map_or(true, |r| r.intersecting)
+            }
+        }
+    }
+
+    /// Fraction along `a`-`b` where it first enters the part (0 if `a` is inside).
+    fn entry_time(&self, part: &Part, a: [f64; 2], b: [f64; 2]) -> Option<f64> {
+        let ray = Ray::new(v(a), v(b) - v(a));
+        match part {
+            Part::Circle { center, ball, .. } => ball.cast_ray(&Pose::from_translation(v(*center)), &ray, 1.0, true),
+            Part::Convex { shape, pose } => shape.cast_ray(pose, &ray, 1.0, true),
+            Part::Concave { points, boundary } => {
+                if point_in_polygon(a, points) {
+                    Some(0.0)
+                } else {
+                    boundary.cast_ray(&Pose::IDENTITY, &ray, 1.0, false)
+                }
+            }
+        }
+    }
+
+    /// Whether segment `a`-`b` touches any obstacle.
+    pub fn segment_free(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        self.candidates(a, b).all(|i| !self.part_hits(&self.parts[i], a, b))
+    }
+
+    /// The obstacle `a`-`b` enters first (lowest id on ties), with the entry point.
+    pub fn segment_first_hit(&self, a: [f64; 2], b: [f64; 2]) -> Option<Collision> {
+        let mut best: Option<(f64, usize, Option<[f64; 2]>)> = None;
+        let mut ids: Vec<usize> = self.candidates(a, b).filter(|&i| self.part_hits(&self.parts[i], a, b)).collect();
+        ids.sort_unstable();
+        for i in ids {
+            let t = self.entry_time(&self.parts[i], a, b);
+            let contact = t.map(|t| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+            let key = t.unwrap_or(f64::INFINITY);
+            if best.as_ref().is_none_or(|(bt, _, _)| key < *bt) {
+                best = Some((key, i, contact));
+            }
+        }
+        best.map(|(_, i, contact)| Collision { obstacle: i as u32, contact })
+    }
+}
+
+/// A point robot: states are `[x, y]`, motions are straight segments.
+#[derive(Debug)]
+pub struct PointRobot<'w> {
+    /// The obstacles.
+    pub world: &'w ObstacleWorld,
+}
+
+impl MotionChecker<[f64; 2]> for PointRobot<'_> {
+    fn state_free(&self, q: &[f64; 2]) -> bool {
+        self.world.segment_free(*q, *q)
+    }
+    fn motion_free(&self, a: &[f64; 2], b: &[f64; 2]) -> bool {
+        self.world.segment_free(*a, *b)
+    }
+    fn first_collision(&self, a: &[f64; 2], b: &[f64; 2]) -> Option<Collision> {
+        self.world.segment_first_hit(*a, *b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn world() -> ObstacleWorld {
+        ObstacleWorld::new(&[
+            Obstacle::Circle { center: [3.0, 3.0], radius: 1.0 },
+            Obstacle::Rect { min: [5.0, 0.0], max: [6.0, 2.0] },
+            Obstacle::Segment { a: [8.0, 0.0], b: [8.0, 5.0] },
+            Obstacle::Polygon { points: vec![[0.0, 6.0], [4.0, 6.0], [4.0, 9.0], [2.0, 7.0], [0.0, 9.0]] },
+        ])
+    }
+
+    #[test]
+    fn every_shape_blocks_and_frees() {
+        let w = world();
+        assert!(!w.segment_free([0.0, 3.0], [6.0, 3.0])); // through the circle
+        assert!(w.segment_free([0.0, 4.5], [4.5, 4.5]));
+        assert!(!w.segment_free([4.0, 1.0], [7.0, 1.0])); // through the rect
+        assert!(!w.segment_free([7.5, 1.0], [8.5, 1.0])); // through the thin wall
+        assert!(w.segment_free([8.5, 1.0], [9.5, 1.0]));
+        assert!(!w.segment_free([1.0, 5.0], [1.0, 7.0])); // into the concave polygon
+        assert!(w.segment_free([2.0, 8.5], [2.0, 9.5])); // in its notch, above the reflex vertex
+        assert!(!w.segment_free([1.0, 7.0], [1.0, 7.0])); // a point inside it
+    }
+
+    #[test]
+    fn touching_counts_as_collision() {
+        let w = world();
+        assert!(!w.segment_free([0.0, 4.0], [6.0, 4.0])); // tangent to the circle
+        assert!(!w.segment_free([4.0, 2.0], [7.0, 2.0])); // along the rect's top edge
+        assert!(!w.segment_free([7.0, 5.0], [9.0, 5.0])); // touching the wall's end
+    }
+
+    #[test]
+    fn first_hit_reports_obstacle_and_entry_point() {
+        let w = world();
+        let c = w.segment_first_hit([0.0, 3.0], [9.0, 1.0]).unwrap();
+        assert_eq!(c.obstacle, 0);
+        let c = w.segment_first_hit([7.0, 1.0], [9.0, 1.0]).unwrap();
+        assert_eq!(c.obstacle, 2);
+        let p = c.contact.unwrap();
+        assert!((p[0] - 8.0).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12, "{p:?}");
+        let c = w.segment_first_hit([0.0, 3.0], [2.5, 3.0]).unwrap();
+        let p = c.contact.unwrap();
+        assert!((p[0] - 2.0).abs() < 1e-12, "{p:?}");
+        assert!(w.segment_first_hit([0.0, 4.5], [4.5, 4.5]).is_none());
+    }
+
+    #[test]
+    fn parry_agrees_with_tutorial_formula_on_circles() {
+        let ball = Ball::new(1.5);
+        let pose = Pose::from_translation(Vector::new(3.0, 3.0));
+        let mut r = crate::rng::ChaChaSource::new(1);
+        use crate::rng::PlannerRng;
+        let mut disagreements = 0;
+        for _ in 0..20_000 {
+            let a = [r.uniform(0.0, 6.0), r.uniform(0.0, 6.0)];
+            let b = [a[0] + r.uniform(-1.0, 1.0), a[1] + r.uniform(-1.0, 1.0)];
+            let ours = segment_hits_circle(a, b, [3.0, 3.0], 1.5);
+            let seg = Segment::new(v(a), v(b));
+            let parry = intersection_test(&Pose::IDENTITY, &seg, &pose, &ball).unwrap().intersecting;
+            disagreements += usize::from(ours != parry);
+        }
+        assert_eq!(disagreements, 0);
+    }
+}

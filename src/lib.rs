@@ -1,0 +1,40 @@
+//! rrtrace: sampling-based motion planners (the RRT family), fully instrumented.
+//!
+//! Data flows one way (see ARCHITECTURE.md):
+//! `map` → `space` + `collision` → `planner` → [`event::Event`]s → `sink` (MCAP, .rrd);
+//! files → `read` → events again, for analysis, diffing and conversion.
+//!
+//! ```
+//! use rrtrace::prelude::*;
+//! let map = Map::parse(include_str!("../maps/tutorial.toml"), "tutorial.toml").unwrap();
+//! let world = ObstacleWorld::new(&map.obstacles);
+//! let space = Point2Space::new(map.bounds);
+//! let robot = PointRobot { world: &world };
+//! let problem = Problem { space: &space, checker: &robot, start: map.start, goal: map.goal, goal_tolerance: map.goal_tolerance };
+//! let mut events = VecSink::default();
+//! let result = plan_rrt(&problem, &RrtParams::default(), &mut ChaChaSource::new(0), &mut events).unwrap();
+//! assert!(result.path().is_some());
+//! assert_eq!(events.0.iter().filter(|e| e.kind() == EventKind::Sample).count() as u64, result.iterations);
+//! ```
+
+pub mod collision;
+pub mod event;
+pub mod map;
+pub mod nn;
+pub mod planner;
+pub mod read;
+pub mod recording;
+pub mod rng;
+pub mod sink;
+pub mod space;
+
+/// The names most programs need.
+pub mod prelude {
+    pub use crate::collision::{MotionChecker, ObstacleWorld, PointRobot};
+    pub use crate::event::{Event, EventKind, OutcomeKind};
+    pub use crate::map::Map;
+    pub use crate::planner::{plan_rrt, Outcome, PlanResult, Problem, RrtParams};
+    pub use crate::rng::{ChaChaSource, PlannerRng, PythonRandom, RngKind};
+    pub use crate::sink::{CountingSink, EventSink, McapSink, RecordingSink, VecSink};
+    pub use crate::space::{Point2Space, State, StateSpace};
+}

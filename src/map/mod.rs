@@ -1,0 +1,334 @@
+//! Map files: the world a planner runs in (bounds, start, goal, obstacles), read from TOML.
+//!
+//! A map is parsed with spans so that every error names the file, the line and column and
+//! the field at fault. The source text is kept so recordings can embed the map verbatim.
+
+mod obstacle;
+
+/// Exact point and segment predicates shared with collision checking.
+pub(crate) mod obstacle_geometry {
+    pub(crate) use super::obstacle::{point_in_polygon, segment_hits_circle};
+}
+
+pub use obstacle::{segment_hits_circle, Obstacle};
+
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// Default goal tolerance when a map does not set `goal_tolerance` (the tutorial's 0.5).
+pub const DEFAULT_GOAL_TOLERANCE: f64 = 0.5;
+
+/// An axis-aligned rectangle, `min` to `max`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Bounds {
+    /// Lower-left corner.
+    pub min: [f64; 2],
+    /// Upper-right corner.
+    pub max: [f64; 2],
+}
+
+impl Bounds {
+    /// Whether `p` lies inside or on the border.
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        p[0] >= self.min[0] && p[0] <= self.max[0] && p[1] >= self.min[1] && p[1] <= self.max[1]
+    }
+    /// Width and height.
+    pub fn size(&self) -> [f64; 2] {
+        [self.max[0] - self.min[0], self.max[1] - self.min[1]]
+    }
+}
+
+/// An extra start/goal query listed in a map (`[[queries]]`), for multi-query planners.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Query {
+    /// Start configuration.
+    pub start: [f64; 2],
+    /// Goal configuration.
+    pub goal: [f64; 2],
+}
+
+/// A validated map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Map {
+    /// The map's name (`name = "..."`).
+    pub name: String,
+    /// World bounds; samples are drawn inside them.
+    pub bounds: Bounds,
+    /// Start configuration.
+    pub start: [f64; 2],
+    /// Goal configuration.
+    pub goal: [f64; 2],
+    /// Distance to the goal under which a node may connect to it.
+    pub goal_tolerance: f64,
+    /// Obstacles, in file order; their index is the obstacle id used in events.
+    pub obstacles: Vec<Obstacle>,
+    /// Extra queries (`[[queries]]`), possibly empty.
+    pub queries: Vec<Query>,
+    /// The file's text, embedded verbatim in recordings.
+    pub source: String,
+    /// Where the map was read from (for messages); `None` for in-memory maps.
+    pub path: Option<PathBuf>,
+}
+
+/// What is wrong with a map file. The `Display` text names the file, the position and the field.
+#[derive(Debug, thiserror::Error)]
+pub enum MapError {
+    /// The file could not be read.
+    #[error("{path}: cannot read map file: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The TOML did not parse or did not have the expected shape (missing field, unknown shape, wrong type).
+    #[error("{path}:{line}:{column}: {message}")]
+    Syntax {
+        /// The file.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What toml/serde said.
+        message: String,
+    },
+    /// The map parsed but a value is not allowed (NaN, negative radius, start inside an obstacle, ...).
+    #[error("{path}:{line}:{column}: field `{field}`: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The field at fault, as a dotted path (`obstacles[2].radius`).
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBounds {
+    min: Spanned<[f64; 2]>,
+    max: Spanned<[f64; 2]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawQuery {
+    start: Spanned<[f64; 2]>,
+    goal: Spanned<[f64; 2]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMap {
+    name: Spanned<String>,
+    bounds: Spanned<RawBounds>,
+    start: Spanned<[f64; 2]>,
+    goal: Spanned<[f64; 2]>,
+    goal_tolerance: Option<Spanned<f64>>,
+    #[serde(default)]
+    obstacles: Vec<Spanned<obstacle::RawObstacle>>,
+    #[serde(default)]
+    queries: Vec<Spanned<RawQuery>>,
+}
+
+/// 1-based (line, column) of a byte offset in `text`.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let upto = &text[..offset.min(text.len())];
+    let line = upto.matches('\n').count() + 1;
+    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// Collects validation failures with their positions.
+pub(crate) struct Validator<'a> {
+    path: &'a str,
+    text: &'a str,
+}
+
+impl Validator<'_> {
+    pub(crate) fn err<T>(
+        &self,
+        span: std::ops::Range<usize>,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Result<T, MapError> {
+        let (line, column) = line_col(self.text, span.start);
+        Err(MapError::Invalid {
+            path: self.path.to_string(),
+            line,
+            column,
+            field: field.into(),
+            message: message.into(),
+        })
+    }
+
+    pub(crate) fn point(&self, p: &Spanned<[f64; 2]>, field: &str) -> Result<[f64; 2], MapError> {
+        let v = *p.get_ref();
+        if !v.iter().all(|c| c.is_finite()) {
+            return self.err(p.span(), field, format!("coordinates must be finite numbers, got {v:?}"));
+        }
+        Ok(v)
+    }
+
+    pub(crate) fn positive(&self, x: &Spanned<f64>, field: &str) -> Result<f64, MapError> {
+        let v = *x.get_ref();
+        if !v.is_finite() || v <= 0.0 {
+            return self.err(x.span(), field, format!("must be a finite number > 0, got {v}"));
+        }
+        Ok(v)
+    }
+}
+
+impl Map {
+    /// Reads and validates a map file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Map, MapError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| MapError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let mut map = Map::parse(&text, &path.display().to_string())?;
+        map.path = Some(path.to_path_buf());
+        Ok(map)
+    }
+
+    /// Parses and validates map text; `origin` names it in error messages.
+    pub fn parse(text: &str, origin: &str) -> Result<Map, MapError> {
+        let raw: RawMap = toml::from_str(text).map_err(|e| {
+            let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
+            MapError::Syntax {
+                path: origin.to_string(),
+                line,
+                column,
+                message: e.message().to_string(),
+            }
+        })?;
+        let v = Validator { path: origin, text };
+        let b = raw.bounds.get_ref();
+        let bounds = Bounds {
+            min: v.point(&b.min, "bounds.min")?,
+            max: v.point(&b.max, "bounds.max")?,
+        };
+        if !(bounds.min[0] < bounds.max[0] && bounds.min[1] < bounds.max[1]) {
+            return v.err(
+                raw.bounds.span(),
+                "bounds",
+                format!("empty or inverted: min {:?} must be below max {:?} on both axes", bounds.min, bounds.max),
+            );
+        }
+        let goal_tolerance = match &raw.goal_tolerance {
+            Some(t) => v.positive(t, "goal_tolerance")?,
+            None => DEFAULT_GOAL_TOLERANCE,
+        };
+        let obstacles = raw
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| o.get_ref().validate(&v, &format!("obstacles[{i}]"), o.span()))
+            .collect::<Result<Vec<_>, _>>()?;
+        let check_free = |p: &Spanned<[f64; 2]>, field: &str| -> Result<[f64; 2], MapError> {
+            let q = v.point(p, field)?;
+            if !bounds.contains(q) {
+                return v.err(p.span(), field, format!("{q:?} lies outside the bounds {:?}..{:?}", bounds.min, bounds.max));
+            }
+            if let Some(i) = obstacles.iter().position(|o| o.contains_point(q)) {
+                return v.err(p.span(), field, format!("{q:?} lies inside obstacle {i} ({})", obstacles[i].shape_name()));
+            }
+            Ok(q)
+        };
+        let start = check_free(&raw.start, "start")?;
+        let goal = check_free(&raw.goal, "goal")?;
+        let queries = raw
+            .queries
+            .iter()
+            .enumerate()
+            .map(|(i, q)| {
+                let q = q.get_ref();
+                Ok(Query {
+                    start: check_free(&q.start, &format!("queries[{i}].start"))?,
+                    goal: check_free(&q.goal, &format!("queries[{i}].goal"))?,
+                })
+            })
+            .collect::<Result<Vec<_>, MapError>>()?;
+        let name = raw.name.get_ref().trim().to_string();
+        if name.is_empty() {
+            return v.err(raw.name.span(), "name", "must not be empty");
+        }
+        Ok(Map {
+            name,
+            bounds,
+            start,
+            goal,
+            goal_tolerance,
+            obstacles,
+            queries,
+            source: text.to_string(),
+            path: None,
+        })
+    }
+
+    /// Where the map came from, for messages.
+    pub fn origin(&self) -> String {
+        self.path.as_ref().map_or_else(|| format!("<map {}>", self.name), |p| p.display().to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = "name = \"t\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n";
+
+    fn err(extra: &str) -> String {
+        match Map::parse(&format!("{BASE}{extra}"), "m.toml") {
+            Ok(_) => panic!("expected an error for {extra:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn parses_all_shapes() {
+        let m = Map::parse(
+            &format!(
+                "{BASE}[[obstacles]]\nshape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 1.0\n\
+                 [[obstacles]]\nshape = \"rect\"\nmin = [5.0, 1.0]\nmax = [6.0, 2.0]\n\
+                 [[obstacles]]\nshape = \"polygon\"\npoints = [[1.0, 6.0], [3.0, 6.0], [3.0, 8.0], [2.0, 7.0], [1.0, 8.0]]\n\
+                 [[obstacles]]\nshape = \"segment\"\na = [7.0, 5.0]\nb = [8.0, 9.0]\n"
+            ),
+            "m.toml",
+        )
+        .unwrap();
+        assert_eq!(m.obstacles.len(), 4);
+        assert_eq!(m.goal_tolerance, DEFAULT_GOAL_TOLERANCE);
+    }
+
+    #[test]
+    fn errors_name_position_and_field() {
+        let e = err("[[obstacles]]\nshape = \"blob\"\n");
+        assert!(e.starts_with("m.toml:6:"), "{e}");
+        assert!(e.contains("blob"), "{e}");
+        let e = err("[[obstacles]]\nshape = \"circle\"\ncenter = [1.0, 1.0]\nradius = -1.0\n");
+        assert!(e.contains("m.toml:8:") && e.contains("obstacles[0].radius"), "{e}");
+        let e = err("[[obstacles]]\nshape = \"circle\"\ncenter = [1.0, nan]\nradius = 1.0\n");
+        assert!(e.contains("obstacles[0].center") && e.contains("finite"), "{e}");
+        let e = err("[[obstacles]]\nshape = \"circle\"\nradius = 1.0\n");
+        assert!(e.contains("center"), "{e}");
+        let e = err("[[obstacles]]\nshape = \"circle\"\ncenter = [0.5, 0.7]\nradius = 1.0\n");
+        assert!(e.contains("field `start`") && e.contains("inside obstacle 0"), "{e}");
+        let e = Map::parse("name = \"t\"\nbounds = { min = [0.0, 0.0], max = [0.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n", "m.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("field `bounds`") && e.contains("inverted"), "{e}");
+        let e = Map::parse("name = \"t\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [19.5, 9.5]\n", "m.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("m.toml:4:") && e.contains("field `goal`") && e.contains("outside"), "{e}");
+    }
+}

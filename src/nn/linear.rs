@@ -1,0 +1,31 @@
+//! The linear scan: the tutorial's `min(range(len(nodes)), key=...)`.
+
+use super::NearestNeighbors;
+
+/// Scans every node; keeps the first minimum.
+#[derive(Debug, Default, Clone)]
+pub struct LinearScan {
+    len: usize,
+}
+
+impl NearestNeighbors for LinearScan {
+    fn insert(&mut self, _coords: &[f64]) {
+        self.len += 1;
+    }
+    fn len(&self) -> usize {
+        self.len
+    }
+    fn nearest(&self, _query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
+        let mut best: Option<(u32, f64)> = None;
+        for id in 0..self.len as u32 {
+            let d = dist(id);
+            if best.is_none_or(|(_, bd)| d < bd) {
+                best = Some((id, d));
+            }
+        }
+        best
+    }
+    fn within(&self, _query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
+        (0..self.len as u32).filter(|&id| dist(id) <= radius).collect()
+    }
+}

@@ -1,0 +1,66 @@
+//! Nearest-neighbour search over tree nodes.
+//!
+//! Both indexes answer with the node of smallest distance and, on ties, the smallest id
+//! (the first minimum of a linear scan, as the tutorial's `min(range(n), key=...)`), so
+//! switching index never changes a run.
+
+mod kdtree;
+mod linear;
+
+pub use kdtree::KdTree;
+pub use linear::LinearScan;
+
+/// Which index a planner uses; recorded with the parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum NnKind {
+    /// O(n) scan per query.
+    Linear,
+    /// Incremental k-d tree (needs a Euclidean space; other spaces fall back to the scan).
+    #[default]
+    KdTree,
+}
+
+/// An index of node coordinates, with ids `0..len` in insertion order.
+pub trait NearestNeighbors {
+    /// Adds node `len()` at `coords`.
+    fn insert(&mut self, coords: &[f64]);
+    /// Number of nodes.
+    fn len(&self) -> usize;
+    /// Whether empty.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The nearest node to `query` under `dist(id)` (which must be >= the per-axis coordinate
+    /// difference for indexes that prune), smallest id on ties.
+    fn nearest(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)>;
+    /// All nodes with `dist(id) <= radius`, in increasing id order.
+    fn within(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{ChaChaSource, PlannerRng};
+    use crate::space::python_dist;
+
+    #[test]
+    fn kd_tree_equals_linear_scan() {
+        let mut rng = ChaChaSource::new(3);
+        let mut pts: Vec<[f64; 2]> = Vec::new();
+        let (mut lin, mut kd) = (LinearScan::default(), KdTree::new(2));
+        for i in 0..3000 {
+            // Coarse grid coordinates make exact distance ties common.
+            let p = if i % 3 == 0 { [rng.below(20) as f64 * 0.5, rng.below(20) as f64 * 0.5] } else { [rng.uniform(0.0, 10.0), rng.uniform(0.0, 10.0)] };
+            pts.push(p);
+            lin.insert(&p);
+            kd.insert(&p);
+            let q = if i % 2 == 0 { [rng.below(20) as f64 * 0.5 + 0.25, rng.below(20) as f64 * 0.5] } else { [rng.uniform(-1.0, 11.0), rng.uniform(-1.0, 11.0)] };
+            let dist = |id: u32| python_dist(&pts[id as usize], &q);
+            assert_eq!(lin.nearest(&q, &dist), kd.nearest(&q, &dist), "query {i}");
+            if i % 50 == 0 {
+                assert_eq!(lin.within(&q, 0.7, &dist), kd.within(&q, 0.7, &dist));
+            }
+        }
+    }
+}

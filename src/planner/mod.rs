@@ -1,0 +1,116 @@
+//! Planners. Each is a pure function of its problem, parameters and random source,
+//! generic over an [`EventSink`](crate::sink::EventSink) that sees every step.
+
+pub mod rrt;
+
+pub use rrt::{plan as plan_rrt, RrtParams};
+
+use crate::collision::MotionChecker;
+use crate::event::OutcomeKind;
+use crate::space::StateSpace;
+
+/// Builds an event only if the sink wants events: `emit!(sink, Event::Sample(...))`.
+/// With the no-op sink `()` the whole statement compiles away.
+#[macro_export]
+macro_rules! emit {
+    ($sink:expr, $event:expr) => {
+        if $sink.enabled() {
+            $sink.record(&$event);
+        }
+    };
+}
+
+/// A planning query: a space, a collision checker, start, goal and goal tolerance.
+#[derive(Debug)]
+pub struct Problem<'a, Sp: StateSpace, Mc> {
+    /// The configuration space.
+    pub space: &'a Sp,
+    /// The collision checker.
+    pub checker: &'a Mc,
+    /// Start state (must be collision-free).
+    pub start: Sp::State,
+    /// Goal state.
+    pub goal: Sp::State,
+    /// A node within this distance of the goal that can see it connects to it.
+    pub goal_tolerance: f64,
+}
+
+impl<Sp: StateSpace, Mc: MotionChecker<Sp::State>> Problem<'_, Sp, Mc> {
+    /// Checks that start and goal are collision-free.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if !self.checker.state_free(&self.start) {
+            return Err(ParamError::new("start", "lies inside an obstacle"));
+        }
+        if !self.checker.state_free(&self.goal) {
+            return Err(ParamError::new("goal", "lies inside an obstacle"));
+        }
+        if !(self.goal_tolerance.is_finite() && self.goal_tolerance > 0.0) {
+            return Err(ParamError::new("goal_tol", format!("must be a finite number > 0, got {}", self.goal_tolerance)));
+        }
+        Ok(())
+    }
+}
+
+/// A parameter is out of range. Names the parameter.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter `{name}`: {message}")]
+pub struct ParamError {
+    /// The parameter (`step`, `goal_bias`, ...).
+    pub name: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+impl ParamError {
+    /// A new error about parameter `name`.
+    pub fn new(name: impl Into<String>, message: impl Into<String>) -> Self {
+        ParamError { name: name.into(), message: message.into() }
+    }
+}
+
+/// How a run ended. "No solution within the budget" is an outcome, not an error.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome<Q> {
+    /// A path from start to goal.
+    Solved {
+        /// Waypoints, start first, goal last.
+        path: Vec<Q>,
+        /// Its length.
+        length: f64,
+    },
+    /// No path within the budget; which budget ran out.
+    NoSolution {
+        /// [`OutcomeKind::IterationBudget`] or [`OutcomeKind::TimeBudget`].
+        budget: OutcomeKind,
+    },
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanResult<Q> {
+    /// Solved or not.
+    pub outcome: Outcome<Q>,
+    /// Iterations run.
+    pub iterations: u64,
+    /// Nodes in the tree (including start, and the goal when connected).
+    pub nodes: u64,
+    /// Iteration at which the first path was found.
+    pub first_solution_iteration: Option<u64>,
+}
+
+impl<Q> PlanResult<Q> {
+    /// The path, if solved.
+    pub fn path(&self) -> Option<&[Q]> {
+        match &self.outcome {
+            Outcome::Solved { path, .. } => Some(path),
+            Outcome::NoSolution { .. } => None,
+        }
+    }
+    /// The outcome kind.
+    pub fn outcome_kind(&self) -> OutcomeKind {
+        match &self.outcome {
+            Outcome::Solved { .. } => OutcomeKind::Solved,
+            Outcome::NoSolution { budget } => *budget,
+        }
+    }
+}

@@ -1,0 +1,237 @@
+//! RRT (LaValle 1998) exactly as the tutorial's `rrt`: sample with goal bias, nearest,
+//! steer by at most `step`, check the edge, add, test the goal ("within tolerance and visible").
+
+use super::{Outcome, ParamError, PlanResult, Problem};
+use crate::collision::MotionChecker;
+use crate::emit;
+use crate::event::{
+    EdgeRejected, Event, Finished, GoalReached, Nearest, NodeAdded, NodeId, OutcomeKind, RunStarted, Sample, SampleSkipped,
+    Steer,
+};
+use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
+use crate::rng::PlannerRng;
+use crate::sink::EventSink;
+use crate::space::{State, StateSpace};
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+
+/// RRT parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RrtParams {
+    /// Maximum step from the nearest node towards the sample (eta).
+    pub step: f64,
+    /// Probability of sampling the goal instead of a uniform state.
+    pub goal_bias: f64,
+    /// Iteration budget.
+    pub max_iter: u64,
+    /// Optional wall-clock budget in seconds (makes the stopping point machine-dependent).
+    pub time_limit: Option<f64>,
+    /// Keep growing after the goal is reached, until the budget (for timing and coverage).
+    pub explore: bool,
+    /// Nearest-neighbour index.
+    pub nn: NnKind,
+}
+
+impl Default for RrtParams {
+    /// The tutorial's defaults: step 0.5, goal bias 0.05, 5000 iterations.
+    fn default() -> Self {
+        RrtParams { step: 0.5, goal_bias: 0.05, max_iter: 5000, time_limit: None, explore: false, nn: NnKind::KdTree }
+    }
+}
+
+impl RrtParams {
+    /// Checks every parameter; the error names the one at fault.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if !(self.step.is_finite() && self.step > 0.0) {
+            return Err(ParamError::new("step", format!("must be a finite number > 0, got {}", self.step)));
+        }
+        if !(0.0..=1.0).contains(&self.goal_bias) {
+            return Err(ParamError::new("goal_bias", format!("must be in [0, 1], got {}", self.goal_bias)));
+        }
+        if self.max_iter == 0 {
+            return Err(ParamError::new("max_iter", "must be at least 1"));
+        }
+        if let Some(t) = self.time_limit {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(ParamError::new("time_limit", format!("must be a finite number of seconds > 0, got {t}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs RRT. Deterministic for a given problem, parameters and random stream (unless
+/// `time_limit` stops it). Every step goes to `sink`.
+pub fn plan<Sp, Mc, R, S>(
+    problem: &Problem<'_, Sp, Mc>,
+    params: &RrtParams,
+    rng: &mut R,
+    sink: &mut S,
+) -> Result<PlanResult<Sp::State>, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng + ?Sized,
+    S: EventSink<Sp::State>,
+{
+    params.validate()?;
+    problem.validate()?;
+    emit!(
+        sink,
+        Event::RunStarted(RunStarted {
+            iteration: 0,
+            planner: "rrt".into(),
+            space: problem.space.name().into(),
+            rng: rng.name().into(),
+            seed: rng.seed(),
+            params: serde_json::json!({
+                "step": params.step,
+                "goal_bias": params.goal_bias,
+                "goal_tol": problem.goal_tolerance,
+                "max_iter": params.max_iter,
+                "time_limit": params.time_limit,
+                "explore": params.explore,
+                "nn": params.nn,
+            }),
+            start: problem.start.clone(),
+            goal: problem.goal.clone(),
+        })
+    );
+    let result = if problem.space.is_euclidean() && params.nn == NnKind::KdTree {
+        grow(problem, params, rng, sink, KdTree::new(problem.space.dimension()))
+    } else {
+        grow(problem, params, rng, sink, LinearScan::default())
+    };
+    Ok(result)
+}
+
+struct Tree<Q> {
+    states: Vec<Q>,
+    parent: Vec<Option<NodeId>>,
+    cost: Vec<f64>,
+}
+
+fn grow<Sp, Mc, R, S, N>(problem: &Problem<'_, Sp, Mc>, params: &RrtParams, rng: &mut R, sink: &mut S, mut index: N) -> PlanResult<Sp::State>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng + ?Sized,
+    S: EventSink<Sp::State>,
+    N: NearestNeighbors,
+{
+    let (space, checker, goal) = (problem.space, problem.checker, &problem.goal);
+    let mut tree = Tree { states: vec![problem.start.clone()], parent: vec![None], cost: vec![0.0] };
+    index.insert(problem.start.coords());
+    emit!(
+        sink,
+        Event::NodeAdded(NodeAdded { iteration: 0, node: 0, parent: None, state: problem.start.clone(), cost: 0.0 })
+    );
+    let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
+    let mut solution: Option<(Vec<Sp::State>, f64, u64)> = None;
+    let mut iterations = 0u64;
+    let mut budget = OutcomeKind::IterationBudget;
+    for it in 1..=params.max_iter {
+        if let Some(deadline) = deadline {
+            if Instant::now() >= deadline {
+                budget = OutcomeKind::TimeBudget;
+                break;
+            }
+        }
+        iterations = it;
+        // The tutorial draws random() for the bias test even when the bias is 0.
+        let goal_biased = rng.random() < params.goal_bias;
+        let sample = if goal_biased { goal.clone() } else { space.sample_uniform(rng) };
+        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased }));
+        let dist = |id: NodeId| space.distance(&tree.states[id as usize], &sample);
+        let Some((near, d)) = index.nearest(sample.coords(), &dist) else { break };
+        emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d }));
+        if d == 0.0 {
+            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near }));
+            continue;
+        }
+        let from = &tree.states[near as usize];
+        let t = (params.step / d).min(1.0);
+        let new = space.interpolate(from, &sample, t);
+        emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: t < 1.0 }));
+        if !checker.motion_free(from, &new) {
+            if sink.enabled() {
+                let hit = checker.first_collision(from, &new);
+                sink.record(&Event::EdgeRejected(EdgeRejected {
+                    iteration: it,
+                    from: near,
+                    to: new,
+                    obstacle: hit.map(|h| h.obstacle),
+                    contact: hit.and_then(|h| h.contact),
+                }));
+            }
+            continue;
+        }
+        let new_id = tree.states.len() as NodeId;
+        let new_cost = tree.cost[near as usize] + space.distance(from, &new);
+        index.insert(new.coords());
+        tree.states.push(new.clone());
+        tree.parent.push(Some(near));
+        tree.cost.push(new_cost);
+        emit!(
+            sink,
+            Event::NodeAdded(NodeAdded { iteration: it, node: new_id, parent: Some(near), state: new.clone(), cost: new_cost })
+        );
+        if solution.is_none() && space.distance(&new, goal) <= problem.goal_tolerance {
+            if checker.motion_free(&new, goal) {
+                let goal_id = tree.states.len() as NodeId;
+                let goal_cost = new_cost + space.distance(&new, goal);
+                index.insert(goal.coords());
+                tree.states.push(goal.clone());
+                tree.parent.push(Some(new_id));
+                tree.cost.push(goal_cost);
+                emit!(
+                    sink,
+                    Event::NodeAdded(NodeAdded { iteration: it, node: goal_id, parent: Some(new_id), state: goal.clone(), cost: goal_cost })
+                );
+                emit!(sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
+                let path = trace_path(&tree, goal_id);
+                let length = space.path_length(&path);
+                solution = Some((path, length, it));
+                if !params.explore {
+                    break;
+                }
+            } else if sink.enabled() {
+                let hit = checker.first_collision(&new, goal);
+                sink.record(&Event::EdgeRejected(EdgeRejected {
+                    iteration: it,
+                    from: new_id,
+                    to: goal.clone(),
+                    obstacle: hit.map(|h| h.obstacle),
+                    contact: hit.and_then(|h| h.contact),
+                }));
+            }
+        }
+    }
+    let nodes = tree.states.len() as u64;
+    let (outcome, first) = match solution {
+        Some((path, length, at)) => (Outcome::Solved { path, length }, Some(at)),
+        None => (Outcome::NoSolution { budget }, None),
+    };
+    if sink.enabled() {
+        let (path, path_length) = match &outcome {
+            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
+            Outcome::NoSolution { .. } => (Vec::new(), None),
+        };
+        let kind = match &outcome {
+            Outcome::Solved { .. } => OutcomeKind::Solved,
+            Outcome::NoSolution { budget } => *budget,
+        };
+        sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
+    }
+    PlanResult { outcome, iterations, nodes, first_solution_iteration: first }
+}
+
+fn trace_path<Q: Clone>(tree: &Tree<Q>, mut k: NodeId) -> Vec<Q> {
+    let mut path = vec![tree.states[k as usize].clone()];
+    while let Some(p) = tree.parent[k as usize] {
+        path.push(tree.states[p as usize].clone());
+        k = p;
+    }
+    path.reverse();
+    path
+}

@@ -1,0 +1,141 @@
+//! Event sinks: where planner events go.
+//!
+//! Planners call [`EventSink::record`] only after [`EventSink::enabled`] says yes (see
+//! [`emit!`](crate::emit)), so the no-op sink `()` compiles the instrumentation away.
+//! File sinks ([`McapSink`], `RrdSink`) stream to disk as events arrive; an I/O error is
+//! latched and returned by [`RecordingSink::finish`] so the planner never deals with I/O.
+
+pub mod foxglove;
+mod mcap;
+#[cfg(feature = "rrd")]
+mod rrd;
+mod scene;
+
+pub use self::mcap::{McapSink, MCAP_LIBRARY, MCAP_PROFILE};
+
+/// Topic and record names of rrtrace MCAP files (shared with the reader).
+pub mod mcap_names {
+    pub use super::mcap::{METADATA_NAME, SCENE_TOPIC, STATS_TOPIC};
+}
+#[cfg(feature = "rrd")]
+pub use self::rrd::RrdSink;
+pub use scene::{SceneTracker, TREE_CHUNK};
+
+use crate::event::{Event, EventKind};
+use std::collections::BTreeMap;
+
+/// Receives planner events.
+pub trait EventSink<Q> {
+    /// Whether events should be built at all. The planner skips building them when false.
+    #[inline(always)]
+    fn enabled(&self) -> bool {
+        true
+    }
+    /// Takes one event.
+    fn record(&mut self, event: &Event<Q>);
+}
+
+/// The no-op sink: an unrecorded run.
+impl<Q> EventSink<Q> for () {
+    #[inline(always)]
+    fn enabled(&self) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn record(&mut self, _event: &Event<Q>) {}
+}
+
+impl<Q, S: EventSink<Q> + ?Sized> EventSink<Q> for &mut S {
+    #[inline(always)]
+    fn enabled(&self) -> bool {
+        (**self).enabled()
+    }
+    #[inline(always)]
+    fn record(&mut self, event: &Event<Q>) {
+        (**self).record(event)
+    }
+}
+
+/// Fan-out: both sinks get every event.
+impl<Q, A: EventSink<Q>, B: EventSink<Q>> EventSink<Q> for (A, B) {
+    #[inline(always)]
+    fn enabled(&self) -> bool {
+        self.0.enabled() || self.1.enabled()
+    }
+    fn record(&mut self, event: &Event<Q>) {
+        if self.0.enabled() {
+            self.0.record(event);
+        }
+        if self.1.enabled() {
+            self.1.record(event);
+        }
+    }
+}
+
+/// Optional sink: `None` is disabled.
+impl<Q, S: EventSink<Q>> EventSink<Q> for Option<S> {
+    #[inline(always)]
+    fn enabled(&self) -> bool {
+        self.as_ref().is_some_and(|s| s.enabled())
+    }
+    fn record(&mut self, event: &Event<Q>) {
+        if let Some(s) = self {
+            s.record(event);
+        }
+    }
+}
+
+/// Collects events in memory (tests, small runs).
+#[derive(Debug, Clone, Default)]
+pub struct VecSink<Q>(pub Vec<Event<Q>>);
+
+impl<Q: Clone> EventSink<Q> for VecSink<Q> {
+    fn record(&mut self, event: &Event<Q>) {
+        self.0.push(event.clone());
+    }
+}
+
+/// Counts events per kind.
+#[derive(Debug, Clone, Default)]
+pub struct CountingSink(pub BTreeMap<EventKind, u64>);
+
+impl<Q> EventSink<Q> for CountingSink {
+    fn record(&mut self, event: &Event<Q>) {
+        *self.0.entry(event.kind()).or_default() += 1;
+    }
+}
+
+/// A sink that writes a file and must be finished.
+pub trait RecordingSink {
+    /// Flushes and closes the file; returns the first error met while recording, if any.
+    fn finish(self) -> Result<(), SinkError>;
+}
+
+/// A recording could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum SinkError {
+    /// File creation or writing failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The MCAP writer failed.
+    #[error("{path}: MCAP write failed: {message}")]
+    Mcap {
+        /// The file.
+        path: String,
+        /// What the writer said.
+        message: String,
+    },
+    /// The Rerun SDK failed.
+    #[error("{path}: .rrd write failed: {message}")]
+    Rrd {
+        /// The file.
+        path: String,
+        /// What the SDK said.
+        message: String,
+    },
+}

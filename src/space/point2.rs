@@ -1,0 +1,175 @@
+//! The point robot in the plane: a state is `[x, y]`.
+
+use super::StateSpace;
+use crate::map::Bounds;
+use crate::rng::PlannerRng;
+
+/// A point robot inside axis-aligned bounds.
+#[derive(Debug, Clone)]
+pub struct Point2Space {
+    /// Sampling bounds.
+    pub bounds: Bounds,
+}
+
+impl Point2Space {
+    /// A point space over `bounds`.
+    pub fn new(bounds: Bounds) -> Self {
+        Point2Space { bounds }
+    }
+}
+
+/// Error-free product: `x * y == hi + lo` exactly.
+fn dl_mul(x: f64, y: f64) -> (f64, f64) {
+    let z = x * y;
+    (z, x.mul_add(y, -z))
+}
+
+/// Error-free sum for `|a| >= |b|`.
+fn dl_fast_sum(a: f64, b: f64) -> (f64, f64) {
+    let x = a + b;
+    (x, (a - x) + b)
+}
+
+/// Euclidean distance computed exactly as CPython's `math.dist` (its `vector_norm`,
+/// correctly rounded in practice), so planners match Python prototypes bit for bit.
+pub fn python_dist(a: &[f64], b: &[f64]) -> f64 {
+    let mut diffs = [0.0f64; 8];
+    let n = a.len().min(b.len());
+    if n > diffs.len() {
+        // Beyond 8 dimensions fall back to the plain formula (no Python prototype to match).
+        return a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+    }
+    let mut max = 0.0f64;
+    let mut found_nan = false;
+    for i in 0..n {
+        let d = (a[i] - b[i]).abs();
+        found_nan |= d.is_nan();
+        if d > max {
+            max = d;
+        }
+        diffs[i] = d;
+    }
+    vector_norm(&mut diffs[..n], max, found_nan)
+}
+
+fn vector_norm(vec: &mut [f64], max: f64, found_nan: bool) -> f64 {
+    if max.is_infinite() {
+        return max;
+    }
+    if found_nan {
+        return f64::NAN;
+    }
+    if max == 0.0 || vec.len() <= 1 {
+        return max;
+    }
+    let max_e = frexp_exponent(max);
+    if max_e < -1023 {
+        for x in vec.iter_mut() {
+            *x /= f64::MIN_POSITIVE;
+        }
+        return f64::MIN_POSITIVE * vector_norm(vec, max / f64::MIN_POSITIVE, found_nan);
+    }
+    let scale = ldexp1(-max_e);
+    let (mut csum, mut frac1, mut frac2) = (1.0f64, 0.0f64, 0.0f64);
+    for &x in vec.iter() {
+        let x = x * scale;
+        let (hi, lo) = dl_mul(x, x);
+        let (s_hi, s_lo) = dl_fast_sum(csum, hi);
+        csum = s_hi;
+        frac1 += lo;
+        frac2 += s_lo;
+    }
+    let mut h = (csum - 1.0 + (frac1 + frac2)).sqrt();
+    let (hi, lo) = dl_mul(-h, h);
+    let (s_hi, s_lo) = dl_fast_sum(csum, hi);
+    csum = s_hi;
+    frac1 += lo;
+    frac2 += s_lo;
+    let x = csum - 1.0 + (frac1 + frac2);
+    h += x / (2.0 * h);
+    h / scale
+}
+
+/// The exponent `e` of C's `frexp(x, &e)` for finite `x > 0` (`x = m * 2^e`, `0.5 <= m < 1`).
+fn frexp_exponent(x: f64) -> i32 {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    if biased == 0 {
+        // Subnormal: normalise by 2^64 first.
+        return frexp_exponent(x * 18446744073709551616.0) - 64;
+    }
+    biased - 1022
+}
+
+/// `2^e` as C's `ldexp(1.0, e)`, for the exponents `vector_norm` uses.
+fn ldexp1(e: i32) -> f64 {
+    if e > 1023 {
+        // 2^e overflows one step; split it.
+        return ldexp1(e - 1023) * f64::from_bits((1023u64 + 1023) << 52);
+    }
+    if e < -1022 {
+        return ldexp1(e + 1022) * f64::MIN_POSITIVE;
+    }
+    f64::from_bits(((e + 1023) as u64) << 52)
+}
+
+impl StateSpace for Point2Space {
+    type State = [f64; 2];
+
+    fn name(&self) -> &'static str {
+        "point2"
+    }
+
+    fn dimension(&self) -> usize {
+        2
+    }
+
+    fn sample_uniform<R: PlannerRng + ?Sized>(&self, rng: &mut R) -> [f64; 2] {
+        let x = rng.uniform(self.bounds.min[0], self.bounds.max[0]);
+        let y = rng.uniform(self.bounds.min[1], self.bounds.max[1]);
+        [x, y]
+    }
+
+    fn distance(&self, a: &[f64; 2], b: &[f64; 2]) -> f64 {
+        python_dist(a, b)
+    }
+
+    fn interpolate(&self, a: &[f64; 2], b: &[f64; 2], t: f64) -> [f64; 2] {
+        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    }
+
+    fn is_euclidean(&self) -> bool {
+        true
+    }
+
+    fn workspace_point(&self, s: &[f64; 2]) -> [f64; 2] {
+        *s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn python_dist_matches_simple_cases() {
+        assert_eq!(python_dist(&[0.0, 0.0], &[3.0, 4.0]), 5.0);
+        assert_eq!(python_dist(&[1.0, 1.0], &[1.0, 1.0]), 0.0);
+        assert_eq!(python_dist(&[0.0, 0.0], &[0.0, -2.5]), 2.5);
+        assert!(python_dist(&[0.0, f64::NAN], &[0.0, 0.0]).is_nan());
+        assert_eq!(python_dist(&[0.0, 0.0], &[1e-310, 1e-310]), 1.4142135623731e-310);
+        // Values printed by CPython 3.11: math.dist((0.5, 0.5), (9.5, 9.5)) and others.
+        assert_eq!(python_dist(&[0.5, 0.5], &[9.5, 9.5]), 12.727922061357855);
+        assert_eq!(python_dist(&[0.1, 0.2], &[0.3, 0.7]), 0.5385164807134504);
+    }
+
+    #[test]
+    fn frexp_and_ldexp() {
+        assert_eq!(frexp_exponent(1.0), 1);
+        assert_eq!(frexp_exponent(0.5), 0);
+        assert_eq!(frexp_exponent(0.75), 0);
+        assert_eq!(frexp_exponent(8.0), 4);
+        assert_eq!(ldexp1(-4), 0.0625);
+        assert_eq!(ldexp1(3), 8.0);
+    }
+}
