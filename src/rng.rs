@@ -37,7 +37,9 @@ pub trait PlannerRng {
 }
 
 /// Which random source a run used; recorded in every file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum RngKind {
     /// ChaCha8 seeded from the u64 seed (rand_chacha's `seed_from_u64`).
@@ -66,7 +68,10 @@ pub struct ChaChaSource {
 impl ChaChaSource {
     /// Seeded from `seed`.
     pub fn new(seed: u64) -> Self {
-        ChaChaSource { rng: ChaCha8Rng::seed_from_u64(seed), seed }
+        ChaChaSource {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            seed,
+        }
     }
 }
 
@@ -111,14 +116,24 @@ impl std::fmt::Debug for PythonRandom {
 impl PythonRandom {
     /// `random.Random(seed)`: `init_by_array` over the 32-bit words of `|seed|` (seed 0 is `[0]`).
     pub fn new(seed: u64) -> Self {
-        let key: Vec<u32> = if seed >> 32 == 0 { vec![seed as u32] } else { vec![seed as u32, (seed >> 32) as u32] };
-        let mut r = PythonRandom { mt: Box::new([0; 624]), index: 624, seed };
+        let key: Vec<u32> = if seed >> 32 == 0 {
+            vec![seed as u32]
+        } else {
+            vec![seed as u32, (seed >> 32) as u32]
+        };
+        let mut r = PythonRandom {
+            mt: Box::new([0; 624]),
+            index: 624,
+            seed,
+        };
         r.init_genrand(19650218);
         let (n, klen) = (624usize, key.len());
         let (mut i, mut j) = (1usize, 0usize);
         for _ in 0..n.max(klen) {
             let prev = r.mt[i - 1] ^ (r.mt[i - 1] >> 30);
-            r.mt[i] = (r.mt[i] ^ prev.wrapping_mul(1664525)).wrapping_add(key[j]).wrapping_add(j as u32);
+            r.mt[i] = (r.mt[i] ^ prev.wrapping_mul(1664525))
+                .wrapping_add(key[j])
+                .wrapping_add(j as u32);
             i += 1;
             j += 1;
             if i >= n {
@@ -259,8 +274,20 @@ mod tests {
     #[test]
     fn python_sample_matches_cpython() {
         // [random.Random(s).sample(range(n), 2) for (s, n) in ((0, 34), (1, 5), (3, 25), (4, 26), (5, 200))]
-        for (seed, n, want) in [(0u64, 34u64, (24u64, 26u64)), (1, 5, (1, 0)), (3, 25, (7, 18)), (4, 26, (7, 9)), (5, 200, (159, 65)), (6, 21, (18, 2)), (7, 22, (10, 4))] {
-            assert_eq!(PythonRandom::new(seed).sample_two(n), want, "seed {seed} n {n}");
+        for (seed, n, want) in [
+            (0u64, 34u64, (24u64, 26u64)),
+            (1, 5, (1, 0)),
+            (3, 25, (7, 18)),
+            (4, 26, (7, 9)),
+            (5, 200, (159, 65)),
+            (6, 21, (18, 2)),
+            (7, 22, (10, 4)),
+        ] {
+            assert_eq!(
+                PythonRandom::new(seed).sample_two(n),
+                want,
+                "seed {seed} n {n}"
+            );
         }
     }
 

@@ -31,7 +31,9 @@ impl PlannerKind {
 
 /// Arguments of `rrtrace plan`.
 #[derive(Debug, Args)]
-#[command(after_help = "Examples:\n  rrtrace plan --map maps/tutorial.toml --seed 0 --mcap recordings/tutorial.mcap --rrd recordings/tutorial.rrd\n  rrtrace plan --map maps/corridor.toml --max-iter 20000 --explore --json")]
+#[command(
+    after_help = "Examples:\n  rrtrace plan --map maps/tutorial.toml --seed 0 --mcap recordings/tutorial.mcap --rrd recordings/tutorial.rrd\n  rrtrace plan --map maps/corridor.toml --max-iter 20000 --explore --json"
+)]
 pub struct PlanArgs {
     /// Map file (TOML).
     #[arg(long)]
@@ -84,7 +86,10 @@ fn recorded_command_line() -> Vec<String> {
     let mut args = std::env::args().skip(1).peekable();
     while let Some(a) = args.next() {
         let is_out = a == "--mcap" || a == "--rrd";
-        if let Some((flag, value)) = a.split_once('=').filter(|(f, _)| *f == "--mcap" || *f == "--rrd") {
+        if let Some((flag, value)) = a
+            .split_once('=')
+            .filter(|(f, _)| *f == "--mcap" || *f == "--rrd")
+        {
             out.push(format!("{flag}={}", file_name(value)));
             continue;
         }
@@ -99,7 +104,9 @@ fn recorded_command_line() -> Vec<String> {
 }
 
 fn file_name(p: &str) -> String {
-    Path::new(p).file_name().map_or_else(|| p.to_string(), |f| f.to_string_lossy().into_owned())
+    Path::new(p)
+        .file_name()
+        .map_or_else(|| p.to_string(), |f| f.to_string_lossy().into_owned())
 }
 
 /// Runs `plan`; returns the exit code (0 solved, 3 no solution).
@@ -107,7 +114,10 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let map = Map::load(&args.map)?;
     let goal_tolerance = args.goal_tol.unwrap_or(map.goal_tolerance);
     if !(goal_tolerance.is_finite() && goal_tolerance > 0.0) {
-        return Err(InputError(format!("--goal-tol: must be a finite number > 0, got {goal_tolerance}")).into());
+        return Err(InputError(format!(
+            "--goal-tol: must be a finite number > 0, got {goal_tolerance}"
+        ))
+        .into());
     }
     let params = RrtParams {
         step: args.step,
@@ -117,12 +127,22 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
         explore: args.explore,
         nn: args.nn,
     };
-    params.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
+    params
+        .validate()
+        .map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
     let world = ObstacleWorld::new(&map.obstacles);
     let space = Point2Space::new(map.bounds);
     let robot = PointRobot { world: &world };
-    let problem = Problem { space: &space, checker: &robot, start: map.start, goal: map.goal, goal_tolerance };
-    problem.validate().map_err(|e| InputError(format!("{}: {e}", map.origin())))?;
+    let problem = Problem {
+        space: &space,
+        checker: &robot,
+        start: map.start,
+        goal: map.goal,
+        goal_tolerance,
+    };
+    problem
+        .validate()
+        .map_err(|e| InputError(format!("{}: {e}", map.origin())))?;
 
     let header = RunHeader {
         rrtrace_version: VERSION.to_string(),
@@ -146,17 +166,25 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
         command_line: recorded_command_line(),
     };
     let mcap = match &args.mcap {
-        Some(p) => Some(McapSink::create(p, &header, &map).with_context(|| format!("creating {}", p.display()))?),
+        Some(p) => Some(McapSink::create(p, &header, &map).context("cannot create the recording")?),
         None => None,
     };
     #[cfg(feature = "rrd")]
     let rrd = match &args.rrd {
-        Some(p) => Some(rrtrace::sink::RrdSink::create(p, &header, &map).with_context(|| format!("creating {}", p.display()))?),
+        Some(p) => Some(
+            rrtrace::sink::RrdSink::create(p, &header, &map)
+                .context("cannot create the recording")?,
+        ),
         None => None,
     };
     #[cfg(not(feature = "rrd"))]
     let rrd: Option<McapSink> = match &args.rrd {
-        Some(_) => return Err(InputError("--rrd: this build has no .rrd support (built without the `rrd` feature)".into()).into()),
+        Some(_) => {
+            return Err(InputError(
+                "--rrd: this build has no .rrd support (built without the `rrd` feature)".into(),
+            )
+            .into())
+        }
         None => None,
     };
     let mut counts = CountingSink::default();
@@ -164,8 +192,18 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let result = {
         let mut sink = ((mcap, rrd), &mut counts);
         let result = match args.rng {
-            RngKind::Chacha => run_planner(&problem, &params, &mut ChaChaSource::new(args.seed), &mut sink)?,
-            RngKind::Python => run_planner(&problem, &params, &mut PythonRandom::new(args.seed), &mut sink)?,
+            RngKind::Chacha => run_planner(
+                &problem,
+                &params,
+                &mut ChaChaSource::new(args.seed),
+                &mut sink,
+            )?,
+            RngKind::Python => run_planner(
+                &problem,
+                &params,
+                &mut PythonRandom::new(args.seed),
+                &mut sink,
+            )?,
         };
         let ((mcap, rrd), _) = sink;
         if let Some(s) = mcap {
@@ -178,7 +216,11 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     };
     let elapsed = started.elapsed().as_secs_f64();
     report(args, &result, &counts, &space, elapsed)?;
-    Ok(if result.path().is_some() { EXIT_OK } else { EXIT_NO_SOLUTION })
+    Ok(if result.path().is_some() {
+        EXIT_OK
+    } else {
+        EXIT_NO_SOLUTION
+    })
 }
 
 fn run_planner<R: PlannerRng, S: EventSink<[f64; 2]>>(
@@ -190,14 +232,29 @@ fn run_planner<R: PlannerRng, S: EventSink<[f64; 2]>>(
     Ok(plan_rrt(problem, params, rng, sink)?)
 }
 
-fn report(args: &PlanArgs, result: &PlanResult<[f64; 2]>, counts: &CountingSink, space: &Point2Space, elapsed: f64) -> anyhow::Result<()> {
+fn report(
+    args: &PlanArgs,
+    result: &PlanResult<[f64; 2]>,
+    counts: &CountingSink,
+    space: &Point2Space,
+    elapsed: f64,
+) -> anyhow::Result<()> {
     let path = result.path();
     let length = path.map(|p| space.path_length(p));
-    let files: Vec<String> = [&args.mcap, &args.rrd].into_iter().flatten().map(|p| p.display().to_string()).collect();
+    let files: Vec<String> = [&args.mcap, &args.rrd]
+        .into_iter()
+        .flatten()
+        .map(|p| p.display().to_string())
+        .collect();
     if args.json {
         let events: serde_json::Map<String, serde_json::Value> = EventKind::ALL
             .into_iter()
-            .map(|k| (k.name().to_string(), serde_json::json!(counts.0.get(&k).copied().unwrap_or(0))))
+            .map(|k| {
+                (
+                    k.name().to_string(),
+                    serde_json::json!(counts.0.get(&k).copied().unwrap_or(0)),
+                )
+            })
             .collect();
         let out = serde_json::json!({
             "planner": args.planner.name(),
@@ -234,7 +291,13 @@ fn report(args: &PlanArgs, result: &PlanResult<[f64; 2]>, counts: &CountingSink,
             ),
         }
         let rejected = counts.0.get(&EventKind::EdgeRejected).copied().unwrap_or(0);
-        println!("  seed {} ({}), {} edges rejected, {:.3} s", args.seed, args.rng.name(), rejected, elapsed);
+        println!(
+            "  seed {} ({}), {} edges rejected, {:.3} s",
+            args.seed,
+            args.rng.name(),
+            rejected,
+            elapsed
+        );
         for f in files {
             println!("  wrote {f}");
         }

@@ -75,12 +75,12 @@ pub struct Map {
 #[derive(Debug, thiserror::Error)]
 pub enum MapError {
     /// The file could not be read.
-    #[error("{path}: cannot read map file: {source}")]
+    #[error("{path}: cannot read map file: {error}")]
     Io {
         /// The file.
         path: String,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The TOML did not parse or did not have the expected shape (missing field, unknown shape, wrong type).
     #[error("{path}:{line}:{column}: {message}")]
@@ -172,7 +172,11 @@ impl Validator<'_> {
     pub(crate) fn point(&self, p: &Spanned<[f64; 2]>, field: &str) -> Result<[f64; 2], MapError> {
         let v = *p.get_ref();
         if !v.iter().all(|c| c.is_finite()) {
-            return self.err(p.span(), field, format!("coordinates must be finite numbers, got {v:?}"));
+            return self.err(
+                p.span(),
+                field,
+                format!("coordinates must be finite numbers, got {v:?}"),
+            );
         }
         Ok(v)
     }
@@ -180,7 +184,11 @@ impl Validator<'_> {
     pub(crate) fn positive(&self, x: &Spanned<f64>, field: &str) -> Result<f64, MapError> {
         let v = *x.get_ref();
         if !v.is_finite() || v <= 0.0 {
-            return self.err(x.span(), field, format!("must be a finite number > 0, got {v}"));
+            return self.err(
+                x.span(),
+                field,
+                format!("must be a finite number > 0, got {v}"),
+            );
         }
         Ok(v)
     }
@@ -190,9 +198,9 @@ impl Map {
     /// Reads and validates a map file.
     pub fn load(path: impl AsRef<Path>) -> Result<Map, MapError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| MapError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| MapError::Io {
             path: path.display().to_string(),
-            source,
+            error,
         })?;
         let mut map = Map::parse(&text, &path.display().to_string())?;
         map.path = Some(path.to_path_buf());
@@ -220,7 +228,10 @@ impl Map {
             return v.err(
                 raw.bounds.span(),
                 "bounds",
-                format!("empty or inverted: min {:?} must be below max {:?} on both axes", bounds.min, bounds.max),
+                format!(
+                    "empty or inverted: min {:?} must be below max {:?} on both axes",
+                    bounds.min, bounds.max
+                ),
             );
         }
         let goal_tolerance = match &raw.goal_tolerance {
@@ -231,15 +242,32 @@ impl Map {
             .obstacles
             .iter()
             .enumerate()
-            .map(|(i, o)| o.get_ref().validate(&v, &format!("obstacles[{i}]"), o.span()))
+            .map(|(i, o)| {
+                o.get_ref()
+                    .validate(&v, &format!("obstacles[{i}]"), o.span())
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let check_free = |p: &Spanned<[f64; 2]>, field: &str| -> Result<[f64; 2], MapError> {
             let q = v.point(p, field)?;
             if !bounds.contains(q) {
-                return v.err(p.span(), field, format!("{q:?} lies outside the bounds {:?}..{:?}", bounds.min, bounds.max));
+                return v.err(
+                    p.span(),
+                    field,
+                    format!(
+                        "{q:?} lies outside the bounds {:?}..{:?}",
+                        bounds.min, bounds.max
+                    ),
+                );
             }
             if let Some(i) = obstacles.iter().position(|o| o.contains_point(q)) {
-                return v.err(p.span(), field, format!("{q:?} lies inside obstacle {i} ({})", obstacles[i].shape_name()));
+                return v.err(
+                    p.span(),
+                    field,
+                    format!(
+                        "{q:?} lies inside obstacle {i} ({})",
+                        obstacles[i].shape_name()
+                    ),
+                );
             }
             Ok(q)
         };
@@ -276,7 +304,10 @@ impl Map {
 
     /// Where the map came from, for messages.
     pub fn origin(&self) -> String {
-        self.path.as_ref().map_or_else(|| format!("<map {}>", self.name), |p| p.display().to_string())
+        self.path.as_ref().map_or_else(
+            || format!("<map {}>", self.name),
+            |p| p.display().to_string(),
+        )
     }
 }
 
@@ -315,20 +346,35 @@ mod tests {
         assert!(e.starts_with("m.toml:6:"), "{e}");
         assert!(e.contains("blob"), "{e}");
         let e = err("[[obstacles]]\nshape = \"circle\"\ncenter = [1.0, 1.0]\nradius = -1.0\n");
-        assert!(e.contains("m.toml:8:") && e.contains("obstacles[0].radius"), "{e}");
+        assert!(
+            e.contains("m.toml:8:") && e.contains("obstacles[0].radius"),
+            "{e}"
+        );
         let e = err("[[obstacles]]\nshape = \"circle\"\ncenter = [1.0, nan]\nradius = 1.0\n");
-        assert!(e.contains("obstacles[0].center") && e.contains("finite"), "{e}");
+        assert!(
+            e.contains("obstacles[0].center") && e.contains("finite"),
+            "{e}"
+        );
         let e = err("[[obstacles]]\nshape = \"circle\"\nradius = 1.0\n");
         assert!(e.contains("center"), "{e}");
         let e = err("[[obstacles]]\nshape = \"circle\"\ncenter = [0.5, 0.7]\nradius = 1.0\n");
-        assert!(e.contains("field `start`") && e.contains("inside obstacle 0"), "{e}");
+        assert!(
+            e.contains("field `start`") && e.contains("inside obstacle 0"),
+            "{e}"
+        );
         let e = Map::parse("name = \"t\"\nbounds = { min = [0.0, 0.0], max = [0.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n", "m.toml")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("field `bounds`") && e.contains("inverted"), "{e}");
+        assert!(
+            e.contains("field `bounds`") && e.contains("inverted"),
+            "{e}"
+        );
         let e = Map::parse("name = \"t\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [19.5, 9.5]\n", "m.toml")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("m.toml:4:") && e.contains("field `goal`") && e.contains("outside"), "{e}");
+        assert!(
+            e.contains("m.toml:4:") && e.contains("field `goal`") && e.contains("outside"),
+            "{e}"
+        );
     }
 }

@@ -11,7 +11,17 @@ pub use kdtree::KdTree;
 pub use linear::LinearScan;
 
 /// Which index a planner uses; recorded with the parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum NnKind {
     /// O(n) scan per query.
@@ -51,11 +61,22 @@ mod tests {
         let (mut lin, mut kd) = (LinearScan::default(), KdTree::new(2));
         for i in 0..3000 {
             // Coarse grid coordinates make exact distance ties common.
-            let p = if i % 3 == 0 { [rng.below(20) as f64 * 0.5, rng.below(20) as f64 * 0.5] } else { [rng.uniform(0.0, 10.0), rng.uniform(0.0, 10.0)] };
+            let p = if i % 3 == 0 {
+                [rng.below(20) as f64 * 0.5, rng.below(20) as f64 * 0.5]
+            } else {
+                [rng.uniform(0.0, 10.0), rng.uniform(0.0, 10.0)]
+            };
             pts.push(p);
             lin.insert(&p);
             kd.insert(&p);
-            let q = if i % 2 == 0 { [rng.below(20) as f64 * 0.5 + 0.25, rng.below(20) as f64 * 0.5] } else { [rng.uniform(-1.0, 11.0), rng.uniform(-1.0, 11.0)] };
+            let q = if i % 2 == 0 {
+                [
+                    rng.below(20) as f64 * 0.5 + 0.25,
+                    rng.below(20) as f64 * 0.5,
+                ]
+            } else {
+                [rng.uniform(-1.0, 11.0), rng.uniform(-1.0, 11.0)]
+            };
             let dist = |id: u32| python_dist(&pts[id as usize], &q);
             assert_eq!(lin.nearest(&q, &dist), kd.nearest(&q, &dist), "query {i}");
             if i % 50 == 0 {

@@ -14,10 +14,17 @@ use crate::space::StateSpace;
 #[macro_export]
 macro_rules! emit {
     ($sink:expr, $event:expr) => {
-        if $sink.enabled() {
+        if $crate::planner::recording_on(&$sink) {
             $sink.record(&$event);
         }
     };
+}
+
+/// Whether to build events for `sink`. Always false when built with the `uninstrumented`
+/// feature (used only to measure that instrumentation through `()` costs nothing).
+#[inline(always)]
+pub fn recording_on<Q, S: crate::sink::EventSink<Q> + ?Sized>(sink: &S) -> bool {
+    !cfg!(feature = "uninstrumented") && sink.enabled()
 }
 
 /// A planning query: a space, a collision checker, start, goal and goal tolerance.
@@ -45,7 +52,10 @@ impl<Sp: StateSpace, Mc: MotionChecker<Sp::State>> Problem<'_, Sp, Mc> {
             return Err(ParamError::new("goal", "lies inside an obstacle"));
         }
         if !(self.goal_tolerance.is_finite() && self.goal_tolerance > 0.0) {
-            return Err(ParamError::new("goal_tol", format!("must be a finite number > 0, got {}", self.goal_tolerance)));
+            return Err(ParamError::new(
+                "goal_tol",
+                format!("must be a finite number > 0, got {}", self.goal_tolerance),
+            ));
         }
         Ok(())
     }
@@ -64,7 +74,10 @@ pub struct ParamError {
 impl ParamError {
     /// A new error about parameter `name`.
     pub fn new(name: impl Into<String>, message: impl Into<String>) -> Self {
-        ParamError { name: name.into(), message: message.into() }
+        ParamError {
+            name: name.into(),
+            message: message.into(),
+        }
     }
 }
 

@@ -1,19 +1,23 @@
 //! Readers: recordings back into events, so analysis, diffing and conversion work on any file.
 
 mod mcap;
+#[cfg(feature = "rrd")]
+mod rrd;
 
 pub use self::mcap::{read_mcap, Recording};
+#[cfg(feature = "rrd")]
+pub use self::rrd::rrd_content;
 
 /// A recording could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     /// The file could not be opened or read.
-    #[error("{path}: cannot read: {source}")]
+    #[error("{path}: cannot read: {error}")]
     Io {
         /// The file.
         path: String,
         /// The error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The MCAP structure is broken (truncated, bad CRC, bad record).
     #[error("{path}: corrupt or truncated MCAP after {records} records: {message}")]

@@ -60,7 +60,13 @@ fn pt(p: [f64; 2], z: f64) -> Value {
 }
 
 /// A line primitive: `kind` 0 strip, 1 loop, 2 list.
-fn line(kind: u8, points: impl IntoIterator<Item = [f64; 2]>, thickness: f64, c: [f64; 4], z: f64) -> Value {
+fn line(
+    kind: u8,
+    points: impl IntoIterator<Item = [f64; 2]>,
+    thickness: f64,
+    c: [f64; 4],
+    z: f64,
+) -> Value {
     json!({
         "type": kind,
         "pose": pose(0.0, 0.0, 0.0),
@@ -112,18 +118,34 @@ fn entity(iteration: u64, id: &str, parts: &[(&str, Vec<Value>)]) -> Value {
 /// The scene update that draws the static world (bounds, obstacles, start, goal region).
 pub fn world_update(map: &Map) -> Value {
     let b = map.bounds;
-    let bounds = line(1, [b.min, [b.max[0], b.min[1]], b.max, [b.min[0], b.max[1]]], 0.03, palette::BOUNDS, 0.0);
+    let bounds = line(
+        1,
+        [b.min, [b.max[0], b.min[1]], b.max, [b.min[0], b.max[1]]],
+        0.03,
+        palette::BOUNDS,
+        0.0,
+    );
     let (mut lines, mut cylinders, mut cubes) = (vec![bounds], Vec::new(), Vec::new());
     for o in &map.obstacles {
         match o {
-            Obstacle::Circle { center, radius } => cylinders.push(disc(*center, *radius, palette::OBSTACLE, 0.0)),
+            Obstacle::Circle { center, radius } => {
+                cylinders.push(disc(*center, *radius, palette::OBSTACLE, 0.0))
+            }
             Obstacle::Rect { min, max } => cubes.push(json!({
                 "pose": pose((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0, 0.0),
                 "size": {"x": max[0] - min[0], "y": max[1] - min[1], "z": 0.01},
                 "color": color(palette::OBSTACLE),
             })),
-            Obstacle::Polygon { points } => lines.push(line(1, points.iter().copied(), 0.05, palette::OBSTACLE, 0.0)),
-            Obstacle::Segment { a, b } => lines.push(line(0, [*a, *b], 0.05, palette::OBSTACLE, 0.0)),
+            Obstacle::Polygon { points } => lines.push(line(
+                1,
+                points.iter().copied(),
+                0.05,
+                palette::OBSTACLE,
+                0.0,
+            )),
+            Obstacle::Segment { a, b } => {
+                lines.push(line(0, [*a, *b], 0.05, palette::OBSTACLE, 0.0))
+            }
         }
     }
     let goal = disc(map.goal, map.goal_tolerance, palette::GOAL, 0.005);
@@ -143,18 +165,24 @@ pub fn frame_update(f: &Frame) -> Value {
     let it = f.iteration;
     let mut entities = Vec::new();
     if let Some(c) = &f.tree {
-        let nodes = c.points.iter().map(|p| sphere(*p, 0.06, palette::TREE, 0.02)).collect();
+        // Edges only: a sphere per node would multiply the scene's size for little gain.
         entities.push(entity(
             it,
             &format!("tree/chunk_{:05}", c.index),
-            &[("lines", vec![segments(&c.segments, 0.02, palette::TREE, 0.01)]), ("spheres", nodes)],
+            &[(
+                "lines",
+                vec![segments(&c.segments, 0.02, palette::TREE, 0.01)],
+            )],
         ));
     }
     if let Some(c) = &f.rejected {
         entities.push(entity(
             it,
             &format!("rejected/chunk_{:05}", c.index),
-            &[("lines", vec![segments(&c.segments, 0.015, palette::REJECTED, 0.008)])],
+            &[(
+                "lines",
+                vec![segments(&c.segments, 0.015, palette::REJECTED, 0.008)],
+            )],
         ));
     }
     // The current iteration's highlights replace the previous ones (same id).
@@ -175,9 +203,20 @@ pub fn frame_update(f: &Frame) -> Value {
             spheres.push(sphere(*c, 0.1, palette::REJECTED_NOW, 0.045));
         }
     }
-    entities.push(entity(it, "current", &[("spheres", spheres), ("lines", lines)]));
+    entities.push(entity(
+        it,
+        "current",
+        &[("spheres", spheres), ("lines", lines)],
+    ));
     if let Some(path) = &f.path {
-        entities.push(entity(it, "path", &[("lines", vec![line(0, path.iter().copied(), 0.06, palette::PATH, 0.06)])]));
+        entities.push(entity(
+            it,
+            "path",
+            &[(
+                "lines",
+                vec![line(0, path.iter().copied(), 0.06, palette::PATH, 0.06)],
+            )],
+        ));
     }
     json!({"deletions": [], "entities": entities})
 }

@@ -115,12 +115,12 @@ pub trait RecordingSink {
 #[derive(Debug, thiserror::Error)]
 pub enum SinkError {
     /// File creation or writing failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: String,
         /// The error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The MCAP writer failed.
     #[error("{path}: MCAP write failed: {message}")]

@@ -13,8 +13,13 @@ use crate::event::Event;
 use crate::map::{Map, Obstacle};
 use crate::recording::RunHeader;
 use crate::space::State;
-use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, TextDocumentView, TimeSeriesView, Vertical};
-use rerun::{AsComponents, Clear, Color, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines, TextDocument};
+use rerun::blueprint::{
+    Blueprint, Horizontal, Spatial2DView, TextDocumentView, TimeSeriesView, Vertical,
+};
+use rerun::{
+    AsComponents, Clear, Color, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines,
+    TextDocument,
+};
 use std::path::Path;
 
 /// The application id of every recording.
@@ -75,7 +80,9 @@ pub fn default_blueprint() -> Blueprint {
         Horizontal::new([
             Spatial2DView::new("World").with_origin("/world").into(),
             Vertical::new([
-                TimeSeriesView::new("Tree size and rejections").with_origin("/stats").into(),
+                TimeSeriesView::new("Tree size and rejections")
+                    .with_origin("/stats")
+                    .into(),
                 TextDocumentView::new("Run").with_origin("/run").into(),
             ])
             .with_row_shares([0.7, 0.3])
@@ -87,9 +94,16 @@ pub fn default_blueprint() -> Blueprint {
 
 impl RrdSink {
     /// Creates the file and logs the static world and the run description.
-    pub fn create(path: impl AsRef<Path>, header: &RunHeader, map: &Map) -> Result<Self, SinkError> {
+    pub fn create(
+        path: impl AsRef<Path>,
+        header: &RunHeader,
+        map: &Map,
+    ) -> Result<Self, SinkError> {
         let path_str = path.as_ref().display().to_string();
-        let rrd_err = |e: &dyn std::fmt::Display| SinkError::Rrd { path: path_str.clone(), message: e.to_string() };
+        let rrd_err = |e: &dyn std::fmt::Display| SinkError::Rrd {
+            path: path_str.clone(),
+            message: e.to_string(),
+        };
         let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_id(header.run_id())
             .with_blueprint(default_blueprint())
@@ -97,7 +111,12 @@ impl RrdSink {
             .save(path.as_ref())
             .map_err(|e| rrd_err(&e))?;
         rec.set_log_time_enabled(false);
-        let mut sink = RrdSink { path: path_str, rec, tracker: SceneTracker::new(), error: None };
+        let mut sink = RrdSink {
+            path: path_str,
+            rec,
+            tracker: SceneTracker::new(),
+            error: None,
+        };
         sink.log_world(map, header);
         if let Some(e) = sink.error.take() {
             return Err(e);
@@ -108,7 +127,10 @@ impl RrdSink {
     fn check<T, E: std::fmt::Display>(&mut self, r: Result<T, E>) {
         if let Err(e) = r {
             if self.error.is_none() {
-                self.error = Some(SinkError::Rrd { path: self.path.clone(), message: e.to_string() });
+                self.error = Some(SinkError::Rrd {
+                    path: self.path.clone(),
+                    message: e.to_string(),
+                });
             }
         }
     }
@@ -125,8 +147,19 @@ impl RrdSink {
 
     fn log_world(&mut self, map: &Map, header: &RunHeader) {
         let b = map.bounds;
-        let frame = vec![p32(b.min), p32([b.max[0], b.min[1]]), p32(b.max), p32([b.min[0], b.max[1]]), p32(b.min)];
-        self.log_static("world/bounds", &LineStrips2D::new([frame]).with_colors([rgba(palette::BOUNDS)]).with_radii([0.015]));
+        let frame = vec![
+            p32(b.min),
+            p32([b.max[0], b.min[1]]),
+            p32(b.max),
+            p32([b.min[0], b.max[1]]),
+            p32(b.min),
+        ];
+        self.log_static(
+            "world/bounds",
+            &LineStrips2D::new([frame])
+                .with_colors([rgba(palette::BOUNDS)])
+                .with_radii([0.015]),
+        );
         let mut outlines: Vec<Vec<[f32; 2]>> = Vec::new();
         let (mut disc_centers, mut disc_radii) = (Vec::new(), Vec::new());
         for o in &map.obstacles {
@@ -136,7 +169,13 @@ impl RrdSink {
                     disc_centers.push(p32(*center));
                     disc_radii.push(*radius as f32);
                 }
-                Obstacle::Rect { min, max } => outlines.push(vec![p32(*min), p32([max[0], min[1]]), p32(*max), p32([min[0], max[1]]), p32(*min)]),
+                Obstacle::Rect { min, max } => outlines.push(vec![
+                    p32(*min),
+                    p32([max[0], min[1]]),
+                    p32(*max),
+                    p32([min[0], max[1]]),
+                    p32(*min),
+                ]),
                 Obstacle::Polygon { points } => {
                     let mut s: Vec<[f32; 2]> = points.iter().map(|p| p32(*p)).collect();
                     s.push(p32(points[0]));
@@ -147,28 +186,54 @@ impl RrdSink {
         }
         self.log_static(
             "world/obstacles/outlines",
-            &LineStrips2D::new(outlines).with_colors([rgba(palette::OBSTACLE)]).with_radii([0.03]).with_draw_order(10.0),
+            &LineStrips2D::new(outlines)
+                .with_colors([rgba(palette::OBSTACLE)])
+                .with_radii([0.03])
+                .with_draw_order(10.0),
         );
         if !disc_centers.is_empty() {
             let mut fill = palette::OBSTACLE;
             fill[3] = 0.6;
             self.log_static(
                 "world/obstacles/discs",
-                &Points2D::new(disc_centers).with_radii(disc_radii).with_colors([rgba(fill)]).with_draw_order(5.0),
+                &Points2D::new(disc_centers)
+                    .with_radii(disc_radii)
+                    .with_colors([rgba(fill)])
+                    .with_draw_order(5.0),
             );
         }
         self.log_static(
             "world/start",
-            &Points2D::new([p32(map.start)]).with_radii([0.12]).with_colors([rgba(palette::START)]).with_labels(["start"]).with_draw_order(40.0),
+            &Points2D::new([p32(map.start)])
+                .with_radii([0.12])
+                .with_colors([rgba(palette::START)])
+                .with_labels(["start"])
+                .with_draw_order(40.0),
         );
         self.log_static(
             "world/goal",
-            &LineStrips2D::new([circle_strip(map.goal, map.goal_tolerance)]).with_colors([rgba(palette::GOAL)]).with_radii([0.02]).with_labels(["goal"]),
+            &LineStrips2D::new([circle_strip(map.goal, map.goal_tolerance)])
+                .with_colors([rgba(palette::GOAL)])
+                .with_radii([0.02])
+                .with_labels(["goal"]),
         );
-        for (name, c) in [("nodes", palette::TREE), ("rejections", palette::REJECTED_NOW), ("samples", palette::SAMPLE), ("skipped", palette::NEAREST)] {
-            self.log_static(&format!("stats/{name}"), &SeriesLines::new().with_names([name]).with_colors([rgba(c)]));
+        for (name, c) in [
+            ("nodes", palette::TREE),
+            ("rejections", palette::REJECTED_NOW),
+            ("samples", palette::SAMPLE),
+            ("skipped", palette::NEAREST),
+        ] {
+            self.log_static(
+                &format!("stats/{name}"),
+                &SeriesLines::new().with_names([name]).with_colors([rgba(c)]),
+            );
         }
-        self.log_static("stats/path_length", &SeriesLines::new().with_names(["path length"]).with_colors([rgba(palette::PATH)]));
+        self.log_static(
+            "stats/path_length",
+            &SeriesLines::new()
+                .with_names(["path length"])
+                .with_colors([rgba(palette::PATH)]),
+        );
         let params = serde_json::to_string_pretty(&header.params).unwrap_or_default();
         let text = format!(
             "# {} on `{}`\n\n- rng: `{}`, seed: `{}`\n- rrtrace {}\n- map hash `{}`\n\n```json\n{}\n```\n",
@@ -178,31 +243,63 @@ impl RrdSink {
     }
 
     fn log_frame(&mut self, f: &Frame) {
-        self.rec.set_time_sequence(ITERATION_TIMELINE, f.iteration as i64);
+        self.rec
+            .set_time_sequence(ITERATION_TIMELINE, f.iteration as i64);
         if let Some(c) = &f.tree {
             let id = format!("world/tree/chunk_{:05}", c.index);
-            self.log(&format!("{id}/edges"), &LineStrips2D::new(seg_strips(&c.segments)).with_colors([rgba(palette::TREE)]).with_radii([0.012]).with_draw_order(20.0));
-            self.log(&format!("{id}/nodes"), &Points2D::new(c.points.iter().map(|p| p32(*p))).with_colors([rgba(palette::TREE)]).with_radii([0.035]).with_draw_order(21.0));
+            self.log(
+                &format!("{id}/edges"),
+                &LineStrips2D::new(seg_strips(&c.segments))
+                    .with_colors([rgba(palette::TREE)])
+                    .with_radii([0.012])
+                    .with_draw_order(20.0),
+            );
+            self.log(
+                &format!("{id}/nodes"),
+                &Points2D::new(c.points.iter().map(|p| p32(*p)))
+                    .with_colors([rgba(palette::TREE)])
+                    .with_radii([0.035])
+                    .with_draw_order(21.0),
+            );
         }
         if let Some(c) = &f.rejected {
             self.log(
                 &format!("world/rejected/chunk_{:05}", c.index),
-                &LineStrips2D::new(seg_strips(&c.segments)).with_colors([rgba(palette::REJECTED)]).with_radii([0.01]).with_draw_order(15.0),
+                &LineStrips2D::new(seg_strips(&c.segments))
+                    .with_colors([rgba(palette::REJECTED)])
+                    .with_radii([0.01])
+                    .with_draw_order(15.0),
             );
         }
         match f.sample {
             Some((p, goal)) => self.log(
                 "world/current/sample",
-                &Points2D::new([p32(p)]).with_colors([rgba(palette::SAMPLE)]).with_radii([0.08]).with_labels([if goal { "goal sample" } else { "sample" }]).with_draw_order(50.0),
+                &Points2D::new([p32(p)])
+                    .with_colors([rgba(palette::SAMPLE)])
+                    .with_radii([0.08])
+                    .with_labels([if goal { "goal sample" } else { "sample" }])
+                    .with_draw_order(50.0),
             ),
             None => self.log("world/current/sample", &Clear::flat()),
         }
         match f.nearest {
-            Some(p) => self.log("world/current/nearest", &Points2D::new([p32(p)]).with_colors([rgba(palette::NEAREST)]).with_radii([0.08]).with_draw_order(51.0)),
+            Some(p) => self.log(
+                "world/current/nearest",
+                &Points2D::new([p32(p)])
+                    .with_colors([rgba(palette::NEAREST)])
+                    .with_radii([0.08])
+                    .with_draw_order(51.0),
+            ),
             None => self.log("world/current/nearest", &Clear::flat()),
         }
         match f.steer {
-            Some(s) => self.log("world/current/steer", &LineStrips2D::new(seg_strips(&[s])).with_colors([rgba(palette::SAMPLE)]).with_radii([0.02]).with_draw_order(45.0)),
+            Some(s) => self.log(
+                "world/current/steer",
+                &LineStrips2D::new(seg_strips(&[s]))
+                    .with_colors([rgba(palette::SAMPLE)])
+                    .with_radii([0.02])
+                    .with_draw_order(45.0),
+            ),
             None => self.log("world/current/steer", &Clear::flat()),
         }
         if f.rejected_now.is_empty() {
@@ -210,12 +307,34 @@ impl RrdSink {
             self.log("world/current/contact", &Clear::flat());
         } else {
             let segs: Vec<Seg> = f.rejected_now.iter().map(|(s, _)| *s).collect();
-            self.log("world/current/rejected", &LineStrips2D::new(seg_strips(&segs)).with_colors([rgba(palette::REJECTED_NOW)]).with_radii([0.025]).with_draw_order(46.0));
-            let contacts: Vec<[f32; 2]> = f.rejected_now.iter().filter_map(|(_, c)| c.map(p32)).collect();
-            self.log("world/current/contact", &Points2D::new(contacts).with_colors([rgba(palette::REJECTED_NOW)]).with_radii([0.06]).with_draw_order(52.0));
+            self.log(
+                "world/current/rejected",
+                &LineStrips2D::new(seg_strips(&segs))
+                    .with_colors([rgba(palette::REJECTED_NOW)])
+                    .with_radii([0.025])
+                    .with_draw_order(46.0),
+            );
+            let contacts: Vec<[f32; 2]> = f
+                .rejected_now
+                .iter()
+                .filter_map(|(_, c)| c.map(p32))
+                .collect();
+            self.log(
+                "world/current/contact",
+                &Points2D::new(contacts)
+                    .with_colors([rgba(palette::REJECTED_NOW)])
+                    .with_radii([0.06])
+                    .with_draw_order(52.0),
+            );
         }
         if let Some(path) = &f.path {
-            self.log("world/path", &LineStrips2D::new([path.iter().map(|p| p32(*p)).collect::<Vec<_>>()]).with_colors([rgba(palette::PATH)]).with_radii([0.045]).with_draw_order(60.0));
+            self.log(
+                "world/path",
+                &LineStrips2D::new([path.iter().map(|p| p32(*p)).collect::<Vec<_>>()])
+                    .with_colors([rgba(palette::PATH)])
+                    .with_radii([0.045])
+                    .with_draw_order(60.0),
+            );
         }
         let s = f.stats;
         self.log("stats/nodes", &Scalars::single(s.nodes as f64));

@@ -81,7 +81,10 @@ pub struct SceneTracker {
 /// The workspace point drawn for a state: its first two coordinates.
 pub fn xy<Q: State>(q: &Q) -> [f64; 2] {
     let c = q.coords();
-    [c.first().copied().unwrap_or(0.0), c.get(1).copied().unwrap_or(0.0)]
+    [
+        c.first().copied().unwrap_or(0.0),
+        c.get(1).copied().unwrap_or(0.0),
+    ]
 }
 
 impl SceneTracker {
@@ -93,7 +96,11 @@ impl SceneTracker {
     /// Feeds one event. Returns the previous iteration's frame when `event` starts a new one.
     pub fn push<Q: State>(&mut self, event: &Event<Q>) -> Option<Frame> {
         let it = event.iteration();
-        let done = if self.started && it != self.frame.iteration { Some(self.take_frame(it)) } else { None };
+        let done = if self.started && it != self.frame.iteration {
+            Some(self.take_frame(it))
+        } else {
+            None
+        };
         if !self.started {
             self.started = true;
             self.frame.iteration = it;
@@ -143,24 +150,30 @@ impl SceneTracker {
                 }
             }
             Event::EdgeRejected(e) => {
-                let a = self.node_xy.get(e.from as usize).copied().unwrap_or_else(|| xy(&e.to));
+                let a = self
+                    .node_xy
+                    .get(e.from as usize)
+                    .copied()
+                    .unwrap_or_else(|| xy(&e.to));
                 let seg = [a, xy(&e.to)];
                 f.rejected_now.push((seg, e.contact));
                 f.stats.rejections += 1;
                 let index = self.rejected_total / TREE_CHUNK;
                 if index != self.rejected_chunk.index || self.rejected_chunk.segments.is_empty() {
-                    self.rejected_chunk = Chunk { index, segments: Vec::new(), points: Vec::new() };
+                    self.rejected_chunk = Chunk {
+                        index,
+                        segments: Vec::new(),
+                        points: Vec::new(),
+                    };
                 }
                 self.rejected_chunk.segments.push(seg);
                 self.rejected_total += 1;
                 self.rejected_dirty = true;
             }
             Event::NodeAdded(e) => self.add_node(e.node, e.parent, xy(&e.state)),
-            Event::Finished(e) => {
-                if !e.path.is_empty() {
-                    f.path = Some(e.path.iter().map(xy).collect());
-                    f.stats.path_length = e.path_length;
-                }
+            Event::Finished(e) if !e.path.is_empty() => {
+                f.path = Some(e.path.iter().map(xy).collect());
+                f.stats.path_length = e.path_length;
             }
             Event::GoalReached(e) => f.stats.path_length = Some(e.cost),
             _ => {}
@@ -174,8 +187,14 @@ impl SceneTracker {
         }
         self.node_xy[id] = p;
         let index = id / TREE_CHUNK;
-        if index != self.tree_chunk.index || (self.tree_chunk.points.is_empty() && self.tree_chunk.segments.is_empty()) {
-            self.tree_chunk = Chunk { index, segments: Vec::new(), points: Vec::new() };
+        if index != self.tree_chunk.index
+            || (self.tree_chunk.points.is_empty() && self.tree_chunk.segments.is_empty())
+        {
+            self.tree_chunk = Chunk {
+                index,
+                segments: Vec::new(),
+                points: Vec::new(),
+            };
         }
         self.tree_chunk.points.push(p);
         if let Some(a) = parent.and_then(|q| self.node_xy.get(q as usize)) {

@@ -1,0 +1,89 @@
+//! The Foxglove topics validate against Foxglove's published JSON schemas (vendored from
+//! `@foxglove/schemas`; CI checks the copy against the npm package).
+
+use crate::common::{plan_into, show};
+use mcap::records::Record;
+
+#[test]
+fn scene_and_stats_messages_follow_their_schemas() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, mcap, _) = plan_into(dir.path(), "fg", "maps/cluttered.toml", &["--seed", "1"]);
+    assert!(out.status.success(), "{}", show(&out));
+    let bytes = std::fs::read(mcap).unwrap();
+    let mut schemas = std::collections::HashMap::new();
+    let mut channels = std::collections::HashMap::new();
+    let mut validators = std::collections::HashMap::new();
+    let (mut checked_scene, mut checked_stats, mut event_msgs) = (0, 0, 0);
+    for rec in mcap::read::ChunkFlattener::new(&bytes).unwrap() {
+        match rec.unwrap() {
+            Record::Schema { header, data } => {
+                assert_eq!(header.encoding, "jsonschema");
+                schemas.insert(header.id, (header.name.clone(), data.into_owned()));
+            }
+            Record::Channel(c) => {
+                assert_eq!(c.message_encoding, "json");
+                channels.insert(c.id, (c.topic.clone(), c.schema_id));
+            }
+            Record::Message { header, data } => {
+                let (topic, sid) = channels[&header.channel_id].clone();
+                let (name, schema) = &schemas[&sid];
+                let v = validators.entry(sid).or_insert_with(|| {
+                    let s: serde_json::Value = serde_json::from_slice(schema).unwrap();
+                    jsonschema::validator_for(&s)
+                        .unwrap_or_else(|e| panic!("schema {name} compiles: {e}"))
+                });
+                let msg: serde_json::Value = serde_json::from_slice(&data).unwrap();
+                // Every message (every 7th scene update, to keep the test quick) is valid.
+                if topic == "/scene" {
+                    assert_eq!(name, "foxglove.SceneUpdate");
+                    if header.sequence % 7 == 1 {
+                        if let Err(e) = v.validate(&msg) {
+                            panic!("/scene message {} invalid: {e}", header.sequence);
+                        }
+                        checked_scene += 1;
+                    }
+                } else {
+                    if let Err(e) = v.validate(&msg) {
+                        panic!(
+                            "{topic} message {} invalid against {name}: {e}",
+                            header.sequence
+                        );
+                    }
+                    if topic == "/planner/stats" {
+                        checked_stats += 1;
+                    } else {
+                        event_msgs += 1;
+                    }
+                }
+                // Log time is the iteration in milliseconds, never the wall clock.
+                if let Some(it) = msg.get("iteration").and_then(|i| i.as_u64()) {
+                    assert_eq!(header.log_time, it * 1_000_000, "{topic}");
+                }
+            }
+            _ => {}
+        }
+    }
+    assert!(
+        checked_scene > 10 && checked_stats > 100 && event_msgs > 1000,
+        "{checked_scene} {checked_stats} {event_msgs}"
+    );
+}
+
+#[test]
+fn vendored_scene_update_schema_is_foxgloves() {
+    let s: serde_json::Value =
+        serde_json::from_str(rrtrace::sink::foxglove::SCENE_UPDATE_SCHEMA).unwrap();
+    assert_eq!(s["title"], "foxglove.SceneUpdate");
+    let entity = &s["properties"]["entities"]["items"];
+    let required: Vec<&str> = entity["required"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert!(
+        required.contains(&"frame_id")
+            && required.contains(&"lines")
+            && required.contains(&"lifetime")
+    );
+}

@@ -1,0 +1,255 @@
+//! Checks on decoded events: what a recording says must be true of the world it carries.
+
+use crate::common::{plan_into, rrtrace, show};
+use rrtrace::collision::ObstacleWorld;
+use rrtrace::event::{Event, OutcomeKind};
+use rrtrace::map::Map;
+use rrtrace::read::{read_mcap, Recording};
+use std::collections::HashMap;
+
+fn p2(v: &[f64]) -> [f64; 2] {
+    [v[0], v[1]]
+}
+
+/// Every invariant of an RRT recording; returns the outcome.
+fn check_recording(rec: &Recording) -> OutcomeKind {
+    let map = Map::parse(&rec.header.map_source, "embedded map").expect("the embedded map parses");
+    let world = ObstacleWorld::new(&map.obstacles);
+    let mut nodes: HashMap<u32, ([f64; 2], Option<u32>)> = HashMap::new();
+    let (mut samples, mut max_iter_seen) = (0u64, 0u64);
+    let mut finished = None;
+    assert!(
+        matches!(rec.events.first(), Some(Event::RunStarted(_))),
+        "a recording starts with run_started"
+    );
+    for e in &rec.events {
+        assert!(
+            e.iteration() >= max_iter_seen || matches!(e, Event::Finished(_)),
+            "iterations never go back: {e:?}"
+        );
+        max_iter_seen = max_iter_seen.max(e.iteration());
+        match e {
+            Event::Sample(s) => {
+                samples += 1;
+                assert_eq!(s.iteration, samples, "one sample per iteration, in order");
+                let p = p2(&s.state);
+                assert!(map.bounds.contains(p), "sample inside the bounds: {p:?}");
+            }
+            Event::NodeAdded(n) => {
+                let p = p2(&n.state);
+                assert!(
+                    nodes.insert(n.node, (p, n.parent)).is_none(),
+                    "node ids are unique"
+                );
+                assert_eq!(
+                    n.node as usize,
+                    nodes.len() - 1,
+                    "node ids are dense, in order"
+                );
+                match n.parent {
+                    None => assert_eq!(p, map.start, "the root is the start"),
+                    Some(parent) => {
+                        let (a, _) = nodes[&parent];
+                        assert!(
+                            world.segment_free(a, p),
+                            "node {} edge {a:?}-{p:?} is collision-free",
+                            n.node
+                        );
+                    }
+                }
+            }
+            Event::EdgeRejected(r) => {
+                let a = nodes[&r.from].0;
+                let b = p2(&r.to);
+                assert!(
+                    !world.segment_free(a, b),
+                    "rejected edge {a:?}-{b:?} really collides"
+                );
+                let obstacle = r.obstacle.expect("the obstacle hit is recorded") as usize;
+                assert!(obstacle < map.obstacles.len());
+                let hit = world.segment_first_hit(a, b).unwrap();
+                assert_eq!(hit.obstacle as usize, obstacle);
+            }
+            Event::Finished(f) => finished = Some(f.clone()),
+            _ => {}
+        }
+    }
+    let f = finished.expect("a recording ends with finished");
+    assert_eq!(f.iteration, samples, "sample events == iterations");
+    assert_eq!(f.nodes as usize, nodes.len(), "node_added events == nodes");
+    if f.outcome == OutcomeKind::Solved {
+        let path: Vec<[f64; 2]> = f.path.iter().map(|q| p2(q)).collect();
+        assert_eq!(path.first(), Some(&map.start), "path starts at the start");
+        assert_eq!(path.last(), Some(&map.goal), "path ends at the goal");
+        let mut length = 0.0;
+        for w in path.windows(2) {
+            assert!(
+                world.segment_free(w[0], w[1]),
+                "path segment {:?}-{:?} is collision-free",
+                w[0],
+                w[1]
+            );
+            // Continuity: each waypoint is the tree parent of the next.
+            let child = nodes
+                .values()
+                .find(|(p, _)| *p == w[1])
+                .expect("waypoints are tree nodes");
+            let parent = child.1.map(|id| nodes[&id].0);
+            assert_eq!(
+                parent,
+                Some(w[0]),
+                "consecutive waypoints are joined by a tree edge"
+            );
+            length += rrtrace::space::python_dist(&w[0], &w[1]);
+        }
+        assert!((length - f.path_length.unwrap()).abs() < 1e-9);
+    } else {
+        assert!(f.path.is_empty() && f.path_length.is_none());
+    }
+    f.outcome
+}
+
+#[test]
+fn recordings_of_every_bundled_map_hold_their_invariants() {
+    let dir = tempfile::tempdir().unwrap();
+    for (map, seed) in [
+        ("tutorial", "0"),
+        ("tutorial", "7"),
+        ("corridor", "1"),
+        ("thin_wall", "0"),
+        ("cluttered", "2"),
+    ] {
+        let (out, mcap, _) = plan_into(
+            dir.path(),
+            map,
+            &format!("maps/{map}.toml"),
+            &["--seed", seed],
+        );
+        assert_eq!(out.status.code(), Some(0), "{map}: {}", show(&out));
+        let rec = read_mcap(&mcap).unwrap();
+        assert_eq!(
+            check_recording(&rec),
+            OutcomeKind::Solved,
+            "{map} seed {seed}"
+        );
+        assert_eq!(rec.header.seed.to_string(), seed);
+        assert_eq!(rec.header.map_name, map);
+    }
+}
+
+#[test]
+fn golden_recordings_hold_their_invariants() {
+    for name in ["tutorial", "corridor"] {
+        let rec = read_mcap(crate::common::root().join(format!("recordings/{name}.mcap"))).unwrap();
+        assert_eq!(check_recording(&rec), OutcomeKind::Solved);
+    }
+}
+
+#[test]
+fn unsolvable_map_exits_3_and_still_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, mcap, rrd) = plan_into(
+        dir.path(),
+        "walled",
+        "maps/walled_goal.toml",
+        &["--max-iter", "800", "--json"],
+    );
+    assert_eq!(out.status.code(), Some(3), "{}", show(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["solved"], false);
+    assert_eq!(json["outcome"], "iteration_budget");
+    assert_eq!(json["path"], serde_json::Value::Null);
+    assert!(rrd.exists());
+    let rec = read_mcap(&mcap).unwrap();
+    assert_eq!(check_recording(&rec), OutcomeKind::IterationBudget);
+}
+
+#[test]
+fn time_budget_is_a_typed_outcome() {
+    let out = rrtrace(&[
+        "plan",
+        "--map",
+        "maps/walled_goal.toml",
+        "--max-iter",
+        "100000000",
+        "--time-limit",
+        "0.2",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", show(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["outcome"], "time_budget");
+}
+
+#[test]
+fn json_output_has_every_field() {
+    let out = rrtrace(&[
+        "plan",
+        "--map",
+        "maps/tutorial.toml",
+        "--seed",
+        "0",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "planner",
+        "seed",
+        "rng",
+        "solved",
+        "outcome",
+        "iterations",
+        "nodes",
+        "path",
+        "path_length",
+        "events",
+        "files",
+    ] {
+        assert!(j.get(key).is_some(), "missing {key} in {j}");
+    }
+    assert_eq!(j["events"]["sample"], j["iterations"]);
+    assert_eq!(j["events"]["node_added"], j["nodes"]);
+    let path = j["path"].as_array().unwrap();
+    assert_eq!(path[0], serde_json::json!([0.5, 0.5]));
+    assert_eq!(path[path.len() - 1], serde_json::json!([9.5, 9.5]));
+}
+
+#[test]
+fn python_rng_reproduces_the_tutorial_run() {
+    let out = rrtrace(&[
+        "plan",
+        "--map",
+        "maps/tutorial.toml",
+        "--rng",
+        "python",
+        "--seed",
+        "0",
+        "--json",
+    ]);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["iterations"], 175);
+    assert_eq!(j["nodes"], 124);
+    assert_eq!(j["path"].as_array().unwrap().len(), 34);
+    assert_eq!(
+        format!("{:.2}", j["path_length"].as_f64().unwrap()),
+        "16.03"
+    );
+}
+
+#[test]
+fn explore_keeps_growing_to_the_budget() {
+    let out = rrtrace(&[
+        "plan",
+        "--map",
+        "maps/tutorial.toml",
+        "--explore",
+        "--max-iter",
+        "2000",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["iterations"], 2000);
+    assert_eq!(j["solved"], true);
+}

@@ -1,0 +1,13 @@
+//! Integration tests, one binary: the CLI, golden recordings, decoded-event invariants,
+//! bad input and the Foxglove schemas.
+//!
+//! Re-bless the golden recordings with `RRTRACE_BLESS=1 cargo test --release --test integration golden`.
+
+// Tests may unwrap: a panic is the failure report.
+#![allow(clippy::unwrap_used)]
+
+mod bad_input;
+mod common;
+mod foxglove;
+mod golden;
+mod invariants;
