@@ -281,16 +281,23 @@ impl<Q> Event<Q> {
 impl<Q: Serialize> Event<Q> {
     /// The payload as JSON (what an MCAP message holds).
     pub fn payload_json(&self) -> serde_json::Result<Vec<u8>> {
+        let mut out = Vec::new();
+        self.write_payload_json(&mut out)?;
+        Ok(out)
+    }
+
+    /// Appends the payload as JSON to `out`.
+    pub fn write_payload_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
         match self {
-            Event::RunStarted(e) => serde_json::to_vec(e),
-            Event::Sample(e) => serde_json::to_vec(e),
-            Event::Nearest(e) => serde_json::to_vec(e),
-            Event::SampleSkipped(e) => serde_json::to_vec(e),
-            Event::Steer(e) => serde_json::to_vec(e),
-            Event::EdgeRejected(e) => serde_json::to_vec(e),
-            Event::NodeAdded(e) => serde_json::to_vec(e),
-            Event::GoalReached(e) => serde_json::to_vec(e),
-            Event::Finished(e) => serde_json::to_vec(e),
+            Event::RunStarted(e) => serde_json::to_writer(out, e),
+            Event::Sample(e) => serde_json::to_writer(out, e),
+            Event::Nearest(e) => serde_json::to_writer(out, e),
+            Event::SampleSkipped(e) => serde_json::to_writer(out, e),
+            Event::Steer(e) => serde_json::to_writer(out, e),
+            Event::EdgeRejected(e) => serde_json::to_writer(out, e),
+            Event::NodeAdded(e) => serde_json::to_writer(out, e),
+            Event::GoalReached(e) => serde_json::to_writer(out, e),
+            Event::Finished(e) => serde_json::to_writer(out, e),
         }
     }
 }

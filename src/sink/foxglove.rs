@@ -1,12 +1,14 @@
 //! Foxglove `foxglove.SceneUpdate` messages (JSON encoding) for the 3D panel.
 //!
-//! The JSON schema is vendored verbatim from the npm package `@foxglove/schemas` 2.1.0
-//! (`schemas/foxglove.SceneUpdate.json`, written with `JSON.stringify(SceneUpdate)`); a
-//! test validates our messages against it and CI checks it equals the published copy.
+//! The types below mirror the schema's fields one for one (every field it requires is
+//! always written). The JSON schema is vendored verbatim from the npm package
+//! `@foxglove/schemas` 2.1.0 (`schemas/foxglove.SceneUpdate.json`, written with
+//! `JSON.stringify(SceneUpdate)`); a test validates our messages against it and CI checks
+//! the copy against the published package.
 
 use super::scene::{Frame, Seg};
 use crate::map::{Map, Obstacle};
-use serde_json::{json, Value};
+use serde::Serialize;
 
 /// Schema name Foxglove recognises.
 pub const SCENE_UPDATE_SCHEMA_NAME: &str = "foxglove.SceneUpdate";
@@ -42,101 +44,230 @@ pub fn iteration_time_ns(iteration: u64) -> u64 {
     iteration.saturating_mul(1_000_000)
 }
 
-fn stamp(iteration: u64) -> Value {
-    let ns = iteration_time_ns(iteration);
-    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+/// `foxglove.SceneUpdate`.
+#[derive(Debug, Serialize)]
+pub struct SceneUpdate {
+    /// Entities to delete (none: entities are replaced by id).
+    pub deletions: Vec<()>,
+    /// Entities to add or replace.
+    pub entities: Vec<SceneEntity>,
 }
 
-fn color(c: [f64; 4]) -> Value {
-    json!({"r": c[0], "g": c[1], "b": c[2], "a": c[3]})
+/// `time` / `duration`.
+#[derive(Debug, Serialize, Clone, Copy, Default)]
+pub struct Time {
+    sec: u64,
+    nsec: u64,
 }
 
-fn pose(x: f64, y: f64, z: f64) -> Value {
-    json!({"position": {"x": x, "y": y, "z": z}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}})
+/// `foxglove.SceneEntity`, all fields.
+#[derive(Debug, Serialize)]
+pub struct SceneEntity {
+    timestamp: Time,
+    frame_id: &'static str,
+    id: String,
+    lifetime: Time,
+    frame_locked: bool,
+    metadata: Vec<()>,
+    arrows: Vec<()>,
+    cubes: Vec<Cube>,
+    spheres: Vec<Cube>,
+    cylinders: Vec<Cylinder>,
+    lines: Vec<Line>,
+    triangles: Vec<()>,
+    texts: Vec<()>,
+    models: Vec<()>,
 }
 
-fn pt(p: [f64; 2], z: f64) -> Value {
-    json!({"x": p[0], "y": p[1], "z": z})
+#[derive(Debug, Serialize, Clone, Copy)]
+struct Vector3 {
+    x: f64,
+    y: f64,
+    z: f64,
 }
 
-/// A line primitive: `kind` 0 strip, 1 loop, 2 list.
+#[derive(Debug, Serialize, Clone, Copy)]
+struct Quaternion {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+#[derive(Debug, Serialize, Clone, Copy)]
+struct Pose {
+    position: Vector3,
+    orientation: Quaternion,
+}
+
+#[derive(Debug, Serialize, Clone, Copy)]
+struct Color {
+    r: f64,
+    g: f64,
+    b: f64,
+    a: f64,
+}
+
+/// `CubePrimitive` and `SpherePrimitive` share their fields.
+#[derive(Debug, Serialize)]
+struct Cube {
+    pose: Pose,
+    size: Vector3,
+    color: Color,
+}
+
+#[derive(Debug, Serialize)]
+struct Cylinder {
+    pose: Pose,
+    size: Vector3,
+    bottom_scale: f64,
+    top_scale: f64,
+    color: Color,
+}
+
+/// `LinePrimitive`; `type` 0 strip, 1 loop, 2 list.
+#[derive(Debug, Serialize)]
+struct Line {
+    #[serde(rename = "type")]
+    kind: u8,
+    pose: Pose,
+    thickness: f64,
+    scale_invariant: bool,
+    points: Vec<Vector3>,
+    color: Color,
+    colors: Vec<()>,
+    indices: Vec<()>,
+}
+
+fn color(c: [f64; 4]) -> Color {
+    Color {
+        r: c[0],
+        g: c[1],
+        b: c[2],
+        a: c[3],
+    }
+}
+
+fn pose(x: f64, y: f64, z: f64) -> Pose {
+    Pose {
+        position: Vector3 { x, y, z },
+        orientation: Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        },
+    }
+}
+
+fn pt(p: [f64; 2], z: f64) -> Vector3 {
+    Vector3 {
+        x: p[0],
+        y: p[1],
+        z,
+    }
+}
+
 fn line(
     kind: u8,
     points: impl IntoIterator<Item = [f64; 2]>,
     thickness: f64,
     c: [f64; 4],
     z: f64,
-) -> Value {
-    json!({
-        "type": kind,
-        "pose": pose(0.0, 0.0, 0.0),
-        "thickness": thickness,
-        "scale_invariant": false,
-        "points": points.into_iter().map(|p| pt(p, z)).collect::<Vec<_>>(),
-        "color": color(c),
-        "colors": [],
-        "indices": [],
-    })
+) -> Line {
+    Line {
+        kind,
+        pose: pose(0.0, 0.0, 0.0),
+        thickness,
+        scale_invariant: false,
+        points: points.into_iter().map(|p| pt(p, z)).collect(),
+        color: color(c),
+        colors: Vec::new(),
+        indices: Vec::new(),
+    }
 }
 
-fn segments(segs: &[Seg], thickness: f64, c: [f64; 4], z: f64) -> Value {
+fn segments(segs: &[Seg], thickness: f64, c: [f64; 4], z: f64) -> Line {
     line(2, segs.iter().flat_map(|s| [s[0], s[1]]), thickness, c, z)
 }
 
-fn disc(center: [f64; 2], radius: f64, c: [f64; 4], z: f64) -> Value {
-    json!({
-        "pose": pose(center[0], center[1], z),
-        "size": {"x": 2.0 * radius, "y": 2.0 * radius, "z": 0.01},
-        "bottom_scale": 1.0,
-        "top_scale": 1.0,
-        "color": color(c),
-    })
-}
-
-fn sphere(center: [f64; 2], diameter: f64, c: [f64; 4], z: f64) -> Value {
-    json!({"pose": pose(center[0], center[1], z), "size": {"x": diameter, "y": diameter, "z": diameter}, "color": color(c)})
-}
-
-/// An entity with every field the schema requires; `parts` fills the primitive arrays.
-fn entity(iteration: u64, id: &str, parts: &[(&str, Vec<Value>)]) -> Value {
-    let mut e = json!({
-        "timestamp": stamp(iteration),
-        "frame_id": "world",
-        "id": id,
-        "lifetime": {"sec": 0, "nsec": 0},
-        "frame_locked": false,
-        "metadata": [],
-        "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
-        "lines": [], "triangles": [], "texts": [], "models": [],
-    });
-    for (k, v) in parts {
-        e[*k] = Value::Array(v.clone());
+fn disc(center: [f64; 2], radius: f64, c: [f64; 4], z: f64) -> Cylinder {
+    Cylinder {
+        pose: pose(center[0], center[1], z),
+        size: Vector3 {
+            x: 2.0 * radius,
+            y: 2.0 * radius,
+            z: 0.01,
+        },
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color: color(c),
     }
-    e
+}
+
+fn sphere(center: [f64; 2], diameter: f64, c: [f64; 4], z: f64) -> Cube {
+    Cube {
+        pose: pose(center[0], center[1], z),
+        size: Vector3 {
+            x: diameter,
+            y: diameter,
+            z: diameter,
+        },
+        color: color(c),
+    }
+}
+
+fn entity(iteration: u64, id: String) -> SceneEntity {
+    let ns = iteration_time_ns(iteration);
+    SceneEntity {
+        timestamp: Time {
+            sec: ns / 1_000_000_000,
+            nsec: ns % 1_000_000_000,
+        },
+        frame_id: "world",
+        id,
+        lifetime: Time::default(),
+        frame_locked: false,
+        metadata: Vec::new(),
+        arrows: Vec::new(),
+        cubes: Vec::new(),
+        spheres: Vec::new(),
+        cylinders: Vec::new(),
+        lines: Vec::new(),
+        triangles: Vec::new(),
+        texts: Vec::new(),
+        models: Vec::new(),
+    }
 }
 
 /// The scene update that draws the static world (bounds, obstacles, start, goal region).
-pub fn world_update(map: &Map) -> Value {
+pub fn world_update(map: &Map) -> SceneUpdate {
     let b = map.bounds;
-    let bounds = line(
+    let mut obstacles = entity(0, "world/obstacles".into());
+    obstacles.lines.push(line(
         1,
         [b.min, [b.max[0], b.min[1]], b.max, [b.min[0], b.max[1]]],
         0.03,
         palette::BOUNDS,
         0.0,
-    );
-    let (mut lines, mut cylinders, mut cubes) = (vec![bounds], Vec::new(), Vec::new());
+    ));
     for o in &map.obstacles {
         match o {
             Obstacle::Circle { center, radius } => {
-                cylinders.push(disc(*center, *radius, palette::OBSTACLE, 0.0))
+                obstacles
+                    .cylinders
+                    .push(disc(*center, *radius, palette::OBSTACLE, 0.0))
             }
-            Obstacle::Rect { min, max } => cubes.push(json!({
-                "pose": pose((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0, 0.0),
-                "size": {"x": max[0] - min[0], "y": max[1] - min[1], "z": 0.01},
-                "color": color(palette::OBSTACLE),
-            })),
-            Obstacle::Polygon { points } => lines.push(line(
+            Obstacle::Rect { min, max } => obstacles.cubes.push(Cube {
+                pose: pose((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0, 0.0),
+                size: Vector3 {
+                    x: max[0] - min[0],
+                    y: max[1] - min[1],
+                    z: 0.01,
+                },
+                color: color(palette::OBSTACLE),
+            }),
+            Obstacle::Polygon { points } => obstacles.lines.push(line(
                 1,
                 points.iter().copied(),
                 0.05,
@@ -144,79 +275,78 @@ pub fn world_update(map: &Map) -> Value {
                 0.0,
             )),
             Obstacle::Segment { a, b } => {
-                lines.push(line(0, [*a, *b], 0.05, palette::OBSTACLE, 0.0))
+                obstacles
+                    .lines
+                    .push(line(0, [*a, *b], 0.05, palette::OBSTACLE, 0.0))
             }
         }
     }
-    let goal = disc(map.goal, map.goal_tolerance, palette::GOAL, 0.005);
-    let start = sphere(map.start, 0.2, palette::START, 0.05);
-    json!({
-        "deletions": [],
-        "entities": [
-            entity(0, "world/obstacles", &[("lines", lines), ("cylinders", cylinders), ("cubes", cubes)]),
-            entity(0, "world/start", &[("spheres", vec![start])]),
-            entity(0, "world/goal", &[("cylinders", vec![goal]), ("spheres", vec![sphere(map.goal, 0.12, palette::GOAL, 0.05)])]),
-        ]
-    })
+    let mut start = entity(0, "world/start".into());
+    start
+        .spheres
+        .push(sphere(map.start, 0.2, palette::START, 0.05));
+    let mut goal = entity(0, "world/goal".into());
+    goal.cylinders
+        .push(disc(map.goal, map.goal_tolerance, palette::GOAL, 0.005));
+    goal.spheres
+        .push(sphere(map.goal, 0.12, palette::GOAL, 0.05));
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![obstacles, start, goal],
+    }
 }
 
 /// The scene update for one iteration's frame: changed chunks and the highlights.
-pub fn frame_update(f: &Frame) -> Value {
+pub fn frame_update(f: &Frame) -> SceneUpdate {
     let it = f.iteration;
     let mut entities = Vec::new();
     if let Some(c) = &f.tree {
         // Edges only: a sphere per node would multiply the scene's size for little gain.
-        entities.push(entity(
-            it,
-            &format!("tree/chunk_{:05}", c.index),
-            &[(
-                "lines",
-                vec![segments(&c.segments, 0.02, palette::TREE, 0.01)],
-            )],
-        ));
+        let mut e = entity(it, format!("tree/chunk_{:05}", c.index));
+        e.lines
+            .push(segments(&c.segments, 0.02, palette::TREE, 0.01));
+        entities.push(e);
     }
     if let Some(c) = &f.rejected {
-        entities.push(entity(
-            it,
-            &format!("rejected/chunk_{:05}", c.index),
-            &[(
-                "lines",
-                vec![segments(&c.segments, 0.015, palette::REJECTED, 0.008)],
-            )],
-        ));
+        let mut e = entity(it, format!("rejected/chunk_{:05}", c.index));
+        e.lines
+            .push(segments(&c.segments, 0.015, palette::REJECTED, 0.008));
+        entities.push(e);
     }
     // The current iteration's highlights replace the previous ones (same id).
-    let mut spheres = Vec::new();
-    let mut lines = Vec::new();
+    let mut current = entity(it, "current".into());
     if let Some((p, _)) = f.sample {
-        spheres.push(sphere(p, 0.14, palette::SAMPLE, 0.04));
+        current.spheres.push(sphere(p, 0.14, palette::SAMPLE, 0.04));
     }
     if let Some(p) = f.nearest {
-        spheres.push(sphere(p, 0.14, palette::NEAREST, 0.04));
+        current
+            .spheres
+            .push(sphere(p, 0.14, palette::NEAREST, 0.04));
     }
     if let Some(s) = f.steer {
-        lines.push(segments(&[s], 0.03, palette::SAMPLE, 0.03));
+        current
+            .lines
+            .push(segments(&[s], 0.03, palette::SAMPLE, 0.03));
     }
     for (seg, contact) in &f.rejected_now {
-        lines.push(segments(&[*seg], 0.04, palette::REJECTED_NOW, 0.035));
+        current
+            .lines
+            .push(segments(&[*seg], 0.04, palette::REJECTED_NOW, 0.035));
         if let Some(c) = contact {
-            spheres.push(sphere(*c, 0.1, palette::REJECTED_NOW, 0.045));
+            current
+                .spheres
+                .push(sphere(*c, 0.1, palette::REJECTED_NOW, 0.045));
         }
     }
-    entities.push(entity(
-        it,
-        "current",
-        &[("spheres", spheres), ("lines", lines)],
-    ));
+    entities.push(current);
     if let Some(path) = &f.path {
-        entities.push(entity(
-            it,
-            "path",
-            &[(
-                "lines",
-                vec![line(0, path.iter().copied(), 0.06, palette::PATH, 0.06)],
-            )],
-        ));
+        let mut e = entity(it, "path".into());
+        e.lines
+            .push(line(0, path.iter().copied(), 0.06, palette::PATH, 0.06));
+        entities.push(e);
     }
-    json!({"deletions": [], "entities": entities})
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
 }

@@ -50,6 +50,8 @@ pub struct McapSink {
     sequence: BTreeMap<u16, u32>,
     tracker: SceneTracker,
     error: Option<SinkError>,
+    /// Reused serialisation buffer.
+    buffer: Vec<u8>,
 }
 
 impl std::fmt::Debug for McapSink {
@@ -160,6 +162,7 @@ impl McapSink {
             sequence: BTreeMap::new(),
             tracker: SceneTracker::new(),
             error: None,
+            buffer: Vec::new(),
         };
         let world = serde_json::to_vec(&foxglove::world_update(map)).unwrap_or_default();
         sink.write(scene_channel, 0, &world);
@@ -191,10 +194,16 @@ impl McapSink {
     }
 
     fn write_frame(&mut self, frame: &Frame) {
-        let scene = serde_json::to_vec(&foxglove::frame_update(frame)).unwrap_or_default();
-        self.write(self.scene_channel, frame.iteration, &scene);
-        let stats = serde_json::to_vec(&frame.stats).unwrap_or_default();
-        self.write(self.stats_channel, frame.iteration, &stats);
+        let mut buf = std::mem::take(&mut self.buffer);
+        buf.clear();
+        if serde_json::to_writer(&mut buf, &foxglove::frame_update(frame)).is_ok() {
+            self.write(self.scene_channel, frame.iteration, &buf);
+        }
+        buf.clear();
+        if serde_json::to_writer(&mut buf, &frame.stats).is_ok() {
+            self.write(self.stats_channel, frame.iteration, &buf);
+        }
+        self.buffer = buf;
     }
 }
 
@@ -206,8 +215,10 @@ impl<Q: State> EventSink<Q> for McapSink {
         let Some(&cid) = self.channels.get(&event.kind()) else {
             return;
         };
-        match event.payload_json() {
-            Ok(data) => self.write(cid, event.iteration(), &data),
+        let mut buf = std::mem::take(&mut self.buffer);
+        buf.clear();
+        match event.write_payload_json(&mut buf) {
+            Ok(()) => self.write(cid, event.iteration(), &buf),
             Err(e) => {
                 if self.error.is_none() {
                     self.error = Some(SinkError::Mcap {

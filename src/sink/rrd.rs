@@ -17,7 +17,7 @@ use rerun::blueprint::{
     Blueprint, Horizontal, Spatial2DView, TextDocumentView, TimeSeriesView, Vertical,
 };
 use rerun::{
-    AsComponents, Clear, Color, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines,
+    AsComponents, Color, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines,
     TextDocument,
 };
 use std::path::Path;
@@ -271,62 +271,54 @@ impl RrdSink {
                     .with_draw_order(15.0),
             );
         }
-        match f.sample {
-            Some((p, goal)) => self.log(
-                "world/current/sample",
-                &Points2D::new([p32(p)])
-                    .with_colors([rgba(palette::SAMPLE)])
-                    .with_radii([0.08])
-                    .with_labels([if goal { "goal sample" } else { "sample" }])
-                    .with_draw_order(50.0),
-            ),
-            None => self.log("world/current/sample", &Clear::flat()),
+        // The iteration's highlights: two entities, replaced every iteration (empty when unused).
+        let mut points: Vec<[f32; 2]> = Vec::new();
+        let mut colors: Vec<Color> = Vec::new();
+        let mut radii: Vec<f32> = Vec::new();
+        let mut labels: Vec<&str> = Vec::new();
+        if let Some((p, goal)) = f.sample {
+            points.push(p32(p));
+            colors.push(rgba(palette::SAMPLE));
+            radii.push(0.08);
+            labels.push(if goal { "goal sample" } else { "sample" });
         }
-        match f.nearest {
-            Some(p) => self.log(
-                "world/current/nearest",
-                &Points2D::new([p32(p)])
-                    .with_colors([rgba(palette::NEAREST)])
-                    .with_radii([0.08])
-                    .with_draw_order(51.0),
-            ),
-            None => self.log("world/current/nearest", &Clear::flat()),
+        if let Some(p) = f.nearest {
+            points.push(p32(p));
+            colors.push(rgba(palette::NEAREST));
+            radii.push(0.08);
+            labels.push("nearest");
         }
-        match f.steer {
-            Some(s) => self.log(
-                "world/current/steer",
-                &LineStrips2D::new(seg_strips(&[s]))
-                    .with_colors([rgba(palette::SAMPLE)])
-                    .with_radii([0.02])
-                    .with_draw_order(45.0),
-            ),
-            None => self.log("world/current/steer", &Clear::flat()),
+        for c in f.rejected_now.iter().filter_map(|(_, c)| *c) {
+            points.push(p32(c));
+            colors.push(rgba(palette::REJECTED_NOW));
+            radii.push(0.06);
+            labels.push("contact");
         }
-        if f.rejected_now.is_empty() {
-            self.log("world/current/rejected", &Clear::flat());
-            self.log("world/current/contact", &Clear::flat());
-        } else {
-            let segs: Vec<Seg> = f.rejected_now.iter().map(|(s, _)| *s).collect();
-            self.log(
-                "world/current/rejected",
-                &LineStrips2D::new(seg_strips(&segs))
-                    .with_colors([rgba(palette::REJECTED_NOW)])
-                    .with_radii([0.025])
-                    .with_draw_order(46.0),
-            );
-            let contacts: Vec<[f32; 2]> = f
-                .rejected_now
-                .iter()
-                .filter_map(|(_, c)| c.map(p32))
-                .collect();
-            self.log(
-                "world/current/contact",
-                &Points2D::new(contacts)
-                    .with_colors([rgba(palette::REJECTED_NOW)])
-                    .with_radii([0.06])
-                    .with_draw_order(52.0),
-            );
+        self.log(
+            "world/current/points",
+            &Points2D::new(points)
+                .with_colors(colors)
+                .with_radii(radii)
+                .with_labels(labels)
+                .with_draw_order(50.0),
+        );
+        let mut strips: Vec<Vec<[f32; 2]>> = Vec::new();
+        let mut colors: Vec<Color> = Vec::new();
+        if let Some(s) = f.steer {
+            strips.extend(seg_strips(&[s]));
+            colors.push(rgba(palette::SAMPLE));
         }
+        for (seg, _) in &f.rejected_now {
+            strips.extend(seg_strips(&[*seg]));
+            colors.push(rgba(palette::REJECTED_NOW));
+        }
+        self.log(
+            "world/current/edges",
+            &LineStrips2D::new(strips)
+                .with_colors(colors)
+                .with_radii([0.022])
+                .with_draw_order(46.0),
+        );
         if let Some(path) = &f.path {
             self.log(
                 "world/path",
@@ -337,10 +329,15 @@ impl RrdSink {
             );
         }
         let s = f.stats;
-        self.log("stats/nodes", &Scalars::single(s.nodes as f64));
-        self.log("stats/rejections", &Scalars::single(s.rejections as f64));
-        self.log("stats/samples", &Scalars::single(s.samples as f64));
-        self.log("stats/skipped", &Scalars::single(s.skipped as f64));
+        self.log(
+            "stats/counts",
+            &Scalars::new([
+                s.nodes as f64,
+                s.rejections as f64,
+                s.samples as f64,
+                s.skipped as f64,
+            ]),
+        );
         if let Some(l) = s.path_length {
             self.log("stats/path_length", &Scalars::single(l));
         }
