@@ -157,6 +157,54 @@ pub struct Finished<Q> {
     pub path_length: Option<f64>,
 }
 
+/// Why a shortcut attempt was accepted or not.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ShortcutOutcome {
+    /// The waypoints between `i` and `j` were dropped.
+    Accepted,
+    /// `j - i <= 1`: nothing between them to drop.
+    Adjacent,
+    /// The straight segment from waypoint `i` to `j` collides.
+    Collision,
+}
+
+/// One random shortcutting attempt (the tutorial's `shortcut`), on the `shortcut` timeline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ShortcutAttempt {
+    /// The planner's final iteration (shortcutting runs after it).
+    pub iteration: u64,
+    /// Attempt number, from 1.
+    pub attempt: u32,
+    /// Lower waypoint index, in the path as it stood.
+    pub i: u32,
+    /// Upper waypoint index.
+    pub j: u32,
+    /// Accepted, or why not.
+    pub outcome: ShortcutOutcome,
+    /// The obstacle hit, for `collision`.
+    pub obstacle: Option<u32>,
+    /// Waypoints after the attempt.
+    pub waypoints: u32,
+    /// Path length after the attempt.
+    pub length: f64,
+}
+
+/// Shortcutting ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ShortcutFinished<Q> {
+    /// The planner's final iteration.
+    pub iteration: u64,
+    /// Attempts made.
+    pub tries: u32,
+    /// Attempts accepted.
+    pub accepted: u32,
+    /// The shortcut path.
+    pub path: Vec<Q>,
+    /// Its length.
+    pub length: f64,
+}
+
 /// One planner step. Marked non-exhaustive: new planners add variants.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -179,6 +227,10 @@ pub enum Event<Q> {
     GoalReached(GoalReached),
     /// See [`Finished`].
     Finished(Finished<Q>),
+    /// See [`ShortcutAttempt`].
+    ShortcutAttempt(ShortcutAttempt),
+    /// See [`ShortcutFinished`].
+    ShortcutFinished(ShortcutFinished<Q>),
 }
 
 /// The kind of an event, without its data. Each kind is one MCAP topic.
@@ -203,11 +255,15 @@ pub enum EventKind {
     GoalReached,
     /// [`Finished`]
     Finished,
+    /// [`ShortcutAttempt`]
+    ShortcutAttempt,
+    /// [`ShortcutFinished`]
+    ShortcutFinished,
 }
 
 impl EventKind {
     /// Every kind, in topic order.
-    pub const ALL: [EventKind; 9] = [
+    pub const ALL: [EventKind; 11] = [
         EventKind::RunStarted,
         EventKind::Sample,
         EventKind::Nearest,
@@ -217,6 +273,8 @@ impl EventKind {
         EventKind::NodeAdded,
         EventKind::GoalReached,
         EventKind::Finished,
+        EventKind::ShortcutAttempt,
+        EventKind::ShortcutFinished,
     ];
 
     /// Snake-case name (`"edge_rejected"`).
@@ -231,6 +289,8 @@ impl EventKind {
             EventKind::NodeAdded => "node_added",
             EventKind::GoalReached => "goal_reached",
             EventKind::Finished => "finished",
+            EventKind::ShortcutAttempt => "shortcut_attempt",
+            EventKind::ShortcutFinished => "shortcut_finished",
         }
     }
 
@@ -259,6 +319,8 @@ impl<Q> Event<Q> {
             Event::NodeAdded(_) => EventKind::NodeAdded,
             Event::GoalReached(_) => EventKind::GoalReached,
             Event::Finished(_) => EventKind::Finished,
+            Event::ShortcutAttempt(_) => EventKind::ShortcutAttempt,
+            Event::ShortcutFinished(_) => EventKind::ShortcutFinished,
         }
     }
 
@@ -274,6 +336,18 @@ impl<Q> Event<Q> {
             Event::NodeAdded(e) => e.iteration,
             Event::GoalReached(e) => e.iteration,
             Event::Finished(e) => e.iteration,
+            Event::ShortcutAttempt(e) => e.iteration,
+            Event::ShortcutFinished(e) => e.iteration,
+        }
+    }
+
+    /// Position on the `shortcut` timeline (attempt number; `tries + 1` for the end), for
+    /// shortcut events; `None` for planner events.
+    pub fn shortcut_step(&self) -> Option<u32> {
+        match self {
+            Event::ShortcutAttempt(e) => Some(e.attempt),
+            Event::ShortcutFinished(e) => Some(e.tries + 1),
+            _ => None,
         }
     }
 }
@@ -298,6 +372,8 @@ impl<Q: Serialize> Event<Q> {
             Event::NodeAdded(e) => serde_json::to_writer(out, e),
             Event::GoalReached(e) => serde_json::to_writer(out, e),
             Event::Finished(e) => serde_json::to_writer(out, e),
+            Event::ShortcutAttempt(e) => serde_json::to_writer(out, e),
+            Event::ShortcutFinished(e) => serde_json::to_writer(out, e),
         }
     }
 }
@@ -315,6 +391,8 @@ impl Event<Vec<f64>> {
             EventKind::NodeAdded => Event::NodeAdded(serde_json::from_slice(data)?),
             EventKind::GoalReached => Event::GoalReached(serde_json::from_slice(data)?),
             EventKind::Finished => Event::Finished(serde_json::from_slice(data)?),
+            EventKind::ShortcutAttempt => Event::ShortcutAttempt(serde_json::from_slice(data)?),
+            EventKind::ShortcutFinished => Event::ShortcutFinished(serde_json::from_slice(data)?),
         })
     }
 }
@@ -369,6 +447,14 @@ impl<Q: crate::space::State> Event<Q> {
                 path: e.path.iter().map(c).collect(),
                 path_length: e.path_length,
             }),
+            Event::ShortcutAttempt(e) => Event::ShortcutAttempt(e.clone()),
+            Event::ShortcutFinished(e) => Event::ShortcutFinished(ShortcutFinished {
+                iteration: e.iteration,
+                tries: e.tries,
+                accepted: e.accepted,
+                path: e.path.iter().map(c).collect(),
+                length: e.length,
+            }),
         }
     }
 }
@@ -386,6 +472,8 @@ pub fn payload_schema(kind: EventKind) -> serde_json::Value {
         EventKind::NodeAdded => schemars::schema_for!(NodeAdded<V>),
         EventKind::GoalReached => schemars::schema_for!(GoalReached),
         EventKind::Finished => schemars::schema_for!(Finished<V>),
+        EventKind::ShortcutAttempt => schemars::schema_for!(ShortcutAttempt),
+        EventKind::ShortcutFinished => schemars::schema_for!(ShortcutFinished<V>),
     };
     schema.to_value()
 }

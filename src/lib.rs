@@ -22,6 +22,7 @@ pub mod event;
 pub mod map;
 pub mod nn;
 pub mod planner;
+pub mod postprocess;
 pub mod read;
 pub mod recording;
 pub mod rng;

@@ -8,6 +8,7 @@ use rrtrace::event::EventKind;
 use rrtrace::map::Map;
 use rrtrace::nn::NnKind;
 use rrtrace::planner::{plan_rrt, PlanResult, Problem, RrtParams};
+use rrtrace::postprocess::{shortcut, shortcut_seed_for};
 use rrtrace::recording::{fnv1a_hex, RunHeader, VERSION};
 use rrtrace::rng::{ChaChaSource, PlannerRng, PythonRandom, RngKind};
 use rrtrace::sink::{CountingSink, EventSink, McapSink, RecordingSink};
@@ -68,6 +69,13 @@ pub struct PlanArgs {
     /// Nearest-neighbour index.
     #[arg(long, value_enum, default_value = "kd-tree")]
     pub nn: NnKind,
+    /// Random shortcutting attempts on the found path (0 disables).
+    #[arg(long, default_value_t = 200)]
+    pub shortcut: u32,
+    /// Seed of the shortcut attempts (default: 0 with `--rng python`, as the tutorial's
+    /// `shortcut(path, seed=0)`; derived from `--seed` with `--rng chacha`).
+    #[arg(long)]
+    pub shortcut_seed: Option<u64>,
     /// Write the canonical MCAP log here.
     #[arg(long)]
     pub mcap: Option<PathBuf>,
@@ -144,6 +152,10 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
         .validate()
         .map_err(|e| InputError(format!("{}: {e}", map.origin())))?;
 
+    let shortcut_seed = args.shortcut_seed.unwrap_or(match args.rng {
+        RngKind::Python => 0,
+        RngKind::Chacha => shortcut_seed_for(args.seed),
+    });
     let header = RunHeader {
         rrtrace_version: VERSION.to_string(),
         format_version: rrtrace::event::FORMAT_VERSION,
@@ -159,6 +171,8 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
             "time_limit": params.time_limit,
             "explore": params.explore,
             "nn": params.nn,
+            "shortcut": args.shortcut,
+            "shortcut_seed": shortcut_seed,
         }),
         map_name: map.name.clone(),
         map_hash: fnv1a_hex(map.source.as_bytes()),
@@ -205,6 +219,22 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
                 &mut sink,
             )?,
         };
+        let shortcut_path = match result.path() {
+            Some(path) if args.shortcut > 0 => {
+                let (tries, it) = (args.shortcut, result.iterations);
+                Some(match args.rng {
+                    RngKind::Chacha => {
+                        let mut rng = ChaChaSource::new(shortcut_seed);
+                        shortcut(&space, &robot, path, tries, &mut rng, it, &mut sink)
+                    }
+                    RngKind::Python => {
+                        let mut rng = PythonRandom::new(shortcut_seed);
+                        shortcut(&space, &robot, path, tries, &mut rng, it, &mut sink)
+                    }
+                })
+            }
+            _ => None,
+        };
         let ((mcap, rrd), _) = sink;
         if let Some(s) = mcap {
             s.finish().context("finishing the MCAP recording")?;
@@ -212,10 +242,18 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
         if let Some(s) = rrd {
             s.finish().context("finishing the .rrd recording")?;
         }
-        result
+        (result, shortcut_path)
     };
+    let (result, shortcut_path) = result;
     let elapsed = started.elapsed().as_secs_f64();
-    report(args, &result, &counts, &space, elapsed)?;
+    report(
+        args,
+        &result,
+        shortcut_path.as_deref(),
+        &counts,
+        &space,
+        elapsed,
+    )?;
     Ok(if result.path().is_some() {
         EXIT_OK
     } else {
@@ -235,10 +273,12 @@ fn run_planner<R: PlannerRng, S: EventSink<[f64; 2]>>(
 fn report(
     args: &PlanArgs,
     result: &PlanResult<[f64; 2]>,
+    shortcut_path: Option<&[[f64; 2]]>,
     counts: &CountingSink,
     space: &Point2Space,
     elapsed: f64,
 ) -> anyhow::Result<()> {
+    let shortcut_length = shortcut_path.map(|p| space.path_length(p));
     let path = result.path();
     let length = path.map(|p| space.path_length(p));
     let files: Vec<String> = [&args.mcap, &args.rrd]
@@ -267,6 +307,8 @@ fn report(
             "nodes": result.nodes,
             "path": path,
             "path_length": length,
+            "shortcut_path": shortcut_path,
+            "shortcut_length": shortcut_length,
             "events": events,
             "files": files,
             "elapsed_s": elapsed,
@@ -289,6 +331,14 @@ fn report(
                 result.iterations,
                 result.nodes
             ),
+        }
+        if let (Some(p), Some(l)) = (shortcut_path, shortcut_length) {
+            println!(
+                "  shortcut ({} tries): {} waypoints, length {:.2}",
+                args.shortcut,
+                p.len(),
+                l
+            );
         }
         let rejected = counts.0.get(&EventKind::EdgeRejected).copied().unwrap_or(0);
         println!(

@@ -6,7 +6,8 @@
 //! `JSON.stringify(SceneUpdate)`); a test validates our messages against it and CI checks
 //! the copy against the published package.
 
-use super::scene::{Frame, Seg};
+use super::scene::{Frame, Seg, ShortcutView};
+use crate::event::ShortcutOutcome;
 use crate::map::{Map, Obstacle};
 use serde::Serialize;
 
@@ -37,6 +38,15 @@ pub mod palette {
     pub const START: [f64; 4] = [0.1, 0.7, 0.2, 1.0];
     /// Goal region.
     pub const GOAL: [f64; 4] = [0.95, 0.5, 0.1, 0.5];
+    /// The shortcut path.
+    pub const SHORTCUT: [f64; 4] = [0.0, 0.75, 0.85, 1.0];
+    /// A shortcut attempt that was adjacent (nothing to cut).
+    pub const ADJACENT: [f64; 4] = [0.55, 0.55, 0.55, 1.0];
+}
+
+/// Log time of a shortcut step: 1 µs per attempt after the planner's last iteration.
+pub fn shortcut_time_ns(iteration: u64, step: u32) -> u64 {
+    iteration_time_ns(iteration).saturating_add(step as u64 * 1_000)
 }
 
 /// Log time of an iteration: 1 iteration = 1 ms, so playback at 1x shows 1000 iterations/s.
@@ -348,5 +358,34 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
     SceneUpdate {
         deletions: Vec::new(),
         entities,
+    }
+}
+
+/// The scene update for one shortcut step: the path so far and the attempted segment.
+pub fn shortcut_update(iteration: u64, v: &ShortcutView) -> SceneUpdate {
+    let mut e = entity(0, "shortcut".into());
+    let ns = shortcut_time_ns(iteration, v.step);
+    e.timestamp = Time {
+        sec: ns / 1_000_000_000,
+        nsec: ns % 1_000_000_000,
+    };
+    e.lines.push(line(
+        0,
+        v.path.iter().copied(),
+        0.05,
+        palette::SHORTCUT,
+        0.07,
+    ));
+    if let Some((seg, outcome)) = v.attempt {
+        let c = match outcome {
+            ShortcutOutcome::Accepted => palette::PATH,
+            ShortcutOutcome::Adjacent => palette::ADJACENT,
+            ShortcutOutcome::Collision => palette::REJECTED_NOW,
+        };
+        e.lines.push(segments(&[seg], 0.035, c, 0.075));
+    }
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![e],
     }
 }

@@ -7,7 +7,9 @@
 //! `run.json`. Library string, chunk size and compression are pinned, so the same inputs
 //! give the same bytes.
 
-use super::foxglove::{self, iteration_time_ns, SCENE_UPDATE_SCHEMA, SCENE_UPDATE_SCHEMA_NAME};
+use super::foxglove::{
+    self, iteration_time_ns, shortcut_time_ns, SCENE_UPDATE_SCHEMA, SCENE_UPDATE_SCHEMA_NAME,
+};
 use super::scene::{Frame, SceneTracker};
 use super::{EventSink, RecordingSink, SinkError};
 use crate::event::{payload_schema, Event, EventKind, FORMAT_VERSION};
@@ -170,6 +172,10 @@ impl McapSink {
     }
 
     fn write(&mut self, channel_id: u16, iteration: u64, data: &[u8]) {
+        self.write_at(channel_id, iteration_time_ns(iteration), data);
+    }
+
+    fn write_at(&mut self, channel_id: u16, t: u64, data: &[u8]) {
         if self.error.is_some() {
             return;
         }
@@ -178,7 +184,6 @@ impl McapSink {
         };
         let seq = self.sequence.entry(channel_id).or_insert(0);
         *seq += 1;
-        let t = iteration_time_ns(iteration);
         let header = MessageHeader {
             channel_id,
             sequence: *seq,
@@ -209,16 +214,44 @@ impl McapSink {
 
 impl<Q: State> EventSink<Q> for McapSink {
     fn record(&mut self, event: &Event<Q>) {
-        if let Some(frame) = self.tracker.push(event) {
-            self.write_frame(&frame);
-        }
+        let t = match event.shortcut_step() {
+            Some(step) => {
+                if let Some(frame) = self.tracker.finish() {
+                    self.write_frame(&frame);
+                }
+                if let Some(view) = self.tracker.shortcut(event) {
+                    let mut buf = std::mem::take(&mut self.buffer);
+                    buf.clear();
+                    if serde_json::to_writer(
+                        &mut buf,
+                        &foxglove::shortcut_update(event.iteration(), &view),
+                    )
+                    .is_ok()
+                    {
+                        self.write_at(
+                            self.scene_channel,
+                            shortcut_time_ns(event.iteration(), step),
+                            &buf,
+                        );
+                    }
+                    self.buffer = buf;
+                }
+                shortcut_time_ns(event.iteration(), step)
+            }
+            None => {
+                if let Some(frame) = self.tracker.push(event) {
+                    self.write_frame(&frame);
+                }
+                iteration_time_ns(event.iteration())
+            }
+        };
         let Some(&cid) = self.channels.get(&event.kind()) else {
             return;
         };
         let mut buf = std::mem::take(&mut self.buffer);
         buf.clear();
         match event.write_payload_json(&mut buf) {
-            Ok(()) => self.write(cid, event.iteration(), &buf),
+            Ok(()) => self.write_at(cid, t, &buf),
             Err(e) => {
                 if self.error.is_none() {
                     self.error = Some(SinkError::Mcap {

@@ -7,9 +7,10 @@
 //! time series under `stats/`, and a default blueprint (2D world + time series + run info).
 
 use super::foxglove::palette;
-use super::scene::{Frame, SceneTracker, Seg};
+use super::scene::{Frame, SceneTracker, Seg, ShortcutView};
 use super::{EventSink, RecordingSink, SinkError};
 use crate::event::Event;
+use crate::event::ShortcutOutcome;
 use crate::map::{Map, Obstacle};
 use crate::recording::RunHeader;
 use crate::space::State;
@@ -26,6 +27,8 @@ use std::path::Path;
 pub const APPLICATION_ID: &str = "rrtrace";
 /// The timeline events are logged on.
 pub const ITERATION_TIMELINE: &str = "iteration";
+/// The timeline of shortcut attempts (after the planner's last iteration).
+pub const SHORTCUT_TIMELINE: &str = "shortcut";
 
 fn rgba(c: [f64; 4]) -> Color {
     let b = |x: f64| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
@@ -344,8 +347,55 @@ impl RrdSink {
     }
 }
 
+impl RrdSink {
+    fn log_shortcut(&mut self, iteration: u64, v: &ShortcutView) {
+        self.rec
+            .set_time_sequence(ITERATION_TIMELINE, iteration as i64);
+        self.rec.set_time_sequence(SHORTCUT_TIMELINE, v.step as i64);
+        let path: Vec<[f32; 2]> = v.path.iter().map(|p| p32(*p)).collect();
+        self.log(
+            "world/shortcut/path",
+            &LineStrips2D::new([path])
+                .with_colors([rgba(palette::SHORTCUT)])
+                .with_radii([0.04])
+                .with_draw_order(62.0),
+        );
+        match v.attempt {
+            Some((seg, outcome)) => {
+                let (c, label) = match outcome {
+                    ShortcutOutcome::Accepted => (palette::PATH, "accepted"),
+                    ShortcutOutcome::Adjacent => (palette::ADJACENT, "adjacent"),
+                    ShortcutOutcome::Collision => (palette::REJECTED_NOW, "collision"),
+                };
+                self.log(
+                    "world/shortcut/attempt",
+                    &LineStrips2D::new(seg_strips(&[seg]))
+                        .with_colors([rgba(c)])
+                        .with_radii([0.03])
+                        .with_labels([label])
+                        .with_draw_order(63.0),
+                );
+            }
+            None => self.log(
+                "world/shortcut/attempt",
+                &LineStrips2D::new(Vec::<Vec<[f32; 2]>>::new()),
+            ),
+        }
+        self.log("stats/shortcut_length", &Scalars::single(v.length));
+    }
+}
+
 impl<Q: State> EventSink<Q> for RrdSink {
     fn record(&mut self, event: &Event<Q>) {
+        if event.shortcut_step().is_some() {
+            if let Some(frame) = self.tracker.finish() {
+                self.log_frame(&frame);
+            }
+            if let Some(view) = self.tracker.shortcut(event) {
+                self.log_shortcut(event.iteration(), &view);
+            }
+            return;
+        }
         if let Some(frame) = self.tracker.push(event) {
             self.log_frame(&frame);
         }

@@ -5,7 +5,7 @@
 //! show the same thing. Only the chunk being filled is kept in memory: older chunks never
 //! change (RRT node parents are fixed), which keeps memory bounded by the tree itself.
 
-use crate::event::{Event, NodeId};
+use crate::event::{Event, NodeId, ShortcutOutcome};
 use crate::space::State;
 
 /// Edges per tree (and rejected-edge) chunk: one entity each, re-sent while it fills.
@@ -65,6 +65,19 @@ pub struct Frame {
     pub stats: Stats,
 }
 
+/// The shortcut view after one shortcut event (on the `shortcut` timeline).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShortcutView {
+    /// Step on the shortcut timeline (attempt number; tries + 1 at the end).
+    pub step: u32,
+    /// The attempted segment and its outcome (none for the final event).
+    pub attempt: Option<(Seg, ShortcutOutcome)>,
+    /// The path as it stands after this step.
+    pub path: Vec<[f64; 2]>,
+    /// Its length.
+    pub length: f64,
+}
+
 /// Turns the event stream into frames.
 #[derive(Debug, Default)]
 pub struct SceneTracker {
@@ -76,6 +89,7 @@ pub struct SceneTracker {
     tree_dirty: bool,
     rejected_dirty: bool,
     started: bool,
+    shortcut_path: Vec<[f64; 2]>,
 }
 
 /// The workspace point drawn for a state: its first two coordinates.
@@ -107,6 +121,40 @@ impl SceneTracker {
         }
         self.apply(event);
         done
+    }
+
+    /// Applies a shortcut event to the shortcut view (call [`finish`](Self::finish) first:
+    /// shortcut events come after the planner's last iteration).
+    pub fn shortcut<Q: State>(&mut self, event: &Event<Q>) -> Option<ShortcutView> {
+        match event {
+            Event::ShortcutAttempt(e) => {
+                let (i, j) = (e.i as usize, e.j as usize);
+                let seg = match (self.shortcut_path.get(i), self.shortcut_path.get(j)) {
+                    (Some(a), Some(b)) => Some(([*a, *b], e.outcome)),
+                    _ => None,
+                };
+                if e.outcome == ShortcutOutcome::Accepted && i < j && j <= self.shortcut_path.len()
+                {
+                    self.shortcut_path.drain(i + 1..j);
+                }
+                Some(ShortcutView {
+                    step: e.attempt,
+                    attempt: seg,
+                    path: self.shortcut_path.clone(),
+                    length: e.length,
+                })
+            }
+            Event::ShortcutFinished(e) => {
+                self.shortcut_path = e.path.iter().map(xy).collect();
+                Some(ShortcutView {
+                    step: e.tries + 1,
+                    attempt: None,
+                    path: self.shortcut_path.clone(),
+                    length: e.length,
+                })
+            }
+            _ => None,
+        }
     }
 
     /// The last frame (call after the final event).
@@ -173,6 +221,7 @@ impl SceneTracker {
             Event::NodeAdded(e) => self.add_node(e.node, e.parent, xy(&e.state)),
             Event::Finished(e) if !e.path.is_empty() => {
                 f.path = Some(e.path.iter().map(xy).collect());
+                self.shortcut_path = e.path.iter().map(xy).collect();
                 f.stats.path_length = e.path_length;
             }
             Event::GoalReached(e) => f.stats.path_length = Some(e.cost),

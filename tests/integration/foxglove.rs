@@ -56,8 +56,14 @@ fn scene_and_stats_messages_follow_their_schemas() {
                     }
                 }
                 // Log time is the iteration in milliseconds, never the wall clock.
+                // Shortcut attempts follow at 1 µs steps after the last iteration.
                 if let Some(it) = msg.get("iteration").and_then(|i| i.as_u64()) {
-                    assert_eq!(header.log_time, it * 1_000_000, "{topic}");
+                    let step = match topic.as_str() {
+                        "/planner/shortcut_attempt" => msg["attempt"].as_u64().unwrap(),
+                        "/planner/shortcut_finished" => msg["tries"].as_u64().unwrap() + 1,
+                        _ => 0,
+                    };
+                    assert_eq!(header.log_time, it * 1_000_000 + step * 1_000, "{topic}");
                 }
             }
             _ => {}

@@ -2,7 +2,7 @@
 
 use crate::common::{plan_into, rrtrace, show};
 use rrtrace::collision::ObstacleWorld;
-use rrtrace::event::{Event, OutcomeKind};
+use rrtrace::event::{Event, OutcomeKind, ShortcutOutcome};
 use rrtrace::map::Map;
 use rrtrace::read::{read_mcap, Recording};
 use std::collections::HashMap;
@@ -18,6 +18,8 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
     let mut nodes: HashMap<u32, ([f64; 2], Option<u32>)> = HashMap::new();
     let (mut samples, mut max_iter_seen) = (0u64, 0u64);
     let mut finished = None;
+    let mut shortcut: Vec<[f64; 2]> = Vec::new();
+    let mut shortcut_done = false;
     assert!(
         matches!(rec.events.first(), Some(Event::RunStarted(_))),
         "a recording starts with run_started"
@@ -70,13 +72,59 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
                 let hit = world.segment_first_hit(a, b).unwrap();
                 assert_eq!(hit.obstacle as usize, obstacle);
             }
-            Event::Finished(f) => finished = Some(f.clone()),
+            Event::Finished(f) => {
+                finished = Some(f.clone());
+                shortcut = f.path.iter().map(|q| p2(q)).collect();
+            }
+            Event::ShortcutAttempt(a) => {
+                assert!(finished.is_some(), "shortcutting comes after the planner");
+                let (i, j) = (a.i as usize, a.j as usize);
+                assert!(
+                    i < j && j < shortcut.len(),
+                    "attempt indices within the path"
+                );
+                let free = world.segment_free(shortcut[i], shortcut[j]);
+                match a.outcome {
+                    ShortcutOutcome::Adjacent => assert_eq!(j - i, 1),
+                    ShortcutOutcome::Collision => {
+                        assert!(j - i > 1 && !free, "a collision verdict collides")
+                    }
+                    ShortcutOutcome::Accepted => {
+                        assert!(j - i > 1 && free, "an accepted shortcut is free");
+                        shortcut.drain(i + 1..j);
+                    }
+                }
+                assert_eq!(a.waypoints as usize, shortcut.len());
+            }
+            Event::ShortcutFinished(sf) => {
+                let path: Vec<[f64; 2]> = sf.path.iter().map(|q| p2(q)).collect();
+                assert_eq!(
+                    path, shortcut,
+                    "the final shortcut path is the replayed one"
+                );
+                assert_eq!(path.first(), Some(&map.start));
+                assert_eq!(path.last(), Some(&map.goal));
+                for w in path.windows(2) {
+                    assert!(world.segment_free(w[0], w[1]), "shortcut segment is free");
+                }
+                let raw = finished.as_ref().and_then(|f| f.path_length).unwrap();
+                assert!(
+                    sf.length <= raw + 1e-12,
+                    "shortcutting never lengthens the path"
+                );
+                shortcut_done = true;
+            }
             _ => {}
         }
     }
     let f = finished.expect("a recording ends with finished");
     assert_eq!(f.iteration, samples, "sample events == iterations");
     assert_eq!(f.nodes as usize, nodes.len(), "node_added events == nodes");
+    assert_eq!(
+        shortcut_done,
+        f.outcome == OutcomeKind::Solved,
+        "solved runs are shortcut"
+    );
     if f.outcome == OutcomeKind::Solved {
         let path: Vec<[f64; 2]> = f.path.iter().map(|q| p2(q)).collect();
         assert_eq!(path.first(), Some(&map.start), "path starts at the start");

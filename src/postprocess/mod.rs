@@ -1,0 +1,5 @@
+//! Path post-processing. "Always post-process an RRT path": random shortcutting first.
+
+mod shortcut;
+
+pub use shortcut::{shortcut, shortcut_seed_for};
