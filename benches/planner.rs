@@ -26,12 +26,7 @@ fn tutorial() -> Map {
 }
 
 fn params(nn: NnKind) -> RrtParams {
-    RrtParams {
-        max_iter: ITERATIONS,
-        explore: true,
-        nn,
-        ..RrtParams::default()
-    }
+    RrtParams { max_iter: ITERATIONS, explore: true, nn, ..RrtParams::default() }
 }
 
 fn header(map: &Map) -> RunHeader {
@@ -61,9 +56,7 @@ fn run<S: EventSink<[f64; 2]>>(map: &Map, params: &RrtParams, sink: &mut S) -> u
         goal: map.goal,
         goal_tolerance: map.goal_tolerance,
     };
-    plan_rrt(&problem, params, &mut ChaChaSource::new(0), sink)
-        .unwrap()
-        .nodes
+    plan_rrt(&problem, params, &mut ChaChaSource::new(0), sink).unwrap().nodes
 }
 
 fn sinks(c: &mut Criterion) {
@@ -71,17 +64,12 @@ fn sinks(c: &mut Criterion) {
     let p = params(NnKind::KdTree);
     let dir = tempfile::tempdir().unwrap();
     let mut g = c.benchmark_group("rrt_sinks");
-    g.sample_size(10)
-        .measurement_time(Duration::from_secs(20))
-        .warm_up_time(Duration::from_secs(2));
+    g.sample_size(10).measurement_time(Duration::from_secs(20)).warm_up_time(Duration::from_secs(2));
     g.bench_function("none", |b| b.iter(|| black_box(run(&map, &p, &mut ()))));
-    g.bench_function("counting", |b| {
-        b.iter(|| black_box(run(&map, &p, &mut CountingSink::default())))
-    });
+    g.bench_function("counting", |b| b.iter(|| black_box(run(&map, &p, &mut CountingSink::default()))));
     g.bench_function("mcap", |b| {
         b.iter(|| {
-            let mut sink =
-                McapSink::create(dir.path().join("b.mcap"), &header(&map), &map).unwrap();
+            let mut sink = McapSink::create(dir.path().join("b.mcap"), &header(&map), &map).unwrap();
             let n = run(&map, &p, &mut sink);
             sink.finish().unwrap();
             black_box(n)
@@ -90,9 +78,7 @@ fn sinks(c: &mut Criterion) {
     #[cfg(feature = "rrd")]
     g.bench_function("rrd", |b| {
         b.iter(|| {
-            let mut sink =
-                rrtrace::sink::RrdSink::create(dir.path().join("b.rrd"), &header(&map), &map)
-                    .unwrap();
+            let mut sink = rrtrace::sink::RrdSink::create(dir.path().join("b.rrd"), &header(&map), &map).unwrap();
             let n = run(&map, &p, &mut sink);
             sink.finish().unwrap();
             black_box(n)
@@ -104,16 +90,12 @@ fn sinks(c: &mut Criterion) {
 fn nearest_neighbours(c: &mut Criterion) {
     let map = tutorial();
     let mut g = c.benchmark_group("rrt_nn");
-    g.sample_size(10)
-        .measurement_time(Duration::from_secs(20))
-        .warm_up_time(Duration::from_secs(2));
+    g.sample_size(10).measurement_time(Duration::from_secs(20)).warm_up_time(Duration::from_secs(2));
     for nn in [NnKind::Linear, NnKind::KdTree] {
         let p = params(nn);
-        g.bench_with_input(
-            BenchmarkId::from_parameter(format!("{nn:?}")),
-            &p,
-            |b, p| b.iter(|| black_box(run(&map, p, &mut ()))),
-        );
+        g.bench_with_input(BenchmarkId::from_parameter(format!("{nn:?}")), &p, |b, p| {
+            b.iter(|| black_box(run(&map, p, &mut ())))
+        });
     }
     g.finish();
 }

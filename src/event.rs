@@ -412,19 +412,14 @@ impl<Q: crate::space::State> Event<Q> {
                 start: c(&e.start),
                 goal: c(&e.goal),
             }),
-            Event::Sample(e) => Event::Sample(Sample {
-                iteration: e.iteration,
-                state: c(&e.state),
-                goal_biased: e.goal_biased,
-            }),
+            Event::Sample(e) => {
+                Event::Sample(Sample { iteration: e.iteration, state: c(&e.state), goal_biased: e.goal_biased })
+            }
             Event::Nearest(e) => Event::Nearest(e.clone()),
             Event::SampleSkipped(e) => Event::SampleSkipped(e.clone()),
-            Event::Steer(e) => Event::Steer(Steer {
-                iteration: e.iteration,
-                from: e.from,
-                state: c(&e.state),
-                truncated: e.truncated,
-            }),
+            Event::Steer(e) => {
+                Event::Steer(Steer { iteration: e.iteration, from: e.from, state: c(&e.state), truncated: e.truncated })
+            }
             Event::EdgeRejected(e) => Event::EdgeRejected(EdgeRejected {
                 iteration: e.iteration,
                 from: e.from,
@@ -486,9 +481,7 @@ impl EventKind {
             .split('_')
             .map(|w| {
                 let mut c = w.chars();
-                c.next()
-                    .map(|f| f.to_ascii_uppercase().to_string() + c.as_str())
-                    .unwrap_or_default()
+                c.next().map(|f| f.to_ascii_uppercase().to_string() + c.as_str()).unwrap_or_default()
             })
             .collect();
         format!("rrtrace.{pascal}")

@@ -26,6 +26,7 @@ pub mod postprocess;
 pub mod read;
 pub mod recording;
 pub mod rng;
+pub mod run;
 pub mod sink;
 pub mod space;
 

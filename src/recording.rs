@@ -38,10 +38,8 @@ impl RunHeader {
     /// used as the Rerun recording id.
     pub fn run_id(&self) -> String {
         let params = serde_json::to_string(&self.params).unwrap_or_default();
-        let key = format!(
-            "{}\n{}\n{}\n{}\n{}\n{}",
-            self.planner, self.space, self.rng, self.seed, params, self.map_source
-        );
+        let key =
+            format!("{}\n{}\n{}\n{}\n{}\n{}", self.planner, self.space, self.rng, self.seed, params, self.map_source);
         format!("rrtrace-{}-{}", self.map_name, fnv1a_hex(key.as_bytes()))
     }
 }

@@ -37,9 +37,7 @@ pub trait PlannerRng {
 }
 
 /// Which random source a run used; recorded in every file.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum RngKind {
     /// ChaCha8 seeded from the u64 seed (rand_chacha's `seed_from_u64`).
@@ -68,10 +66,7 @@ pub struct ChaChaSource {
 impl ChaChaSource {
     /// Seeded from `seed`.
     pub fn new(seed: u64) -> Self {
-        ChaChaSource {
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            seed,
-        }
+        ChaChaSource { rng: ChaCha8Rng::seed_from_u64(seed), seed }
     }
 }
 
@@ -116,24 +111,14 @@ impl std::fmt::Debug for PythonRandom {
 impl PythonRandom {
     /// `random.Random(seed)`: `init_by_array` over the 32-bit words of `|seed|` (seed 0 is `[0]`).
     pub fn new(seed: u64) -> Self {
-        let key: Vec<u32> = if seed >> 32 == 0 {
-            vec![seed as u32]
-        } else {
-            vec![seed as u32, (seed >> 32) as u32]
-        };
-        let mut r = PythonRandom {
-            mt: Box::new([0; 624]),
-            index: 624,
-            seed,
-        };
+        let key: Vec<u32> = if seed >> 32 == 0 { vec![seed as u32] } else { vec![seed as u32, (seed >> 32) as u32] };
+        let mut r = PythonRandom { mt: Box::new([0; 624]), index: 624, seed };
         r.init_genrand(19650218);
         let (n, klen) = (624usize, key.len());
         let (mut i, mut j) = (1usize, 0usize);
         for _ in 0..n.max(klen) {
             let prev = r.mt[i - 1] ^ (r.mt[i - 1] >> 30);
-            r.mt[i] = (r.mt[i] ^ prev.wrapping_mul(1664525))
-                .wrapping_add(key[j])
-                .wrapping_add(j as u32);
+            r.mt[i] = (r.mt[i] ^ prev.wrapping_mul(1664525)).wrapping_add(key[j]).wrapping_add(j as u32);
             i += 1;
             j += 1;
             if i >= n {
@@ -283,11 +268,7 @@ mod tests {
             (6, 21, (18, 2)),
             (7, 22, (10, 4)),
         ] {
-            assert_eq!(
-                PythonRandom::new(seed).sample_two(n),
-                want,
-                "seed {seed} n {n}"
-            );
+            assert_eq!(PythonRandom::new(seed).sample_two(n), want, "seed {seed} n {n}");
         }
     }
 

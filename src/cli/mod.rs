@@ -53,11 +53,7 @@ pub fn main_exit_code() -> ExitCode {
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
-            return ExitCode::from(if e.use_stderr() {
-                EXIT_BAD_INPUT
-            } else {
-                EXIT_OK
-            });
+            return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { EXIT_OK });
         }
     };
     let result = match cli.command {
@@ -67,11 +63,7 @@ pub fn main_exit_code() -> ExitCode {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(if is_input_error(&e) {
-                EXIT_BAD_INPUT
-            } else {
-                EXIT_FAILURE
-            })
+            ExitCode::from(if is_input_error(&e) { EXIT_BAD_INPUT } else { EXIT_FAILURE })
         }
     }
 }

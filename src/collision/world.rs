@@ -11,18 +11,11 @@ use parry2d_f64::shape::{Ball, ConvexPolygon, Cuboid, Polyline, Segment, Shape};
 
 enum Part {
     /// A disc: verdict by the tutorial's exact formula, contact point by parry's ray cast.
-    Circle {
-        center: [f64; 2],
-        radius: f64,
-        ball: Ball,
-    },
+    Circle { center: [f64; 2], radius: f64, ball: Ball },
     /// A convex shape (rect, convex polygon) or a wall segment, placed at `pose`.
     Convex { shape: Box<dyn Shape>, pose: Pose },
     /// A non-convex polygon: its closed boundary plus an inside test.
-    Concave {
-        points: Vec<[f64; 2]>,
-        boundary: Polyline,
-    },
+    Concave { points: Vec<[f64; 2]>, boundary: Polyline },
 }
 
 fn v(p: [f64; 2]) -> Vector {
@@ -63,42 +56,24 @@ impl ObstacleWorld {
         let parts: Vec<Part> = obstacles
             .iter()
             .map(|o| match o {
-                Obstacle::Circle { center, radius } => Part::Circle {
-                    center: *center,
-                    radius: *radius,
-                    ball: Ball::new(*radius),
-                },
+                Obstacle::Circle { center, radius } => {
+                    Part::Circle { center: *center, radius: *radius, ball: Ball::new(*radius) }
+                }
                 Obstacle::Rect { min, max } => Part::Convex {
-                    shape: Box::new(Cuboid::new(Vector::new(
-                        (max[0] - min[0]) / 2.0,
-                        (max[1] - min[1]) / 2.0,
-                    ))),
-                    pose: Pose::from_translation(Vector::new(
-                        (min[0] + max[0]) / 2.0,
-                        (min[1] + max[1]) / 2.0,
-                    )),
+                    shape: Box::new(Cuboid::new(Vector::new((max[0] - min[0]) / 2.0, (max[1] - min[1]) / 2.0))),
+                    pose: Pose::from_translation(Vector::new((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0)),
                 },
-                Obstacle::Segment { a, b } => Part::Convex {
-                    shape: Box::new(Segment::new(v(*a), v(*b))),
-                    pose: Pose::IDENTITY,
-                },
+                Obstacle::Segment { a, b } => {
+                    Part::Convex { shape: Box::new(Segment::new(v(*a), v(*b))), pose: Pose::IDENTITY }
+                }
                 Obstacle::Polygon { points } => {
                     let verts: Vec<Vector> = points.iter().map(|p| v(*p)).collect();
-                    match is_convex(points)
-                        .then(|| ConvexPolygon::from_convex_hull(&verts))
-                        .flatten()
-                    {
-                        Some(poly) => Part::Convex {
-                            shape: Box::new(poly),
-                            pose: Pose::IDENTITY,
-                        },
+                    match is_convex(points).then(|| ConvexPolygon::from_convex_hull(&verts)).flatten() {
+                        Some(poly) => Part::Convex { shape: Box::new(poly), pose: Pose::IDENTITY },
                         None => {
                             let n = verts.len() as u32;
                             let idx = (0..n).map(|i| [i, (i + 1) % n]).collect();
-                            Part::Concave {
-                                points: points.clone(),
-                                boundary: Polyline::new(verts, Some(idx)),
-                            }
+                            Part::Concave { points: points.clone(), boundary: Polyline::new(verts, Some(idx)) }
                         }
                     }
                 }
@@ -126,10 +101,7 @@ impl ObstacleWorld {
     }
 
     fn candidates(&self, a: [f64; 2], b: [f64; 2]) -> impl Iterator<Item = usize> + '_ {
-        let aabb = Aabb::new(
-            Vector::new(a[0].min(b[0]), a[1].min(b[1])),
-            Vector::new(a[0].max(b[0]), a[1].max(b[1])),
-        );
+        let aabb = Aabb::new(Vector::new(a[0].min(b[0]), a[1].min(b[1])), Vector::new(a[0].max(b[0]), a[1].max(b[1])));
         let hits: Vec<u32> = self.bvh.intersect_aabb(&aabb).collect();
         hits.into_iter().map(|i| i as usize)
     }
@@ -142,8 +114,7 @@ impl ObstacleWorld {
                     return shape.contains_point(pose, v(a));
                 }
                 let seg = Segment::new(v(a), v(b));
-                intersection_test(&Pose::IDENTITY, &seg, pose, shape.as_ref())
-                    .map_or(true, |r| r.intersecting)
+                intersection_test(&Pose::IDENTITY, &seg, pose, shape.as_ref()).map_or(true, |r| r.intersecting)
             }
             Part::Concave { points, boundary } => {
                 if point_in_polygon(a, points) {
@@ -153,8 +124,7 @@ impl ObstacleWorld {
                     return false;
                 }
                 let seg = Segment::new(v(a), v(b));
-                intersection_test(&Pose::IDENTITY, &seg, &Pose::IDENTITY, boundary)
-                    .map_or(true, |r| r.intersecting)
+                intersection_test(&Pose::IDENTITY, &seg, &Pose::IDENTITY, boundary).map_or(true, |r| r.intersecting)
             }
         }
     }
@@ -163,9 +133,7 @@ impl ObstacleWorld {
     fn entry_time(&self, part: &Part, a: [f64; 2], b: [f64; 2]) -> Option<f64> {
         let ray = Ray::new(v(a), v(b) - v(a));
         match part {
-            Part::Circle { center, ball, .. } => {
-                ball.cast_ray(&Pose::from_translation(v(*center)), &ray, 1.0, true)
-            }
+            Part::Circle { center, ball, .. } => ball.cast_ray(&Pose::from_translation(v(*center)), &ray, 1.0, true),
             Part::Convex { shape, pose } => shape.cast_ray(pose, &ray, 1.0, true),
             Part::Concave { points, boundary } => {
                 if point_in_polygon(a, points) {
@@ -179,17 +147,13 @@ impl ObstacleWorld {
 
     /// Whether segment `a`-`b` touches any obstacle.
     pub fn segment_free(&self, a: [f64; 2], b: [f64; 2]) -> bool {
-        self.candidates(a, b)
-            .all(|i| !self.part_hits(&self.parts[i], a, b))
+        self.candidates(a, b).all(|i| !self.part_hits(&self.parts[i], a, b))
     }
 
     /// The obstacle `a`-`b` enters first (lowest id on ties), with the entry point.
     pub fn segment_first_hit(&self, a: [f64; 2], b: [f64; 2]) -> Option<Collision> {
         let mut best: Option<(f64, usize, Option<[f64; 2]>)> = None;
-        let mut ids: Vec<usize> = self
-            .candidates(a, b)
-            .filter(|&i| self.part_hits(&self.parts[i], a, b))
-            .collect();
+        let mut ids: Vec<usize> = self.candidates(a, b).filter(|&i| self.part_hits(&self.parts[i], a, b)).collect();
         ids.sort_unstable();
         for i in ids {
             let t = self.entry_time(&self.parts[i], a, b);
@@ -199,10 +163,7 @@ impl ObstacleWorld {
                 best = Some((key, i, contact));
             }
         }
-        best.map(|(_, i, contact)| Collision {
-            obstacle: i as u32,
-            contact,
-        })
+        best.map(|(_, i, contact)| Collision { obstacle: i as u32, contact })
     }
 }
 
@@ -231,21 +192,10 @@ mod tests {
 
     fn world() -> ObstacleWorld {
         ObstacleWorld::new(&[
-            Obstacle::Circle {
-                center: [3.0, 3.0],
-                radius: 1.0,
-            },
-            Obstacle::Rect {
-                min: [5.0, 0.0],
-                max: [6.0, 2.0],
-            },
-            Obstacle::Segment {
-                a: [8.0, 0.0],
-                b: [8.0, 5.0],
-            },
-            Obstacle::Polygon {
-                points: vec![[0.0, 6.0], [4.0, 6.0], [4.0, 9.0], [2.0, 7.0], [0.0, 9.0]],
-            },
+            Obstacle::Circle { center: [3.0, 3.0], radius: 1.0 },
+            Obstacle::Rect { min: [5.0, 0.0], max: [6.0, 2.0] },
+            Obstacle::Segment { a: [8.0, 0.0], b: [8.0, 5.0] },
+            Obstacle::Polygon { points: vec![[0.0, 6.0], [4.0, 6.0], [4.0, 9.0], [2.0, 7.0], [0.0, 9.0]] },
         ])
     }
 
@@ -278,10 +228,7 @@ mod tests {
         let c = w.segment_first_hit([7.0, 1.0], [9.0, 1.0]).unwrap();
         assert_eq!(c.obstacle, 2);
         let p = c.contact.unwrap();
-        assert!(
-            (p[0] - 8.0).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12,
-            "{p:?}"
-        );
+        assert!((p[0] - 8.0).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12, "{p:?}");
         let c = w.segment_first_hit([0.0, 3.0], [2.5, 3.0]).unwrap();
         let p = c.contact.unwrap();
         assert!((p[0] - 2.0).abs() < 1e-12, "{p:?}");
@@ -300,9 +247,7 @@ mod tests {
             let b = [a[0] + r.uniform(-1.0, 1.0), a[1] + r.uniform(-1.0, 1.0)];
             let ours = segment_hits_circle(a, b, [3.0, 3.0], 1.5);
             let seg = Segment::new(v(a), v(b));
-            let parry = intersection_test(&Pose::IDENTITY, &seg, &pose, &ball)
-                .unwrap()
-                .intersecting;
+            let parry = intersection_test(&Pose::IDENTITY, &seg, &pose, &ball).unwrap().intersecting;
             disagreements += usize::from(ours != parry);
         }
         assert_eq!(disagreements, 0);

@@ -172,11 +172,7 @@ impl Validator<'_> {
     pub(crate) fn point(&self, p: &Spanned<[f64; 2]>, field: &str) -> Result<[f64; 2], MapError> {
         let v = *p.get_ref();
         if !v.iter().all(|c| c.is_finite()) {
-            return self.err(
-                p.span(),
-                field,
-                format!("coordinates must be finite numbers, got {v:?}"),
-            );
+            return self.err(p.span(), field, format!("coordinates must be finite numbers, got {v:?}"));
         }
         Ok(v)
     }
@@ -184,11 +180,7 @@ impl Validator<'_> {
     pub(crate) fn positive(&self, x: &Spanned<f64>, field: &str) -> Result<f64, MapError> {
         let v = *x.get_ref();
         if !v.is_finite() || v <= 0.0 {
-            return self.err(
-                x.span(),
-                field,
-                format!("must be a finite number > 0, got {v}"),
-            );
+            return self.err(x.span(), field, format!("must be a finite number > 0, got {v}"));
         }
         Ok(v)
     }
@@ -198,10 +190,8 @@ impl Map {
     /// Reads and validates a map file.
     pub fn load(path: impl AsRef<Path>) -> Result<Map, MapError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|error| MapError::Io {
-            path: path.display().to_string(),
-            error,
-        })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|error| MapError::Io { path: path.display().to_string(), error })?;
         let mut map = Map::parse(&text, &path.display().to_string())?;
         map.path = Some(path.to_path_buf());
         Ok(map)
@@ -211,27 +201,16 @@ impl Map {
     pub fn parse(text: &str, origin: &str) -> Result<Map, MapError> {
         let raw: RawMap = toml::from_str(text).map_err(|e| {
             let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
-            MapError::Syntax {
-                path: origin.to_string(),
-                line,
-                column,
-                message: e.message().to_string(),
-            }
+            MapError::Syntax { path: origin.to_string(), line, column, message: e.message().to_string() }
         })?;
         let v = Validator { path: origin, text };
         let b = raw.bounds.get_ref();
-        let bounds = Bounds {
-            min: v.point(&b.min, "bounds.min")?,
-            max: v.point(&b.max, "bounds.max")?,
-        };
+        let bounds = Bounds { min: v.point(&b.min, "bounds.min")?, max: v.point(&b.max, "bounds.max")? };
         if !(bounds.min[0] < bounds.max[0] && bounds.min[1] < bounds.max[1]) {
             return v.err(
                 raw.bounds.span(),
                 "bounds",
-                format!(
-                    "empty or inverted: min {:?} must be below max {:?} on both axes",
-                    bounds.min, bounds.max
-                ),
+                format!("empty or inverted: min {:?} must be below max {:?} on both axes", bounds.min, bounds.max),
             );
         }
         let goal_tolerance = match &raw.goal_tolerance {
@@ -242,10 +221,7 @@ impl Map {
             .obstacles
             .iter()
             .enumerate()
-            .map(|(i, o)| {
-                o.get_ref()
-                    .validate(&v, &format!("obstacles[{i}]"), o.span())
-            })
+            .map(|(i, o)| o.get_ref().validate(&v, &format!("obstacles[{i}]"), o.span()))
             .collect::<Result<Vec<_>, _>>()?;
         let check_free = |p: &Spanned<[f64; 2]>, field: &str| -> Result<[f64; 2], MapError> {
             let q = v.point(p, field)?;
@@ -253,20 +229,14 @@ impl Map {
                 return v.err(
                     p.span(),
                     field,
-                    format!(
-                        "{q:?} lies outside the bounds {:?}..{:?}",
-                        bounds.min, bounds.max
-                    ),
+                    format!("{q:?} lies outside the bounds {:?}..{:?}", bounds.min, bounds.max),
                 );
             }
             if let Some(i) = obstacles.iter().position(|o| o.contains_point(q)) {
                 return v.err(
                     p.span(),
                     field,
-                    format!(
-                        "{q:?} lies inside obstacle {i} ({})",
-                        obstacles[i].shape_name()
-                    ),
+                    format!("{q:?} lies inside obstacle {i} ({})", obstacles[i].shape_name()),
                 );
             }
             Ok(q)
@@ -289,25 +259,12 @@ impl Map {
         if name.is_empty() {
             return v.err(raw.name.span(), "name", "must not be empty");
         }
-        Ok(Map {
-            name,
-            bounds,
-            start,
-            goal,
-            goal_tolerance,
-            obstacles,
-            queries,
-            source: text.to_string(),
-            path: None,
-        })
+        Ok(Map { name, bounds, start, goal, goal_tolerance, obstacles, queries, source: text.to_string(), path: None })
     }
 
     /// Where the map came from, for messages.
     pub fn origin(&self) -> String {
-        self.path.as_ref().map_or_else(
-            || format!("<map {}>", self.name),
-            |p| p.display().to_string(),
-        )
+        self.path.as_ref().map_or_else(|| format!("<map {}>", self.name), |p| p.display().to_string())
     }
 }
 
@@ -315,7 +272,8 @@ impl Map {
 mod tests {
     use super::*;
 
-    const BASE: &str = "name = \"t\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n";
+    const BASE: &str =
+        "name = \"t\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n";
 
     fn err(extra: &str) -> String {
         match Map::parse(&format!("{BASE}{extra}"), "m.toml") {
@@ -346,35 +304,26 @@ mod tests {
         assert!(e.starts_with("m.toml:6:"), "{e}");
         assert!(e.contains("blob"), "{e}");
         let e = err("[[obstacles]]\nshape = \"circle\"\ncenter = [1.0, 1.0]\nradius = -1.0\n");
-        assert!(
-            e.contains("m.toml:8:") && e.contains("obstacles[0].radius"),
-            "{e}"
-        );
+        assert!(e.contains("m.toml:8:") && e.contains("obstacles[0].radius"), "{e}");
         let e = err("[[obstacles]]\nshape = \"circle\"\ncenter = [1.0, nan]\nradius = 1.0\n");
-        assert!(
-            e.contains("obstacles[0].center") && e.contains("finite"),
-            "{e}"
-        );
+        assert!(e.contains("obstacles[0].center") && e.contains("finite"), "{e}");
         let e = err("[[obstacles]]\nshape = \"circle\"\nradius = 1.0\n");
         assert!(e.contains("center"), "{e}");
         let e = err("[[obstacles]]\nshape = \"circle\"\ncenter = [0.5, 0.7]\nradius = 1.0\n");
-        assert!(
-            e.contains("field `start`") && e.contains("inside obstacle 0"),
-            "{e}"
-        );
-        let e = Map::parse("name = \"t\"\nbounds = { min = [0.0, 0.0], max = [0.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n", "m.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("field `bounds`") && e.contains("inverted"),
-            "{e}"
-        );
-        let e = Map::parse("name = \"t\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [19.5, 9.5]\n", "m.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("m.toml:4:") && e.contains("field `goal`") && e.contains("outside"),
-            "{e}"
-        );
+        assert!(e.contains("field `start`") && e.contains("inside obstacle 0"), "{e}");
+        let e = Map::parse(
+            "name = \"t\"\nbounds = { min = [0.0, 0.0], max = [0.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n",
+            "m.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("field `bounds`") && e.contains("inverted"), "{e}");
+        let e = Map::parse(
+            "name = \"t\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [19.5, 9.5]\n",
+            "m.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("m.toml:4:") && e.contains("field `goal`") && e.contains("outside"), "{e}");
     }
 }

@@ -42,11 +42,7 @@ pub fn segment_hits_circle(p: [f64; 2], q: [f64; 2], center: [f64; 2], radius: f
     let ([x1, y1], [x2, y2], [cx, cy]) = (p, q, center);
     let (dx, dy) = (x2 - x1, y2 - y1);
     let l2 = dx * dx + dy * dy;
-    let t = if l2 == 0.0 {
-        0.0
-    } else {
-        (((cx - x1) * dx + (cy - y1) * dy) / l2).clamp(0.0, 1.0)
-    };
+    let t = if l2 == 0.0 { 0.0 } else { (((cx - x1) * dx + (cy - y1) * dy) / l2).clamp(0.0, 1.0) };
     // Python's `x ** 2` on floats is exactly `x * x`.
     let (ex, ey) = (x1 + t * dx - cx, y1 + t * dy - cy);
     ex * ex + ey * ey <= radius * radius
@@ -99,9 +95,7 @@ impl Obstacle {
     pub fn contains_point(&self, p: [f64; 2]) -> bool {
         match self {
             Obstacle::Circle { center, radius } => segment_hits_circle(p, p, *center, *radius),
-            Obstacle::Rect { min, max } => {
-                p[0] >= min[0] && p[0] <= max[0] && p[1] >= min[1] && p[1] <= max[1]
-            }
+            Obstacle::Rect { min, max } => p[0] >= min[0] && p[0] <= max[0] && p[1] >= min[1] && p[1] <= max[1],
             Obstacle::Polygon { points } => point_in_polygon(p, points),
             Obstacle::Segment { a, b } => point_on_segment(p, *a, *b),
         }
@@ -121,10 +115,9 @@ impl Obstacle {
             (lo, hi)
         };
         match self {
-            Obstacle::Circle { center, radius } => (
-                [center[0] - radius, center[1] - radius],
-                [center[0] + radius, center[1] + radius],
-            ),
+            Obstacle::Circle { center, radius } => {
+                ([center[0] - radius, center[1] - radius], [center[0] + radius, center[1] + radius])
+            }
             Obstacle::Rect { min, max } => (*min, *max),
             Obstacle::Polygon { points } => of(points),
             Obstacle::Segment { a, b } => of(&[*a, *b]),
@@ -147,12 +140,7 @@ pub(super) struct RawObstacle {
 }
 
 impl RawObstacle {
-    pub(super) fn validate(
-        &self,
-        v: &Validator<'_>,
-        field: &str,
-        span: Range<usize>,
-    ) -> Result<Obstacle, MapError> {
+    pub(super) fn validate(&self, v: &Validator<'_>, field: &str, span: Range<usize>) -> Result<Obstacle, MapError> {
         let present: [(&str, Option<Range<usize>>); 7] = [
             ("center", self.center.as_ref().map(|s| s.span())),
             ("radius", self.radius.as_ref().map(|s| s.span())),
@@ -186,11 +174,7 @@ impl RawObstacle {
                     )
                 }
                 None if wanted.contains(name) => {
-                    return v.err(
-                        span,
-                        format!("{field}.{name}"),
-                        format!("missing field `{name}` for a {shape}"),
-                    )
+                    return v.err(span, format!("{field}.{name}"), format!("missing field `{name}` for a {shape}"))
                 }
                 _ => {}
             }
@@ -243,11 +227,7 @@ impl RawObstacle {
                     })
                     .sum();
                 if area2 == 0.0 {
-                    return v.err(
-                        raw.span(),
-                        format!("{field}.points"),
-                        "polygon has zero area",
-                    );
+                    return v.err(raw.span(), format!("{field}.points"), "polygon has zero area");
                 }
                 Ok(Obstacle::Polygon { points })
             }

@@ -26,24 +26,14 @@ pub struct KdTree {
 impl KdTree {
     /// An empty tree for `dim`-dimensional coordinates.
     pub fn new(dim: usize) -> Self {
-        KdTree {
-            dim,
-            coords: Vec::new(),
-            nodes: Vec::new(),
-        }
+        KdTree { dim, coords: Vec::new(), nodes: Vec::new() }
     }
 
     fn at(&self, id: u32, axis: usize) -> f64 {
         self.coords[id as usize * self.dim + axis]
     }
 
-    fn search(
-        &self,
-        id: u32,
-        query: &[f64],
-        dist: &dyn Fn(u32) -> f64,
-        best: &mut Option<(u32, f64)>,
-    ) {
+    fn search(&self, id: u32, query: &[f64], dist: &dyn Fn(u32) -> f64, best: &mut Option<(u32, f64)>) {
         if id == NONE {
             return;
         }
@@ -58,11 +48,7 @@ impl KdTree {
         }
         let axis = node.axis as usize;
         let diff = query[axis] - self.at(id, axis);
-        let (near, far) = if diff < 0.0 {
-            (node.left, node.right)
-        } else {
-            (node.right, node.left)
-        };
+        let (near, far) = if diff < 0.0 { (node.left, node.right) } else { (node.right, node.left) };
         self.search(near, query, dist, best);
         if let Some((_, bd)) = *best {
             if diff.abs() > bd * (1.0 + PRUNE_SLACK) + f64::MIN_POSITIVE {
@@ -72,14 +58,7 @@ impl KdTree {
         self.search(far, query, dist, best);
     }
 
-    fn collect(
-        &self,
-        id: u32,
-        query: &[f64],
-        radius: f64,
-        dist: &dyn Fn(u32) -> f64,
-        out: &mut Vec<u32>,
-    ) {
+    fn collect(&self, id: u32, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64, out: &mut Vec<u32>) {
         if id == NONE {
             return;
         }
@@ -110,11 +89,7 @@ impl NearestNeighbors for KdTree {
                 let axis = self.nodes[cur as usize].axis as usize;
                 let go_left = coords[axis] < self.at(cur, axis);
                 depth += 1;
-                let next = if go_left {
-                    self.nodes[cur as usize].left
-                } else {
-                    self.nodes[cur as usize].right
-                };
+                let next = if go_left { self.nodes[cur as usize].left } else { self.nodes[cur as usize].right };
                 if next == NONE {
                     if go_left {
                         self.nodes[cur as usize].left = id;
@@ -126,11 +101,7 @@ impl NearestNeighbors for KdTree {
                 cur = next;
             }
         }
-        self.nodes.push(KdNode {
-            left: NONE,
-            right: NONE,
-            axis: (depth % self.dim) as u8,
-        });
+        self.nodes.push(KdNode { left: NONE, right: NONE, axis: (depth % self.dim) as u8 });
     }
 
     fn len(&self) -> usize {

@@ -26,8 +26,6 @@ impl NearestNeighbors for LinearScan {
         best
     }
     fn within(&self, _query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
-        (0..self.len as u32)
-            .filter(|&id| dist(id) <= radius)
-            .collect()
+        (0..self.len as u32).filter(|&id| dist(id) <= radius).collect()
     }
 }

@@ -11,17 +11,7 @@ pub use kdtree::KdTree;
 pub use linear::LinearScan;
 
 /// Which index a planner uses; recorded with the parameters.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum NnKind {
     /// O(n) scan per query.
@@ -70,10 +60,7 @@ mod tests {
             lin.insert(&p);
             kd.insert(&p);
             let q = if i % 2 == 0 {
-                [
-                    rng.below(20) as f64 * 0.5 + 0.25,
-                    rng.below(20) as f64 * 0.5,
-                ]
+                [rng.below(20) as f64 * 0.5 + 0.25, rng.below(20) as f64 * 0.5]
             } else {
                 [rng.uniform(-1.0, 11.0), rng.uniform(-1.0, 11.0)]
             };

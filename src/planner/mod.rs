@@ -74,10 +74,7 @@ pub struct ParamError {
 impl ParamError {
     /// A new error about parameter `name`.
     pub fn new(name: impl Into<String>, message: impl Into<String>) -> Self {
-        ParamError {
-            name: name.into(),
-            message: message.into(),
-        }
+        ParamError { name: name.into(), message: message.into() }
     }
 }
 

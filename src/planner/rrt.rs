@@ -5,8 +5,8 @@ use super::{Outcome, ParamError, PlanResult, Problem};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{
-    EdgeRejected, Event, Finished, GoalReached, Nearest, NodeAdded, NodeId, OutcomeKind,
-    RunStarted, Sample, SampleSkipped, Steer,
+    EdgeRejected, Event, Finished, GoalReached, Nearest, NodeAdded, NodeId, OutcomeKind, RunStarted, Sample,
+    SampleSkipped, Steer,
 };
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
@@ -35,14 +35,7 @@ pub struct RrtParams {
 impl Default for RrtParams {
     /// The tutorial's defaults: step 0.5, goal bias 0.05, 5000 iterations.
     fn default() -> Self {
-        RrtParams {
-            step: 0.5,
-            goal_bias: 0.05,
-            max_iter: 5000,
-            time_limit: None,
-            explore: false,
-            nn: NnKind::KdTree,
-        }
+        RrtParams { step: 0.5, goal_bias: 0.05, max_iter: 5000, time_limit: None, explore: false, nn: NnKind::KdTree }
     }
 }
 
@@ -50,26 +43,17 @@ impl RrtParams {
     /// Checks every parameter; the error names the one at fault.
     pub fn validate(&self) -> Result<(), ParamError> {
         if !(self.step.is_finite() && self.step > 0.0) {
-            return Err(ParamError::new(
-                "step",
-                format!("must be a finite number > 0, got {}", self.step),
-            ));
+            return Err(ParamError::new("step", format!("must be a finite number > 0, got {}", self.step)));
         }
         if !(0.0..=1.0).contains(&self.goal_bias) {
-            return Err(ParamError::new(
-                "goal_bias",
-                format!("must be in [0, 1], got {}", self.goal_bias),
-            ));
+            return Err(ParamError::new("goal_bias", format!("must be in [0, 1], got {}", self.goal_bias)));
         }
         if self.max_iter == 0 {
             return Err(ParamError::new("max_iter", "must be at least 1"));
         }
         if let Some(t) = self.time_limit {
             if !(t.is_finite() && t > 0.0) {
-                return Err(ParamError::new(
-                    "time_limit",
-                    format!("must be a finite number of seconds > 0, got {t}"),
-                ));
+                return Err(ParamError::new("time_limit", format!("must be a finite number of seconds > 0, got {t}")));
             }
         }
         Ok(())
@@ -114,13 +98,7 @@ where
         })
     );
     let result = if problem.space.is_euclidean() && params.nn == NnKind::KdTree {
-        grow(
-            problem,
-            params,
-            rng,
-            sink,
-            KdTree::new(problem.space.dimension()),
-        )
+        grow(problem, params, rng, sink, KdTree::new(problem.space.dimension()))
     } else {
         grow(problem, params, rng, sink, LinearScan::default())
     };
@@ -148,25 +126,13 @@ where
     N: NearestNeighbors,
 {
     let (space, checker, goal) = (problem.space, problem.checker, &problem.goal);
-    let mut tree = Tree {
-        states: vec![problem.start.clone()],
-        parent: vec![None],
-        cost: vec![0.0],
-    };
+    let mut tree = Tree { states: vec![problem.start.clone()], parent: vec![None], cost: vec![0.0] };
     index.insert(problem.start.coords());
     emit!(
         sink,
-        Event::NodeAdded(NodeAdded {
-            iteration: 0,
-            node: 0,
-            parent: None,
-            state: problem.start.clone(),
-            cost: 0.0
-        })
+        Event::NodeAdded(NodeAdded { iteration: 0, node: 0, parent: None, state: problem.start.clone(), cost: 0.0 })
     );
-    let deadline = params
-        .time_limit
-        .map(|t| Instant::now() + Duration::from_secs_f64(t));
+    let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
     let mut solution: Option<(Vec<Sp::State>, f64, u64)> = None;
     let mut iterations = 0u64;
     let mut budget = OutcomeKind::IterationBudget;
@@ -180,53 +146,21 @@ where
         iterations = it;
         // The tutorial draws random() for the bias test even when the bias is 0.
         let goal_biased = rng.random() < params.goal_bias;
-        let sample = if goal_biased {
-            goal.clone()
-        } else {
-            space.sample_uniform(rng)
-        };
-        emit!(
-            sink,
-            Event::Sample(Sample {
-                iteration: it,
-                state: sample.clone(),
-                goal_biased
-            })
-        );
+        let sample = if goal_biased { goal.clone() } else { space.sample_uniform(rng) };
+        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased }));
         let dist = |id: NodeId| space.distance(&tree.states[id as usize], &sample);
         let Some((near, d)) = index.nearest(sample.coords(), &dist) else {
             break;
         };
-        emit!(
-            sink,
-            Event::Nearest(Nearest {
-                iteration: it,
-                node: near,
-                distance: d
-            })
-        );
+        emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d }));
         if d == 0.0 {
-            emit!(
-                sink,
-                Event::SampleSkipped(SampleSkipped {
-                    iteration: it,
-                    node: near
-                })
-            );
+            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near }));
             continue;
         }
         let from = &tree.states[near as usize];
         let t = (params.step / d).min(1.0);
         let new = space.interpolate(from, &sample, t);
-        emit!(
-            sink,
-            Event::Steer(Steer {
-                iteration: it,
-                from: near,
-                state: new.clone(),
-                truncated: t < 1.0
-            })
-        );
+        emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: t < 1.0 }));
         if !checker.motion_free(from, &new) {
             if super::recording_on(sink) {
                 let hit = checker.first_collision(from, &new);
@@ -274,14 +208,7 @@ where
                         cost: goal_cost
                     })
                 );
-                emit!(
-                    sink,
-                    Event::GoalReached(GoalReached {
-                        iteration: it,
-                        node: goal_id,
-                        cost: goal_cost
-                    })
-                );
+                emit!(sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
                 let path = trace_path(&tree, goal_id);
                 let length = space.path_length(&path);
                 solution = Some((path, length, it));
@@ -314,20 +241,9 @@ where
             Outcome::Solved { .. } => OutcomeKind::Solved,
             Outcome::NoSolution { budget } => *budget,
         };
-        sink.record(&Event::Finished(Finished {
-            iteration: iterations,
-            outcome: kind,
-            nodes,
-            path,
-            path_length,
-        }));
+        sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
     }
-    PlanResult {
-        outcome,
-        iterations,
-        nodes,
-        first_solution_iteration: first,
-    }
+    PlanResult { outcome, iterations, nodes, first_solution_iteration: first }
 }
 
 fn trace_path<Q: Clone>(tree: &Tree<Q>, mut k: NodeId) -> Vec<Q> {

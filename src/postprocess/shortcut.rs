@@ -46,11 +46,7 @@ where
                 accepted += 1;
                 (ShortcutOutcome::Accepted, None)
             } else {
-                let hit = if recording_on(sink) {
-                    checker.first_collision(&path[i], &path[j])
-                } else {
-                    None
-                };
+                let hit = if recording_on(sink) { checker.first_collision(&path[i], &path[j]) } else { None };
                 (ShortcutOutcome::Collision, hit.map(|h| h.obstacle))
             };
             if recording_on(sink) {

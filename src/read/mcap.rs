@@ -20,10 +20,7 @@ pub struct Recording {
 /// Reads an rrtrace `.mcap` file, checking chunk CRCs.
 pub fn read_mcap(path: impl AsRef<Path>) -> Result<Recording, ReadError> {
     let path_str = path.as_ref().display().to_string();
-    let bytes = std::fs::read(path.as_ref()).map_err(|error| ReadError::Io {
-        path: path_str.clone(),
-        error,
-    })?;
+    let bytes = std::fs::read(path.as_ref()).map_err(|error| ReadError::Io { path: path_str.clone(), error })?;
     let mut topics: BTreeMap<u16, String> = BTreeMap::new();
     let mut header: Option<RunHeader> = None;
     let mut events = Vec::new();
@@ -33,37 +30,22 @@ pub fn read_mcap(path: impl AsRef<Path>) -> Result<Recording, ReadError> {
         message: e.to_string(),
     })?;
     for (records, rec) in (0u64..).zip(reader) {
-        let rec = rec.map_err(|e| ReadError::Corrupt {
-            path: path_str.clone(),
-            records,
-            message: e.to_string(),
-        })?;
+        let rec = rec.map_err(|e| ReadError::Corrupt { path: path_str.clone(), records, message: e.to_string() })?;
         match rec {
             Record::Channel(c) => {
                 topics.insert(c.id, c.topic.clone());
             }
             Record::Metadata(m) if m.name == METADATA_NAME => {
-                let found: u32 = m
-                    .metadata
-                    .get("format_version")
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(0);
+                let found: u32 = m.metadata.get("format_version").and_then(|v| v.parse().ok()).unwrap_or(0);
                 if found != FORMAT_VERSION {
                     return Err(ReadError::Version {
                         path: path_str,
                         found,
-                        writer: m
-                            .metadata
-                            .get("rrtrace_version")
-                            .cloned()
-                            .unwrap_or_default(),
+                        writer: m.metadata.get("rrtrace_version").cloned().unwrap_or_default(),
                         supported: FORMAT_VERSION,
                     });
                 }
-                let h = m
-                    .metadata
-                    .get("header")
-                    .map(|h| serde_json::from_str::<RunHeader>(h));
+                let h = m.metadata.get("header").map(|h| serde_json::from_str::<RunHeader>(h));
                 match h {
                     Some(Ok(h)) => header = Some(h),
                     Some(Err(e)) => {

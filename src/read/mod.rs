@@ -36,7 +36,9 @@ pub enum ReadError {
         path: String,
     },
     /// Written with an event format this build does not read.
-    #[error("{path}: recording has event format version {found} (rrtrace {writer}); this rrtrace reads version {supported}")]
+    #[error(
+        "{path}: recording has event format version {found} (rrtrace {writer}); this rrtrace reads version {supported}"
+    )]
     Version {
         /// The file.
         path: String,

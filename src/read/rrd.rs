@@ -16,17 +16,10 @@ use std::path::Path;
 /// `entity | timeline=value ... | component=values`.
 pub fn rrd_content(path: impl AsRef<Path>) -> Result<Vec<String>, ReadError> {
     let path_str = path.as_ref().display().to_string();
-    let file = std::fs::File::open(path.as_ref()).map_err(|error| ReadError::Io {
-        path: path_str.clone(),
-        error,
-    })?;
+    let file = std::fs::File::open(path.as_ref()).map_err(|error| ReadError::Io { path: path_str.clone(), error })?;
     let mut lines = Vec::new();
     for (records, msg) in (0u64..).zip(DecoderApp::decode_lazy(BufReader::new(file))) {
-        let msg = msg.map_err(|e| ReadError::Corrupt {
-            path: path_str.clone(),
-            records,
-            message: e.to_string(),
-        })?;
+        let msg = msg.map_err(|e| ReadError::Corrupt { path: path_str.clone(), records, message: e.to_string() })?;
         let LogMsg::ArrowMsg(store_id, arrow) = msg else {
             continue;
         };
@@ -46,11 +39,7 @@ pub fn rrd_content(path: impl AsRef<Path>) -> Result<Vec<String>, ReadError> {
 
 fn chunk_rows(chunk: &Chunk, out: &mut Vec<String>) {
     let entity = chunk.entity_path().to_string();
-    let mut timelines: Vec<_> = chunk
-        .timelines()
-        .iter()
-        .map(|(name, col)| (name.to_string(), col))
-        .collect();
+    let mut timelines: Vec<_> = chunk.timelines().iter().map(|(name, col)| (name.to_string(), col)).collect();
     timelines.sort_by(|a, b| a.0.cmp(&b.0));
     let mut components: Vec<_> = chunk.components().values().collect();
     components.sort_by_key(|c| c.descriptor.to_string());

@@ -150,41 +150,18 @@ struct Line {
 }
 
 fn color(c: [f64; 4]) -> Color {
-    Color {
-        r: c[0],
-        g: c[1],
-        b: c[2],
-        a: c[3],
-    }
+    Color { r: c[0], g: c[1], b: c[2], a: c[3] }
 }
 
 fn pose(x: f64, y: f64, z: f64) -> Pose {
-    Pose {
-        position: Vector3 { x, y, z },
-        orientation: Quaternion {
-            x: 0.0,
-            y: 0.0,
-            z: 0.0,
-            w: 1.0,
-        },
-    }
+    Pose { position: Vector3 { x, y, z }, orientation: Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 } }
 }
 
 fn pt(p: [f64; 2], z: f64) -> Vector3 {
-    Vector3 {
-        x: p[0],
-        y: p[1],
-        z,
-    }
+    Vector3 { x: p[0], y: p[1], z }
 }
 
-fn line(
-    kind: u8,
-    points: impl IntoIterator<Item = [f64; 2]>,
-    thickness: f64,
-    c: [f64; 4],
-    z: f64,
-) -> Line {
+fn line(kind: u8, points: impl IntoIterator<Item = [f64; 2]>, thickness: f64, c: [f64; 4], z: f64) -> Line {
     Line {
         kind,
         pose: pose(0.0, 0.0, 0.0),
@@ -204,11 +181,7 @@ fn segments(segs: &[Seg], thickness: f64, c: [f64; 4], z: f64) -> Line {
 fn disc(center: [f64; 2], radius: f64, c: [f64; 4], z: f64) -> Cylinder {
     Cylinder {
         pose: pose(center[0], center[1], z),
-        size: Vector3 {
-            x: 2.0 * radius,
-            y: 2.0 * radius,
-            z: 0.01,
-        },
+        size: Vector3 { x: 2.0 * radius, y: 2.0 * radius, z: 0.01 },
         bottom_scale: 1.0,
         top_scale: 1.0,
         color: color(c),
@@ -218,11 +191,7 @@ fn disc(center: [f64; 2], radius: f64, c: [f64; 4], z: f64) -> Cylinder {
 fn sphere(center: [f64; 2], diameter: f64, c: [f64; 4], z: f64) -> Cube {
     Cube {
         pose: pose(center[0], center[1], z),
-        size: Vector3 {
-            x: diameter,
-            y: diameter,
-            z: diameter,
-        },
+        size: Vector3 { x: diameter, y: diameter, z: diameter },
         color: color(c),
     }
 }
@@ -230,10 +199,7 @@ fn sphere(center: [f64; 2], diameter: f64, c: [f64; 4], z: f64) -> Cube {
 fn entity(iteration: u64, id: String) -> SceneEntity {
     let ns = iteration_time_ns(iteration);
     SceneEntity {
-        timestamp: Time {
-            sec: ns / 1_000_000_000,
-            nsec: ns % 1_000_000_000,
-        },
+        timestamp: Time { sec: ns / 1_000_000_000, nsec: ns % 1_000_000_000 },
         frame_id: "world",
         id,
         lifetime: Time::default(),
@@ -264,46 +230,25 @@ pub fn world_update(map: &Map) -> SceneUpdate {
     for o in &map.obstacles {
         match o {
             Obstacle::Circle { center, radius } => {
-                obstacles
-                    .cylinders
-                    .push(disc(*center, *radius, palette::OBSTACLE, 0.0))
+                obstacles.cylinders.push(disc(*center, *radius, palette::OBSTACLE, 0.0))
             }
             Obstacle::Rect { min, max } => obstacles.cubes.push(Cube {
                 pose: pose((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0, 0.0),
-                size: Vector3 {
-                    x: max[0] - min[0],
-                    y: max[1] - min[1],
-                    z: 0.01,
-                },
+                size: Vector3 { x: max[0] - min[0], y: max[1] - min[1], z: 0.01 },
                 color: color(palette::OBSTACLE),
             }),
-            Obstacle::Polygon { points } => obstacles.lines.push(line(
-                1,
-                points.iter().copied(),
-                0.05,
-                palette::OBSTACLE,
-                0.0,
-            )),
-            Obstacle::Segment { a, b } => {
-                obstacles
-                    .lines
-                    .push(line(0, [*a, *b], 0.05, palette::OBSTACLE, 0.0))
+            Obstacle::Polygon { points } => {
+                obstacles.lines.push(line(1, points.iter().copied(), 0.05, palette::OBSTACLE, 0.0))
             }
+            Obstacle::Segment { a, b } => obstacles.lines.push(line(0, [*a, *b], 0.05, palette::OBSTACLE, 0.0)),
         }
     }
     let mut start = entity(0, "world/start".into());
-    start
-        .spheres
-        .push(sphere(map.start, 0.2, palette::START, 0.05));
+    start.spheres.push(sphere(map.start, 0.2, palette::START, 0.05));
     let mut goal = entity(0, "world/goal".into());
-    goal.cylinders
-        .push(disc(map.goal, map.goal_tolerance, palette::GOAL, 0.005));
-    goal.spheres
-        .push(sphere(map.goal, 0.12, palette::GOAL, 0.05));
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities: vec![obstacles, start, goal],
-    }
+    goal.cylinders.push(disc(map.goal, map.goal_tolerance, palette::GOAL, 0.005));
+    goal.spheres.push(sphere(map.goal, 0.12, palette::GOAL, 0.05));
+    SceneUpdate { deletions: Vec::new(), entities: vec![obstacles, start, goal] }
 }
 
 /// The scene update for one iteration's frame: changed chunks and the highlights.
@@ -313,14 +258,12 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
     if let Some(c) = &f.tree {
         // Edges only: a sphere per node would multiply the scene's size for little gain.
         let mut e = entity(it, format!("tree/chunk_{:05}", c.index));
-        e.lines
-            .push(segments(&c.segments, 0.02, palette::TREE, 0.01));
+        e.lines.push(segments(&c.segments, 0.02, palette::TREE, 0.01));
         entities.push(e);
     }
     if let Some(c) = &f.rejected {
         let mut e = entity(it, format!("rejected/chunk_{:05}", c.index));
-        e.lines
-            .push(segments(&c.segments, 0.015, palette::REJECTED, 0.008));
+        e.lines.push(segments(&c.segments, 0.015, palette::REJECTED, 0.008));
         entities.push(e);
     }
     // The current iteration's highlights replace the previous ones (same id).
@@ -329,53 +272,32 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
         current.spheres.push(sphere(p, 0.14, palette::SAMPLE, 0.04));
     }
     if let Some(p) = f.nearest {
-        current
-            .spheres
-            .push(sphere(p, 0.14, palette::NEAREST, 0.04));
+        current.spheres.push(sphere(p, 0.14, palette::NEAREST, 0.04));
     }
     if let Some(s) = f.steer {
-        current
-            .lines
-            .push(segments(&[s], 0.03, palette::SAMPLE, 0.03));
+        current.lines.push(segments(&[s], 0.03, palette::SAMPLE, 0.03));
     }
     for (seg, contact) in &f.rejected_now {
-        current
-            .lines
-            .push(segments(&[*seg], 0.04, palette::REJECTED_NOW, 0.035));
+        current.lines.push(segments(&[*seg], 0.04, palette::REJECTED_NOW, 0.035));
         if let Some(c) = contact {
-            current
-                .spheres
-                .push(sphere(*c, 0.1, palette::REJECTED_NOW, 0.045));
+            current.spheres.push(sphere(*c, 0.1, palette::REJECTED_NOW, 0.045));
         }
     }
     entities.push(current);
     if let Some(path) = &f.path {
         let mut e = entity(it, "path".into());
-        e.lines
-            .push(line(0, path.iter().copied(), 0.06, palette::PATH, 0.06));
+        e.lines.push(line(0, path.iter().copied(), 0.06, palette::PATH, 0.06));
         entities.push(e);
     }
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities,
-    }
+    SceneUpdate { deletions: Vec::new(), entities }
 }
 
 /// The scene update for one shortcut step: the path so far and the attempted segment.
 pub fn shortcut_update(iteration: u64, v: &ShortcutView) -> SceneUpdate {
     let mut e = entity(0, "shortcut".into());
     let ns = shortcut_time_ns(iteration, v.step);
-    e.timestamp = Time {
-        sec: ns / 1_000_000_000,
-        nsec: ns % 1_000_000_000,
-    };
-    e.lines.push(line(
-        0,
-        v.path.iter().copied(),
-        0.05,
-        palette::SHORTCUT,
-        0.07,
-    ));
+    e.timestamp = Time { sec: ns / 1_000_000_000, nsec: ns % 1_000_000_000 };
+    e.lines.push(line(0, v.path.iter().copied(), 0.05, palette::SHORTCUT, 0.07));
     if let Some((seg, outcome)) = v.attempt {
         let c = match outcome {
             ShortcutOutcome::Accepted => palette::PATH,
@@ -384,8 +306,5 @@ pub fn shortcut_update(iteration: u64, v: &ShortcutView) -> SceneUpdate {
         };
         e.lines.push(segments(&[seg], 0.035, c, 0.075));
     }
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities: vec![e],
-    }
+    SceneUpdate { deletions: Vec::new(), entities: vec![e] }
 }

@@ -7,9 +7,7 @@
 //! `run.json`. Library string, chunk size and compression are pinned, so the same inputs
 //! give the same bytes.
 
-use super::foxglove::{
-    self, iteration_time_ns, shortcut_time_ns, SCENE_UPDATE_SCHEMA, SCENE_UPDATE_SCHEMA_NAME,
-};
+use super::foxglove::{self, iteration_time_ns, shortcut_time_ns, SCENE_UPDATE_SCHEMA, SCENE_UPDATE_SCHEMA_NAME};
 use super::scene::{Frame, SceneTracker};
 use super::{EventSink, RecordingSink, SinkError};
 use crate::event::{payload_schema, Event, EventKind, FORMAT_VERSION};
@@ -64,20 +62,10 @@ impl std::fmt::Debug for McapSink {
 
 impl McapSink {
     /// Creates the file, writes the header records and the static world.
-    pub fn create(
-        path: impl AsRef<Path>,
-        header: &RunHeader,
-        map: &Map,
-    ) -> Result<Self, SinkError> {
+    pub fn create(path: impl AsRef<Path>, header: &RunHeader, map: &Map) -> Result<Self, SinkError> {
         let path_str = path.as_ref().display().to_string();
-        let mcap_err = |e: mcap::McapError| SinkError::Mcap {
-            path: path_str.clone(),
-            message: e.to_string(),
-        };
-        let file = File::create(path.as_ref()).map_err(|error| SinkError::Io {
-            path: path_str.clone(),
-            error,
-        })?;
+        let mcap_err = |e: mcap::McapError| SinkError::Mcap { path: path_str.clone(), message: e.to_string() };
+        let file = File::create(path.as_ref()).map_err(|error| SinkError::Io { path: path_str.clone(), error })?;
         let options = WriteOptions::new()
             .profile(MCAP_PROFILE)
             .library(MCAP_LIBRARY)
@@ -90,30 +78,15 @@ impl McapSink {
         let no_meta = BTreeMap::new();
         for kind in EventKind::ALL {
             let schema = serde_json::to_vec(&payload_schema(kind)).unwrap_or_default();
-            let sid = w
-                .add_schema(&kind.schema_name(), "jsonschema", &schema)
-                .map_err(mcap_err)?;
-            let cid = w
-                .add_channel(sid, &kind.topic(), "json", &no_meta)
-                .map_err(mcap_err)?;
+            let sid = w.add_schema(&kind.schema_name(), "jsonschema", &schema).map_err(mcap_err)?;
+            let cid = w.add_channel(sid, &kind.topic(), "json", &no_meta).map_err(mcap_err)?;
             channels.insert(kind, cid);
         }
-        let sid = w
-            .add_schema("rrtrace.Stats", "jsonschema", STATS_SCHEMA.as_bytes())
-            .map_err(mcap_err)?;
-        let stats_channel = w
-            .add_channel(sid, STATS_TOPIC, "json", &no_meta)
-            .map_err(mcap_err)?;
-        let sid = w
-            .add_schema(
-                SCENE_UPDATE_SCHEMA_NAME,
-                "jsonschema",
-                SCENE_UPDATE_SCHEMA.as_bytes(),
-            )
-            .map_err(mcap_err)?;
-        let scene_channel = w
-            .add_channel(sid, SCENE_TOPIC, "json", &no_meta)
-            .map_err(mcap_err)?;
+        let sid = w.add_schema("rrtrace.Stats", "jsonschema", STATS_SCHEMA.as_bytes()).map_err(mcap_err)?;
+        let stats_channel = w.add_channel(sid, STATS_TOPIC, "json", &no_meta).map_err(mcap_err)?;
+        let sid =
+            w.add_schema(SCENE_UPDATE_SCHEMA_NAME, "jsonschema", SCENE_UPDATE_SCHEMA.as_bytes()).map_err(mcap_err)?;
+        let scene_channel = w.add_channel(sid, SCENE_TOPIC, "json", &no_meta).map_err(mcap_err)?;
 
         let header_json = serde_json::to_string(header).unwrap_or_default();
         let mut meta = BTreeMap::new();
@@ -123,22 +96,12 @@ impl McapSink {
         meta.insert("space".to_string(), header.space.clone());
         meta.insert("rng".to_string(), header.rng.clone());
         meta.insert("seed".to_string(), header.seed.to_string());
-        meta.insert(
-            "params".to_string(),
-            serde_json::to_string(&header.params).unwrap_or_default(),
-        );
+        meta.insert("params".to_string(), serde_json::to_string(&header.params).unwrap_or_default());
         meta.insert("map_name".to_string(), header.map_name.clone());
         meta.insert("map_hash".to_string(), header.map_hash.clone());
-        meta.insert(
-            "command_line".to_string(),
-            serde_json::to_string(&header.command_line).unwrap_or_default(),
-        );
+        meta.insert("command_line".to_string(), serde_json::to_string(&header.command_line).unwrap_or_default());
         meta.insert("header".to_string(), header_json.clone());
-        w.write_metadata(&Metadata {
-            name: METADATA_NAME.to_string(),
-            metadata: meta,
-        })
-        .map_err(mcap_err)?;
+        w.write_metadata(&Metadata { name: METADATA_NAME.to_string(), metadata: meta }).map_err(mcap_err)?;
         w.attach(&Attachment {
             log_time: 0,
             create_time: 0,
@@ -184,17 +147,9 @@ impl McapSink {
         };
         let seq = self.sequence.entry(channel_id).or_insert(0);
         *seq += 1;
-        let header = MessageHeader {
-            channel_id,
-            sequence: *seq,
-            log_time: t,
-            publish_time: t,
-        };
+        let header = MessageHeader { channel_id, sequence: *seq, log_time: t, publish_time: t };
         if let Err(e) = w.write_to_known_channel(&header, data) {
-            self.error = Some(SinkError::Mcap {
-                path: self.path.clone(),
-                message: e.to_string(),
-            });
+            self.error = Some(SinkError::Mcap { path: self.path.clone(), message: e.to_string() });
         }
     }
 
@@ -222,17 +177,8 @@ impl<Q: State> EventSink<Q> for McapSink {
                 if let Some(view) = self.tracker.shortcut(event) {
                     let mut buf = std::mem::take(&mut self.buffer);
                     buf.clear();
-                    if serde_json::to_writer(
-                        &mut buf,
-                        &foxglove::shortcut_update(event.iteration(), &view),
-                    )
-                    .is_ok()
-                    {
-                        self.write_at(
-                            self.scene_channel,
-                            shortcut_time_ns(event.iteration(), step),
-                            &buf,
-                        );
+                    if serde_json::to_writer(&mut buf, &foxglove::shortcut_update(event.iteration(), &view)).is_ok() {
+                        self.write_at(self.scene_channel, shortcut_time_ns(event.iteration(), step), &buf);
                     }
                     self.buffer = buf;
                 }
@@ -254,10 +200,8 @@ impl<Q: State> EventSink<Q> for McapSink {
             Ok(()) => self.write_at(cid, t, &buf),
             Err(e) => {
                 if self.error.is_none() {
-                    self.error = Some(SinkError::Mcap {
-                        path: self.path.clone(),
-                        message: format!("cannot encode event: {e}"),
-                    })
+                    self.error =
+                        Some(SinkError::Mcap { path: self.path.clone(), message: format!("cannot encode event: {e}") })
                 }
             }
         }
@@ -275,14 +219,8 @@ impl RecordingSink for McapSink {
         let Some(mut w) = self.writer.take() else {
             return Ok(());
         };
-        w.finish().map_err(|e| SinkError::Mcap {
-            path: self.path.clone(),
-            message: e.to_string(),
-        })?;
+        w.finish().map_err(|e| SinkError::Mcap { path: self.path.clone(), message: e.to_string() })?;
         let mut inner = w.into_inner();
-        std::io::Write::flush(&mut inner).map_err(|error| SinkError::Io {
-            path: self.path.clone(),
-            error,
-        })
+        std::io::Write::flush(&mut inner).map_err(|error| SinkError::Io { path: self.path.clone(), error })
     }
 }

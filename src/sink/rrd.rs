@@ -14,13 +14,8 @@ use crate::event::ShortcutOutcome;
 use crate::map::{Map, Obstacle};
 use crate::recording::RunHeader;
 use crate::space::State;
-use rerun::blueprint::{
-    Blueprint, Horizontal, Spatial2DView, TextDocumentView, TimeSeriesView, Vertical,
-};
-use rerun::{
-    AsComponents, Color, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines,
-    TextDocument,
-};
+use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, TextDocumentView, TimeSeriesView, Vertical};
+use rerun::{AsComponents, Color, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines, TextDocument};
 use std::path::Path;
 
 /// The application id of every recording.
@@ -83,9 +78,7 @@ pub fn default_blueprint() -> Blueprint {
         Horizontal::new([
             Spatial2DView::new("World").with_origin("/world").into(),
             Vertical::new([
-                TimeSeriesView::new("Tree size and rejections")
-                    .with_origin("/stats")
-                    .into(),
+                TimeSeriesView::new("Tree size and rejections").with_origin("/stats").into(),
                 TextDocumentView::new("Run").with_origin("/run").into(),
             ])
             .with_row_shares([0.7, 0.3])
@@ -97,16 +90,9 @@ pub fn default_blueprint() -> Blueprint {
 
 impl RrdSink {
     /// Creates the file and logs the static world and the run description.
-    pub fn create(
-        path: impl AsRef<Path>,
-        header: &RunHeader,
-        map: &Map,
-    ) -> Result<Self, SinkError> {
+    pub fn create(path: impl AsRef<Path>, header: &RunHeader, map: &Map) -> Result<Self, SinkError> {
         let path_str = path.as_ref().display().to_string();
-        let rrd_err = |e: &dyn std::fmt::Display| SinkError::Rrd {
-            path: path_str.clone(),
-            message: e.to_string(),
-        };
+        let rrd_err = |e: &dyn std::fmt::Display| SinkError::Rrd { path: path_str.clone(), message: e.to_string() };
         let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_id(header.run_id())
             .with_blueprint(default_blueprint())
@@ -114,12 +100,7 @@ impl RrdSink {
             .save(path.as_ref())
             .map_err(|e| rrd_err(&e))?;
         rec.set_log_time_enabled(false);
-        let mut sink = RrdSink {
-            path: path_str,
-            rec,
-            tracker: SceneTracker::new(),
-            error: None,
-        };
+        let mut sink = RrdSink { path: path_str, rec, tracker: SceneTracker::new(), error: None };
         sink.log_world(map, header);
         if let Some(e) = sink.error.take() {
             return Err(e);
@@ -130,10 +111,7 @@ impl RrdSink {
     fn check<T, E: std::fmt::Display>(&mut self, r: Result<T, E>) {
         if let Err(e) = r {
             if self.error.is_none() {
-                self.error = Some(SinkError::Rrd {
-                    path: self.path.clone(),
-                    message: e.to_string(),
-                });
+                self.error = Some(SinkError::Rrd { path: self.path.clone(), message: e.to_string() });
             }
         }
     }
@@ -150,18 +128,10 @@ impl RrdSink {
 
     fn log_world(&mut self, map: &Map, header: &RunHeader) {
         let b = map.bounds;
-        let frame = vec![
-            p32(b.min),
-            p32([b.max[0], b.min[1]]),
-            p32(b.max),
-            p32([b.min[0], b.max[1]]),
-            p32(b.min),
-        ];
+        let frame = vec![p32(b.min), p32([b.max[0], b.min[1]]), p32(b.max), p32([b.min[0], b.max[1]]), p32(b.min)];
         self.log_static(
             "world/bounds",
-            &LineStrips2D::new([frame])
-                .with_colors([rgba(palette::BOUNDS)])
-                .with_radii([0.015]),
+            &LineStrips2D::new([frame]).with_colors([rgba(palette::BOUNDS)]).with_radii([0.015]),
         );
         let mut outlines: Vec<Vec<[f32; 2]>> = Vec::new();
         let (mut disc_centers, mut disc_radii) = (Vec::new(), Vec::new());
@@ -172,13 +142,9 @@ impl RrdSink {
                     disc_centers.push(p32(*center));
                     disc_radii.push(*radius as f32);
                 }
-                Obstacle::Rect { min, max } => outlines.push(vec![
-                    p32(*min),
-                    p32([max[0], min[1]]),
-                    p32(*max),
-                    p32([min[0], max[1]]),
-                    p32(*min),
-                ]),
+                Obstacle::Rect { min, max } => {
+                    outlines.push(vec![p32(*min), p32([max[0], min[1]]), p32(*max), p32([min[0], max[1]]), p32(*min)])
+                }
                 Obstacle::Polygon { points } => {
                     let mut s: Vec<[f32; 2]> = points.iter().map(|p| p32(*p)).collect();
                     s.push(p32(points[0]));
@@ -199,10 +165,7 @@ impl RrdSink {
             fill[3] = 0.6;
             self.log_static(
                 "world/obstacles/discs",
-                &Points2D::new(disc_centers)
-                    .with_radii(disc_radii)
-                    .with_colors([rgba(fill)])
-                    .with_draw_order(5.0),
+                &Points2D::new(disc_centers).with_radii(disc_radii).with_colors([rgba(fill)]).with_draw_order(5.0),
             );
         }
         self.log_static(
@@ -226,16 +189,11 @@ impl RrdSink {
             ("samples", palette::SAMPLE),
             ("skipped", palette::NEAREST),
         ] {
-            self.log_static(
-                &format!("stats/{name}"),
-                &SeriesLines::new().with_names([name]).with_colors([rgba(c)]),
-            );
+            self.log_static(&format!("stats/{name}"), &SeriesLines::new().with_names([name]).with_colors([rgba(c)]));
         }
         self.log_static(
             "stats/path_length",
-            &SeriesLines::new()
-                .with_names(["path length"])
-                .with_colors([rgba(palette::PATH)]),
+            &SeriesLines::new().with_names(["path length"]).with_colors([rgba(palette::PATH)]),
         );
         let params = serde_json::to_string_pretty(&header.params).unwrap_or_default();
         let text = format!(
@@ -246,8 +204,7 @@ impl RrdSink {
     }
 
     fn log_frame(&mut self, f: &Frame) {
-        self.rec
-            .set_time_sequence(ITERATION_TIMELINE, f.iteration as i64);
+        self.rec.set_time_sequence(ITERATION_TIMELINE, f.iteration as i64);
         if let Some(c) = &f.tree {
             let id = format!("world/tree/chunk_{:05}", c.index);
             self.log(
@@ -299,11 +256,7 @@ impl RrdSink {
         }
         self.log(
             "world/current/points",
-            &Points2D::new(points)
-                .with_colors(colors)
-                .with_radii(radii)
-                .with_labels(labels)
-                .with_draw_order(50.0),
+            &Points2D::new(points).with_colors(colors).with_radii(radii).with_labels(labels).with_draw_order(50.0),
         );
         let mut strips: Vec<Vec<[f32; 2]>> = Vec::new();
         let mut colors: Vec<Color> = Vec::new();
@@ -317,10 +270,7 @@ impl RrdSink {
         }
         self.log(
             "world/current/edges",
-            &LineStrips2D::new(strips)
-                .with_colors(colors)
-                .with_radii([0.022])
-                .with_draw_order(46.0),
+            &LineStrips2D::new(strips).with_colors(colors).with_radii([0.022]).with_draw_order(46.0),
         );
         if let Some(path) = &f.path {
             self.log(
@@ -334,12 +284,7 @@ impl RrdSink {
         let s = f.stats;
         self.log(
             "stats/counts",
-            &Scalars::new([
-                s.nodes as f64,
-                s.rejections as f64,
-                s.samples as f64,
-                s.skipped as f64,
-            ]),
+            &Scalars::new([s.nodes as f64, s.rejections as f64, s.samples as f64, s.skipped as f64]),
         );
         if let Some(l) = s.path_length {
             self.log("stats/path_length", &Scalars::single(l));
@@ -349,16 +294,12 @@ impl RrdSink {
 
 impl RrdSink {
     fn log_shortcut(&mut self, iteration: u64, v: &ShortcutView) {
-        self.rec
-            .set_time_sequence(ITERATION_TIMELINE, iteration as i64);
+        self.rec.set_time_sequence(ITERATION_TIMELINE, iteration as i64);
         self.rec.set_time_sequence(SHORTCUT_TIMELINE, v.step as i64);
         let path: Vec<[f32; 2]> = v.path.iter().map(|p| p32(*p)).collect();
         self.log(
             "world/shortcut/path",
-            &LineStrips2D::new([path])
-                .with_colors([rgba(palette::SHORTCUT)])
-                .with_radii([0.04])
-                .with_draw_order(62.0),
+            &LineStrips2D::new([path]).with_colors([rgba(palette::SHORTCUT)]).with_radii([0.04]).with_draw_order(62.0),
         );
         match v.attempt {
             Some((seg, outcome)) => {
@@ -376,10 +317,7 @@ impl RrdSink {
                         .with_draw_order(63.0),
                 );
             }
-            None => self.log(
-                "world/shortcut/attempt",
-                &LineStrips2D::new(Vec::<Vec<[f32; 2]>>::new()),
-            ),
+            None => self.log("world/shortcut/attempt", &LineStrips2D::new(Vec::<Vec<[f32; 2]>>::new())),
         }
         self.log("stats/shortcut_length", &Scalars::single(v.length));
     }

@@ -95,10 +95,7 @@ pub struct SceneTracker {
 /// The workspace point drawn for a state: its first two coordinates.
 pub fn xy<Q: State>(q: &Q) -> [f64; 2] {
     let c = q.coords();
-    [
-        c.first().copied().unwrap_or(0.0),
-        c.get(1).copied().unwrap_or(0.0),
-    ]
+    [c.first().copied().unwrap_or(0.0), c.get(1).copied().unwrap_or(0.0)]
 }
 
 impl SceneTracker {
@@ -110,11 +107,7 @@ impl SceneTracker {
     /// Feeds one event. Returns the previous iteration's frame when `event` starts a new one.
     pub fn push<Q: State>(&mut self, event: &Event<Q>) -> Option<Frame> {
         let it = event.iteration();
-        let done = if self.started && it != self.frame.iteration {
-            Some(self.take_frame(it))
-        } else {
-            None
-        };
+        let done = if self.started && it != self.frame.iteration { Some(self.take_frame(it)) } else { None };
         if !self.started {
             self.started = true;
             self.frame.iteration = it;
@@ -133,16 +126,10 @@ impl SceneTracker {
                     (Some(a), Some(b)) => Some(([*a, *b], e.outcome)),
                     _ => None,
                 };
-                if e.outcome == ShortcutOutcome::Accepted && i < j && j <= self.shortcut_path.len()
-                {
+                if e.outcome == ShortcutOutcome::Accepted && i < j && j <= self.shortcut_path.len() {
                     self.shortcut_path.drain(i + 1..j);
                 }
-                Some(ShortcutView {
-                    step: e.attempt,
-                    attempt: seg,
-                    path: self.shortcut_path.clone(),
-                    length: e.length,
-                })
+                Some(ShortcutView { step: e.attempt, attempt: seg, path: self.shortcut_path.clone(), length: e.length })
             }
             Event::ShortcutFinished(e) => {
                 self.shortcut_path = e.path.iter().map(xy).collect();
@@ -198,21 +185,13 @@ impl SceneTracker {
                 }
             }
             Event::EdgeRejected(e) => {
-                let a = self
-                    .node_xy
-                    .get(e.from as usize)
-                    .copied()
-                    .unwrap_or_else(|| xy(&e.to));
+                let a = self.node_xy.get(e.from as usize).copied().unwrap_or_else(|| xy(&e.to));
                 let seg = [a, xy(&e.to)];
                 f.rejected_now.push((seg, e.contact));
                 f.stats.rejections += 1;
                 let index = self.rejected_total / TREE_CHUNK;
                 if index != self.rejected_chunk.index || self.rejected_chunk.segments.is_empty() {
-                    self.rejected_chunk = Chunk {
-                        index,
-                        segments: Vec::new(),
-                        points: Vec::new(),
-                    };
+                    self.rejected_chunk = Chunk { index, segments: Vec::new(), points: Vec::new() };
                 }
                 self.rejected_chunk.segments.push(seg);
                 self.rejected_total += 1;
@@ -236,14 +215,9 @@ impl SceneTracker {
         }
         self.node_xy[id] = p;
         let index = id / TREE_CHUNK;
-        if index != self.tree_chunk.index
-            || (self.tree_chunk.points.is_empty() && self.tree_chunk.segments.is_empty())
+        if index != self.tree_chunk.index || (self.tree_chunk.points.is_empty() && self.tree_chunk.segments.is_empty())
         {
-            self.tree_chunk = Chunk {
-                index,
-                segments: Vec::new(),
-                points: Vec::new(),
-            };
+            self.tree_chunk = Chunk { index, segments: Vec::new(), points: Vec::new() };
         }
         self.tree_chunk.points.push(p);
         if let Some(a) = parent.and_then(|q| self.node_xy.get(q as usize)) {

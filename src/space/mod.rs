@@ -13,9 +13,7 @@ use serde::{de::DeserializeOwned, Serialize};
 use std::fmt::Debug;
 
 /// A configuration. Recorded as a flat array of numbers (its [`coords`](State::coords)).
-pub trait State:
-    Clone + Debug + PartialEq + Serialize + DeserializeOwned + Send + Sync + 'static
-{
+pub trait State: Clone + Debug + PartialEq + Serialize + DeserializeOwned + Send + Sync + 'static {
     /// The configuration as numbers, in the space's own order.
     fn coords(&self) -> &[f64];
 }
@@ -65,10 +63,7 @@ pub trait StateSpace {
     fn steer(&self, from: &Self::State, to: &Self::State, step: f64) -> Steered<Self::State> {
         let d = self.distance(from, to);
         let t = if d > 0.0 { (step / d).min(1.0) } else { 1.0 };
-        Steered {
-            state: self.interpolate(from, to, t),
-            truncated: t < 1.0,
-        }
+        Steered { state: self.interpolate(from, to, t), truncated: t < 1.0 }
     }
 
     /// Whether [`distance`](StateSpace::distance) is the Euclidean distance of the coordinates,

@@ -37,12 +37,7 @@ pub fn python_dist(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     if n > diffs.len() {
         // Beyond 8 dimensions fall back to the plain formula (no Python prototype to match).
-        return a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| (x - y) * (x - y))
-            .sum::<f64>()
-            .sqrt();
+        return a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
     }
     let mut max = 0.0f64;
     let mut found_nan = false;
@@ -162,10 +157,7 @@ mod tests {
         assert_eq!(python_dist(&[1.0, 1.0], &[1.0, 1.0]), 0.0);
         assert_eq!(python_dist(&[0.0, 0.0], &[0.0, -2.5]), 2.5);
         assert!(python_dist(&[0.0, f64::NAN], &[0.0, 0.0]).is_nan());
-        assert_eq!(
-            python_dist(&[0.0, 0.0], &[1e-310, 1e-310]),
-            1.4142135623731e-310
-        );
+        assert_eq!(python_dist(&[0.0, 0.0], &[1e-310, 1e-310]), 1.4142135623731e-310);
         // Values printed by CPython 3.11: math.dist((0.5, 0.5), (9.5, 9.5)) and others.
         assert_eq!(python_dist(&[0.5, 0.5], &[9.5, 9.5]), 12.727922061357855);
         assert_eq!(python_dist(&[0.1, 0.2], &[0.3, 0.7]), 0.5385164807134504);

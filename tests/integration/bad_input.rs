@@ -8,7 +8,8 @@ fn write_map(dir: &std::path::Path, body: &str) -> String {
     p.display().to_string()
 }
 
-const HEAD: &str = "name = \"bad\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n";
+const HEAD: &str =
+    "name = \"bad\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n";
 
 fn expect_bad(args: &[&str], needles: &[&str]) {
     let out = rrtrace(args);
@@ -23,10 +24,7 @@ fn expect_bad(args: &[&str], needles: &[&str]) {
 fn malformed_maps_exit_2_naming_the_problem() {
     let dir = tempfile::tempdir().unwrap();
     let cases: &[(&str, &[&str])] = &[
-        (
-            "[[obstacles]]\nshape = \"blob\"\ncenter = [1.0, 1.0]\n",
-            &["bad.toml:6:", "unknown shape", "blob"],
-        ),
+        ("[[obstacles]]\nshape = \"blob\"\ncenter = [1.0, 1.0]\n", &["bad.toml:6:", "unknown shape", "blob"]),
         (
             "[[obstacles]]\nshape = \"circle\"\ncenter = [3.0, 3.0]\n",
             &["bad.toml:5:", "obstacles[0].radius", "missing"],
@@ -54,73 +52,37 @@ fn malformed_maps_exit_2_naming_the_problem() {
         let p = write_map(dir.path(), &format!("{HEAD}{extra}"));
         expect_bad(&["plan", "--map", &p], needles);
     }
-    let p = write_map(dir.path(), "name = \"bad\"\nbounds = { min = [0.0, 0.0], max = [-1.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n");
-    expect_bad(
-        &["plan", "--map", &p],
-        &["bad.toml:2:", "field `bounds`", "inverted"],
-    );
-    let p = write_map(dir.path(), "name = \"bad\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [-0.5, 0.5]\ngoal = [9.5, 9.5]\n");
-    expect_bad(
-        &["plan", "--map", &p],
-        &["bad.toml:3:", "field `start`", "outside the bounds"],
-    );
     let p = write_map(
         dir.path(),
-        "name = \"bad\"\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n",
+        "name = \"bad\"\nbounds = { min = [0.0, 0.0], max = [-1.0, 10.0] }\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n",
     );
+    expect_bad(&["plan", "--map", &p], &["bad.toml:2:", "field `bounds`", "inverted"]);
+    let p = write_map(
+        dir.path(),
+        "name = \"bad\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\nstart = [-0.5, 0.5]\ngoal = [9.5, 9.5]\n",
+    );
+    expect_bad(&["plan", "--map", &p], &["bad.toml:3:", "field `start`", "outside the bounds"]);
+    let p = write_map(dir.path(), "name = \"bad\"\nstart = [0.5, 0.5]\ngoal = [9.5, 9.5]\n");
     expect_bad(&["plan", "--map", &p], &["bad.toml", "bounds"]);
-    expect_bad(
-        &["plan", "--map", "maps/does_not_exist.toml"],
-        &["maps/does_not_exist.toml", "cannot read"],
-    );
+    expect_bad(&["plan", "--map", "maps/does_not_exist.toml"], &["maps/does_not_exist.toml", "cannot read"]);
 }
 
 #[test]
 fn bad_parameters_exit_2_naming_the_parameter() {
-    expect_bad(
-        &["plan", "--map", "maps/tutorial.toml", "--step", "NaN"],
-        &["--step", "finite"],
-    );
-    expect_bad(
-        &["plan", "--map", "maps/tutorial.toml", "--step=-0.5"],
-        &["--step"],
-    );
-    expect_bad(
-        &["plan", "--map", "maps/tutorial.toml", "--goal-bias", "1.5"],
-        &["--goal-bias"],
-    );
-    expect_bad(
-        &["plan", "--map", "maps/tutorial.toml", "--goal-tol=-1"],
-        &["--goal-tol"],
-    );
-    expect_bad(
-        &["plan", "--map", "maps/tutorial.toml", "--max-iter", "0"],
-        &["--max-iter"],
-    );
-    expect_bad(
-        &["plan", "--map", "maps/tutorial.toml", "--time-limit", "inf"],
-        &["--time-limit"],
-    );
-    expect_bad(
-        &["plan", "--map", "maps/tutorial.toml", "--seed", "abc"],
-        &["--seed"],
-    );
-    expect_bad(
-        &["plan", "--map", "maps/tutorial.toml", "--planner", "prm2"],
-        &["--planner"],
-    );
+    expect_bad(&["plan", "--map", "maps/tutorial.toml", "--step", "NaN"], &["--step", "finite"]);
+    expect_bad(&["plan", "--map", "maps/tutorial.toml", "--step=-0.5"], &["--step"]);
+    expect_bad(&["plan", "--map", "maps/tutorial.toml", "--goal-bias", "1.5"], &["--goal-bias"]);
+    expect_bad(&["plan", "--map", "maps/tutorial.toml", "--goal-tol=-1"], &["--goal-tol"]);
+    expect_bad(&["plan", "--map", "maps/tutorial.toml", "--max-iter", "0"], &["--max-iter"]);
+    expect_bad(&["plan", "--map", "maps/tutorial.toml", "--time-limit", "inf"], &["--time-limit"]);
+    expect_bad(&["plan", "--map", "maps/tutorial.toml", "--seed", "abc"], &["--seed"]);
+    expect_bad(&["plan", "--map", "maps/tutorial.toml", "--planner", "prm2"], &["--planner"]);
     expect_bad(&["plan"], &["--map"]);
 }
 
 #[test]
 fn an_unwritable_output_is_a_failure_not_bad_input() {
-    let out = rrtrace(&[
-        "plan",
-        "--map",
-        "maps/tutorial.toml",
-        "--mcap",
-        "/nonexistent-dir/x.mcap",
-    ]);
+    let out = rrtrace(&["plan", "--map", "maps/tutorial.toml", "--mcap", "/nonexistent-dir/x.mcap"]);
     assert_eq!(out.status.code(), Some(1), "{}", show(&out));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent-dir/x.mcap"));
 }

@@ -45,18 +45,10 @@ pub fn first_divergence(a: &[Event<Vec<f64>>], b: &[Event<Vec<f64>>]) -> Option<
     let n = a.len().max(b.len());
     (0..n).find(|&i| a.get(i) != b.get(i)).map(|i| {
         let from = i.saturating_sub(2);
-        let mut s = format!(
-            "first divergence at event {i} (of {} vs {}):\n",
-            a.len(),
-            b.len()
-        );
+        let mut s = format!("first divergence at event {i} (of {} vs {}):\n", a.len(), b.len());
         for k in from..(i + 3).min(n) {
             let mark = if k == i { ">>" } else { "  " };
-            s.push_str(&format!(
-                "{mark} {k}: expected {:?}\n{mark} {k}:   actual {:?}\n",
-                a.get(k),
-                b.get(k)
-            ));
+            s.push_str(&format!("{mark} {k}: expected {:?}\n{mark} {k}:   actual {:?}\n", a.get(k), b.get(k)));
         }
         s
     })

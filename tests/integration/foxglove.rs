@@ -29,8 +29,7 @@ fn scene_and_stats_messages_follow_their_schemas() {
                 let (name, schema) = &schemas[&sid];
                 let v = validators.entry(sid).or_insert_with(|| {
                     let s: serde_json::Value = serde_json::from_slice(schema).unwrap();
-                    jsonschema::validator_for(&s)
-                        .unwrap_or_else(|e| panic!("schema {name} compiles: {e}"))
+                    jsonschema::validator_for(&s).unwrap_or_else(|e| panic!("schema {name} compiles: {e}"))
                 });
                 let msg: serde_json::Value = serde_json::from_slice(&data).unwrap();
                 // Every message (every 7th scene update, to keep the test quick) is valid.
@@ -44,10 +43,7 @@ fn scene_and_stats_messages_follow_their_schemas() {
                     }
                 } else {
                     if let Err(e) = v.validate(&msg) {
-                        panic!(
-                            "{topic} message {} invalid against {name}: {e}",
-                            header.sequence
-                        );
+                        panic!("{topic} message {} invalid against {name}: {e}", header.sequence);
                     }
                     if topic == "/planner/stats" {
                         checked_stats += 1;
@@ -77,19 +73,9 @@ fn scene_and_stats_messages_follow_their_schemas() {
 
 #[test]
 fn vendored_scene_update_schema_is_foxgloves() {
-    let s: serde_json::Value =
-        serde_json::from_str(rrtrace::sink::foxglove::SCENE_UPDATE_SCHEMA).unwrap();
+    let s: serde_json::Value = serde_json::from_str(rrtrace::sink::foxglove::SCENE_UPDATE_SCHEMA).unwrap();
     assert_eq!(s["title"], "foxglove.SceneUpdate");
     let entity = &s["properties"]["entities"]["items"];
-    let required: Vec<&str> = entity["required"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
-    assert!(
-        required.contains(&"frame_id")
-            && required.contains(&"lines")
-            && required.contains(&"lifetime")
-    );
+    let required: Vec<&str> = entity["required"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert!(required.contains(&"frame_id") && required.contains(&"lines") && required.contains(&"lifetime"));
 }

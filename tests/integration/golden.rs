@@ -5,10 +5,8 @@ use crate::common::{first_divergence, plan_into, root, show};
 use rrtrace::read::{read_mcap, rrd_content};
 
 /// (golden name, map, extra args) — the same arguments the README uses.
-const GOLDEN: &[(&str, &str, &[&str])] = &[
-    ("tutorial", "maps/tutorial.toml", &["--seed", "0"]),
-    ("corridor", "maps/corridor.toml", &["--seed", "0"]),
-];
+const GOLDEN: &[(&str, &str, &[&str])] =
+    &[("tutorial", "maps/tutorial.toml", &["--seed", "0"]), ("corridor", "maps/corridor.toml", &["--seed", "0"])];
 
 fn check(name: &str, map: &str, extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
@@ -19,42 +17,30 @@ fn check(name: &str, map: &str, extra: &[&str]) {
     if std::env::var_os("RRTRACE_BLESS").is_some() {
         std::fs::copy(&mcap, &golden_mcap).unwrap();
         std::fs::copy(&rrd, &golden_rrd).unwrap();
-        eprintln!(
-            "blessed {} and {}",
-            golden_mcap.display(),
-            golden_rrd.display()
-        );
+        eprintln!("blessed {} and {}", golden_mcap.display(), golden_rrd.display());
         return;
     }
-    let (want, got) = (
-        std::fs::read(&golden_mcap).unwrap(),
-        std::fs::read(&mcap).unwrap(),
-    );
+    let (want, got) = (std::fs::read(&golden_mcap).unwrap(), std::fs::read(&mcap).unwrap());
     if want != got {
         let (a, b) = (read_mcap(&golden_mcap).unwrap(), read_mcap(&mcap).unwrap());
         let why = first_divergence(&a.events, &b.events).unwrap_or_else(|| {
             if a.header != b.header {
-                format!(
-                    "events equal, headers differ:\n{:?}\n{:?}",
-                    a.header, b.header
-                )
+                format!("events equal, headers differ:\n{:?}\n{:?}", a.header, b.header)
             } else {
-                "events and header equal; the bytes differ in derived topics or encoding"
-                    .to_string()
+                "events and header equal; the bytes differ in derived topics or encoding".to_string()
             }
         });
         panic!("{name}.mcap differs from the golden file ({} vs {} bytes)\n{why}\nre-bless with RRTRACE_BLESS=1 if the change is intended", want.len(), got.len());
     }
-    let (want, got) = (
-        rrd_content(&golden_rrd).unwrap(),
-        rrd_content(&rrd).unwrap(),
-    );
+    let (want, got) = (rrd_content(&golden_rrd).unwrap(), rrd_content(&rrd).unwrap());
     assert!(!want.is_empty());
     if want != got {
-        let i = (0..want.len().max(got.len()))
-            .find(|&i| want.get(i) != got.get(i))
-            .unwrap_or(0);
-        panic!("{name}.rrd content differs from the golden file at row {i}:\n  golden: {:?}\n  actual: {:?}", want.get(i), got.get(i));
+        let i = (0..want.len().max(got.len())).find(|&i| want.get(i) != got.get(i)).unwrap_or(0);
+        panic!(
+            "{name}.rrd content differs from the golden file at row {i}:\n  golden: {:?}\n  actual: {:?}",
+            want.get(i),
+            got.get(i)
+        );
     }
 }
 
@@ -70,12 +56,7 @@ fn same_inputs_give_identical_bytes() {
     let (d1, d2) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let (o1, m1, _) = plan_into(d1.path(), "run", "maps/cluttered.toml", &["--seed", "3"]);
     let (o2, m2, _) = plan_into(d2.path(), "run", "maps/cluttered.toml", &["--seed", "3"]);
-    assert!(
-        o1.status.success() && o2.status.success(),
-        "{}\n{}",
-        show(&o1),
-        show(&o2)
-    );
+    assert!(o1.status.success() && o2.status.success(), "{}\n{}", show(&o1), show(&o2));
     assert_eq!(std::fs::read(m1).unwrap(), std::fs::read(m2).unwrap());
 }
 
@@ -86,40 +67,18 @@ fn kd_tree_and_linear_scan_give_the_same_run() {
         dir.path(),
         "kd",
         "maps/cluttered.toml",
-        &[
-            "--seed",
-            "5",
-            "--nn",
-            "kd-tree",
-            "--explore",
-            "--max-iter",
-            "3000",
-        ],
+        &["--seed", "5", "--nn", "kd-tree", "--explore", "--max-iter", "3000"],
     );
     let (o2, m2, _) = plan_into(
         dir.path(),
         "lin",
         "maps/cluttered.toml",
-        &[
-            "--seed",
-            "5",
-            "--nn",
-            "linear",
-            "--explore",
-            "--max-iter",
-            "3000",
-        ],
+        &["--seed", "5", "--nn", "linear", "--explore", "--max-iter", "3000"],
     );
-    assert!(
-        o1.status.success() && o2.status.success(),
-        "{}\n{}",
-        show(&o1),
-        show(&o2)
-    );
+    assert!(o1.status.success() && o2.status.success(), "{}\n{}", show(&o1), show(&o2));
     let (a, b) = (read_mcap(m1).unwrap(), read_mcap(m2).unwrap());
     // Only the recorded `nn` parameter differs.
-    let strip =
-        |evs: &[rrtrace::event::Event<Vec<f64>>]| evs.iter().skip(1).cloned().collect::<Vec<_>>();
+    let strip = |evs: &[rrtrace::event::Event<Vec<f64>>]| evs.iter().skip(1).cloned().collect::<Vec<_>>();
     if let Some(d) = first_divergence(&strip(&a.events), &strip(&b.events)) {
         panic!("k-d tree and linear scan diverge:\n{d}");
     }

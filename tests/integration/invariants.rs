@@ -20,15 +20,9 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
     let mut finished = None;
     let mut shortcut: Vec<[f64; 2]> = Vec::new();
     let mut shortcut_done = false;
-    assert!(
-        matches!(rec.events.first(), Some(Event::RunStarted(_))),
-        "a recording starts with run_started"
-    );
+    assert!(matches!(rec.events.first(), Some(Event::RunStarted(_))), "a recording starts with run_started");
     for e in &rec.events {
-        assert!(
-            e.iteration() >= max_iter_seen || matches!(e, Event::Finished(_)),
-            "iterations never go back: {e:?}"
-        );
+        assert!(e.iteration() >= max_iter_seen || matches!(e, Event::Finished(_)), "iterations never go back: {e:?}");
         max_iter_seen = max_iter_seen.max(e.iteration());
         match e {
             Event::Sample(s) => {
@@ -39,34 +33,20 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
             }
             Event::NodeAdded(n) => {
                 let p = p2(&n.state);
-                assert!(
-                    nodes.insert(n.node, (p, n.parent)).is_none(),
-                    "node ids are unique"
-                );
-                assert_eq!(
-                    n.node as usize,
-                    nodes.len() - 1,
-                    "node ids are dense, in order"
-                );
+                assert!(nodes.insert(n.node, (p, n.parent)).is_none(), "node ids are unique");
+                assert_eq!(n.node as usize, nodes.len() - 1, "node ids are dense, in order");
                 match n.parent {
                     None => assert_eq!(p, map.start, "the root is the start"),
                     Some(parent) => {
                         let (a, _) = nodes[&parent];
-                        assert!(
-                            world.segment_free(a, p),
-                            "node {} edge {a:?}-{p:?} is collision-free",
-                            n.node
-                        );
+                        assert!(world.segment_free(a, p), "node {} edge {a:?}-{p:?} is collision-free", n.node);
                     }
                 }
             }
             Event::EdgeRejected(r) => {
                 let a = nodes[&r.from].0;
                 let b = p2(&r.to);
-                assert!(
-                    !world.segment_free(a, b),
-                    "rejected edge {a:?}-{b:?} really collides"
-                );
+                assert!(!world.segment_free(a, b), "rejected edge {a:?}-{b:?} really collides");
                 let obstacle = r.obstacle.expect("the obstacle hit is recorded") as usize;
                 assert!(obstacle < map.obstacles.len());
                 let hit = world.segment_first_hit(a, b).unwrap();
@@ -79,10 +59,7 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
             Event::ShortcutAttempt(a) => {
                 assert!(finished.is_some(), "shortcutting comes after the planner");
                 let (i, j) = (a.i as usize, a.j as usize);
-                assert!(
-                    i < j && j < shortcut.len(),
-                    "attempt indices within the path"
-                );
+                assert!(i < j && j < shortcut.len(), "attempt indices within the path");
                 let free = world.segment_free(shortcut[i], shortcut[j]);
                 match a.outcome {
                     ShortcutOutcome::Adjacent => assert_eq!(j - i, 1),
@@ -98,20 +75,14 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
             }
             Event::ShortcutFinished(sf) => {
                 let path: Vec<[f64; 2]> = sf.path.iter().map(|q| p2(q)).collect();
-                assert_eq!(
-                    path, shortcut,
-                    "the final shortcut path is the replayed one"
-                );
+                assert_eq!(path, shortcut, "the final shortcut path is the replayed one");
                 assert_eq!(path.first(), Some(&map.start));
                 assert_eq!(path.last(), Some(&map.goal));
                 for w in path.windows(2) {
                     assert!(world.segment_free(w[0], w[1]), "shortcut segment is free");
                 }
                 let raw = finished.as_ref().and_then(|f| f.path_length).unwrap();
-                assert!(
-                    sf.length <= raw + 1e-12,
-                    "shortcutting never lengthens the path"
-                );
+                assert!(sf.length <= raw + 1e-12, "shortcutting never lengthens the path");
                 shortcut_done = true;
             }
             _ => {}
@@ -120,34 +91,18 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
     let f = finished.expect("a recording ends with finished");
     assert_eq!(f.iteration, samples, "sample events == iterations");
     assert_eq!(f.nodes as usize, nodes.len(), "node_added events == nodes");
-    assert_eq!(
-        shortcut_done,
-        f.outcome == OutcomeKind::Solved,
-        "solved runs are shortcut"
-    );
+    assert_eq!(shortcut_done, f.outcome == OutcomeKind::Solved, "solved runs are shortcut");
     if f.outcome == OutcomeKind::Solved {
         let path: Vec<[f64; 2]> = f.path.iter().map(|q| p2(q)).collect();
         assert_eq!(path.first(), Some(&map.start), "path starts at the start");
         assert_eq!(path.last(), Some(&map.goal), "path ends at the goal");
         let mut length = 0.0;
         for w in path.windows(2) {
-            assert!(
-                world.segment_free(w[0], w[1]),
-                "path segment {:?}-{:?} is collision-free",
-                w[0],
-                w[1]
-            );
+            assert!(world.segment_free(w[0], w[1]), "path segment {:?}-{:?} is collision-free", w[0], w[1]);
             // Continuity: each waypoint is the tree parent of the next.
-            let child = nodes
-                .values()
-                .find(|(p, _)| *p == w[1])
-                .expect("waypoints are tree nodes");
+            let child = nodes.values().find(|(p, _)| *p == w[1]).expect("waypoints are tree nodes");
             let parent = child.1.map(|id| nodes[&id].0);
-            assert_eq!(
-                parent,
-                Some(w[0]),
-                "consecutive waypoints are joined by a tree edge"
-            );
+            assert_eq!(parent, Some(w[0]), "consecutive waypoints are joined by a tree edge");
             length += rrtrace::space::python_dist(&w[0], &w[1]);
         }
         assert!((length - f.path_length.unwrap()).abs() < 1e-9);
@@ -160,26 +115,12 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
 #[test]
 fn recordings_of_every_bundled_map_hold_their_invariants() {
     let dir = tempfile::tempdir().unwrap();
-    for (map, seed) in [
-        ("tutorial", "0"),
-        ("tutorial", "7"),
-        ("corridor", "1"),
-        ("thin_wall", "0"),
-        ("cluttered", "2"),
-    ] {
-        let (out, mcap, _) = plan_into(
-            dir.path(),
-            map,
-            &format!("maps/{map}.toml"),
-            &["--seed", seed],
-        );
+    for (map, seed) in [("tutorial", "0"), ("tutorial", "7"), ("corridor", "1"), ("thin_wall", "0"), ("cluttered", "2")]
+    {
+        let (out, mcap, _) = plan_into(dir.path(), map, &format!("maps/{map}.toml"), &["--seed", seed]);
         assert_eq!(out.status.code(), Some(0), "{map}: {}", show(&out));
         let rec = read_mcap(&mcap).unwrap();
-        assert_eq!(
-            check_recording(&rec),
-            OutcomeKind::Solved,
-            "{map} seed {seed}"
-        );
+        assert_eq!(check_recording(&rec), OutcomeKind::Solved, "{map} seed {seed}");
         assert_eq!(rec.header.seed.to_string(), seed);
         assert_eq!(rec.header.map_name, map);
     }
@@ -196,12 +137,7 @@ fn golden_recordings_hold_their_invariants() {
 #[test]
 fn unsolvable_map_exits_3_and_still_records() {
     let dir = tempfile::tempdir().unwrap();
-    let (out, mcap, rrd) = plan_into(
-        dir.path(),
-        "walled",
-        "maps/walled_goal.toml",
-        &["--max-iter", "800", "--json"],
-    );
+    let (out, mcap, rrd) = plan_into(dir.path(), "walled", "maps/walled_goal.toml", &["--max-iter", "800", "--json"]);
     assert_eq!(out.status.code(), Some(3), "{}", show(&out));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["solved"], false);
@@ -231,29 +167,12 @@ fn time_budget_is_a_typed_outcome() {
 
 #[test]
 fn json_output_has_every_field() {
-    let out = rrtrace(&[
-        "plan",
-        "--map",
-        "maps/tutorial.toml",
-        "--seed",
-        "0",
-        "--json",
-    ]);
+    let out = rrtrace(&["plan", "--map", "maps/tutorial.toml", "--seed", "0", "--json"]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in [
-        "planner",
-        "seed",
-        "rng",
-        "solved",
-        "outcome",
-        "iterations",
-        "nodes",
-        "path",
-        "path_length",
-        "events",
-        "files",
-    ] {
+    for key in
+        ["planner", "seed", "rng", "solved", "outcome", "iterations", "nodes", "path", "path_length", "events", "files"]
+    {
         assert!(j.get(key).is_some(), "missing {key} in {j}");
     }
     assert_eq!(j["events"]["sample"], j["iterations"]);
@@ -265,37 +184,17 @@ fn json_output_has_every_field() {
 
 #[test]
 fn python_rng_reproduces_the_tutorial_run() {
-    let out = rrtrace(&[
-        "plan",
-        "--map",
-        "maps/tutorial.toml",
-        "--rng",
-        "python",
-        "--seed",
-        "0",
-        "--json",
-    ]);
+    let out = rrtrace(&["plan", "--map", "maps/tutorial.toml", "--rng", "python", "--seed", "0", "--json"]);
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(j["iterations"], 175);
     assert_eq!(j["nodes"], 124);
     assert_eq!(j["path"].as_array().unwrap().len(), 34);
-    assert_eq!(
-        format!("{:.2}", j["path_length"].as_f64().unwrap()),
-        "16.03"
-    );
+    assert_eq!(format!("{:.2}", j["path_length"].as_f64().unwrap()), "16.03");
 }
 
 #[test]
 fn explore_keeps_growing_to_the_budget() {
-    let out = rrtrace(&[
-        "plan",
-        "--map",
-        "maps/tutorial.toml",
-        "--explore",
-        "--max-iter",
-        "2000",
-        "--json",
-    ]);
+    let out = rrtrace(&["plan", "--map", "maps/tutorial.toml", "--explore", "--max-iter", "2000", "--json"]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(j["iterations"], 2000);

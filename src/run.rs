@@ -1,0 +1,237 @@
+//! One complete run on a map: planner, then shortcutting, with every input in one value.
+//!
+//! [`RunSpec`] is what a recording's header describes; [`execute`] runs it against any sink.
+//! `plan`, `bench` and (later) `verify` all go through here, so they cannot disagree.
+
+use crate::collision::{ObstacleWorld, PointRobot};
+use crate::map::Map;
+use crate::nn::NnKind;
+use crate::planner::{plan_rrt, ParamError, PlanResult, Problem, RrtParams};
+use crate::postprocess::{shortcut, shortcut_seed_for};
+use crate::recording::{fnv1a_hex, RunHeader, VERSION};
+use crate::rng::{ChaChaSource, PlannerRng, PythonRandom, RngKind};
+use crate::sink::EventSink;
+use crate::space::Point2Space;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Planners that can be run on a map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlannerKind {
+    /// Single-tree RRT, as in the tutorial.
+    Rrt,
+}
+
+impl PlannerKind {
+    /// Name used in files and output.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Rrt => "rrt",
+        }
+    }
+}
+
+/// Every input of a run besides the map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// The planner.
+    pub planner: PlannerKind,
+    /// The random source.
+    pub rng: RngKind,
+    /// The seed.
+    pub seed: u64,
+    /// Planner parameters.
+    pub params: RrtParams,
+    /// Goal tolerance (the map's unless overridden).
+    pub goal_tol: f64,
+    /// Shortcut attempts (0: none).
+    pub shortcut: u32,
+    /// Shortcut seed (resolved: see [`RunSpec::resolved_shortcut_seed`]).
+    pub shortcut_seed: Option<u64>,
+}
+
+impl RunSpec {
+    /// The tutorial's defaults on `map`: RRT, step 0.5, goal bias 0.05, 5000 iterations,
+    /// 200 shortcut attempts.
+    pub fn defaults(map: &Map) -> Self {
+        RunSpec {
+            planner: PlannerKind::Rrt,
+            rng: RngKind::Chacha,
+            seed: 0,
+            params: RrtParams::default(),
+            goal_tol: map.goal_tolerance,
+            shortcut: 200,
+            shortcut_seed: None,
+        }
+    }
+
+    /// The shortcut seed: as given, else 0 in python mode (the tutorial's `shortcut(path,
+    /// seed=0)`), else derived from the run seed.
+    pub fn resolved_shortcut_seed(&self) -> u64 {
+        self.shortcut_seed.unwrap_or(match self.rng {
+            RngKind::Python => 0,
+            RngKind::Chacha => shortcut_seed_for(self.seed),
+        })
+    }
+
+    /// Checks the parameters; errors name the parameter.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.params.validate()?;
+        if !(self.goal_tol.is_finite() && self.goal_tol > 0.0) {
+            return Err(ParamError::new("goal_tol", format!("must be a finite number > 0, got {}", self.goal_tol)));
+        }
+        Ok(())
+    }
+
+    /// The parameters as recorded (`params` of the header and of `run_started`).
+    pub fn params_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "step": self.params.step,
+            "goal_bias": self.params.goal_bias,
+            "goal_tol": self.goal_tol,
+            "max_iter": self.params.max_iter,
+            "time_limit": self.params.time_limit,
+            "explore": self.params.explore,
+            "nn": self.params.nn,
+            "shortcut": self.shortcut,
+            "shortcut_seed": self.resolved_shortcut_seed(),
+        })
+    }
+
+    /// The header a recording of this run carries.
+    pub fn header(&self, map: &Map, command_line: Vec<String>) -> RunHeader {
+        RunHeader {
+            rrtrace_version: VERSION.to_string(),
+            format_version: crate::event::FORMAT_VERSION,
+            planner: self.planner.name().to_string(),
+            space: "point2".to_string(),
+            rng: self.rng.name().to_string(),
+            seed: self.seed,
+            params: self.params_json(),
+            map_name: map.name.clone(),
+            map_hash: fnv1a_hex(map.source.as_bytes()),
+            map_source: map.source.clone(),
+            command_line,
+        }
+    }
+
+    /// Rebuilds a spec from a recording's header (for `verify`).
+    pub fn from_header(h: &RunHeader) -> Result<Self, ParamError> {
+        let p = &h.params;
+        let f =
+            |k: &str| p.get(k).and_then(|v| v.as_f64()).ok_or_else(|| ParamError::new(k, "missing from the recording"));
+        let u =
+            |k: &str| p.get(k).and_then(|v| v.as_u64()).ok_or_else(|| ParamError::new(k, "missing from the recording"));
+        let planner = match h.planner.as_str() {
+            "rrt" => PlannerKind::Rrt,
+            other => return Err(ParamError::new("planner", format!("unknown planner {other:?}"))),
+        };
+        let rng = match h.rng.as_str() {
+            "chacha" => RngKind::Chacha,
+            "python" => RngKind::Python,
+            other => return Err(ParamError::new("rng", format!("unknown random source {other:?}"))),
+        };
+        let nn: NnKind = serde_json::from_value(p.get("nn").cloned().unwrap_or_default()).unwrap_or_default();
+        Ok(RunSpec {
+            planner,
+            rng,
+            seed: h.seed,
+            params: RrtParams {
+                step: f("step")?,
+                goal_bias: f("goal_bias")?,
+                max_iter: u("max_iter")?,
+                time_limit: p.get("time_limit").and_then(|v| v.as_f64()),
+                explore: p.get("explore").and_then(|v| v.as_bool()).unwrap_or(false),
+                nn,
+            },
+            goal_tol: f("goal_tol")?,
+            shortcut: u("shortcut")? as u32,
+            shortcut_seed: Some(u("shortcut_seed")?),
+        })
+    }
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutput {
+    /// The planner's result.
+    pub result: PlanResult<[f64; 2]>,
+    /// The shortcut path (when solved and shortcutting is on).
+    pub shortcut_path: Option<Vec<[f64; 2]>>,
+    /// Wall-clock planning time in seconds (planner only, not shortcutting or I/O).
+    pub planning_seconds: f64,
+}
+
+impl RunOutput {
+    /// Raw path length.
+    pub fn path_length(&self) -> Option<f64> {
+        self.result.path().map(polyline_length)
+    }
+    /// Shortcut path length.
+    pub fn shortcut_length(&self) -> Option<f64> {
+        self.shortcut_path.as_deref().map(polyline_length)
+    }
+}
+
+/// Length of a 2D polyline (the point space's metric).
+pub fn polyline_length(path: &[[f64; 2]]) -> f64 {
+    path.windows(2).map(|w| crate::space::python_dist(&w[0], &w[1])).sum()
+}
+
+/// Runs `spec` on `map` (whose obstacles are `world`), recording into `sink`.
+pub fn execute<S: EventSink<[f64; 2]>>(
+    map: &Map,
+    world: &ObstacleWorld,
+    spec: &RunSpec,
+    sink: &mut S,
+) -> Result<RunOutput, ParamError> {
+    spec.validate()?;
+    let space = Point2Space::new(map.bounds);
+    let robot = PointRobot { world };
+    let problem =
+        Problem { space: &space, checker: &robot, start: map.start, goal: map.goal, goal_tolerance: spec.goal_tol };
+    match spec.rng {
+        RngKind::Chacha => finish(
+            &problem,
+            spec,
+            &mut ChaChaSource::new(spec.seed),
+            ChaChaSource::new(spec.resolved_shortcut_seed()),
+            sink,
+        ),
+        RngKind::Python => finish(
+            &problem,
+            spec,
+            &mut PythonRandom::new(spec.seed),
+            PythonRandom::new(spec.resolved_shortcut_seed()),
+            sink,
+        ),
+    }
+}
+
+fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
+    problem: &Problem<'_, Point2Space, PointRobot<'_>>,
+    spec: &RunSpec,
+    rng: &mut R,
+    mut shortcut_rng: R,
+    sink: &mut S,
+) -> Result<RunOutput, ParamError> {
+    let started = Instant::now();
+    let result = match spec.planner {
+        PlannerKind::Rrt => plan_rrt(problem, &spec.params, rng, sink)?,
+    };
+    let planning_seconds = started.elapsed().as_secs_f64();
+    let shortcut_path = match result.path() {
+        Some(path) if spec.shortcut > 0 => Some(shortcut(
+            problem.space,
+            problem.checker,
+            path,
+            spec.shortcut,
+            &mut shortcut_rng,
+            result.iterations,
+            sink,
+        )),
+        _ => None,
+    };
+    Ok(RunOutput { result, shortcut_path, planning_seconds })
+}
