@@ -17,6 +17,7 @@
 //! assert_eq!(events.0.iter().filter(|e| e.kind() == EventKind::Sample).count() as u64, result.iterations);
 //! ```
 
+pub mod bench;
 pub mod collision;
 pub mod event;
 pub mod map;
@@ -25,6 +26,7 @@ pub mod planner;
 pub mod postprocess;
 pub mod read;
 pub mod recording;
+pub mod render;
 pub mod rng;
 pub mod run;
 pub mod sink;

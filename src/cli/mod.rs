@@ -1,6 +1,7 @@
 //! The `rrtrace` command line. `main.rs` only calls [`main_exit_code`]; exit codes are
 //! decided here, in one place.
 
+mod bench;
 mod plan;
 
 use clap::{Parser, Subcommand};
@@ -31,6 +32,8 @@ const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success)\n  1  any o
 pub enum Command {
     /// Plan on a map and record every step.
     Plan(plan::PlanArgs),
+    /// Run a planner over a seed range and a parameter grid; summary statistics.
+    Bench(bench::BenchArgs),
 }
 
 /// An error that is the user's input, not ours: exit code 2.
@@ -58,6 +61,7 @@ pub fn main_exit_code() -> ExitCode {
     };
     let result = match cli.command {
         Command::Plan(args) => plan::run(&args),
+        Command::Bench(args) => bench::run(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

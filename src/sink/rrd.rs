@@ -102,6 +102,11 @@ impl RrdSink {
         rec.set_log_time_enabled(false);
         let mut sink = RrdSink { path: path_str, rec, tracker: SceneTracker::new(), error: None };
         sink.log_world(map, header);
+        // Flush the static data on its own: the batcher orders the chunks of one entity by a
+        // randomly keyed hash when rows with different timelines share a flush, and
+        // `rerun rrd compare` compares chunks in order.
+        let r = sink.rec.flush_blocking();
+        sink.check(r);
         if let Some(e) = sink.error.take() {
             return Err(e);
         }
@@ -317,7 +322,15 @@ impl RrdSink {
                         .with_draw_order(63.0),
                 );
             }
-            None => self.log("world/shortcut/attempt", &LineStrips2D::new(Vec::<Vec<[f32; 2]>>::new())),
+            // Same components as above (empty), so every row of the entity has one datatype set.
+            None => self.log(
+                "world/shortcut/attempt",
+                &LineStrips2D::new(Vec::<Vec<[f32; 2]>>::new())
+                    .with_colors(Vec::<Color>::new())
+                    .with_radii([0.03])
+                    .with_labels(Vec::<&str>::new())
+                    .with_draw_order(63.0),
+            ),
         }
         self.log("stats/shortcut_length", &Scalars::single(v.length));
     }

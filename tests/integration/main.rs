@@ -11,3 +11,4 @@ mod common;
 mod foxglove;
 mod golden;
 mod invariants;
+mod reference;

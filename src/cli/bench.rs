@@ -1,0 +1,240 @@
+//! `rrtrace bench`: a planner over a seed range and a parameter grid.
+
+use super::plan::{load_map, PlannerArgs};
+use super::InputError;
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use rrtrace::bench::{expand_grid, run_grid, summarise, RunRow, Summary, GRID_KEYS};
+use rrtrace::render::{box_plot, write_picture, BoxSeries};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+/// Output formats of the summary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Aligned text table.
+    Table,
+    /// CSV, one line per configuration.
+    Csv,
+    /// One JSON object.
+    Json,
+}
+
+/// Arguments of `rrtrace bench`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  rrtrace bench --map maps/tutorial.toml --rng python --seeds 0..50 --set goal_bias=0,0.05,0.2,0.5\n  rrtrace bench --map maps/tutorial.toml --seeds 0..20 --runs-out runs.csv --plot iterations.svg"
+)]
+pub struct BenchArgs {
+    /// Map file (TOML).
+    #[arg(long)]
+    pub map: PathBuf,
+    /// Seeds: `A..B` (B excluded), `A..=B`, or a comma list `1,5,9`.
+    #[arg(long, default_value = "0..20")]
+    pub seeds: String,
+    /// Vary a parameter: `KEY=V1,V2,...` (keys: step, goal_bias, goal_tol, max_iter, shortcut);
+    /// repeat for a grid (the cartesian product).
+    #[arg(long = "set", value_name = "KEY=VALUES")]
+    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub planner: PlannerArgs,
+    /// Summary format.
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: Format,
+    /// Write one CSV row per run here.
+    #[arg(long)]
+    pub runs_out: Option<PathBuf>,
+    /// Draw a box plot of iterations per configuration (`.svg` or `.png`).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it; times do.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// Parses `A..B`, `A..=B` or `a,b,c`.
+pub fn parse_seeds(s: &str) -> Result<Vec<u64>, InputError> {
+    let bad = || InputError(format!("--seeds: expected A..B, A..=B or a comma list, got {s:?}"));
+    let num = |t: &str| t.trim().parse::<u64>().map_err(|_| bad());
+    let seeds: Vec<u64> = if let Some((a, b)) = s.split_once("..=") {
+        (num(a)?..=num(b)?).collect()
+    } else if let Some((a, b)) = s.split_once("..") {
+        (num(a)?..num(b)?).collect()
+    } else {
+        s.split(',').map(num).collect::<Result<_, _>>()?
+    };
+    if seeds.is_empty() {
+        return Err(InputError(format!("--seeds: {s:?} is empty")));
+    }
+    Ok(seeds)
+}
+
+fn parse_set(s: &str) -> Result<(String, Vec<f64>), InputError> {
+    let (key, values) =
+        s.split_once('=').ok_or_else(|| InputError(format!("--set: expected KEY=V1,V2,..., got {s:?}")))?;
+    let key = key.trim().replace('-', "_");
+    if !GRID_KEYS.contains(&key.as_str()) {
+        return Err(InputError(format!("--set: unknown parameter {key:?}; use one of {}", GRID_KEYS.join(", "))));
+    }
+    let values = values
+        .split(',')
+        .map(|v| v.trim().parse::<f64>().map_err(|_| InputError(format!("--set {key}: {v:?} is not a number"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((key, values))
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".to_string(), |v| format!("{v:.2}"))
+}
+
+fn fmt_med(v: f64) -> String {
+    if v.fract() == 0.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.1}")
+    }
+}
+
+/// Runs `bench`.
+pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
+    if let Some(p) = &args.plot {
+        let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        if ext != "svg" && ext != "png" {
+            return Err(InputError(format!("--plot {}: use a .svg or .png file", p.display())).into());
+        }
+    }
+    let (map, _) = load_map(&args.map)?;
+    let seeds = parse_seeds(&args.seeds)?;
+    let grid = args.sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
+    let base = args.planner.spec(&map, 0)?;
+    let configs = expand_grid(&base, &grid).map_err(|e| InputError(format!("--set {}: {}", e.name, e.message)))?;
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let total = (configs.len() * seeds.len()) as u64;
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(total)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let started = std::time::Instant::now();
+    let rows = run_grid(&map, &configs, &seeds, threads, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let summaries: Vec<Summary> = configs.iter().enumerate().map(|(i, c)| summarise(c, i, &rows)).collect();
+    print_summary(args, &summaries, &map.name, seeds.len(), wall, threads)?;
+    if let Some(path) = &args.runs_out {
+        write_runs(path, &configs, &rows).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &args.plot {
+        let series: Vec<BoxSeries> = configs
+            .iter()
+            .enumerate()
+            .map(|(i, c)| BoxSeries {
+                label: c.name(),
+                values: rows.iter().filter(|r| r.config == i).map(|r| r.iterations as f64).collect(),
+            })
+            .collect();
+        let title = format!(
+            "{} on {}: iterations over {} seeds ({})",
+            base.planner.name(),
+            map.name,
+            seeds.len(),
+            base.rng.name()
+        );
+        write_picture(&box_plot(&title, "iterations", &series), path)?;
+    }
+    Ok(super::EXIT_OK)
+}
+
+fn print_summary(
+    args: &BenchArgs,
+    s: &[Summary],
+    map: &str,
+    seeds: usize,
+    wall: f64,
+    threads: usize,
+) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match args.format {
+        Format::Json => {
+            let j = serde_json::json!({"map": map, "seeds": seeds, "threads": threads, "wall_s": wall, "configs": s});
+            writeln!(out, "{}", serde_json::to_string(&j)?)?;
+        }
+        Format::Csv => {
+            writeln!(out, "config,runs,success_rate,iterations_median,iterations_min,iterations_max,nodes_median,path_length_median,shortcut_length_median,seconds_median")?;
+            for r in s {
+                writeln!(
+                    out,
+                    "{},{},{},{},{},{},{},{},{},{}",
+                    r.config,
+                    r.runs,
+                    r.success_rate,
+                    r.iterations_median,
+                    r.iterations_min,
+                    r.iterations_max,
+                    r.nodes_median,
+                    r.path_length_median.map_or(String::new(), |v| v.to_string()),
+                    r.shortcut_length_median.map_or(String::new(), |v| v.to_string()),
+                    r.seconds_median
+                )?;
+            }
+        }
+        Format::Table => {
+            let w = s.iter().map(|r| r.config.len()).max().unwrap_or(7).max(7);
+            writeln!(
+                out,
+                "{:<w$}  {:>5}  {:>7}  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9}",
+                "config", "runs", "success", "iter med", "min", "max", "nodes", "raw len", "shortcut", "time ms"
+            )?;
+            for r in s {
+                writeln!(
+                    out,
+                    "{:<w$}  {:>5}  {:>6.1}%  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9.3}",
+                    r.config,
+                    r.runs,
+                    r.success_rate * 100.0,
+                    fmt_med(r.iterations_median),
+                    r.iterations_min,
+                    r.iterations_max,
+                    fmt_med(r.nodes_median),
+                    fmt_opt(r.path_length_median),
+                    fmt_opt(r.shortcut_length_median),
+                    r.seconds_median * 1e3
+                )?;
+            }
+            writeln!(
+                out,
+                "{} runs on {map} in {wall:.2} s on {threads} threads",
+                s.iter().map(|r| r.runs).sum::<usize>()
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn write_runs(path: &std::path::Path, configs: &[rrtrace::bench::Config], rows: &[RunRow]) -> anyhow::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(f, "config,seed,{},solved,iterations,nodes,path_length,shortcut_length,seconds", GRID_KEYS.join(","))?;
+    for r in rows {
+        let c = &configs[r.config];
+        let p = &c.spec;
+        writeln!(
+            f,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            c.name(),
+            r.seed,
+            p.params.step,
+            p.params.goal_bias,
+            p.goal_tol,
+            p.params.max_iter,
+            p.shortcut,
+            r.solved,
+            r.iterations,
+            r.nodes,
+            r.path_length.map_or(String::new(), |v| v.to_string()),
+            r.shortcut_length.map_or(String::new(), |v| v.to_string()),
+            r.seconds
+        )?;
+    }
+    f.flush()?;
+    Ok(())
+}

@@ -1,0 +1,104 @@
+//! A minimal SVG writer: shapes in world coordinates mapped onto a pixel canvas.
+
+use std::fmt::Write as _;
+
+/// An SVG document being built.
+#[derive(Debug, Clone)]
+pub struct Svg {
+    width: u32,
+    height: u32,
+    body: String,
+}
+
+/// CSS colour from RGBA in 0..1.
+pub fn css(c: [f64; 4]) -> String {
+    let b = |x: f64| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+    format!("rgba({},{},{},{:.3})", b(c[0]), b(c[1]), b(c[2]), c[3].clamp(0.0, 1.0))
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+impl Svg {
+    /// An empty canvas of `width` x `height` pixels.
+    pub fn new(width: u32, height: u32) -> Self {
+        Svg { width, height, body: String::new() }
+    }
+
+    /// Canvas width.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Canvas height.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// A rectangle from `min` to `max` (pixel coordinates).
+    pub fn rect(&mut self, min: [f64; 2], max: [f64; 2], fill: &str, stroke: &str, stroke_width: f64) {
+        let (x, y, w, h) = (min[0], min[1], max[0] - min[0], max[1] - min[1]);
+        let _ = writeln!(
+            self.body,
+            r#"<rect x="{x:.2}" y="{y:.2}" width="{w:.2}" height="{h:.2}" fill="{fill}" stroke="{stroke}" stroke-width="{stroke_width:.2}"/>"#
+        );
+    }
+
+    /// A line segment.
+    pub fn line(&mut self, a: [f64; 2], b: [f64; 2], stroke: &str, width: f64) {
+        let _ = writeln!(
+            self.body,
+            r#"<line x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="{stroke}" stroke-width="{width:.2}" stroke-linecap="round"/>"#,
+            a[0], a[1], b[0], b[1]
+        );
+    }
+
+    /// A circle.
+    pub fn circle(&mut self, c: [f64; 2], r: f64, fill: &str, stroke: &str, stroke_width: f64) {
+        let _ = writeln!(
+            self.body,
+            r#"<circle cx="{:.2}" cy="{:.2}" r="{r:.2}" fill="{fill}" stroke="{stroke}" stroke-width="{stroke_width:.2}"/>"#,
+            c[0], c[1]
+        );
+    }
+
+    /// A polyline (open) or polygon (closed).
+    pub fn poly(&mut self, pts: &[[f64; 2]], closed: bool, fill: &str, stroke: &str, width: f64) {
+        let mut d = String::new();
+        for p in pts {
+            let _ = write!(d, "{:.2},{:.2} ", p[0], p[1]);
+        }
+        let tag = if closed { "polygon" } else { "polyline" };
+        let _ = writeln!(
+            self.body,
+            r#"<{tag} points="{}" fill="{fill}" stroke="{stroke}" stroke-width="{width:.2}" stroke-linejoin="round" stroke-linecap="round"/>"#,
+            d.trim_end()
+        );
+    }
+
+    /// Text; `anchor` is `start`, `middle` or `end`.
+    pub fn text(&mut self, p: [f64; 2], size: f64, anchor: &str, fill: &str, text: &str) {
+        let _ = writeln!(
+            self.body,
+            r#"<text x="{:.2}" y="{:.2}" font-family="DejaVu Sans, Liberation Sans, Arial, sans-serif" font-size="{size:.1}" text-anchor="{anchor}" fill="{fill}">{}</text>"#,
+            p[0],
+            p[1],
+            esc(text)
+        );
+    }
+}
+
+impl std::fmt::Display for Svg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#,
+            w = self.width,
+            h = self.height
+        )?;
+        writeln!(f, r#"<rect width="100%" height="100%" fill="white"/>"#)?;
+        f.write_str(&self.body)?;
+        writeln!(f, "</svg>")
+    }
+}
