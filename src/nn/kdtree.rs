@@ -33,47 +33,58 @@ impl KdTree {
         self.coords[id as usize * self.dim + axis]
     }
 
-    fn search(&self, id: u32, query: &[f64], dist: &dyn Fn(u32) -> f64, best: &mut Option<(u32, f64)>) {
-        if id == NONE {
-            return;
-        }
-        let node = &self.nodes[id as usize];
-        let d = dist(id);
-        let better = match *best {
-            None => true,
-            Some((bid, bd)) => d < bd || (d == bd && id < bid),
-        };
-        if better {
-            *best = Some((id, d));
-        }
-        let axis = node.axis as usize;
-        let diff = query[axis] - self.at(id, axis);
-        let (near, far) = if diff < 0.0 { (node.left, node.right) } else { (node.right, node.left) };
-        self.search(near, query, dist, best);
-        if let Some((_, bd)) = *best {
-            if diff.abs() > bd * (1.0 + PRUNE_SLACK) + f64::MIN_POSITIVE {
-                return;
-            }
-        }
-        self.search(far, query, dist, best);
+    /// Whether a subtree at axis distance `gap` may hold a node within `radius`.
+    fn may_reach(gap: f64, radius: f64) -> bool {
+        gap <= radius * (1.0 + PRUNE_SLACK) + f64::MIN_POSITIVE
     }
 
-    fn collect(&self, id: u32, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64, out: &mut Vec<u32>) {
-        if id == NONE {
-            return;
+    /// Nearest search with an explicit stack (no recursion: a degenerate insertion order,
+    /// such as nodes along a corridor, makes the tree deep). Entries are (node, lower bound
+    /// on the distance of anything in its subtree).
+    fn search(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
+        let mut best: Option<(u32, f64)> = None;
+        let mut stack: Vec<(u32, f64)> = vec![(0, 0.0)];
+        while let Some((id, bound)) = stack.pop() {
+            if id == NONE || best.is_some_and(|(_, bd)| !Self::may_reach(bound, bd)) {
+                continue;
+            }
+            let d = dist(id);
+            let better = match best {
+                None => true,
+                Some((bid, bd)) => d < bd || (d == bd && id < bid),
+            };
+            if better {
+                best = Some((id, d));
+            }
+            let node = &self.nodes[id as usize];
+            let axis = node.axis as usize;
+            let diff = query[axis] - self.at(id, axis);
+            let (near, far) = if diff < 0.0 { (node.left, node.right) } else { (node.right, node.left) };
+            // Far side first onto the stack, so the near side is searched first.
+            stack.push((far, diff.abs().max(bound)));
+            stack.push((near, bound));
         }
-        let node = &self.nodes[id as usize];
-        if dist(id) <= radius {
-            out.push(id);
-        }
-        let axis = node.axis as usize;
-        let diff = query[axis] - self.at(id, axis);
-        let reach = radius * (1.0 + PRUNE_SLACK) + f64::MIN_POSITIVE;
-        if diff < reach {
-            self.collect(node.left, query, radius, dist, out);
-        }
-        if -diff < reach {
-            self.collect(node.right, query, radius, dist, out);
+        best
+    }
+
+    fn collect(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64, out: &mut Vec<u32>) {
+        let mut stack = vec![0u32];
+        while let Some(id) = stack.pop() {
+            if id == NONE {
+                continue;
+            }
+            if dist(id) <= radius {
+                out.push(id);
+            }
+            let node = &self.nodes[id as usize];
+            let axis = node.axis as usize;
+            let diff = query[axis] - self.at(id, axis);
+            if Self::may_reach(diff.max(0.0), radius) {
+                stack.push(node.left);
+            }
+            if Self::may_reach((-diff).max(0.0), radius) {
+                stack.push(node.right);
+            }
         }
     }
 }
@@ -109,17 +120,16 @@ impl NearestNeighbors for KdTree {
     }
 
     fn nearest(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
-        let mut best = None;
-        if !self.nodes.is_empty() {
-            self.search(0, query, dist, &mut best);
+        if self.nodes.is_empty() {
+            return None;
         }
-        best
+        self.search(query, dist)
     }
 
     fn within(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
         let mut out = Vec::new();
         if !self.nodes.is_empty() {
-            self.collect(0, query, radius, dist, &mut out);
+            self.collect(query, radius, dist, &mut out);
         }
         out.sort_unstable();
         out

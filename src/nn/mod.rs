@@ -71,4 +71,22 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn kd_tree_survives_a_degenerate_insertion_order() {
+        // Nodes along a line, in order (a corridor): the tree degenerates into a list.
+        let pts: Vec<[f64; 2]> = (0..40_000).map(|i| [i as f64 * 1e-3, 0.5]).collect();
+        let mut kd = KdTree::new(2);
+        for p in &pts {
+            kd.insert(p);
+        }
+        let q = [23.4567, 0.7];
+        let dist = |id: u32| python_dist(&pts[id as usize], &q);
+        let mut lin = LinearScan::default();
+        for p in &pts {
+            lin.insert(p);
+        }
+        assert_eq!(kd.nearest(&q, &dist), lin.nearest(&q, &dist));
+        assert_eq!(kd.within(&q, 0.25, &dist), lin.within(&q, 0.25, &dist));
+    }
 }
