@@ -188,17 +188,22 @@ impl RrdSink {
                 .with_radii([0.02])
                 .with_labels(["goal"]),
         );
-        for (name, c) in [
-            ("nodes", palette::TREE),
-            ("rejections", palette::REJECTED_NOW),
-            ("samples", palette::SAMPLE),
-            ("skipped", palette::NEAREST),
-        ] {
-            self.log_static(&format!("stats/{name}"), &SeriesLines::new().with_names([name]).with_colors([rgba(c)]));
-        }
+        self.log_static(
+            "stats/counts",
+            &SeriesLines::new().with_names(["nodes", "rejections", "samples", "skipped"]).with_colors([
+                rgba(palette::TREE),
+                rgba(palette::REJECTED_NOW),
+                rgba(palette::SAMPLE),
+                rgba(palette::NEAREST),
+            ]),
+        );
         self.log_static(
             "stats/path_length",
             &SeriesLines::new().with_names(["path length"]).with_colors([rgba(palette::PATH)]),
+        );
+        self.log_static(
+            "stats/shortcut_length",
+            &SeriesLines::new().with_names(["shortcut length"]).with_colors([rgba(palette::SHORTCUT)]),
         );
         let params = serde_json::to_string_pretty(&header.params).unwrap_or_default();
         let text = format!(
