@@ -17,6 +17,7 @@
 //! assert_eq!(events.0.iter().filter(|e| e.kind() == EventKind::Sample).count() as u64, result.iterations);
 //! ```
 
+pub mod analyze;
 pub mod bench;
 pub mod collision;
 pub mod event;

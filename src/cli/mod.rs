@@ -2,6 +2,7 @@
 //! decided here, in one place.
 
 mod bench;
+mod inspect;
 mod plan;
 
 use clap::{Parser, Subcommand};
@@ -25,7 +26,7 @@ pub struct Cli {
     pub command: Command,
 }
 
-const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success)\n  1  any other failure (I/O, internal)\n  2  bad command line or input (map file, parameters)\n  3  no solution within the budget (recordings are still written)";
+const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success; diff: identical; verify: reproduced)\n  1  any other failure (I/O, internal; diff: different; verify: not reproduced)\n  2  bad command line or input (map file, parameters)\n  3  no solution within the budget (recordings are still written)";
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]
@@ -34,6 +35,12 @@ pub enum Command {
     Plan(plan::PlanArgs),
     /// Run a planner over a seed range and a parameter grid; summary statistics.
     Bench(bench::BenchArgs),
+    /// Show a recording's inputs, outcome and event counts; one iteration; one node's life.
+    Inspect(inspect::InspectArgs),
+    /// Compare two recordings event by event (exit 0 identical, 1 different).
+    Diff(inspect::DiffArgs),
+    /// Re-run a recording from its embedded inputs and compare (exit 0 reproduced, 1 not).
+    Verify(inspect::VerifyArgs),
 }
 
 /// An error that is the user's input, not ours: exit code 2.
@@ -62,6 +69,9 @@ pub fn main_exit_code() -> ExitCode {
     let result = match cli.command {
         Command::Plan(args) => plan::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Inspect(args) => inspect::inspect(&args),
+        Command::Diff(args) => inspect::run_diff(&args),
+        Command::Verify(args) => inspect::run_verify(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -79,7 +79,15 @@ impl PlannerArgs {
 
 /// Loads a map and checks that its start and goal are free for the point robot.
 pub fn load_map(path: &Path) -> anyhow::Result<(Map, ObstacleWorld)> {
-    let map = Map::load(path)?;
+    checked(Map::load(path)?)
+}
+
+/// Parses map text (e.g. embedded in a recording) and checks it as [`load_map`] does.
+pub fn load_map_text(text: &str, origin: &str) -> anyhow::Result<(Map, ObstacleWorld)> {
+    checked(Map::parse(text, origin)?)
+}
+
+fn checked(map: Map) -> anyhow::Result<(Map, ObstacleWorld)> {
     let world = ObstacleWorld::new(&map.obstacles);
     let space = Point2Space::new(map.bounds);
     let robot = PointRobot { world: &world };

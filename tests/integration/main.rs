@@ -8,6 +8,7 @@
 
 mod bad_input;
 mod common;
+mod debugger;
 mod foxglove;
 mod golden;
 mod invariants;

@@ -5,8 +5,11 @@ use crate::common::{root, rrtrace, show};
 use std::path::PathBuf;
 use std::process::Command;
 
+/// `RRTRACE_REFERENCE` if set, else `../shared/reference/tutorial_reference.py` beside the repository.
 fn reference_script() -> PathBuf {
-    let p = root().join("../shared/reference/tutorial_reference.py");
+    let p = std::env::var_os("RRTRACE_REFERENCE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("../shared/reference/tutorial_reference.py"));
     assert!(p.exists(), "the tutorial reference script is missing at {}: this test needs it", p.display());
     p
 }

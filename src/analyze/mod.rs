@@ -1,0 +1,189 @@
+//! Answers from recordings: summaries, one iteration, one node's life, and diffs.
+//! Everything here works on decoded events ([`crate::read::Recording`]), from any file.
+
+use crate::event::{Event, EventKind, OutcomeKind};
+use crate::read::Recording;
+use crate::recording::RunHeader;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// What `inspect` reports about a whole recording.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RecordingSummary {
+    /// The run's inputs.
+    pub header: RunHeader,
+    /// Outcome (`None` if the recording has no `finished` event, e.g. a killed run).
+    pub outcome: Option<OutcomeKind>,
+    /// Iterations recorded.
+    pub iterations: u64,
+    /// Nodes added.
+    pub nodes: u64,
+    /// Events per kind.
+    pub counts: BTreeMap<String, u64>,
+    /// Rejected edges / steer attempts.
+    pub rejection_rate: f64,
+    /// Iteration at which the goal was first reached.
+    pub first_solution_iteration: Option<u64>,
+    /// Raw path length.
+    pub path_length: Option<f64>,
+    /// Shortcut path length.
+    pub shortcut_length: Option<f64>,
+}
+
+/// Summarises a recording.
+pub fn summarise(rec: &Recording) -> RecordingSummary {
+    let mut counts: BTreeMap<String, u64> = EventKind::ALL.iter().map(|k| (k.name().to_string(), 0)).collect();
+    let (mut outcome, mut path_length, mut shortcut_length, mut first) = (None, None, None, None);
+    let mut iterations = 0;
+    for e in &rec.events {
+        *counts.entry(e.kind().name().to_string()).or_default() += 1;
+        match e {
+            Event::Sample(s) => iterations = iterations.max(s.iteration),
+            Event::GoalReached(g) if first.is_none() => first = Some(g.iteration),
+            Event::Finished(f) => {
+                outcome = Some(f.outcome);
+                path_length = f.path_length;
+                iterations = f.iteration;
+            }
+            Event::ShortcutFinished(s) => shortcut_length = Some(s.length),
+            _ => {}
+        }
+    }
+    let steer = counts.get("steer").copied().unwrap_or(0);
+    let rejected = counts.get("edge_rejected").copied().unwrap_or(0);
+    RecordingSummary {
+        header: rec.header.clone(),
+        outcome,
+        iterations,
+        nodes: counts.get("node_added").copied().unwrap_or(0),
+        rejection_rate: if steer == 0 { 0.0 } else { rejected as f64 / steer as f64 },
+        counts,
+        first_solution_iteration: first,
+        path_length,
+        shortcut_length,
+    }
+}
+
+/// Every event of iteration `n`, in order (planner events only: shortcut events carry the
+/// final iteration and are listed by `--iter` of that iteration too).
+pub fn iteration_events(rec: &Recording, n: u64) -> Vec<&Event<Vec<f64>>> {
+    rec.events.iter().filter(|e| e.iteration() == n && !matches!(e, Event::RunStarted(_))).collect()
+}
+
+/// A node's life in a recording.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NodeLife {
+    /// The node.
+    pub node: u32,
+    /// Iteration it was added.
+    pub added_at: u64,
+    /// Its parent.
+    pub parent: Option<u32>,
+    /// Its state.
+    pub state: Vec<f64>,
+    /// Its cost when added.
+    pub cost: f64,
+    /// Children, with the iteration each was added.
+    pub children: Vec<(u32, u64)>,
+    /// Iterations in which it was the nearest node.
+    pub nearest_in: Vec<u64>,
+    /// Rejected edges from it: (iteration, obstacle).
+    pub rejected: Vec<(u64, Option<u32>)>,
+    /// Whether it lies on the final path.
+    pub on_path: bool,
+}
+
+/// The life of node `id`, or `None` if no such node was added.
+pub fn node_life(rec: &Recording, id: u32) -> Option<NodeLife> {
+    let mut life: Option<NodeLife> = None;
+    let mut path: Vec<Vec<f64>> = Vec::new();
+    for e in &rec.events {
+        match e {
+            Event::NodeAdded(n) if n.node == id => {
+                life = Some(NodeLife {
+                    node: id,
+                    added_at: n.iteration,
+                    parent: n.parent,
+                    state: n.state.clone(),
+                    cost: n.cost,
+                    children: Vec::new(),
+                    nearest_in: Vec::new(),
+                    rejected: Vec::new(),
+                    on_path: false,
+                })
+            }
+            Event::NodeAdded(n) if n.parent == Some(id) => {
+                if let Some(l) = life.as_mut() {
+                    l.children.push((n.node, n.iteration));
+                }
+            }
+            Event::Nearest(n) if n.node == id => {
+                if let Some(l) = life.as_mut() {
+                    l.nearest_in.push(n.iteration);
+                }
+            }
+            Event::EdgeRejected(r) if r.from == id => {
+                if let Some(l) = life.as_mut() {
+                    l.rejected.push((r.iteration, r.obstacle));
+                }
+            }
+            Event::Finished(f) => path = f.path.clone(),
+            _ => {}
+        }
+    }
+    life.map(|mut l| {
+        l.on_path = path.contains(&l.state);
+        l
+    })
+}
+
+/// How two recordings differ.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Diff {
+    /// Inputs that differ: (field, left, right).
+    pub inputs: Vec<(String, String, String)>,
+    /// Index of the first differing event, if the event streams differ.
+    pub first_divergence: Option<usize>,
+    /// Events in each file.
+    pub lengths: (usize, usize),
+}
+
+impl Diff {
+    /// Whether the recordings are the same (same inputs and events).
+    pub fn is_identical(&self) -> bool {
+        self.inputs.is_empty() && self.first_divergence.is_none()
+    }
+}
+
+/// Compares the inputs and the events of two recordings.
+pub fn diff(a: &Recording, b: &Recording) -> Diff {
+    let (ha, hb) = (&a.header, &b.header);
+    let mut inputs = Vec::new();
+    let mut field = |name: &str, x: String, y: String| {
+        if x != y {
+            inputs.push((name.to_string(), x, y));
+        }
+    };
+    field("planner", ha.planner.clone(), hb.planner.clone());
+    field("rng", ha.rng.clone(), hb.rng.clone());
+    field("seed", ha.seed.to_string(), hb.seed.to_string());
+    field("map", format!("{} ({})", ha.map_name, ha.map_hash), format!("{} ({})", hb.map_name, hb.map_hash));
+    field("rrtrace_version", ha.rrtrace_version.clone(), hb.rrtrace_version.clone());
+    let (pa, pb) = (ha.params.as_object(), hb.params.as_object());
+    let keys: std::collections::BTreeSet<&String> = pa.iter().chain(pb.iter()).flat_map(|m| m.keys()).collect();
+    for k in keys {
+        let get = |p: Option<&serde_json::Map<String, serde_json::Value>>| {
+            p.and_then(|m| m.get(k)).map_or("-".to_string(), |v| v.to_string())
+        };
+        field(&format!("params.{k}"), get(pa), get(pb));
+    }
+    let n = a.events.len().max(b.events.len());
+    let first_divergence = (0..n).find(|&i| a.events.get(i) != b.events.get(i));
+    Diff { inputs, first_divergence, lengths: (a.events.len(), b.events.len()) }
+}
+
+/// One event as a line of text: `#index it=N kind {payload json}`.
+pub fn event_line(index: usize, e: &Event<Vec<f64>>) -> String {
+    let payload = e.payload_json().ok().and_then(|v| String::from_utf8(v).ok()).unwrap_or_default();
+    format!("#{index} it={} {} {payload}", e.iteration(), e.kind().name())
+}
