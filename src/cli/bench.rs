@@ -110,14 +110,16 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
     let configs = expand_grid(&base, &grid).map_err(|e| InputError(format!("--set {}: {}", e.name, e.message)))?;
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let total = (configs.len() * seeds.len()) as u64;
-    let bar = if std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(total)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = std::io::stderr().is_terminal().then(|| indicatif::ProgressBar::new(total));
     let started = std::time::Instant::now();
-    let rows = run_grid(&map, &configs, &seeds, threads, &|| bar.inc(1))?;
-    bar.finish_and_clear();
+    let rows = run_grid(&map, &configs, &seeds, threads, &|| {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    })?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
     let wall = started.elapsed().as_secs_f64();
     let summaries: Vec<Summary> = configs.iter().enumerate().map(|(i, c)| summarise(c, i, &rows)).collect();
     print_summary(args, &summaries, &map.name, seeds.len(), wall, threads)?;
