@@ -15,7 +15,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rrtrace::map::Map;
 use rrtrace::nn::NnKind;
 use rrtrace::prelude::*;
-use rrtrace::recording::{fnv1a_hex, RunHeader};
+use rrtrace::run::{execute, RunSpec};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -25,52 +25,32 @@ fn tutorial() -> Map {
     Map::parse(include_str!("../maps/tutorial.toml"), "maps/tutorial.toml").unwrap()
 }
 
-fn params(nn: NnKind) -> RrtParams {
-    RrtParams { max_iter: ITERATIONS, explore: true, nn, ..RrtParams::default() }
+/// The tutorial run with `--explore` to 20,000 iterations, no shortcutting.
+fn spec(map: &Map, nn: NnKind) -> RunSpec {
+    let mut spec = RunSpec::defaults(map);
+    spec.params = RrtParams { max_iter: ITERATIONS, explore: true, nn, ..RrtParams::default() };
+    spec.shortcut = 0;
+    spec
 }
 
-fn header(map: &Map) -> RunHeader {
-    RunHeader {
-        rrtrace_version: rrtrace::recording::VERSION.into(),
-        format_version: rrtrace::event::FORMAT_VERSION,
-        planner: "rrt".into(),
-        space: "point2".into(),
-        rng: "chacha".into(),
-        seed: 0,
-        params: serde_json::json!({}),
-        map_name: map.name.clone(),
-        map_hash: fnv1a_hex(map.source.as_bytes()),
-        map_source: map.source.clone(),
-        command_line: vec![],
-    }
-}
-
-fn run<S: EventSink<[f64; 2]>>(map: &Map, params: &RrtParams, sink: &mut S) -> u64 {
-    let world = ObstacleWorld::new(&map.obstacles);
-    let space = Point2Space::new(map.bounds);
-    let robot = PointRobot { world: &world };
-    let problem = Problem {
-        space: &space,
-        checker: &robot,
-        start: map.start,
-        goal: map.goal,
-        goal_tolerance: map.goal_tolerance,
-    };
-    plan_rrt(&problem, params, &mut ChaChaSource::new(0), sink).unwrap().nodes
+fn run<S: EventSink<[f64; 2]>>(map: &Map, world: &ObstacleWorld, spec: &RunSpec, sink: &mut S) -> u64 {
+    execute(map, world, spec, sink).unwrap().result.nodes
 }
 
 fn sinks(c: &mut Criterion) {
     let map = tutorial();
-    let p = params(NnKind::KdTree);
+    let world = ObstacleWorld::new(&map.obstacles);
+    let p = spec(&map, NnKind::KdTree);
+    let header = p.header(&map, Vec::new());
     let dir = tempfile::tempdir().unwrap();
     let mut g = c.benchmark_group("rrt_sinks");
     g.sample_size(10).measurement_time(Duration::from_secs(20)).warm_up_time(Duration::from_secs(2));
-    g.bench_function("none", |b| b.iter(|| black_box(run(&map, &p, &mut ()))));
-    g.bench_function("counting", |b| b.iter(|| black_box(run(&map, &p, &mut CountingSink::default()))));
+    g.bench_function("none", |b| b.iter(|| black_box(run(&map, &world, &p, &mut ()))));
+    g.bench_function("counting", |b| b.iter(|| black_box(run(&map, &world, &p, &mut CountingSink::default()))));
     g.bench_function("mcap", |b| {
         b.iter(|| {
-            let mut sink = McapSink::create(dir.path().join("b.mcap"), &header(&map), &map).unwrap();
-            let n = run(&map, &p, &mut sink);
+            let mut sink = McapSink::create(dir.path().join("b.mcap"), &header, &map).unwrap();
+            let n = run(&map, &world, &p, &mut sink);
             sink.finish().unwrap();
             black_box(n)
         })
@@ -78,8 +58,8 @@ fn sinks(c: &mut Criterion) {
     #[cfg(feature = "rrd")]
     g.bench_function("rrd", |b| {
         b.iter(|| {
-            let mut sink = rrtrace::sink::RrdSink::create(dir.path().join("b.rrd"), &header(&map), &map).unwrap();
-            let n = run(&map, &p, &mut sink);
+            let mut sink = rrtrace::sink::RrdSink::create(dir.path().join("b.rrd"), &header, &map).unwrap();
+            let n = run(&map, &world, &p, &mut sink);
             sink.finish().unwrap();
             black_box(n)
         })
@@ -89,12 +69,13 @@ fn sinks(c: &mut Criterion) {
 
 fn nearest_neighbours(c: &mut Criterion) {
     let map = tutorial();
+    let world = ObstacleWorld::new(&map.obstacles);
     let mut g = c.benchmark_group("rrt_nn");
     g.sample_size(10).measurement_time(Duration::from_secs(20)).warm_up_time(Duration::from_secs(2));
     for nn in [NnKind::Linear, NnKind::KdTree] {
-        let p = params(nn);
+        let p = spec(&map, nn);
         g.bench_with_input(BenchmarkId::from_parameter(format!("{nn:?}")), &p, |b, p| {
-            b.iter(|| black_box(run(&map, p, &mut ())))
+            b.iter(|| black_box(run(&map, &world, p, &mut ())))
         });
     }
     g.finish();
