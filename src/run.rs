@@ -99,6 +99,34 @@ impl RunSpec {
         })
     }
 
+    /// The canonical command that reproduces this run (`map` as the user gave it). Recorded
+    /// instead of the raw argv, so output paths and display flags (`--json`) never change a
+    /// recording's bytes.
+    pub fn command_line(&self, map: &str) -> Vec<String> {
+        let mut c: Vec<String> =
+            ["rrtrace", "plan", "--map", map, "--planner", self.planner.name()].map(String::from).to_vec();
+        let mut arg = |k: &str, v: String| {
+            c.push(format!("--{k}"));
+            c.push(v);
+        };
+        arg("seed", self.seed.to_string());
+        arg("rng", self.rng.name().to_string());
+        arg("step", self.params.step.to_string());
+        arg("goal-bias", self.params.goal_bias.to_string());
+        arg("goal-tol", self.goal_tol.to_string());
+        arg("max-iter", self.params.max_iter.to_string());
+        if let Some(t) = self.params.time_limit {
+            arg("time-limit", t.to_string());
+        }
+        arg("nn", if self.params.nn == NnKind::Linear { "linear" } else { "kd-tree" }.to_string());
+        arg("shortcut", self.shortcut.to_string());
+        arg("shortcut-seed", self.resolved_shortcut_seed().to_string());
+        if self.params.explore {
+            c.push("--explore".into());
+        }
+        c
+    }
+
     /// The header a recording of this run carries.
     pub fn header(&self, map: &Map, command_line: Vec<String>) -> RunHeader {
         RunHeader {

@@ -127,36 +127,11 @@ pub struct PlanArgs {
     pub json: bool,
 }
 
-/// The command line as recorded: program name normalised and output paths reduced to file
-/// names, so the same inputs give the same bytes wherever the files are written.
-fn recorded_command_line() -> Vec<String> {
-    let mut out = vec!["rrtrace".to_string()];
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        if let Some((flag, value)) = a.split_once('=').filter(|(f, _)| *f == "--mcap" || *f == "--rrd") {
-            out.push(format!("{flag}={}", file_name(value)));
-            continue;
-        }
-        let is_out = a == "--mcap" || a == "--rrd";
-        out.push(a);
-        if is_out {
-            if let Some(v) = args.next() {
-                out.push(file_name(&v));
-            }
-        }
-    }
-    out
-}
-
-fn file_name(p: &str) -> String {
-    Path::new(p).file_name().map_or_else(|| p.to_string(), |f| f.to_string_lossy().into_owned())
-}
-
 /// Runs `plan`; returns the exit code (0 solved, 3 no solution).
 pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let (map, world) = load_map(&args.map)?;
     let spec = args.planner.spec(&map, args.seed)?;
-    let header = spec.header(&map, recorded_command_line());
+    let header = spec.header(&map, spec.command_line(&args.map.display().to_string()));
     let mcap = match &args.mcap {
         Some(p) => Some(McapSink::create(p, &header, &map).context("cannot create the recording")?),
         None => None,

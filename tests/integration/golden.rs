@@ -55,7 +55,8 @@ fn golden_recordings_reproduce() {
 fn same_inputs_give_identical_bytes() {
     let (d1, d2) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let (o1, m1, _) = plan_into(d1.path(), "run", "maps/cluttered.toml", &["--seed", "3"]);
-    let (o2, m2, _) = plan_into(d2.path(), "run", "maps/cluttered.toml", &["--seed", "3"]);
+    // Display flags and output locations are not inputs: `--json` must not change the bytes.
+    let (o2, m2, _) = plan_into(d2.path(), "other_name", "maps/cluttered.toml", &["--seed", "3", "--json"]);
     assert!(o1.status.success() && o2.status.success(), "{}\n{}", show(&o1), show(&o2));
     assert_eq!(std::fs::read(m1).unwrap(), std::fs::read(m2).unwrap());
 }
