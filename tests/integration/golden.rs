@@ -23,13 +23,20 @@ fn check(name: &str, map: &str, extra: &[&str]) {
     let (want, got) = (std::fs::read(&golden_mcap).unwrap(), std::fs::read(&mcap).unwrap());
     if want != got {
         let (a, b) = (read_mcap(&golden_mcap).unwrap(), read_mcap(&mcap).unwrap());
-        let why = first_divergence(&a.events, &b.events).unwrap_or_else(|| {
-            if a.header != b.header {
-                format!("events equal, headers differ:\n{:?}\n{:?}", a.header, b.header)
-            } else {
-                "events and header equal; the bytes differ in derived topics or encoding".to_string()
+        // The same comparison as `rrtrace diff golden new`.
+        let d = rrtrace::analyze::diff(&a, &b);
+        let mut why: String = d.inputs.iter().map(|(f, x, y)| format!("input {f}: {x} | {y}\n")).collect();
+        match d.first_divergence {
+            Some(i) => {
+                for k in i.saturating_sub(2)..i + 3 {
+                    let line = |e: Option<&rrtrace::event::Event<Vec<f64>>>| {
+                        e.map_or("<end>".into(), |e| rrtrace::analyze::event_line(k, e))
+                    };
+                    why.push_str(&format!("golden {}\nactual {}\n", line(a.events.get(k)), line(b.events.get(k))));
+                }
             }
-        });
+            None => why.push_str("events equal; the bytes differ in the header, derived topics or encoding\n"),
+        }
         panic!("{name}.mcap differs from the golden file ({} vs {} bytes)\n{why}\nre-bless with RRTRACE_BLESS=1 if the change is intended", want.len(), got.len());
     }
     let (want, got) = (rrd_content(&golden_rrd).unwrap(), rrd_content(&rrd).unwrap());
