@@ -213,3 +213,36 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     print_diff(&d, &rec, &replay, 3, ("recorded", "replayed"));
     Ok(EXIT_FAILURE)
 }
+
+/// Arguments of `rrtrace convert`.
+#[derive(Debug, Args)]
+pub struct ConvertArgs {
+    /// Recording (`.mcap`).
+    pub recording: PathBuf,
+    /// Write the Rerun view here (equal in content to what `plan --rrd` writes).
+    #[arg(long)]
+    pub rrd: PathBuf,
+}
+
+/// Runs `convert`: the .rrd view of any MCAP recording, from its events and embedded map.
+#[cfg(feature = "rrd")]
+pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
+    use anyhow::Context;
+    use rrtrace::sink::{EventSink, RecordingSink, RrdSink};
+    let rec = read_mcap(&args.recording)?;
+    let map =
+        rrtrace::map::Map::parse(&rec.header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
+    let mut sink = RrdSink::create(&args.rrd, &rec.header, &map).context("cannot create the recording")?;
+    for e in &rec.events {
+        sink.record(e);
+    }
+    sink.finish().context("finishing the .rrd recording")?;
+    println!("wrote {} ({} events)", args.rrd.display(), rec.events.len());
+    Ok(EXIT_OK)
+}
+
+/// Without the `rrd` feature there is no .rrd writer.
+#[cfg(not(feature = "rrd"))]
+pub fn run_convert(_args: &ConvertArgs) -> anyhow::Result<u8> {
+    Err(super::InputError("convert: this build has no .rrd support (built without the `rrd` feature)".into()).into())
+}

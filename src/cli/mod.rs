@@ -41,6 +41,8 @@ pub enum Command {
     Diff(inspect::DiffArgs),
     /// Re-run a recording from its embedded inputs and compare (exit 0 reproduced, 1 not).
     Verify(inspect::VerifyArgs),
+    /// Write the Rerun .rrd view of an MCAP recording.
+    Convert(inspect::ConvertArgs),
 }
 
 /// An error that is the user's input, not ours: exit code 2.
@@ -72,6 +74,7 @@ pub fn main_exit_code() -> ExitCode {
         Command::Inspect(args) => inspect::inspect(&args),
         Command::Diff(args) => inspect::run_diff(&args),
         Command::Verify(args) => inspect::run_verify(&args),
+        Command::Convert(args) => inspect::run_convert(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -120,3 +120,18 @@ fn a_truncated_recording_is_reported_clearly() {
     let out = rrtrace(&["inspect", not_mcap.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", show(&out));
 }
+
+#[test]
+fn convert_gives_the_same_rrd_content_as_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_rrd = dir.path().join("converted.rrd");
+    let out = rrtrace(&["convert", "recordings/tutorial.mcap", "--rrd", out_rrd.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let want = rrtrace::read::rrd_content(root().join("recordings/tutorial.rrd")).unwrap();
+    let got = rrtrace::read::rrd_content(&out_rrd).unwrap();
+    assert!(!want.is_empty());
+    assert_eq!(want.len(), got.len());
+    if let Some(i) = (0..want.len()).find(|&i| want[i] != got[i]) {
+        panic!("converted .rrd differs at row {i}:\n  plan:    {}\n  convert: {}", want[i], got[i]);
+    }
+}
