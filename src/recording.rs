@@ -7,7 +7,7 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// The inputs of a run, embedded in every recording (MCAP metadata `rrtrace` and attachment
 /// `run.json`), so the file alone reproduces the run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunHeader {
     /// rrtrace version that wrote the file.
     pub rrtrace_version: String,

@@ -1,5 +1,6 @@
 //! Answers from recordings: summaries, one iteration, one node's life, and diffs.
-//! Everything here works on decoded events ([`crate::read::Recording`]), from any file.
+//! Everything here works on a stream of decoded events (from [`crate::read::McapEvents`], or
+//! a [`crate::read::Recording`]'s vector), in one pass and bounded memory.
 
 use crate::event::{Event, EventKind, OutcomeKind};
 use crate::read::Recording;
@@ -32,10 +33,15 @@ pub struct RecordingSummary {
 
 /// Summarises a recording.
 pub fn summarise(rec: &Recording) -> RecordingSummary {
+    summarise_stream(&rec.header, rec.events.iter().cloned())
+}
+
+/// Summarises a recording's event stream, in one pass.
+pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Event<Vec<f64>>>) -> RecordingSummary {
     let mut counts: BTreeMap<String, u64> = EventKind::ALL.iter().map(|k| (k.name().to_string(), 0)).collect();
     let (mut outcome, mut path_length, mut shortcut_length, mut first) = (None, None, None, None);
     let mut iterations = 0;
-    for e in &rec.events {
+    for e in events {
         *counts.entry(e.kind().name().to_string()).or_default() += 1;
         match e {
             Event::Sample(s) => iterations = iterations.max(s.iteration),
@@ -52,7 +58,7 @@ pub fn summarise(rec: &Recording) -> RecordingSummary {
     let steer = counts.get("steer").copied().unwrap_or(0);
     let rejected = counts.get("edge_rejected").copied().unwrap_or(0);
     RecordingSummary {
-        header: rec.header.clone(),
+        header: header.clone(),
         outcome,
         iterations,
         nodes: counts.get("node_added").copied().unwrap_or(0),
@@ -66,8 +72,8 @@ pub fn summarise(rec: &Recording) -> RecordingSummary {
 
 /// Every event of iteration `n`, in order (planner events only: shortcut events carry the
 /// final iteration and are listed by `--iter` of that iteration too).
-pub fn iteration_events(rec: &Recording, n: u64) -> Vec<&Event<Vec<f64>>> {
-    rec.events.iter().filter(|e| e.iteration() == n && !matches!(e, Event::RunStarted(_))).collect()
+pub fn iteration_events(events: impl IntoIterator<Item = Event<Vec<f64>>>, n: u64) -> Vec<Event<Vec<f64>>> {
+    events.into_iter().filter(|e| e.iteration() == n && !matches!(e, Event::RunStarted(_))).collect()
 }
 
 /// A node's life in a recording.
@@ -94,17 +100,17 @@ pub struct NodeLife {
 }
 
 /// The life of node `id`, or `None` if no such node was added.
-pub fn node_life(rec: &Recording, id: u32) -> Option<NodeLife> {
+pub fn node_life(events: impl IntoIterator<Item = Event<Vec<f64>>>, id: u32) -> Option<NodeLife> {
     let mut life: Option<NodeLife> = None;
     let mut path: Vec<Vec<f64>> = Vec::new();
-    for e in &rec.events {
+    for e in events {
         match e {
             Event::NodeAdded(n) if n.node == id => {
                 life = Some(NodeLife {
                     node: id,
                     added_at: n.iteration,
                     parent: n.parent,
-                    state: n.state.clone(),
+                    state: n.state,
                     cost: n.cost,
                     children: Vec::new(),
                     nearest_in: Vec::new(),
@@ -127,7 +133,7 @@ pub fn node_life(rec: &Recording, id: u32) -> Option<NodeLife> {
                     l.rejected.push((r.iteration, r.obstacle));
                 }
             }
-            Event::Finished(f) => path = f.path.clone(),
+            Event::Finished(f) => path = f.path,
             _ => {}
         }
     }
@@ -146,6 +152,9 @@ pub struct Diff {
     pub first_divergence: Option<usize>,
     /// Events in each file.
     pub lengths: (usize, usize),
+    /// Events around the first divergence: (index, left, right); `None` past a file's end.
+    #[serde(skip)]
+    pub context: Vec<(usize, Option<Event<Vec<f64>>>, Option<Event<Vec<f64>>>)>,
 }
 
 impl Diff {
@@ -155,9 +164,8 @@ impl Diff {
     }
 }
 
-/// Compares the inputs and the events of two recordings.
-pub fn diff(a: &Recording, b: &Recording) -> Diff {
-    let (ha, hb) = (&a.header, &b.header);
+/// The inputs (planner, rng, seed, map, version, each parameter) that differ between two headers.
+pub fn input_differences(ha: &RunHeader, hb: &RunHeader) -> Vec<(String, String, String)> {
     let mut inputs = Vec::new();
     let mut field = |name: &str, x: String, y: String| {
         if x != y {
@@ -177,9 +185,51 @@ pub fn diff(a: &Recording, b: &Recording) -> Diff {
         };
         field(&format!("params.{k}"), get(pa), get(pb));
     }
-    let n = a.events.len().max(b.events.len());
-    let first_divergence = (0..n).find(|&i| a.events.get(i) != b.events.get(i));
-    Diff { inputs, first_divergence, lengths: (a.events.len(), b.events.len()) }
+    inputs
+}
+
+/// Compares the inputs and the events of two recordings.
+pub fn diff(a: &Recording, b: &Recording) -> Diff {
+    diff_streams(&a.header, &b.header, a.events.iter().cloned(), b.events.iter().cloned(), 3)
+}
+
+/// Compares two event streams in one pass, keeping `context` events either side of the first
+/// divergence (memory: the context window only).
+pub fn diff_streams(
+    ha: &RunHeader,
+    hb: &RunHeader,
+    a: impl IntoIterator<Item = Event<Vec<f64>>>,
+    b: impl IntoIterator<Item = Event<Vec<f64>>>,
+    context: usize,
+) -> Diff {
+    let (mut a, mut b) = (a.into_iter(), b.into_iter());
+    let mut window: std::collections::VecDeque<(usize, Option<Event<Vec<f64>>>, Option<Event<Vec<f64>>>)> =
+        std::collections::VecDeque::new();
+    let mut first_divergence = None;
+    let (mut na, mut nb) = (0usize, 0usize);
+    let mut after = 0usize;
+    for i in 0.. {
+        let (x, y) = (a.next(), b.next());
+        if x.is_none() && y.is_none() {
+            break;
+        }
+        na += usize::from(x.is_some());
+        nb += usize::from(y.is_some());
+        if first_divergence.is_none() {
+            if x != y {
+                first_divergence = Some(i);
+            }
+            window.push_back((i, x, y));
+            if first_divergence.is_none() && window.len() > context {
+                window.pop_front();
+            }
+        } else if after < context {
+            after += 1;
+            window.push_back((i, x, y));
+        }
+    }
+    let context = if first_divergence.is_some() { window.into_iter().collect() } else { Vec::new() };
+    Diff { inputs: input_differences(ha, hb), first_divergence, lengths: (na, nb), context }
 }
 
 /// One event as a line of text: `#index it=N kind {payload json}`.

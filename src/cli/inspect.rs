@@ -3,12 +3,25 @@
 use super::plan::load_map_text;
 use super::{EXIT_FAILURE, EXIT_OK};
 use clap::Args;
-use rrtrace::analyze::{diff, event_line, iteration_events, node_life, summarise, Diff};
-use rrtrace::event::Event;
-use rrtrace::read::{read_mcap, Recording};
+use rrtrace::analyze::{diff_streams, event_line, iteration_events, node_life, summarise_stream, Diff};
+use rrtrace::event::{Event, OutcomeKind};
+use rrtrace::read::{McapEvents, ReadError};
 use rrtrace::run::{execute, RunSpec};
-use rrtrace::sink::VecSink;
+use rrtrace::sink::EventSink;
 use std::path::PathBuf;
+
+/// Reports a reader's early stop (truncated or corrupt file): the error on stderr, and the
+/// exit code (2) the command should end with. Returns `None` when the file was read whole.
+fn partial_exit(reader: McapEvents) -> Option<u8> {
+    let err = reader.finish().err()?;
+    if let ReadError::Corrupt { events, .. } = &err {
+        eprintln!("error: {err}");
+        eprintln!("note: the output above is the partial recording: {events} events recovered before the problem");
+    } else {
+        eprintln!("error: {err}");
+    }
+    Some(super::EXIT_BAD_INPUT)
+}
 
 /// Arguments of `rrtrace inspect`.
 #[derive(Debug, Args)]
@@ -29,9 +42,9 @@ pub struct InspectArgs {
 
 /// Runs `inspect`.
 pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
-    let rec = read_mcap(&args.recording)?;
+    let mut reader = McapEvents::open(&args.recording)?;
     if let Some(n) = args.iter {
-        let events = iteration_events(&rec, n);
+        let events = iteration_events(reader.by_ref(), n);
         if args.json {
             let list: Vec<serde_json::Value> = events
                 .iter()
@@ -48,10 +61,14 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
                 println!("  {}", event_line(i, e));
             }
         }
-        return Ok(EXIT_OK);
+        return Ok(partial_exit(reader).unwrap_or(EXIT_OK));
     }
     if let Some(id) = args.node {
-        let Some(life) = node_life(&rec, id) else {
+        let life = node_life(reader.by_ref(), id);
+        if let Some(code) = partial_exit(reader) {
+            return Ok(code);
+        }
+        let Some(life) = life else {
             return Err(
                 super::InputError(format!("{}: no node {id} in this recording", args.recording.display())).into()
             );
@@ -71,10 +88,15 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
         }
         return Ok(EXIT_OK);
     }
-    let s = summarise(&rec);
+    let header = reader.header().clone();
+    let s = summarise_stream(&header, reader.by_ref());
     if args.json {
-        println!("{}", serde_json::to_string(&s)?);
-        return Ok(EXIT_OK);
+        let mut v = serde_json::to_value(&s)?;
+        if let (Some(err), Some(obj)) = (reader.error(), v.as_object_mut()) {
+            obj.insert("partial".into(), serde_json::json!({ "error": err.to_string() }));
+        }
+        println!("{v}");
+        return Ok(partial_exit(reader).unwrap_or(EXIT_OK));
     }
     let h = &s.header;
     println!("recording {}", args.recording.display());
@@ -105,7 +127,7 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
     for (k, n) in &s.counts {
         println!("    {k:<18} {n}");
     }
-    Ok(EXIT_OK)
+    Ok(partial_exit(reader).unwrap_or(EXIT_OK))
 }
 
 /// Arguments of `rrtrace diff`.
@@ -120,7 +142,7 @@ pub struct DiffArgs {
     pub context: usize,
 }
 
-fn print_diff(d: &Diff, a: &Recording, b: &Recording, context: usize, names: (&str, &str)) {
+fn print_diff(d: &Diff, names: (&str, &str)) {
     for (field, x, y) in &d.inputs {
         println!("input {field}: {x} | {y}");
     }
@@ -128,26 +150,27 @@ fn print_diff(d: &Diff, a: &Recording, b: &Recording, context: usize, names: (&s
         None => println!("events: identical ({} events)", d.lengths.0),
         Some(i) => {
             println!("events: first divergence at event #{i} ({} vs {} events)", d.lengths.0, d.lengths.1);
-            for k in i.saturating_sub(context)..(i + context + 1) {
-                let (x, y) = (a.events.get(k), b.events.get(k));
-                if x.is_none() && y.is_none() {
-                    break;
-                }
+            for (k, x, y) in &d.context {
                 let mark = if x == y { " " } else { "!" };
-                println!("{mark} {}: {}", names.0, x.map_or("<end>".into(), |e| event_line(k, e)));
+                println!("{mark} {}: {}", names.0, x.as_ref().map_or("<end>".into(), |e| event_line(*k, e)));
                 if x != y {
-                    println!("{mark} {}: {}", names.1, y.map_or("<end>".into(), |e| event_line(k, e)));
+                    println!("{mark} {}: {}", names.1, y.as_ref().map_or("<end>".into(), |e| event_line(*k, e)));
                 }
             }
         }
     }
 }
 
-/// Runs `diff`: exit 0 identical, 1 different.
+/// Runs `diff`: exit 0 identical, 1 different (2 if a file is unreadable or cut short).
 pub fn run_diff(args: &DiffArgs) -> anyhow::Result<u8> {
-    let (a, b) = (read_mcap(&args.a)?, read_mcap(&args.b)?);
-    let d = diff(&a, &b);
-    print_diff(&d, &a, &b, args.context, ("A", "B"));
+    let (mut a, mut b) = (McapEvents::open(&args.a)?, McapEvents::open(&args.b)?);
+    let (ha, hb) = (a.header().clone(), b.header().clone());
+    let d = diff_streams(&ha, &hb, a.by_ref(), b.by_ref(), args.context);
+    print_diff(&d, ("A", "B"));
+    let (ea, eb) = (partial_exit(a), partial_exit(b));
+    if let Some(code) = ea.or(eb) {
+        return Ok(code);
+    }
     Ok(if d.is_identical() { EXIT_OK } else { EXIT_FAILURE })
 }
 
@@ -158,59 +181,88 @@ pub struct VerifyArgs {
     pub recording: PathBuf,
 }
 
-/// Runs `verify`: exit 0 when the embedded inputs reproduce the recorded events, 1 otherwise.
-pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
-    let rec = read_mcap(&args.recording)?;
-    let (map, world) =
-        load_map_text(&rec.header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
-    let mut spec = RunSpec::from_header(&rec.header)?;
-    let timed = spec.params.time_limit.is_some();
-    if timed {
-        // A wall-clock budget stops at a machine-dependent iteration: replay to the recorded one.
-        spec.params.time_limit = None;
-        if let Some(rrtrace::event::Event::Finished(f)) =
-            rec.events.iter().find(|e| matches!(e, rrtrace::event::Event::Finished(_)))
-        {
-            spec.params.max_iter = f.iteration.max(1);
-        }
+/// Forwards a replay's events (as recorded) into a bounded channel.
+struct ChannelSink(std::sync::mpsc::SyncSender<Event<Vec<f64>>>);
+
+impl<Q: rrtrace::space::State> EventSink<Q> for ChannelSink {
+    fn record(&mut self, event: &Event<Q>) {
+        // A closed receiver means the comparison has stopped reading; the replay just runs out.
+        let _ = self.0.send(event.to_recorded());
     }
-    let mut sink = VecSink::default();
-    execute(&map, &world, &spec, &mut sink)?;
-    let mut events: Vec<Event<Vec<f64>>> = sink.0.iter().map(|e| e.to_recorded()).collect();
+}
+
+/// Runs `verify`: exit 0 when the embedded inputs reproduce the recorded events, 1 otherwise.
+/// Streams both the recording and the replay: memory stays bounded for any length.
+pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
+    let reader = McapEvents::open(&args.recording)?;
+    let header = reader.header().clone();
+    let (map, world) = load_map_text(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
+    let mut spec = RunSpec::from_header(&header)?;
+    let timed = spec.params.time_limit.is_some();
+    // A wall-clock budget stops at a machine-dependent iteration: replay to the recorded one,
+    // without the clock. The budget parameters and the outcome are then taken from the recording.
+    let mut recorded_params = None;
+    let mut recorded_outcome = None;
     if timed {
-        // The replay ran without the clock: its recorded budget parameters and the outcome
-        // (time budget) are the two things it cannot reproduce; take them from the recording.
-        for e in &mut events {
+        let mut first = McapEvents::open(&args.recording)?;
+        for e in first.by_ref() {
             match e {
-                Event::RunStarted(r) => {
-                    if let Some(Event::RunStarted(orig)) = rec.events.first() {
-                        r.params = orig.params.clone();
-                    }
-                }
+                Event::RunStarted(r) => recorded_params = Some(r.params),
                 Event::Finished(f) => {
-                    if let Some(Event::Finished(orig)) = rec.events.iter().find(|e| matches!(e, Event::Finished(_))) {
-                        f.outcome = orig.outcome;
-                    }
+                    spec.params.time_limit = None;
+                    spec.params.max_iter = f.iteration.max(1);
+                    recorded_outcome = Some(f.outcome);
                 }
                 _ => {}
             }
         }
+        if let Some(code) = partial_exit(first) {
+            return Ok(code);
+        }
+        spec.params.time_limit = None;
         println!("(wall-clock budget: replayed to the recorded last iteration without the clock)");
     }
-    let replay = Recording { header: rec.header.clone(), events };
-    let d = diff(&rec, &replay);
+    let fix = move |mut e: Event<Vec<f64>>| {
+        if timed {
+            match &mut e {
+                Event::RunStarted(r) => {
+                    if let Some(p) = &recorded_params {
+                        r.params = p.clone();
+                    }
+                }
+                Event::Finished(f) => f.outcome = recorded_outcome.unwrap_or(OutcomeKind::TimeBudget),
+                _ => {}
+            }
+        }
+        e
+    };
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Event<Vec<f64>>>(4096);
+    let mut reader = reader;
+    let (d, replayed) = std::thread::scope(|scope| {
+        let replay = scope.spawn(|| {
+            let mut sink = ChannelSink(tx);
+            execute(&map, &world, &spec, &mut sink).map(|_| ())
+        });
+        let d = diff_streams(&header, &header, reader.by_ref(), rx.iter().map(fix), 3);
+        drop(rx);
+        (d, replay.join())
+    });
+    match replayed {
+        Ok(r) => r?,
+        Err(_) => anyhow::bail!("the replay panicked"),
+    }
+    if let Some(code) = partial_exit(reader) {
+        return Ok(code);
+    }
     if d.first_divergence.is_none() {
         println!(
             "verified: {} events reproduced from the embedded inputs (rrtrace {}, {} seed {})",
-            rec.events.len(),
-            rec.header.rrtrace_version,
-            rec.header.rng,
-            rec.header.seed
+            d.lengths.0, header.rrtrace_version, header.rng, header.seed
         );
         return Ok(EXIT_OK);
     }
     println!("NOT reproduced: re-running the embedded inputs gives different events");
-    print_diff(&d, &rec, &replay, 3, ("recorded", "replayed"));
+    print_diff(&d, ("recorded", "replayed"));
     Ok(EXIT_FAILURE)
 }
 
@@ -228,17 +280,18 @@ pub struct ConvertArgs {
 #[cfg(feature = "rrd")]
 pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
     use anyhow::Context;
-    use rrtrace::sink::{EventSink, RecordingSink, RrdSink};
-    let rec = read_mcap(&args.recording)?;
+    use rrtrace::sink::{RecordingSink, RrdSink};
+    let mut reader = McapEvents::open(&args.recording)?;
+    let header = reader.header().clone();
     let map =
-        rrtrace::map::Map::parse(&rec.header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
-    let mut sink = RrdSink::create(&args.rrd, &rec.header, &map).context("cannot create the recording")?;
-    for e in &rec.events {
-        sink.record(e);
+        rrtrace::map::Map::parse(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
+    let mut sink = RrdSink::create(&args.rrd, &header, &map).context("cannot create the recording")?;
+    for e in reader.by_ref() {
+        sink.record(&e);
     }
     sink.finish().context("finishing the .rrd recording")?;
-    println!("wrote {} ({} events)", args.rrd.display(), rec.events.len());
-    Ok(EXIT_OK)
+    println!("wrote {} ({} events)", args.rrd.display(), reader.events_read());
+    Ok(partial_exit(reader).unwrap_or(EXIT_OK))
 }
 
 /// Without the `rrd` feature there is no .rrd writer.

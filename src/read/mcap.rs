@@ -1,11 +1,20 @@
-//! MCAP back into events.
+//! MCAP back into events, streaming.
+//!
+//! [`McapEvents`] reads a file in fixed-size blocks through mcap's sans-io `LinearReader`,
+//! validating every chunk's CRC before any of its messages are returned, and yields planner
+//! events one at a time: memory stays bounded by one chunk (256 KiB) plus one block, however long
+//! the recording. A truncated or corrupt file ends the stream; the events read until then stay
+//! valid and the error says what went wrong and where ([`McapEvents::finish`]).
 
 use super::ReadError;
 use crate::event::{Event, EventKind, FORMAT_VERSION};
 use crate::recording::RunHeader;
 use crate::sink::mcap_names::METADATA_NAME;
 use mcap::records::Record;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use mcap::McapError;
 use std::collections::BTreeMap;
+use std::io::Read;
 use std::path::Path;
 
 /// A decoded recording: the run's inputs and its planner events in file order.
@@ -17,66 +26,244 @@ pub struct Recording {
     pub events: Vec<Event<Vec<f64>>>,
 }
 
-/// Reads an rrtrace `.mcap` file, checking chunk CRCs.
-pub fn read_mcap(path: impl AsRef<Path>) -> Result<Recording, ReadError> {
-    let path_str = path.as_ref().display().to_string();
-    let bytes = std::fs::read(path.as_ref()).map_err(|error| ReadError::Io { path: path_str.clone(), error })?;
-    let mut topics: BTreeMap<u16, String> = BTreeMap::new();
-    let mut header: Option<RunHeader> = None;
-    let mut events = Vec::new();
-    let reader = mcap::read::ChunkFlattener::new(&bytes).map_err(|e| ReadError::Corrupt {
-        path: path_str.clone(),
-        records: 0,
-        message: e.to_string(),
-    })?;
-    for (records, rec) in (0u64..).zip(reader) {
-        let rec = rec.map_err(|e| ReadError::Corrupt { path: path_str.clone(), records, message: e.to_string() })?;
-        match rec {
-            Record::Channel(c) => {
-                topics.insert(c.id, c.topic.clone());
-            }
-            Record::Metadata(m) if m.name == METADATA_NAME => {
-                let found: u32 = m.metadata.get("format_version").and_then(|v| v.parse().ok()).unwrap_or(0);
-                if found != FORMAT_VERSION {
-                    return Err(ReadError::Version {
-                        path: path_str,
-                        found,
-                        writer: m.metadata.get("rrtrace_version").cloned().unwrap_or_default(),
-                        supported: FORMAT_VERSION,
-                    });
-                }
-                let h = m.metadata.get("header").map(|h| serde_json::from_str::<RunHeader>(h));
-                match h {
-                    Some(Ok(h)) => header = Some(h),
-                    Some(Err(e)) => {
-                        return Err(ReadError::Decode {
-                            path: path_str,
-                            topic: "metadata rrtrace".into(),
-                            sequence: 0,
-                            message: e.to_string(),
-                        })
+/// Bytes read from the file per request.
+const BLOCK: usize = 64 * 1024;
+
+/// A streaming reader of an rrtrace `.mcap` file: the header on opening, then planner events
+/// as an iterator. Iteration stops at the end of the file or at the first problem; call
+/// [`McapEvents::finish`] to learn which.
+pub struct McapEvents {
+    path: String,
+    file: Box<dyn Read>,
+    reader: LinearReader,
+    /// Bytes handed to the MCAP reader so far.
+    offset: u64,
+    /// Records read so far (top-level and inside chunks).
+    records: u64,
+    topics: BTreeMap<u16, String>,
+    header: RunHeader,
+    /// Events decoded so far.
+    events: u64,
+    /// What stopped iteration early, if anything.
+    error: Option<ReadError>,
+    done: bool,
+}
+
+impl std::fmt::Debug for McapEvents {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("McapEvents").field("path", &self.path).field("offset", &self.offset).finish_non_exhaustive()
+    }
+}
+
+/// One step of the low-level loop.
+enum Step {
+    Record(Record<'static>),
+    End,
+}
+
+impl McapEvents {
+    /// Opens `path` and reads up to the run header (the `rrtrace` metadata record, written
+    /// before any event). Fails if the file cannot be read, is not an rrtrace recording, was
+    /// written in another event format version, or breaks off before its header.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, ReadError> {
+        let path_str = path.as_ref().display().to_string();
+        let file =
+            std::fs::File::open(path.as_ref()).map_err(|error| ReadError::Io { path: path_str.clone(), error })?;
+        Self::from_reader(Box::new(std::io::BufReader::new(file)), path_str)
+    }
+
+    /// As [`McapEvents::open`], from any byte source; `name` is used in messages.
+    pub fn from_reader(file: Box<dyn Read>, name: String) -> Result<Self, ReadError> {
+        let options = LinearReaderOptions::default()
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true);
+        let mut me = McapEvents {
+            path: name,
+            file,
+            reader: LinearReader::new_with_options(options),
+            offset: 0,
+            records: 0,
+            topics: BTreeMap::new(),
+            header: RunHeader::default(),
+            events: 0,
+            error: None,
+            done: false,
+        };
+        loop {
+            match me.step()? {
+                Step::End => return Err(ReadError::NotRrtrace { path: me.path }),
+                Step::Record(Record::Metadata(m)) if m.name == METADATA_NAME => {
+                    let found: u32 = m.metadata.get("format_version").and_then(|v| v.parse().ok()).unwrap_or(0);
+                    let writer = m.metadata.get("rrtrace_version").cloned().unwrap_or_default();
+                    if found != FORMAT_VERSION {
+                        return Err(ReadError::Version { path: me.path, found, writer, supported: FORMAT_VERSION });
                     }
-                    None => return Err(ReadError::NotRrtrace { path: path_str }),
+                    let Some(text) = m.metadata.get("header") else {
+                        return Err(ReadError::NotRrtrace { path: me.path });
+                    };
+                    me.header = serde_json::from_str::<RunHeader>(text).map_err(|e| ReadError::Decode {
+                        path: me.path.clone(),
+                        topic: "metadata rrtrace".into(),
+                        sequence: 0,
+                        message: e.to_string(),
+                    })?;
+                    return Ok(me);
                 }
+                Step::Record(Record::Channel(c)) => {
+                    me.topics.insert(c.id, c.topic.to_string());
+                }
+                Step::Record(Record::Message { .. }) => {
+                    // Messages before the header: not something rrtrace writes.
+                    return Err(ReadError::NotRrtrace { path: me.path });
+                }
+                Step::Record(_) => {}
             }
-            Record::Message { header: mh, data } => {
-                let Some(topic) = topics.get(&mh.channel_id) else {
-                    continue;
-                };
-                let Some(kind) = EventKind::from_topic(topic) else {
-                    continue;
-                };
-                let ev = Event::from_payload_json(kind, &data).map_err(|e| ReadError::Decode {
-                    path: path_str.clone(),
-                    topic: topic.clone(),
-                    sequence: mh.sequence,
-                    message: e.to_string(),
-                })?;
-                events.push(ev);
-            }
-            _ => {}
         }
     }
-    let header = header.ok_or(ReadError::NotRrtrace { path: path_str })?;
+
+    /// The run's inputs.
+    pub fn header(&self) -> &RunHeader {
+        &self.header
+    }
+
+    /// Bytes of the file consumed so far.
+    pub fn offset(&self) -> u64 {
+        self.offset
+    }
+
+    /// Events returned so far.
+    pub fn events_read(&self) -> u64 {
+        self.events
+    }
+
+    /// Ends reading: `Ok` if the whole file was read cleanly, else the problem that stopped
+    /// iteration (the events returned before it are valid: a partial recording).
+    pub fn finish(self) -> Result<(), ReadError> {
+        match self.error {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// The problem that stopped iteration, if any (without consuming the reader).
+    pub fn error(&self) -> Option<&ReadError> {
+        self.error.as_ref()
+    }
+
+    fn corrupt(&self, e: &McapError) -> ReadError {
+        let truncated = matches!(e, McapError::UnexpectedEof | McapError::UnexpectedEoc);
+        ReadError::Corrupt {
+            path: self.path.clone(),
+            records: self.records,
+            offset: self.offset,
+            events: self.events,
+            truncated,
+            message: e.to_string(),
+        }
+    }
+
+    /// Advances the MCAP reader to its next record (feeding it file blocks as it asks).
+    fn step(&mut self) -> Result<Step, ReadError> {
+        loop {
+            let event = match self.reader.next_event() {
+                None => return Ok(Step::End),
+                Some(Err(e)) => return Err(self.corrupt(&e)),
+                Some(Ok(ev)) => ev,
+            };
+            match event {
+                LinearReadEvent::ReadRequest(n) => {
+                    let want = n.clamp(1, BLOCK.max(n));
+                    let buf = self.reader.insert(want);
+                    let got = loop {
+                        match self.file.read(buf) {
+                            Ok(k) => break k,
+                            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                            Err(error) => return Err(ReadError::Io { path: self.path.clone(), error }),
+                        }
+                    };
+                    self.reader.notify_read(got);
+                    self.offset += got as u64;
+                }
+                LinearReadEvent::Record { data, opcode } => {
+                    let rec = mcap::parse_record(opcode, data).map(|r| r.into_owned());
+                    let rec = match rec {
+                        Ok(r) => r,
+                        Err(e) => return Err(self.corrupt(&e)),
+                    };
+                    self.records += 1;
+                    return Ok(Step::Record(rec));
+                }
+            }
+        }
+    }
+
+    fn next_event(&mut self) -> Result<Option<Event<Vec<f64>>>, ReadError> {
+        loop {
+            match self.step()? {
+                Step::End => return Ok(None),
+                Step::Record(Record::Channel(c)) => {
+                    self.topics.insert(c.id, c.topic.to_string());
+                }
+                Step::Record(Record::Message { header: mh, data }) => {
+                    let Some(topic) = self.topics.get(&mh.channel_id) else {
+                        continue;
+                    };
+                    let Some(kind) = EventKind::from_topic(topic) else {
+                        continue;
+                    };
+                    let ev = Event::from_payload_json(kind, &data).map_err(|e| ReadError::Decode {
+                        path: self.path.clone(),
+                        topic: topic.clone(),
+                        sequence: mh.sequence,
+                        message: e.to_string(),
+                    })?;
+                    self.events += 1;
+                    return Ok(Some(ev));
+                }
+                Step::Record(_) => {}
+            }
+        }
+    }
+}
+
+impl Iterator for McapEvents {
+    type Item = Event<Vec<f64>>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        match self.next_event() {
+            Ok(Some(e)) => Some(e),
+            Ok(None) => {
+                self.done = true;
+                None
+            }
+            Err(e) => {
+                self.done = true;
+                self.error = Some(e);
+                None
+            }
+        }
+    }
+}
+
+/// Reads a whole rrtrace `.mcap` file into memory (checking chunk CRCs). For large files
+/// prefer [`McapEvents`], which streams.
+pub fn read_mcap(path: impl AsRef<Path>) -> Result<Recording, ReadError> {
+    let mut reader = McapEvents::open(path)?;
+    let events: Vec<_> = reader.by_ref().collect();
+    let header = reader.header().clone();
+    reader.finish()?;
     Ok(Recording { header, events })
+}
+
+/// Reads as much of a recording as is intact: the recording (possibly partial) and the
+/// problem that cut it short, if any. Fails only if not even the header can be read.
+pub fn read_mcap_partial(path: impl AsRef<Path>) -> Result<(Recording, Option<ReadError>), ReadError> {
+    let mut reader = McapEvents::open(path)?;
+    let events: Vec<_> = reader.by_ref().collect();
+    let header = reader.header().clone();
+    Ok((Recording { header, events }, reader.finish().err()))
 }

@@ -4,7 +4,7 @@ mod mcap;
 #[cfg(feature = "rrd")]
 mod rrd;
 
-pub use self::mcap::{read_mcap, Recording};
+pub use self::mcap::{read_mcap, read_mcap_partial, McapEvents, Recording};
 #[cfg(feature = "rrd")]
 pub use self::rrd::rrd_content;
 
@@ -19,14 +19,34 @@ pub enum ReadError {
         /// The error.
         error: std::io::Error,
     },
-    /// The MCAP structure is broken (truncated, bad CRC, bad record).
-    #[error("{path}: corrupt or truncated MCAP after {records} records: {message}")]
+    /// The MCAP structure is broken (truncated, bad CRC, bad record). The events before it
+    /// were read and are valid.
+    #[error(
+        "{path}: {what} MCAP: problem within the first {offset} bytes (after {records} records, {events} events recovered): {message}",
+        what = if *truncated { "truncated" } else { "corrupt" }
+    )]
     Corrupt {
         /// The file.
         path: String,
         /// Records read successfully before the problem.
         records: u64,
+        /// Bytes of the file read when the problem was found.
+        offset: u64,
+        /// Planner events decoded before the problem.
+        events: u64,
+        /// Whether the file simply ends early (a killed run), rather than holding bad bytes.
+        truncated: bool,
         /// What the MCAP reader said.
+        message: String,
+    },
+    /// A Rerun `.rrd` file could not be decoded.
+    #[error("{path}: corrupt or truncated .rrd after {records} messages: {message}")]
+    RrdCorrupt {
+        /// The file.
+        path: String,
+        /// Messages read successfully before the problem.
+        records: u64,
+        /// What the decoder said.
         message: String,
     },
     /// Not written by rrtrace (no `rrtrace` metadata record).
@@ -37,7 +57,9 @@ pub enum ReadError {
     },
     /// Written with an event format this build does not read.
     #[error(
-        "{path}: recording has event format version {found} (rrtrace {writer}); this rrtrace reads version {supported}"
+        "{path}: this recording uses event format version {found} (written by rrtrace {writer}), {age} this rrtrace, which reads version {supported}; {advice}",
+        age = if found > supported { "newer than" } else { "older than" },
+        advice = if found > supported { "upgrade rrtrace to read it" } else { "read it with the rrtrace version that wrote it" }
     )]
     Version {
         /// The file.

@@ -19,14 +19,14 @@ pub fn rrd_content(path: impl AsRef<Path>) -> Result<Vec<String>, ReadError> {
     let file = std::fs::File::open(path.as_ref()).map_err(|error| ReadError::Io { path: path_str.clone(), error })?;
     let mut lines = Vec::new();
     for (records, msg) in (0u64..).zip(DecoderApp::decode_lazy(BufReader::new(file))) {
-        let msg = msg.map_err(|e| ReadError::Corrupt { path: path_str.clone(), records, message: e.to_string() })?;
+        let msg = msg.map_err(|e| ReadError::RrdCorrupt { path: path_str.clone(), records, message: e.to_string() })?;
         let LogMsg::ArrowMsg(store_id, arrow) = msg else {
             continue;
         };
         if store_id.kind() != StoreKind::Recording {
             continue;
         }
-        let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| ReadError::Corrupt {
+        let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| ReadError::RrdCorrupt {
             path: path_str.clone(),
             records,
             message: e.to_string(),

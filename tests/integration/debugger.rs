@@ -104,21 +104,78 @@ fn verify_rejects_a_tampered_recording() {
 }
 
 #[test]
-fn a_truncated_recording_is_reported_clearly() {
+fn a_truncated_recording_is_reported_clearly_and_read_in_part() {
     let dir = tempfile::tempdir().unwrap();
-    let bytes = std::fs::read(root().join("recordings/tutorial.mcap")).unwrap();
+    // A long recording (many chunks), cut as a killed run would leave it.
+    let (out, full, _) = crate::common::plan_into(dir.path(), "walled", "maps/walled_goal.toml", &[]);
+    assert_eq!(out.status.code(), Some(3), "{}", show(&out));
+    let bytes = std::fs::read(&full).unwrap();
     let cut = dir.path().join("cut.mcap");
-    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-    for cmd in ["inspect", "verify"] {
-        let out = rrtrace(&[cmd, cut.to_str().unwrap()]);
-        assert_eq!(out.status.code(), Some(2), "{}", show(&out));
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains("cut.mcap") && err.contains("corrupt or truncated"), "{err}");
-    }
+    std::fs::write(&cut, &bytes[..bytes.len() * 3 / 5]).unwrap();
+    let whole = read_mcap(&full).unwrap();
+    let (part, err) = rrtrace::read::read_mcap_partial(&cut).unwrap();
+    let err = err.expect("a cut file reports a problem").to_string();
+    assert!(err.contains("cut.mcap") && err.contains("truncated MCAP") && err.contains("events recovered"), "{err}");
+    // What was recovered is a true prefix of the run, and a large part of it.
+    assert!(part.events.len() > whole.events.len() / 3, "{} of {}", part.events.len(), whole.events.len());
+    assert_eq!(part.events[..], whole.events[..part.events.len()]);
+    assert!(read_mcap(&cut).is_err());
+    // inspect prints the partial summary and exits 2; verify refuses with exit 2.
+    let out = rrtrace(&["inspect", cut.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    let (text, err) = (stdout(&out), String::from_utf8_lossy(&out.stderr).to_string());
+    assert!(text.contains("none recorded (run cut short)") && text.contains("node_added"), "{text}");
+    assert!(
+        err.contains("truncated MCAP") && err.contains(&format!("{} events recovered", part.events.len())),
+        "{err}"
+    );
+    let out = rrtrace(&["verify", cut.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    // Cut inside the header: not even the inputs can be read.
+    std::fs::write(&cut, &bytes[..200]).unwrap();
+    let out = rrtrace(&["inspect", cut.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("truncated MCAP"), "{}", show(&out));
+    // Not an MCAP file at all.
     let not_mcap = dir.path().join("map.mcap");
     std::fs::copy(root().join("maps/tutorial.toml"), &not_mcap).unwrap();
     let out = rrtrace(&["inspect", not_mcap.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+}
+
+#[test]
+fn a_flipped_byte_is_caught_by_the_crcs() {
+    let dir = tempfile::tempdir().unwrap();
+    let bytes = std::fs::read(root().join("recordings/tutorial.mcap")).unwrap();
+    let bad = dir.path().join("bad.mcap");
+    // Anywhere in the data section (after the header records, before the summary): a chunk CRC,
+    // a zstd frame check or the data-section CRC must notice.
+    for at in [bytes.len() / 4, bytes.len() / 2, bytes.len() * 3 / 4] {
+        let mut b = bytes.clone();
+        b[at] ^= 0x5a;
+        std::fs::write(&bad, &b).unwrap();
+        let (_, err) = rrtrace::read::read_mcap_partial(&bad).unwrap();
+        let err = err.unwrap_or_else(|| panic!("flipping byte {at} went unnoticed")).to_string();
+        assert!(err.contains("bad.mcap") && err.contains("MCAP"), "{err}");
+    }
+}
+
+#[test]
+fn a_recording_from_another_format_version_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    for (version, says) in [(rrtrace::event::FORMAT_VERSION + 1, "newer than"), (0, "older than")] {
+        let path = dir.path().join(format!("v{version}.mcap"));
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+        let meta = [("format_version".to_string(), version.to_string()), ("rrtrace_version".into(), "9.9.9".into())];
+        w.write_metadata(&mcap::records::Metadata { name: "rrtrace".into(), metadata: meta.into_iter().collect() })
+            .unwrap();
+        w.finish().unwrap();
+        drop(w);
+        let out = rrtrace(&["inspect", path.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says) && err.contains("9.9.9") && err.contains(&format!("version {version}")), "{err}");
+    }
 }
 
 #[test]
