@@ -2,6 +2,12 @@
 //! Everything here works on a stream of decoded events (from [`crate::read::McapEvents`], or
 //! a [`crate::read::Recording`]'s vector), in one pass and bounded memory.
 
+pub mod region;
+mod snapshot;
+pub mod voronoi;
+
+pub use snapshot::{CurrentStep, SnapNode, Snapshot};
+
 use crate::event::{Event, EventKind, OutcomeKind};
 use crate::read::Recording;
 use crate::recording::RunHeader;

@@ -1,9 +1,12 @@
 //! The `rrtrace` command line. `main.rs` only calls [`main_exit_code`]; exit codes are
 //! decided here, in one place.
 
+mod analyze;
 mod bench;
 mod inspect;
+mod picture;
 mod plan;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -43,6 +46,14 @@ pub enum Command {
     Verify(inspect::VerifyArgs),
     /// Write the Rerun .rrd view of an MCAP recording.
     Convert(inspect::ConvertArgs),
+    /// Draw the world and the tree at one iteration (PNG or SVG).
+    Render(picture::RenderArgs),
+    /// Draw the tree's growth as an animated GIF.
+    Animate(picture::AnimateArgs),
+    /// Measure a recording: Voronoi bias, a region (narrow passage).
+    Analyze(analyze::AnalyzeArgs),
+    /// Success rate against corridor width over a generated map family (narrow passages).
+    Sweep(sweep::SweepArgs),
 }
 
 /// An error that is the user's input, not ours: exit code 2.
@@ -56,6 +67,8 @@ fn is_input_error(e: &anyhow::Error) -> bool {
             || c.is::<rrtrace::map::MapError>()
             || c.is::<rrtrace::planner::ParamError>()
             || c.is::<rrtrace::read::ReadError>()
+            || c.downcast_ref::<rrtrace::render::RenderError>()
+                .is_some_and(|r| matches!(r, rrtrace::render::RenderError::Format { .. }))
     })
 }
 
@@ -75,6 +88,13 @@ pub fn main_exit_code() -> ExitCode {
         Command::Diff(args) => inspect::run_diff(&args),
         Command::Verify(args) => inspect::run_verify(&args),
         Command::Convert(args) => inspect::run_convert(&args),
+        Command::Render(args) => picture::run_render(&args),
+        Command::Animate(args) => picture::run_animate(&args),
+        Command::Analyze(args) => match &args.what {
+            analyze::AnalyzeCommand::Voronoi(a) => analyze::run_voronoi(a),
+            analyze::AnalyzeCommand::Region(a) => analyze::run_region(a),
+        },
+        Command::Sweep(args) => sweep::run(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -1,9 +1,14 @@
 //! Pictures, headless: a small SVG builder, PNG output through resvg, and the plots.
 
 mod boxplot;
+mod gif;
+mod lineplot;
+pub mod scene;
 pub mod svg;
 
+pub use self::gif::GifWriter;
 pub use boxplot::{box_plot, BoxSeries};
+pub use lineplot::{line_plot, LineSeries};
 pub use svg::Svg;
 
 use std::path::Path;
@@ -24,6 +29,14 @@ pub enum RenderError {
         path: String,
         /// The error.
         error: std::io::Error,
+    },
+    /// GIF encoding failed.
+    #[error("{path}: cannot encode GIF: {message}")]
+    Gif {
+        /// The file.
+        path: String,
+        /// What the encoder said.
+        message: String,
     },
     /// Rasterising failed.
     #[error("{path}: cannot rasterise: {message}")]
@@ -52,12 +65,41 @@ pub fn write_picture(svg: &Svg, path: &Path) -> Result<(), RenderError> {
 /// Rasterises SVG text to PNG bytes. Text uses the system's fonts (DejaVu / Liberation /
 /// any sans-serif); where none are installed, labels are left out and shapes still render.
 pub fn svg_to_png(svg: &str) -> Result<Vec<u8>, String> {
-    let mut options = resvg::usvg::Options::default();
-    options.fontdb_mut().load_system_fonts();
-    let tree = resvg::usvg::Tree::from_str(svg, &options).map_err(|e| e.to_string())?;
-    let size = tree.size().to_int_size();
-    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or("empty picture")?;
-    pixmap.fill(resvg::tiny_skia::Color::WHITE);
-    resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
-    pixmap.encode_png().map_err(|e| e.to_string())
+    Rasteriser::new().pixmap(svg)?.encode_png().map_err(|e| e.to_string())
+}
+
+/// Rasterises SVG text, loading the system fonts once.
+pub struct Rasteriser {
+    options: resvg::usvg::Options<'static>,
+}
+
+impl std::fmt::Debug for Rasteriser {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Rasteriser").finish_non_exhaustive()
+    }
+}
+
+impl Default for Rasteriser {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Rasteriser {
+    /// A rasteriser with the system's fonts.
+    pub fn new() -> Self {
+        let mut options = resvg::usvg::Options::default();
+        options.fontdb_mut().load_system_fonts();
+        Rasteriser { options }
+    }
+
+    /// The picture on a white background, at the SVG's size.
+    pub fn pixmap(&self, svg: &str) -> Result<resvg::tiny_skia::Pixmap, String> {
+        let tree = resvg::usvg::Tree::from_str(svg, &self.options).map_err(|e| e.to_string())?;
+        let size = tree.size().to_int_size();
+        let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or("empty picture")?;
+        pixmap.fill(resvg::tiny_skia::Color::WHITE);
+        resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
+        Ok(pixmap)
+    }
 }

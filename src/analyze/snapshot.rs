@@ -1,0 +1,178 @@
+//! The world as it stood at an iteration: events replayed into a tree, the rejected edges so
+//! far, every sample so far and the iteration's own steps. Renders and analyses start here.
+
+use crate::event::{Event, NodeId};
+
+/// One tree node as it stands.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SnapNode {
+    /// Position (the first two coordinates of the state).
+    pub at: [f64; 2],
+    /// Parent, `None` for a root.
+    pub parent: Option<NodeId>,
+    /// Cost from its root.
+    pub cost: f64,
+    /// Iteration it was added.
+    pub added_at: u64,
+    /// Which tree it belongs to (0 = start tree; 1 = goal tree for bidirectional planners).
+    pub tree: u8,
+}
+
+/// What happened in the snapshot's own iteration.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CurrentStep {
+    /// The sample drawn.
+    pub sample: Option<[f64; 2]>,
+    /// Whether it was the goal (goal bias).
+    pub goal_biased: bool,
+    /// The nearest node selected.
+    pub nearest: Option<NodeId>,
+    /// The steered state.
+    pub steer: Option<[f64; 2]>,
+    /// The edge rejected this iteration, with its contact point.
+    pub rejected: Option<([f64; 2], [f64; 2], Option<[f64; 2]>)>,
+    /// The node added this iteration.
+    pub added: Option<NodeId>,
+}
+
+/// The state of a run after the events of iterations `0..=iteration`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Snapshot {
+    /// The iteration it stands at.
+    pub iteration: u64,
+    /// Tree nodes by id.
+    pub nodes: Vec<SnapNode>,
+    /// Rejected edges so far: (from, to, contact).
+    pub rejected: Vec<([f64; 2], [f64; 2], Option<[f64; 2]>)>,
+    /// Every sample so far (heatmaps), with whether it was goal-biased.
+    pub samples: Vec<([f64; 2], bool)>,
+    /// The steps of `iteration` itself.
+    pub current: CurrentStep,
+    /// The solution path once found (the final one, from `finished`, once reached).
+    pub path: Vec<[f64; 2]>,
+    /// The shortcut path, once the run has finished.
+    pub shortcut: Vec<[f64; 2]>,
+    /// Iteration the goal was first reached.
+    pub solved_at: Option<u64>,
+    /// Start and goal, from `run_started`.
+    pub start_goal: Option<([f64; 2], [f64; 2])>,
+}
+
+fn xy(q: &[f64]) -> [f64; 2] {
+    [q.first().copied().unwrap_or(0.0), q.get(1).copied().unwrap_or(0.0)]
+}
+
+impl Snapshot {
+    /// Replays `events` up to and including iteration `n` (shortcut events belong to the last
+    /// iteration: they are included when `n` is at or past it). Past the run's end, the
+    /// snapshot stands at its last iteration.
+    pub fn at(events: impl IntoIterator<Item = Event<Vec<f64>>>, n: u64) -> Snapshot {
+        let mut s = Snapshot::default();
+        for e in events {
+            if e.iteration() > n {
+                break;
+            }
+            s.apply(&e);
+        }
+        s
+    }
+
+    /// Applies one event (in file order).
+    pub fn apply(&mut self, e: &Event<Vec<f64>>) {
+        if e.iteration() != self.iteration {
+            self.iteration = e.iteration();
+            self.current = CurrentStep::default();
+        }
+        match e {
+            Event::RunStarted(r) => self.start_goal = Some((xy(&r.start), xy(&r.goal))),
+            Event::Sample(s) => {
+                self.samples.push((xy(&s.state), s.goal_biased));
+                self.current.sample = Some(xy(&s.state));
+                self.current.goal_biased = s.goal_biased;
+            }
+            Event::Nearest(n) => self.current.nearest = Some(n.node),
+            Event::Steer(s) => self.current.steer = Some(xy(&s.state)),
+            Event::EdgeRejected(r) => {
+                let from = self.node_at(r.from);
+                let edge = (from, xy(&r.to), r.contact);
+                self.rejected.push(edge);
+                self.current.rejected = Some(edge);
+            }
+            Event::NodeAdded(a) => {
+                let node =
+                    SnapNode { at: xy(&a.state), parent: a.parent, cost: a.cost, added_at: a.iteration, tree: 0 };
+                let id = a.node as usize;
+                if id >= self.nodes.len() {
+                    self.nodes.resize(id + 1, node.clone());
+                }
+                self.nodes[id] = node;
+                self.current.added = Some(a.node);
+            }
+            Event::GoalReached(g) => {
+                self.solved_at.get_or_insert(g.iteration);
+                self.path = self.branch(g.node);
+            }
+            Event::Finished(f) => {
+                if !f.path.is_empty() {
+                    self.path = f.path.iter().map(|q| xy(q)).collect();
+                }
+            }
+            Event::ShortcutFinished(s) => self.shortcut = s.path.iter().map(|q| xy(q)).collect(),
+            _ => {}
+        }
+    }
+
+    /// Position of node `id` (the origin if unknown).
+    pub fn node_at(&self, id: NodeId) -> [f64; 2] {
+        self.nodes.get(id as usize).map_or([0.0, 0.0], |n| n.at)
+    }
+
+    /// The branch from the root to node `id`, root first.
+    pub fn branch(&self, id: NodeId) -> Vec<[f64; 2]> {
+        let mut out = Vec::new();
+        let mut cur = Some(id);
+        while let Some(i) = cur {
+            let Some(n) = self.nodes.get(i as usize) else { break };
+            out.push(n.at);
+            cur = n.parent;
+            if out.len() > self.nodes.len() {
+                break; // a cycle in a corrupt recording: stop rather than loop
+            }
+        }
+        out.reverse();
+        out
+    }
+
+    /// Node positions, by id.
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        self.nodes.iter().map(|n| n.at).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::event::{NodeAdded, Sample};
+
+    #[test]
+    fn replays_up_to_the_iteration() {
+        let add = |it, node, parent, x: f64| {
+            Event::NodeAdded(NodeAdded { iteration: it, node, parent, state: vec![x, 0.0], cost: x })
+        };
+        let sample = |it, x: f64| Event::Sample(Sample { iteration: it, state: vec![x, 1.0], goal_biased: false });
+        let events = vec![
+            add(0, 0, None, 0.0),
+            sample(1, 1.0),
+            add(1, 1, Some(0), 1.0),
+            sample(2, 2.0),
+            add(2, 2, Some(1), 2.0),
+        ];
+        let s = Snapshot::at(events.clone(), 1);
+        assert_eq!(s.nodes.len(), 2);
+        assert_eq!(s.samples.len(), 1);
+        assert_eq!(s.current.sample, Some([1.0, 1.0]));
+        assert_eq!(s.current.added, Some(1));
+        let s = Snapshot::at(events, 5);
+        assert_eq!(s.branch(2), vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]);
+    }
+}

@@ -1,0 +1,204 @@
+//! `rrtrace analyze voronoi|region`: measurements over recordings.
+
+use super::{InputError, EXIT_OK};
+use clap::{Args, Subcommand};
+use rrtrace::analyze::region::{region_report, Rect};
+use rrtrace::analyze::voronoi::{analyze_run, summarise, Selection};
+use rrtrace::map::Map;
+use rrtrace::read::McapEvents;
+use std::path::PathBuf;
+
+/// Arguments of `rrtrace analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// What to measure.
+    #[command(subcommand)]
+    pub what: AnalyzeCommand,
+}
+
+/// Analyses.
+#[derive(Debug, Subcommand)]
+pub enum AnalyzeCommand {
+    /// Voronoi bias: the area share of the extended node's cell against a random node's,
+    /// over one or many recordings (e.g. 20 seeds).
+    Voronoi(VoronoiArgs),
+    /// A region (narrow passage): samples, nearest selections, extensions and rejected edges
+    /// inside it over time, and when the tree first entered it.
+    Region(RegionArgs),
+}
+
+/// Arguments of `rrtrace analyze voronoi`.
+#[derive(Debug, Args)]
+#[command(after_help = "Example:\n  rrtrace analyze voronoi runs/seed*.mcap")]
+pub struct VoronoiArgs {
+    /// Recordings (`.mcap`); statistics are pooled over all of them.
+    #[arg(required = true)]
+    pub recordings: Vec<PathBuf>,
+    /// Measure every K-th iteration only (all cells are computed at each measured one).
+    #[arg(long, default_value_t = 1)]
+    pub every: u64,
+    /// Also print one line per measured iteration.
+    #[arg(long)]
+    pub per_iteration: bool,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn open_with_map(path: &PathBuf) -> anyhow::Result<(McapEvents, Map)> {
+    let reader = McapEvents::open(path)?;
+    let map = Map::parse(&reader.header().map_source, &format!("{} (embedded map.toml)", path.display()))?;
+    Ok((reader, map))
+}
+
+/// Runs `analyze voronoi`.
+pub fn run_voronoi(args: &VoronoiArgs) -> anyhow::Result<u8> {
+    if args.every == 0 {
+        return Err(InputError("--every: must be at least 1".into()).into());
+    }
+    let mut all: Vec<Selection> = Vec::new();
+    let mut per_run = Vec::new();
+    for path in &args.recordings {
+        let (mut reader, map) = open_with_map(path)?;
+        let sel = analyze_run(reader.by_ref(), &map.bounds, args.every);
+        reader.finish()?;
+        let s = summarise(&sel);
+        if args.per_iteration && !args.json {
+            println!("{}:", path.display());
+            println!("  {:>5} {:>5} {:>9} {:>9} {:>5} {:>8}", "iter", "nodes", "share", "1/n", "goal", "frontier");
+            for x in &sel {
+                println!(
+                    "  {:>5} {:>5} {:>9.5} {:>9.5} {:>5} {:>8}",
+                    x.iteration,
+                    x.nodes,
+                    x.share,
+                    1.0 / x.nodes as f64,
+                    if x.goal_biased { "yes" } else { "" },
+                    if x.frontier { "yes" } else { "" }
+                );
+            }
+        }
+        per_run.push(serde_json::json!({"recording": path.display().to_string(), "summary": s}));
+        all.extend(sel);
+    }
+    let s = summarise(&all);
+    if args.json {
+        println!("{}", serde_json::json!({"runs": per_run, "pooled": s}));
+        return Ok(EXIT_OK);
+    }
+    println!(
+        "Voronoi bias over {} recording(s), {} selections ({} from uniform samples)",
+        args.recordings.len(),
+        s.selections,
+        s.uniform
+    );
+    println!("  mean area share of the extended node's cell   {:.5}", s.mean_share_uniform);
+    println!("  claim's prediction (sum of squared shares)    {:.5}", s.mean_expected_if_proportional);
+    println!("  mean share of a node picked at random (1/n)   {:.5}", s.mean_share_random_node);
+    println!("  ratio extended / random                       {:.2}x", s.ratio_to_random);
+    println!(
+        "  extensions from frontier nodes                {:.1}% (frontier nodes are {:.1}% of the tree)",
+        100.0 * s.frontier_selected,
+        100.0 * s.frontier_nodes
+    );
+    println!("  extended cell larger than the median cell     {:.1}% (uniform choice: ~50%)", 100.0 * s.above_median);
+    if let Some(g) = s.mean_share_goal_biased {
+        println!("  goal-biased samples: mean share {g:.5} (the goal's nearest node, not area-driven)");
+    }
+    let verdict = if s.ratio_to_random > 1.5
+        && (s.mean_share_uniform / s.mean_expected_if_proportional - 1.0).abs() < 0.25
+    {
+        "supports the claim: extended nodes have far larger cells than random ones, as much larger as area-proportional choice predicts"
+    } else if s.ratio_to_random > 1.0 {
+        "partly supports the claim: extended cells are larger than random, but not by what area-proportional choice predicts"
+    } else {
+        "does not support the claim"
+    };
+    println!("  verdict: {verdict}");
+    Ok(EXIT_OK)
+}
+
+/// Arguments of `rrtrace analyze region`.
+#[derive(Debug, Args)]
+#[command(after_help = "Example:\n  rrtrace analyze region corridor.mcap --rect 4.6,3.5,5.4,6.5 --window 100")]
+pub struct RegionArgs {
+    /// Recording (`.mcap`).
+    pub recording: PathBuf,
+    /// The region: `x0,y0,x1,y1`.
+    #[arg(long)]
+    pub rect: String,
+    /// Iterations per row of the over-time table.
+    #[arg(long, default_value_t = 100)]
+    pub window: u64,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses `x0,y0,x1,y1`.
+pub fn parse_rect(s: &str) -> Result<Rect, InputError> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| InputError(format!("--rect: expected four numbers x0,y0,x1,y1, got {s:?}")))?;
+    if v.len() != 4 || v.iter().any(|x| !x.is_finite()) {
+        return Err(InputError(format!("--rect: expected four finite numbers x0,y0,x1,y1, got {s:?}")));
+    }
+    if v[0] >= v[2] || v[1] >= v[3] {
+        return Err(InputError(format!("--rect: need x0 < x1 and y0 < y1, got {s:?}")));
+    }
+    Ok(Rect { min: [v[0], v[1]], max: [v[2], v[3]] })
+}
+
+/// Runs `analyze region`.
+pub fn run_region(args: &RegionArgs) -> anyhow::Result<u8> {
+    let rect = parse_rect(&args.rect)?;
+    if args.window == 0 {
+        return Err(InputError("--window: must be at least 1".into()).into());
+    }
+    let (mut reader, map) = open_with_map(&args.recording)?;
+    let rep = region_report(reader.by_ref(), rect, &map.bounds, args.window);
+    reader.finish()?;
+    if args.json {
+        println!("{}", serde_json::to_string(&rep)?);
+        return Ok(EXIT_OK);
+    }
+    let t = &rep.total;
+    println!(
+        "region [{}, {}] x [{}, {}] ({:.2}% of the bounds) in {}",
+        rect.min[0],
+        rect.max[0],
+        rect.min[1],
+        rect.max[1],
+        100.0 * rep.area_fraction,
+        args.recording.display()
+    );
+    println!(
+        "  samples inside {} of {} ({:.2}%; uniform sampling puts {:.2}% there)",
+        t.samples,
+        rep.samples_total,
+        if rep.samples_total == 0 { 0.0 } else { 100.0 * t.samples as f64 / rep.samples_total as f64 },
+        100.0 * rep.area_fraction
+    );
+    println!(
+        "  nearest selections of a node inside {}, extensions inside {}, rejected edges crossing it {}",
+        t.nearest, t.extensions, t.rejected
+    );
+    println!(
+        "  tree first entered it at {}",
+        rep.first_entered.map_or("never".to_string(), |i| format!("iteration {i}"))
+    );
+    println!("  {:>13} {:>8} {:>8} {:>10} {:>9}", "iterations", "samples", "nearest", "extensions", "rejected");
+    for w in &rep.windows {
+        println!(
+            "  {:>13} {:>8} {:>8} {:>10} {:>9}",
+            format!("{}-{}", w.from, w.to),
+            w.samples,
+            w.nearest,
+            w.extensions,
+            w.rejected
+        );
+    }
+    Ok(EXIT_OK)
+}

@@ -1,0 +1,234 @@
+//! `rrtrace render` and `rrtrace animate`: pictures of a recording, headless.
+
+use super::{InputError, EXIT_OK};
+use anyhow::Context;
+use clap::Args;
+use rrtrace::analyze::region::HeatmapKind;
+use rrtrace::analyze::Snapshot;
+use rrtrace::map::Map;
+use rrtrace::read::McapEvents;
+use rrtrace::recording::RunHeader;
+use rrtrace::render::scene::{draw, Frame, Layers};
+use rrtrace::render::{write_picture, GifWriter};
+use std::path::{Path, PathBuf};
+
+/// Layer and size options shared by `render` and `animate`.
+#[derive(Debug, Args)]
+pub struct PictureArgs {
+    /// Layers to draw, comma-separated, replacing the default set
+    /// `world,tree,rejected,current,path,legend`; also `samples` and `voronoi`.
+    #[arg(long, value_delimiter = ',')]
+    pub layers: Option<Vec<String>>,
+    /// Add the Voronoi diagram of the tree's nodes (cells shaded by area).
+    #[arg(long)]
+    pub voronoi: bool,
+    /// Add every sample so far as small dots.
+    #[arg(long)]
+    pub samples: bool,
+    /// Add a heatmap underlay of samples, rejections or nodes.
+    #[arg(long, value_enum)]
+    pub heatmap: Option<HeatmapKind>,
+    /// Width of the world area in pixels (height follows the map's aspect ratio).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Margin around the world, pixels.
+    #[arg(long, default_value_t = 24)]
+    pub margin: u32,
+    /// Heatmap cells across the width.
+    #[arg(long, default_value_t = 40)]
+    pub heatmap_cells: usize,
+}
+
+impl PictureArgs {
+    fn layers(&self) -> Result<Layers, InputError> {
+        let mut l = Layers::default();
+        if let Some(list) = &self.layers {
+            l = Layers {
+                world: false,
+                tree: false,
+                rejected: false,
+                samples: false,
+                current: false,
+                path: false,
+                voronoi: false,
+                heatmap: None,
+                legend: false,
+            };
+            for name in list {
+                match name.trim() {
+                    "world" => l.world = true,
+                    "tree" => l.tree = true,
+                    "rejected" => l.rejected = true,
+                    "samples" => l.samples = true,
+                    "current" => l.current = true,
+                    "path" => l.path = true,
+                    "voronoi" => l.voronoi = true,
+                    "legend" => l.legend = true,
+                    other => {
+                        return Err(InputError(format!(
+                            "--layers: unknown layer {other:?} (world, tree, rejected, samples, current, path, voronoi, legend)"
+                        )))
+                    }
+                }
+            }
+        }
+        l.voronoi |= self.voronoi;
+        l.samples |= self.samples;
+        l.heatmap = self.heatmap.or(l.heatmap);
+        Ok(l)
+    }
+
+    fn frame(&self, default_width: u32) -> Result<Frame, InputError> {
+        let width = self.width.unwrap_or(default_width);
+        if !(16..=8192).contains(&width) {
+            return Err(InputError(format!("--width: {width} pixels is outside 16..8192")));
+        }
+        if self.margin > 2000 {
+            return Err(InputError(format!("--margin: {} pixels is too large", self.margin)));
+        }
+        Ok(Frame { width, margin: self.margin, heatmap_cells: self.heatmap_cells.clamp(1, 1000) })
+    }
+}
+
+/// Arguments of `rrtrace render`.
+#[derive(Debug, Args)]
+#[command(after_help = "Example:\n  rrtrace render recordings/tutorial.mcap --iter 100 --voronoi --out tree.png")]
+pub struct RenderArgs {
+    /// Recording (`.mcap`).
+    pub recording: PathBuf,
+    /// Iteration to show (default: the last, with the final and shortcut paths).
+    #[arg(long)]
+    pub iter: Option<u64>,
+    /// Output picture, `.png` or `.svg`.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub picture: PictureArgs,
+}
+
+fn embedded_map(header: &RunHeader, recording: &Path) -> anyhow::Result<Map> {
+    Ok(Map::parse(&header.map_source, &format!("{} (embedded map.toml)", recording.display()))?)
+}
+
+fn caption(h: &RunHeader, snap: &Snapshot) -> String {
+    let path = if snap.shortcut.len() >= 2 {
+        format!(
+            ", path {:.2}, shortcut {:.2}",
+            rrtrace::run::polyline_length(&snap.path),
+            rrtrace::run::polyline_length(&snap.shortcut)
+        )
+    } else if snap.path.len() >= 2 {
+        format!(", path {:.2}", rrtrace::run::polyline_length(&snap.path))
+    } else {
+        String::new()
+    };
+    format!(
+        "{} on {} · {} seed {} · iteration {} · {} nodes · {} rejected{path}",
+        h.planner,
+        h.map_name,
+        h.rng,
+        h.seed,
+        snap.iteration,
+        snap.nodes.len(),
+        snap.rejected.len()
+    )
+}
+
+/// Runs `render`.
+pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
+    let layers = args.picture.layers()?;
+    let frame = args.picture.frame(800)?;
+    let mut reader = McapEvents::open(&args.recording)?;
+    let header = reader.header().clone();
+    let map = embedded_map(&header, &args.recording)?;
+    let n = args.iter.unwrap_or(u64::MAX);
+    let snap = Snapshot::at(reader.by_ref(), n);
+    if let Some(err) = reader.error() {
+        eprintln!("warning: {err}; drawing what was recovered");
+    }
+    if args.iter.is_some_and(|n| n > snap.iteration) {
+        eprintln!("note: the run ended at iteration {}; drawing that", snap.iteration);
+    }
+    let svg = draw(&map, &snap, &layers, &frame, &caption(&header, &snap));
+    write_picture(&svg, &args.out)?;
+    println!(
+        "wrote {} ({}x{}, iteration {}, {} nodes)",
+        args.out.display(),
+        svg.width(),
+        svg.height(),
+        snap.iteration,
+        snap.nodes.len()
+    );
+    Ok(reader.finish().map_or(super::EXIT_BAD_INPUT, |_| EXIT_OK))
+}
+
+/// Arguments of `rrtrace animate`.
+#[derive(Debug, Args)]
+#[command(after_help = "Example:\n  rrtrace animate recordings/tutorial.mcap --out growth.gif --every 2 --fps 15")]
+pub struct AnimateArgs {
+    /// Recording (`.mcap`).
+    pub recording: PathBuf,
+    /// Output GIF.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// One frame every K iterations (default: about 80 frames over the run).
+    #[arg(long)]
+    pub every: Option<u64>,
+    /// Frames per second.
+    #[arg(long, default_value_t = 12.0)]
+    pub fps: f64,
+    /// Seconds the last frame (final and shortcut paths) is held.
+    #[arg(long, default_value_t = 2.5)]
+    pub hold: f64,
+    #[command(flatten)]
+    pub picture: PictureArgs,
+}
+
+/// Runs `animate`: streams the recording, one frame every K iterations.
+pub fn run_animate(args: &AnimateArgs) -> anyhow::Result<u8> {
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 50.0) {
+        return Err(InputError(format!("--fps: {} is outside (0, 50]", args.fps)).into());
+    }
+    if !(args.hold.is_finite() && args.hold >= 0.0) {
+        return Err(InputError(format!("--hold: {} must be a non-negative number of seconds", args.hold)).into());
+    }
+    if args.every == Some(0) {
+        return Err(InputError("--every: must be at least 1".into()).into());
+    }
+    let layers = args.picture.layers()?;
+    let frame = args.picture.frame(480)?;
+    // First pass: the last iteration, to space the frames.
+    let mut count = McapEvents::open(&args.recording)?;
+    let last = count.by_ref().map(|e| e.iteration()).max().unwrap_or(0);
+    drop(count);
+    let every = args.every.unwrap_or((last / 80).max(1));
+    let mut reader = McapEvents::open(&args.recording)?;
+    let header = reader.header().clone();
+    let map = embedded_map(&header, &args.recording)?;
+    let mut snap = Snapshot::default();
+    let mut gif: Option<GifWriter> = None;
+    let push = |snap: &Snapshot, hold: u16, gif: &mut Option<GifWriter>| -> anyhow::Result<()> {
+        let svg = draw(&map, snap, &layers, &frame, &caption(&header, snap));
+        if gif.is_none() {
+            *gif = Some(GifWriter::create(&args.out, svg.width(), svg.height(), args.fps)?);
+        }
+        if let Some(g) = gif.as_mut() {
+            g.push(&svg.to_string(), hold)?;
+        }
+        Ok(())
+    };
+    for e in reader.by_ref() {
+        let it = e.iteration();
+        if it != snap.iteration && snap.iteration % every == 0 && e.shortcut_step().is_none() {
+            push(&snap, 1, &mut gif)?;
+        }
+        snap.apply(&e);
+    }
+    let hold = (args.hold * args.fps).round().clamp(1.0, 5000.0) as u16;
+    push(&snap, hold, &mut gif)?;
+    let Some(g) = gif else { anyhow::bail!("no frames") };
+    let frames = g.frames();
+    g.finish().with_context(|| format!("finishing {}", args.out.display()))?;
+    println!("wrote {} ({frames} frames, one every {every} iterations, {} fps)", args.out.display(), args.fps);
+    Ok(reader.finish().map_or(super::EXIT_BAD_INPUT, |_| EXIT_OK))
+}

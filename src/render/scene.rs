@@ -1,0 +1,252 @@
+//! The world and the tree at one iteration, as a picture: what `render` and `animate` draw.
+
+use super::svg::{css, Svg};
+use crate::analyze::region::{Heatmap, HeatmapKind};
+use crate::analyze::voronoi;
+use crate::analyze::Snapshot;
+use crate::map::{Map, Obstacle};
+use crate::sink::foxglove::palette;
+
+/// Layers that can be switched on and off.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layers {
+    /// Obstacles, bounds, start and goal.
+    pub world: bool,
+    /// Tree edges and nodes.
+    pub tree: bool,
+    /// Rejected edges so far (faint) and this iteration's (bright).
+    pub rejected: bool,
+    /// Every sample so far, as small dots.
+    pub samples: bool,
+    /// This iteration's sample, nearest node and steer, highlighted.
+    pub current: bool,
+    /// The path once found, and the shortcut path after the run.
+    pub path: bool,
+    /// The Voronoi diagram of the tree's nodes, cells shaded by area.
+    pub voronoi: bool,
+    /// A heatmap underlay.
+    pub heatmap: Option<HeatmapKind>,
+    /// The legend and the caption.
+    pub legend: bool,
+}
+
+impl Default for Layers {
+    fn default() -> Self {
+        Layers {
+            world: true,
+            tree: true,
+            rejected: true,
+            samples: false,
+            current: true,
+            path: true,
+            voronoi: false,
+            heatmap: None,
+            legend: true,
+        }
+    }
+}
+
+/// Picture size and layout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Width of the world area in pixels (the height follows the bounds' aspect ratio).
+    pub width: u32,
+    /// Margin around the world, pixels.
+    pub margin: u32,
+    /// Heatmap cells across the width.
+    pub heatmap_cells: usize,
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Frame { width: 800, margin: 24, heatmap_cells: 40 }
+    }
+}
+
+/// Start-tree and goal-tree colours (bidirectional planners draw the second tree in orange).
+const TREE_COLORS: [[f64; 4]; 2] = [palette::TREE, [0.93, 0.55, 0.12, 1.0]];
+
+/// Draws `snap` over `map`.
+pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption: &str) -> Svg {
+    let b = map.bounds;
+    let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
+    let scale = frame.width as f64 / bw;
+    let m = frame.margin as f64;
+    let legend_h = if layers.legend { 84.0 } else { 0.0 };
+    let (w, h) = (frame.width as f64 + 2.0 * m, bh * scale + 2.0 * m + legend_h);
+    let mut svg = Svg::new(w.round() as u32, h.round() as u32);
+    let px = |p: [f64; 2]| [m + (p[0] - b.min[0]) * scale, m + (b.max[1] - p[1]) * scale];
+    let k = scale / 40.0; // line widths grow with the picture
+    let lw = |x: f64| (x * k).max(0.6);
+
+    if let Some(kind) = layers.heatmap {
+        let points: Vec<[f64; 2]> = match kind {
+            HeatmapKind::Samples => snap.samples.iter().map(|s| s.0).collect(),
+            HeatmapKind::Rejections => snap.rejected.iter().map(|r| r.2.unwrap_or(r.1)).collect(),
+            HeatmapKind::Nodes => snap.positions(),
+        };
+        let cols = frame.heatmap_cells.max(1);
+        let rows = ((cols as f64) * bh / bw).round().max(1.0) as usize;
+        let hm = Heatmap::from_points(points, &b, cols, rows);
+        let max = hm.max().max(1) as f64;
+        let (cw, ch) = (bw / cols as f64, bh / rows as f64);
+        for r in 0..rows {
+            for c in 0..cols {
+                let n = hm.counts[r * cols + c];
+                if n == 0 {
+                    continue;
+                }
+                let t = (n as f64 / max).sqrt();
+                let lo = [b.min[0] + c as f64 * cw, b.min[1] + (r + 1) as f64 * ch];
+                let hi = [b.min[0] + (c + 1) as f64 * cw, b.min[1] + r as f64 * ch];
+                // Yellow (few) to deep red (many).
+                let col = css([1.0, 0.85 - 0.75 * t, 0.2 - 0.2 * t, 0.15 + 0.6 * t]);
+                svg.rect(px(lo), px(hi), &col, "none", 0.0);
+            }
+        }
+    }
+    if layers.voronoi && !snap.nodes.is_empty() {
+        let sites = snap.positions();
+        let area = bw * bh;
+        let cells = voronoi::cells(&sites, &b);
+        let max_share = cells.iter().map(|c| voronoi::signed_area(c).abs() / area).fold(0.0, f64::max).max(1e-12);
+        for c in &cells {
+            if c.len() < 3 {
+                continue;
+            }
+            let t = (voronoi::signed_area(c).abs() / area / max_share).sqrt();
+            let pts: Vec<[f64; 2]> = c.iter().map(|&p| px(p)).collect();
+            svg.poly(&pts, true, &css([0.55, 0.35, 0.85, 0.05 + 0.45 * t]), &css([0.45, 0.3, 0.7, 0.55]), lw(0.6));
+        }
+    }
+    if layers.world {
+        svg.rect(px([b.min[0], b.max[1]]), px([b.max[0], b.min[1]]), "none", &css(palette::BOUNDS), lw(1.2));
+        let fill = css(palette::OBSTACLE);
+        for o in &map.obstacles {
+            match o {
+                Obstacle::Circle { center, radius } => svg.circle(px(*center), radius * scale, &fill, "none", 0.0),
+                Obstacle::Rect { min, max } => svg.rect(px([min[0], max[1]]), px([max[0], min[1]]), &fill, "none", 0.0),
+                Obstacle::Polygon { points } => {
+                    let pts: Vec<[f64; 2]> = points.iter().map(|&p| px(p)).collect();
+                    svg.poly(&pts, true, &fill, "none", 0.0);
+                }
+                Obstacle::Segment { a, b } => svg.line(px(*a), px(*b), &fill, lw(2.5)),
+            }
+        }
+    }
+    if layers.samples {
+        for (s, goal) in &snap.samples {
+            let c = if *goal { css(palette::GOAL) } else { css([0.85, 0.6, 0.0, 0.55]) };
+            svg.circle(px(*s), lw(1.3), &c, "none", 0.0);
+        }
+    }
+    if layers.rejected {
+        let c = css(palette::REJECTED);
+        for (a, to, contact) in &snap.rejected {
+            svg.line(px(*a), px(contact.unwrap_or(*to)), &c, lw(1.0));
+        }
+    }
+    if layers.tree {
+        for n in &snap.nodes {
+            let col = css(TREE_COLORS[usize::from(n.tree.min(1))]);
+            if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
+                svg.line(px(p.at), px(n.at), &col, lw(1.4));
+            }
+        }
+        for n in &snap.nodes {
+            svg.circle(px(n.at), lw(1.9), &css(TREE_COLORS[usize::from(n.tree.min(1))]), "none", 0.0);
+        }
+    }
+    if layers.path {
+        if snap.path.len() >= 2 {
+            let pts: Vec<[f64; 2]> = snap.path.iter().map(|&p| px(p)).collect();
+            svg.poly(&pts, false, "none", &css(palette::PATH), lw(3.6));
+        }
+        if snap.shortcut.len() >= 2 {
+            let pts: Vec<[f64; 2]> = snap.shortcut.iter().map(|&p| px(p)).collect();
+            svg.poly(&pts, false, "none", &css(palette::SHORTCUT), lw(2.6));
+        }
+    }
+    if layers.current {
+        let cur = &snap.current;
+        if let (Some(n), Some(s)) = (cur.nearest.and_then(|n| snap.nodes.get(n as usize)), cur.sample) {
+            svg.line(px(n.at), px(s), &css([0.6, 0.2, 0.9, 0.6]), lw(1.0));
+        }
+        if let Some((a, to, contact)) = cur.rejected {
+            svg.line(px(a), px(to), &css(palette::REJECTED_NOW), lw(2.2));
+            if let Some(c) = contact {
+                svg.circle(px(c), lw(3.5), "none", &css(palette::REJECTED_NOW), lw(1.4));
+            }
+        }
+        if let Some(n) = cur.nearest.and_then(|n| snap.nodes.get(n as usize)) {
+            svg.circle(px(n.at), lw(4.0), "none", &css(palette::NEAREST), lw(1.8));
+        }
+        if let Some(s) = cur.steer {
+            svg.circle(px(s), lw(3.0), &css(palette::PATH), "#114411", lw(0.6));
+        }
+        if let Some(s) = cur.sample {
+            svg.circle(px(s), lw(3.2), &css(palette::SAMPLE), "#6b4d00", lw(0.8));
+        }
+    }
+    if layers.world {
+        svg.circle(px(map.start), lw(5.0), &css(palette::START), "white", lw(1.0));
+        svg.circle(px(map.goal), (map.goal_tolerance * scale).max(lw(5.0)), &css(palette::GOAL), "none", 0.0);
+        svg.circle(px(map.goal), lw(2.5), &css([0.8, 0.35, 0.0, 1.0]), "none", 0.0);
+    }
+    if layers.legend {
+        legend(&mut svg, layers, [m, h - legend_h + 8.0], w - 2.0 * m, caption);
+    }
+    svg
+}
+
+fn legend(svg: &mut Svg, layers: &Layers, at: [f64; 2], width: f64, caption: &str) {
+    let mut items: Vec<(&str, String, &str)> = Vec::new(); // (label, colour, glyph)
+    if layers.world {
+        items.push(("obstacle", css(palette::OBSTACLE), "box"));
+        items.push(("start", css(palette::START), "dot"));
+        items.push(("goal region", css(palette::GOAL), "dot"));
+    }
+    if layers.tree {
+        items.push(("tree", css(palette::TREE), "line"));
+    }
+    if layers.rejected {
+        items.push(("rejected edge", css(palette::REJECTED_NOW), "line"));
+    }
+    if layers.current {
+        items.push(("sample", css(palette::SAMPLE), "dot"));
+        items.push(("nearest", css(palette::NEAREST), "ring"));
+        items.push(("steer", css(palette::PATH), "dot"));
+    }
+    if layers.path {
+        items.push(("path", css(palette::PATH), "line"));
+        items.push(("shortcut", css(palette::SHORTCUT), "line"));
+    }
+    if layers.voronoi {
+        items.push(("Voronoi cell (darker = larger)", css([0.55, 0.35, 0.85, 0.45]), "box"));
+    }
+    if let Some(k) = layers.heatmap {
+        let label = match k {
+            HeatmapKind::Samples => "sample density",
+            HeatmapKind::Rejections => "rejection density",
+            HeatmapKind::Nodes => "node density",
+        };
+        items.push((label, css([1.0, 0.3, 0.05, 0.7]), "box"));
+    }
+    svg.text([at[0], at[1] + 12.0], 13.0, "start", "#222", caption);
+    let (mut x, mut y) = (at[0], at[1] + 36.0);
+    for (label, colour, glyph) in items {
+        let item_w = 30.0 + 6.8 * label.len() as f64;
+        if x + item_w > at[0] + width {
+            x = at[0];
+            y += 18.0;
+        }
+        match glyph {
+            "box" => svg.rect([x, y - 9.0], [x + 14.0, y + 3.0], &colour, "none", 0.0),
+            "line" => svg.line([x, y - 3.0], [x + 16.0, y - 3.0], &colour, 3.0),
+            "ring" => svg.circle([x + 7.0, y - 3.0], 5.0, "none", &colour, 2.0),
+            _ => svg.circle([x + 7.0, y - 3.0], 5.0, &colour, "none", 0.0),
+        }
+        svg.text([x + 21.0, y + 1.0], 12.0, "start", "#333", label);
+        x += item_w;
+    }
+}
