@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Args)]
 pub struct PictureArgs {
     /// Layers to draw, comma-separated, replacing the default set
-    /// `world,tree,rejected,current,path,legend`; also `samples` and `voronoi`.
+    /// `world,tree,rejected,current,path,shortcut,legend`; also `samples` and `voronoi`.
     #[arg(long, value_delimiter = ',')]
     pub layers: Option<Vec<String>>,
     /// Add the Voronoi diagram of the tree's nodes (cells shaded by area).
@@ -50,6 +50,7 @@ impl PictureArgs {
                 samples: false,
                 current: false,
                 path: false,
+                shortcut: false,
                 voronoi: false,
                 heatmap: None,
                 legend: false,
@@ -62,11 +63,12 @@ impl PictureArgs {
                     "samples" => l.samples = true,
                     "current" => l.current = true,
                     "path" => l.path = true,
+                    "shortcut" => l.shortcut = true,
                     "voronoi" => l.voronoi = true,
                     "legend" => l.legend = true,
                     other => {
                         return Err(InputError(format!(
-                            "--layers: unknown layer {other:?} (world, tree, rejected, samples, current, path, voronoi, legend)"
+                            "--layers: unknown layer {other:?} (world, tree, rejected, samples, current, path, shortcut, voronoi, legend)"
                         )))
                     }
                 }

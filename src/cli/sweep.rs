@@ -14,15 +14,13 @@ use std::path::PathBuf;
 
 /// Arguments of `rrtrace sweep`.
 #[derive(Debug, Args)]
-#[command(
-    after_help = "Example:\n  rrtrace sweep --planners rrt,rrt-connect --widths 2,1.5,1,0.7,0.5,0.35,0.25 --seeds 0..20 --max-iter 3000 --plot sweep.png"
-)]
+#[command(after_help = "Example:\n  rrtrace sweep --planners rrt,rrt-connect --seeds 0..20 --plot sweep.png")]
 pub struct SweepArgs {
     /// Planners to compare.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "rrt")]
     pub planners: Vec<PlannerKind>,
     /// Corridor widths, widest first.
-    #[arg(long, value_delimiter = ',', default_value = "2,1.5,1,0.7,0.5,0.35,0.25")]
+    #[arg(long, value_delimiter = ',', default_value = "1,0.5,0.3,0.2,0.15,0.1,0.07,0.05")]
     pub widths: Vec<f64>,
     /// Length of the corridor (the wall band's thickness).
     #[arg(long, default_value_t = 3.0)]
@@ -31,7 +29,7 @@ pub struct SweepArgs {
     #[arg(long, default_value = "0..20")]
     pub seeds: String,
     /// Iteration budget of each run.
-    #[arg(long, default_value_t = 3000)]
+    #[arg(long, default_value_t = 1500)]
     pub max_iter: u64,
     /// Step size.
     #[arg(long, default_value_t = 0.5)]

@@ -20,8 +20,10 @@ pub struct Layers {
     pub samples: bool,
     /// This iteration's sample, nearest node and steer, highlighted.
     pub current: bool,
-    /// The path once found, and the shortcut path after the run.
+    /// The path once found.
     pub path: bool,
+    /// The shortcut path, after the run.
+    pub shortcut: bool,
     /// The Voronoi diagram of the tree's nodes, cells shaded by area.
     pub voronoi: bool,
     /// A heatmap underlay.
@@ -39,6 +41,7 @@ impl Default for Layers {
             samples: false,
             current: true,
             path: true,
+            shortcut: true,
             voronoi: false,
             heatmap: None,
             legend: true,
@@ -162,6 +165,8 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             let pts: Vec<[f64; 2]> = snap.path.iter().map(|&p| px(p)).collect();
             svg.poly(&pts, false, "none", &css(palette::PATH), lw(3.6));
         }
+    }
+    if layers.shortcut {
         if snap.shortcut.len() >= 2 {
             let pts: Vec<[f64; 2]> = snap.shortcut.iter().map(|&p| px(p)).collect();
             svg.poly(&pts, false, "none", &css(palette::SHORTCUT), lw(2.6));
@@ -219,6 +224,8 @@ fn legend(svg: &mut Svg, layers: &Layers, at: [f64; 2], width: f64, caption: &st
     }
     if layers.path {
         items.push(("path", css(palette::PATH), "line"));
+    }
+    if layers.shortcut {
         items.push(("shortcut", css(palette::SHORTCUT), "line"));
     }
     if layers.voronoi {

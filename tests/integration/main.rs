@@ -12,4 +12,5 @@ mod debugger;
 mod foxglove;
 mod golden;
 mod invariants;
+mod pictures;
 mod reference;

@@ -1,0 +1,174 @@
+//! `render`, `animate`, `analyze voronoi|region` and `sweep` against the golden recordings:
+//! pictures decoded and checked where colours should be, measurements checked against what
+//! the recording itself says.
+
+use crate::common::{root, rrtrace, show};
+use rrtrace::event::Event;
+use rrtrace::map::Map;
+use rrtrace::read::read_mcap;
+use rrtrace::sink::foxglove::palette;
+
+/// The pixel colour at (x, y).
+fn pixel(p: &resvg::tiny_skia::Pixmap, x: f64, y: f64) -> [u8; 3] {
+    let c = p.pixel(x.round() as u32, y.round() as u32).unwrap();
+    [c.red(), c.green(), c.blue()]
+}
+
+fn close(c: [u8; 3], want: [f64; 4], tol: i32) -> bool {
+    (0..3).all(|k| (i32::from(c[k]) - (want[k] * 255.0).round() as i32).abs() <= tol)
+}
+
+#[test]
+fn render_draws_obstacles_path_and_legend_where_they_belong() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("final.png");
+    // The last iteration, world and path only (no shortcut drawn over it: the raw path).
+    let out =
+        rrtrace(&["render", "recordings/tutorial.mcap", "--layers", "world,path", "--out", png.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let pm = resvg::tiny_skia::Pixmap::decode_png(&std::fs::read(&png).unwrap()).unwrap();
+    let map = Map::parse(&std::fs::read_to_string(root().join("maps/tutorial.toml")).unwrap(), "t").unwrap();
+    let (w, margin) = (800.0, 24.0);
+    let scale = w / (map.bounds.max[0] - map.bounds.min[0]);
+    let h = (map.bounds.max[1] - map.bounds.min[1]) * scale;
+    assert_eq!((pm.width(), pm.height()), ((w + 2.0 * margin) as u32, (h + 2.0 * margin) as u32));
+    let px = |p: [f64; 2]| (margin + (p[0] - map.bounds.min[0]) * scale, margin + (map.bounds.max[1] - p[1]) * scale);
+    for o in &map.obstacles {
+        if let rrtrace::map::Obstacle::Circle { center, .. } = o {
+            let (x, y) = px(*center);
+            assert!(
+                close(pixel(&pm, x, y), palette::OBSTACLE, 2),
+                "obstacle centre {center:?}: {:?}",
+                pixel(&pm, x, y)
+            );
+        }
+    }
+    let rec = read_mcap(root().join("recordings/tutorial.mcap")).unwrap();
+    let path = rec.events.iter().find_map(|e| if let Event::Finished(f) = e { Some(f.path.clone()) } else { None });
+    let path = path.unwrap();
+    let mut hits = 0;
+    for seg in path.windows(2) {
+        let mid = [(seg[0][0] + seg[1][0]) / 2.0, (seg[0][1] + seg[1][1]) / 2.0];
+        let (x, y) = px(mid);
+        hits += usize::from(close(pixel(&pm, x, y), palette::PATH, 3));
+    }
+    assert!(hits * 10 >= (path.len() - 1) * 9, "path colour at {hits} of {} segment midpoints", path.len() - 1);
+    // Far from every obstacle and the path, the background is white.
+    assert_eq!(pixel(&pm, 3.0, 3.0), [255, 255, 255]);
+
+    // The default layers at iteration 100 with the Voronoi layer, as SVG: a legend, cells.
+    let svg = dir.path().join("it100.svg");
+    let out =
+        rrtrace(&["render", "recordings/tutorial.mcap", "--iter", "100", "--voronoi", "--out", svg.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let nodes_at_100 = rec.events.iter().filter(|e| matches!(e, Event::NodeAdded(n) if n.iteration <= 100)).count();
+    assert!(text.contains("iteration 100") && text.contains(&format!("{nodes_at_100} nodes")), "caption");
+    assert!(text.contains("Voronoi cell") && text.contains("nearest") && text.contains("rejected edge"), "legend");
+    assert_eq!(text.matches("<polygon").count(), nodes_at_100, "one Voronoi cell per node");
+    // Bad layer names and formats are input errors.
+    let out = rrtrace(&["render", "recordings/tutorial.mcap", "--layers", "trees", "--out", svg.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    let bmp = dir.path().join("x.bmp");
+    let out = rrtrace(&["render", "recordings/tutorial.mcap", "--out", bmp.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+}
+
+#[test]
+fn animate_writes_a_gif_with_one_frame_per_k_iterations() {
+    let dir = tempfile::tempdir().unwrap();
+    let gif_path = dir.path().join("growth.gif");
+    let out = rrtrace(&[
+        "animate",
+        "recordings/tutorial.mcap",
+        "--every",
+        "10",
+        "--width",
+        "300",
+        "--out",
+        gif_path.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let rec = read_mcap(root().join("recordings/tutorial.mcap")).unwrap();
+    let last = rec.events.iter().map(|e| e.iteration()).max().unwrap();
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut d = options.read_info(std::fs::File::open(&gif_path).unwrap()).unwrap();
+    assert_eq!(d.width(), 300 + 48);
+    let mut frames = 0;
+    let mut last_delay = 0;
+    while let Some(f) = d.read_next_frame().unwrap() {
+        frames += 1;
+        last_delay = f.delay;
+    }
+    // Iterations 0, 10, 20, ... before the last, then the final frame (the last iteration), held.
+    assert_eq!(frames as u64, last.div_ceil(10) + 1, "{frames} frames for {last} iterations");
+    assert!(last_delay > 100, "the final frame is held ({last_delay} cs)");
+}
+
+#[test]
+fn analyze_voronoi_pools_runs_and_region_counts_add_up() {
+    let out = rrtrace(&["analyze", "voronoi", "recordings/tutorial.mcap", "recordings/corridor.mcap", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pooled = &v["pooled"];
+    let runs = v["runs"].as_array().unwrap();
+    let n: u64 = runs.iter().map(|r| r["summary"]["selections"].as_u64().unwrap()).sum();
+    assert_eq!(pooled["selections"].as_u64().unwrap(), n);
+    // One selection per iteration that had a nearest node.
+    let rec = read_mcap(root().join("recordings/tutorial.mcap")).unwrap();
+    let nearest = rec.events.iter().filter(|e| matches!(e, Event::Nearest(_))).count() as u64;
+    assert_eq!(runs[0]["summary"]["selections"].as_u64().unwrap(), nearest);
+    let share = pooled["mean_share_uniform"].as_f64().unwrap();
+    let random = pooled["mean_share_random_node"].as_f64().unwrap();
+    assert!(share > 0.0 && share < 1.0 && random > 0.0 && random < 1.0);
+
+    // The whole world as the region: every sample and every extension falls inside.
+    let out =
+        rrtrace(&["analyze", "region", "recordings/corridor.mcap", "--rect", "0,0,10,10", "--window", "25", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let corridor = read_mcap(root().join("recordings/corridor.mcap")).unwrap();
+    let count = |f: fn(&Event<Vec<f64>>) -> bool| corridor.events.iter().filter(|e| f(e)).count() as u64;
+    assert_eq!(r["total"]["samples"].as_u64().unwrap(), count(|e| matches!(e, Event::Sample(_))));
+    assert_eq!(
+        r["total"]["extensions"].as_u64().unwrap(),
+        count(|e| matches!(e, Event::NodeAdded(n) if n.iteration > 0))
+    );
+    assert_eq!(r["total"]["nearest"].as_u64().unwrap(), count(|e| matches!(e, Event::Nearest(_))));
+    assert_eq!(r["first_entered"].as_u64(), Some(0));
+    let windows = r["windows"].as_array().unwrap();
+    let sum: u64 = windows.iter().map(|w| w["samples"].as_u64().unwrap()).sum();
+    assert_eq!(sum, r["total"]["samples"].as_u64().unwrap());
+    // The corridor itself: the tree enters it, later than the start.
+    let out = rrtrace(&["analyze", "region", "recordings/corridor.mcap", "--rect", "4.6,3.5,5.4,6.5", "--json"]);
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(r["first_entered"].as_u64().unwrap() > 0, "{r}");
+    let out = rrtrace(&["analyze", "region", "recordings/corridor.mcap", "--rect", "5,5,4,6"]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+}
+
+#[test]
+fn sweep_success_falls_as_the_corridor_narrows() {
+    let dir = tempfile::tempdir().unwrap();
+    let plot = dir.path().join("sweep.svg");
+    let out = rrtrace(&[
+        "sweep",
+        "--widths",
+        "1,0.3,0.1,0.05",
+        "--seeds",
+        "0..20",
+        "--max-iter",
+        "1500",
+        "--json",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rates: Vec<f64> = v["rows"].as_array().unwrap().iter().map(|r| r["success_rate"].as_f64().unwrap()).collect();
+    assert_eq!(rates.len(), 4);
+    assert!(rates[0] >= 0.9, "{rates:?}");
+    assert!(rates[3] < rates[0] - 0.5, "success must fall as the corridor narrows: {rates:?}");
+    assert!(std::fs::read_to_string(&plot).unwrap().contains("corridor width"));
+}
