@@ -274,6 +274,9 @@ pub struct ConvertArgs {
     /// Write the Rerun view here (equal in content to what `plan --rrd` writes).
     #[arg(long)]
     pub rrd: PathBuf,
+    /// Also log the Voronoi diagram of the tree every K iterations.
+    #[arg(long, value_name = "K")]
+    pub voronoi_every: Option<u64>,
 }
 
 /// Runs `convert`: the .rrd view of any MCAP recording, from its events and embedded map.
@@ -285,7 +288,9 @@ pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
     let header = reader.header().clone();
     let map =
         rrtrace::map::Map::parse(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
-    let mut sink = RrdSink::create(&args.rrd, &header, &map).context("cannot create the recording")?;
+    let mut sink = RrdSink::create(&args.rrd, &header, &map)
+        .context("cannot create the recording")?
+        .with_voronoi_every(args.voronoi_every.unwrap_or(0));
     for e in reader.by_ref() {
         sink.record(&e);
     }

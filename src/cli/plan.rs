@@ -122,6 +122,9 @@ pub struct PlanArgs {
     /// Write the Rerun .rrd view here.
     #[arg(long)]
     pub rrd: Option<PathBuf>,
+    /// Also log the Voronoi diagram of the tree into the .rrd every K iterations.
+    #[arg(long, value_name = "K")]
+    pub rrd_voronoi_every: Option<u64>,
     /// Print one JSON object on stdout instead of a summary.
     #[arg(long)]
     pub json: bool,
@@ -138,7 +141,11 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     };
     #[cfg(feature = "rrd")]
     let rrd = match &args.rrd {
-        Some(p) => Some(rrtrace::sink::RrdSink::create(p, &header, &map).context("cannot create the recording")?),
+        Some(p) => Some(
+            rrtrace::sink::RrdSink::create(p, &header, &map)
+                .context("cannot create the recording")?
+                .with_voronoi_every(args.rrd_voronoi_every.unwrap_or(0)),
+        ),
         None => None,
     };
     #[cfg(not(feature = "rrd"))]

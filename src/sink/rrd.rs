@@ -53,6 +53,11 @@ pub struct RrdSink {
     rec: RecordingStream,
     tracker: SceneTracker,
     error: Option<SinkError>,
+    /// Log the Voronoi diagram of the tree every K iterations (off when `None`).
+    voronoi_every: Option<u64>,
+    /// Node positions, kept only when the Voronoi layer is on.
+    sites: Vec<[f64; 2]>,
+    bounds: crate::map::Bounds,
 }
 
 impl std::fmt::Debug for RrdSink {
@@ -100,7 +105,15 @@ impl RrdSink {
             .save(path.as_ref())
             .map_err(|e| rrd_err(&e))?;
         rec.set_log_time_enabled(false);
-        let mut sink = RrdSink { path: path_str, rec, tracker: SceneTracker::new(), error: None };
+        let mut sink = RrdSink {
+            path: path_str,
+            rec,
+            tracker: SceneTracker::new(),
+            error: None,
+            voronoi_every: None,
+            sites: Vec::new(),
+            bounds: map.bounds,
+        };
         sink.log_world(map, header);
         // Flush the static data on its own: the batcher orders the chunks of one entity by a
         // randomly keyed hash when rows with different timelines share a flush, and
@@ -111,6 +124,29 @@ impl RrdSink {
             return Err(e);
         }
         Ok(sink)
+    }
+
+    /// Also logs `world/voronoi`, the Voronoi diagram of the tree's nodes clipped to the bounds,
+    /// every `k` iterations (cells coloured by area: darker is larger). Keeps every node's
+    /// position in memory (16 bytes a node) while on; `k = 0` turns it off.
+    pub fn with_voronoi_every(mut self, k: u64) -> Self {
+        self.voronoi_every = (k > 0).then_some(k);
+        self
+    }
+
+    fn log_voronoi(&mut self) {
+        let cells = crate::analyze::voronoi::cells(&self.sites, &self.bounds);
+        let area = (self.bounds.max[0] - self.bounds.min[0]) * (self.bounds.max[1] - self.bounds.min[1]);
+        let shares: Vec<f64> = cells.iter().map(|c| crate::analyze::voronoi::signed_area(c).abs() / area).collect();
+        let max = shares.iter().copied().fold(1e-12, f64::max);
+        let strips: Vec<Vec<[f32; 2]>> =
+            cells.iter().map(|c| c.iter().chain(c.first()).map(|p| p32(*p)).collect()).collect();
+        let colors: Vec<Color> =
+            shares.iter().map(|s| rgba([0.5, 0.3, 0.8, 0.2 + 0.8 * (s / max).sqrt()])).collect();
+        self.log(
+            "world/voronoi",
+            &LineStrips2D::new(strips).with_colors(colors).with_radii([0.008]).with_draw_order(10.0),
+        );
     }
 
     fn check<T, E: std::fmt::Display>(&mut self, r: Result<T, E>) {
@@ -299,6 +335,9 @@ impl RrdSink {
         if let Some(l) = s.path_length {
             self.log("stats/path_length", &Scalars::single(l));
         }
+        if self.voronoi_every.is_some_and(|k| f.iteration % k == 0) && !self.sites.is_empty() {
+            self.log_voronoi();
+        }
     }
 }
 
@@ -354,6 +393,15 @@ impl<Q: State> EventSink<Q> for RrdSink {
         }
         if let Some(frame) = self.tracker.push(event) {
             self.log_frame(&frame);
+        }
+        if let (Some(_), Event::NodeAdded(n)) = (self.voronoi_every, event) {
+            let c = n.state.coords();
+            let id = n.node as usize;
+            let p = [c.first().copied().unwrap_or(0.0), c.get(1).copied().unwrap_or(0.0)];
+            if id >= self.sites.len() {
+                self.sites.resize(id + 1, p);
+            }
+            self.sites[id] = p;
         }
     }
 }

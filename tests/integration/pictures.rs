@@ -172,3 +172,16 @@ fn sweep_success_falls_as_the_corridor_narrows() {
     assert!(rates[3] < rates[0] - 0.5, "success must fall as the corridor narrows: {rates:?}");
     assert!(std::fs::read_to_string(&plot).unwrap().contains("corridor width"));
 }
+
+#[test]
+fn the_rrd_can_carry_the_voronoi_layer_every_k_iterations() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("v.rrd");
+    let out = rrtrace(&["convert", "recordings/tutorial.mcap", "--rrd", rrd.to_str().unwrap(), "--voronoi-every", "25"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let rows = rrtrace::read::rrd_content(&rrd).unwrap();
+    let voronoi: Vec<&String> = rows.iter().filter(|r| r.starts_with("/world/voronoi ")).collect();
+    // Iterations 0, 25, ..., 150 of a 170-iteration run.
+    assert_eq!(voronoi.len(), 7, "{voronoi:#?}");
+    assert!(voronoi.iter().any(|r| r.contains("iteration=150")), "{voronoi:#?}");
+}
