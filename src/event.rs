@@ -10,6 +10,13 @@ use serde::{Deserialize, Serialize};
 /// Node id: the index of a node in its tree, in insertion order (the start is 0).
 pub type NodeId = u32;
 
+/// Which tree an event belongs to: 0 is the start tree, 1 the goal tree (RRT-Connect).
+pub type TreeId = u8;
+
+fn is_start_tree(t: &TreeId) -> bool {
+    *t == 0
+}
+
 /// Version of the event schema written to files. Bump on any incompatible change.
 pub const FORMAT_VERSION: u32 = 1;
 
@@ -77,6 +84,9 @@ pub struct Nearest {
     pub node: NodeId,
     /// Its distance to the sample.
     pub distance: f64,
+    /// The tree (0: the start tree; 1: the goal tree of a bidirectional planner).
+    #[serde(default, skip_serializing_if = "is_start_tree")]
+    pub tree: TreeId,
 }
 
 /// The sample was dropped without steering (it coincides with its nearest node: the tutorial's `d == 0`).
@@ -99,6 +109,9 @@ pub struct Steer<Q> {
     pub state: Q,
     /// Whether the step was cut to `step` (the sample was farther).
     pub truncated: bool,
+    /// The tree (0: the start tree; 1: the goal tree of a bidirectional planner).
+    #[serde(default, skip_serializing_if = "is_start_tree")]
+    pub tree: TreeId,
 }
 
 /// An edge failed its collision check.
@@ -114,6 +127,9 @@ pub struct EdgeRejected<Q> {
     pub obstacle: Option<u32>,
     /// Where the edge first touches it (workspace coordinates), when known.
     pub contact: Option<[f64; 2]>,
+    /// The tree (0: the start tree; 1: the goal tree of a bidirectional planner).
+    #[serde(default, skip_serializing_if = "is_start_tree")]
+    pub tree: TreeId,
 }
 
 /// A node joined the tree.
@@ -129,6 +145,9 @@ pub struct NodeAdded<Q> {
     pub state: Q,
     /// Cost (path length) from the start.
     pub cost: f64,
+    /// The tree (0: the start tree; 1: the goal tree of a bidirectional planner).
+    #[serde(default, skip_serializing_if = "is_start_tree")]
+    pub tree: TreeId,
 }
 
 /// The goal was connected to the tree.
@@ -205,95 +224,245 @@ pub struct ShortcutFinished<Q> {
     pub length: f64,
 }
 
-/// One planner step. Marked non-exhaustive: new planners add variants.
-#[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
-pub enum Event<Q> {
-    /// See [`RunStarted`].
-    RunStarted(RunStarted<Q>),
-    /// See [`Sample`].
-    Sample(Sample<Q>),
-    /// See [`Nearest`].
-    Nearest(Nearest),
-    /// See [`SampleSkipped`].
-    SampleSkipped(SampleSkipped),
-    /// See [`Steer`].
-    Steer(Steer<Q>),
-    /// See [`EdgeRejected`].
-    EdgeRejected(EdgeRejected<Q>),
-    /// See [`NodeAdded`].
-    NodeAdded(NodeAdded<Q>),
-    /// See [`GoalReached`].
-    GoalReached(GoalReached),
-    /// See [`Finished`].
-    Finished(Finished<Q>),
-    /// See [`ShortcutAttempt`].
-    ShortcutAttempt(ShortcutAttempt),
-    /// See [`ShortcutFinished`].
-    ShortcutFinished(ShortcutFinished<Q>),
+/// How a greedy connect (RRT-Connect's CONNECT) ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ConnectOutcome {
+    /// The tree reached the target: the trees are joined.
+    Reached,
+    /// At least one step was added, then an obstacle stopped it.
+    Advanced,
+    /// Not a single step could be added.
+    Trapped,
 }
 
-/// The kind of an event, without its data. Each kind is one MCAP topic.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+/// One greedy connect of a tree towards a target state (RRT-Connect).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ConnectAttempt<Q> {
+    /// Iteration.
+    pub iteration: u64,
+    /// The tree that stepped towards the target.
+    pub tree: TreeId,
+    /// The target (the other tree's new node).
+    pub target: Q,
+    /// Steps added.
+    pub steps: u32,
+    /// How it ended.
+    pub outcome: ConnectOutcome,
+    /// The last node reached (the tree's nearest node when trapped).
+    pub last: NodeId,
+}
+
+/// The trees swapped roles (RRT-Connect): `active` extends towards the next sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TreesSwapped {
+    /// Iteration.
+    pub iteration: u64,
+    /// The tree that extends next.
+    pub active: TreeId,
+}
+
+/// The two trees met (RRT-Connect): the path runs start tree → joining edge → goal tree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TreesJoined {
+    /// Iteration.
+    pub iteration: u64,
+    /// The node of the start tree at the joining edge.
+    pub start_node: NodeId,
+    /// The node of the goal tree at the joining edge.
+    pub goal_node: NodeId,
+    /// The joined path's length.
+    pub cost: f64,
+}
+
+/// The near set of a new state (RRT*): nodes within `radius`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct NearSet {
+    /// Iteration.
+    pub iteration: u64,
+    /// The radius: `min(gamma * (log n / n)^(1/d), 2 * step)`.
+    pub radius: f64,
+    /// Nodes within it, in id order.
+    pub nodes: Vec<NodeId>,
+}
+
+/// Verdict on a parent candidate (RRT* choose-parent).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
-pub enum EventKind {
-    /// [`RunStarted`]
-    RunStarted,
-    /// [`Sample`]
-    Sample,
-    /// [`Nearest`]
-    Nearest,
-    /// [`SampleSkipped`]
-    SampleSkipped,
-    /// [`Steer`]
-    Steer,
-    /// [`EdgeRejected`]
-    EdgeRejected,
-    /// [`NodeAdded`]
-    NodeAdded,
-    /// [`GoalReached`]
-    GoalReached,
-    /// [`Finished`]
-    Finished,
-    /// [`ShortcutAttempt`]
-    ShortcutAttempt,
-    /// [`ShortcutFinished`]
-    ShortcutFinished,
+pub enum CandidateOutcome {
+    /// Cheaper than the best so far and collision-free: the new best.
+    Accepted,
+    /// Not cheaper than the best so far.
+    RejectedCost,
+    /// Cheaper, but the edge collides.
+    RejectedCollision,
+}
+
+/// One parent candidate for a new node (RRT* choose-parent), in near-set order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ParentCandidate {
+    /// Iteration.
+    pub iteration: u64,
+    /// The candidate.
+    pub candidate: NodeId,
+    /// Cost of the new node through it.
+    pub cost: f64,
+    /// The verdict.
+    pub outcome: CandidateOutcome,
+}
+
+/// A node was rewired through the new node (RRT*).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Rewired {
+    /// Iteration.
+    pub iteration: u64,
+    /// The rewired node.
+    pub node: NodeId,
+    /// Its previous parent.
+    pub old_parent: NodeId,
+    /// Its new parent (the iteration's new node).
+    pub new_parent: NodeId,
+    /// Its previous cost.
+    pub old_cost: f64,
+    /// Its new cost.
+    pub new_cost: f64,
+    /// Descendants whose cost was updated (0 with propagation off: their costs go stale).
+    pub propagated: u32,
+}
+
+/// Descendants of a rewired node got new costs (RRT* propagation), in visiting order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct CostsPropagated {
+    /// Iteration.
+    pub iteration: u64,
+    /// The rewired node whose descendants these are.
+    pub root: NodeId,
+    /// The updated nodes.
+    pub nodes: Vec<NodeId>,
+    /// Their new costs, in the same order.
+    pub costs: Vec<f64>,
+}
+
+/// The best solution improved (RRT*, anytime).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct BestCost {
+    /// Iteration.
+    pub iteration: u64,
+    /// The tree node the goal is connected from.
+    pub node: NodeId,
+    /// The solution's cost (the node's cost plus its distance to the goal).
+    pub cost: f64,
+}
+
+/// Declares the event enum, its kinds and the per-variant plumbing from one list, so adding a
+/// variant is one line here plus its payload struct. `Q` in a payload type is the state type;
+/// decoding and schemas use `Vec<f64>` for it.
+macro_rules! events {
+    ($( $(#[$doc:meta])* $variant:ident($payload:ty) = $name:literal; )*) => {
+        /// One planner step. Marked non-exhaustive: new planners add variants.
+        #[derive(Debug, Clone, PartialEq)]
+        #[non_exhaustive]
+        pub enum Event<Q> {
+            $( $(#[$doc])* $variant($payload), )*
+        }
+
+        /// The kind of an event, without its data. Each kind is one MCAP topic.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum EventKind {
+            $( $(#[$doc])* $variant, )*
+        }
+
+        impl EventKind {
+            /// Every kind, in topic order.
+            pub const ALL: &'static [EventKind] = &[ $( EventKind::$variant, )* ];
+
+            /// Snake-case name (`"edge_rejected"`).
+            pub fn name(self) -> &'static str {
+                match self { $( EventKind::$variant => $name, )* }
+            }
+        }
+
+        impl<Q> Event<Q> {
+            /// The event's kind.
+            pub fn kind(&self) -> EventKind {
+                match self { $( Event::$variant(_) => EventKind::$variant, )* }
+            }
+
+            /// The iteration the event belongs to.
+            pub fn iteration(&self) -> u64 {
+                match self { $( Event::$variant(e) => e.iteration, )* }
+            }
+        }
+
+        impl<Q: Serialize> Event<Q> {
+            /// Appends the payload as JSON to `out`.
+            pub fn write_payload_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
+                match self { $( Event::$variant(e) => serde_json::to_writer(out, e), )* }
+            }
+        }
+
+        impl Event<Vec<f64>> {
+            /// Decodes a payload of the given kind (states become `Vec<f64>`).
+            pub fn from_payload_json(kind: EventKind, data: &[u8]) -> serde_json::Result<Self> {
+                #[allow(dead_code)]
+                type Q = Vec<f64>;
+                Ok(match kind { $( EventKind::$variant => Event::$variant(serde_json::from_slice::<$payload>(data)?), )* })
+            }
+        }
+
+        /// The JSON schema of a kind's payload (states as arrays of numbers), as embedded in MCAP.
+        pub fn payload_schema(kind: EventKind) -> serde_json::Value {
+            #[allow(dead_code)]
+            type Q = Vec<f64>;
+            let schema = match kind { $( EventKind::$variant => schemars::schema_for!($payload), )* };
+            schema.to_value()
+        }
+    };
+}
+
+events! {
+    /// See [`RunStarted`].
+    RunStarted(RunStarted<Q>) = "run_started";
+    /// See [`Sample`].
+    Sample(Sample<Q>) = "sample";
+    /// See [`Nearest`].
+    Nearest(Nearest) = "nearest";
+    /// See [`SampleSkipped`].
+    SampleSkipped(SampleSkipped) = "sample_skipped";
+    /// See [`Steer`].
+    Steer(Steer<Q>) = "steer";
+    /// See [`EdgeRejected`].
+    EdgeRejected(EdgeRejected<Q>) = "edge_rejected";
+    /// See [`NodeAdded`].
+    NodeAdded(NodeAdded<Q>) = "node_added";
+    /// See [`GoalReached`].
+    GoalReached(GoalReached) = "goal_reached";
+    /// See [`Finished`].
+    Finished(Finished<Q>) = "finished";
+    /// See [`ShortcutAttempt`].
+    ShortcutAttempt(ShortcutAttempt) = "shortcut_attempt";
+    /// See [`ShortcutFinished`].
+    ShortcutFinished(ShortcutFinished<Q>) = "shortcut_finished";
+    /// See [`ConnectAttempt`].
+    ConnectAttempt(ConnectAttempt<Q>) = "connect_attempt";
+    /// See [`TreesSwapped`].
+    TreesSwapped(TreesSwapped) = "trees_swapped";
+    /// See [`TreesJoined`].
+    TreesJoined(TreesJoined) = "trees_joined";
+    /// See [`NearSet`].
+    NearSet(NearSet) = "near_set";
+    /// See [`ParentCandidate`].
+    ParentCandidate(ParentCandidate) = "parent_candidate";
+    /// See [`Rewired`].
+    Rewired(Rewired) = "rewired";
+    /// See [`CostsPropagated`].
+    CostsPropagated(CostsPropagated) = "costs_propagated";
+    /// See [`BestCost`].
+    BestCost(BestCost) = "best_cost";
 }
 
 impl EventKind {
-    /// Every kind, in topic order.
-    pub const ALL: [EventKind; 11] = [
-        EventKind::RunStarted,
-        EventKind::Sample,
-        EventKind::Nearest,
-        EventKind::SampleSkipped,
-        EventKind::Steer,
-        EventKind::EdgeRejected,
-        EventKind::NodeAdded,
-        EventKind::GoalReached,
-        EventKind::Finished,
-        EventKind::ShortcutAttempt,
-        EventKind::ShortcutFinished,
-    ];
-
-    /// Snake-case name (`"edge_rejected"`).
-    pub fn name(self) -> &'static str {
-        match self {
-            EventKind::RunStarted => "run_started",
-            EventKind::Sample => "sample",
-            EventKind::Nearest => "nearest",
-            EventKind::SampleSkipped => "sample_skipped",
-            EventKind::Steer => "steer",
-            EventKind::EdgeRejected => "edge_rejected",
-            EventKind::NodeAdded => "node_added",
-            EventKind::GoalReached => "goal_reached",
-            EventKind::Finished => "finished",
-            EventKind::ShortcutAttempt => "shortcut_attempt",
-            EventKind::ShortcutFinished => "shortcut_finished",
-        }
-    }
-
     /// The MCAP topic (`"/planner/edge_rejected"`).
     pub fn topic(self) -> String {
         format!("/planner/{}", self.name())
@@ -302,45 +471,24 @@ impl EventKind {
     /// The kind whose topic is `topic`.
     pub fn from_topic(topic: &str) -> Option<EventKind> {
         let name = topic.strip_prefix("/planner/")?;
-        EventKind::ALL.into_iter().find(|k| k.name() == name)
+        EventKind::ALL.iter().copied().find(|k| k.name() == name)
+    }
+
+    /// The schema name in MCAP (`"rrtrace.EdgeRejected"`).
+    pub fn schema_name(self) -> String {
+        let pascal: String = self
+            .name()
+            .split('_')
+            .map(|w| {
+                let mut c = w.chars();
+                c.next().map(|f| f.to_ascii_uppercase().to_string() + c.as_str()).unwrap_or_default()
+            })
+            .collect();
+        format!("rrtrace.{pascal}")
     }
 }
 
 impl<Q> Event<Q> {
-    /// The event's kind.
-    pub fn kind(&self) -> EventKind {
-        match self {
-            Event::RunStarted(_) => EventKind::RunStarted,
-            Event::Sample(_) => EventKind::Sample,
-            Event::Nearest(_) => EventKind::Nearest,
-            Event::SampleSkipped(_) => EventKind::SampleSkipped,
-            Event::Steer(_) => EventKind::Steer,
-            Event::EdgeRejected(_) => EventKind::EdgeRejected,
-            Event::NodeAdded(_) => EventKind::NodeAdded,
-            Event::GoalReached(_) => EventKind::GoalReached,
-            Event::Finished(_) => EventKind::Finished,
-            Event::ShortcutAttempt(_) => EventKind::ShortcutAttempt,
-            Event::ShortcutFinished(_) => EventKind::ShortcutFinished,
-        }
-    }
-
-    /// The iteration the event belongs to.
-    pub fn iteration(&self) -> u64 {
-        match self {
-            Event::RunStarted(e) => e.iteration,
-            Event::Sample(e) => e.iteration,
-            Event::Nearest(e) => e.iteration,
-            Event::SampleSkipped(e) => e.iteration,
-            Event::Steer(e) => e.iteration,
-            Event::EdgeRejected(e) => e.iteration,
-            Event::NodeAdded(e) => e.iteration,
-            Event::GoalReached(e) => e.iteration,
-            Event::Finished(e) => e.iteration,
-            Event::ShortcutAttempt(e) => e.iteration,
-            Event::ShortcutFinished(e) => e.iteration,
-        }
-    }
-
     /// Position on the `shortcut` timeline (attempt number; `tries + 1` for the end), for
     /// shortcut events; `None` for planner events.
     pub fn shortcut_step(&self) -> Option<u32> {
@@ -359,131 +507,12 @@ impl<Q: Serialize> Event<Q> {
         self.write_payload_json(&mut out)?;
         Ok(out)
     }
-
-    /// Appends the payload as JSON to `out`.
-    pub fn write_payload_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
-        match self {
-            Event::RunStarted(e) => serde_json::to_writer(out, e),
-            Event::Sample(e) => serde_json::to_writer(out, e),
-            Event::Nearest(e) => serde_json::to_writer(out, e),
-            Event::SampleSkipped(e) => serde_json::to_writer(out, e),
-            Event::Steer(e) => serde_json::to_writer(out, e),
-            Event::EdgeRejected(e) => serde_json::to_writer(out, e),
-            Event::NodeAdded(e) => serde_json::to_writer(out, e),
-            Event::GoalReached(e) => serde_json::to_writer(out, e),
-            Event::Finished(e) => serde_json::to_writer(out, e),
-            Event::ShortcutAttempt(e) => serde_json::to_writer(out, e),
-            Event::ShortcutFinished(e) => serde_json::to_writer(out, e),
-        }
-    }
 }
 
-impl Event<Vec<f64>> {
-    /// Decodes a payload of the given kind (states become `Vec<f64>`).
-    pub fn from_payload_json(kind: EventKind, data: &[u8]) -> serde_json::Result<Self> {
-        Ok(match kind {
-            EventKind::RunStarted => Event::RunStarted(serde_json::from_slice(data)?),
-            EventKind::Sample => Event::Sample(serde_json::from_slice(data)?),
-            EventKind::Nearest => Event::Nearest(serde_json::from_slice(data)?),
-            EventKind::SampleSkipped => Event::SampleSkipped(serde_json::from_slice(data)?),
-            EventKind::Steer => Event::Steer(serde_json::from_slice(data)?),
-            EventKind::EdgeRejected => Event::EdgeRejected(serde_json::from_slice(data)?),
-            EventKind::NodeAdded => Event::NodeAdded(serde_json::from_slice(data)?),
-            EventKind::GoalReached => Event::GoalReached(serde_json::from_slice(data)?),
-            EventKind::Finished => Event::Finished(serde_json::from_slice(data)?),
-            EventKind::ShortcutAttempt => Event::ShortcutAttempt(serde_json::from_slice(data)?),
-            EventKind::ShortcutFinished => Event::ShortcutFinished(serde_json::from_slice(data)?),
-        })
-    }
-}
-
-impl<Q: crate::space::State> Event<Q> {
-    /// The same event with states as plain coordinate vectors (what readers produce).
-    pub fn to_recorded(&self) -> Event<Vec<f64>> {
-        let c = |q: &Q| q.coords().to_vec();
-        match self {
-            Event::RunStarted(e) => Event::RunStarted(RunStarted {
-                iteration: e.iteration,
-                planner: e.planner.clone(),
-                space: e.space.clone(),
-                rng: e.rng.clone(),
-                seed: e.seed,
-                params: e.params.clone(),
-                start: c(&e.start),
-                goal: c(&e.goal),
-            }),
-            Event::Sample(e) => {
-                Event::Sample(Sample { iteration: e.iteration, state: c(&e.state), goal_biased: e.goal_biased })
-            }
-            Event::Nearest(e) => Event::Nearest(e.clone()),
-            Event::SampleSkipped(e) => Event::SampleSkipped(e.clone()),
-            Event::Steer(e) => {
-                Event::Steer(Steer { iteration: e.iteration, from: e.from, state: c(&e.state), truncated: e.truncated })
-            }
-            Event::EdgeRejected(e) => Event::EdgeRejected(EdgeRejected {
-                iteration: e.iteration,
-                from: e.from,
-                to: c(&e.to),
-                obstacle: e.obstacle,
-                contact: e.contact,
-            }),
-            Event::NodeAdded(e) => Event::NodeAdded(NodeAdded {
-                iteration: e.iteration,
-                node: e.node,
-                parent: e.parent,
-                state: c(&e.state),
-                cost: e.cost,
-            }),
-            Event::GoalReached(e) => Event::GoalReached(e.clone()),
-            Event::Finished(e) => Event::Finished(Finished {
-                iteration: e.iteration,
-                outcome: e.outcome,
-                nodes: e.nodes,
-                path: e.path.iter().map(c).collect(),
-                path_length: e.path_length,
-            }),
-            Event::ShortcutAttempt(e) => Event::ShortcutAttempt(e.clone()),
-            Event::ShortcutFinished(e) => Event::ShortcutFinished(ShortcutFinished {
-                iteration: e.iteration,
-                tries: e.tries,
-                accepted: e.accepted,
-                path: e.path.iter().map(c).collect(),
-                length: e.length,
-            }),
-        }
-    }
-}
-
-/// The JSON schema of a kind's payload (states as arrays of numbers), as embedded in MCAP.
-pub fn payload_schema(kind: EventKind) -> serde_json::Value {
-    type V = Vec<f64>;
-    let schema = match kind {
-        EventKind::RunStarted => schemars::schema_for!(RunStarted<V>),
-        EventKind::Sample => schemars::schema_for!(Sample<V>),
-        EventKind::Nearest => schemars::schema_for!(Nearest),
-        EventKind::SampleSkipped => schemars::schema_for!(SampleSkipped),
-        EventKind::Steer => schemars::schema_for!(Steer<V>),
-        EventKind::EdgeRejected => schemars::schema_for!(EdgeRejected<V>),
-        EventKind::NodeAdded => schemars::schema_for!(NodeAdded<V>),
-        EventKind::GoalReached => schemars::schema_for!(GoalReached),
-        EventKind::Finished => schemars::schema_for!(Finished<V>),
-        EventKind::ShortcutAttempt => schemars::schema_for!(ShortcutAttempt),
-        EventKind::ShortcutFinished => schemars::schema_for!(ShortcutFinished<V>),
-    };
-    schema.to_value()
-}
-
-impl EventKind {
-    /// The schema name in MCAP (`"rrtrace.EdgeRejected"`).
-    pub fn schema_name(self) -> String {
-        let pascal: String = self
-            .name()
-            .split('_')
-            .map(|w| {
-                let mut c = w.chars();
-                c.next().map(|f| f.to_ascii_uppercase().to_string() + c.as_str()).unwrap_or_default()
-            })
-            .collect();
-        format!("rrtrace.{pascal}")
+impl<Q: Serialize> Event<Q> {
+    /// The same event with states as plain coordinate vectors (what readers produce), by
+    /// the same JSON encoding the MCAP sink writes (exact: floats round-trip).
+    pub fn to_recorded(&self) -> serde_json::Result<Event<Vec<f64>>> {
+        Event::from_payload_json(self.kind(), &self.payload_json()?)
     }
 }

@@ -21,6 +21,10 @@ use std::time::Instant;
 pub enum PlannerKind {
     /// Single-tree RRT, as in the tutorial.
     Rrt,
+    /// Bidirectional RRT-Connect.
+    RrtConnect,
+    /// RRT* (choose-parent, rewire, propagate), anytime to the budget.
+    RrtStar,
 }
 
 impl PlannerKind {
@@ -28,7 +32,19 @@ impl PlannerKind {
     pub fn name(self) -> &'static str {
         match self {
             PlannerKind::Rrt => "rrt",
+            PlannerKind::RrtConnect => "rrt-connect",
+            PlannerKind::RrtStar => "rrt-star",
         }
+    }
+
+    /// The planner called `name` (as in files and on the command line).
+    pub fn from_name(name: &str) -> Option<Self> {
+        [PlannerKind::Rrt, PlannerKind::RrtConnect, PlannerKind::RrtStar].into_iter().find(|k| k.name() == name)
+    }
+
+    /// Whether the planner runs to its budget (anytime) rather than stopping at a first path.
+    pub fn is_anytime(self) -> bool {
+        matches!(self, PlannerKind::RrtStar)
     }
 }
 
@@ -49,6 +65,10 @@ pub struct RunSpec {
     pub shortcut: u32,
     /// Shortcut seed (resolved: see [`RunSpec::resolved_shortcut_seed`]).
     pub shortcut_seed: Option<u64>,
+    /// RRT* near-set constant.
+    pub gamma: f64,
+    /// RRT* cost propagation after a rewire.
+    pub propagate: bool,
 }
 
 impl RunSpec {
@@ -63,6 +83,22 @@ impl RunSpec {
             goal_tol: map.goal_tolerance,
             shortcut: 200,
             shortcut_seed: None,
+            gamma: 6.0,
+            propagate: true,
+        }
+    }
+
+    /// The RRT* parameters of this run (the radius form follows the random source: the
+    /// tutorial's `n + 1` form in python mode).
+    pub fn star_params(&self) -> crate::planner::RrtStarParams {
+        crate::planner::RrtStarParams {
+            base: self.params.clone(),
+            gamma: self.gamma,
+            propagate: self.propagate,
+            radius_form: match self.rng {
+                RngKind::Python => crate::planner::rrt_star::RadiusForm::Tutorial,
+                RngKind::Chacha => crate::planner::rrt_star::RadiusForm::Standard,
+            },
         }
     }
 
@@ -78,6 +114,9 @@ impl RunSpec {
     /// Checks the parameters; errors name the parameter.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.params.validate()?;
+        if self.planner == PlannerKind::RrtStar {
+            self.star_params().validate()?;
+        }
         if !(self.goal_tol.is_finite() && self.goal_tol > 0.0) {
             return Err(ParamError::new("goal_tol", format!("must be a finite number > 0, got {}", self.goal_tol)));
         }
@@ -86,7 +125,7 @@ impl RunSpec {
 
     /// The parameters as recorded (`params` of the header and of `run_started`).
     pub fn params_json(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut v = serde_json::json!({
             "step": self.params.step,
             "goal_bias": self.params.goal_bias,
             "goal_tol": self.goal_tol,
@@ -96,7 +135,14 @@ impl RunSpec {
             "nn": self.params.nn,
             "shortcut": self.shortcut,
             "shortcut_seed": self.resolved_shortcut_seed(),
-        })
+        });
+        if self.planner == PlannerKind::RrtStar {
+            if let Some(o) = v.as_object_mut() {
+                o.insert("gamma".into(), self.gamma.into());
+                o.insert("propagate".into(), self.propagate.into());
+            }
+        }
+        v
     }
 
     /// The canonical command that reproduces this run (`map` as the user gave it). Recorded
@@ -121,6 +167,12 @@ impl RunSpec {
         arg("nn", if self.params.nn == NnKind::Linear { "linear" } else { "kd-tree" }.to_string());
         arg("shortcut", self.shortcut.to_string());
         arg("shortcut-seed", self.resolved_shortcut_seed().to_string());
+        if self.planner == PlannerKind::RrtStar {
+            arg("gamma", self.gamma.to_string());
+            if !self.propagate {
+                c.push("--no-propagate".into());
+            }
+        }
         if self.params.explore {
             c.push("--explore".into());
         }
@@ -151,9 +203,8 @@ impl RunSpec {
             |k: &str| p.get(k).and_then(|v| v.as_f64()).ok_or_else(|| ParamError::new(k, "missing from the recording"));
         let u =
             |k: &str| p.get(k).and_then(|v| v.as_u64()).ok_or_else(|| ParamError::new(k, "missing from the recording"));
-        let planner = match h.planner.as_str() {
-            "rrt" => PlannerKind::Rrt,
-            other => return Err(ParamError::new("planner", format!("unknown planner {other:?}"))),
+        let Some(planner) = PlannerKind::from_name(&h.planner) else {
+            return Err(ParamError::new("planner", format!("unknown planner {:?}", h.planner)));
         };
         let rng = match h.rng.as_str() {
             "chacha" => RngKind::Chacha,
@@ -176,6 +227,8 @@ impl RunSpec {
             goal_tol: f("goal_tol")?,
             shortcut: u("shortcut")? as u32,
             shortcut_seed: Some(u("shortcut_seed")?),
+            gamma: p.get("gamma").and_then(|v| v.as_f64()).unwrap_or(6.0),
+            propagate: p.get("propagate").and_then(|v| v.as_bool()).unwrap_or(true),
         })
     }
 }
@@ -247,6 +300,8 @@ fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
     let started = Instant::now();
     let result = match spec.planner {
         PlannerKind::Rrt => plan_rrt(problem, &spec.params, rng, sink)?,
+        PlannerKind::RrtConnect => crate::planner::plan_rrt_connect(problem, &spec.params, rng, sink)?,
+        PlannerKind::RrtStar => crate::planner::plan_rrt_star(problem, &spec.star_params(), rng, sink)?,
     };
     let planning_seconds = started.elapsed().as_secs_f64();
     let shortcut_path = match result.path() {

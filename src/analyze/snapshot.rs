@@ -33,6 +33,8 @@ pub struct CurrentStep {
     pub rejected: Option<([f64; 2], [f64; 2], Option<[f64; 2]>)>,
     /// The node added this iteration.
     pub added: Option<NodeId>,
+    /// Nodes rewired this iteration (RRT*).
+    pub rewired: Vec<NodeId>,
 }
 
 /// The state of a run after the events of iterations `0..=iteration`.
@@ -100,7 +102,7 @@ impl Snapshot {
             }
             Event::NodeAdded(a) => {
                 let node =
-                    SnapNode { at: xy(&a.state), parent: a.parent, cost: a.cost, added_at: a.iteration, tree: 0 };
+                    SnapNode { at: xy(&a.state), parent: a.parent, cost: a.cost, added_at: a.iteration, tree: a.tree };
                 let id = a.node as usize;
                 if id >= self.nodes.len() {
                     self.nodes.resize(id + 1, node.clone());
@@ -118,6 +120,39 @@ impl Snapshot {
                 }
             }
             Event::ShortcutFinished(s) => self.shortcut = s.path.iter().map(|q| xy(q)).collect(),
+            Event::Rewired(r) => {
+                if let Some(n) = self.nodes.get_mut(r.node as usize) {
+                    n.parent = Some(r.new_parent);
+                    n.cost = r.new_cost;
+                }
+                self.current.rewired.push(r.node);
+            }
+            Event::CostsPropagated(c) => {
+                for (&k, &cost) in c.nodes.iter().zip(&c.costs) {
+                    if let Some(n) = self.nodes.get_mut(k as usize) {
+                        n.cost = cost;
+                    }
+                }
+            }
+            Event::BestCost(b) => {
+                self.solved_at.get_or_insert(b.iteration);
+                let mut path = self.branch(b.node);
+                if let Some((_, goal)) = self.start_goal {
+                    path.push(goal);
+                }
+                self.path = path;
+            }
+            Event::TreesJoined(j) => {
+                self.solved_at.get_or_insert(j.iteration);
+                let mut path = self.branch(j.start_node);
+                let mut back = self.branch(j.goal_node);
+                back.reverse();
+                if path.last() == back.first() {
+                    back.remove(0);
+                }
+                path.extend(back);
+                self.path = path;
+            }
             _ => {}
         }
     }
@@ -157,7 +192,7 @@ mod tests {
     #[test]
     fn replays_up_to_the_iteration() {
         let add = |it, node, parent, x: f64| {
-            Event::NodeAdded(NodeAdded { iteration: it, node, parent, state: vec![x, 0.0], cost: x })
+            Event::NodeAdded(NodeAdded { iteration: it, node, parent, state: vec![x, 0.0], cost: x, tree: 0 })
         };
         let sample = |it, x: f64| Event::Sample(Sample { iteration: it, state: vec![x, 1.0], goal_biased: false });
         let events = vec![

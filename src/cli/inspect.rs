@@ -184,10 +184,13 @@ pub struct VerifyArgs {
 /// Forwards a replay's events (as recorded) into a bounded channel.
 struct ChannelSink(std::sync::mpsc::SyncSender<Event<Vec<f64>>>);
 
-impl<Q: rrtrace::space::State> EventSink<Q> for ChannelSink {
+impl<Q: serde::Serialize> EventSink<Q> for ChannelSink {
     fn record(&mut self, event: &Event<Q>) {
+        // An event that cannot be encoded is left out: the comparison then shows it missing.
         // A closed receiver means the comparison has stopped reading; the replay just runs out.
-        let _ = self.0.send(event.to_recorded());
+        if let Ok(e) = event.to_recorded() {
+            let _ = self.0.send(e);
+        }
     }
 }
 

@@ -125,7 +125,7 @@ fn caption(h: &RunHeader, snap: &Snapshot) -> String {
         String::new()
     };
     format!(
-        "{} on {} · {} seed {} · iteration {} · {} nodes · {} rejected{path}",
+        "{} on {} · {} seed {}\niteration {} · {} nodes · {} rejected{path}",
         h.planner,
         h.map_name,
         h.rng,

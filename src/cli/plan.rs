@@ -51,6 +51,13 @@ pub struct PlannerArgs {
     /// `shortcut(path, seed=0)`; derived from `--seed` with `--rng chacha`).
     #[arg(long)]
     pub shortcut_seed: Option<u64>,
+    /// RRT*: near-set constant gamma (radius min(gamma (log n / n)^(1/d), 2 step)).
+    #[arg(long, default_value_t = 6.0)]
+    pub gamma: f64,
+    /// RRT*: do not propagate cost changes to descendants after a rewire (the bug the
+    /// tutorial warns about, for teaching: their recorded costs go stale).
+    #[arg(long)]
+    pub no_propagate: bool,
 }
 
 impl PlannerArgs {
@@ -71,6 +78,8 @@ impl PlannerArgs {
             goal_tol: self.goal_tol.unwrap_or(map.goal_tolerance),
             shortcut: self.shortcut,
             shortcut_seed: self.shortcut_seed,
+            gamma: self.gamma,
+            propagate: !self.no_propagate,
         };
         spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
         Ok(spec)

@@ -2,8 +2,12 @@
 //! generic over an [`EventSink`](crate::sink::EventSink) that sees every step.
 
 pub mod rrt;
+pub mod rrt_connect;
+pub mod rrt_star;
 
 pub use rrt::{plan as plan_rrt, RrtParams};
+pub use rrt_connect::plan as plan_rrt_connect;
+pub use rrt_star::{plan as plan_rrt_star, RrtStarParams};
 
 use crate::collision::MotionChecker;
 use crate::event::OutcomeKind;
@@ -106,6 +110,9 @@ pub struct PlanResult<Q> {
     pub nodes: u64,
     /// Iteration at which the first path was found.
     pub first_solution_iteration: Option<u64>,
+    /// The solution's cost as the planner computed it (RRT*: the tutorial's `best`, from the
+    /// tree's recorded costs, stale without propagation; others: the path length).
+    pub best_cost: Option<f64>,
 }
 
 impl<Q> PlanResult<Q> {

@@ -60,6 +60,19 @@ impl RrtParams {
     }
 }
 
+/// The planner parameters as recorded in `run_started`.
+pub fn params_json(params: &RrtParams, goal_tol: f64) -> serde_json::Value {
+    serde_json::json!({
+        "step": params.step,
+        "goal_bias": params.goal_bias,
+        "goal_tol": goal_tol,
+        "max_iter": params.max_iter,
+        "time_limit": params.time_limit,
+        "explore": params.explore,
+        "nn": params.nn,
+    })
+}
+
 /// Runs RRT. Deterministic for a given problem, parameters and random stream (unless
 /// `time_limit` stops it). Every step goes to `sink`.
 pub fn plan<Sp, Mc, R, S>(
@@ -84,15 +97,7 @@ where
             space: problem.space.name().into(),
             rng: rng.name().into(),
             seed: rng.seed(),
-            params: serde_json::json!({
-                "step": params.step,
-                "goal_bias": params.goal_bias,
-                "goal_tol": problem.goal_tolerance,
-                "max_iter": params.max_iter,
-                "time_limit": params.time_limit,
-                "explore": params.explore,
-                "nn": params.nn,
-            }),
+            params: params_json(params, problem.goal_tolerance),
             start: problem.start.clone(),
             goal: problem.goal.clone(),
         })
@@ -130,7 +135,14 @@ where
     index.insert(problem.start.coords());
     emit!(
         sink,
-        Event::NodeAdded(NodeAdded { iteration: 0, node: 0, parent: None, state: problem.start.clone(), cost: 0.0 })
+        Event::NodeAdded(NodeAdded {
+            iteration: 0,
+            node: 0,
+            parent: None,
+            state: problem.start.clone(),
+            cost: 0.0,
+            tree: 0
+        })
     );
     let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
     let mut solution: Option<(Vec<Sp::State>, f64, u64)> = None;
@@ -152,7 +164,7 @@ where
         let Some((near, d)) = index.nearest(sample.coords(), &dist) else {
             break;
         };
-        emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d }));
+        emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree: 0 }));
         if d == 0.0 {
             emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near }));
             continue;
@@ -160,7 +172,7 @@ where
         let from = &tree.states[near as usize];
         let t = (params.step / d).min(1.0);
         let new = space.interpolate(from, &sample, t);
-        emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: t < 1.0 }));
+        emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: t < 1.0, tree: 0 }));
         if !checker.motion_free(from, &new) {
             if super::recording_on(sink) {
                 let hit = checker.first_collision(from, &new);
@@ -170,6 +182,7 @@ where
                     to: new,
                     obstacle: hit.map(|h| h.obstacle),
                     contact: hit.and_then(|h| h.contact),
+                    tree: 0,
                 }));
             }
             continue;
@@ -187,7 +200,8 @@ where
                 node: new_id,
                 parent: Some(near),
                 state: new.clone(),
-                cost: new_cost
+                cost: new_cost,
+                tree: 0
             })
         );
         if solution.is_none() && space.distance(&new, goal) <= problem.goal_tolerance {
@@ -205,7 +219,8 @@ where
                         node: goal_id,
                         parent: Some(new_id),
                         state: goal.clone(),
-                        cost: goal_cost
+                        cost: goal_cost,
+                        tree: 0
                     })
                 );
                 emit!(sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
@@ -223,6 +238,7 @@ where
                     to: goal.clone(),
                     obstacle: hit.map(|h| h.obstacle),
                     contact: hit.and_then(|h| h.contact),
+                    tree: 0,
                 }));
             }
         }
@@ -243,7 +259,11 @@ where
         };
         sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
     }
-    PlanResult { outcome, iterations, nodes, first_solution_iteration: first }
+    let best_cost = match &outcome {
+        Outcome::Solved { length, .. } => Some(*length),
+        Outcome::NoSolution { .. } => None,
+    };
+    PlanResult { outcome, iterations, nodes, first_solution_iteration: first, best_cost }
 }
 
 fn trace_path<Q: Clone>(tree: &Tree<Q>, mut k: NodeId) -> Vec<Q> {

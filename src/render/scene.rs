@@ -67,15 +67,16 @@ impl Default for Frame {
 }
 
 /// Start-tree and goal-tree colours (bidirectional planners draw the second tree in orange).
-const TREE_COLORS: [[f64; 4]; 2] = [palette::TREE, [0.93, 0.55, 0.12, 1.0]];
+const TREE_COLORS: [[f64; 4]; 2] = [palette::TREE, palette::GOAL_TREE];
 
-/// Draws `snap` over `map`.
+/// Draws `snap` over `map`, with `caption` (one or more lines) above the legend.
 pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption: &str) -> Svg {
     let b = map.bounds;
     let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
     let scale = frame.width as f64 / bw;
     let m = frame.margin as f64;
-    let legend_h = if layers.legend { 84.0 } else { 0.0 };
+    let caption_lines = caption.lines().count().max(1) as f64;
+    let legend_h = if layers.legend { 68.0 + 16.0 * caption_lines } else { 0.0 };
     let (w, h) = (frame.width as f64 + 2.0 * m, bh * scale + 2.0 * m + legend_h);
     let mut svg = Svg::new(w.round() as u32, h.round() as u32);
     let px = |p: [f64; 2]| [m + (p[0] - b.min[0]) * scale, m + (b.max[1] - p[1]) * scale];
@@ -183,6 +184,11 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
                 svg.circle(px(c), lw(3.5), "none", &css(palette::REJECTED_NOW), lw(1.4));
             }
         }
+        for n in cur.rewired.iter().filter_map(|&k| snap.nodes.get(k as usize)) {
+            if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
+                svg.line(px(p.at), px(n.at), &css(palette::REWIRED), lw(2.4));
+            }
+        }
         if let Some(n) = cur.nearest.and_then(|n| snap.nodes.get(n as usize)) {
             svg.circle(px(n.at), lw(4.0), "none", &css(palette::NEAREST), lw(1.8));
         }
@@ -199,12 +205,14 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         svg.circle(px(map.goal), lw(2.5), &css([0.8, 0.35, 0.0, 1.0]), "none", 0.0);
     }
     if layers.legend {
-        legend(&mut svg, layers, [m, h - legend_h + 8.0], w - 2.0 * m, caption);
+        legend(&mut svg, layers, snap, [m, h - legend_h + 8.0], w - 2.0 * m, caption);
     }
     svg
 }
 
-fn legend(svg: &mut Svg, layers: &Layers, at: [f64; 2], width: f64, caption: &str) {
+fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: f64, caption: &str) {
+    let snap_has_goal_tree = snap.nodes.iter().any(|n| n.tree == 1);
+    let snap_has_rewires = !snap.current.rewired.is_empty();
     let mut items: Vec<(&str, String, &str)> = Vec::new(); // (label, colour, glyph)
     if layers.world {
         items.push(("obstacle", css(palette::OBSTACLE), "box"));
@@ -213,6 +221,12 @@ fn legend(svg: &mut Svg, layers: &Layers, at: [f64; 2], width: f64, caption: &st
     }
     if layers.tree {
         items.push(("tree", css(palette::TREE), "line"));
+        if snap_has_goal_tree {
+            items.push(("goal tree", css(palette::GOAL_TREE), "line"));
+        }
+    }
+    if layers.current && snap_has_rewires {
+        items.push(("rewired", css(palette::REWIRED), "line"));
     }
     if layers.rejected {
         items.push(("rejected edge", css(palette::REJECTED_NOW), "line"));
@@ -239,8 +253,12 @@ fn legend(svg: &mut Svg, layers: &Layers, at: [f64; 2], width: f64, caption: &st
         };
         items.push((label, css([1.0, 0.3, 0.05, 0.7]), "box"));
     }
-    svg.text([at[0], at[1] + 12.0], 13.0, "start", "#222", caption);
-    let (mut x, mut y) = (at[0], at[1] + 36.0);
+    let mut y = at[1] + 12.0;
+    for line in caption.lines() {
+        svg.text([at[0], y], 13.0, "start", "#222", line);
+        y += 16.0;
+    }
+    let (mut x, mut y) = (at[0], y + 8.0);
     for (label, colour, glyph) in items {
         let item_w = 30.0 + 6.8 * label.len() as f64;
         if x + item_w > at[0] + width {

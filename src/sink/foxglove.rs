@@ -24,6 +24,10 @@ pub mod palette {
     pub const BOUNDS: [f64; 4] = [0.6, 0.6, 0.6, 1.0];
     /// Tree edges and nodes.
     pub const TREE: [f64; 4] = [0.25, 0.55, 0.95, 1.0];
+    /// The goal tree of a bidirectional planner.
+    pub const GOAL_TREE: [f64; 4] = [0.93, 0.55, 0.12, 1.0];
+    /// Edges created by a rewire this iteration.
+    pub const REWIRED: [f64; 4] = [0.95, 0.2, 0.75, 1.0];
     /// Rejected edges, accumulated.
     pub const REJECTED: [f64; 4] = [0.9, 0.3, 0.3, 0.35];
     /// The rejected edge of the current iteration.
@@ -255,10 +259,13 @@ pub fn world_update(map: &Map) -> SceneUpdate {
 pub fn frame_update(f: &Frame) -> SceneUpdate {
     let it = f.iteration;
     let mut entities = Vec::new();
-    if let Some(c) = &f.tree {
+    for c in &f.tree {
         // Edges only: a sphere per node would multiply the scene's size for little gain.
         let mut e = entity(it, format!("tree/chunk_{:05}", c.index));
         e.lines.push(segments(&c.segments, 0.02, palette::TREE, 0.01));
+        if !c.goal_segments.is_empty() {
+            e.lines.push(segments(&c.goal_segments, 0.02, palette::GOAL_TREE, 0.01));
+        }
         entities.push(e);
     }
     if let Some(c) = &f.rejected {
@@ -276,6 +283,9 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
     }
     if let Some(s) = f.steer {
         current.lines.push(segments(&[s], 0.03, palette::SAMPLE, 0.03));
+    }
+    for seg in &f.rewired_now {
+        current.lines.push(segments(&[*seg], 0.04, palette::REWIRED, 0.036));
     }
     for (seg, contact) in &f.rejected_now {
         current.lines.push(segments(&[*seg], 0.04, palette::REJECTED_NOW, 0.035));

@@ -76,7 +76,7 @@ impl McapSink {
         let mut w = options.create(BufWriter::new(file)).map_err(mcap_err)?;
         let mut channels = BTreeMap::new();
         let no_meta = BTreeMap::new();
-        for kind in EventKind::ALL {
+        for &kind in EventKind::ALL {
             let schema = serde_json::to_vec(&payload_schema(kind)).unwrap_or_default();
             let sid = w.add_schema(&kind.schema_name(), "jsonschema", &schema).map_err(mcap_err)?;
             let cid = w.add_channel(sid, &kind.topic(), "json", &no_meta).map_err(mcap_err)?;

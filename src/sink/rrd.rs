@@ -55,6 +55,8 @@ pub struct RrdSink {
     error: Option<SinkError>,
     /// Log the Voronoi diagram of the tree every K iterations (off when `None`).
     voronoi_every: Option<u64>,
+    /// Whether a rewire has been drawn (from then on the rewire entity is logged every frame).
+    rewires_seen: bool,
     /// Node positions, kept only when the Voronoi layer is on.
     sites: Vec<[f64; 2]>,
     bounds: crate::map::Bounds,
@@ -111,6 +113,7 @@ impl RrdSink {
             tracker: SceneTracker::new(),
             error: None,
             voronoi_every: None,
+            rewires_seen: false,
             sites: Vec::new(),
             bounds: map.bounds,
         };
@@ -141,8 +144,7 @@ impl RrdSink {
         let max = shares.iter().copied().fold(1e-12, f64::max);
         let strips: Vec<Vec<[f32; 2]>> =
             cells.iter().map(|c| c.iter().chain(c.first()).map(|p| p32(*p)).collect()).collect();
-        let colors: Vec<Color> =
-            shares.iter().map(|s| rgba([0.5, 0.3, 0.8, 0.2 + 0.8 * (s / max).sqrt()])).collect();
+        let colors: Vec<Color> = shares.iter().map(|s| rgba([0.5, 0.3, 0.8, 0.2 + 0.8 * (s / max).sqrt()])).collect();
         self.log(
             "world/voronoi",
             &LineStrips2D::new(strips).with_colors(colors).with_radii([0.008]).with_draw_order(10.0),
@@ -251,8 +253,24 @@ impl RrdSink {
 
     fn log_frame(&mut self, f: &Frame) {
         self.rec.set_time_sequence(ITERATION_TIMELINE, f.iteration as i64);
-        if let Some(c) = &f.tree {
+        for c in &f.tree {
             let id = format!("world/tree/chunk_{:05}", c.index);
+            if !c.goal_segments.is_empty() || !c.goal_points.is_empty() {
+                self.log(
+                    &format!("{id}/goal_edges"),
+                    &LineStrips2D::new(seg_strips(&c.goal_segments))
+                        .with_colors([rgba(palette::GOAL_TREE)])
+                        .with_radii([0.012])
+                        .with_draw_order(20.0),
+                );
+                self.log(
+                    &format!("{id}/goal_nodes"),
+                    &Points2D::new(c.goal_points.iter().map(|p| p32(*p)))
+                        .with_colors([rgba(palette::GOAL_TREE)])
+                        .with_radii([0.035])
+                        .with_draw_order(21.0),
+                );
+            }
             self.log(
                 &format!("{id}/edges"),
                 &LineStrips2D::new(seg_strips(&c.segments))
@@ -334,6 +352,19 @@ impl RrdSink {
         );
         if let Some(l) = s.path_length {
             self.log("stats/path_length", &Scalars::single(l));
+        }
+        if let Some(c) = s.best_cost {
+            self.log("stats/best_cost", &Scalars::single(c));
+        }
+        if !f.rewired_now.is_empty() || self.rewires_seen {
+            self.rewires_seen = true;
+            self.log(
+                "world/current/rewired",
+                &LineStrips2D::new(seg_strips(&f.rewired_now))
+                    .with_colors([rgba(palette::REWIRED)])
+                    .with_radii([0.025])
+                    .with_draw_order(47.0),
+            );
         }
         if self.voronoi_every.is_some_and(|k| f.iteration % k == 0) && !self.sites.is_empty() {
             self.log_voronoi();

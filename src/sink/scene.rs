@@ -2,8 +2,9 @@
 //! rejected edges, the current iteration's sample/nearest/steer, the path and counters.
 //!
 //! Both the Foxglove scene (MCAP) and the Rerun view are built from [`Frame`]s, so they
-//! show the same thing. Only the chunk being filled is kept in memory: older chunks never
-//! change (RRT node parents are fixed), which keeps memory bounded by the tree itself.
+//! show the same thing. The tracker keeps each node's position, parent and tree (memory
+//! bounded by the tree itself); a chunk is rebuilt and re-sent when one of its nodes is added
+//! or rewired (RRT*), so old chunks change only when their edges do.
 
 use crate::event::{Event, NodeId, ShortcutOutcome};
 use crate::space::State;
@@ -29,6 +30,9 @@ pub struct Stats {
     pub skipped: u64,
     /// Length of the path once found.
     pub path_length: Option<f64>,
+    /// Best solution cost so far (RRT*).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub best_cost: Option<f64>,
 }
 
 /// A chunk of segments that changed this iteration: its index and full contents.
@@ -40,6 +44,10 @@ pub struct Chunk {
     pub segments: Vec<Seg>,
     /// Every node position in the chunk (tree chunks only).
     pub points: Vec<[f64; 2]>,
+    /// Edges of goal-tree nodes (bidirectional planners; empty otherwise).
+    pub goal_segments: Vec<Seg>,
+    /// Positions of goal-tree nodes.
+    pub goal_points: Vec<[f64; 2]>,
 }
 
 /// Everything that changed in one iteration.
@@ -47,8 +55,8 @@ pub struct Chunk {
 pub struct Frame {
     /// Iteration.
     pub iteration: u64,
-    /// The tree chunk that grew, if any.
-    pub tree: Option<Chunk>,
+    /// Tree chunks that changed (a node added, or rewired), by index.
+    pub tree: Vec<Chunk>,
     /// The rejected-edge chunk that grew, if any.
     pub rejected: Option<Chunk>,
     /// This iteration's sample and whether it was the goal.
@@ -59,6 +67,8 @@ pub struct Frame {
     pub steer: Option<Seg>,
     /// Edges rejected this iteration, with contact points.
     pub rejected_now: Vec<(Seg, Option<[f64; 2]>)>,
+    /// Edges created by rewiring this iteration (RRT*).
+    pub rewired_now: Vec<Seg>,
     /// The final path (in the last frame, when solved).
     pub path: Option<Vec<[f64; 2]>>,
     /// Counters after this iteration.
@@ -82,11 +92,12 @@ pub struct ShortcutView {
 #[derive(Debug, Default)]
 pub struct SceneTracker {
     node_xy: Vec<[f64; 2]>,
-    tree_chunk: Chunk,
+    node_parent: Vec<Option<NodeId>>,
+    node_tree: Vec<u8>,
+    dirty_chunks: std::collections::BTreeSet<usize>,
     rejected_chunk: Chunk,
     rejected_total: usize,
     frame: Frame,
-    tree_dirty: bool,
     rejected_dirty: bool,
     started: bool,
     shortcut_path: Vec<[f64; 2]>,
@@ -156,13 +167,11 @@ impl SceneTracker {
 
     fn take_frame(&mut self, next_iteration: u64) -> Frame {
         let mut f = std::mem::take(&mut self.frame);
-        if self.tree_dirty {
-            f.tree = Some(self.tree_chunk.clone());
-        }
+        let dirty = std::mem::take(&mut self.dirty_chunks);
+        f.tree = dirty.into_iter().map(|c| self.build_chunk(c)).collect();
         if self.rejected_dirty {
             f.rejected = Some(self.rejected_chunk.clone());
         }
-        self.tree_dirty = false;
         self.rejected_dirty = false;
         self.frame.stats = f.stats;
         self.frame.stats.iteration = next_iteration;
@@ -191,13 +200,25 @@ impl SceneTracker {
                 f.stats.rejections += 1;
                 let index = self.rejected_total / TREE_CHUNK;
                 if index != self.rejected_chunk.index || self.rejected_chunk.segments.is_empty() {
-                    self.rejected_chunk = Chunk { index, segments: Vec::new(), points: Vec::new() };
+                    self.rejected_chunk = Chunk { index, ..Chunk::default() };
                 }
                 self.rejected_chunk.segments.push(seg);
                 self.rejected_total += 1;
                 self.rejected_dirty = true;
             }
-            Event::NodeAdded(e) => self.add_node(e.node, e.parent, xy(&e.state)),
+            Event::NodeAdded(e) => self.add_node(e.node, e.parent, xy(&e.state), e.tree),
+            Event::Rewired(e) => {
+                let id = e.node as usize;
+                if id < self.node_parent.len() {
+                    self.node_parent[id] = Some(e.new_parent);
+                    self.dirty_chunks.insert(id / TREE_CHUNK);
+                    if let Some(a) = self.node_xy.get(e.new_parent as usize) {
+                        self.frame.rewired_now.push([*a, self.node_xy[id]]);
+                    }
+                }
+            }
+            Event::BestCost(e) => self.frame.stats.best_cost = Some(e.cost),
+            Event::TreesJoined(e) => self.frame.stats.path_length = Some(e.cost),
             Event::Finished(e) if !e.path.is_empty() => {
                 f.path = Some(e.path.iter().map(xy).collect());
                 self.shortcut_path = e.path.iter().map(xy).collect();
@@ -208,22 +229,35 @@ impl SceneTracker {
         }
     }
 
-    fn add_node(&mut self, node: NodeId, parent: Option<NodeId>, p: [f64; 2]) {
+    fn add_node(&mut self, node: NodeId, parent: Option<NodeId>, p: [f64; 2], tree: u8) {
         let id = node as usize;
         if self.node_xy.len() <= id {
             self.node_xy.resize(id + 1, p);
+            self.node_parent.resize(id + 1, None);
+            self.node_tree.resize(id + 1, 0);
         }
         self.node_xy[id] = p;
-        let index = id / TREE_CHUNK;
-        if index != self.tree_chunk.index || (self.tree_chunk.points.is_empty() && self.tree_chunk.segments.is_empty())
-        {
-            self.tree_chunk = Chunk { index, segments: Vec::new(), points: Vec::new() };
-        }
-        self.tree_chunk.points.push(p);
-        if let Some(a) = parent.and_then(|q| self.node_xy.get(q as usize)) {
-            self.tree_chunk.segments.push([*a, p]);
-        }
-        self.tree_dirty = true;
+        self.node_parent[id] = parent;
+        self.node_tree[id] = tree;
+        self.dirty_chunks.insert(id / TREE_CHUNK);
         self.frame.stats.nodes = self.node_xy.len() as u64;
+    }
+
+    /// Chunk `index` as it stands: its nodes in id order, each with the edge from its parent.
+    fn build_chunk(&self, index: usize) -> Chunk {
+        let mut c = Chunk { index, ..Chunk::default() };
+        let end = ((index + 1) * TREE_CHUNK).min(self.node_xy.len());
+        for id in index * TREE_CHUNK..end {
+            let p = self.node_xy[id];
+            let seg = self.node_parent[id].and_then(|q| self.node_xy.get(q as usize)).map(|a| [*a, p]);
+            if self.node_tree[id] == 0 {
+                c.points.push(p);
+                c.segments.extend(seg);
+            } else {
+                c.goal_points.push(p);
+                c.goal_segments.extend(seg);
+            }
+        }
+        c
     }
 }

@@ -177,7 +177,8 @@ fn sweep_success_falls_as_the_corridor_narrows() {
 fn the_rrd_can_carry_the_voronoi_layer_every_k_iterations() {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("v.rrd");
-    let out = rrtrace(&["convert", "recordings/tutorial.mcap", "--rrd", rrd.to_str().unwrap(), "--voronoi-every", "25"]);
+    let out =
+        rrtrace(&["convert", "recordings/tutorial.mcap", "--rrd", rrd.to_str().unwrap(), "--voronoi-every", "25"]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
     let rows = rrtrace::read::rrd_content(&rrd).unwrap();
     let voronoi: Vec<&String> = rows.iter().filter(|r| r.starts_with("/world/voronoi ")).collect();

@@ -1,0 +1,310 @@
+//! RRT-Connect (Kuffner and LaValle 2000): a start tree and a goal tree. Each iteration
+//! extends the active tree one step towards a sample, then the other tree greedily connects
+//! towards the new node (steps of `step` until it arrives or is stopped), then they swap.
+//!
+//! Node ids are global over both trees (the start is 0, the goal 1); every event names its
+//! tree. A goal-biased sample is the other tree's root. Goal tolerance is not used: the trees
+//! join exactly.
+
+use super::{Outcome, ParamError, PlanResult, Problem, RrtParams};
+use crate::collision::MotionChecker;
+use crate::emit;
+use crate::event::{
+    ConnectAttempt, ConnectOutcome, EdgeRejected, Event, Finished, Nearest, NodeAdded, NodeId, OutcomeKind, RunStarted,
+    Sample, SampleSkipped, Steer, TreeId, TreesJoined, TreesSwapped,
+};
+use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
+use crate::rng::PlannerRng;
+use crate::sink::EventSink;
+use crate::space::{State, StateSpace};
+use std::time::{Duration, Instant};
+
+/// Both trees: states, parents and costs by global id; one nearest-neighbour index per tree.
+struct Forest<Q, N> {
+    states: Vec<Q>,
+    parent: Vec<Option<NodeId>>,
+    cost: Vec<f64>,
+    /// Global ids of each tree's members, in the order of its index.
+    members: [Vec<NodeId>; 2],
+    index: [N; 2],
+}
+
+impl<Q: State, N: NearestNeighbors> Forest<Q, N> {
+    fn add(&mut self, tree: TreeId, state: Q, parent: Option<NodeId>, cost: f64) -> NodeId {
+        let id = self.states.len() as NodeId;
+        self.index[tree as usize].insert(state.coords());
+        self.members[tree as usize].push(id);
+        self.states.push(state);
+        self.parent.push(parent);
+        self.cost.push(cost);
+        id
+    }
+
+    fn branch(&self, mut k: NodeId) -> Vec<Q> {
+        let mut path = vec![self.states[k as usize].clone()];
+        while let Some(p) = self.parent[k as usize] {
+            path.push(self.states[p as usize].clone());
+            k = p;
+        }
+        path
+    }
+}
+
+/// Result of one EXTEND step.
+enum Step {
+    /// A node was added; `true` if it is the target itself.
+    Added(NodeId, bool),
+    /// The target coincides with the nearest node.
+    AtTarget(NodeId),
+    /// The edge collides.
+    Trapped(NodeId),
+}
+
+/// Runs RRT-Connect with RRT's parameters (`explore` is not used: it stops when the trees join).
+pub fn plan<Sp, Mc, R, S>(
+    problem: &Problem<'_, Sp, Mc>,
+    params: &RrtParams,
+    rng: &mut R,
+    sink: &mut S,
+) -> Result<PlanResult<Sp::State>, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng + ?Sized,
+    S: EventSink<Sp::State>,
+{
+    params.validate()?;
+    problem.validate()?;
+    emit!(
+        sink,
+        Event::RunStarted(RunStarted {
+            iteration: 0,
+            planner: "rrt-connect".into(),
+            space: problem.space.name().into(),
+            rng: rng.name().into(),
+            seed: rng.seed(),
+            params: super::rrt::params_json(params, problem.goal_tolerance),
+            start: problem.start.clone(),
+            goal: problem.goal.clone(),
+        })
+    );
+    let dim = problem.space.dimension();
+    Ok(if problem.space.is_euclidean() && params.nn == NnKind::KdTree {
+        grow(problem, params, rng, sink, [KdTree::new(dim), KdTree::new(dim)])
+    } else {
+        grow(problem, params, rng, sink, [LinearScan::default(), LinearScan::default()])
+    })
+}
+
+fn grow<Sp, Mc, R, S, N>(
+    problem: &Problem<'_, Sp, Mc>,
+    params: &RrtParams,
+    rng: &mut R,
+    sink: &mut S,
+    index: [N; 2],
+) -> PlanResult<Sp::State>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng + ?Sized,
+    S: EventSink<Sp::State>,
+    N: NearestNeighbors,
+{
+    let space = problem.space;
+    let mut f = Forest { states: Vec::new(), parent: Vec::new(), cost: Vec::new(), members: [vec![], vec![]], index };
+    for (tree, root) in [(0u8, &problem.start), (1u8, &problem.goal)] {
+        let id = f.add(tree, root.clone(), None, 0.0);
+        emit!(
+            sink,
+            Event::NodeAdded(NodeAdded { iteration: 0, node: id, parent: None, state: root.clone(), cost: 0.0, tree })
+        );
+    }
+    let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
+    let mut active: TreeId = 0;
+    let mut iterations = 0;
+    let mut budget = OutcomeKind::IterationBudget;
+    let mut solution = None;
+    for it in 1..=params.max_iter {
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            budget = OutcomeKind::TimeBudget;
+            break;
+        }
+        iterations = it;
+        let goal_biased = rng.random() < params.goal_bias;
+        let other = 1 - active;
+        let sample = if goal_biased { f.states[other as usize].clone() } else { space.sample_uniform(rng) };
+        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased }));
+        let step = extend(problem, params, &mut f, active, &sample, None, it, sink);
+        let new = match step {
+            Step::Added(id, _) => Some(id),
+            Step::AtTarget(node) => {
+                emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node }));
+                None
+            }
+            Step::Trapped(_) => None,
+        };
+        if let Some(new) = new {
+            let target = f.states[new as usize].clone();
+            if let Some((a, b)) = connect(problem, params, &mut f, other, new, &target, it, sink) {
+                // a: node of `other` next to `new`; orient as (start tree node, goal tree node).
+                let (s_node, g_node) = if active == 0 { (new, a) } else { (a, new) };
+                let mut path = f.branch(s_node);
+                path.reverse();
+                if b {
+                    // `a` coincides with the target: do not repeat the state.
+                    path.pop();
+                }
+                path.extend(f.branch(g_node));
+                let length = space.path_length(&path);
+                emit!(
+                    sink,
+                    Event::TreesJoined(TreesJoined {
+                        iteration: it,
+                        start_node: s_node,
+                        goal_node: g_node,
+                        cost: length
+                    })
+                );
+                solution = Some((path, length, it));
+                break;
+            }
+        }
+        active = other;
+        emit!(sink, Event::TreesSwapped(TreesSwapped { iteration: it, active }));
+    }
+    let nodes = f.states.len() as u64;
+    let (outcome, first) = match solution {
+        Some((path, length, at)) => (Outcome::Solved { path, length }, Some(at)),
+        None => (Outcome::NoSolution { budget }, None),
+    };
+    if super::recording_on(sink) {
+        let (path, path_length) = match &outcome {
+            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
+            Outcome::NoSolution { .. } => (Vec::new(), None),
+        };
+        let kind = match &outcome {
+            Outcome::Solved { .. } => OutcomeKind::Solved,
+            Outcome::NoSolution { budget } => *budget,
+        };
+        sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
+    }
+    let best_cost = match &outcome {
+        Outcome::Solved { length, .. } => Some(*length),
+        Outcome::NoSolution { .. } => None,
+    };
+    PlanResult { outcome, iterations, nodes, first_solution_iteration: first, best_cost }
+}
+
+/// EXTEND: one step of `tree` towards `target`, from its nearest node (or from `from` when
+/// given: during CONNECT the last added node is the nearest).
+#[allow(clippy::too_many_arguments)]
+fn extend<Sp, Mc, S, N>(
+    problem: &Problem<'_, Sp, Mc>,
+    params: &RrtParams,
+    f: &mut Forest<Sp::State, N>,
+    tree: TreeId,
+    target: &Sp::State,
+    from: Option<NodeId>,
+    it: u64,
+    sink: &mut S,
+) -> Step
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    S: EventSink<Sp::State>,
+    N: NearestNeighbors,
+{
+    let (space, checker) = (problem.space, problem.checker);
+    let (near, d) = match from {
+        Some(id) => (id, space.distance(&f.states[id as usize], target)),
+        None => {
+            let members = &f.members[tree as usize];
+            let states = &f.states;
+            let dist = |k: u32| space.distance(&states[members[k as usize] as usize], target);
+            let Some((k, d)) = f.index[tree as usize].nearest(target.coords(), &dist) else {
+                return Step::Trapped(0);
+            };
+            let near = members[k as usize];
+            emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree }));
+            (near, d)
+        }
+    };
+    if d == 0.0 {
+        return Step::AtTarget(near);
+    }
+    let origin = f.states[near as usize].clone();
+    let t = (params.step / d).min(1.0);
+    // A full step lands exactly on the target (so the trees can meet exactly).
+    let new = if t >= 1.0 { target.clone() } else { space.interpolate(&origin, target, t) };
+    emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: t < 1.0, tree }));
+    if !checker.motion_free(&origin, &new) {
+        if super::recording_on(sink) {
+            let hit = checker.first_collision(&origin, &new);
+            sink.record(&Event::EdgeRejected(EdgeRejected {
+                iteration: it,
+                from: near,
+                to: new,
+                obstacle: hit.map(|h| h.obstacle),
+                contact: hit.and_then(|h| h.contact),
+                tree,
+            }));
+        }
+        return Step::Trapped(near);
+    }
+    let cost = f.cost[near as usize] + space.distance(&origin, &new);
+    let id = f.add(tree, new.clone(), Some(near), cost);
+    emit!(sink, Event::NodeAdded(NodeAdded { iteration: it, node: id, parent: Some(near), state: new, cost, tree }));
+    Step::Added(id, t >= 1.0)
+}
+
+/// CONNECT: `tree` steps greedily towards `target` (node `target_id` of the other tree) until
+/// it arrives or is stopped. Returns the node of `tree` at the joining edge, and whether that
+/// node is the target state itself, when it arrived.
+#[allow(clippy::too_many_arguments)]
+fn connect<Sp, Mc, S, N>(
+    problem: &Problem<'_, Sp, Mc>,
+    params: &RrtParams,
+    f: &mut Forest<Sp::State, N>,
+    tree: TreeId,
+    _target_id: NodeId,
+    target: &Sp::State,
+    it: u64,
+    sink: &mut S,
+) -> Option<(NodeId, bool)>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    S: EventSink<Sp::State>,
+    N: NearestNeighbors,
+{
+    let mut steps = 0u32;
+    let mut last: Option<NodeId> = None;
+    let (outcome, joined) = loop {
+        match extend(problem, params, f, tree, target, last, it, sink) {
+            Step::Added(id, reached) => {
+                steps += 1;
+                last = Some(id);
+                if reached {
+                    break (ConnectOutcome::Reached, Some((id, true)));
+                }
+            }
+            Step::AtTarget(id) => break (ConnectOutcome::Reached, Some((id, true))),
+            Step::Trapped(id) => {
+                last = last.or(Some(id));
+                break (if steps == 0 { ConnectOutcome::Trapped } else { ConnectOutcome::Advanced }, None);
+            }
+        }
+    };
+    emit!(
+        sink,
+        Event::ConnectAttempt(ConnectAttempt {
+            iteration: it,
+            tree,
+            target: target.clone(),
+            steps,
+            outcome,
+            last: last.unwrap_or(0),
+        })
+    );
+    joined
+}

@@ -1,0 +1,354 @@
+//! RRT* (Karaman and Frazzoli 2011) exactly as the tutorial's `rrt_star`: steer as RRT, then
+//! choose the cheapest collision-free parent in the near set, add, rewire the near set
+//! through the new node, and propagate the cost change to the rewired node's descendants.
+//!
+//! It is anytime: it runs to the budget, recording a `best_cost` event whenever the best
+//! solution improves. The goal is not added to the tree: the solution is the cheapest node
+//! within the goal tolerance that sees the goal, plus that last segment (the tutorial's
+//! `best`). `propagate: false` reproduces the bug the tutorial warns about: descendants keep
+//! stale costs.
+
+use super::{Outcome, ParamError, PlanResult, Problem, RrtParams};
+use crate::collision::MotionChecker;
+use crate::emit;
+use crate::event::{
+    BestCost, CandidateOutcome, CostsPropagated, EdgeRejected, Event, Finished, NearSet, Nearest, NodeAdded, NodeId,
+    OutcomeKind, ParentCandidate, Rewired, RunStarted, Sample, SampleSkipped, Steer,
+};
+use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
+use crate::rng::PlannerRng;
+use crate::sink::EventSink;
+use crate::space::{State, StateSpace};
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+
+/// How the near-set radius counts nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RadiusForm {
+    /// `gamma * (log n / n)^(1/d)` with n the nodes in the tree.
+    #[default]
+    Standard,
+    /// The tutorial's `gamma * sqrt(log(n + 1) / (n + 1))` (python mode).
+    Tutorial,
+}
+
+/// RRT* parameters: RRT's plus the near-set constant and propagation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RrtStarParams {
+    /// Step, goal bias, budget, index (`explore` is implied: RRT* runs to the budget).
+    pub base: RrtParams,
+    /// Near-set constant gamma (the tutorial's 6.0).
+    pub gamma: f64,
+    /// Update descendants' costs after a rewire (off only to show the bug).
+    pub propagate: bool,
+    /// Which radius formula.
+    pub radius_form: RadiusForm,
+}
+
+impl Default for RrtStarParams {
+    fn default() -> Self {
+        RrtStarParams {
+            base: RrtParams { max_iter: 3000, ..RrtParams::default() },
+            gamma: 6.0,
+            propagate: true,
+            radius_form: RadiusForm::Standard,
+        }
+    }
+}
+
+impl RrtStarParams {
+    /// Checks every parameter; the error names the one at fault.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.base.validate()?;
+        if !(self.gamma.is_finite() && self.gamma > 0.0) {
+            return Err(ParamError::new("gamma", format!("must be a finite number > 0, got {}", self.gamma)));
+        }
+        Ok(())
+    }
+
+    /// The near-set radius with `n` nodes in a `d`-dimensional space.
+    pub fn radius(&self, n: usize, d: usize) -> f64 {
+        let cap = 2.0 * self.base.step;
+        let n = match self.radius_form {
+            RadiusForm::Standard => n as f64,
+            RadiusForm::Tutorial => (n + 1) as f64,
+        };
+        let ratio = n.ln() / n;
+        let shrink = if d == 2 { ratio.sqrt() } else { ratio.powf(1.0 / d as f64) };
+        (self.gamma * shrink).min(cap)
+    }
+
+    /// The parameters as recorded in `run_started`.
+    pub fn to_json(&self, goal_tol: f64) -> serde_json::Value {
+        let mut v = super::rrt::params_json(&self.base, goal_tol);
+        if let Some(o) = v.as_object_mut() {
+            o.insert("gamma".into(), self.gamma.into());
+            o.insert("propagate".into(), self.propagate.into());
+            o.insert("radius_form".into(), serde_json::to_value(self.radius_form).unwrap_or_default());
+        }
+        v
+    }
+}
+
+/// The tree with children lists (for propagation) and the goal candidates.
+struct StarTree<Q> {
+    states: Vec<Q>,
+    parent: Vec<Option<NodeId>>,
+    cost: Vec<f64>,
+    kids: Vec<Vec<NodeId>>,
+}
+
+/// Runs RRT* to the budget. Deterministic for a given problem, parameters and random stream
+/// (unless `time_limit` stops it).
+pub fn plan<Sp, Mc, R, S>(
+    problem: &Problem<'_, Sp, Mc>,
+    params: &RrtStarParams,
+    rng: &mut R,
+    sink: &mut S,
+) -> Result<PlanResult<Sp::State>, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng + ?Sized,
+    S: EventSink<Sp::State>,
+{
+    params.validate()?;
+    problem.validate()?;
+    emit!(
+        sink,
+        Event::RunStarted(RunStarted {
+            iteration: 0,
+            planner: "rrt-star".into(),
+            space: problem.space.name().into(),
+            rng: rng.name().into(),
+            seed: rng.seed(),
+            params: params.to_json(problem.goal_tolerance),
+            start: problem.start.clone(),
+            goal: problem.goal.clone(),
+        })
+    );
+    Ok(if problem.space.is_euclidean() && params.base.nn == NnKind::KdTree {
+        grow(problem, params, rng, sink, KdTree::new(problem.space.dimension()))
+    } else {
+        grow(problem, params, rng, sink, LinearScan::default())
+    })
+}
+
+fn grow<Sp, Mc, R, S, N>(
+    problem: &Problem<'_, Sp, Mc>,
+    params: &RrtStarParams,
+    rng: &mut R,
+    sink: &mut S,
+    mut index: N,
+) -> PlanResult<Sp::State>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng + ?Sized,
+    S: EventSink<Sp::State>,
+    N: NearestNeighbors,
+{
+    let (space, checker, goal) = (problem.space, problem.checker, &problem.goal);
+    let p = &params.base;
+    let mut t =
+        StarTree { states: vec![problem.start.clone()], parent: vec![None], cost: vec![0.0], kids: vec![vec![]] };
+    index.insert(problem.start.coords());
+    emit!(
+        sink,
+        Event::NodeAdded(NodeAdded {
+            iteration: 0,
+            node: 0,
+            parent: None,
+            state: problem.start.clone(),
+            cost: 0.0,
+            tree: 0
+        })
+    );
+    // Nodes within the goal tolerance that see the goal (their positions never change).
+    let mut candidates: Vec<NodeId> = Vec::new();
+    let sees_goal = |q: &Sp::State| space.distance(q, goal) <= problem.goal_tolerance && checker.motion_free(q, goal);
+    if sees_goal(&problem.start) {
+        candidates.push(0);
+    }
+    let mut best: Option<(f64, NodeId)> = None;
+    let mut first = None;
+    let deadline = p.time_limit.map(|s| Instant::now() + Duration::from_secs_f64(s));
+    let mut budget = OutcomeKind::IterationBudget;
+    let mut iterations = 0;
+    let mut stack: Vec<NodeId> = Vec::new();
+    let mut updated: Vec<(NodeId, f64)> = Vec::new();
+    for it in 1..=p.max_iter {
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            budget = OutcomeKind::TimeBudget;
+            break;
+        }
+        iterations = it;
+        let goal_biased = rng.random() < p.goal_bias;
+        let sample = if goal_biased { goal.clone() } else { space.sample_uniform(rng) };
+        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased }));
+        let dist = |id: NodeId| space.distance(&t.states[id as usize], &sample);
+        let Some((i, d)) = index.nearest(sample.coords(), &dist) else { break };
+        emit!(sink, Event::Nearest(Nearest { iteration: it, node: i, distance: d, tree: 0 }));
+        if d == 0.0 {
+            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: i }));
+            continue;
+        }
+        let from = t.states[i as usize].clone();
+        let step_t = (p.step / d).min(1.0);
+        let new = space.interpolate(&from, &sample, step_t);
+        emit!(
+            sink,
+            Event::Steer(Steer { iteration: it, from: i, state: new.clone(), truncated: step_t < 1.0, tree: 0 })
+        );
+        if !checker.motion_free(&from, &new) {
+            if super::recording_on(sink) {
+                let hit = checker.first_collision(&from, &new);
+                sink.record(&Event::EdgeRejected(EdgeRejected {
+                    iteration: it,
+                    from: i,
+                    to: new,
+                    obstacle: hit.map(|h| h.obstacle),
+                    contact: hit.and_then(|h| h.contact),
+                    tree: 0,
+                }));
+            }
+            continue;
+        }
+        // Near set, in id order (the tutorial's list comprehension).
+        let n = t.states.len();
+        let r = params.radius(n, space.dimension());
+        let near = index.within(new.coords(), r, &|k: NodeId| space.distance(&t.states[k as usize], &new));
+        emit!(sink, Event::NearSet(NearSet { iteration: it, radius: r, nodes: near.clone() }));
+        // Choose parent: the cheapest collision-free one, first on ties.
+        let mut c_best = t.cost[i as usize] + space.distance(&from, &new);
+        let mut p_best = i;
+        for &k in near.iter().filter(|&&k| k != i) {
+            let q = &t.states[k as usize];
+            let c = t.cost[k as usize] + space.distance(q, &new);
+            let outcome = if c < c_best {
+                if checker.motion_free(q, &new) {
+                    c_best = c;
+                    p_best = k;
+                    CandidateOutcome::Accepted
+                } else {
+                    CandidateOutcome::RejectedCollision
+                }
+            } else {
+                CandidateOutcome::RejectedCost
+            };
+            emit!(sink, Event::ParentCandidate(ParentCandidate { iteration: it, candidate: k, cost: c, outcome }));
+        }
+        let id = n as NodeId;
+        index.insert(new.coords());
+        t.states.push(new.clone());
+        t.parent.push(Some(p_best));
+        t.cost.push(c_best);
+        t.kids.push(Vec::new());
+        t.kids[p_best as usize].push(id);
+        emit!(
+            sink,
+            Event::NodeAdded(NodeAdded {
+                iteration: it,
+                node: id,
+                parent: Some(p_best),
+                state: new.clone(),
+                cost: c_best,
+                tree: 0
+            })
+        );
+        // Rewire the near set through the new node.
+        for &k in &near {
+            let q = t.states[k as usize].clone();
+            let c = c_best + space.distance(&new, &q);
+            if !(c < t.cost[k as usize] && checker.motion_free(&new, &q)) {
+                continue;
+            }
+            let Some(old_parent) = t.parent[k as usize] else { continue };
+            t.kids[old_parent as usize].retain(|&x| x != k);
+            t.kids[id as usize].push(k);
+            let old_cost = t.cost[k as usize];
+            t.parent[k as usize] = Some(id);
+            t.cost[k as usize] = c;
+            updated.clear();
+            if params.propagate {
+                stack.clear();
+                stack.push(k);
+                while let Some(u) = stack.pop() {
+                    for j in 0..t.kids[u as usize].len() {
+                        let v = t.kids[u as usize][j];
+                        let cv = t.cost[u as usize] + space.distance(&t.states[u as usize], &t.states[v as usize]);
+                        t.cost[v as usize] = cv;
+                        updated.push((v, cv));
+                        stack.push(v);
+                    }
+                }
+            }
+            emit!(
+                sink,
+                Event::Rewired(Rewired {
+                    iteration: it,
+                    node: k,
+                    old_parent,
+                    new_parent: id,
+                    old_cost,
+                    new_cost: c,
+                    propagated: updated.len() as u32,
+                })
+            );
+            if !updated.is_empty() && super::recording_on(sink) {
+                sink.record(&Event::CostsPropagated(CostsPropagated {
+                    iteration: it,
+                    root: k,
+                    nodes: updated.iter().map(|u| u.0).collect(),
+                    costs: updated.iter().map(|u| u.1).collect(),
+                }));
+            }
+        }
+        if sees_goal(&new) {
+            candidates.push(id);
+        }
+        // The best solution as it stands (costs may have dropped through rewiring).
+        let now = candidates
+            .iter()
+            .map(|&k| (t.cost[k as usize] + space.distance(&t.states[k as usize], goal), k))
+            .fold(None, |acc: Option<(f64, NodeId)>, x| match acc {
+                Some(a) if a.0 <= x.0 => Some(a),
+                _ => Some(x),
+            });
+        if let Some((c, k)) = now {
+            if best.is_none_or(|b| c < b.0) {
+                best = Some((c, k));
+                first.get_or_insert(it);
+                emit!(sink, Event::BestCost(BestCost { iteration: it, node: k, cost: c }));
+            }
+        }
+    }
+    let nodes = t.states.len() as u64;
+    let outcome = match best {
+        Some((_, k)) => {
+            let mut path = vec![goal.clone()];
+            let mut cur = Some(k);
+            while let Some(u) = cur {
+                path.push(t.states[u as usize].clone());
+                cur = t.parent[u as usize];
+            }
+            path.reverse();
+            let length = space.path_length(&path);
+            Outcome::Solved { path, length }
+        }
+        None => Outcome::NoSolution { budget },
+    };
+    if super::recording_on(sink) {
+        let (path, path_length) = match &outcome {
+            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
+            Outcome::NoSolution { .. } => (Vec::new(), None),
+        };
+        let kind = match &outcome {
+            Outcome::Solved { .. } => OutcomeKind::Solved,
+            Outcome::NoSolution { budget } => *budget,
+        };
+        sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
+    }
+    PlanResult { outcome, iterations, nodes, first_solution_iteration: first, best_cost: best.map(|b| b.0) }
+}
