@@ -149,6 +149,9 @@ pub fn node_life(events: impl IntoIterator<Item = Event<Vec<f64>>>, id: u32) -> 
     })
 }
 
+/// One row of diff context: event index, left event, right event (`None` past a file's end).
+pub type ContextRow = (usize, Option<Event<Vec<f64>>>, Option<Event<Vec<f64>>>);
+
 /// How two recordings differ.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Diff {
@@ -160,7 +163,7 @@ pub struct Diff {
     pub lengths: (usize, usize),
     /// Events around the first divergence: (index, left, right); `None` past a file's end.
     #[serde(skip)]
-    pub context: Vec<(usize, Option<Event<Vec<f64>>>, Option<Event<Vec<f64>>>)>,
+    pub context: Vec<ContextRow>,
 }
 
 impl Diff {
@@ -209,8 +212,7 @@ pub fn diff_streams(
     context: usize,
 ) -> Diff {
     let (mut a, mut b) = (a.into_iter(), b.into_iter());
-    let mut window: std::collections::VecDeque<(usize, Option<Event<Vec<f64>>>, Option<Event<Vec<f64>>>)> =
-        std::collections::VecDeque::new();
+    let mut window: std::collections::VecDeque<ContextRow> = std::collections::VecDeque::new();
     let mut first_divergence = None;
     let (mut na, mut nb) = (0usize, 0usize);
     let mut after = 0usize;

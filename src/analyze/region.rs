@@ -116,15 +116,9 @@ pub fn region_report(
             }
         };
         match &e {
-            Event::Sample(s) => {
-                if rect.contains(xy(&s.state)) {
-                    bump(|c| c.samples += 1);
-                }
-            }
-            Event::Nearest(n) => {
-                if nodes.get(n.node as usize).is_some_and(|&p| rect.contains(p)) {
-                    bump(|c| c.nearest += 1);
-                }
+            Event::Sample(s) if rect.contains(xy(&s.state)) => bump(|c| c.samples += 1),
+            Event::Nearest(n) if nodes.get(n.node as usize).is_some_and(|&p| rect.contains(p)) => {
+                bump(|c| c.nearest += 1)
             }
             Event::EdgeRejected(r) => {
                 let from = nodes.get(r.from as usize).copied().unwrap_or([f64::NAN; 2]);

@@ -3,6 +3,9 @@
 
 use crate::event::{Event, NodeId};
 
+/// A rejected edge as drawn: from, to, and the contact point when known.
+pub type RejectedEdge = ([f64; 2], [f64; 2], Option<[f64; 2]>);
+
 /// One tree node as it stands.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SnapNode {
@@ -30,7 +33,7 @@ pub struct CurrentStep {
     /// The steered state.
     pub steer: Option<[f64; 2]>,
     /// The edge rejected this iteration, with its contact point.
-    pub rejected: Option<([f64; 2], [f64; 2], Option<[f64; 2]>)>,
+    pub rejected: Option<RejectedEdge>,
     /// The node added this iteration.
     pub added: Option<NodeId>,
     /// Nodes rewired this iteration (RRT*).
@@ -45,7 +48,7 @@ pub struct Snapshot {
     /// Tree nodes by id.
     pub nodes: Vec<SnapNode>,
     /// Rejected edges so far: (from, to, contact).
-    pub rejected: Vec<([f64; 2], [f64; 2], Option<[f64; 2]>)>,
+    pub rejected: Vec<RejectedEdge>,
     /// Every sample so far (heatmaps), with whether it was goal-biased.
     pub samples: Vec<([f64; 2], bool)>,
     /// The steps of `iteration` itself.
@@ -114,11 +117,7 @@ impl Snapshot {
                 self.solved_at.get_or_insert(g.iteration);
                 self.path = self.branch(g.node);
             }
-            Event::Finished(f) => {
-                if !f.path.is_empty() {
-                    self.path = f.path.iter().map(|q| xy(q)).collect();
-                }
-            }
+            Event::Finished(f) if !f.path.is_empty() => self.path = f.path.iter().map(|q| xy(q)).collect(),
             Event::ShortcutFinished(s) => self.shortcut = s.path.iter().map(|q| xy(q)).collect(),
             Event::Rewired(r) => {
                 if let Some(n) = self.nodes.get_mut(r.node as usize) {

@@ -187,8 +187,8 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
     let name = spec.planner.name();
     if args.json {
         let events: serde_json::Map<String, serde_json::Value> = EventKind::ALL
-            .into_iter()
-            .map(|k| (k.name().to_string(), serde_json::json!(counts.0.get(&k).copied().unwrap_or(0))))
+            .iter()
+            .map(|k| (k.name().to_string(), serde_json::json!(counts.0.get(k).copied().unwrap_or(0))))
             .collect();
         let json = serde_json::json!({
             "planner": name,
@@ -201,6 +201,8 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
             "nodes": result.nodes,
             "path": path,
             "path_length": out.path_length(),
+            "best_cost": result.best_cost,
+            "first_solution_iteration": result.first_solution_iteration,
             "shortcut_path": out.shortcut_path,
             "shortcut_length": out.shortcut_length(),
             "events": events,

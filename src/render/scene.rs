@@ -161,17 +161,13 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             svg.circle(px(n.at), lw(1.9), &css(TREE_COLORS[usize::from(n.tree.min(1))]), "none", 0.0);
         }
     }
-    if layers.path {
-        if snap.path.len() >= 2 {
-            let pts: Vec<[f64; 2]> = snap.path.iter().map(|&p| px(p)).collect();
-            svg.poly(&pts, false, "none", &css(palette::PATH), lw(3.6));
-        }
+    if layers.path && snap.path.len() >= 2 {
+        let pts: Vec<[f64; 2]> = snap.path.iter().map(|&p| px(p)).collect();
+        svg.poly(&pts, false, "none", &css(palette::PATH), lw(3.6));
     }
-    if layers.shortcut {
-        if snap.shortcut.len() >= 2 {
-            let pts: Vec<[f64; 2]> = snap.shortcut.iter().map(|&p| px(p)).collect();
-            svg.poly(&pts, false, "none", &css(palette::SHORTCUT), lw(2.6));
-        }
+    if layers.shortcut && snap.shortcut.len() >= 2 {
+        let pts: Vec<[f64; 2]> = snap.shortcut.iter().map(|&p| px(p)).collect();
+        svg.poly(&pts, false, "none", &css(palette::SHORTCUT), lw(2.6));
     }
     if layers.current {
         let cur = &snap.current;

@@ -366,7 +366,7 @@ impl RrdSink {
                     .with_draw_order(47.0),
             );
         }
-        if self.voronoi_every.is_some_and(|k| f.iteration % k == 0) && !self.sites.is_empty() {
+        if self.voronoi_every.is_some_and(|k| f.iteration.is_multiple_of(k)) && !self.sites.is_empty() {
             self.log_voronoi();
         }
     }

@@ -5,8 +5,12 @@ use crate::common::{first_divergence, plan_into, root, show};
 use rrtrace::read::{read_mcap, rrd_content};
 
 /// (golden name, map, extra args) — the same arguments the README uses.
-const GOLDEN: &[(&str, &str, &[&str])] =
-    &[("tutorial", "maps/tutorial.toml", &["--seed", "0"]), ("corridor", "maps/corridor.toml", &["--seed", "0"])];
+const GOLDEN: &[(&str, &str, &[&str])] = &[
+    ("tutorial", "maps/tutorial.toml", &["--seed", "0"]),
+    ("corridor", "maps/corridor.toml", &["--seed", "0"]),
+    ("tutorial_rrt_connect", "maps/tutorial.toml", &["--planner", "rrt-connect", "--seed", "0"]),
+    ("tutorial_rrt_star", "maps/tutorial.toml", &["--planner", "rrt-star", "--seed", "0", "--max-iter", "400"]),
+];
 
 fn check(name: &str, map: &str, extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();

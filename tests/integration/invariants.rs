@@ -11,8 +11,8 @@ fn p2(v: &[f64]) -> [f64; 2] {
     [v[0], v[1]]
 }
 
-/// Every invariant of an RRT recording; returns the outcome.
-fn check_recording(rec: &Recording) -> OutcomeKind {
+/// Every invariant of a recording (any planner of the RRT family); returns the outcome.
+pub fn check_recording(rec: &Recording) -> OutcomeKind {
     let map = Map::parse(&rec.header.map_source, "embedded map").expect("the embedded map parses");
     let world = ObstacleWorld::new(&map.obstacles);
     let mut nodes: HashMap<u32, ([f64; 2], Option<u32>)> = HashMap::new();
@@ -36,12 +36,19 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
                 assert!(nodes.insert(n.node, (p, n.parent)).is_none(), "node ids are unique");
                 assert_eq!(n.node as usize, nodes.len() - 1, "node ids are dense, in order");
                 match n.parent {
-                    None => assert_eq!(p, map.start, "the root is the start"),
+                    None if n.tree == 0 => assert_eq!(p, map.start, "the start tree's root is the start"),
+                    None => assert_eq!(p, map.goal, "the goal tree's root is the goal"),
                     Some(parent) => {
                         let (a, _) = nodes[&parent];
                         assert!(world.segment_free(a, p), "node {} edge {a:?}-{p:?} is collision-free", n.node);
                     }
                 }
+            }
+            Event::Rewired(r) => {
+                let (a, b) = (nodes[&r.new_parent].0, nodes[&r.node].0);
+                assert!(world.segment_free(a, b), "rewired edge {a:?}-{b:?} is collision-free");
+                assert!(r.new_cost < r.old_cost, "a rewire lowers the cost");
+                nodes.get_mut(&r.node).unwrap().1 = Some(r.new_parent);
             }
             Event::EdgeRejected(r) => {
                 let a = nodes[&r.from].0;
@@ -99,11 +106,14 @@ fn check_recording(rec: &Recording) -> OutcomeKind {
         let mut length = 0.0;
         for w in path.windows(2) {
             assert!(world.segment_free(w[0], w[1]), "path segment {:?}-{:?} is collision-free", w[0], w[1]);
-            // Continuity: each waypoint is the tree parent of the next.
+            length += rrtrace::space::python_dist(&w[0], &w[1]);
+            if rec.header.planner != "rrt" {
+                continue;
+            }
+            // Continuity (RRT): each waypoint is the tree parent of the next.
             let child = nodes.values().find(|(p, _)| *p == w[1]).expect("waypoints are tree nodes");
             let parent = child.1.map(|id| nodes[&id].0);
             assert_eq!(parent, Some(w[0]), "consecutive waypoints are joined by a tree edge");
-            length += rrtrace::space::python_dist(&w[0], &w[1]);
         }
         assert!((length - f.path_length.unwrap()).abs() < 1e-9);
     } else {
@@ -128,7 +138,7 @@ fn recordings_of_every_bundled_map_hold_their_invariants() {
 
 #[test]
 fn golden_recordings_hold_their_invariants() {
-    for name in ["tutorial", "corridor"] {
+    for name in ["tutorial", "corridor", "tutorial_rrt_connect", "tutorial_rrt_star"] {
         let rec = read_mcap(crate::common::root().join(format!("recordings/{name}.mcap"))).unwrap();
         assert_eq!(check_recording(&rec), OutcomeKind::Solved);
     }

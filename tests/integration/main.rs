@@ -9,6 +9,7 @@
 mod bad_input;
 mod common;
 mod debugger;
+mod family;
 mod foxglove;
 mod golden;
 mod invariants;

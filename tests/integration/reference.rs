@@ -20,7 +20,7 @@ fn python() -> &'static str {
     "python3"
 }
 
-fn reference(args: &[&str]) -> serde_json::Value {
+pub fn reference(args: &[&str]) -> serde_json::Value {
     let out = Command::new(python()).arg(reference_script()).args(args).output().unwrap();
     assert!(out.status.success(), "reference script failed: {}", show(&out));
     serde_json::from_slice(&out.stdout).unwrap()

@@ -1,0 +1,217 @@
+//! The planner family: RRT-Connect and RRT*, what their recordings say and what the
+//! tutorial says of them.
+
+use crate::common::{plan_into, root, rrtrace, show};
+use crate::invariants::check_recording;
+use rrtrace::bench::{median, run_grid, Config};
+use rrtrace::event::{ConnectOutcome, Event, OutcomeKind};
+use rrtrace::map::Map;
+use rrtrace::read::read_mcap;
+use rrtrace::rng::RngKind;
+use rrtrace::run::{PlannerKind, RunSpec};
+use rrtrace::space::python_dist;
+
+fn tutorial() -> Map {
+    Map::parse(&std::fs::read_to_string(root().join("maps/tutorial.toml")).unwrap(), "tutorial.toml").unwrap()
+}
+
+fn p2(v: &[f64]) -> [f64; 2] {
+    [v[0], v[1]]
+}
+
+#[test]
+fn every_new_planner_solves_the_tutorial_and_corridor_maps_and_verifies() {
+    let dir = tempfile::tempdir().unwrap();
+    for planner in ["rrt-connect", "rrt-star"] {
+        for map in ["tutorial", "corridor"] {
+            let name = format!("{planner}-{map}");
+            let extra = ["--planner", planner, "--seed", "3", "--max-iter", "1500"];
+            let (out, mcap, rrd) = plan_into(dir.path(), &name, &format!("maps/{map}.toml"), &extra);
+            assert_eq!(out.status.code(), Some(0), "{name}: {}", show(&out));
+            let rec = read_mcap(&mcap).unwrap();
+            assert_eq!(rec.header.planner, planner);
+            assert_eq!(check_recording(&rec), OutcomeKind::Solved, "{name}");
+            assert!(!rrtrace::read::rrd_content(&rrd).unwrap().is_empty());
+            let out = rrtrace(&["verify", mcap.to_str().unwrap()]);
+            assert_eq!(out.status.code(), Some(0), "{name} verify: {}", show(&out));
+        }
+    }
+}
+
+#[test]
+fn rrt_connect_records_both_trees_and_joins_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, mcap, _) = plan_into(dir.path(), "c", "maps/tutorial.toml", &["--planner", "rrt-connect", "--seed", "1"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let rec = read_mcap(&mcap).unwrap();
+    let mut tree_of = std::collections::HashMap::new();
+    let mut states = std::collections::HashMap::new();
+    let (mut swaps, mut connects, mut joined) = (0, 0, None);
+    for e in &rec.events {
+        match e {
+            Event::NodeAdded(n) => {
+                if let Some(p) = n.parent {
+                    assert_eq!(tree_of[&p], n.tree, "a node's parent is in its own tree");
+                }
+                tree_of.insert(n.node, n.tree);
+                states.insert(n.node, p2(&n.state));
+            }
+            Event::Nearest(n) => assert_eq!(tree_of[&n.node], n.tree, "nearest is searched in the named tree"),
+            Event::TreesSwapped(_) => swaps += 1,
+            Event::ConnectAttempt(c) => {
+                connects += 1;
+                if c.outcome == ConnectOutcome::Trapped {
+                    assert_eq!(c.steps, 0);
+                }
+            }
+            Event::TreesJoined(j) => joined = Some(j.clone()),
+            _ => {}
+        }
+    }
+    assert!(tree_of.values().any(|&t| t == 1) && tree_of.values().any(|&t| t == 0), "two trees");
+    assert!(swaps > 0 && connects > 0);
+    let j = joined.expect("the trees join");
+    assert_eq!((tree_of[&j.start_node], tree_of[&j.goal_node]), (0, 1));
+    let f = rec.events.iter().find_map(|e| if let Event::Finished(f) = e { Some(f.clone()) } else { None }).unwrap();
+    let path: Vec<[f64; 2]> = f.path.iter().map(|q| p2(q)).collect();
+    let (a, b) = (states[&j.start_node], states[&j.goal_node]);
+    assert!(
+        path.windows(2).any(|w| w[0] == a && (w[1] == b || a == b)) || path.contains(&a) && path.contains(&b),
+        "the path runs through the joining edge"
+    );
+    assert_eq!(f.path_length, Some(j.cost));
+}
+
+#[test]
+fn rrt_connect_needs_fewer_iterations_than_rrt_on_the_tutorial_map() {
+    let map = tutorial();
+    let seeds: Vec<u64> = (0..50).collect();
+    let configs: Vec<Config> = [PlannerKind::Rrt, PlannerKind::RrtConnect]
+        .into_iter()
+        .map(|planner| Config { label: vec![], spec: RunSpec { planner, shortcut: 0, ..RunSpec::defaults(&map) } })
+        .collect();
+    let rows = run_grid(&map, &configs, &seeds, 2, &|| {}).unwrap();
+    let med =
+        |c: usize| median(&rows.iter().filter(|r| r.config == c).map(|r| r.iterations as f64).collect::<Vec<_>>());
+    let (rrt, connect) = (med(0).unwrap(), med(1).unwrap());
+    assert!(rows.iter().all(|r| r.solved));
+    assert!(connect < rrt, "median iterations: RRT-Connect {connect} vs RRT {rrt}");
+}
+
+/// RRT*'s best cost in python mode: the tutorial's `rrt_star` numbers.
+#[test]
+fn rrt_star_python_medians_are_the_tutorials() {
+    let map = tutorial();
+    let world = rrtrace::collision::ObstacleWorld::new(&map.obstacles);
+    for (budget, want) in [(500, "13.97"), (1000, "13.91"), (3000, "13.82"), (6000, "13.60")] {
+        let costs: Vec<f64> = (0..5)
+            .map(|seed| {
+                let mut spec = RunSpec::defaults(&map);
+                spec.planner = PlannerKind::RrtStar;
+                spec.rng = RngKind::Python;
+                spec.seed = seed;
+                spec.params.max_iter = budget;
+                spec.shortcut = 0;
+                rrtrace::run::execute(&map, &world, &spec, &mut ()).unwrap().result.best_cost.unwrap()
+            })
+            .collect();
+        assert_eq!(format!("{:.2}", median(&costs).unwrap()), want, "{budget} iterations: {costs:?}");
+    }
+}
+
+#[test]
+fn rrt_star_matches_the_reference_script_bit_for_bit() {
+    for seed in ["0", "3"] {
+        let want =
+            crate::reference::reference(&["rrt-star", "maps/tutorial.toml", "--seed", seed, "--max-iter", "800"]);
+        let out = rrtrace(&[
+            "plan",
+            "--map",
+            "maps/tutorial.toml",
+            "--planner",
+            "rrt-star",
+            "--rng",
+            "python",
+            "--seed",
+            seed,
+            "--max-iter",
+            "800",
+            "--json",
+        ]);
+        assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+        let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(got["nodes"], want["nodes"], "seed {seed}");
+        let (a, b) = (got["best_cost"].as_f64().unwrap(), want["best_cost"].as_f64().unwrap());
+        assert_eq!(a.to_bits(), b.to_bits(), "seed {seed}: {a} vs {b}");
+    }
+}
+
+/// Replays an RRT* recording; after every rewire (and its propagation) checks every node's
+/// recorded cost against the cost recomputed along its parents. Returns the number of
+/// (iteration, node) pairs whose recorded cost was stale.
+fn stale_costs_after_rewires(rec: &rrtrace::read::Recording) -> usize {
+    let (mut state, mut parent, mut cost): (Vec<[f64; 2]>, Vec<Option<u32>>, Vec<f64>) = (vec![], vec![], vec![]);
+    let check = |state: &[[f64; 2]], parent: &[Option<u32>], cost: &[f64]| {
+        (0..state.len())
+            .filter(|&k| match parent[k] {
+                None => cost[k] != 0.0,
+                Some(p) => cost[k] != cost[p as usize] + python_dist(&state[p as usize], &state[k]),
+            })
+            .count()
+    };
+    let mut stale = 0;
+    let mut pending = false;
+    let mut best = f64::INFINITY;
+    for e in &rec.events {
+        if pending && !matches!(e, Event::CostsPropagated(_)) {
+            stale += check(&state, &parent, &cost);
+            pending = false;
+        }
+        match e {
+            Event::NodeAdded(n) => {
+                state.push(p2(&n.state));
+                parent.push(n.parent);
+                cost.push(n.cost);
+            }
+            Event::Rewired(r) => {
+                assert_eq!(cost[r.node as usize], r.old_cost, "old cost is the recorded one");
+                parent[r.node as usize] = Some(r.new_parent);
+                cost[r.node as usize] = r.new_cost;
+                pending = true;
+            }
+            Event::CostsPropagated(c) => {
+                for (&k, &v) in c.nodes.iter().zip(&c.costs) {
+                    cost[k as usize] = v;
+                }
+            }
+            Event::BestCost(b) => {
+                assert!(b.cost < best, "the best cost never increases: {} after {best}", b.cost);
+                best = b.cost;
+            }
+            _ => {}
+        }
+    }
+    stale
+}
+
+#[test]
+fn rrt_star_costs_stay_true_with_propagation_and_go_stale_without() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["--planner", "rrt-star", "--seed", "2", "--max-iter", "700", "--shortcut", "0"];
+    let (out, mcap, _) = plan_into(dir.path(), "star", "maps/tutorial.toml", &args);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let rec = read_mcap(&mcap).unwrap();
+    let rewires = rec.events.iter().filter(|e| matches!(e, Event::Rewired(_))).count();
+    assert!(rewires > 20, "enough rewires to test: {rewires}");
+    assert!(rec.events.iter().any(|e| matches!(e, Event::CostsPropagated(_))));
+    assert_eq!(stale_costs_after_rewires(&rec), 0, "with propagation every cost is true after every rewire");
+
+    let mut args = args.to_vec();
+    args.push("--no-propagate");
+    let (out, mcap, _) = plan_into(dir.path(), "stale", "maps/tutorial.toml", &args);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let rec = read_mcap(&mcap).unwrap();
+    assert!(!rec.events.iter().any(|e| matches!(e, Event::CostsPropagated(_))));
+    assert!(rec.events.iter().all(|e| !matches!(e, Event::Rewired(r) if r.propagated != 0)));
+    assert!(stale_costs_after_rewires(&rec) > 0, "without propagation descendants keep stale costs");
+}
