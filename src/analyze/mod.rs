@@ -52,6 +52,8 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         match e {
             Event::Sample(s) => iterations = iterations.max(s.iteration),
             Event::GoalReached(g) if first.is_none() => first = Some(g.iteration),
+            Event::TreesJoined(g) if first.is_none() => first = Some(g.iteration),
+            Event::BestCost(g) if first.is_none() => first = Some(g.iteration),
             Event::Finished(f) => {
                 outcome = Some(f.outcome);
                 path_length = f.path_length;
@@ -95,8 +97,15 @@ pub struct NodeLife {
     pub state: Vec<f64>,
     /// Its cost when added.
     pub cost: f64,
-    /// Children, with the iteration each was added.
+    /// Which tree (0 start, 1 goal).
+    pub tree: u8,
+    /// Parent and cost changes after it was added (RRT* rewires and propagation):
+    /// (iteration, new parent, new cost).
+    pub changes: Vec<(u64, Option<u32>, f64)>,
+    /// Children, with the iteration each became one (added, or rewired to it).
     pub children: Vec<(u32, u64)>,
+    /// Children it lost to rewiring: (child, iteration).
+    pub lost_children: Vec<(u32, u64)>,
     /// Iterations in which it was the nearest node.
     pub nearest_in: Vec<u64>,
     /// Rejected edges from it: (iteration, obstacle).
@@ -118,7 +127,10 @@ pub fn node_life(events: impl IntoIterator<Item = Event<Vec<f64>>>, id: u32) -> 
                     parent: n.parent,
                     state: n.state,
                     cost: n.cost,
+                    tree: n.tree,
+                    changes: Vec::new(),
                     children: Vec::new(),
+                    lost_children: Vec::new(),
                     nearest_in: Vec::new(),
                     rejected: Vec::new(),
                     on_path: false,
@@ -127,6 +139,25 @@ pub fn node_life(events: impl IntoIterator<Item = Event<Vec<f64>>>, id: u32) -> 
             Event::NodeAdded(n) if n.parent == Some(id) => {
                 if let Some(l) = life.as_mut() {
                     l.children.push((n.node, n.iteration));
+                }
+            }
+            Event::Rewired(r) => {
+                if let Some(l) = life.as_mut() {
+                    if r.node == id {
+                        l.changes.push((r.iteration, Some(r.new_parent), r.new_cost));
+                    }
+                    if r.new_parent == id {
+                        l.children.push((r.node, r.iteration));
+                    }
+                    if r.old_parent == id {
+                        l.lost_children.push((r.node, r.iteration));
+                    }
+                }
+            }
+            Event::CostsPropagated(c) => {
+                if let (Some(l), Some(k)) = (life.as_mut(), c.nodes.iter().position(|&k| k == id)) {
+                    let parent = l.changes.last().map_or(l.parent, |x| x.1);
+                    l.changes.push((c.iteration, parent, c.costs[k]));
                 }
             }
             Event::Nearest(n) if n.node == id => {

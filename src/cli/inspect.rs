@@ -81,8 +81,18 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
                 "node {id}: added at iteration {} from parent {parent}, state {:?}, cost {:.4}",
                 life.added_at, life.state, life.cost
             );
+            if life.tree != 0 {
+                println!("  in the goal tree");
+            }
+            for (it, parent, cost) in &life.changes {
+                let p = parent.map_or("none".to_string(), |p| p.to_string());
+                println!("  iteration {it}: parent {p}, cost {cost:.4}");
+            }
             println!("  on the final path: {}", if life.on_path { "yes" } else { "no" });
             println!("  children ({}): {:?}", life.children.len(), life.children);
+            if !life.lost_children.is_empty() {
+                println!("  children lost to rewiring: {:?}", life.lost_children);
+            }
             println!("  nearest node in {} iterations: {:?}", life.nearest_in.len(), life.nearest_in);
             println!("  rejected edges from it ({}): {:?}", life.rejected.len(), life.rejected);
         }
@@ -123,8 +133,8 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
             s.shortcut_length.map_or("-".into(), |l| format!("{l:.4}"))
         );
     }
-    println!("  events:");
-    for (k, n) in &s.counts {
+    println!("  events (kinds this planner did not emit are left out):");
+    for (k, n) in s.counts.iter().filter(|(_, n)| **n > 0) {
         println!("    {k:<18} {n}");
     }
     Ok(partial_exit(reader).unwrap_or(EXIT_OK))
