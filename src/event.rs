@@ -343,6 +343,33 @@ pub struct CostsPropagated {
     pub costs: Vec<f64>,
 }
 
+/// The informed set changed (Informed RRT*): samples now come from this ellipse.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct EllipseChanged {
+    /// Iteration.
+    pub iteration: u64,
+    /// The best cost (the transverse diameter).
+    pub c_best: f64,
+    /// The distance between start and goal (the foci).
+    pub c_min: f64,
+    /// Centre.
+    pub centre: [f64; 2],
+    /// Semi-axes (transverse, conjugate).
+    pub axes: [f64; 2],
+    /// Angle of the transverse axis, radians.
+    pub angle: f64,
+}
+
+/// Nodes that can no longer improve the solution were pruned (Informed RRT*): outside the
+/// informed set and with no descendant inside it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct NodesPruned {
+    /// Iteration.
+    pub iteration: u64,
+    /// The pruned nodes.
+    pub nodes: Vec<NodeId>,
+}
+
 /// The best solution improved (RRT*, anytime).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct BestCost {
@@ -460,6 +487,10 @@ events! {
     CostsPropagated(CostsPropagated) = "costs_propagated";
     /// See [`BestCost`].
     BestCost(BestCost) = "best_cost";
+    /// See [`EllipseChanged`].
+    EllipseChanged(EllipseChanged) = "ellipse_changed";
+    /// See [`NodesPruned`].
+    NodesPruned(NodesPruned) = "nodes_pruned";
 }
 
 impl EventKind {

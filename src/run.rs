@@ -25,6 +25,8 @@ pub enum PlannerKind {
     RrtConnect,
     /// RRT* (choose-parent, rewire, propagate), anytime to the budget.
     RrtStar,
+    /// Informed RRT*: RRT* sampling the ellipse of improving states once solved, with pruning.
+    InformedRrtStar,
 }
 
 impl PlannerKind {
@@ -34,17 +36,27 @@ impl PlannerKind {
             PlannerKind::Rrt => "rrt",
             PlannerKind::RrtConnect => "rrt-connect",
             PlannerKind::RrtStar => "rrt-star",
+            PlannerKind::InformedRrtStar => "informed-rrt-star",
         }
+    }
+
+    /// Every planner.
+    pub const ALL: [PlannerKind; 4] =
+        [PlannerKind::Rrt, PlannerKind::RrtConnect, PlannerKind::RrtStar, PlannerKind::InformedRrtStar];
+
+    /// Whether the planner is RRT* or a variant of it (takes `gamma` and `propagate`).
+    pub fn is_star(self) -> bool {
+        matches!(self, PlannerKind::RrtStar | PlannerKind::InformedRrtStar)
     }
 
     /// The planner called `name` (as in files and on the command line).
     pub fn from_name(name: &str) -> Option<Self> {
-        [PlannerKind::Rrt, PlannerKind::RrtConnect, PlannerKind::RrtStar].into_iter().find(|k| k.name() == name)
+        Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
     /// Whether the planner runs to its budget (anytime) rather than stopping at a first path.
     pub fn is_anytime(self) -> bool {
-        matches!(self, PlannerKind::RrtStar)
+        self.is_star()
     }
 }
 
@@ -99,6 +111,7 @@ impl RunSpec {
                 RngKind::Python => crate::planner::rrt_star::RadiusForm::Tutorial,
                 RngKind::Chacha => crate::planner::rrt_star::RadiusForm::Standard,
             },
+            informed: self.planner == PlannerKind::InformedRrtStar,
         }
     }
 
@@ -114,7 +127,7 @@ impl RunSpec {
     /// Checks the parameters; errors name the parameter.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.params.validate()?;
-        if self.planner == PlannerKind::RrtStar {
+        if self.planner.is_star() {
             self.star_params().validate()?;
         }
         if !(self.goal_tol.is_finite() && self.goal_tol > 0.0) {
@@ -136,7 +149,7 @@ impl RunSpec {
             "shortcut": self.shortcut,
             "shortcut_seed": self.resolved_shortcut_seed(),
         });
-        if self.planner == PlannerKind::RrtStar {
+        if self.planner.is_star() {
             if let Some(o) = v.as_object_mut() {
                 o.insert("gamma".into(), self.gamma.into());
                 o.insert("propagate".into(), self.propagate.into());
@@ -167,7 +180,7 @@ impl RunSpec {
         arg("nn", if self.params.nn == NnKind::Linear { "linear" } else { "kd-tree" }.to_string());
         arg("shortcut", self.shortcut.to_string());
         arg("shortcut-seed", self.resolved_shortcut_seed().to_string());
-        if self.planner == PlannerKind::RrtStar {
+        if self.planner.is_star() {
             arg("gamma", self.gamma.to_string());
             if !self.propagate {
                 c.push("--no-propagate".into());
@@ -301,7 +314,9 @@ fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
     let result = match spec.planner {
         PlannerKind::Rrt => plan_rrt(problem, &spec.params, rng, sink)?,
         PlannerKind::RrtConnect => crate::planner::plan_rrt_connect(problem, &spec.params, rng, sink)?,
-        PlannerKind::RrtStar => crate::planner::plan_rrt_star(problem, &spec.star_params(), rng, sink)?,
+        PlannerKind::RrtStar | PlannerKind::InformedRrtStar => {
+            crate::planner::plan_rrt_star(problem, &spec.star_params(), rng, sink)?
+        }
     };
     let planning_seconds = started.elapsed().as_secs_f64();
     let shortcut_path = match result.path() {

@@ -19,6 +19,8 @@ pub struct SnapNode {
     pub added_at: u64,
     /// Which tree it belongs to (0 = start tree; 1 = goal tree for bidirectional planners).
     pub tree: u8,
+    /// Pruned (Informed RRT*): no longer part of the tree.
+    pub pruned: bool,
 }
 
 /// What happened in the snapshot's own iteration.
@@ -61,6 +63,8 @@ pub struct Snapshot {
     pub solved_at: Option<u64>,
     /// Start and goal, from `run_started`.
     pub start_goal: Option<([f64; 2], [f64; 2])>,
+    /// The informed set (Informed RRT*), once a solution exists.
+    pub ellipse: Option<crate::event::EllipseChanged>,
 }
 
 fn xy(q: &[f64]) -> [f64; 2] {
@@ -104,8 +108,14 @@ impl Snapshot {
                 self.current.rejected = Some(edge);
             }
             Event::NodeAdded(a) => {
-                let node =
-                    SnapNode { at: xy(&a.state), parent: a.parent, cost: a.cost, added_at: a.iteration, tree: a.tree };
+                let node = SnapNode {
+                    at: xy(&a.state),
+                    parent: a.parent,
+                    cost: a.cost,
+                    added_at: a.iteration,
+                    tree: a.tree,
+                    pruned: false,
+                };
                 let id = a.node as usize;
                 if id >= self.nodes.len() {
                     self.nodes.resize(id + 1, node.clone());
@@ -125,6 +135,14 @@ impl Snapshot {
                     n.cost = r.new_cost;
                 }
                 self.current.rewired.push(r.node);
+            }
+            Event::EllipseChanged(e) => self.ellipse = Some(e.clone()),
+            Event::NodesPruned(p) => {
+                for &k in &p.nodes {
+                    if let Some(n) = self.nodes.get_mut(k as usize) {
+                        n.pruned = true;
+                    }
+                }
             }
             Event::CostsPropagated(c) => {
                 for (&k, &cost) in c.nodes.iter().zip(&c.costs) {
@@ -177,9 +195,14 @@ impl Snapshot {
         out
     }
 
-    /// Node positions, by id.
+    /// Node positions, by id (pruned nodes included: ids stay indices).
     pub fn positions(&self) -> Vec<[f64; 2]> {
         self.nodes.iter().map(|n| n.at).collect()
+    }
+
+    /// Positions of the nodes still in the tree (not pruned).
+    pub fn live_positions(&self) -> Vec<[f64; 2]> {
+        self.nodes.iter().filter(|n| !n.pruned).map(|n| n.at).collect()
     }
 }
 

@@ -12,8 +12,8 @@ use super::{Outcome, ParamError, PlanResult, Problem, RrtParams};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{
-    BestCost, CandidateOutcome, CostsPropagated, EdgeRejected, Event, Finished, NearSet, Nearest, NodeAdded, NodeId,
-    OutcomeKind, ParentCandidate, Rewired, RunStarted, Sample, SampleSkipped, Steer,
+    BestCost, CandidateOutcome, CostsPropagated, EdgeRejected, EllipseChanged, Event, Finished, NearSet, Nearest,
+    NodeAdded, NodeId, NodesPruned, OutcomeKind, ParentCandidate, Rewired, RunStarted, Sample, SampleSkipped, Steer,
 };
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
@@ -44,6 +44,9 @@ pub struct RrtStarParams {
     pub propagate: bool,
     /// Which radius formula.
     pub radius_form: RadiusForm,
+    /// Informed RRT* (Gammell et al. 2014): once a solution exists, sample the ellipse of
+    /// states that could improve it, and prune nodes that cannot.
+    pub informed: bool,
 }
 
 impl Default for RrtStarParams {
@@ -53,6 +56,7 @@ impl Default for RrtStarParams {
             gamma: 6.0,
             propagate: true,
             radius_form: RadiusForm::Standard,
+            informed: false,
         }
     }
 }
@@ -86,6 +90,9 @@ impl RrtStarParams {
             o.insert("gamma".into(), self.gamma.into());
             o.insert("propagate".into(), self.propagate.into());
             o.insert("radius_form".into(), serde_json::to_value(self.radius_form).unwrap_or_default());
+            if self.informed {
+                o.insert("informed".into(), true.into());
+            }
         }
         v
     }
@@ -97,6 +104,8 @@ struct StarTree<Q> {
     parent: Vec<Option<NodeId>>,
     cost: Vec<f64>,
     kids: Vec<Vec<NodeId>>,
+    /// Pruned nodes (Informed RRT*): invisible to nearest and near-set searches.
+    pruned: Vec<bool>,
 }
 
 /// Runs RRT* to the budget. Deterministic for a given problem, parameters and random stream
@@ -119,7 +128,7 @@ where
         sink,
         Event::RunStarted(RunStarted {
             iteration: 0,
-            planner: "rrt-star".into(),
+            planner: if params.informed { "informed-rrt-star" } else { "rrt-star" }.into(),
             space: problem.space.name().into(),
             rng: rng.name().into(),
             seed: rng.seed(),
@@ -151,8 +160,13 @@ where
 {
     let (space, checker, goal) = (problem.space, problem.checker, &problem.goal);
     let p = &params.base;
-    let mut t =
-        StarTree { states: vec![problem.start.clone()], parent: vec![None], cost: vec![0.0], kids: vec![vec![]] };
+    let mut t = StarTree {
+        states: vec![problem.start.clone()],
+        parent: vec![None],
+        cost: vec![0.0],
+        kids: vec![vec![]],
+        pruned: vec![false],
+    };
     index.insert(problem.start.coords());
     emit!(
         sink,
@@ -185,9 +199,19 @@ where
         }
         iterations = it;
         let goal_biased = rng.random() < p.goal_bias;
-        let sample = if goal_biased { goal.clone() } else { space.sample_uniform(rng) };
+        let sample = match best {
+            _ if goal_biased => goal.clone(),
+            Some((c, _)) if params.informed => space.sample_informed(rng, &problem.start, goal, c),
+            _ => space.sample_uniform(rng),
+        };
         emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased }));
-        let dist = |id: NodeId| space.distance(&t.states[id as usize], &sample);
+        let dist = |id: NodeId| {
+            if t.pruned[id as usize] {
+                f64::INFINITY
+            } else {
+                space.distance(&t.states[id as usize], &sample)
+            }
+        };
         let Some((i, d)) = index.nearest(sample.coords(), &dist) else { break };
         emit!(sink, Event::Nearest(Nearest { iteration: it, node: i, distance: d, tree: 0 }));
         if d == 0.0 {
@@ -218,7 +242,13 @@ where
         // Near set, in id order (the tutorial's list comprehension).
         let n = t.states.len();
         let r = params.radius(n, space.dimension());
-        let near = index.within(new.coords(), r, &|k: NodeId| space.distance(&t.states[k as usize], &new));
+        let near = index.within(new.coords(), r, &|k: NodeId| {
+            if t.pruned[k as usize] {
+                f64::INFINITY
+            } else {
+                space.distance(&t.states[k as usize], &new)
+            }
+        });
         emit!(sink, Event::NearSet(NearSet { iteration: it, radius: r, nodes: near.clone() }));
         // Choose parent: the cheapest collision-free one, first on ties.
         let mut c_best = t.cost[i as usize] + space.distance(&from, &new);
@@ -245,6 +275,7 @@ where
         t.parent.push(Some(p_best));
         t.cost.push(c_best);
         t.kids.push(Vec::new());
+        t.pruned.push(false);
         t.kids[p_best as usize].push(id);
         emit!(
             sink,
@@ -321,6 +352,9 @@ where
                 best = Some((c, k));
                 first.get_or_insert(it);
                 emit!(sink, Event::BestCost(BestCost { iteration: it, node: k, cost: c }));
+                if params.informed {
+                    informed_update(problem, &mut t, &mut candidates, c, it, sink);
+                }
             }
         }
     }
@@ -351,4 +385,59 @@ where
         sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
     }
     PlanResult { outcome, iterations, nodes, first_solution_iteration: first, best_cost: best.map(|b| b.0) }
+}
+
+/// Informed RRT*: records the new ellipse and prunes every node that cannot improve a
+/// solution of cost `c_best` (outside the ellipse, with no descendant inside it).
+fn informed_update<Sp, Mc, S>(
+    problem: &Problem<'_, Sp, Mc>,
+    t: &mut StarTree<Sp::State>,
+    candidates: &mut Vec<NodeId>,
+    c_best: f64,
+    it: u64,
+    sink: &mut S,
+) where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    S: EventSink<Sp::State>,
+{
+    let space = problem.space;
+    let e =
+        crate::space::Ellipse::new(space.workspace_point(&problem.start), space.workspace_point(&problem.goal), c_best);
+    emit!(
+        sink,
+        Event::EllipseChanged(EllipseChanged {
+            iteration: it,
+            c_best,
+            c_min: e.c_min,
+            centre: e.centre,
+            axes: e.axes,
+            angle: e.angle,
+        })
+    );
+    // Pre-order from the root; reversed, every node comes before its ancestors.
+    let mut order = Vec::with_capacity(t.states.len());
+    let mut stack = vec![0 as NodeId];
+    while let Some(u) = stack.pop() {
+        order.push(u);
+        stack.extend(t.kids[u as usize].iter().copied());
+    }
+    let mut pruned = Vec::new();
+    for &u in order.iter().rev() {
+        let q = &t.states[u as usize];
+        let f_hat = space.distance(&problem.start, q) + space.distance(q, &problem.goal);
+        if u == 0 || f_hat <= c_best || !t.kids[u as usize].is_empty() {
+            continue;
+        }
+        t.pruned[u as usize] = true;
+        if let Some(p) = t.parent[u as usize] {
+            t.kids[p as usize].retain(|&x| x != u);
+        }
+        pruned.push(u);
+    }
+    if !pruned.is_empty() {
+        candidates.retain(|&k| !t.pruned[k as usize]);
+        pruned.sort_unstable();
+        emit!(sink, Event::NodesPruned(NodesPruned { iteration: it, nodes: pruned.clone() }));
+    }
 }

@@ -87,7 +87,7 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         let points: Vec<[f64; 2]> = match kind {
             HeatmapKind::Samples => snap.samples.iter().map(|s| s.0).collect(),
             HeatmapKind::Rejections => snap.rejected.iter().map(|r| r.2.unwrap_or(r.1)).collect(),
-            HeatmapKind::Nodes => snap.positions(),
+            HeatmapKind::Nodes => snap.live_positions(),
         };
         let cols = frame.heatmap_cells.max(1);
         let rows = ((cols as f64) * bh / bw).round().max(1.0) as usize;
@@ -110,7 +110,7 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         }
     }
     if layers.voronoi && !snap.nodes.is_empty() {
-        let sites = snap.positions();
+        let sites = snap.live_positions();
         let area = bw * bh;
         let cells = voronoi::cells(&sites, &b);
         let max_share = cells.iter().map(|c| voronoi::signed_area(c).abs() / area).fold(0.0, f64::max).max(1e-12);
@@ -138,6 +138,17 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             }
         }
     }
+    if let (Some(e), true) = (&snap.ellipse, layers.path) {
+        let pts: Vec<[f64; 2]> = (0..96)
+            .map(|k| {
+                let a = k as f64 / 96.0 * std::f64::consts::TAU;
+                let (x, y) = (e.axes[0] * a.cos(), e.axes[1] * a.sin());
+                let (s, c) = e.angle.sin_cos();
+                px([e.centre[0] + c * x - s * y, e.centre[1] + s * x + c * y])
+            })
+            .collect();
+        svg.poly(&pts, true, &css([0.1, 0.8, 0.3, 0.07]), &css(palette::INFORMED), lw(1.6));
+    }
     if layers.samples {
         for (s, goal) in &snap.samples {
             let c = if *goal { css(palette::GOAL) } else { css([0.85, 0.6, 0.0, 0.55]) };
@@ -151,13 +162,13 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         }
     }
     if layers.tree {
-        for n in &snap.nodes {
+        for n in snap.nodes.iter().filter(|n| !n.pruned) {
             let col = css(TREE_COLORS[usize::from(n.tree.min(1))]);
             if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
                 svg.line(px(p.at), px(n.at), &col, lw(1.4));
             }
         }
-        for n in &snap.nodes {
+        for n in snap.nodes.iter().filter(|n| !n.pruned) {
             svg.circle(px(n.at), lw(1.9), &css(TREE_COLORS[usize::from(n.tree.min(1))]), "none", 0.0);
         }
     }
@@ -220,6 +231,9 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
         if snap_has_goal_tree {
             items.push(("goal tree", css(palette::GOAL_TREE), "line"));
         }
+    }
+    if layers.path && snap.ellipse.is_some() {
+        items.push(("informed set", css(palette::INFORMED), "ring"));
     }
     if layers.current && snap_has_rewires {
         items.push(("rewired", css(palette::REWIRED), "line"));

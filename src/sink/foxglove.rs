@@ -26,6 +26,8 @@ pub mod palette {
     pub const TREE: [f64; 4] = [0.25, 0.55, 0.95, 1.0];
     /// The goal tree of a bidirectional planner.
     pub const GOAL_TREE: [f64; 4] = [0.93, 0.55, 0.12, 1.0];
+    /// The informed set (Informed RRT*'s ellipse).
+    pub const INFORMED: [f64; 4] = [0.05, 0.55, 0.25, 0.9];
     /// Edges created by a rewire this iteration.
     pub const REWIRED: [f64; 4] = [0.95, 0.2, 0.75, 1.0];
     /// Rejected edges, accumulated.
@@ -294,6 +296,11 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
         }
     }
     entities.push(current);
+    if let Some(ring) = &f.ellipse {
+        let mut e = entity(it, "informed".into());
+        e.lines.push(line(1, ring.iter().copied(), 0.025, palette::INFORMED, 0.02));
+        entities.push(e);
+    }
     if let Some(path) = &f.path {
         let mut e = entity(it, "path".into());
         e.lines.push(line(0, path.iter().copied(), 0.06, palette::PATH, 0.06));

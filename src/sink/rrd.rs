@@ -356,6 +356,15 @@ impl RrdSink {
         if let Some(c) = s.best_cost {
             self.log("stats/best_cost", &Scalars::single(c));
         }
+        if let Some(ring) = &f.ellipse {
+            self.log(
+                "world/informed",
+                &LineStrips2D::new([ring.iter().map(|p| p32(*p)).collect::<Vec<_>>()])
+                    .with_colors([rgba(palette::INFORMED)])
+                    .with_radii([0.02])
+                    .with_draw_order(12.0),
+            );
+        }
         if !f.rewired_now.is_empty() || self.rewires_seen {
             self.rewires_seen = true;
             self.log(

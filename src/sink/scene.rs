@@ -69,6 +69,8 @@ pub struct Frame {
     pub rejected_now: Vec<(Seg, Option<[f64; 2]>)>,
     /// Edges created by rewiring this iteration (RRT*).
     pub rewired_now: Vec<Seg>,
+    /// The informed set's outline, when it changed this iteration (Informed RRT*).
+    pub ellipse: Option<Vec<[f64; 2]>>,
     /// The final path (in the last frame, when solved).
     pub path: Option<Vec<[f64; 2]>>,
     /// Counters after this iteration.
@@ -94,6 +96,7 @@ pub struct SceneTracker {
     node_xy: Vec<[f64; 2]>,
     node_parent: Vec<Option<NodeId>>,
     node_tree: Vec<u8>,
+    node_pruned: Vec<bool>,
     dirty_chunks: std::collections::BTreeSet<usize>,
     rejected_chunk: Chunk,
     rejected_total: usize,
@@ -218,6 +221,26 @@ impl SceneTracker {
                 }
             }
             Event::BestCost(e) => self.frame.stats.best_cost = Some(e.cost),
+            Event::NodesPruned(e) => {
+                for &k in &e.nodes {
+                    if let Some(p) = self.node_pruned.get_mut(k as usize) {
+                        *p = true;
+                        self.dirty_chunks.insert(k as usize / TREE_CHUNK);
+                    }
+                }
+            }
+            Event::EllipseChanged(e) => {
+                let (s, c) = e.angle.sin_cos();
+                self.frame.ellipse = Some(
+                    (0..=64)
+                        .map(|k| {
+                            let a = k as f64 / 64.0 * std::f64::consts::TAU;
+                            let (x, y) = (e.axes[0] * a.cos(), e.axes[1] * a.sin());
+                            [e.centre[0] + c * x - s * y, e.centre[1] + s * x + c * y]
+                        })
+                        .collect(),
+                );
+            }
             Event::TreesJoined(e) => self.frame.stats.path_length = Some(e.cost),
             Event::Finished(e) if !e.path.is_empty() => {
                 f.path = Some(e.path.iter().map(xy).collect());
@@ -235,6 +258,7 @@ impl SceneTracker {
             self.node_xy.resize(id + 1, p);
             self.node_parent.resize(id + 1, None);
             self.node_tree.resize(id + 1, 0);
+            self.node_pruned.resize(id + 1, false);
         }
         self.node_xy[id] = p;
         self.node_parent[id] = parent;
@@ -247,7 +271,7 @@ impl SceneTracker {
     fn build_chunk(&self, index: usize) -> Chunk {
         let mut c = Chunk { index, ..Chunk::default() };
         let end = ((index + 1) * TREE_CHUNK).min(self.node_xy.len());
-        for id in index * TREE_CHUNK..end {
+        for id in (index * TREE_CHUNK..end).filter(|&id| !self.node_pruned[id]) {
             let p = self.node_xy[id];
             let seg = self.node_parent[id].and_then(|q| self.node_xy.get(q as usize)).map(|a| [*a, p]);
             if self.node_tree[id] == 0 {

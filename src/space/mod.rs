@@ -6,7 +6,7 @@
 
 mod point2;
 
-pub use point2::{python_dist, Point2Space};
+pub use point2::{python_dist, Ellipse, Point2Space};
 
 use crate::rng::PlannerRng;
 use serde::{de::DeserializeOwned, Serialize};
@@ -72,6 +72,26 @@ pub trait StateSpace {
 
     /// Where the state is drawn in the 2D views (the robot's reference point).
     fn workspace_point(&self, s: &Self::State) -> [f64; 2];
+
+    /// A sample of the informed set `{x : d(start, x) + d(x, goal) <= c_best}` within the
+    /// sampling bounds (Informed RRT*). The default rejects uniform samples (up to 10,000
+    /// draws, then returns the last draw); spaces that can sample the set directly override it.
+    fn sample_informed<R: PlannerRng + ?Sized>(
+        &self,
+        rng: &mut R,
+        start: &Self::State,
+        goal: &Self::State,
+        c_best: f64,
+    ) -> Self::State {
+        let mut x = self.sample_uniform(rng);
+        for _ in 0..10_000 {
+            if self.distance(start, &x) + self.distance(&x, goal) <= c_best {
+                break;
+            }
+            x = self.sample_uniform(rng);
+        }
+        x
+    }
 
     /// Length of a path under the space's metric.
     fn path_length(&self, path: &[Self::State]) -> f64 {

@@ -113,6 +113,38 @@ fn ldexp1(e: i32) -> f64 {
     f64::from_bits(((e + 1023) as u64) << 52)
 }
 
+/// The informed set of a 2D problem: the ellipse with foci start and goal whose transverse
+/// diameter is the best cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ellipse {
+    /// Centre (midpoint of the foci).
+    pub centre: [f64; 2],
+    /// Semi-axes: transverse `c_best / 2`, conjugate `sqrt(c_best^2 - c_min^2) / 2`.
+    pub axes: [f64; 2],
+    /// Angle of the transverse axis, radians from +x.
+    pub angle: f64,
+    /// Distance between the foci (the best cost possible).
+    pub c_min: f64,
+}
+
+impl Ellipse {
+    /// The ellipse for foci `start`, `goal` and transverse diameter `c_best`.
+    pub fn new(start: [f64; 2], goal: [f64; 2], c_best: f64) -> Self {
+        let c_min = python_dist(&start, &goal);
+        let centre = [(start[0] + goal[0]) / 2.0, (start[1] + goal[1]) / 2.0];
+        let angle = (goal[1] - start[1]).atan2(goal[0] - start[0]);
+        let conj = (c_best * c_best - c_min * c_min).max(0.0).sqrt() / 2.0;
+        Ellipse { centre, axes: [c_best / 2.0, conj], angle, c_min }
+    }
+
+    /// The point at unit-disc coordinates `(u, v)` mapped onto the ellipse.
+    pub fn point(&self, u: f64, v: f64) -> [f64; 2] {
+        let (x, y) = (self.axes[0] * u, self.axes[1] * v);
+        let (s, c) = self.angle.sin_cos();
+        [self.centre[0] + c * x - s * y, self.centre[1] + s * x + c * y]
+    }
+}
+
 impl StateSpace for Point2Space {
     type State = [f64; 2];
 
@@ -140,6 +172,28 @@ impl StateSpace for Point2Space {
 
     fn is_euclidean(&self) -> bool {
         true
+    }
+
+    /// Direct sampling: a uniform point of the unit disc stretched onto the ellipse with foci
+    /// `start` and `goal` and transverse diameter `c_best`, rejected if outside the bounds
+    /// (up to 1,000 draws, then a uniform sample of the bounds).
+    fn sample_informed<R: PlannerRng + ?Sized>(
+        &self,
+        rng: &mut R,
+        start: &[f64; 2],
+        goal: &[f64; 2],
+        c_best: f64,
+    ) -> [f64; 2] {
+        let e = Ellipse::new(*start, *goal, c_best);
+        for _ in 0..1000 {
+            let r = rng.random().sqrt();
+            let phi = std::f64::consts::TAU * rng.random();
+            let p = e.point(r * phi.cos(), r * phi.sin());
+            if self.bounds.contains(p) {
+                return p;
+            }
+        }
+        self.sample_uniform(rng)
     }
 
     fn workspace_point(&self, s: &[f64; 2]) -> [f64; 2] {
