@@ -21,15 +21,22 @@ pub struct Config {
     /// The spec (its seed is replaced per run).
     #[serde(skip)]
     pub spec: RunSpec,
+    /// Whether the name shows the planner (when a bench compares planners).
+    #[serde(skip)]
+    pub with_planner: bool,
 }
 
 impl Config {
-    /// `goal_bias=0.05 step=0.5`, or `default`.
+    /// `goal_bias=0.05 step=0.5`, or `default`; prefixed by the planner (`rrt-star
+    /// goal_bias=0.05`) when `with_planner`.
     pub fn name(&self) -> String {
-        if self.label.is_empty() {
-            return "default".into();
+        let params = self.label.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ");
+        match (self.with_planner, params.is_empty()) {
+            (true, true) => self.spec.planner.name().to_string(),
+            (true, false) => format!("{} {params}", self.spec.planner.name()),
+            (false, true) => "default".into(),
+            (false, false) => params,
         }
-        self.label.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")
     }
 }
 
@@ -57,7 +64,7 @@ pub fn set_param(spec: &mut RunSpec, key: &str, value: f64) -> Result<(), ParamE
 
 /// The cartesian product of `grid` (key, values) over `base`, first key varying slowest.
 pub fn expand_grid(base: &RunSpec, grid: &[(String, Vec<f64>)]) -> Result<Vec<Config>, ParamError> {
-    let mut configs = vec![Config { label: Vec::new(), spec: base.clone() }];
+    let mut configs = vec![Config { label: Vec::new(), spec: base.clone(), with_planner: false }];
     for (key, values) in grid {
         let mut next = Vec::new();
         for c in &configs {
@@ -66,7 +73,7 @@ pub fn expand_grid(base: &RunSpec, grid: &[(String, Vec<f64>)]) -> Result<Vec<Co
                 set_param(&mut spec, key, v)?;
                 let mut label = c.label.clone();
                 label.push((key.clone(), v));
-                next.push(Config { label, spec });
+                next.push(Config { label, spec, with_planner: false });
             }
         }
         configs = next;
@@ -93,6 +100,27 @@ pub struct RunRow {
     pub shortcut_length: Option<f64>,
     /// Planning wall-clock time, seconds (machine-dependent).
     pub seconds: f64,
+    /// Iteration of the first path.
+    pub first_iteration: Option<u64>,
+    /// Seconds to the first path (machine-dependent).
+    pub first_seconds: Option<f64>,
+    /// The planner's final solution cost (RRT*: best cost at the budget).
+    pub best_cost: Option<f64>,
+    /// Every improvement of the solution: (iteration, cost).
+    #[serde(skip)]
+    pub improvements: Vec<(u64, f64)>,
+}
+
+impl RunRow {
+    /// The best cost reached by iteration `it` (`None` before the first solution).
+    pub fn cost_at(&self, it: u64) -> Option<f64> {
+        self.improvements.iter().take_while(|(i, _)| *i <= it).last().map(|x| x.1)
+    }
+
+    /// The first iteration at which the best cost is at most `target`.
+    pub fn reaches(&self, target: f64) -> Option<u64> {
+        self.improvements.iter().find(|(_, c)| *c <= target).map(|x| x.0)
+    }
 }
 
 /// Summary of one configuration.
@@ -118,6 +146,12 @@ pub struct Summary {
     pub shortcut_length_median: Option<f64>,
     /// Median planning time, seconds.
     pub seconds_median: f64,
+    /// Median iterations to the first path, over solved runs.
+    pub first_iteration_median: Option<f64>,
+    /// Median seconds to the first path, over solved runs.
+    pub first_seconds_median: Option<f64>,
+    /// Median final solution cost over solved runs (RRT*: best cost at the budget).
+    pub best_cost_median: Option<f64>,
 }
 
 /// The median as Python's `statistics.median` (mean of the two middle values when even).
@@ -149,6 +183,11 @@ pub fn summarise(config: &Config, index: usize, rows: &[RunRow]) -> Summary {
         path_length_median: median(&lengths),
         shortcut_length_median: median(&shortcut),
         seconds_median: median(&rows.iter().map(|r| r.seconds).collect::<Vec<_>>()).unwrap_or(0.0),
+        first_iteration_median: median(
+            &solved.iter().filter_map(|r| r.first_iteration.map(|i| i as f64)).collect::<Vec<_>>(),
+        ),
+        first_seconds_median: median(&solved.iter().filter_map(|r| r.first_seconds).collect::<Vec<_>>()),
+        best_cost_median: median(&solved.iter().filter_map(|r| r.best_cost).collect::<Vec<_>>()),
     }
 }
 
@@ -184,6 +223,10 @@ pub fn run_grid(
                             path_length: out.path_length(),
                             shortcut_length: out.shortcut_length(),
                             seconds: out.planning_seconds,
+                            first_iteration: out.result.first_solution_iteration,
+                            first_seconds: out.result.first_solution_seconds,
+                            best_cost: out.result.best_cost,
+                            improvements: out.result.improvements.clone(),
                         });
                         done.push((k, row));
                         progress();
@@ -223,7 +266,9 @@ mod tests {
         assert_eq!(configs.len(), 4);
         assert_eq!(configs[1].name(), "goal_bias=0 step=1");
         let seeds: Vec<u64> = (0..6).collect();
-        let strip = |rows: Vec<RunRow>| rows.into_iter().map(|r| RunRow { seconds: 0.0, ..r }).collect::<Vec<_>>();
+        let strip = |rows: Vec<RunRow>| {
+            rows.into_iter().map(|r| RunRow { seconds: 0.0, first_seconds: None, ..r }).collect::<Vec<_>>()
+        };
         let one = strip(run_grid(&map, &configs, &seeds, 1, &|| {}).unwrap());
         let two = strip(run_grid(&map, &configs, &seeds, 3, &|| {}).unwrap());
         assert_eq!(one, two);

@@ -50,6 +50,17 @@ pub struct BenchArgs {
     /// Worker threads (default: all cores). Results do not depend on it; times do.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Compare planners: each configuration runs once per planner listed (overrides `--planner`).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub planners: Vec<rrtrace::run::PlannerKind>,
+    /// Plot the median best cost against iterations, one line per configuration (`.svg` or
+    /// `.png`): the anytime curve of RRT* and Informed RRT* on the same seeds.
+    #[arg(long)]
+    pub cost_curve: Option<PathBuf>,
+    /// Report, per configuration, the median iteration at which the best cost first reaches
+    /// this value (runs that never reach it count as not reached).
+    #[arg(long)]
+    pub target_cost: Option<f64>,
 }
 
 /// Parses `A..B`, `A..=B` or `a,b,c`.
@@ -107,7 +118,26 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
     let seeds = parse_seeds(&args.seeds)?;
     let grid = args.sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
     let base = args.planner.spec(&map, 0)?;
-    let configs = expand_grid(&base, &grid).map_err(|e| InputError(format!("--set {}: {}", e.name, e.message)))?;
+    let mut configs = expand_grid(&base, &grid).map_err(|e| InputError(format!("--set {}: {}", e.name, e.message)))?;
+    if !args.planners.is_empty() {
+        configs = args
+            .planners
+            .iter()
+            .flat_map(|&planner| {
+                configs.iter().map(move |c| {
+                    let mut c = c.clone();
+                    c.spec.planner = planner;
+                    c.with_planner = true;
+                    c
+                })
+            })
+            .collect();
+    }
+    if let Some(t) = args.target_cost {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(InputError(format!("--target-cost: must be a finite number > 0, got {t}")).into());
+        }
+    }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let total = (configs.len() * seeds.len()) as u64;
     let bar = std::io::stderr().is_terminal().then(|| indicatif::ProgressBar::new(total));
@@ -123,6 +153,43 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
     let wall = started.elapsed().as_secs_f64();
     let summaries: Vec<Summary> = configs.iter().enumerate().map(|(i, c)| summarise(c, i, &rows)).collect();
     print_summary(args, &summaries, &map.name, seeds.len(), wall, threads)?;
+    if let Some(target) = args.target_cost {
+        println!("iterations to reach best cost <= {target}:");
+        for (i, c) in configs.iter().enumerate() {
+            let mine: Vec<&RunRow> = rows.iter().filter(|r| r.config == i).collect();
+            let reached: Vec<f64> = mine.iter().filter_map(|r| r.reaches(target)).map(|x| x as f64).collect();
+            println!(
+                "  {:<32} reached in {}/{} runs, median iteration {}",
+                c.name(),
+                reached.len(),
+                mine.len(),
+                rrtrace::bench::median(&reached).map_or("-".into(), |m| format!("{m:.0}"))
+            );
+        }
+    }
+    if let Some(path) = &args.cost_curve {
+        let budget = configs.iter().map(|c| c.spec.params.max_iter).max().unwrap_or(1);
+        let checkpoints: Vec<u64> = (1..=60).map(|k| (budget * k / 60).max(1)).collect();
+        let series: Vec<rrtrace::render::LineSeries> = configs
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let mine: Vec<&RunRow> = rows.iter().filter(|r| r.config == i).collect();
+                let points = checkpoints
+                    .iter()
+                    .filter_map(|&it| {
+                        // Median over all runs: unsolved-so-far runs count as infinitely costly,
+                        // so a point appears once at least half the runs have a solution.
+                        let costs: Vec<f64> = mine.iter().map(|r| r.cost_at(it).unwrap_or(f64::INFINITY)).collect();
+                        rrtrace::bench::median(&costs).filter(|m| m.is_finite()).map(|m| (it as f64, m))
+                    })
+                    .collect();
+                rrtrace::render::LineSeries { label: c.name(), points }
+            })
+            .collect();
+        let title = format!("Median best cost vs iterations on {} ({} seeds)", map.name, seeds.len());
+        write_picture(&rrtrace::render::line_plot(&title, "iteration", "best cost", &series, None), path)?;
+    }
     if let Some(path) = &args.runs_out {
         write_runs(path, &configs, &rows).with_context(|| format!("writing {}", path.display()))?;
     }
@@ -135,13 +202,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
                 values: rows.iter().filter(|r| r.config == i).map(|r| r.iterations as f64).collect(),
             })
             .collect();
-        let title = format!(
-            "{} on {}: iterations over {} seeds ({})",
-            base.planner.name(),
-            map.name,
-            seeds.len(),
-            base.rng.name()
-        );
+        let planners = if args.planners.is_empty() {
+            base.planner.name().to_string()
+        } else {
+            args.planners.iter().map(|p| p.name()).collect::<Vec<_>>().join(" vs ")
+        };
+        let title = format!("{planners} on {}: iterations over {} seeds ({})", map.name, seeds.len(), base.rng.name());
         write_picture(&box_plot(&title, "iterations", &series), path)?;
     }
     Ok(super::EXIT_OK)
@@ -184,13 +250,25 @@ fn print_summary(
             let w = s.iter().map(|r| r.config.len()).max().unwrap_or(7).max(7);
             writeln!(
                 out,
-                "{:<w$}  {:>5}  {:>7}  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9}",
-                "config", "runs", "success", "iter med", "min", "max", "nodes", "raw len", "shortcut", "time ms"
+                "{:<w$}  {:>5}  {:>7}  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9}  {:>8}  {:>9}  {:>9}",
+                "config",
+                "runs",
+                "success",
+                "iter med",
+                "min",
+                "max",
+                "nodes",
+                "raw len",
+                "shortcut",
+                "time ms",
+                "first it",
+                "first ms",
+                "best cost"
             )?;
             for r in s {
                 writeln!(
                     out,
-                    "{:<w$}  {:>5}  {:>6.1}%  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9.3}",
+                    "{:<w$}  {:>5}  {:>6.1}%  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9.3}  {:>8}  {:>9}  {:>9}",
                     r.config,
                     r.runs,
                     r.success_rate * 100.0,
@@ -200,7 +278,10 @@ fn print_summary(
                     fmt_med(r.nodes_median),
                     fmt_opt(r.path_length_median),
                     fmt_opt(r.shortcut_length_median),
-                    r.seconds_median * 1e3
+                    r.seconds_median * 1e3,
+                    r.first_iteration_median.map_or("-".into(), fmt_med),
+                    r.first_seconds_median.map_or("-".into(), |v| format!("{:.3}", v * 1e3)),
+                    fmt_opt(r.best_cost_median)
                 )?;
             }
             writeln!(

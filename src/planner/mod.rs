@@ -113,6 +113,11 @@ pub struct PlanResult<Q> {
     /// The solution's cost as the planner computed it (RRT*: the tutorial's `best`, from the
     /// tree's recorded costs, stale without propagation; others: the path length).
     pub best_cost: Option<f64>,
+    /// Wall-clock seconds from the start of planning to the first path.
+    pub first_solution_seconds: Option<f64>,
+    /// Every improvement of the solution: (iteration, cost). One entry for planners that stop
+    /// at their first path; the anytime curve for RRT*.
+    pub improvements: Vec<(u64, f64)>,
 }
 
 impl<Q> PlanResult<Q> {

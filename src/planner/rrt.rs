@@ -144,6 +144,8 @@ where
             tree: 0
         })
     );
+    let clock = Instant::now();
+    let mut first_seconds = 0.0;
     let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
     let mut solution: Option<(Vec<Sp::State>, f64, u64)> = None;
     let mut iterations = 0u64;
@@ -226,6 +228,9 @@ where
                 emit!(sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
                 let path = trace_path(&tree, goal_id);
                 let length = space.path_length(&path);
+                if solution.is_none() {
+                    first_seconds = clock.elapsed().as_secs_f64();
+                }
                 solution = Some((path, length, it));
                 if !params.explore {
                     break;
@@ -263,7 +268,16 @@ where
         Outcome::Solved { length, .. } => Some(*length),
         Outcome::NoSolution { .. } => None,
     };
-    PlanResult { outcome, iterations, nodes, first_solution_iteration: first, best_cost }
+    let improvements: Vec<(u64, f64)> = first.iter().copied().zip(best_cost).collect();
+    PlanResult {
+        outcome,
+        iterations,
+        nodes,
+        first_solution_iteration: first,
+        best_cost,
+        first_solution_seconds: first.map(|_| first_seconds),
+        improvements,
+    }
 }
 
 fn trace_path<Q: Clone>(tree: &Tree<Q>, mut k: NodeId) -> Vec<Q> {

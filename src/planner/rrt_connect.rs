@@ -119,6 +119,8 @@ where
             Event::NodeAdded(NodeAdded { iteration: 0, node: id, parent: None, state: root.clone(), cost: 0.0, tree })
         );
     }
+    let clock = Instant::now();
+    let mut first_seconds = 0.0;
     let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
     let mut active: TreeId = 0;
     let mut iterations = 0;
@@ -165,6 +167,7 @@ where
                         cost: length
                     })
                 );
+                first_seconds = clock.elapsed().as_secs_f64();
                 solution = Some((path, length, it));
                 break;
             }
@@ -192,7 +195,16 @@ where
         Outcome::Solved { length, .. } => Some(*length),
         Outcome::NoSolution { .. } => None,
     };
-    PlanResult { outcome, iterations, nodes, first_solution_iteration: first, best_cost }
+    let improvements: Vec<(u64, f64)> = first.iter().copied().zip(best_cost).collect();
+    PlanResult {
+        outcome,
+        iterations,
+        nodes,
+        first_solution_iteration: first,
+        best_cost,
+        first_solution_seconds: first.map(|_| first_seconds),
+        improvements,
+    }
 }
 
 /// EXTEND: one step of `tree` towards `target`, from its nearest node (or from `from` when

@@ -187,6 +187,9 @@ where
     }
     let mut best: Option<(f64, NodeId)> = None;
     let mut first = None;
+    let clock = Instant::now();
+    let mut first_seconds = None;
+    let mut improvements = Vec::new();
     let deadline = p.time_limit.map(|s| Instant::now() + Duration::from_secs_f64(s));
     let mut budget = OutcomeKind::IterationBudget;
     let mut iterations = 0;
@@ -351,6 +354,8 @@ where
             if best.is_none_or(|b| c < b.0) {
                 best = Some((c, k));
                 first.get_or_insert(it);
+                first_seconds.get_or_insert_with(|| clock.elapsed().as_secs_f64());
+                improvements.push((it, c));
                 emit!(sink, Event::BestCost(BestCost { iteration: it, node: k, cost: c }));
                 if params.informed {
                     informed_update(problem, &mut t, &mut candidates, c, it, sink);
@@ -384,7 +389,15 @@ where
         };
         sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
     }
-    PlanResult { outcome, iterations, nodes, first_solution_iteration: first, best_cost: best.map(|b| b.0) }
+    PlanResult {
+        outcome,
+        iterations,
+        nodes,
+        first_solution_iteration: first,
+        best_cost: best.map(|b| b.0),
+        first_solution_seconds: first_seconds,
+        improvements,
+    }
 }
 
 /// Informed RRT*: records the new ellipse and prunes every node that cannot improve a

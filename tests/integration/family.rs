@@ -88,7 +88,11 @@ fn rrt_connect_needs_fewer_iterations_than_rrt_on_the_tutorial_map() {
     let seeds: Vec<u64> = (0..50).collect();
     let configs: Vec<Config> = [PlannerKind::Rrt, PlannerKind::RrtConnect]
         .into_iter()
-        .map(|planner| Config { label: vec![], spec: RunSpec { planner, shortcut: 0, ..RunSpec::defaults(&map) } })
+        .map(|planner| Config {
+            label: vec![],
+            spec: RunSpec { planner, shortcut: 0, ..RunSpec::defaults(&map) },
+            with_planner: true,
+        })
         .collect();
     let rows = run_grid(&map, &configs, &seeds, 2, &|| {}).unwrap();
     let med =
@@ -214,4 +218,47 @@ fn rrt_star_costs_stay_true_with_propagation_and_go_stale_without() {
     assert!(!rec.events.iter().any(|e| matches!(e, Event::CostsPropagated(_))));
     assert!(rec.events.iter().all(|e| !matches!(e, Event::Rewired(r) if r.propagated != 0)));
     assert!(stale_costs_after_rewires(&rec) > 0, "without propagation descendants keep stale costs");
+}
+
+#[test]
+fn informed_samples_lie_in_their_ellipse_and_pruned_nodes_stay_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["--planner", "informed-rrt-star", "--seed", "4", "--max-iter", "1500"];
+    let (out, mcap, _) = plan_into(dir.path(), "inf", "maps/tutorial.toml", &args);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let rec = read_mcap(&mcap).unwrap();
+    assert_eq!(check_recording(&rec), OutcomeKind::Solved);
+    let map = tutorial();
+    let mut ellipse: Option<rrtrace::event::EllipseChanged> = None;
+    let (mut informed, mut pruned_total) = (0, 0);
+    let mut pruned = std::collections::HashSet::new();
+    let mut last_best = f64::INFINITY;
+    for e in &rec.events {
+        match e {
+            Event::EllipseChanged(x) => {
+                assert!(x.c_best < last_best + 1e-12 && x.c_best >= x.c_min);
+                ellipse = Some(x.clone());
+            }
+            Event::BestCost(b) => last_best = b.cost,
+            Event::Sample(s) if !s.goal_biased => {
+                if let Some(x) = &ellipse {
+                    let p = p2(&s.state);
+                    let d = python_dist(&map.start, &p) + python_dist(&p, &map.goal);
+                    assert!(d <= x.c_best + 1e-9, "sample {p:?} at iteration {} outside its ellipse", s.iteration);
+                    assert!(map.bounds.contains(p));
+                    informed += 1;
+                }
+            }
+            Event::NodesPruned(p) => {
+                pruned_total += p.nodes.len();
+                pruned.extend(p.nodes.iter().copied());
+            }
+            Event::Nearest(n) => assert!(!pruned.contains(&n.node), "a pruned node was selected"),
+            Event::NearSet(n) => assert!(n.nodes.iter().all(|k| !pruned.contains(k)), "a pruned node is near"),
+            Event::Rewired(r) => assert!(!pruned.contains(&r.node)),
+            _ => {}
+        }
+    }
+    assert!(informed > 500, "{informed} informed samples");
+    assert!(pruned_total > 0, "something was pruned");
 }
