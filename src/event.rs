@@ -370,6 +370,42 @@ pub struct NodesPruned {
     pub nodes: Vec<NodeId>,
 }
 
+/// The map was rasterised (grid A*).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct GridBuilt {
+    /// Always 0.
+    pub iteration: u64,
+    /// Cell size, world units.
+    pub resolution: f64,
+    /// Columns.
+    pub cols: u32,
+    /// Rows.
+    pub rows: u32,
+    /// Cells blocked (an obstacle touches them).
+    pub blocked: u64,
+    /// The start's cell.
+    pub start_cell: [u32; 2],
+    /// The goal's cell.
+    pub goal_cell: [u32; 2],
+}
+
+/// A* took a cell off the open set (grid A*); `iteration` counts expansions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct CellExpanded {
+    /// Expansion number, from 1.
+    pub iteration: u64,
+    /// Column and row.
+    pub cell: [u32; 2],
+    /// The cell's centre.
+    pub at: [f64; 2],
+    /// Cost from the start cell, world units.
+    pub g: f64,
+    /// `g` plus the octile heuristic.
+    pub f: f64,
+    /// Open-set size after the expansion.
+    pub open: u32,
+}
+
 /// The best solution improved (RRT*, anytime).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct BestCost {
@@ -491,6 +527,10 @@ events! {
     EllipseChanged(EllipseChanged) = "ellipse_changed";
     /// See [`NodesPruned`].
     NodesPruned(NodesPruned) = "nodes_pruned";
+    /// See [`GridBuilt`].
+    GridBuilt(GridBuilt) = "grid_built";
+    /// See [`CellExpanded`].
+    CellExpanded(CellExpanded) = "cell_expanded";
 }
 
 impl EventKind {

@@ -27,6 +27,8 @@ pub enum PlannerKind {
     RrtStar,
     /// Informed RRT*: RRT* sampling the ellipse of improving states once solved, with pruning.
     InformedRrtStar,
+    /// Grid A* (8-connected, octile heuristic) on the map rasterised at `resolution`.
+    Astar,
 }
 
 impl PlannerKind {
@@ -37,12 +39,18 @@ impl PlannerKind {
             PlannerKind::RrtConnect => "rrt-connect",
             PlannerKind::RrtStar => "rrt-star",
             PlannerKind::InformedRrtStar => "informed-rrt-star",
+            PlannerKind::Astar => "astar",
         }
     }
 
     /// Every planner.
-    pub const ALL: [PlannerKind; 4] =
-        [PlannerKind::Rrt, PlannerKind::RrtConnect, PlannerKind::RrtStar, PlannerKind::InformedRrtStar];
+    pub const ALL: [PlannerKind; 5] = [
+        PlannerKind::Rrt,
+        PlannerKind::RrtConnect,
+        PlannerKind::RrtStar,
+        PlannerKind::InformedRrtStar,
+        PlannerKind::Astar,
+    ];
 
     /// Whether the planner is RRT* or a variant of it (takes `gamma` and `propagate`).
     pub fn is_star(self) -> bool {
@@ -81,6 +89,8 @@ pub struct RunSpec {
     pub gamma: f64,
     /// RRT* cost propagation after a rewire.
     pub propagate: bool,
+    /// Grid A* cell size.
+    pub resolution: f64,
 }
 
 impl RunSpec {
@@ -97,6 +107,7 @@ impl RunSpec {
             shortcut_seed: None,
             gamma: 6.0,
             propagate: true,
+            resolution: 0.1,
         }
     }
 
@@ -130,6 +141,9 @@ impl RunSpec {
         if self.planner.is_star() {
             self.star_params().validate()?;
         }
+        if self.planner == PlannerKind::Astar && !(self.resolution.is_finite() && self.resolution > 0.0) {
+            return Err(ParamError::new("resolution", format!("must be a finite number > 0, got {}", self.resolution)));
+        }
         if !(self.goal_tol.is_finite() && self.goal_tol > 0.0) {
             return Err(ParamError::new("goal_tol", format!("must be a finite number > 0, got {}", self.goal_tol)));
         }
@@ -149,10 +163,13 @@ impl RunSpec {
             "shortcut": self.shortcut,
             "shortcut_seed": self.resolved_shortcut_seed(),
         });
-        if self.planner.is_star() {
-            if let Some(o) = v.as_object_mut() {
+        if let Some(o) = v.as_object_mut() {
+            if self.planner.is_star() {
                 o.insert("gamma".into(), self.gamma.into());
                 o.insert("propagate".into(), self.propagate.into());
+            }
+            if self.planner == PlannerKind::Astar {
+                o.insert("resolution".into(), self.resolution.into());
             }
         }
         v
@@ -180,6 +197,9 @@ impl RunSpec {
         arg("nn", if self.params.nn == NnKind::Linear { "linear" } else { "kd-tree" }.to_string());
         arg("shortcut", self.shortcut.to_string());
         arg("shortcut-seed", self.resolved_shortcut_seed().to_string());
+        if self.planner == PlannerKind::Astar {
+            arg("resolution", self.resolution.to_string());
+        }
         if self.planner.is_star() {
             arg("gamma", self.gamma.to_string());
             if !self.propagate {
@@ -242,6 +262,7 @@ impl RunSpec {
             shortcut_seed: Some(u("shortcut_seed")?),
             gamma: p.get("gamma").and_then(|v| v.as_f64()).unwrap_or(6.0),
             propagate: p.get("propagate").and_then(|v| v.as_bool()).unwrap_or(true),
+            resolution: p.get("resolution").and_then(|v| v.as_f64()).unwrap_or(0.1),
         })
     }
 }
@@ -316,6 +337,22 @@ fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
         PlannerKind::RrtConnect => crate::planner::plan_rrt_connect(problem, &spec.params, rng, sink)?,
         PlannerKind::RrtStar | PlannerKind::InformedRrtStar => {
             crate::planner::plan_rrt_star(problem, &spec.star_params(), rng, sink)?
+        }
+        PlannerKind::Astar => {
+            let params = crate::planner::grid_astar::GridParams {
+                resolution: spec.resolution,
+                max_expansions: spec.params.max_iter,
+            };
+            let bounds = problem.space.bounds;
+            crate::planner::grid_astar::plan(
+                problem.checker.world,
+                &bounds,
+                problem.start,
+                problem.goal,
+                &params,
+                spec.seed,
+                sink,
+            )?
         }
     };
     let planning_seconds = started.elapsed().as_secs_f64();

@@ -63,6 +63,10 @@ pub struct Snapshot {
     pub solved_at: Option<u64>,
     /// Start and goal, from `run_started`.
     pub start_goal: Option<([f64; 2], [f64; 2])>,
+    /// Cells expanded so far (grid A*), by centre, and the cell size.
+    pub expanded: Vec<[f64; 2]>,
+    /// Grid cell size (grid A*).
+    pub grid_resolution: Option<f64>,
     /// The informed set (Informed RRT*), once a solution exists.
     pub ellipse: Option<crate::event::EllipseChanged>,
 }
@@ -137,6 +141,8 @@ impl Snapshot {
                 self.current.rewired.push(r.node);
             }
             Event::EllipseChanged(e) => self.ellipse = Some(e.clone()),
+            Event::GridBuilt(g) => self.grid_resolution = Some(g.resolution),
+            Event::CellExpanded(c) => self.expanded.push(c.at),
             Event::NodesPruned(p) => {
                 for &k in &p.nodes {
                     if let Some(n) = self.nodes.get_mut(k as usize) {

@@ -58,6 +58,9 @@ pub struct PlannerArgs {
     /// tutorial warns about, for teaching: their recorded costs go stale).
     #[arg(long)]
     pub no_propagate: bool,
+    /// Grid A*: cell size in world units (`--max-iter` bounds the expansions).
+    #[arg(long, default_value_t = 0.1)]
+    pub resolution: f64,
 }
 
 impl PlannerArgs {
@@ -80,6 +83,7 @@ impl PlannerArgs {
             shortcut_seed: self.shortcut_seed,
             gamma: self.gamma,
             propagate: !self.no_propagate,
+            resolution: self.resolution,
         };
         spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
         Ok(spec)

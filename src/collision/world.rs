@@ -150,6 +150,29 @@ impl ObstacleWorld {
         self.candidates(a, b).all(|i| !self.part_hits(&self.parts[i], a, b))
     }
 
+    /// Whether the closed axis-aligned rectangle `min`-`max` touches no obstacle (grid
+    /// planners: a cell is blocked if any obstacle touches it).
+    pub fn rect_free(&self, min: [f64; 2], max: [f64; 2]) -> bool {
+        let half = Vector::new((max[0] - min[0]) / 2.0, (max[1] - min[1]) / 2.0);
+        let centre = [(min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0];
+        let cell = Cuboid::new(half);
+        let cell_pose = Pose::from_translation(v(centre));
+        self.candidates(min, max).all(|i| match &self.parts[i] {
+            Part::Circle { center, radius, .. } => {
+                let q = [center[0].clamp(min[0], max[0]), center[1].clamp(min[1], max[1])];
+                let (dx, dy) = (q[0] - center[0], q[1] - center[1]);
+                dx * dx + dy * dy > radius * radius
+            }
+            Part::Convex { shape, pose } => {
+                !intersection_test(&cell_pose, &cell, pose, shape.as_ref()).map_or(true, |r| r.intersecting)
+            }
+            Part::Concave { points, boundary } => {
+                !point_in_polygon(centre, points)
+                    && !intersection_test(&cell_pose, &cell, &Pose::IDENTITY, boundary).map_or(true, |r| r.intersecting)
+            }
+        })
+    }
+
     /// The obstacle `a`-`b` enters first (lowest id on ties), with the entry point.
     pub fn segment_first_hit(&self, a: [f64; 2], b: [f64; 2]) -> Option<Collision> {
         let mut best: Option<(f64, usize, Option<[f64; 2]>)> = None;

@@ -1,6 +1,7 @@
 //! Planners. Each is a pure function of its problem, parameters and random source,
 //! generic over an [`EventSink`](crate::sink::EventSink) that sees every step.
 
+pub mod grid_astar;
 pub mod rrt;
 pub mod rrt_connect;
 pub mod rrt_star;

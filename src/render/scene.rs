@@ -161,6 +161,12 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             svg.line(px(*a), px(contact.unwrap_or(*to)), &c, lw(1.0));
         }
     }
+    if let (true, Some(res)) = (layers.tree, snap.grid_resolution) {
+        let h = res / 2.0;
+        for c in &snap.expanded {
+            svg.rect(px([c[0] - h, c[1] + h]), px([c[0] + h, c[1] - h]), &css(palette::EXPANDED), "none", 0.0);
+        }
+    }
     if layers.tree {
         for n in snap.nodes.iter().filter(|n| !n.pruned) {
             let col = css(TREE_COLORS[usize::from(n.tree.min(1))]);
@@ -231,6 +237,9 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
         if snap_has_goal_tree {
             items.push(("goal tree", css(palette::GOAL_TREE), "line"));
         }
+    }
+    if layers.tree && snap.grid_resolution.is_some() {
+        items.push(("expanded cell", css(palette::EXPANDED), "box"));
     }
     if layers.path && snap.ellipse.is_some() {
         items.push(("informed set", css(palette::INFORMED), "ring"));

@@ -26,6 +26,8 @@ pub mod palette {
     pub const TREE: [f64; 4] = [0.25, 0.55, 0.95, 1.0];
     /// The goal tree of a bidirectional planner.
     pub const GOAL_TREE: [f64; 4] = [0.93, 0.55, 0.12, 1.0];
+    /// Cells expanded by grid A*.
+    pub const EXPANDED: [f64; 4] = [0.55, 0.75, 1.0, 0.45];
     /// The informed set (Informed RRT*'s ellipse).
     pub const INFORMED: [f64; 4] = [0.05, 0.55, 0.25, 0.9];
     /// Edges created by a rewire this iteration.
@@ -296,6 +298,17 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
         }
     }
     entities.push(current);
+    if let Some(c) = &f.expanded {
+        let mut e = entity(it, format!("expanded/chunk_{:05}", c.index));
+        for p in &c.points {
+            e.cubes.push(Cube {
+                pose: pose(p[0], p[1], 0.004),
+                size: Vector3 { x: c.cell, y: c.cell, z: 0.005 },
+                color: color(palette::EXPANDED),
+            });
+        }
+        entities.push(e);
+    }
     if let Some(ring) = &f.ellipse {
         let mut e = entity(it, "informed".into());
         e.lines.push(line(1, ring.iter().copied(), 0.025, palette::INFORMED, 0.02));

@@ -356,6 +356,17 @@ impl RrdSink {
         if let Some(c) = s.best_cost {
             self.log("stats/best_cost", &Scalars::single(c));
         }
+        if let Some(c) = &f.expanded {
+            self.log(
+                &format!("world/expanded/chunk_{:05}", c.index),
+                &rerun::Boxes2D::from_centers_and_sizes(
+                    c.points.iter().map(|p| p32(*p)),
+                    c.points.iter().map(|_| [c.cell as f32, c.cell as f32]),
+                )
+                .with_colors([rgba(palette::EXPANDED)])
+                .with_draw_order(8.0),
+            );
+        }
         if let Some(ring) = &f.ellipse {
             self.log(
                 "world/informed",

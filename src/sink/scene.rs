@@ -69,6 +69,8 @@ pub struct Frame {
     pub rejected_now: Vec<(Seg, Option<[f64; 2]>)>,
     /// Edges created by rewiring this iteration (RRT*).
     pub rewired_now: Vec<Seg>,
+    /// The chunk of expanded cells that grew (grid A*).
+    pub expanded: Option<CellChunk>,
     /// The informed set's outline, when it changed this iteration (Informed RRT*).
     pub ellipse: Option<Vec<[f64; 2]>>,
     /// The final path (in the last frame, when solved).
@@ -76,6 +78,20 @@ pub struct Frame {
     /// Counters after this iteration.
     pub stats: Stats,
 }
+
+/// A chunk of expanded grid cells (grid A*): their centres and the cell size.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CellChunk {
+    /// Chunk index.
+    pub index: usize,
+    /// Cell centres, in expansion order.
+    pub points: Vec<[f64; 2]>,
+    /// Cell size.
+    pub cell: f64,
+}
+
+/// Cells per expanded-cell chunk.
+pub const CELL_CHUNK: usize = 64;
 
 /// The shortcut view after one shortcut event (on the `shortcut` timeline).
 #[derive(Debug, Clone, PartialEq)]
@@ -97,6 +113,8 @@ pub struct SceneTracker {
     node_parent: Vec<Option<NodeId>>,
     node_tree: Vec<u8>,
     node_pruned: Vec<bool>,
+    cells: CellChunk,
+    cells_total: usize,
     dirty_chunks: std::collections::BTreeSet<usize>,
     rejected_chunk: Chunk,
     rejected_total: usize,
@@ -221,6 +239,16 @@ impl SceneTracker {
                 }
             }
             Event::BestCost(e) => self.frame.stats.best_cost = Some(e.cost),
+            Event::GridBuilt(e) => self.cells.cell = e.resolution,
+            Event::CellExpanded(e) => {
+                let index = self.cells_total / CELL_CHUNK;
+                if index != self.cells.index {
+                    self.cells = CellChunk { index, points: Vec::new(), cell: self.cells.cell };
+                }
+                self.cells.points.push(e.at);
+                self.cells_total += 1;
+                f.expanded = Some(self.cells.clone());
+            }
             Event::NodesPruned(e) => {
                 for &k in &e.nodes {
                     if let Some(p) = self.node_pruned.get_mut(k as usize) {

@@ -262,3 +262,70 @@ fn informed_samples_lie_in_their_ellipse_and_pruned_nodes_stay_out() {
     assert!(informed > 500, "{informed} informed samples");
     assert!(pruned_total > 0, "something was pruned");
 }
+
+/// An independent Dijkstra over the same grid (8-connected, no corner cutting).
+fn dijkstra(grid: &rrtrace::planner::grid_astar::Grid, s: (usize, usize), t: (usize, usize)) -> Option<f64> {
+    let n = grid.cols * grid.rows;
+    let mut dist = vec![f64::INFINITY; n];
+    let mut done = vec![false; n];
+    dist[s.1 * grid.cols + s.0] = 0.0;
+    loop {
+        // O(n^2) selection: simple and obviously right.
+        let u = (0..n).filter(|&k| !done[k] && dist[k].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))?;
+        if u == t.1 * grid.cols + t.0 {
+            return Some(dist[u]);
+        }
+        done[u] = true;
+        let (c, r) = (u % grid.cols, u / grid.cols);
+        for dc in -1isize..=1 {
+            for dr in -1isize..=1 {
+                if (dc, dr) == (0, 0) {
+                    continue;
+                }
+                let (nc, nr) = (c as isize + dc, r as isize + dr);
+                if !grid.free(nc, nr)
+                    || (dc != 0 && dr != 0 && !(grid.free(nc, r as isize) && grid.free(c as isize, nr)))
+                {
+                    continue;
+                }
+                let w = if dc != 0 && dr != 0 { std::f64::consts::SQRT_2 } else { 1.0 } * grid.resolution;
+                let k = nr as usize * grid.cols + nc as usize;
+                dist[k] = dist[k].min(dist[u] + w);
+            }
+        }
+    }
+}
+
+#[test]
+fn grid_astar_length_equals_dijkstra_on_the_same_grid() {
+    for (map, res) in [("tutorial", "0.25"), ("corridor", "0.2"), ("thin_wall", "0.25")] {
+        let m = Map::parse(&std::fs::read_to_string(root().join(format!("maps/{map}.toml"))).unwrap(), map).unwrap();
+        let out = rrtrace(&[
+            "plan",
+            "--map",
+            &format!("maps/{map}.toml"),
+            "--planner",
+            "astar",
+            "--resolution",
+            res,
+            "--json",
+        ]);
+        assert_eq!(out.status.code(), Some(0), "{map}: {}", show(&out));
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let world = rrtrace::collision::ObstacleWorld::new(&m.obstacles);
+        let grid = rrtrace::planner::grid_astar::Grid::new(&world, &m.bounds, res.parse().unwrap());
+        let want = dijkstra(&grid, grid.cell_of(m.start), grid.cell_of(m.goal)).unwrap();
+        let got = j["best_cost"].as_f64().unwrap();
+        assert!((got - want).abs() < 1e-9, "{map}: A* {got} vs Dijkstra {want}");
+        // The path: start, free cell centres one move apart, goal; no segment collides.
+        let path: Vec<[f64; 2]> = serde_json::from_value(j["path"].clone()).unwrap();
+        assert_eq!((path[0], *path.last().unwrap()), (m.start, m.goal));
+        for w in path.windows(2) {
+            assert!(world.segment_free(w[0], w[1]), "{map}: segment {w:?}");
+        }
+        for c in &path[1..path.len() - 1] {
+            let (cc, rr) = grid.cell_of(*c);
+            assert!(grid.free(cc as isize, rr as isize));
+        }
+    }
+}

@@ -1,0 +1,289 @@
+//! Grid A*, the classical baseline: the map rasterised at `resolution` (a cell is blocked if
+//! any obstacle touches it), 8-connected without corner cutting, octile heuristic. The path
+//! runs start → cell centres → goal; its length is in world units. The planner's
+//! `best_cost` is the grid length A* minimised (centre to centre).
+
+use super::{Outcome, ParamError, PlanResult};
+use crate::collision::ObstacleWorld;
+use crate::emit;
+use crate::event::{CellExpanded, Event, Finished, GridBuilt, OutcomeKind, RunStarted};
+use crate::map::Bounds;
+use crate::sink::EventSink;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::time::Instant;
+
+/// Grid A* parameters.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GridParams {
+    /// Cell size, world units.
+    pub resolution: f64,
+    /// Expansion budget.
+    pub max_expansions: u64,
+}
+
+impl GridParams {
+    /// Checks the parameters, naming the one at fault.
+    pub fn validate(&self, bounds: &Bounds) -> Result<(), ParamError> {
+        if !(self.resolution.is_finite() && self.resolution > 0.0) {
+            return Err(ParamError::new("resolution", format!("must be a finite number > 0, got {}", self.resolution)));
+        }
+        let cells = ((bounds.max[0] - bounds.min[0]) / self.resolution).ceil()
+            * ((bounds.max[1] - bounds.min[1]) / self.resolution).ceil();
+        if cells > 2.0e7 {
+            return Err(ParamError::new(
+                "resolution",
+                format!("{} gives {cells:.0} cells; at most 20 million", self.resolution),
+            ));
+        }
+        if self.max_expansions == 0 {
+            return Err(ParamError::new("max_iter", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// The rasterised map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// Lower-left corner of cell (0, 0).
+    pub origin: [f64; 2],
+    /// Cell size.
+    pub resolution: f64,
+    /// Columns.
+    pub cols: usize,
+    /// Rows.
+    pub rows: usize,
+    /// Blocked cells, row-major.
+    pub blocked: Vec<bool>,
+}
+
+impl Grid {
+    /// Rasterises `world` over `bounds`.
+    pub fn new(world: &ObstacleWorld, bounds: &Bounds, resolution: f64) -> Self {
+        let cols = (((bounds.max[0] - bounds.min[0]) / resolution).ceil() as usize).max(1);
+        let rows = (((bounds.max[1] - bounds.min[1]) / resolution).ceil() as usize).max(1);
+        let mut blocked = vec![false; cols * rows];
+        for r in 0..rows {
+            for c in 0..cols {
+                let min = [bounds.min[0] + c as f64 * resolution, bounds.min[1] + r as f64 * resolution];
+                let max = [min[0] + resolution, min[1] + resolution];
+                blocked[r * cols + c] = !world.rect_free(min, max);
+            }
+        }
+        Grid { origin: bounds.min, resolution, cols, rows, blocked }
+    }
+
+    /// The cell holding `p` (clamped to the grid).
+    pub fn cell_of(&self, p: [f64; 2]) -> (usize, usize) {
+        let c = ((p[0] - self.origin[0]) / self.resolution).floor().max(0.0) as usize;
+        let r = ((p[1] - self.origin[1]) / self.resolution).floor().max(0.0) as usize;
+        (c.min(self.cols - 1), r.min(self.rows - 1))
+    }
+
+    /// A cell's centre.
+    pub fn centre(&self, (c, r): (usize, usize)) -> [f64; 2] {
+        [self.origin[0] + (c as f64 + 0.5) * self.resolution, self.origin[1] + (r as f64 + 0.5) * self.resolution]
+    }
+
+    /// Whether the cell is inside the grid and free.
+    pub fn free(&self, c: isize, r: isize) -> bool {
+        c >= 0
+            && r >= 0
+            && (c as usize) < self.cols
+            && (r as usize) < self.rows
+            && !self.blocked[r as usize * self.cols + c as usize]
+    }
+
+    /// The 8-connected moves from a cell without corner cutting: (neighbour, step cost).
+    pub fn neighbours(&self, (c, r): (usize, usize)) -> impl Iterator<Item = ((usize, usize), f64)> + '_ {
+        let (c, r) = (c as isize, r as isize);
+        let diag = std::f64::consts::SQRT_2 * self.resolution;
+        [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)].into_iter().filter_map(
+            move |(dc, dr): (isize, isize)| {
+                let (nc, nr) = (c + dc, r + dr);
+                if !self.free(nc, nr) {
+                    return None;
+                }
+                if dc != 0 && dr != 0 && !(self.free(c + dc, r) && self.free(c, r + dr)) {
+                    return None; // no corner cutting
+                }
+                let cost = if dc != 0 && dr != 0 { diag } else { self.resolution };
+                Some(((nc as usize, nr as usize), cost))
+            },
+        )
+    }
+
+    /// The octile distance between two cells, world units.
+    pub fn octile(&self, a: (usize, usize), b: (usize, usize)) -> f64 {
+        let dx = a.0.abs_diff(b.0) as f64;
+        let dy = a.1.abs_diff(b.1) as f64;
+        (dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)) * self.resolution
+    }
+}
+
+#[derive(PartialEq)]
+struct Open {
+    f: f64,
+    g: f64,
+    seq: u64,
+    cell: usize,
+}
+
+impl Eq for Open {}
+
+impl Ord for Open {
+    // A min-heap on (f, then larger g, then insertion order): deterministic on ties.
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.f.total_cmp(&self.f).then(self.g.total_cmp(&o.g)).then(o.seq.cmp(&self.seq))
+    }
+}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// Runs grid A* from `start` to `goal` over `world` within `bounds`.
+pub fn plan<S: EventSink<[f64; 2]>>(
+    world: &ObstacleWorld,
+    bounds: &Bounds,
+    start: [f64; 2],
+    goal: [f64; 2],
+    params: &GridParams,
+    seed: u64,
+    sink: &mut S,
+) -> Result<PlanResult<[f64; 2]>, ParamError> {
+    params.validate(bounds)?;
+    let clock = Instant::now();
+    emit!(
+        sink,
+        Event::RunStarted(RunStarted {
+            iteration: 0,
+            planner: "astar".into(),
+            space: "point2".into(),
+            rng: "none".into(),
+            seed,
+            params: serde_json::json!({"resolution": params.resolution, "max_iter": params.max_expansions}),
+            start,
+            goal,
+        })
+    );
+    let grid = Grid::new(world, bounds, params.resolution);
+    let (s, t) = (grid.cell_of(start), grid.cell_of(goal));
+    emit!(
+        sink,
+        Event::GridBuilt(GridBuilt {
+            iteration: 0,
+            resolution: params.resolution,
+            cols: grid.cols as u32,
+            rows: grid.rows as u32,
+            blocked: grid.blocked.iter().filter(|b| **b).count() as u64,
+            start_cell: [s.0 as u32, s.1 as u32],
+            goal_cell: [t.0 as u32, t.1 as u32],
+        })
+    );
+    let idx = |c: (usize, usize)| c.1 * grid.cols + c.0;
+    let mut g = vec![f64::INFINITY; grid.cols * grid.rows];
+    let mut came: Vec<u32> = vec![u32::MAX; grid.cols * grid.rows];
+    let mut closed = vec![false; grid.cols * grid.rows];
+    let mut open = BinaryHeap::new();
+    let mut seq = 0u64;
+    let mut expansions = 0u64;
+    let mut found = false;
+    if grid.free(s.0 as isize, s.1 as isize) && grid.free(t.0 as isize, t.1 as isize) {
+        g[idx(s)] = 0.0;
+        open.push(Open { f: grid.octile(s, t), g: 0.0, seq, cell: idx(s) });
+    }
+    while let Some(Open { g: gu, cell, .. }) = open.pop() {
+        if closed[cell] || gu > g[cell] {
+            continue;
+        }
+        if expansions >= params.max_expansions {
+            break;
+        }
+        closed[cell] = true;
+        expansions += 1;
+        let u = (cell % grid.cols, cell / grid.cols);
+        if u == t {
+            found = true;
+        } else {
+            for (v, w) in grid.neighbours(u) {
+                let k = idx(v);
+                let gv = gu + w;
+                if !closed[k] && gv < g[k] {
+                    g[k] = gv;
+                    came[k] = cell as u32;
+                    seq += 1;
+                    open.push(Open { f: gv + grid.octile(v, t), g: gv, seq, cell: k });
+                }
+            }
+        }
+        emit!(
+            sink,
+            Event::CellExpanded(CellExpanded {
+                iteration: expansions,
+                cell: [u.0 as u32, u.1 as u32],
+                at: grid.centre(u),
+                g: gu,
+                f: gu + grid.octile(u, t),
+                open: open.len() as u32,
+            })
+        );
+        if found {
+            break;
+        }
+    }
+    let outcome = if found {
+        let mut cells = vec![idx(t)];
+        while let Some(&k) = cells.last() {
+            if came[k] == u32::MAX {
+                break;
+            }
+            cells.push(came[k] as usize);
+        }
+        cells.reverse();
+        // Start, the cell centres, goal: the end pieces lie inside free cells.
+        let mut path = vec![start];
+        path.extend(cells.iter().map(|&k| grid.centre((k % grid.cols, k / grid.cols))));
+        path.push(goal);
+        path.dedup();
+        let length = crate::run::polyline_length(&path);
+        Outcome::Solved { path, length }
+    } else {
+        Outcome::NoSolution { budget: OutcomeKind::IterationBudget }
+    };
+    // The grid length (cell to cell), what A* minimised.
+    let (best_cost, first) = match &outcome {
+        Outcome::Solved { .. } => (Some(g[idx(t)]), Some(expansions)),
+        Outcome::NoSolution { .. } => (None, None),
+    };
+    if super::recording_on(sink) {
+        let (path, path_length) = match &outcome {
+            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
+            Outcome::NoSolution { .. } => (Vec::new(), None),
+        };
+        let kind = match &outcome {
+            Outcome::Solved { .. } => OutcomeKind::Solved,
+            Outcome::NoSolution { budget } => *budget,
+        };
+        sink.record(&Event::Finished(Finished {
+            iteration: expansions,
+            outcome: kind,
+            nodes: expansions,
+            path,
+            path_length,
+        }));
+    }
+    let seconds = clock.elapsed().as_secs_f64();
+    Ok(PlanResult {
+        outcome,
+        iterations: expansions,
+        nodes: expansions,
+        first_solution_iteration: first,
+        best_cost,
+        first_solution_seconds: first.map(|_| seconds),
+        improvements: first.iter().copied().zip(best_cost).collect(),
+    })
+}
