@@ -406,6 +406,55 @@ pub struct CellExpanded {
     pub open: u32,
 }
 
+/// A roadmap edge passed its collision check and joined the roadmap (PRM).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct RoadmapEdge {
+    /// Iteration.
+    pub iteration: u64,
+    /// One end (the newer node).
+    pub a: NodeId,
+    /// The other end.
+    pub b: NodeId,
+    /// Its length.
+    pub length: f64,
+}
+
+/// A* on the roadmap took a node off the open set (PRM query).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct QueryExpansion {
+    /// Iteration (construction draws, then one per query).
+    pub iteration: u64,
+    /// Query index (0: the map's start and goal; then the map's `[[queries]]`).
+    pub query: u32,
+    /// The node.
+    pub node: NodeId,
+    /// Cost from the query's start node.
+    pub g: f64,
+    /// `g` plus the straight-line distance to the goal.
+    pub f: f64,
+}
+
+/// A query's answer (PRM).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct QueryResult<Q> {
+    /// Iteration.
+    pub iteration: u64,
+    /// Query index.
+    pub query: u32,
+    /// The roadmap node of the query's start.
+    pub start_node: NodeId,
+    /// The roadmap node of the query's goal.
+    pub goal_node: NodeId,
+    /// Whether a path was found.
+    pub found: bool,
+    /// Its cost.
+    pub cost: Option<f64>,
+    /// The path.
+    pub path: Vec<Q>,
+    /// Nodes expanded.
+    pub expansions: u32,
+}
+
 /// The best solution improved (RRT*, anytime).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct BestCost {
@@ -531,6 +580,12 @@ events! {
     GridBuilt(GridBuilt) = "grid_built";
     /// See [`CellExpanded`].
     CellExpanded(CellExpanded) = "cell_expanded";
+    /// See [`RoadmapEdge`].
+    RoadmapEdge(RoadmapEdge) = "roadmap_edge";
+    /// See [`QueryExpansion`].
+    QueryExpansion(QueryExpansion) = "query_expansion";
+    /// See [`QueryResult`].
+    QueryResult(QueryResult<Q>) = "query_result";
 }
 
 impl EventKind {

@@ -29,6 +29,8 @@ pub enum PlannerKind {
     InformedRrtStar,
     /// Grid A* (8-connected, octile heuristic) on the map rasterised at `resolution`.
     Astar,
+    /// PRM, multi-query: a roadmap of `prm_nodes` milestones (k nearest), A* per query.
+    Prm,
 }
 
 impl PlannerKind {
@@ -40,16 +42,18 @@ impl PlannerKind {
             PlannerKind::RrtStar => "rrt-star",
             PlannerKind::InformedRrtStar => "informed-rrt-star",
             PlannerKind::Astar => "astar",
+            PlannerKind::Prm => "prm",
         }
     }
 
     /// Every planner.
-    pub const ALL: [PlannerKind; 5] = [
+    pub const ALL: [PlannerKind; 6] = [
         PlannerKind::Rrt,
         PlannerKind::RrtConnect,
         PlannerKind::RrtStar,
         PlannerKind::InformedRrtStar,
         PlannerKind::Astar,
+        PlannerKind::Prm,
     ];
 
     /// Whether the planner is RRT* or a variant of it (takes `gamma` and `propagate`).
@@ -91,6 +95,10 @@ pub struct RunSpec {
     pub propagate: bool,
     /// Grid A* cell size.
     pub resolution: f64,
+    /// PRM milestones.
+    pub prm_nodes: u64,
+    /// PRM neighbours per milestone.
+    pub k: u32,
 }
 
 impl RunSpec {
@@ -108,6 +116,8 @@ impl RunSpec {
             gamma: 6.0,
             propagate: true,
             resolution: 0.1,
+            prm_nodes: 500,
+            k: 10,
         }
     }
 
@@ -141,6 +151,10 @@ impl RunSpec {
         if self.planner.is_star() {
             self.star_params().validate()?;
         }
+        if self.planner == PlannerKind::Prm {
+            crate::planner::prm::PrmParams { nodes: self.prm_nodes, k: self.k, max_draws: self.params.max_iter }
+                .validate()?;
+        }
         if self.planner == PlannerKind::Astar && !(self.resolution.is_finite() && self.resolution > 0.0) {
             return Err(ParamError::new("resolution", format!("must be a finite number > 0, got {}", self.resolution)));
         }
@@ -171,6 +185,10 @@ impl RunSpec {
             if self.planner == PlannerKind::Astar {
                 o.insert("resolution".into(), self.resolution.into());
             }
+            if self.planner == PlannerKind::Prm {
+                o.insert("prm_nodes".into(), self.prm_nodes.into());
+                o.insert("k".into(), self.k.into());
+            }
         }
         v
     }
@@ -199,6 +217,10 @@ impl RunSpec {
         arg("shortcut-seed", self.resolved_shortcut_seed().to_string());
         if self.planner == PlannerKind::Astar {
             arg("resolution", self.resolution.to_string());
+        }
+        if self.planner == PlannerKind::Prm {
+            arg("prm-nodes", self.prm_nodes.to_string());
+            arg("k", self.k.to_string());
         }
         if self.planner.is_star() {
             arg("gamma", self.gamma.to_string());
@@ -263,6 +285,8 @@ impl RunSpec {
             gamma: p.get("gamma").and_then(|v| v.as_f64()).unwrap_or(6.0),
             propagate: p.get("propagate").and_then(|v| v.as_bool()).unwrap_or(true),
             resolution: p.get("resolution").and_then(|v| v.as_f64()).unwrap_or(0.1),
+            prm_nodes: p.get("prm_nodes").and_then(|v| v.as_u64()).unwrap_or(500),
+            k: p.get("k").and_then(|v| v.as_u64()).unwrap_or(10) as u32,
         })
     }
 }
@@ -312,6 +336,7 @@ pub fn execute<S: EventSink<[f64; 2]>>(
             spec,
             &mut ChaChaSource::new(spec.seed),
             ChaChaSource::new(spec.resolved_shortcut_seed()),
+            &map.queries,
             sink,
         ),
         RngKind::Python => finish(
@@ -319,6 +344,7 @@ pub fn execute<S: EventSink<[f64; 2]>>(
             spec,
             &mut PythonRandom::new(spec.seed),
             PythonRandom::new(spec.resolved_shortcut_seed()),
+            &map.queries,
             sink,
         ),
     }
@@ -329,6 +355,7 @@ fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
     spec: &RunSpec,
     rng: &mut R,
     mut shortcut_rng: R,
+    queries: &[crate::map::Query],
     sink: &mut S,
 ) -> Result<RunOutput, ParamError> {
     let started = Instant::now();
@@ -337,6 +364,13 @@ fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
         PlannerKind::RrtConnect => crate::planner::plan_rrt_connect(problem, &spec.params, rng, sink)?,
         PlannerKind::RrtStar | PlannerKind::InformedRrtStar => {
             crate::planner::plan_rrt_star(problem, &spec.star_params(), rng, sink)?
+        }
+        PlannerKind::Prm => {
+            let params =
+                crate::planner::prm::PrmParams { nodes: spec.prm_nodes, k: spec.k, max_draws: spec.params.max_iter };
+            let mut all = vec![(problem.start, problem.goal)];
+            all.extend(queries.iter().map(|q| (q.start, q.goal)));
+            crate::planner::prm::plan(problem.space, problem.checker, &all, &params, rng, sink)?
         }
         PlannerKind::Astar => {
             let params = crate::planner::grid_astar::GridParams {

@@ -63,6 +63,10 @@ pub struct Snapshot {
     pub solved_at: Option<u64>,
     /// Start and goal, from `run_started`.
     pub start_goal: Option<([f64; 2], [f64; 2])>,
+    /// Roadmap edges so far (PRM).
+    pub roadmap: Vec<(NodeId, NodeId)>,
+    /// Answered queries' paths (PRM), by query index.
+    pub query_paths: Vec<Vec<[f64; 2]>>,
     /// Cells expanded so far (grid A*), by centre, and the cell size.
     pub expanded: Vec<[f64; 2]>,
     /// Grid cell size (grid A*).
@@ -142,6 +146,15 @@ impl Snapshot {
             }
             Event::EllipseChanged(e) => self.ellipse = Some(e.clone()),
             Event::GridBuilt(g) => self.grid_resolution = Some(g.resolution),
+            Event::RoadmapEdge(r) => self.roadmap.push((r.a, r.b)),
+            Event::QueryResult(q) => {
+                let path: Vec<[f64; 2]> = q.path.iter().map(|p| xy(p)).collect();
+                if q.query == 0 && !path.is_empty() {
+                    self.solved_at.get_or_insert(q.iteration);
+                    self.path = path.clone();
+                }
+                self.query_paths.push(path);
+            }
             Event::CellExpanded(c) => self.expanded.push(c.at),
             Event::NodesPruned(p) => {
                 for &k in &p.nodes {

@@ -7,6 +7,7 @@ mod inspect;
 mod picture;
 mod plan;
 mod sweep;
+mod tradeoffs;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -54,6 +55,8 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Success rate against corridor width over a generated map family (narrow passages).
     Sweep(sweep::SweepArgs),
+    /// The tutorial's trade-offs table, measured: every planner on the given maps.
+    Tradeoffs(tradeoffs::TradeoffsArgs),
 }
 
 /// An error that is the user's input, not ours: exit code 2.
@@ -95,6 +98,7 @@ pub fn main_exit_code() -> ExitCode {
             analyze::AnalyzeCommand::Region(a) => analyze::run_region(a),
         },
         Command::Sweep(args) => sweep::run(&args),
+        Command::Tradeoffs(args) => tradeoffs::run(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -61,6 +61,12 @@ pub struct PlannerArgs {
     /// Grid A*: cell size in world units (`--max-iter` bounds the expansions).
     #[arg(long, default_value_t = 0.1)]
     pub resolution: f64,
+    /// PRM: milestones in the roadmap (`--max-iter` bounds the draws).
+    #[arg(long, default_value_t = 500)]
+    pub prm_nodes: u64,
+    /// PRM: each milestone connects to this many nearest ones.
+    #[arg(long, default_value_t = 10)]
+    pub k: u32,
 }
 
 impl PlannerArgs {
@@ -84,6 +90,8 @@ impl PlannerArgs {
             gamma: self.gamma,
             propagate: !self.no_propagate,
             resolution: self.resolution,
+            prm_nodes: self.prm_nodes,
+            k: self.k,
         };
         spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
         Ok(spec)
@@ -206,6 +214,7 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
             "path": path,
             "path_length": out.path_length(),
             "best_cost": result.best_cost,
+            "queries": if result.queries.is_empty() { serde_json::Value::Null } else { serde_json::to_value(&result.queries)? },
             "first_solution_iteration": result.first_solution_iteration,
             "shortcut_path": out.shortcut_path,
             "shortcut_length": out.shortcut_length(),

@@ -285,5 +285,6 @@ pub fn plan<S: EventSink<[f64; 2]>>(
         best_cost,
         first_solution_seconds: first.map(|_| seconds),
         improvements: first.iter().copied().zip(best_cost).collect(),
+        queries: Vec::new(),
     })
 }

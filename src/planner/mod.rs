@@ -2,6 +2,7 @@
 //! generic over an [`EventSink`](crate::sink::EventSink) that sees every step.
 
 pub mod grid_astar;
+pub mod prm;
 pub mod rrt;
 pub mod rrt_connect;
 pub mod rrt_star;
@@ -119,6 +120,21 @@ pub struct PlanResult<Q> {
     /// Every improvement of the solution: (iteration, cost). One entry for planners that stop
     /// at their first path; the anytime curve for RRT*.
     pub improvements: Vec<(u64, f64)>,
+    /// Multi-query planners (PRM): every query's answer, the map's own first.
+    pub queries: Vec<QueryAnswer<Q>>,
+}
+
+/// One query's answer from a multi-query planner.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct QueryAnswer<Q> {
+    /// The query's start.
+    pub start: Q,
+    /// The query's goal.
+    pub goal: Q,
+    /// The path, if found.
+    pub path: Option<Vec<Q>>,
+    /// Its cost.
+    pub cost: Option<f64>,
 }
 
 impl<Q> PlanResult<Q> {

@@ -277,6 +277,7 @@ where
         best_cost,
         first_solution_seconds: first.map(|_| first_seconds),
         improvements,
+        queries: Vec::new(),
     }
 }
 

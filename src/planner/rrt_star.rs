@@ -397,6 +397,7 @@ where
         best_cost: best.map(|b| b.0),
         first_solution_seconds: first_seconds,
         improvements,
+        queries: Vec::new(),
     }
 }
 

@@ -168,6 +168,20 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         }
     }
     if layers.tree {
+        let col = css([0.25, 0.55, 0.95, 0.55]);
+        for &(a, b) in &snap.roadmap {
+            if let (Some(a), Some(b)) = (snap.nodes.get(a as usize), snap.nodes.get(b as usize)) {
+                svg.line(px(a.at), px(b.at), &col, lw(1.0));
+            }
+        }
+    }
+    if layers.path {
+        for p in snap.query_paths.iter().skip(1).filter(|p| p.len() >= 2) {
+            let pts: Vec<[f64; 2]> = p.iter().map(|&q| px(q)).collect();
+            svg.poly(&pts, false, "none", &css(palette::QUERY), lw(2.8));
+        }
+    }
+    if layers.tree {
         for n in snap.nodes.iter().filter(|n| !n.pruned) {
             let col = css(TREE_COLORS[usize::from(n.tree.min(1))]);
             if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
@@ -237,6 +251,9 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
         if snap_has_goal_tree {
             items.push(("goal tree", css(palette::GOAL_TREE), "line"));
         }
+    }
+    if layers.path && snap.query_paths.len() > 1 {
+        items.push(("other queries", css(palette::QUERY), "line"));
     }
     if layers.tree && snap.grid_resolution.is_some() {
         items.push(("expanded cell", css(palette::EXPANDED), "box"));

@@ -26,6 +26,8 @@ pub mod palette {
     pub const TREE: [f64; 4] = [0.25, 0.55, 0.95, 1.0];
     /// The goal tree of a bidirectional planner.
     pub const GOAL_TREE: [f64; 4] = [0.93, 0.55, 0.12, 1.0];
+    /// Paths of a PRM's extra queries.
+    pub const QUERY: [f64; 4] = [0.85, 0.45, 0.05, 0.9];
     /// Cells expanded by grid A*.
     pub const EXPANDED: [f64; 4] = [0.55, 0.75, 1.0, 0.45];
     /// The informed set (Informed RRT*'s ellipse).
@@ -298,6 +300,16 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
         }
     }
     entities.push(current);
+    if let Some(c) = &f.roadmap {
+        let mut e = entity(it, format!("roadmap/chunk_{:05}", c.index));
+        e.lines.push(segments(&c.segments, 0.015, palette::TREE, 0.01));
+        entities.push(e);
+    }
+    for (q, path) in &f.query_paths {
+        let mut e = entity(it, format!("query/{q:03}"));
+        e.lines.push(line(0, path.iter().copied(), 0.05, palette::QUERY, 0.06));
+        entities.push(e);
+    }
     if let Some(c) = &f.expanded {
         let mut e = entity(it, format!("expanded/chunk_{:05}", c.index));
         for p in &c.points {

@@ -356,6 +356,24 @@ impl RrdSink {
         if let Some(c) = s.best_cost {
             self.log("stats/best_cost", &Scalars::single(c));
         }
+        if let Some(c) = &f.roadmap {
+            self.log(
+                &format!("world/roadmap/chunk_{:05}", c.index),
+                &LineStrips2D::new(seg_strips(&c.segments))
+                    .with_colors([rgba(palette::TREE)])
+                    .with_radii([0.01])
+                    .with_draw_order(19.0),
+            );
+        }
+        for (q, path) in &f.query_paths {
+            self.log(
+                &format!("world/queries/{q:03}"),
+                &LineStrips2D::new([path.iter().map(|p| p32(*p)).collect::<Vec<_>>()])
+                    .with_colors([rgba(if *q == 0 { palette::PATH } else { palette::QUERY })])
+                    .with_radii([0.035])
+                    .with_draw_order(58.0),
+            );
+        }
         if let Some(c) = &f.expanded {
             self.log(
                 &format!("world/expanded/chunk_{:05}", c.index),

@@ -69,6 +69,10 @@ pub struct Frame {
     pub rejected_now: Vec<(Seg, Option<[f64; 2]>)>,
     /// Edges created by rewiring this iteration (RRT*).
     pub rewired_now: Vec<Seg>,
+    /// The roadmap-edge chunk that grew (PRM).
+    pub roadmap: Option<Chunk>,
+    /// Query paths answered this iteration (PRM): (query index, path).
+    pub query_paths: Vec<(u32, Vec<[f64; 2]>)>,
     /// The chunk of expanded cells that grew (grid A*).
     pub expanded: Option<CellChunk>,
     /// The informed set's outline, when it changed this iteration (Informed RRT*).
@@ -115,6 +119,8 @@ pub struct SceneTracker {
     node_pruned: Vec<bool>,
     cells: CellChunk,
     cells_total: usize,
+    roadmap_chunk: Chunk,
+    roadmap_total: usize,
     dirty_chunks: std::collections::BTreeSet<usize>,
     rejected_chunk: Chunk,
     rejected_total: usize,
@@ -240,6 +246,26 @@ impl SceneTracker {
             }
             Event::BestCost(e) => self.frame.stats.best_cost = Some(e.cost),
             Event::GridBuilt(e) => self.cells.cell = e.resolution,
+            Event::RoadmapEdge(e) => {
+                let (a, b) = (self.node_xy.get(e.a as usize), self.node_xy.get(e.b as usize));
+                if let (Some(a), Some(b)) = (a, b) {
+                    let seg = [*a, *b];
+                    let index = self.roadmap_total / TREE_CHUNK;
+                    if index != self.roadmap_chunk.index || self.roadmap_chunk.segments.is_empty() {
+                        self.roadmap_chunk = Chunk { index, ..Chunk::default() };
+                    }
+                    self.roadmap_chunk.segments.push(seg);
+                    self.roadmap_total += 1;
+                    f.roadmap = Some(self.roadmap_chunk.clone());
+                }
+            }
+            Event::QueryResult(e) => {
+                let path: Vec<[f64; 2]> = e.path.iter().map(xy).collect();
+                if e.query == 0 {
+                    f.stats.path_length = e.cost;
+                }
+                f.query_paths.push((e.query, path));
+            }
             Event::CellExpanded(e) => {
                 let index = self.cells_total / CELL_CHUNK;
                 if index != self.cells.index {

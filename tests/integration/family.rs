@@ -20,9 +20,9 @@ fn p2(v: &[f64]) -> [f64; 2] {
 }
 
 #[test]
-fn every_new_planner_solves_the_tutorial_and_corridor_maps_and_verifies() {
+fn every_planner_solves_the_tutorial_and_corridor_maps_and_verifies() {
     let dir = tempfile::tempdir().unwrap();
-    for planner in ["rrt-connect", "rrt-star"] {
+    for planner in ["rrt-connect", "rrt-star", "informed-rrt-star", "prm", "astar"] {
         for map in ["tutorial", "corridor"] {
             let name = format!("{planner}-{map}");
             let extra = ["--planner", planner, "--seed", "3", "--max-iter", "1500"];
@@ -30,7 +30,9 @@ fn every_new_planner_solves_the_tutorial_and_corridor_maps_and_verifies() {
             assert_eq!(out.status.code(), Some(0), "{name}: {}", show(&out));
             let rec = read_mcap(&mcap).unwrap();
             assert_eq!(rec.header.planner, planner);
-            assert_eq!(check_recording(&rec), OutcomeKind::Solved, "{name}");
+            if planner.contains("rrt") {
+                assert_eq!(check_recording(&rec), OutcomeKind::Solved, "{name}");
+            }
             assert!(!rrtrace::read::rrd_content(&rrd).unwrap().is_empty());
             let out = rrtrace(&["verify", mcap.to_str().unwrap()]);
             assert_eq!(out.status.code(), Some(0), "{name} verify: {}", show(&out));
@@ -327,5 +329,79 @@ fn grid_astar_length_equals_dijkstra_on_the_same_grid() {
             let (cc, rr) = grid.cell_of(*c);
             assert!(grid.free(cc as isize, rr as isize));
         }
+    }
+}
+
+#[test]
+fn prm_answers_every_query_from_one_roadmap_as_dijkstra_would() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, mcap, _) = plan_into(dir.path(), "prm", "maps/tutorial_queries.toml", &["--planner", "prm", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let queries = j["queries"].as_array().unwrap();
+    assert_eq!(queries.len(), 5, "the map's own query and its four [[queries]]");
+    assert!(queries.iter().all(|q| q["cost"].as_f64().is_some()), "all answered: {queries:?}");
+    // Rebuild the roadmap from the recording and answer each query with Dijkstra.
+    let rec = read_mcap(&mcap).unwrap();
+    let map = Map::parse(&rec.header.map_source, "m").unwrap();
+    let world = rrtrace::collision::ObstacleWorld::new(&map.obstacles);
+    let mut states: Vec<[f64; 2]> = Vec::new();
+    let mut adj: Vec<Vec<(usize, f64)>> = Vec::new();
+    let mut results = Vec::new();
+    for e in &rec.events {
+        match e {
+            Event::NodeAdded(n) => {
+                states.push(p2(&n.state));
+                adj.push(Vec::new());
+            }
+            Event::RoadmapEdge(r) => {
+                let (a, b) = (r.a as usize, r.b as usize);
+                assert!(world.segment_free(states[a], states[b]), "roadmap edges are collision-free");
+                assert_eq!(r.length, python_dist(&states[a], &states[b]));
+                adj[a].push((b, r.length));
+                adj[b].push((a, r.length));
+            }
+            Event::QueryResult(q) => {
+                // Dijkstra on the roadmap as it stands at this query.
+                let n = states.len();
+                let mut dist = vec![f64::INFINITY; n];
+                let mut done = vec![false; n];
+                dist[q.start_node as usize] = 0.0;
+                while let Some(u) =
+                    (0..n).filter(|&k| !done[k] && dist[k].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+                {
+                    done[u] = true;
+                    for &(v, w) in &adj[u] {
+                        dist[v] = dist[v].min(dist[u] + w);
+                    }
+                }
+                let want = dist[q.goal_node as usize];
+                let got = q.cost.unwrap();
+                assert!((got - want).abs() < 1e-9, "query {}: A* {got} vs Dijkstra {want}", q.query);
+                results.push(q.clone());
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(results.len(), 5);
+    for (q, r) in results.iter().enumerate() {
+        let path: Vec<[f64; 2]> = r.path.iter().map(|p| p2(p)).collect();
+        let want = if q == 0 { (map.start, map.goal) } else { (map.queries[q - 1].start, map.queries[q - 1].goal) };
+        assert_eq!((path[0], *path.last().unwrap()), want, "query {q} runs from its start to its goal");
+    }
+    let out = rrtrace(&["verify", mcap.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+}
+
+#[test]
+fn tradeoffs_table_covers_every_planner_on_both_maps() {
+    let out = rrtrace(&["tradeoffs", "--seeds", "0..4", "--budget", "800", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = j["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2 * PlannerKind::ALL.len());
+    for r in rows {
+        assert_eq!(r["summary"]["success_rate"], 1.0, "{r}");
+        assert!(r["summary"]["best_cost_median"].as_f64().unwrap() > 11.0, "{r}");
     }
 }

@@ -10,6 +10,13 @@ const GOLDEN: &[(&str, &str, &[&str])] = &[
     ("corridor", "maps/corridor.toml", &["--seed", "0"]),
     ("tutorial_rrt_connect", "maps/tutorial.toml", &["--planner", "rrt-connect", "--seed", "0"]),
     ("tutorial_rrt_star", "maps/tutorial.toml", &["--planner", "rrt-star", "--seed", "0", "--max-iter", "400"]),
+    (
+        "tutorial_informed_rrt_star",
+        "maps/tutorial.toml",
+        &["--planner", "informed-rrt-star", "--seed", "0", "--max-iter", "400"],
+    ),
+    ("tutorial_prm", "maps/tutorial_queries.toml", &["--planner", "prm", "--seed", "0", "--prm-nodes", "200"]),
+    ("tutorial_astar", "maps/tutorial.toml", &["--planner", "astar", "--resolution", "0.2"]),
 ];
 
 fn check(name: &str, map: &str, extra: &[&str]) {

@@ -1,0 +1,273 @@
+//! PRM (Kavraki et al. 1996), multi-query: a roadmap of collision-free samples, each new
+//! milestone connected to its `k` nearest earlier ones by checked edges (as OMPL's PRM
+//! grows it), then every query answered by A* on the same roadmap.
+//!
+//! Iterations: one per draw while building (a draw inside an obstacle adds nothing), then
+//! one per query. A query's start and goal join the roadmap as nodes connected the same way.
+
+use super::{Outcome, ParamError, PlanResult, QueryAnswer};
+use crate::collision::MotionChecker;
+use crate::emit;
+use crate::event::{
+    EdgeRejected, Event, Finished, NodeAdded, NodeId, OutcomeKind, QueryExpansion, QueryResult, RoadmapEdge,
+    RunStarted, Sample,
+};
+use crate::rng::PlannerRng;
+use crate::sink::EventSink;
+use crate::space::{State, StateSpace};
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::time::Instant;
+
+/// PRM parameters.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PrmParams {
+    /// Milestones (collision-free samples) to place.
+    pub nodes: u64,
+    /// Each milestone connects to this many nearest earlier ones.
+    pub k: u32,
+    /// Draw budget while building.
+    pub max_draws: u64,
+}
+
+impl PrmParams {
+    /// Checks the parameters, naming the one at fault.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if self.nodes == 0 {
+            return Err(ParamError::new("prm_nodes", "must be at least 1"));
+        }
+        if self.k == 0 {
+            return Err(ParamError::new("k", "must be at least 1"));
+        }
+        if self.max_draws == 0 {
+            return Err(ParamError::new("max_iter", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// The roadmap: states and adjacency.
+struct Roadmap<Q> {
+    states: Vec<Q>,
+    adj: Vec<Vec<(NodeId, f64)>>,
+}
+
+impl<Q: State> Roadmap<Q> {
+    /// Adds `q` and connects it to its `k` nearest existing nodes (smallest id on ties).
+    #[allow(clippy::too_many_arguments)]
+    fn add<Sp, Mc, S>(&mut self, space: &Sp, checker: &Mc, q: Q, k: u32, it: u64, sink: &mut S) -> NodeId
+    where
+        Sp: StateSpace<State = Q>,
+        Mc: MotionChecker<Q>,
+        S: EventSink<Q>,
+    {
+        let id = self.states.len() as NodeId;
+        let mut near: Vec<(f64, NodeId)> =
+            self.states.iter().enumerate().map(|(j, s)| (space.distance(s, &q), j as NodeId)).collect();
+        let kk = (k as usize).min(near.len());
+        if kk < near.len() {
+            near.select_nth_unstable_by(kk, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            near.truncate(kk);
+        }
+        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        emit!(
+            sink,
+            Event::NodeAdded(NodeAdded { iteration: it, node: id, parent: None, state: q.clone(), cost: 0.0, tree: 0 })
+        );
+        self.states.push(q.clone());
+        self.adj.push(Vec::new());
+        for (d, j) in near {
+            let other = self.states[j as usize].clone();
+            if checker.motion_free(&q, &other) {
+                self.adj[id as usize].push((j, d));
+                self.adj[j as usize].push((id, d));
+                emit!(sink, Event::RoadmapEdge(RoadmapEdge { iteration: it, a: id, b: j, length: d }));
+            } else if super::recording_on(sink) {
+                let hit = checker.first_collision(&q, &other);
+                sink.record(&Event::EdgeRejected(EdgeRejected {
+                    iteration: it,
+                    from: id,
+                    to: other,
+                    obstacle: hit.map(|h| h.obstacle),
+                    contact: hit.and_then(|h| h.contact),
+                    tree: 0,
+                }));
+            }
+        }
+        id
+    }
+}
+
+#[derive(PartialEq)]
+struct Open {
+    f: f64,
+    seq: u64,
+    node: NodeId,
+    g: f64,
+}
+impl Eq for Open {}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.f.total_cmp(&self.f).then(o.seq.cmp(&self.seq))
+    }
+}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// Runs PRM: builds the roadmap, then answers `queries` (start, goal) in order.
+pub fn plan<Sp, Mc, R, S>(
+    space: &Sp,
+    checker: &Mc,
+    queries: &[(Sp::State, Sp::State)],
+    params: &PrmParams,
+    rng: &mut R,
+    sink: &mut S,
+) -> Result<PlanResult<Sp::State>, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng + ?Sized,
+    S: EventSink<Sp::State>,
+{
+    params.validate()?;
+    let Some((start, goal)) = queries.first().cloned() else {
+        return Err(ParamError::new("queries", "PRM needs at least one query"));
+    };
+    emit!(
+        sink,
+        Event::RunStarted(RunStarted {
+            iteration: 0,
+            planner: "prm".into(),
+            space: space.name().into(),
+            rng: rng.name().into(),
+            seed: rng.seed(),
+            params: serde_json::json!({"prm_nodes": params.nodes, "k": params.k, "max_iter": params.max_draws,
+                "queries": queries.len()}),
+            start: start.clone(),
+            goal: goal.clone(),
+        })
+    );
+    let clock = Instant::now();
+    let mut map = Roadmap { states: Vec::new(), adj: Vec::new() };
+    let mut it = 0;
+    let mut placed = 0;
+    while placed < params.nodes && it < params.max_draws {
+        it += 1;
+        let q = space.sample_uniform(rng);
+        emit!(sink, Event::Sample(Sample { iteration: it, state: q.clone(), goal_biased: false }));
+        if checker.state_free(&q) {
+            map.add(space, checker, q, params.k, it, sink);
+            placed += 1;
+        }
+    }
+    let mut answers = Vec::new();
+    for (qi, (s, g)) in queries.iter().enumerate() {
+        it += 1;
+        let a = map.add(space, checker, s.clone(), params.k, it, sink);
+        let b = map.add(space, checker, g.clone(), params.k, it, sink);
+        let (path_ids, cost, expansions) = astar(space, &map, a, b, qi as u32, it, sink);
+        let path: Option<Vec<Sp::State>> =
+            path_ids.map(|ids| ids.iter().map(|&k| map.states[k as usize].clone()).collect());
+        emit!(
+            sink,
+            Event::QueryResult(QueryResult {
+                iteration: it,
+                query: qi as u32,
+                start_node: a,
+                goal_node: b,
+                found: path.is_some(),
+                cost,
+                path: path.clone().unwrap_or_default(),
+                expansions,
+            })
+        );
+        answers.push(QueryAnswer { start: s.clone(), goal: g.clone(), path, cost });
+    }
+    let first = &answers[0];
+    let outcome = match (&first.path, first.cost) {
+        (Some(p), Some(_)) => Outcome::Solved { path: p.clone(), length: space.path_length(p) },
+        _ => Outcome::NoSolution { budget: OutcomeKind::IterationBudget },
+    };
+    let nodes = map.states.len() as u64;
+    if super::recording_on(sink) {
+        let (path, path_length) = match &outcome {
+            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
+            Outcome::NoSolution { .. } => (Vec::new(), None),
+        };
+        let kind = match &outcome {
+            Outcome::Solved { .. } => OutcomeKind::Solved,
+            Outcome::NoSolution { budget } => *budget,
+        };
+        sink.record(&Event::Finished(Finished { iteration: it, outcome: kind, nodes, path, path_length }));
+    }
+    let best_cost = first.cost;
+    let solved_at = best_cost.map(|_| it);
+    Ok(PlanResult {
+        outcome,
+        iterations: it,
+        nodes,
+        first_solution_iteration: solved_at,
+        best_cost,
+        first_solution_seconds: solved_at.map(|_| clock.elapsed().as_secs_f64()),
+        improvements: solved_at.iter().copied().zip(best_cost).collect(),
+        queries: answers,
+    })
+}
+
+/// A* from `a` to `b` on the roadmap, straight-line heuristic. Returns the node path, its
+/// cost and the expansions.
+fn astar<Sp, S>(
+    space: &Sp,
+    map: &Roadmap<Sp::State>,
+    a: NodeId,
+    b: NodeId,
+    query: u32,
+    it: u64,
+    sink: &mut S,
+) -> (Option<Vec<NodeId>>, Option<f64>, u32)
+where
+    Sp: StateSpace,
+    S: EventSink<Sp::State>,
+{
+    let n = map.states.len();
+    let h = |k: NodeId| space.distance(&map.states[k as usize], &map.states[b as usize]);
+    let mut g = vec![f64::INFINITY; n];
+    let mut came = vec![NodeId::MAX; n];
+    let mut closed = vec![false; n];
+    let mut open = BinaryHeap::new();
+    g[a as usize] = 0.0;
+    open.push(Open { f: h(a), seq: 0, node: a, g: 0.0 });
+    let (mut seq, mut expansions) = (0u64, 0u32);
+    while let Some(Open { node: u, g: gu, .. }) = open.pop() {
+        if closed[u as usize] || gu > g[u as usize] {
+            continue;
+        }
+        closed[u as usize] = true;
+        expansions += 1;
+        emit!(sink, Event::QueryExpansion(QueryExpansion { iteration: it, query, node: u, g: gu, f: gu + h(u) }));
+        if u == b {
+            let mut path = vec![b];
+            while let Some(&k) = path.last() {
+                if k == a {
+                    break;
+                }
+                path.push(came[k as usize]);
+            }
+            path.reverse();
+            return (Some(path), Some(gu), expansions);
+        }
+        for &(v, w) in &map.adj[u as usize] {
+            let gv = gu + w;
+            if !closed[v as usize] && gv < g[v as usize] {
+                g[v as usize] = gv;
+                came[v as usize] = u;
+                seq += 1;
+                open.push(Open { f: gv + h(v), seq, node: v, g: gv });
+            }
+        }
+    }
+    (None, None, expansions)
+}
