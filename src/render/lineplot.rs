@@ -34,13 +34,17 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     out
 }
 
+/// A tick label: at most two decimals, trailing zeros dropped (`0.6`, `14.25`, `500`).
 fn label(v: f64) -> String {
-    if v.abs() >= 100.0 || v == v.round() {
-        format!("{v:.0}")
-    } else if (v * 10.0).round() == v * 10.0 {
-        format!("{v:.1}")
+    if v.abs() >= 100.0 {
+        return format!("{v:.0}");
+    }
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
     } else {
-        format!("{v:.2}")
+        s.to_string()
     }
 }
 
@@ -48,7 +52,7 @@ fn label(v: f64) -> String {
 pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[LineSeries], y_range: Option<(f64, f64)>) -> Svg {
     let (w, h) = (760u32, 480u32);
     let mut svg = Svg::new(w, h);
-    let (left, right, top, bottom) = (72.0, w as f64 - 24.0, 48.0, h as f64 - 88.0);
+    let (left, right, top, bottom) = (72.0, w as f64 - 24.0, 64.0, h as f64 - 88.0);
     let pts: Vec<(f64, f64)> =
         series.iter().flat_map(|s| s.points.iter().copied()).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
     let fold = |f: fn(&(f64, f64)) -> f64| {
@@ -86,7 +90,7 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[LineSeries
     svg.line([left, top], [left, bottom], "#444", 1.2);
     svg.line([left, bottom], [right, bottom], "#444", 1.2);
     svg.text([(left + right) / 2.0, bottom + 38.0], 12.0, "middle", "#333", x_label);
-    svg.text([left - 8.0, top - 14.0], 12.0, "start", "#333", y_label);
+    svg.text([left - 8.0, top - 16.0], 12.0, "start", "#333", y_label);
     for (i, s) in series.iter().enumerate() {
         let c = css(COLOURS[i % COLOURS.len()]);
         let p: Vec<[f64; 2]> = s.points.iter().filter(|p| p.1.is_finite()).map(|p| [x(p.0), y(p.1)]).collect();
@@ -101,4 +105,16 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[LineSeries
         svg.text([lx + 28.0, h as f64 - 18.0], 12.0, "start", "#333", &s.label);
     }
     svg
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(super::label(0.6000000000000001), "0.6");
+        assert_eq!(super::label(14.25), "14.25");
+        assert_eq!(super::label(2.0), "2");
+        assert_eq!(super::label(500.0), "500");
+        assert_eq!(super::ticks(0.0, 1.0), vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
+    }
 }

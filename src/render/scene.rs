@@ -83,32 +83,6 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
     let k = scale / 40.0; // line widths grow with the picture
     let lw = |x: f64| (x * k).max(0.6);
 
-    if let Some(kind) = layers.heatmap {
-        let points: Vec<[f64; 2]> = match kind {
-            HeatmapKind::Samples => snap.samples.iter().map(|s| s.0).collect(),
-            HeatmapKind::Rejections => snap.rejected.iter().map(|r| r.2.unwrap_or(r.1)).collect(),
-            HeatmapKind::Nodes => snap.live_positions(),
-        };
-        let cols = frame.heatmap_cells.max(1);
-        let rows = ((cols as f64) * bh / bw).round().max(1.0) as usize;
-        let hm = Heatmap::from_points(points, &b, cols, rows);
-        let max = hm.max().max(1) as f64;
-        let (cw, ch) = (bw / cols as f64, bh / rows as f64);
-        for r in 0..rows {
-            for c in 0..cols {
-                let n = hm.counts[r * cols + c];
-                if n == 0 {
-                    continue;
-                }
-                let t = (n as f64 / max).sqrt();
-                let lo = [b.min[0] + c as f64 * cw, b.min[1] + (r + 1) as f64 * ch];
-                let hi = [b.min[0] + (c + 1) as f64 * cw, b.min[1] + r as f64 * ch];
-                // Yellow (few) to deep red (many).
-                let col = css([1.0, 0.85 - 0.75 * t, 0.2 - 0.2 * t, 0.15 + 0.6 * t]);
-                svg.rect(px(lo), px(hi), &col, "none", 0.0);
-            }
-        }
-    }
     if layers.voronoi && !snap.nodes.is_empty() {
         let sites = snap.live_positions();
         let area = bw * bh;
@@ -135,6 +109,33 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
                     svg.poly(&pts, true, &fill, "none", 0.0);
                 }
                 Obstacle::Segment { a, b } => svg.line(px(*a), px(*b), &fill, lw(2.5)),
+            }
+        }
+    }
+    // Over the obstacles: rejections sit on their borders, and samples inside them count too.
+    if let Some(kind) = layers.heatmap {
+        let points: Vec<[f64; 2]> = match kind {
+            HeatmapKind::Samples => snap.samples.iter().map(|s| s.0).collect(),
+            HeatmapKind::Rejections => snap.rejected.iter().map(|r| r.2.unwrap_or(r.1)).collect(),
+            HeatmapKind::Nodes => snap.live_positions(),
+        };
+        let cols = frame.heatmap_cells.max(1);
+        let rows = ((cols as f64) * bh / bw).round().max(1.0) as usize;
+        let hm = Heatmap::from_points(points, &b, cols, rows);
+        let max = hm.max().max(1) as f64;
+        let (cw, ch) = (bw / cols as f64, bh / rows as f64);
+        for r in 0..rows {
+            for c in 0..cols {
+                let n = hm.counts[r * cols + c];
+                if n == 0 {
+                    continue;
+                }
+                let t = (n as f64 / max).sqrt();
+                let lo = [b.min[0] + c as f64 * cw, b.min[1] + (r + 1) as f64 * ch];
+                let hi = [b.min[0] + (c + 1) as f64 * cw, b.min[1] + r as f64 * ch];
+                // Yellow (few) to deep red (many).
+                let col = css([1.0, 0.85 - 0.75 * t, 0.2 - 0.2 * t, 0.15 + 0.6 * t]);
+                svg.rect(px(lo), px(hi), &col, "none", 0.0);
             }
         }
     }

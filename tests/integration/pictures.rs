@@ -186,3 +186,33 @@ fn the_rrd_can_carry_the_voronoi_layer_every_k_iterations() {
     assert_eq!(voronoi.len(), 7, "{voronoi:#?}");
     assert!(voronoi.iter().any(|r| r.contains("iteration=150")), "{voronoi:#?}");
 }
+
+#[test]
+fn heatmap_layer_has_one_cell_per_occupied_bin() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("heat.svg");
+    let out = rrtrace(&[
+        "render",
+        "recordings/corridor.mcap",
+        "--heatmap",
+        "rejections",
+        "--layers",
+        "world,legend",
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let rec = read_mcap(root().join("recordings/corridor.mcap")).unwrap();
+    let map = Map::parse(&rec.header.map_source, "m").unwrap();
+    let hits = rec.events.iter().filter_map(|e| match e {
+        Event::EdgeRejected(r) => Some(r.contact.unwrap_or([r.to[0], r.to[1]])),
+        _ => None,
+    });
+    let hm = rrtrace::analyze::region::Heatmap::from_points(hits, &map.bounds, 40, 40);
+    let occupied = hm.counts.iter().filter(|&&c| c > 0).count();
+    assert!(occupied > 5);
+    let drawn = text.lines().filter(|l| l.starts_with("<rect") && l.contains(r#"fill="rgba(255,"#)).count();
+    assert_eq!(drawn, occupied + 1, "one heatmap cell per occupied bin, plus the legend swatch");
+    assert!(text.contains("rejection density"));
+}
