@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Regenerates the pictures in docs/ from the golden recordings and bench/sweep runs.
+# Usage: docs/make-pictures.sh   (from the repository root, after `cargo build --release`)
+set -euo pipefail
+r=./target/release/rrtrace
+$r render recordings/tutorial.mcap --iter 100 --voronoi --width 600 --out docs/tutorial_iter100_voronoi.png
+$r animate recordings/tutorial.mcap --every 5 --width 320 --out docs/tutorial_growth.gif
+$r render recordings/tutorial_rrt_connect.mcap --width 600 --out docs/tutorial_rrt_connect.png
+$r render recordings/tutorial_informed_rrt_star.mcap --width 600 --out docs/tutorial_informed_rrt_star.png
+$r plan --map maps/corridor.toml --seed 0 --explore --max-iter 3000 --mcap target/corridor_explore.mcap > /dev/null
+$r render target/corridor_explore.mcap --heatmap rejections --layers world,legend --width 600 --out docs/corridor_rejections.png
+$r sweep --planners rrt,rrt-connect --seeds 0..50 --plot docs/sweep.svg
+$r bench --map maps/tutorial.toml --planners rrt-star,informed-rrt-star --max-iter 3000 --seeds 0..20 \
+  --cost-curve docs/informed_vs_rrt_star.svg --target-cost 13.6
