@@ -6,7 +6,7 @@
 use super::{Outcome, ParamError, PlanResult};
 use crate::collision::ObstacleWorld;
 use crate::emit;
-use crate::event::{CellExpanded, Event, Finished, GridBuilt, OutcomeKind, RunStarted};
+use crate::event::{CellExpanded, Event, GridBuilt, OutcomeKind, RunStarted};
 use crate::map::Bounds;
 use crate::sink::EventSink;
 use std::cmp::Ordering;
@@ -259,23 +259,7 @@ pub fn plan<S: EventSink<[f64; 2]>>(
         Outcome::Solved { .. } => (Some(g[idx(t)]), Some(expansions)),
         Outcome::NoSolution { .. } => (None, None),
     };
-    if super::recording_on(sink) {
-        let (path, path_length) = match &outcome {
-            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
-            Outcome::NoSolution { .. } => (Vec::new(), None),
-        };
-        let kind = match &outcome {
-            Outcome::Solved { .. } => OutcomeKind::Solved,
-            Outcome::NoSolution { budget } => *budget,
-        };
-        sink.record(&Event::Finished(Finished {
-            iteration: expansions,
-            outcome: kind,
-            nodes: expansions,
-            path,
-            path_length,
-        }));
-    }
+    super::record_finished(sink, expansions, expansions, &outcome);
     let seconds = clock.elapsed().as_secs_f64();
     Ok(PlanResult {
         outcome,

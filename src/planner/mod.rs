@@ -137,6 +137,138 @@ pub struct QueryAnswer<Q> {
     pub cost: Option<f64>,
 }
 
+impl<Q> Outcome<Q> {
+    /// The outcome kind.
+    pub fn kind(&self) -> OutcomeKind {
+        match self {
+            Outcome::Solved { .. } => OutcomeKind::Solved,
+            Outcome::NoSolution { budget } => *budget,
+        }
+    }
+
+    /// The path's length, if solved.
+    pub fn length(&self) -> Option<f64> {
+        match self {
+            Outcome::Solved { length, .. } => Some(*length),
+            Outcome::NoSolution { .. } => None,
+        }
+    }
+}
+
+impl<Q> PlanResult<Q> {
+    /// The result of a planner that stops at its first path (found at `first`, after
+    /// `first_seconds`): its best cost is that path's length.
+    pub fn first_path(
+        outcome: Outcome<Q>,
+        iterations: u64,
+        nodes: u64,
+        first: Option<u64>,
+        first_seconds: f64,
+    ) -> Self {
+        let best_cost = outcome.length();
+        PlanResult {
+            outcome,
+            iterations,
+            nodes,
+            first_solution_iteration: first,
+            best_cost,
+            first_solution_seconds: first.map(|_| first_seconds),
+            improvements: first.iter().copied().zip(best_cost).collect(),
+            queries: Vec::new(),
+        }
+    }
+}
+
+/// Records the `finished` event of a run ending with `outcome`.
+pub(crate) fn record_finished<Q: Clone, S: crate::sink::EventSink<Q>>(
+    sink: &mut S,
+    iterations: u64,
+    nodes: u64,
+    outcome: &Outcome<Q>,
+) {
+    if recording_on(sink) {
+        let path = match outcome {
+            Outcome::Solved { path, .. } => path.clone(),
+            Outcome::NoSolution { .. } => Vec::new(),
+        };
+        sink.record(&crate::event::Event::Finished(crate::event::Finished {
+            iteration: iterations,
+            outcome: outcome.kind(),
+            nodes,
+            path,
+            path_length: outcome.length(),
+        }));
+    }
+}
+
+/// Records an edge from node `from_id` (at `from`) to `to` that failed its check, with the
+/// obstacle it hits first and the contact point (computed only when recording).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn record_rejection<Q: Clone, Mc: MotionChecker<Q>, S: crate::sink::EventSink<Q>>(
+    sink: &mut S,
+    checker: &Mc,
+    iteration: u64,
+    from_id: crate::event::NodeId,
+    from: &Q,
+    to: &Q,
+    tree: crate::event::TreeId,
+) {
+    if recording_on(sink) {
+        let hit = checker.first_collision(from, to);
+        sink.record(&crate::event::Event::EdgeRejected(crate::event::EdgeRejected {
+            iteration,
+            from: from_id,
+            to: to.clone(),
+            obstacle: hit.map(|h| h.obstacle),
+            contact: hit.and_then(|h| h.contact),
+            tree,
+        }));
+    }
+}
+
+/// Records `run_started` for `planner` with its recorded parameters.
+pub(crate) fn record_started<Q: Clone, S: crate::sink::EventSink<Q>, R: crate::rng::PlannerRng + ?Sized>(
+    sink: &mut S,
+    planner: &str,
+    space: &str,
+    rng: &R,
+    params: impl FnOnce() -> serde_json::Value,
+    start: &Q,
+    goal: &Q,
+) {
+    if recording_on(sink) {
+        sink.record(&crate::event::Event::RunStarted(crate::event::RunStarted {
+            iteration: 0,
+            planner: planner.into(),
+            space: space.into(),
+            rng: rng.name().into(),
+            seed: rng.seed(),
+            params: params(),
+            start: start.clone(),
+            goal: goal.clone(),
+        }));
+    }
+}
+
+/// Records a root node (no parent, cost 0) of `tree` at iteration 0.
+pub(crate) fn record_root<Q: Clone, S: crate::sink::EventSink<Q>>(
+    sink: &mut S,
+    node: crate::event::NodeId,
+    state: &Q,
+    tree: crate::event::TreeId,
+) {
+    if recording_on(sink) {
+        sink.record(&crate::event::Event::NodeAdded(crate::event::NodeAdded {
+            iteration: 0,
+            node,
+            parent: None,
+            state: state.clone(),
+            cost: 0.0,
+            tree,
+        }));
+    }
+}
+
 impl<Q> PlanResult<Q> {
     /// The path, if solved.
     pub fn path(&self) -> Option<&[Q]> {

@@ -8,10 +8,7 @@
 use super::{Outcome, ParamError, PlanResult, QueryAnswer};
 use crate::collision::MotionChecker;
 use crate::emit;
-use crate::event::{
-    EdgeRejected, Event, Finished, NodeAdded, NodeId, OutcomeKind, QueryExpansion, QueryResult, RoadmapEdge,
-    RunStarted, Sample,
-};
+use crate::event::{Event, NodeAdded, NodeId, OutcomeKind, QueryExpansion, QueryResult, RoadmapEdge, Sample};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{State, StateSpace};
@@ -82,16 +79,8 @@ impl<Q: State> Roadmap<Q> {
                 self.adj[id as usize].push((j, d));
                 self.adj[j as usize].push((id, d));
                 emit!(sink, Event::RoadmapEdge(RoadmapEdge { iteration: it, a: id, b: j, length: d }));
-            } else if super::recording_on(sink) {
-                let hit = checker.first_collision(&q, &other);
-                sink.record(&Event::EdgeRejected(EdgeRejected {
-                    iteration: it,
-                    from: id,
-                    to: other,
-                    obstacle: hit.map(|h| h.obstacle),
-                    contact: hit.and_then(|h| h.contact),
-                    tree: 0,
-                }));
+            } else {
+                super::record_rejection(sink, checker, it, id, &q, &other, 0);
             }
         }
         id
@@ -136,19 +125,17 @@ where
     let Some((start, goal)) = queries.first().cloned() else {
         return Err(ParamError::new("queries", "PRM needs at least one query"));
     };
-    emit!(
+    super::record_started(
         sink,
-        Event::RunStarted(RunStarted {
-            iteration: 0,
-            planner: "prm".into(),
-            space: space.name().into(),
-            rng: rng.name().into(),
-            seed: rng.seed(),
-            params: serde_json::json!({"prm_nodes": params.nodes, "k": params.k, "max_iter": params.max_draws,
-                "queries": queries.len()}),
-            start: start.clone(),
-            goal: goal.clone(),
-        })
+        "prm",
+        space.name(),
+        rng,
+        || {
+            serde_json::json!({"prm_nodes": params.nodes, "k": params.k, "max_iter": params.max_draws,
+                "queries": queries.len()})
+        },
+        &start,
+        &goal,
     );
     let clock = Instant::now();
     let mut map = Roadmap { states: Vec::new(), adj: Vec::new() };
@@ -192,17 +179,7 @@ where
         _ => Outcome::NoSolution { budget: OutcomeKind::IterationBudget },
     };
     let nodes = map.states.len() as u64;
-    if super::recording_on(sink) {
-        let (path, path_length) = match &outcome {
-            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
-            Outcome::NoSolution { .. } => (Vec::new(), None),
-        };
-        let kind = match &outcome {
-            Outcome::Solved { .. } => OutcomeKind::Solved,
-            Outcome::NoSolution { budget } => *budget,
-        };
-        sink.record(&Event::Finished(Finished { iteration: it, outcome: kind, nodes, path, path_length }));
-    }
+    super::record_finished(sink, it, nodes, &outcome);
     let best_cost = first.cost;
     let solved_at = best_cost.map(|_| it);
     Ok(PlanResult {

@@ -4,10 +4,7 @@
 use super::{Outcome, ParamError, PlanResult, Problem};
 use crate::collision::MotionChecker;
 use crate::emit;
-use crate::event::{
-    EdgeRejected, Event, Finished, GoalReached, Nearest, NodeAdded, NodeId, OutcomeKind, RunStarted, Sample,
-    SampleSkipped, Steer,
-};
+use crate::event::{Event, GoalReached, Nearest, NodeAdded, NodeId, OutcomeKind, Sample, SampleSkipped, Steer};
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
@@ -89,18 +86,14 @@ where
 {
     params.validate()?;
     problem.validate()?;
-    emit!(
+    super::record_started(
         sink,
-        Event::RunStarted(RunStarted {
-            iteration: 0,
-            planner: "rrt".into(),
-            space: problem.space.name().into(),
-            rng: rng.name().into(),
-            seed: rng.seed(),
-            params: params_json(params, problem.goal_tolerance),
-            start: problem.start.clone(),
-            goal: problem.goal.clone(),
-        })
+        "rrt",
+        problem.space.name(),
+        rng,
+        || params_json(params, problem.goal_tolerance),
+        &problem.start,
+        &problem.goal,
     );
     let result = if problem.space.is_euclidean() && params.nn == NnKind::KdTree {
         grow(problem, params, rng, sink, KdTree::new(problem.space.dimension()))
@@ -133,17 +126,7 @@ where
     let (space, checker, goal) = (problem.space, problem.checker, &problem.goal);
     let mut tree = Tree { states: vec![problem.start.clone()], parent: vec![None], cost: vec![0.0] };
     index.insert(problem.start.coords());
-    emit!(
-        sink,
-        Event::NodeAdded(NodeAdded {
-            iteration: 0,
-            node: 0,
-            parent: None,
-            state: problem.start.clone(),
-            cost: 0.0,
-            tree: 0
-        })
-    );
+    super::record_root(sink, 0, &problem.start, 0);
     let clock = Instant::now();
     let mut first_seconds = 0.0;
     let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
@@ -176,17 +159,7 @@ where
         let new = space.interpolate(from, &sample, t);
         emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: t < 1.0, tree: 0 }));
         if !checker.motion_free(from, &new) {
-            if super::recording_on(sink) {
-                let hit = checker.first_collision(from, &new);
-                sink.record(&Event::EdgeRejected(EdgeRejected {
-                    iteration: it,
-                    from: near,
-                    to: new,
-                    obstacle: hit.map(|h| h.obstacle),
-                    contact: hit.and_then(|h| h.contact),
-                    tree: 0,
-                }));
-            }
+            super::record_rejection(sink, checker, it, near, from, &new, 0);
             continue;
         }
         let new_id = tree.states.len() as NodeId;
@@ -235,16 +208,8 @@ where
                 if !params.explore {
                     break;
                 }
-            } else if super::recording_on(sink) {
-                let hit = checker.first_collision(&new, goal);
-                sink.record(&Event::EdgeRejected(EdgeRejected {
-                    iteration: it,
-                    from: new_id,
-                    to: goal.clone(),
-                    obstacle: hit.map(|h| h.obstacle),
-                    contact: hit.and_then(|h| h.contact),
-                    tree: 0,
-                }));
+            } else {
+                super::record_rejection(sink, checker, it, new_id, &new, goal, 0);
             }
         }
     }
@@ -253,32 +218,8 @@ where
         Some((path, length, at)) => (Outcome::Solved { path, length }, Some(at)),
         None => (Outcome::NoSolution { budget }, None),
     };
-    if super::recording_on(sink) {
-        let (path, path_length) = match &outcome {
-            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
-            Outcome::NoSolution { .. } => (Vec::new(), None),
-        };
-        let kind = match &outcome {
-            Outcome::Solved { .. } => OutcomeKind::Solved,
-            Outcome::NoSolution { budget } => *budget,
-        };
-        sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
-    }
-    let best_cost = match &outcome {
-        Outcome::Solved { length, .. } => Some(*length),
-        Outcome::NoSolution { .. } => None,
-    };
-    let improvements: Vec<(u64, f64)> = first.iter().copied().zip(best_cost).collect();
-    PlanResult {
-        outcome,
-        iterations,
-        nodes,
-        first_solution_iteration: first,
-        best_cost,
-        first_solution_seconds: first.map(|_| first_seconds),
-        improvements,
-        queries: Vec::new(),
-    }
+    super::record_finished(sink, iterations, nodes, &outcome);
+    PlanResult::first_path(outcome, iterations, nodes, first, first_seconds)
 }
 
 fn trace_path<Q: Clone>(tree: &Tree<Q>, mut k: NodeId) -> Vec<Q> {

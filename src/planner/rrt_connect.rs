@@ -10,8 +10,8 @@ use super::{Outcome, ParamError, PlanResult, Problem, RrtParams};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{
-    ConnectAttempt, ConnectOutcome, EdgeRejected, Event, Finished, Nearest, NodeAdded, NodeId, OutcomeKind, RunStarted,
-    Sample, SampleSkipped, Steer, TreeId, TreesJoined, TreesSwapped,
+    ConnectAttempt, ConnectOutcome, Event, Nearest, NodeAdded, NodeId, OutcomeKind, Sample, SampleSkipped, Steer,
+    TreeId, TreesJoined, TreesSwapped,
 };
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
@@ -75,18 +75,14 @@ where
 {
     params.validate()?;
     problem.validate()?;
-    emit!(
+    super::record_started(
         sink,
-        Event::RunStarted(RunStarted {
-            iteration: 0,
-            planner: "rrt-connect".into(),
-            space: problem.space.name().into(),
-            rng: rng.name().into(),
-            seed: rng.seed(),
-            params: super::rrt::params_json(params, problem.goal_tolerance),
-            start: problem.start.clone(),
-            goal: problem.goal.clone(),
-        })
+        "rrt-connect",
+        problem.space.name(),
+        rng,
+        || super::rrt::params_json(params, problem.goal_tolerance),
+        &problem.start,
+        &problem.goal,
     );
     let dim = problem.space.dimension();
     Ok(if problem.space.is_euclidean() && params.nn == NnKind::KdTree {
@@ -114,10 +110,7 @@ where
     let mut f = Forest { states: Vec::new(), parent: Vec::new(), cost: Vec::new(), members: [vec![], vec![]], index };
     for (tree, root) in [(0u8, &problem.start), (1u8, &problem.goal)] {
         let id = f.add(tree, root.clone(), None, 0.0);
-        emit!(
-            sink,
-            Event::NodeAdded(NodeAdded { iteration: 0, node: id, parent: None, state: root.clone(), cost: 0.0, tree })
-        );
+        super::record_root(sink, id, root, tree);
     }
     let clock = Instant::now();
     let mut first_seconds = 0.0;
@@ -180,32 +173,8 @@ where
         Some((path, length, at)) => (Outcome::Solved { path, length }, Some(at)),
         None => (Outcome::NoSolution { budget }, None),
     };
-    if super::recording_on(sink) {
-        let (path, path_length) = match &outcome {
-            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
-            Outcome::NoSolution { .. } => (Vec::new(), None),
-        };
-        let kind = match &outcome {
-            Outcome::Solved { .. } => OutcomeKind::Solved,
-            Outcome::NoSolution { budget } => *budget,
-        };
-        sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
-    }
-    let best_cost = match &outcome {
-        Outcome::Solved { length, .. } => Some(*length),
-        Outcome::NoSolution { .. } => None,
-    };
-    let improvements: Vec<(u64, f64)> = first.iter().copied().zip(best_cost).collect();
-    PlanResult {
-        outcome,
-        iterations,
-        nodes,
-        first_solution_iteration: first,
-        best_cost,
-        first_solution_seconds: first.map(|_| first_seconds),
-        improvements,
-        queries: Vec::new(),
-    }
+    super::record_finished(sink, iterations, nodes, &outcome);
+    PlanResult::first_path(outcome, iterations, nodes, first, first_seconds)
 }
 
 /// EXTEND: one step of `tree` towards `target`, from its nearest node (or from `from` when
@@ -251,17 +220,7 @@ where
     let new = if t >= 1.0 { target.clone() } else { space.interpolate(&origin, target, t) };
     emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: t < 1.0, tree }));
     if !checker.motion_free(&origin, &new) {
-        if super::recording_on(sink) {
-            let hit = checker.first_collision(&origin, &new);
-            sink.record(&Event::EdgeRejected(EdgeRejected {
-                iteration: it,
-                from: near,
-                to: new,
-                obstacle: hit.map(|h| h.obstacle),
-                contact: hit.and_then(|h| h.contact),
-                tree,
-            }));
-        }
+        super::record_rejection(sink, checker, it, near, &origin, &new, tree);
         return Step::Trapped(near);
     }
     let cost = f.cost[near as usize] + space.distance(&origin, &new);

@@ -12,8 +12,8 @@ use super::{Outcome, ParamError, PlanResult, Problem, RrtParams};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{
-    BestCost, CandidateOutcome, CostsPropagated, EdgeRejected, EllipseChanged, Event, Finished, NearSet, Nearest,
-    NodeAdded, NodeId, NodesPruned, OutcomeKind, ParentCandidate, Rewired, RunStarted, Sample, SampleSkipped, Steer,
+    BestCost, CandidateOutcome, CostsPropagated, EllipseChanged, Event, NearSet, Nearest, NodeAdded, NodeId,
+    NodesPruned, OutcomeKind, ParentCandidate, Rewired, Sample, SampleSkipped, Steer,
 };
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
@@ -124,18 +124,14 @@ where
 {
     params.validate()?;
     problem.validate()?;
-    emit!(
+    super::record_started(
         sink,
-        Event::RunStarted(RunStarted {
-            iteration: 0,
-            planner: if params.informed { "informed-rrt-star" } else { "rrt-star" }.into(),
-            space: problem.space.name().into(),
-            rng: rng.name().into(),
-            seed: rng.seed(),
-            params: params.to_json(problem.goal_tolerance),
-            start: problem.start.clone(),
-            goal: problem.goal.clone(),
-        })
+        if params.informed { "informed-rrt-star" } else { "rrt-star" },
+        problem.space.name(),
+        rng,
+        || params.to_json(problem.goal_tolerance),
+        &problem.start,
+        &problem.goal,
     );
     Ok(if problem.space.is_euclidean() && params.base.nn == NnKind::KdTree {
         grow(problem, params, rng, sink, KdTree::new(problem.space.dimension()))
@@ -168,17 +164,7 @@ where
         pruned: vec![false],
     };
     index.insert(problem.start.coords());
-    emit!(
-        sink,
-        Event::NodeAdded(NodeAdded {
-            iteration: 0,
-            node: 0,
-            parent: None,
-            state: problem.start.clone(),
-            cost: 0.0,
-            tree: 0
-        })
-    );
+    super::record_root(sink, 0, &problem.start, 0);
     // Nodes within the goal tolerance that see the goal (their positions never change).
     let mut candidates: Vec<NodeId> = Vec::new();
     let sees_goal = |q: &Sp::State| space.distance(q, goal) <= problem.goal_tolerance && checker.motion_free(q, goal);
@@ -229,17 +215,7 @@ where
             Event::Steer(Steer { iteration: it, from: i, state: new.clone(), truncated: step_t < 1.0, tree: 0 })
         );
         if !checker.motion_free(&from, &new) {
-            if super::recording_on(sink) {
-                let hit = checker.first_collision(&from, &new);
-                sink.record(&Event::EdgeRejected(EdgeRejected {
-                    iteration: it,
-                    from: i,
-                    to: new,
-                    obstacle: hit.map(|h| h.obstacle),
-                    contact: hit.and_then(|h| h.contact),
-                    tree: 0,
-                }));
-            }
+            super::record_rejection(sink, checker, it, i, &from, &new, 0);
             continue;
         }
         // Near set, in id order (the tutorial's list comprehension).
@@ -378,17 +354,7 @@ where
         }
         None => Outcome::NoSolution { budget },
     };
-    if super::recording_on(sink) {
-        let (path, path_length) = match &outcome {
-            Outcome::Solved { path, length } => (path.clone(), Some(*length)),
-            Outcome::NoSolution { .. } => (Vec::new(), None),
-        };
-        let kind = match &outcome {
-            Outcome::Solved { .. } => OutcomeKind::Solved,
-            Outcome::NoSolution { budget } => *budget,
-        };
-        sink.record(&Event::Finished(Finished { iteration: iterations, outcome: kind, nodes, path, path_length }));
-    }
+    super::record_finished(sink, iterations, nodes, &outcome);
     PlanResult {
         outcome,
         iterations,
