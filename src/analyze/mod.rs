@@ -228,19 +228,33 @@ pub fn input_differences(ha: &RunHeader, hb: &RunHeader) -> Vec<(String, String,
     inputs
 }
 
-/// Compares the inputs and the events of two recordings.
+/// Compares the inputs and the events of two recordings (strictly: every field of every event).
 pub fn diff(a: &Recording, b: &Recording) -> Diff {
-    diff_streams(&a.header, &b.header, a.events.iter().cloned(), b.events.iter().cloned(), 3)
+    diff_streams(&a.header, &b.header, a.events.iter().cloned(), b.events.iter().cloned(), 3, false)
+}
+
+/// Whether two events are the same; with `inputs_reported`, the inputs that `run_started`
+/// repeats (rng, seed, parameters) are left out, since the input differences list them.
+pub fn same_event(x: &Option<Event<Vec<f64>>>, y: &Option<Event<Vec<f64>>>, inputs_reported: bool) -> bool {
+    match (x, y) {
+        (Some(Event::RunStarted(a)), Some(Event::RunStarted(b))) if inputs_reported => {
+            a.planner == b.planner && a.space == b.space && a.start == b.start && a.goal == b.goal
+        }
+        _ => x == y,
+    }
 }
 
 /// Compares two event streams in one pass, keeping `context` events either side of the first
-/// divergence (memory: the context window only).
+/// divergence (memory: the context window only). With `inputs_reported`, `run_started`'s copy
+/// of the inputs is not compared (they are in [`Diff::inputs`]), so the first divergence is the
+/// first planner step that differs.
 pub fn diff_streams(
     ha: &RunHeader,
     hb: &RunHeader,
     a: impl IntoIterator<Item = Event<Vec<f64>>>,
     b: impl IntoIterator<Item = Event<Vec<f64>>>,
     context: usize,
+    inputs_reported: bool,
 ) -> Diff {
     let (mut a, mut b) = (a.into_iter(), b.into_iter());
     let mut window: std::collections::VecDeque<ContextRow> = std::collections::VecDeque::new();
@@ -255,7 +269,7 @@ pub fn diff_streams(
         na += usize::from(x.is_some());
         nb += usize::from(y.is_some());
         if first_divergence.is_none() {
-            if x != y {
+            if !same_event(&x, &y, inputs_reported) {
                 first_divergence = Some(i);
             }
             window.push_back((i, x, y));

@@ -3,7 +3,7 @@
 use super::plan::load_map_text;
 use super::{EXIT_FAILURE, EXIT_OK};
 use clap::Args;
-use rrtrace::analyze::{diff_streams, event_line, iteration_events, node_life, summarise_stream, Diff};
+use rrtrace::analyze::{diff_streams, event_line, iteration_events, node_life, same_event, summarise_stream, Diff};
 use rrtrace::event::{Event, OutcomeKind};
 use rrtrace::read::{McapEvents, ReadError};
 use rrtrace::run::{execute, RunSpec};
@@ -152,7 +152,7 @@ pub struct DiffArgs {
     pub context: usize,
 }
 
-fn print_diff(d: &Diff, names: (&str, &str)) {
+fn print_diff(d: &Diff, names: (&str, &str), inputs_reported: bool) {
     for (field, x, y) in &d.inputs {
         println!("input {field}: {x} | {y}");
     }
@@ -161,9 +161,10 @@ fn print_diff(d: &Diff, names: (&str, &str)) {
         Some(i) => {
             println!("events: first divergence at event #{i} ({} vs {} events)", d.lengths.0, d.lengths.1);
             for (k, x, y) in &d.context {
-                let mark = if x == y { " " } else { "!" };
+                let same = same_event(x, y, inputs_reported);
+                let mark = if same { " " } else { "!" };
                 println!("{mark} {}: {}", names.0, x.as_ref().map_or("<end>".into(), |e| event_line(*k, e)));
-                if x != y {
+                if !same {
                     println!("{mark} {}: {}", names.1, y.as_ref().map_or("<end>".into(), |e| event_line(*k, e)));
                 }
             }
@@ -175,8 +176,8 @@ fn print_diff(d: &Diff, names: (&str, &str)) {
 pub fn run_diff(args: &DiffArgs) -> anyhow::Result<u8> {
     let (mut a, mut b) = (McapEvents::open(&args.a)?, McapEvents::open(&args.b)?);
     let (ha, hb) = (a.header().clone(), b.header().clone());
-    let d = diff_streams(&ha, &hb, a.by_ref(), b.by_ref(), args.context);
-    print_diff(&d, ("A", "B"));
+    let d = diff_streams(&ha, &hb, a.by_ref(), b.by_ref(), args.context, true);
+    print_diff(&d, ("A", "B"), true);
     let (ea, eb) = (partial_exit(a), partial_exit(b));
     if let Some(code) = ea.or(eb) {
         return Ok(code);
@@ -256,7 +257,7 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
             let mut sink = ChannelSink(tx);
             execute(&map, &world, &spec, &mut sink).map(|_| ())
         });
-        let d = diff_streams(&header, &header, reader.by_ref(), rx.iter().map(fix), 3);
+        let d = diff_streams(&header, &header, reader.by_ref(), rx.iter().map(fix), 3, false);
         drop(rx);
         (d, replay.join())
     });
@@ -275,7 +276,7 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
         return Ok(EXIT_OK);
     }
     println!("NOT reproduced: re-running the embedded inputs gives different events");
-    print_diff(&d, ("recorded", "replayed"));
+    print_diff(&d, ("recorded", "replayed"), false);
     Ok(EXIT_FAILURE)
 }
 

@@ -72,7 +72,10 @@ fn diff_shows_inputs_and_first_divergence() {
     assert_eq!(out.status.code(), Some(1), "{}", show(&out));
     let text = stdout(&out);
     assert!(text.contains("input seed: 0 | 1"), "{text}");
-    assert!(text.contains("first divergence at event #0"), "{text}");
+    // run_started's copy of the inputs is listed above, not as the divergence: the first
+    // differing planner step is the first sample.
+    assert!(text.contains("first divergence at event #2"), "{text}");
+    assert!(text.contains("! A: #2 it=1 sample") && text.contains("! B: #2 it=1 sample"), "{text}");
     let out = rrtrace(&["diff", "recordings/tutorial.mcap", "recordings/tutorial.mcap"]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
 }
