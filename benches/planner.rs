@@ -3,6 +3,8 @@
 //! - `rrt_sinks`: RRT on the tutorial map with `--explore` (no early stop, 20,000
 //!   iterations): no sink, a counting sink, the MCAP sink and the .rrd sink.
 //! - `rrt_nn`: the same run with the linear scan and the k-d tree.
+//! - `family`: every planner on the tutorial map (3,000-iteration budget; RRT and RRT-Connect
+//!   stop at their first path) with no sink, a counting sink and the MCAP sink.
 //!
 //! The no-op sink compiling away is checked against a build without instrumentation:
 //! `cargo bench --bench planner -- --save-baseline instrumented rrt_sinks/none` then
@@ -67,6 +69,33 @@ fn sinks(c: &mut Criterion) {
     g.finish();
 }
 
+fn family(c: &mut Criterion) {
+    let map = tutorial();
+    let world = ObstacleWorld::new(&map.obstacles);
+    let dir = tempfile::tempdir().unwrap();
+    let mut g = c.benchmark_group("family");
+    g.sample_size(10).measurement_time(Duration::from_secs(5)).warm_up_time(Duration::from_secs(1));
+    for planner in rrtrace::run::PlannerKind::ALL {
+        let mut p = RunSpec { planner, shortcut: 0, ..RunSpec::defaults(&map) };
+        p.params.max_iter = if planner == rrtrace::run::PlannerKind::Astar { 1_000_000 } else { 3000 };
+        let header = p.header(&map, Vec::new());
+        let name = planner.name();
+        g.bench_function(format!("{name}/none"), |b| b.iter(|| black_box(run(&map, &world, &p, &mut ()))));
+        g.bench_function(format!("{name}/counting"), |b| {
+            b.iter(|| black_box(run(&map, &world, &p, &mut CountingSink::default())))
+        });
+        g.bench_function(format!("{name}/mcap"), |b| {
+            b.iter(|| {
+                let mut sink = McapSink::create(dir.path().join("f.mcap"), &header, &map).unwrap();
+                let n = run(&map, &world, &p, &mut sink);
+                sink.finish().unwrap();
+                black_box(n)
+            })
+        });
+    }
+    g.finish();
+}
+
 fn nearest_neighbours(c: &mut Criterion) {
     let map = tutorial();
     let world = ObstacleWorld::new(&map.obstacles);
@@ -81,5 +110,5 @@ fn nearest_neighbours(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sinks, nearest_neighbours);
+criterion_group!(benches, sinks, nearest_neighbours, family);
 criterion_main!(benches);
