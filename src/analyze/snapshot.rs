@@ -40,6 +40,8 @@ pub struct CurrentStep {
     pub added: Option<NodeId>,
     /// Nodes rewired this iteration (RRT*).
     pub rewired: Vec<NodeId>,
+    /// The near set of this iteration's new state and its radius (RRT*).
+    pub near: Option<(f64, Vec<NodeId>)>,
 }
 
 /// The state of a run after the events of iterations `0..=iteration`.
@@ -145,6 +147,7 @@ impl Snapshot {
                 self.current.rewired.push(r.node);
             }
             Event::EllipseChanged(e) => self.ellipse = Some(e.clone()),
+            Event::NearSet(n) => self.current.near = Some((n.radius, n.nodes.clone())),
             Event::GridBuilt(g) => self.grid_resolution = Some(g.resolution),
             Event::RoadmapEdge(r) => self.roadmap.push((r.a, r.b)),
             Event::QueryResult(q) => {

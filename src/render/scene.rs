@@ -212,6 +212,12 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
                 svg.circle(px(c), lw(3.5), "none", &css(palette::REJECTED_NOW), lw(1.4));
             }
         }
+        if let (Some((r, near)), Some(s)) = (&cur.near, cur.steer) {
+            svg.circle(px(s), r * scale, "none", &css(palette::NEAREST), lw(1.0));
+            for n in near.iter().filter_map(|&k| snap.nodes.get(k as usize)) {
+                svg.circle(px(n.at), lw(3.0), "none", &css([0.6, 0.2, 0.9, 0.7]), lw(1.0));
+            }
+        }
         for n in cur.rewired.iter().filter_map(|&k| snap.nodes.get(k as usize)) {
             if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
                 svg.line(px(p.at), px(n.at), &css(palette::REWIRED), lw(2.4));
@@ -261,6 +267,9 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
     }
     if layers.path && snap.ellipse.is_some() {
         items.push(("informed set", css(palette::INFORMED), "ring"));
+    }
+    if layers.current && snap.current.near.is_some() {
+        items.push(("near set", css(palette::NEAREST), "ring"));
     }
     if layers.current && snap_has_rewires {
         items.push(("rewired", css(palette::REWIRED), "line"));

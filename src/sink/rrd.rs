@@ -138,7 +138,8 @@ impl RrdSink {
     }
 
     fn log_voronoi(&mut self) {
-        let cells = crate::analyze::voronoi::cells(&self.sites, &self.bounds);
+        let live: Vec<[f64; 2]> = self.sites.iter().copied().filter(|p| !p[0].is_nan()).collect();
+        let cells = crate::analyze::voronoi::cells(&live, &self.bounds);
         let area = (self.bounds.max[0] - self.bounds.min[0]) * (self.bounds.max[1] - self.bounds.min[1]);
         let shares: Vec<f64> = cells.iter().map(|c| crate::analyze::voronoi::signed_area(c).abs() / area).collect();
         let max = shares.iter().copied().fold(1e-12, f64::max);
@@ -462,6 +463,14 @@ impl<Q: State> EventSink<Q> for RrdSink {
         }
         if let Some(frame) = self.tracker.push(event) {
             self.log_frame(&frame);
+        }
+        if let (Some(_), Event::NodesPruned(p)) = (self.voronoi_every, event) {
+            // Pruned nodes leave the tree: drop them from the diagram (ids keep their slots).
+            for &k in &p.nodes {
+                if let Some(site) = self.sites.get_mut(k as usize) {
+                    *site = [f64::NAN, f64::NAN];
+                }
+            }
         }
         if let (Some(_), Event::NodeAdded(n)) = (self.voronoi_every, event) {
             let c = n.state.coords();

@@ -195,3 +195,15 @@ fn convert_gives_the_same_rrd_content_as_plan() {
         panic!("converted .rrd differs at row {i}:\n  plan:    {}\n  convert: {}", want[i], got[i]);
     }
 }
+
+#[test]
+fn a_recording_written_before_the_planner_family_still_reads_and_verifies() {
+    // Written by the first version (before the planner family added event kinds and the
+    // optional `tree` field): same format version, so it must decode to the same events.
+    let old = root().join("tests/golden/tutorial_session1.mcap");
+    let (a, b) = (read_mcap(&old).unwrap(), read_mcap(root().join("recordings/tutorial.mcap")).unwrap());
+    assert_eq!(a.events, b.events);
+    assert_eq!(a.header, b.header);
+    let out = rrtrace(&["verify", old.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+}
