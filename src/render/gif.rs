@@ -12,6 +12,8 @@ pub struct GifWriter {
     size: (u16, u16),
     delay_cs: u16,
     frames: u32,
+    /// The previous frame's pixels (RGBA), to encode only what changed.
+    previous: Option<Vec<u8>>,
 }
 
 impl std::fmt::Debug for GifWriter {
@@ -34,7 +36,15 @@ impl GifWriter {
         let mut encoder = gif::Encoder::new(BufWriter::new(file), w, h, &[]).map_err(gif_err)?;
         encoder.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
         let delay_cs = (100.0 / fps.max(0.1)).round().clamp(2.0, 6000.0) as u16;
-        Ok(GifWriter { path: p, encoder: Some(encoder), raster: Rasteriser::new(), size: (w, h), delay_cs, frames: 0 })
+        Ok(GifWriter {
+            path: p,
+            encoder: Some(encoder),
+            raster: Rasteriser::new(),
+            size: (w, h),
+            delay_cs,
+            frames: 0,
+            previous: None,
+        })
     }
 
     /// Appends one frame (an SVG of the writer's size); `hold` multiplies its display time.
@@ -45,8 +55,24 @@ impl GifWriter {
             return Err(RenderError::Gif { path: p, message: "frame size changed".into() });
         }
         // The background is opaque white, so premultiplied RGBA equals straight RGBA.
-        let mut frame = gif::Frame::from_rgba_speed(self.size.0, self.size.1, pixmap.data_mut(), 10);
+        let pixels = pixmap.data_mut();
+        let (w, h) = (usize::from(self.size.0), usize::from(self.size.1));
+        // Encode only the rectangle that changed since the previous frame, kept on screen
+        // underneath (most of a growing tree's picture stays the same).
+        let (x0, y0, x1, y1) = match &self.previous {
+            None => (0, 0, w, h),
+            Some(prev) => changed_rect(prev, pixels, w, h).unwrap_or((0, 0, 1, 1)),
+        };
+        let mut crop = Vec::with_capacity((x1 - x0) * (y1 - y0) * 4);
+        for y in y0..y1 {
+            crop.extend_from_slice(&pixels[(y * w + x0) * 4..(y * w + x1) * 4]);
+        }
+        let mut frame = gif::Frame::from_rgba_speed((x1 - x0) as u16, (y1 - y0) as u16, &mut crop, 10);
+        frame.left = x0 as u16;
+        frame.top = y0 as u16;
+        frame.dispose = gif::DisposalMethod::Keep;
         frame.delay = self.delay_cs.saturating_mul(hold.max(1));
+        self.previous = Some(pixels.to_vec());
         let Some(enc) = self.encoder.as_mut() else {
             return Err(RenderError::Gif { path: p, message: "already finished".into() });
         };
@@ -68,5 +94,38 @@ impl GifWriter {
             w.into_inner().map_err(|e| RenderError::Io { path: p, error: e.into_error() })?;
         }
         Ok(())
+    }
+}
+
+/// The bounding box `(x0, y0, x1, y1)` (exclusive ends) of the pixels that differ, if any.
+fn changed_rect(a: &[u8], b: &[u8], w: usize, h: usize) -> Option<(usize, usize, usize, usize)> {
+    let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+    for y in 0..h {
+        let row = y * w * 4..(y + 1) * w * 4;
+        let (ra, rb) = (&a[row.clone()], &b[row]);
+        if ra == rb {
+            continue;
+        }
+        let first = (0..w).find(|&x| ra[x * 4..x * 4 + 4] != rb[x * 4..x * 4 + 4]).unwrap_or(0);
+        let last = (0..w).rev().find(|&x| ra[x * 4..x * 4 + 4] != rb[x * 4..x * 4 + 4]).unwrap_or(w - 1);
+        x0 = x0.min(first);
+        x1 = x1.max(last + 1);
+        y0 = y0.min(y);
+        y1 = y1.max(y + 1);
+    }
+    (x1 > x0).then_some((x0, y0, x1, y1))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn changed_rect_bounds_the_differences() {
+        let (w, h) = (5, 4);
+        let a = vec![0u8; w * h * 4];
+        let mut b = a.clone();
+        assert_eq!(super::changed_rect(&a, &b, w, h), None);
+        b[(1 * w + 3) * 4] = 9; // pixel (3, 1)
+        b[(2 * w + 1) * 4 + 2] = 9; // pixel (1, 2)
+        assert_eq!(super::changed_rect(&a, &b, w, h), Some((1, 1, 4, 3)));
     }
 }

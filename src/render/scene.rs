@@ -301,7 +301,9 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
     }
     let mut y = at[1] + 12.0;
     for line in caption.lines() {
-        svg.text([at[0], y], 13.0, "start", "#222", line);
+        // Shrink a long line to the picture's width (about 0.58 em per character).
+        let size = (width / (0.58 * line.chars().count().max(1) as f64)).clamp(8.0, 13.0);
+        svg.text([at[0], y], size, "start", "#222", line);
         y += 16.0;
     }
     let (mut x, mut y) = (at[0], y + 8.0);

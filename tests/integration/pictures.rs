@@ -95,12 +95,27 @@ fn animate_writes_a_gif_with_one_frame_per_k_iterations() {
     options.set_color_output(gif::ColorOutput::RGBA);
     let mut d = options.read_info(std::fs::File::open(&gif_path).unwrap()).unwrap();
     assert_eq!(d.width(), 300 + 48);
+    let (w, h) = (usize::from(d.width()), usize::from(d.height()));
+    let mut canvas = vec![255u8; w * h * 4];
     let mut frames = 0;
     let mut last_delay = 0;
     while let Some(f) = d.read_next_frame().unwrap() {
         frames += 1;
         last_delay = f.delay;
+        // Frames after the first hold only the rectangle that changed; the rest is kept.
+        assert_eq!(f.dispose, gif::DisposalMethod::Keep);
+        for y in 0..usize::from(f.height) {
+            for x in 0..usize::from(f.width) {
+                let s = (y * usize::from(f.width) + x) * 4;
+                let t = ((y + usize::from(f.top)) * w + x + usize::from(f.left)) * 4;
+                canvas[t..t + 4].copy_from_slice(&f.buffer[s..s + 4]);
+            }
+        }
     }
+    // The composed last frame shows the path and the shortcut (drawn over it).
+    let count = |c: [f64; 4]| canvas.chunks(4).filter(|p| close([p[0], p[1], p[2]], c, 40)).count();
+    assert!(count(palette::PATH) > 100, "path pixels: {}", count(palette::PATH));
+    assert!(count(palette::SHORTCUT) > 100, "shortcut pixels: {}", count(palette::SHORTCUT));
     // Iterations 0, 10, 20, ... before the last, then the final frame (the last iteration), held.
     assert_eq!(frames as u64, last.div_ceil(10) + 1, "{frames} frames for {last} iterations");
     assert!(last_delay > 100, "the final frame is held ({last_delay} cs)");
