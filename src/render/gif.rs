@@ -124,7 +124,7 @@ mod tests {
         let a = vec![0u8; w * h * 4];
         let mut b = a.clone();
         assert_eq!(super::changed_rect(&a, &b, w, h), None);
-        b[(1 * w + 3) * 4] = 9; // pixel (3, 1)
+        b[(w + 3) * 4] = 9; // pixel (3, 1)
         b[(2 * w + 1) * 4 + 2] = 9; // pixel (1, 2)
         assert_eq!(super::changed_rect(&a, &b, w, h), Some((1, 1, 4, 3)));
     }
