@@ -99,6 +99,8 @@ pub struct RunSpec {
     pub prm_nodes: u64,
     /// PRM neighbours per milestone.
     pub k: u32,
+    /// PRM connection radius (instead of `k`).
+    pub prm_radius: Option<f64>,
 }
 
 impl RunSpec {
@@ -118,6 +120,7 @@ impl RunSpec {
             resolution: 0.1,
             prm_nodes: 500,
             k: 10,
+            prm_radius: None,
         }
     }
 
@@ -152,8 +155,13 @@ impl RunSpec {
             self.star_params().validate()?;
         }
         if self.planner == PlannerKind::Prm {
-            crate::planner::prm::PrmParams { nodes: self.prm_nodes, k: self.k, max_draws: self.params.max_iter }
-                .validate()?;
+            crate::planner::prm::PrmParams {
+                nodes: self.prm_nodes,
+                k: self.k,
+                radius: self.prm_radius,
+                max_draws: self.params.max_iter,
+            }
+            .validate()?;
         }
         if self.planner == PlannerKind::Astar && !(self.resolution.is_finite() && self.resolution > 0.0) {
             return Err(ParamError::new("resolution", format!("must be a finite number > 0, got {}", self.resolution)));
@@ -188,6 +196,9 @@ impl RunSpec {
             if self.planner == PlannerKind::Prm {
                 o.insert("prm_nodes".into(), self.prm_nodes.into());
                 o.insert("k".into(), self.k.into());
+                if let Some(r) = self.prm_radius {
+                    o.insert("prm_radius".into(), r.into());
+                }
             }
         }
         v
@@ -221,6 +232,9 @@ impl RunSpec {
         if self.planner == PlannerKind::Prm {
             arg("prm-nodes", self.prm_nodes.to_string());
             arg("k", self.k.to_string());
+            if let Some(r) = self.prm_radius {
+                arg("prm-radius", r.to_string());
+            }
         }
         if self.planner.is_star() {
             arg("gamma", self.gamma.to_string());
@@ -287,6 +301,7 @@ impl RunSpec {
             resolution: p.get("resolution").and_then(|v| v.as_f64()).unwrap_or(0.1),
             prm_nodes: p.get("prm_nodes").and_then(|v| v.as_u64()).unwrap_or(500),
             k: p.get("k").and_then(|v| v.as_u64()).unwrap_or(10) as u32,
+            prm_radius: p.get("prm_radius").and_then(|v| v.as_f64()),
         })
     }
 }
@@ -366,8 +381,12 @@ fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
             crate::planner::plan_rrt_star(problem, &spec.star_params(), rng, sink)?
         }
         PlannerKind::Prm => {
-            let params =
-                crate::planner::prm::PrmParams { nodes: spec.prm_nodes, k: spec.k, max_draws: spec.params.max_iter };
+            let params = crate::planner::prm::PrmParams {
+                nodes: spec.prm_nodes,
+                k: spec.k,
+                radius: spec.prm_radius,
+                max_draws: spec.params.max_iter,
+            };
             let mut all = vec![(problem.start, problem.goal)];
             all.extend(queries.iter().map(|q| (q.start, q.goal)));
             crate::planner::prm::plan(problem.space, problem.checker, &all, &params, rng, sink)?

@@ -67,6 +67,9 @@ pub struct PlannerArgs {
     /// PRM: each milestone connects to this many nearest ones.
     #[arg(long, default_value_t = 10)]
     pub k: u32,
+    /// PRM: connect each milestone to every one within this distance instead of the k nearest.
+    #[arg(long)]
+    pub prm_radius: Option<f64>,
 }
 
 impl PlannerArgs {
@@ -92,6 +95,7 @@ impl PlannerArgs {
             resolution: self.resolution,
             prm_nodes: self.prm_nodes,
             k: self.k,
+            prm_radius: self.prm_radius,
         };
         spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
         Ok(spec)

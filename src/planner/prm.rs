@@ -23,6 +23,8 @@ pub struct PrmParams {
     pub nodes: u64,
     /// Each milestone connects to this many nearest earlier ones.
     pub k: u32,
+    /// Instead of `k`: connect to every earlier milestone within this distance.
+    pub radius: Option<f64>,
     /// Draw budget while building.
     pub max_draws: u64,
 }
@@ -35,6 +37,11 @@ impl PrmParams {
         }
         if self.k == 0 {
             return Err(ParamError::new("k", "must be at least 1"));
+        }
+        if let Some(r) = self.radius {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(ParamError::new("prm_radius", format!("must be a finite number > 0, got {r}")));
+            }
         }
         if self.max_draws == 0 {
             return Err(ParamError::new("max_iter", "must be at least 1"));
@@ -50,9 +57,18 @@ struct Roadmap<Q> {
 }
 
 impl<Q: State> Roadmap<Q> {
-    /// Adds `q` and connects it to its `k` nearest existing nodes (smallest id on ties).
+    /// Adds `q` and connects it to its `k` nearest existing nodes (smallest id on ties), or
+    /// with `radius` to every node within it, nearest first.
     #[allow(clippy::too_many_arguments)]
-    fn add<Sp, Mc, S>(&mut self, space: &Sp, checker: &Mc, q: Q, k: u32, it: u64, sink: &mut S) -> NodeId
+    fn add<Sp, Mc, S>(
+        &mut self,
+        space: &Sp,
+        checker: &Mc,
+        q: Q,
+        (k, radius): (u32, Option<f64>),
+        it: u64,
+        sink: &mut S,
+    ) -> NodeId
     where
         Sp: StateSpace<State = Q>,
         Mc: MotionChecker<Q>,
@@ -61,7 +77,10 @@ impl<Q: State> Roadmap<Q> {
         let id = self.states.len() as NodeId;
         let mut near: Vec<(f64, NodeId)> =
             self.states.iter().enumerate().map(|(j, s)| (space.distance(s, &q), j as NodeId)).collect();
-        let kk = (k as usize).min(near.len());
+        if let Some(r) = radius {
+            near.retain(|(d, _)| *d <= r);
+        }
+        let kk = if radius.is_some() { near.len() } else { (k as usize).min(near.len()) };
         if kk < near.len() {
             near.select_nth_unstable_by(kk, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             near.truncate(kk);
@@ -131,7 +150,7 @@ where
         space.name(),
         rng,
         || {
-            serde_json::json!({"prm_nodes": params.nodes, "k": params.k, "max_iter": params.max_draws,
+            serde_json::json!({"prm_nodes": params.nodes, "k": params.k, "radius": params.radius, "max_iter": params.max_draws,
                 "queries": queries.len()})
         },
         &start,
@@ -146,15 +165,15 @@ where
         let q = space.sample_uniform(rng);
         emit!(sink, Event::Sample(Sample { iteration: it, state: q.clone(), goal_biased: false }));
         if checker.state_free(&q) {
-            map.add(space, checker, q, params.k, it, sink);
+            map.add(space, checker, q, (params.k, params.radius), it, sink);
             placed += 1;
         }
     }
     let mut answers = Vec::new();
     for (qi, (s, g)) in queries.iter().enumerate() {
         it += 1;
-        let a = map.add(space, checker, s.clone(), params.k, it, sink);
-        let b = map.add(space, checker, g.clone(), params.k, it, sink);
+        let a = map.add(space, checker, s.clone(), (params.k, params.radius), it, sink);
+        let b = map.add(space, checker, g.clone(), (params.k, params.radius), it, sink);
         let (path_ids, cost, expansions) = astar(space, &map, a, b, qi as u32, it, sink);
         let path: Option<Vec<Sp::State>> =
             path_ids.map(|ids| ids.iter().map(|&k| map.states[k as usize].clone()).collect());

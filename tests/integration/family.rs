@@ -334,8 +334,17 @@ fn grid_astar_length_equals_dijkstra_on_the_same_grid() {
 
 #[test]
 fn prm_answers_every_query_from_one_roadmap_as_dijkstra_would() {
+    // k nearest (the default), then a connection radius.
+    for extra in [&[][..], &["--prm-radius", "1.2"][..]] {
+        prm_check(extra);
+    }
+}
+
+fn prm_check(extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
-    let (out, mcap, _) = plan_into(dir.path(), "prm", "maps/tutorial_queries.toml", &["--planner", "prm", "--json"]);
+    let mut args = vec!["--planner", "prm", "--json"];
+    args.extend_from_slice(extra);
+    let (out, mcap, _) = plan_into(dir.path(), "prm", "maps/tutorial_queries.toml", &args);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let queries = j["queries"].as_array().unwrap();
@@ -358,6 +367,9 @@ fn prm_answers_every_query_from_one_roadmap_as_dijkstra_would() {
                 let (a, b) = (r.a as usize, r.b as usize);
                 assert!(world.segment_free(states[a], states[b]), "roadmap edges are collision-free");
                 assert_eq!(r.length, python_dist(&states[a], &states[b]));
+                if let Some(r) = extra.get(1).and_then(|v| v.parse::<f64>().ok()) {
+                    assert!(python_dist(&states[a], &states[b]) <= r, "edges stay within the radius");
+                }
                 adj[a].push((b, r.length));
                 adj[b].push((a, r.length));
             }
