@@ -30,9 +30,7 @@ fn every_planner_solves_the_tutorial_and_corridor_maps_and_verifies() {
             assert_eq!(out.status.code(), Some(0), "{name}: {}", show(&out));
             let rec = read_mcap(&mcap).unwrap();
             assert_eq!(rec.header.planner, planner);
-            if planner.contains("rrt") {
-                assert_eq!(check_recording(&rec), OutcomeKind::Solved, "{name}");
-            }
+            assert_eq!(check_recording(&rec), OutcomeKind::Solved, "{name}");
             assert!(!rrtrace::read::rrd_content(&rrd).unwrap().is_empty());
             let out = rrtrace(&["verify", mcap.to_str().unwrap()]);
             assert_eq!(out.status.code(), Some(0), "{name} verify: {}", show(&out));

@@ -21,13 +21,19 @@ pub fn check_recording(rec: &Recording) -> OutcomeKind {
     let mut shortcut: Vec<[f64; 2]> = Vec::new();
     let mut shortcut_done = false;
     assert!(matches!(rec.events.first(), Some(Event::RunStarted(_))), "a recording starts with run_started");
+    let planner = rec.header.planner.as_str();
+    let (tree_planner, roadmap) = (planner.contains("rrt"), planner == "prm");
     for e in &rec.events {
         assert!(e.iteration() >= max_iter_seen || matches!(e, Event::Finished(_)), "iterations never go back: {e:?}");
         max_iter_seen = max_iter_seen.max(e.iteration());
         match e {
             Event::Sample(s) => {
                 samples += 1;
-                assert_eq!(s.iteration, samples, "one sample per iteration, in order");
+                if roadmap {
+                    assert!(s.iteration >= samples, "at most one sample per iteration, in order");
+                } else {
+                    assert_eq!(s.iteration, samples, "one sample per iteration, in order");
+                }
                 let p = p2(&s.state);
                 assert!(map.bounds.contains(p), "sample inside the bounds: {p:?}");
             }
@@ -35,7 +41,9 @@ pub fn check_recording(rec: &Recording) -> OutcomeKind {
                 let p = p2(&n.state);
                 assert!(nodes.insert(n.node, (p, n.parent)).is_none(), "node ids are unique");
                 assert_eq!(n.node as usize, nodes.len() - 1, "node ids are dense, in order");
+                assert!(world.segment_free(p, p), "node {} lies in free space", n.node);
                 match n.parent {
+                    None if roadmap => {}
                     None if n.tree == 0 => assert_eq!(p, map.start, "the start tree's root is the start"),
                     None => assert_eq!(p, map.goal, "the goal tree's root is the goal"),
                     Some(parent) => {
@@ -43,6 +51,14 @@ pub fn check_recording(rec: &Recording) -> OutcomeKind {
                         assert!(world.segment_free(a, p), "node {} edge {a:?}-{p:?} is collision-free", n.node);
                     }
                 }
+            }
+            Event::RoadmapEdge(r) => {
+                let (a, b) = (nodes[&r.a].0, nodes[&r.b].0);
+                assert!(world.segment_free(a, b), "roadmap edge {a:?}-{b:?} is collision-free");
+            }
+            Event::CellExpanded(c) => {
+                assert!(world.segment_free(c.at, c.at), "expanded cell centre {:?} is free", c.at);
+                assert!(c.f >= c.g, "f = g + h with h >= 0");
             }
             Event::Rewired(r) => {
                 let (a, b) = (nodes[&r.new_parent].0, nodes[&r.node].0);
@@ -96,8 +112,12 @@ pub fn check_recording(rec: &Recording) -> OutcomeKind {
         }
     }
     let f = finished.expect("a recording ends with finished");
-    assert_eq!(f.iteration, samples, "sample events == iterations");
-    assert_eq!(f.nodes as usize, nodes.len(), "node_added events == nodes");
+    if tree_planner {
+        assert_eq!(f.iteration, samples, "sample events == iterations");
+    }
+    if planner != "astar" {
+        assert_eq!(f.nodes as usize, nodes.len(), "node_added events == nodes");
+    }
     assert_eq!(shortcut_done, f.outcome == OutcomeKind::Solved, "solved runs are shortcut");
     if f.outcome == OutcomeKind::Solved {
         let path: Vec<[f64; 2]> = f.path.iter().map(|q| p2(q)).collect();
@@ -138,7 +158,15 @@ fn recordings_of_every_bundled_map_hold_their_invariants() {
 
 #[test]
 fn golden_recordings_hold_their_invariants() {
-    for name in ["tutorial", "corridor", "tutorial_rrt_connect", "tutorial_rrt_star"] {
+    for name in [
+        "tutorial",
+        "corridor",
+        "tutorial_rrt_connect",
+        "tutorial_rrt_star",
+        "tutorial_informed_rrt_star",
+        "tutorial_prm",
+        "tutorial_astar",
+    ] {
         let rec = read_mcap(crate::common::root().join(format!("recordings/{name}.mcap"))).unwrap();
         assert_eq!(check_recording(&rec), OutcomeKind::Solved);
     }
