@@ -71,8 +71,11 @@ pub struct Sample<Q> {
     pub iteration: u64,
     /// The sample.
     pub state: Q,
-    /// Whether the goal was used instead of a uniform draw.
+    /// Whether the goal (for RRT-Connect's goal tree: the start) was used instead of a uniform draw.
     pub goal_biased: bool,
+    /// The tree the sample is drawn for (RRT-Connect: the active tree).
+    #[serde(default, skip_serializing_if = "is_start_tree")]
+    pub tree: TreeId,
 }
 
 /// The nearest tree node to the sample.
@@ -96,6 +99,9 @@ pub struct SampleSkipped {
     pub iteration: u64,
     /// The node it coincides with.
     pub node: NodeId,
+    /// The tree (RRT-Connect: the active tree).
+    #[serde(default, skip_serializing_if = "is_start_tree")]
+    pub tree: TreeId,
 }
 
 /// A step from a node towards the sample.

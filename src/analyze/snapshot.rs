@@ -238,7 +238,8 @@ mod tests {
         let add = |it, node, parent, x: f64| {
             Event::NodeAdded(NodeAdded { iteration: it, node, parent, state: vec![x, 0.0], cost: x, tree: 0 })
         };
-        let sample = |it, x: f64| Event::Sample(Sample { iteration: it, state: vec![x, 1.0], goal_biased: false });
+        let sample =
+            |it, x: f64| Event::Sample(Sample { iteration: it, state: vec![x, 1.0], goal_biased: false, tree: 0 });
         let events = vec![
             add(0, 0, None, 0.0),
             sample(1, 1.0),

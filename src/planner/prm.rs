@@ -163,7 +163,7 @@ where
     while placed < params.nodes && it < params.max_draws {
         it += 1;
         let q = space.sample_uniform(rng);
-        emit!(sink, Event::Sample(Sample { iteration: it, state: q.clone(), goal_biased: false }));
+        emit!(sink, Event::Sample(Sample { iteration: it, state: q.clone(), goal_biased: false, tree: 0 }));
         if checker.state_free(&q) {
             map.add(space, checker, q, (params.k, params.radius), it, sink);
             placed += 1;

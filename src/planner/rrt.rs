@@ -144,14 +144,14 @@ where
         // The tutorial draws random() for the bias test even when the bias is 0.
         let goal_biased = rng.random() < params.goal_bias;
         let sample = if goal_biased { goal.clone() } else { space.sample_uniform(rng) };
-        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased }));
+        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
         let dist = |id: NodeId| space.distance(&tree.states[id as usize], &sample);
         let Some((near, d)) = index.nearest(sample.coords(), &dist) else {
             break;
         };
         emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree: 0 }));
         if d == 0.0 {
-            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near }));
+            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near, tree: 0 }));
             continue;
         }
         let from = &tree.states[near as usize];

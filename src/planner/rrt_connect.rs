@@ -128,12 +128,12 @@ where
         let goal_biased = rng.random() < params.goal_bias;
         let other = 1 - active;
         let sample = if goal_biased { f.states[other as usize].clone() } else { space.sample_uniform(rng) };
-        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased }));
+        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: active }));
         let step = extend(problem, params, &mut f, active, &sample, None, it, sink);
         let new = match step {
             Step::Added(id, _) => Some(id),
             Step::AtTarget(node) => {
-                emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node }));
+                emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node, tree: active }));
                 None
             }
             Step::Trapped(_) => None,

@@ -193,7 +193,7 @@ where
             Some((c, _)) if params.informed => space.sample_informed(rng, &problem.start, goal, c),
             _ => space.sample_uniform(rng),
         };
-        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased }));
+        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
         let dist = |id: NodeId| {
             if t.pruned[id as usize] {
                 f64::INFINITY
@@ -204,7 +204,7 @@ where
         let Some((i, d)) = index.nearest(sample.coords(), &dist) else { break };
         emit!(sink, Event::Nearest(Nearest { iteration: it, node: i, distance: d, tree: 0 }));
         if d == 0.0 {
-            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: i }));
+            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: i, tree: 0 }));
             continue;
         }
         let from = t.states[i as usize].clone();

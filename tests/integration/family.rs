@@ -47,6 +47,7 @@ fn rrt_connect_records_both_trees_and_joins_them() {
     let mut tree_of = std::collections::HashMap::new();
     let mut states = std::collections::HashMap::new();
     let (mut swaps, mut connects, mut joined) = (0, 0, None);
+    let mut sample_trees = std::collections::BTreeSet::new();
     for e in &rec.events {
         match e {
             Event::NodeAdded(n) => {
@@ -58,6 +59,9 @@ fn rrt_connect_records_both_trees_and_joins_them() {
             }
             Event::Nearest(n) => assert_eq!(tree_of[&n.node], n.tree, "nearest is searched in the named tree"),
             Event::TreesSwapped(_) => swaps += 1,
+            Event::Sample(x) => {
+                sample_trees.insert(x.tree);
+            }
             Event::ConnectAttempt(c) => {
                 connects += 1;
                 if c.outcome == ConnectOutcome::Trapped {
@@ -70,6 +74,7 @@ fn rrt_connect_records_both_trees_and_joins_them() {
     }
     assert!(tree_of.values().any(|&t| t == 1) && tree_of.values().any(|&t| t == 0), "two trees");
     assert!(swaps > 0 && connects > 0);
+    assert_eq!(sample_trees.into_iter().collect::<Vec<_>>(), vec![0, 1], "samples name the tree they extend");
     let j = joined.expect("the trees join");
     assert_eq!((tree_of[&j.start_node], tree_of[&j.goal_node]), (0, 1));
     let f = rec.events.iter().find_map(|e| if let Event::Finished(f) = e { Some(f.clone()) } else { None }).unwrap();
