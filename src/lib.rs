@@ -38,7 +38,9 @@ pub mod prelude {
     pub use crate::collision::{MotionChecker, ObstacleWorld, PointRobot};
     pub use crate::event::{Event, EventKind, OutcomeKind};
     pub use crate::map::Map;
-    pub use crate::planner::{plan_rrt, Outcome, PlanResult, Problem, RrtParams};
+    pub use crate::planner::{
+        plan_rrt, plan_rrt_connect, plan_rrt_star, Outcome, PlanResult, Problem, RrtParams, RrtStarParams,
+    };
     pub use crate::rng::{ChaChaSource, PlannerRng, PythonRandom, RngKind};
     pub use crate::sink::{CountingSink, EventSink, McapSink, RecordingSink, VecSink};
     pub use crate::space::{Point2Space, State, StateSpace};

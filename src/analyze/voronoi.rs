@@ -134,10 +134,10 @@ pub struct VoronoiSummary {
     pub mean_share_goal_biased: Option<f64>,
 }
 
-/// Measures every selection of a run (the `nearest` of each iteration against the tree as it
-/// stood before that iteration's node was added). Cost: one cell per iteration for the share,
-/// plus every cell at iterations where `full_every` divides the iteration (frontier and
-/// median need all cells); `full_every = 1` measures every iteration fully.
+/// Measures every selection of a run: the first `nearest` of each iteration, against the cells
+/// of the searched tree's live nodes as they stood before that iteration's node was added.
+/// Only iterations that `full_every` divides are measured (each needs every cell, for the
+/// frontier and the median); `full_every = 1` measures them all.
 pub fn analyze_run(
     events: impl IntoIterator<Item = Event<Vec<f64>>>,
     bounds: &Bounds,
@@ -146,32 +146,40 @@ pub fn analyze_run(
     let area = (bounds.max[0] - bounds.min[0]) * (bounds.max[1] - bounds.min[1]);
     let mut snap = Snapshot::default();
     let mut out = Vec::new();
+    let mut measured_iteration = None;
     for e in events {
+        // The first nearest-node query of an iteration is the sample's (RRT-Connect's later
+        // ones aim at the other tree's new node, not at a sample).
         if let Event::Nearest(n) = &e {
-            let sites = snap.positions();
-            let i = n.node as usize;
-            if i < sites.len() && (full_every <= 1 || n.iteration % full_every == 0) {
-                let all = cells(&sites, bounds);
-                let shares: Vec<f64> = all.iter().map(|c| signed_area(c).abs() / area).collect();
-                let mut sorted = shares.clone();
-                sorted.sort_by(f64::total_cmp);
-                let median = sorted[sorted.len() / 2];
-                let frontier = all.iter().filter(|c| touches_border(c, bounds)).count();
-                out.push(Selection {
-                    iteration: n.iteration,
-                    nodes: sites.len(),
-                    share: shares[i],
-                    expected_if_proportional: shares.iter().map(|s| s * s).sum(),
-                    goal_biased: snap.current.goal_biased && snap.current.sample.is_some(),
-                    frontier: touches_border(&all[i], bounds),
-                    frontier_fraction: frontier as f64 / sites.len() as f64,
-                    above_median: shares[i] > median,
-                });
+            if measured_iteration != Some(n.iteration) && (full_every <= 1 || n.iteration % full_every == 0) {
+                measured_iteration = Some(n.iteration);
+                // The cells of the searched tree's live nodes, as the search saw them.
+                let ids: Vec<usize> =
+                    (0..snap.nodes.len()).filter(|&k| snap.nodes[k].tree == n.tree && !snap.nodes[k].pruned).collect();
+                let sites: Vec<[f64; 2]> = ids.iter().map(|&k| snap.nodes[k].at).collect();
+                if let Some(i) = ids.iter().position(|&k| k == n.node as usize) {
+                    let all = cells(&sites, bounds);
+                    let shares: Vec<f64> = all.iter().map(|c| signed_area(c).abs() / area).collect();
+                    let mut sorted = shares.clone();
+                    sorted.sort_by(f64::total_cmp);
+                    let median = sorted[sorted.len() / 2];
+                    let frontier = all.iter().filter(|c| touches_border(c, bounds)).count();
+                    out.push(Selection {
+                        iteration: n.iteration,
+                        nodes: sites.len(),
+                        share: shares[i],
+                        expected_if_proportional: shares.iter().map(|s| s * s).sum(),
+                        goal_biased: snap.current.goal_biased && snap.current.sample.is_some(),
+                        frontier: touches_border(&all[i], bounds),
+                        frontier_fraction: frontier as f64 / sites.len() as f64,
+                        above_median: shares[i] > median,
+                    });
+                }
             }
         }
+        // `apply` resets the current step on a new iteration, so the sample flag above was
+        // read after this iteration's sample and before its nodes were added.
         snap.apply(&e);
-        // `apply` resets the current step on a new iteration, so the sample flag is read
-        // after the sample event has been applied and before the nearest event.
     }
     out
 }
