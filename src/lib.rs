@@ -15,6 +15,14 @@
 //! let result = plan_rrt(&problem, &RrtParams::default(), &mut ChaChaSource::new(0), &mut events).unwrap();
 //! assert!(result.path().is_some());
 //! assert_eq!(events.0.iter().filter(|e| e.kind() == EventKind::Sample).count() as u64, result.iterations);
+//!
+//! // RRT* on the same problem: anytime, its best cost only improves.
+//! let params = RrtStarParams { base: RrtParams { max_iter: 500, ..RrtParams::default() }, ..RrtStarParams::default() };
+//! let star = plan_rrt_star(&problem, &params, &mut ChaChaSource::new(0), &mut ()).unwrap();
+//! assert!(star.improvements.windows(2).all(|w| w[1].1 < w[0].1));
+//! // A whole run as the CLI does it, with any planner (here PRM), into no sink.
+//! let spec = rrtrace::run::RunSpec { planner: rrtrace::run::PlannerKind::Prm, ..rrtrace::run::RunSpec::defaults(&map) };
+//! assert!(rrtrace::run::execute(&map, &world, &spec, &mut ()).unwrap().result.path().is_some());
 //! ```
 
 pub mod analyze;
