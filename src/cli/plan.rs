@@ -248,6 +248,18 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
     if let (Some(p), Some(l)) = (&out.shortcut_path, out.shortcut_length()) {
         println!("  shortcut ({} tries): {} waypoints, length {l:.2}", spec.shortcut, p.len());
     }
+    if spec.planner.is_anytime() {
+        if let (Some(first), Some(best)) = (result.first_solution_iteration, result.best_cost) {
+            println!(
+                "  first solution at iteration {first}, best cost {best:.4} after {} improvements",
+                result.improvements.len()
+            );
+        }
+    }
+    for (i, q) in result.queries.iter().enumerate().skip(1) {
+        let answer = q.cost.map_or("no path".to_string(), |c| format!("cost {c:.2}"));
+        println!("  query {i}: {:?} -> {:?}: {answer}", q.start, q.goal);
+    }
     let rejected = counts.0.get(&EventKind::EdgeRejected).copied().unwrap_or(0);
     println!(
         "  seed {} ({}), {rejected} edges rejected, planning {:.3} s",
