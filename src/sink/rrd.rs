@@ -85,10 +85,11 @@ pub fn default_blueprint() -> Blueprint {
         Horizontal::new([
             Spatial2DView::new("World").with_origin("/world").into(),
             Vertical::new([
-                TimeSeriesView::new("Tree size and rejections").with_origin("/stats").into(),
+                TimeSeriesView::new("Tree size and rejections").with_origin("/stats/counts").into(),
+                TimeSeriesView::new("Path length and best cost").with_origin("/stats/cost").into(),
                 TextDocumentView::new("Run").with_origin("/run").into(),
             ])
-            .with_row_shares([0.7, 0.3])
+            .with_row_shares([0.35, 0.35, 0.3])
             .into(),
         ])
         .with_column_shares([0.65, 0.35]),
@@ -237,11 +238,15 @@ impl RrdSink {
             ]),
         );
         self.log_static(
-            "stats/path_length",
+            "stats/cost/path_length",
             &SeriesLines::new().with_names(["path length"]).with_colors([rgba(palette::PATH)]),
         );
         self.log_static(
-            "stats/shortcut_length",
+            "stats/cost/best_cost",
+            &SeriesLines::new().with_names(["best cost (RRT*)"]).with_colors([rgba(palette::INFORMED)]),
+        );
+        self.log_static(
+            "stats/cost/shortcut_length",
             &SeriesLines::new().with_names(["shortcut length"]).with_colors([rgba(palette::SHORTCUT)]),
         );
         let params = serde_json::to_string_pretty(&header.params).unwrap_or_default();
@@ -352,10 +357,10 @@ impl RrdSink {
             &Scalars::new([s.nodes as f64, s.rejections as f64, s.samples as f64, s.skipped as f64]),
         );
         if let Some(l) = s.path_length {
-            self.log("stats/path_length", &Scalars::single(l));
+            self.log("stats/cost/path_length", &Scalars::single(l));
         }
         if let Some(c) = s.best_cost {
-            self.log("stats/best_cost", &Scalars::single(c));
+            self.log("stats/cost/best_cost", &Scalars::single(c));
         }
         if let Some(c) = &f.roadmap {
             self.log(
@@ -446,7 +451,7 @@ impl RrdSink {
                     .with_draw_order(63.0),
             ),
         }
-        self.log("stats/shortcut_length", &Scalars::single(v.length));
+        self.log("stats/cost/shortcut_length", &Scalars::single(v.length));
     }
 }
 
