@@ -140,7 +140,7 @@ where
         };
         if let Some(new) = new {
             let target = f.states[new as usize].clone();
-            if let Some((a, b)) = connect(problem, params, &mut f, other, new, &target, it, sink) {
+            if let Some((a, b)) = connect(problem, params, &mut f, other, &target, it, sink) {
                 // a: node of `other` next to `new`; orient as (start tree node, goal tree node).
                 let (s_node, g_node) = if active == 0 { (new, a) } else { (a, new) };
                 let mut path = f.branch(s_node);
@@ -229,7 +229,7 @@ where
     Step::Added(id, t >= 1.0)
 }
 
-/// CONNECT: `tree` steps greedily towards `target` (node `target_id` of the other tree) until
+/// CONNECT: `tree` steps greedily towards `target` (the other tree's new node) until
 /// it arrives or is stopped. Returns the node of `tree` at the joining edge, and whether that
 /// node is the target state itself, when it arrived.
 #[allow(clippy::too_many_arguments)]
@@ -238,7 +238,6 @@ fn connect<Sp, Mc, S, N>(
     params: &RrtParams,
     f: &mut Forest<Sp::State, N>,
     tree: TreeId,
-    _target_id: NodeId,
     target: &Sp::State,
     it: u64,
     sink: &mut S,
