@@ -29,6 +29,10 @@ pub struct Recording {
 /// Bytes read from the file per request.
 const BLOCK: usize = 64 * 1024;
 
+/// The largest record (or chunk, compressed or not) accepted. rrtrace writes 256 KiB chunks and
+/// small metadata; a corrupt length field beyond this is reported instead of allocated.
+const RECORD_LIMIT: usize = 64 << 20;
+
 /// A streaming reader of an rrtrace `.mcap` file: the header on opening, then planner events
 /// as an iterator. Iteration stops at the end of the file or at the first problem; call
 /// [`McapEvents::finish`] to learn which.
@@ -77,7 +81,8 @@ impl McapEvents {
         let options = LinearReaderOptions::default()
             .with_prevalidate_chunk_crcs(true)
             .with_validate_data_section_crc(true)
-            .with_validate_summary_section_crc(true);
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(RECORD_LIMIT);
         let mut me = McapEvents {
             path: name,
             file,
@@ -173,7 +178,8 @@ impl McapEvents {
             };
             match event {
                 LinearReadEvent::ReadRequest(n) => {
-                    let want = n.clamp(1, BLOCK.max(n));
+                    // At most a block at a time: the reader asks again for the rest.
+                    let want = n.clamp(1, BLOCK);
                     let buf = self.reader.insert(want);
                     let got = loop {
                         match self.file.read(buf) {

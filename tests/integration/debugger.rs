@@ -207,3 +207,28 @@ fn a_recording_written_before_the_planner_family_still_reads_and_verifies() {
     let out = rrtrace(&["verify", old.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
 }
+
+#[test]
+fn a_corrupt_record_length_is_reported_not_allocated() {
+    let mut bytes = std::fs::read(root().join("recordings/tutorial.mcap")).unwrap();
+    // Walk the top-level records (opcode, u64 length, body) to the first chunk (opcode 0x06)
+    // and claim it is a terabyte long.
+    let mut at = 8;
+    while bytes[at] != 0x06 {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        at += 9 + len;
+    }
+    bytes[at + 1..at + 9].copy_from_slice(&(1u64 << 40).to_le_bytes());
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("huge.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    // The first chunk comes before the run header, so not even the header can be read.
+    let err = match rrtrace::read::read_mcap_partial(&bad) {
+        Err(e) => e.to_string(),
+        Ok((_, Some(e))) => e.to_string(),
+        Ok((_, None)) => panic!("a terabyte-long chunk went unnoticed"),
+    };
+    assert!(err.contains("huge.mcap") && err.contains("exceeds limit"), "{err}");
+    let out = rrtrace(&["inspect", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+}
