@@ -193,6 +193,8 @@ pub fn summarise(config: &Config, index: usize, rows: &[RunRow]) -> Summary {
 
 /// Runs every configuration over every seed on `threads` threads; rows come back ordered by
 /// (configuration, seed) whatever the thread count. `progress` is called after each run.
+/// After an [interrupt](crate::interrupt) no new run starts, and the runs in progress are left
+/// out: the rows are the completed runs.
 pub fn run_grid(
     map: &Map,
     configs: &[Config],
@@ -210,6 +212,9 @@ pub fn run_grid(
                 scope.spawn(|| {
                     let mut done = Vec::new();
                     loop {
+                        if crate::interrupt::requested() {
+                            break; // interrupted: no new runs; the completed ones are kept
+                        }
                         let k = next.fetch_add(1, Ordering::Relaxed);
                         let Some(&(c, seed)) = jobs.get(k) else { break };
                         let mut spec = configs[c].spec.clone();
@@ -228,6 +233,9 @@ pub fn run_grid(
                             best_cost: out.result.best_cost,
                             improvements: out.result.improvements.clone(),
                         });
+                        if crate::interrupt::requested() {
+                            break; // this run was cut short: left out of the results
+                        }
                         done.push((k, row));
                         progress();
                     }
@@ -243,7 +251,16 @@ pub fn run_grid(
             }
         }
     });
-    slots.into_iter().map(|s| s.unwrap_or_else(|| Err(ParamError::new("bench", "a worker thread panicked")))).collect()
+    // After an interrupt the runs not completed are missing, and only those.
+    let interrupted = crate::interrupt::requested();
+    slots
+        .into_iter()
+        .filter_map(|s| match s {
+            Some(row) => Some(row),
+            None if interrupted => None,
+            None => Some(Err(ParamError::new("bench", "a worker thread panicked"))),
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -30,6 +30,9 @@ pub enum OutcomeKind {
     IterationBudget,
     /// The wall-clock `time_limit` ran out without a path.
     TimeBudget,
+    /// Stopped from outside (Ctrl-C, SIGTERM, or the reader of the events went away) before
+    /// the budget ran out; `finished.path` holds the best path so far, if any.
+    Interrupted,
 }
 
 impl OutcomeKind {
@@ -39,6 +42,7 @@ impl OutcomeKind {
             OutcomeKind::Solved => "solved",
             OutcomeKind::IterationBudget => "iteration_budget",
             OutcomeKind::TimeBudget => "time_budget",
+            OutcomeKind::Interrupted => "interrupted",
         }
     }
 }

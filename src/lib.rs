@@ -29,6 +29,9 @@ pub mod analyze;
 pub mod bench;
 pub mod collision;
 pub mod event;
+#[doc(hidden)]
+pub mod fuzz_targets;
+pub mod interrupt;
 pub mod map;
 pub mod nn;
 pub mod planner;

@@ -150,6 +150,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
+    let interrupted = rrtrace::interrupt::requested();
+    if interrupted {
+        eprintln!("interrupted: {} of {total} runs completed; the summaries and files below cover those", rows.len());
+    }
     let wall = started.elapsed().as_secs_f64();
     let summaries: Vec<Summary> = configs.iter().enumerate().map(|(i, c)| summarise(c, i, &rows)).collect();
     print_summary(args, &summaries, &map.name, seeds.len(), wall, threads)?;
@@ -210,7 +214,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
         let title = format!("{planners} on {}: iterations over {} seeds ({})", map.name, seeds.len(), base.rng.name());
         write_picture(&box_plot(&title, "iterations", &series), path)?;
     }
-    Ok(super::EXIT_OK)
+    Ok(if interrupted { super::EXIT_INTERRUPTED } else { super::EXIT_OK })
 }
 
 fn print_summary(

@@ -12,11 +12,14 @@ use std::path::PathBuf;
 
 /// Reports a reader's early stop (truncated or corrupt file): the error on stderr, and the
 /// exit code (2) the command should end with. Returns `None` when the file was read whole.
-fn partial_exit(reader: McapEvents) -> Option<u8> {
+pub(super) fn partial_exit(reader: McapEvents) -> Option<u8> {
     let err = reader.finish().err()?;
     if let ReadError::Corrupt { events, .. } = &err {
         eprintln!("error: {err}");
         eprintln!("note: the output above is the partial recording: {events} events recovered before the problem");
+    } else if let ReadError::Invalid { .. } | ReadError::Decode { .. } = &err {
+        eprintln!("error: {err}");
+        eprintln!("note: the output above is the recording up to that message (every event before it is valid)");
     } else {
         eprintln!("error: {err}");
     }
@@ -193,15 +196,26 @@ pub struct VerifyArgs {
 }
 
 /// Forwards a replay's events (as recorded) into a bounded channel.
-struct ChannelSink(std::sync::mpsc::SyncSender<Event<Vec<f64>>>);
+struct ChannelSink {
+    tx: std::sync::mpsc::SyncSender<Event<Vec<f64>>>,
+    closed: bool,
+    /// Stop once this iteration's events are out (replaying an interrupted run).
+    stop_after: Option<u64>,
+    last_iteration: u64,
+}
 
 impl<Q: serde::Serialize> EventSink<Q> for ChannelSink {
     fn record(&mut self, event: &Event<Q>) {
         // An event that cannot be encoded is left out: the comparison then shows it missing.
-        // A closed receiver means the comparison has stopped reading; the replay just runs out.
+        self.last_iteration = event.iteration();
         if let Ok(e) = event.to_recorded() {
-            let _ = self.0.send(e);
+            self.closed |= self.tx.send(e).is_err();
         }
+    }
+    /// A closed receiver means the comparison has stopped reading: the replay stops too, so
+    /// a recording's (untrusted) budget cannot keep it running.
+    fn stop_requested(&self) -> bool {
+        self.closed || self.stop_after.is_some_and(|it| self.last_iteration >= it)
     }
 }
 
@@ -213,29 +227,38 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     let (map, world) = load_map_text(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
     let mut spec = RunSpec::from_header(&header)?;
     let timed = spec.params.time_limit.is_some();
-    // A wall-clock budget stops at a machine-dependent iteration: replay to the recorded one,
-    // without the clock. The budget parameters and the outcome are then taken from the recording.
+    // First pass: how the recorded run ended. A wall-clock budget stops at a machine-dependent
+    // iteration, and an interrupted run where the signal came: both are replayed to the
+    // recorded last iteration (a time budget without the clock), and the outcome is taken
+    // from the recording.
     let mut recorded_params = None;
-    let mut recorded_outcome = None;
+    let mut recorded_end = None;
+    let mut first = McapEvents::open(&args.recording)?;
+    for e in first.by_ref() {
+        match e {
+            Event::RunStarted(r) if timed => recorded_params = Some(r.params),
+            Event::Finished(f) => recorded_end = Some((f.iteration, f.outcome)),
+            _ => {}
+        }
+    }
+    if let Some(code) = partial_exit(first) {
+        return Ok(code);
+    }
+    let interrupted_at = match recorded_end {
+        Some((it, OutcomeKind::Interrupted)) => Some(it),
+        _ => None,
+    };
     if timed {
-        let mut first = McapEvents::open(&args.recording)?;
-        for e in first.by_ref() {
-            match e {
-                Event::RunStarted(r) => recorded_params = Some(r.params),
-                Event::Finished(f) => {
-                    spec.params.time_limit = None;
-                    spec.params.max_iter = f.iteration.max(1);
-                    recorded_outcome = Some(f.outcome);
-                }
-                _ => {}
-            }
-        }
-        if let Some(code) = partial_exit(first) {
-            return Ok(code);
-        }
         spec.params.time_limit = None;
+        if let Some((it, _)) = recorded_end {
+            spec.params.max_iter = it.max(1);
+        }
         println!("(wall-clock budget: replayed to the recorded last iteration without the clock)");
     }
+    if let Some(it) = interrupted_at {
+        println!("(interrupted run: replayed to the recorded last iteration, {it}, then stopped the same way)");
+    }
+    let recorded_outcome = recorded_end.map(|(_, o)| o);
     let fix = move |mut e: Event<Vec<f64>>| {
         if timed {
             match &mut e {
@@ -254,7 +277,7 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     let mut reader = reader;
     let (d, replayed) = std::thread::scope(|scope| {
         let replay = scope.spawn(|| {
-            let mut sink = ChannelSink(tx);
+            let mut sink = ChannelSink { tx, closed: false, stop_after: interrupted_at, last_iteration: 0 };
             execute(&map, &world, &spec, &mut sink).map(|_| ())
         });
         let d = diff_streams(&header, &header, reader.by_ref(), rx.iter().map(fix), 3, false);

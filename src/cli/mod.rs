@@ -4,6 +4,7 @@
 mod analyze;
 mod bench;
 mod inspect;
+mod output;
 mod picture;
 mod plan;
 mod sweep;
@@ -20,6 +21,8 @@ pub const EXIT_FAILURE: u8 = 1;
 pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code: no solution within the budget (recordings still written).
 pub const EXIT_NO_SOLUTION: u8 = 3;
+/// Exit code: stopped by SIGINT or SIGTERM (128 + SIGINT); the recordings were completed.
+pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// Sampling-based motion planners, fully instrumented: every step recorded to MCAP and Rerun .rrd.
 #[derive(Debug, Parser)]
@@ -30,7 +33,7 @@ pub struct Cli {
     pub command: Command,
 }
 
-const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success; diff: identical; verify: reproduced)\n  1  any other failure (I/O, internal; diff: different; verify: not reproduced)\n  2  bad command line or input (map file, parameters)\n  3  no solution within the budget (recordings are still written)";
+const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success; diff: identical; verify: reproduced)\n  1  any other failure (I/O, internal; diff: different; verify: not reproduced)\n  2  bad command line or input (map file, parameters)\n  3  no solution within the budget (recordings are still written)\n  130  interrupted (SIGINT/SIGTERM): the run stopped at the next iteration and its recordings were completed; a second signal exits at once";
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]
@@ -59,6 +62,22 @@ pub enum Command {
     Tradeoffs(tradeoffs::TradeoffsArgs),
 }
 
+/// SIGINT / SIGTERM: the first asks the running planner to stop at its next iteration (its
+/// files are then completed); the second exits at once.
+fn install_interrupt_handler() {
+    let installed = ctrlc::set_handler(|| {
+        if rrtrace::interrupt::requested() {
+            eprintln!("\nsecond interrupt: exiting at once (files being written are left as NAME.partial)");
+            std::process::exit(i32::from(EXIT_INTERRUPTED));
+        }
+        rrtrace::interrupt::request();
+        eprintln!("\ninterrupt: stopping at the next iteration and finishing the recordings (again to exit at once)");
+    });
+    if let Err(e) = installed {
+        eprintln!("warning: cannot handle Ctrl-C ({e}): an interrupt will leave NAME.partial files");
+    }
+}
+
 /// An error that is the user's input, not ours: exit code 2.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -84,6 +103,9 @@ pub fn main_exit_code() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { EXIT_OK });
         }
     };
+    if matches!(cli.command, Command::Plan(_) | Command::Bench(_) | Command::Sweep(_) | Command::Tradeoffs(_)) {
+        install_interrupt_handler();
+    }
     let result = match cli.command {
         Command::Plan(args) => plan::run(&args),
         Command::Bench(args) => bench::run(&args),

@@ -145,8 +145,8 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
     let map = embedded_map(&header, &args.recording)?;
     let n = args.iter.unwrap_or(u64::MAX);
     let snap = Snapshot::at(reader.by_ref(), n);
-    if let Some(err) = reader.error() {
-        eprintln!("warning: {err}; drawing what was recovered");
+    if reader.error().is_some() {
+        eprintln!("note: drawing what was read before the problem below");
     }
     if args.iter.is_some_and(|n| n > snap.iteration) {
         eprintln!("note: the run ended at iteration {}; drawing that", snap.iteration);
@@ -161,7 +161,7 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
         snap.iteration,
         snap.nodes.len()
     );
-    Ok(reader.finish().map_or(super::EXIT_BAD_INPUT, |_| EXIT_OK))
+    Ok(super::inspect::partial_exit(reader).unwrap_or(EXIT_OK))
 }
 
 /// Arguments of `rrtrace animate`.
@@ -232,5 +232,5 @@ pub fn run_animate(args: &AnimateArgs) -> anyhow::Result<u8> {
     let frames = g.frames();
     g.finish().with_context(|| format!("finishing {}", args.out.display()))?;
     println!("wrote {} ({frames} frames, one every {every} iterations, {} fps)", args.out.display(), args.fps);
-    Ok(reader.finish().map_or(super::EXIT_BAD_INPUT, |_| EXIT_OK))
+    Ok(super::inspect::partial_exit(reader).unwrap_or(EXIT_OK))
 }

@@ -1,6 +1,7 @@
 //! `rrtrace plan`: run a planner on a map and write recordings.
 
-use super::{InputError, EXIT_NO_SOLUTION, EXIT_OK};
+use super::output::PartialFile;
+use super::{InputError, EXIT_INTERRUPTED, EXIT_NO_SOLUTION, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
 use rrtrace::collision::{ObstacleWorld, PointRobot};
@@ -160,14 +161,18 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let (map, world) = load_map(&args.map)?;
     let spec = args.planner.spec(&map, args.seed)?;
     let header = spec.header(&map, spec.command_line(&args.map.display().to_string()));
-    let mcap = match &args.mcap {
-        Some(p) => Some(McapSink::create(p, &header, &map).context("cannot create the recording")?),
+    // Each file is written as NAME.partial and renamed once complete: a file under its own
+    // name is always a finished recording.
+    let mcap_file = args.mcap.as_deref().map(PartialFile::new).transpose()?;
+    let rrd_file = args.rrd.as_deref().map(PartialFile::new).transpose()?;
+    let mcap = match &mcap_file {
+        Some(f) => Some(McapSink::create(&f.partial, &header, &map).context("cannot create the recording")?),
         None => None,
     };
     #[cfg(feature = "rrd")]
-    let rrd = match &args.rrd {
-        Some(p) => Some(
-            rrtrace::sink::RrdSink::create(p, &header, &map)
+    let rrd = match &rrd_file {
+        Some(f) => Some(
+            rrtrace::sink::RrdSink::create(&f.partial, &header, &map)
                 .context("cannot create the recording")?
                 .with_voronoi_every(args.rrd_voronoi_every.unwrap_or(0)),
         ),
@@ -186,13 +191,23 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let mut sink = ((mcap, rrd), &mut counts);
     let output = execute(&map, &world, &spec, &mut sink)?;
     let ((mcap, rrd), _) = sink;
-    if let Some(s) = mcap {
-        s.finish().context("finishing the MCAP recording")?;
-    }
-    if let Some(s) = rrd {
-        s.finish().context("finishing the .rrd recording")?;
+    let mcap_done = mcap.map(|s| s.finish().context("finishing the MCAP recording (what was written stays readable)"));
+    let rrd_done = rrd.map(|s| s.finish().context("finishing the .rrd recording"));
+    // Both files are finished (or fail) before either error is reported.
+    for (done, file) in [(mcap_done, &mcap_file), (rrd_done, &rrd_file)] {
+        if let (Some(done), Some(file)) = (done, file) {
+            done?;
+            file.commit()?;
+        }
     }
     report(args, &spec, &output, &counts)?;
+    if output.result.interrupted {
+        eprintln!(
+            "interrupted at iteration {}: the recordings are complete up to there (outcome `interrupted`)",
+            output.result.iterations
+        );
+        return Ok(EXIT_INTERRUPTED);
+    }
     Ok(if output.result.path().is_some() { EXIT_OK } else { EXIT_NO_SOLUTION })
 }
 

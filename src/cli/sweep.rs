@@ -117,6 +117,13 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
             configs.push(Config { label: vec![("width".into(), width)], spec, with_planner: true });
         }
         let runs = run_grid(&map, &configs, &seeds, threads, &|| {})?;
+        if rrtrace::interrupt::requested() {
+            eprintln!(
+                "interrupted during width {width}: reporting the {} widths completed before it",
+                rows.len() / args.planners.len().max(1)
+            );
+            break;
+        }
         for (c, &planner) in args.planners.iter().enumerate() {
             let mine: Vec<_> = runs.iter().filter(|r| r.config == c).collect();
             let solved: Vec<f64> = mine.iter().filter(|r| r.solved).map(|r| r.iterations as f64).collect();
@@ -168,5 +175,5 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
             println!("wrote {}", plot.display());
         }
     }
-    Ok(EXIT_OK)
+    Ok(if rrtrace::interrupt::requested() { super::EXIT_INTERRUPTED } else { EXIT_OK })
 }

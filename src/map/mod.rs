@@ -127,7 +127,7 @@ struct RawQuery {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawMap {
-    name: Spanned<String>,
+    name: Option<Spanned<String>>,
     bounds: Spanned<RawBounds>,
     start: Spanned<[f64; 2]>,
     goal: Spanned<[f64; 2]>,
@@ -145,6 +145,13 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, column)
 }
+
+/// The largest coordinate magnitude accepted: squares of differences of coordinates (distances,
+/// areas, the segment tests) then stay finite in f64.
+pub const MAX_COORDINATE: f64 = 1e150;
+
+/// The most vertices a polygon may have (its self-intersection check is quadratic).
+pub const MAX_POLYGON_POINTS: usize = 10_000;
 
 /// Collects validation failures with their positions.
 pub(crate) struct Validator<'a> {
@@ -173,6 +180,15 @@ impl Validator<'_> {
         let v = *p.get_ref();
         if !v.iter().all(|c| c.is_finite()) {
             return self.err(p.span(), field, format!("coordinates must be finite numbers, got {v:?}"));
+        }
+        if !v.iter().all(|c| c.abs() <= MAX_COORDINATE) {
+            return self.err(
+                p.span(),
+                field,
+                format!(
+                    "coordinates must lie within ±{MAX_COORDINATE:e} (squared distances must stay finite), got {v:?}"
+                ),
+            );
         }
         Ok(v)
     }
@@ -255,10 +271,12 @@ impl Map {
                 })
             })
             .collect::<Result<Vec<_>, MapError>>()?;
-        let name = raw.name.get_ref().trim().to_string();
-        if name.is_empty() {
-            return v.err(raw.name.span(), "name", "must not be empty");
-        }
+        // Without `name`, the map is named after its file (`maps/corridor.toml` → `corridor`).
+        let name = match &raw.name {
+            Some(n) if n.get_ref().trim().is_empty() => return v.err(n.span(), "name", "must not be empty"),
+            Some(n) => n.get_ref().trim().to_string(),
+            None => Path::new(origin).file_stem().map_or("map".into(), |s| s.to_string_lossy().into_owned()),
+        };
         Ok(Map { name, bounds, start, goal, goal_tolerance, obstacles, queries, source: text.to_string(), path: None })
     }
 

@@ -220,6 +220,31 @@ impl RawObstacle {
                         format!("a polygon needs at least 3 points, got {}", points.len()),
                     );
                 }
+                if points.len() > super::MAX_POLYGON_POINTS {
+                    return v.err(
+                        raw.span(),
+                        format!("{field}.points"),
+                        format!(
+                            "a polygon may have at most {} points, got {}",
+                            super::MAX_POLYGON_POINTS,
+                            points.len()
+                        ),
+                    );
+                }
+                if let Some((i, j)) = self_intersection(&points) {
+                    return v.err(
+                        raw.span(),
+                        format!("{field}.points"),
+                        format!(
+                            "polygon is self-intersecting: edge {i} ({:?} to {:?}) meets edge {j} ({:?} to {:?}); \
+                             list the vertices in boundary order, or split it into simple polygons",
+                            points[i],
+                            points[(i + 1) % points.len()],
+                            points[j],
+                            points[(j + 1) % points.len()]
+                        ),
+                    );
+                }
                 let area2: f64 = (0..points.len())
                     .map(|i| {
                         let (a, b) = (points[i], points[(i + 1) % points.len()]);
@@ -239,5 +264,69 @@ impl RawObstacle {
                 Ok(Obstacle::Segment { a, b })
             }
         }
+    }
+}
+
+/// The first pair of polygon edges (i < j, edge k from vertex k to k + 1) that meet other than
+/// at the vertex adjacent edges share; a repeated vertex counts (its zero-length edge meets both
+/// neighbours). `None` for a simple polygon.
+pub(crate) fn self_intersection(points: &[[f64; 2]]) -> Option<(usize, usize)> {
+    let n = points.len();
+    let edge = |k: usize| (points[k], points[(k + 1) % n]);
+    if let Some(k) = (0..n).find(|&k| edge(k).0 == edge(k).1) {
+        return Some((k, (k + 1) % n));
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            let adjacent = j == i + 1 || (i == 0 && j == n - 1);
+            if adjacent {
+                // Neighbours share a vertex; they overlap only if they fold back along each other.
+                let (a, b) = edge(i);
+                let (c, d) = edge(j);
+                let (p, q, r) = if j == i + 1 { (a, b, d) } else { (b, a, c) };
+                if orient(p, q, r) == 0.0 && dot_sub(q, p, r) > 0.0 {
+                    return Some((i, j));
+                }
+                continue;
+            }
+            let ((a, b), (c, d)) = (edge(i), edge(j));
+            if segments_meet(a, b, c, d) {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
+/// (p - q) . (r - q): positive when p and r lie on the same side of the shared vertex q.
+fn dot_sub(q: [f64; 2], p: [f64; 2], r: [f64; 2]) -> f64 {
+    (p[0] - q[0]) * (r[0] - q[0]) + (p[1] - q[1]) * (r[1] - q[1])
+}
+
+/// Whether closed segments ab and cd share a point.
+fn segments_meet(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let (o1, o2, o3, o4) = (orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b));
+    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0)) && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0)) {
+        return true;
+    }
+    point_on_segment(c, a, b) || point_on_segment(d, a, b) || point_on_segment(a, c, d) || point_on_segment(b, c, d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::self_intersection;
+
+    #[test]
+    fn finds_crossing_touching_and_folded_edges() {
+        // A bow tie: edges 0 and 2 cross.
+        assert_eq!(self_intersection(&[[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 2.0]]), Some((0, 2)));
+        // Simple polygons, convex and not.
+        assert_eq!(self_intersection(&[[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]]), None);
+        assert_eq!(self_intersection(&[[0.0, 6.0], [4.0, 6.0], [4.0, 9.0], [2.0, 7.0], [0.0, 9.0]]), None);
+        // A vertex touching a non-adjacent edge.
+        assert!(self_intersection(&[[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [2.0, 0.0], [0.0, 4.0]]).is_some());
+        // A repeated vertex, and a spike folding back along its neighbour.
+        assert!(self_intersection(&[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]]).is_some());
+        assert!(self_intersection(&[[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [0.0, 1.0]]).is_some());
     }
 }

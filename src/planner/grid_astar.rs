@@ -192,6 +192,7 @@ pub fn plan<S: EventSink<[f64; 2]>>(
     let mut seq = 0u64;
     let mut expansions = 0u64;
     let mut found = false;
+    let mut interrupted = false;
     if grid.free(s.0 as isize, s.1 as isize) && grid.free(t.0 as isize, t.1 as isize) {
         g[idx(s)] = 0.0;
         open.push(Open { f: grid.octile(s, t), g: 0.0, seq, cell: idx(s) });
@@ -201,6 +202,10 @@ pub fn plan<S: EventSink<[f64; 2]>>(
             continue;
         }
         if expansions >= params.max_expansions {
+            break;
+        }
+        if super::should_stop(sink) {
+            interrupted = true;
             break;
         }
         closed[cell] = true;
@@ -251,6 +256,8 @@ pub fn plan<S: EventSink<[f64; 2]>>(
         path.dedup();
         let length = crate::run::polyline_length(&path);
         Outcome::Solved { path, length }
+    } else if interrupted {
+        Outcome::NoSolution { budget: OutcomeKind::Interrupted }
     } else {
         Outcome::NoSolution { budget: OutcomeKind::IterationBudget }
     };
@@ -259,7 +266,7 @@ pub fn plan<S: EventSink<[f64; 2]>>(
         Outcome::Solved { .. } => (Some(g[idx(t)]), Some(expansions)),
         Outcome::NoSolution { .. } => (None, None),
     };
-    super::record_finished(sink, expansions, expansions, &outcome);
+    super::record_finished(sink, expansions, expansions, &outcome, interrupted);
     let seconds = clock.elapsed().as_secs_f64();
     Ok(PlanResult {
         outcome,
@@ -270,5 +277,6 @@ pub fn plan<S: EventSink<[f64; 2]>>(
         first_solution_seconds: first.map(|_| seconds),
         improvements: first.iter().copied().zip(best_cost).collect(),
         queries: Vec::new(),
+        interrupted,
     })
 }

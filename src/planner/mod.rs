@@ -33,6 +33,13 @@ pub fn recording_on<Q, S: crate::sink::EventSink<Q> + ?Sized>(sink: &S) -> bool 
     !cfg!(feature = "uninstrumented") && sink.enabled()
 }
 
+/// Whether the run must stop now: an interrupt was requested ([`crate::interrupt`]) or the
+/// sink asks to stop. Checked once per iteration.
+#[inline(always)]
+pub(crate) fn should_stop<Q, S: crate::sink::EventSink<Q> + ?Sized>(sink: &S) -> bool {
+    crate::interrupt::requested() || sink.stop_requested()
+}
+
 /// A planning query: a space, a collision checker, start, goal and goal tolerance.
 #[derive(Debug)]
 pub struct Problem<'a, Sp: StateSpace, Mc> {
@@ -122,6 +129,9 @@ pub struct PlanResult<Q> {
     pub improvements: Vec<(u64, f64)>,
     /// Multi-query planners (PRM): every query's answer, the map's own first.
     pub queries: Vec<QueryAnswer<Q>>,
+    /// Stopped from outside before the budget ran out (the outcome then holds the best path
+    /// so far, or no solution with budget [`OutcomeKind::Interrupted`]).
+    pub interrupted: bool,
 }
 
 /// One query's answer from a multi-query planner.
@@ -175,6 +185,7 @@ impl<Q> PlanResult<Q> {
             first_solution_seconds: first.map(|_| first_seconds),
             improvements: first.iter().copied().zip(best_cost).collect(),
             queries: Vec::new(),
+            interrupted: false,
         }
     }
 }
@@ -185,6 +196,7 @@ pub(crate) fn record_finished<Q: Clone, S: crate::sink::EventSink<Q>>(
     iterations: u64,
     nodes: u64,
     outcome: &Outcome<Q>,
+    interrupted: bool,
 ) {
     if recording_on(sink) {
         let path = match outcome {
@@ -193,7 +205,7 @@ pub(crate) fn record_finished<Q: Clone, S: crate::sink::EventSink<Q>>(
         };
         sink.record(&crate::event::Event::Finished(crate::event::Finished {
             iteration: iterations,
-            outcome: outcome.kind(),
+            outcome: if interrupted { OutcomeKind::Interrupted } else { outcome.kind() },
             nodes,
             path,
             path_length: outcome.length(),
@@ -279,6 +291,9 @@ impl<Q> PlanResult<Q> {
     }
     /// The outcome kind.
     pub fn outcome_kind(&self) -> OutcomeKind {
+        if self.interrupted {
+            return OutcomeKind::Interrupted;
+        }
         match &self.outcome {
             Outcome::Solved { .. } => OutcomeKind::Solved,
             Outcome::NoSolution { budget } => *budget,

@@ -160,7 +160,12 @@ where
     let mut map = Roadmap { states: Vec::new(), adj: Vec::new() };
     let mut it = 0;
     let mut placed = 0;
+    let mut interrupted = false;
     while placed < params.nodes && it < params.max_draws {
+        if super::should_stop(sink) {
+            interrupted = true;
+            break;
+        }
         it += 1;
         let q = space.sample_uniform(rng);
         emit!(sink, Event::Sample(Sample { iteration: it, state: q.clone(), goal_biased: false, tree: 0 }));
@@ -171,6 +176,9 @@ where
     }
     let mut answers = Vec::new();
     for (qi, (s, g)) in queries.iter().enumerate() {
+        if interrupted {
+            break; // the roadmap is unfinished: its queries are not answered
+        }
         it += 1;
         let a = map.add(space, checker, s.clone(), (params.k, params.radius), it, sink);
         let b = map.add(space, checker, g.clone(), (params.k, params.radius), it, sink);
@@ -192,14 +200,15 @@ where
         );
         answers.push(QueryAnswer { start: s.clone(), goal: g.clone(), path, cost });
     }
-    let first = &answers[0];
-    let outcome = match (&first.path, first.cost) {
-        (Some(p), Some(_)) => Outcome::Solved { path: p.clone(), length: space.path_length(p) },
-        _ => Outcome::NoSolution { budget: OutcomeKind::IterationBudget },
+    let first = answers.first();
+    let outcome = match first.and_then(|a| a.path.as_ref().zip(a.cost)) {
+        Some((p, _)) => Outcome::Solved { path: p.clone(), length: space.path_length(p) },
+        None if interrupted => Outcome::NoSolution { budget: OutcomeKind::Interrupted },
+        None => Outcome::NoSolution { budget: OutcomeKind::IterationBudget },
     };
     let nodes = map.states.len() as u64;
-    super::record_finished(sink, it, nodes, &outcome);
-    let best_cost = first.cost;
+    super::record_finished(sink, it, nodes, &outcome, interrupted);
+    let best_cost = first.and_then(|a| a.cost);
     let solved_at = best_cost.map(|_| it);
     Ok(PlanResult {
         outcome,
@@ -210,6 +219,7 @@ where
         first_solution_seconds: solved_at.map(|_| clock.elapsed().as_secs_f64()),
         improvements: solved_at.iter().copied().zip(best_cost).collect(),
         queries: answers,
+        interrupted,
     })
 }
 

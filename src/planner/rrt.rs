@@ -134,6 +134,10 @@ where
     let mut iterations = 0u64;
     let mut budget = OutcomeKind::IterationBudget;
     for it in 1..=params.max_iter {
+        if super::should_stop(sink) {
+            budget = OutcomeKind::Interrupted;
+            break;
+        }
         if let Some(deadline) = deadline {
             if Instant::now() >= deadline {
                 budget = OutcomeKind::TimeBudget;
@@ -218,8 +222,9 @@ where
         Some((path, length, at)) => (Outcome::Solved { path, length }, Some(at)),
         None => (Outcome::NoSolution { budget }, None),
     };
-    super::record_finished(sink, iterations, nodes, &outcome);
-    PlanResult::first_path(outcome, iterations, nodes, first, first_seconds)
+    let interrupted = budget == OutcomeKind::Interrupted;
+    super::record_finished(sink, iterations, nodes, &outcome, interrupted);
+    PlanResult { interrupted, ..PlanResult::first_path(outcome, iterations, nodes, first, first_seconds) }
 }
 
 fn trace_path<Q: Clone>(tree: &Tree<Q>, mut k: NodeId) -> Vec<Q> {

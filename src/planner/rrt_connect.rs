@@ -120,6 +120,10 @@ where
     let mut budget = OutcomeKind::IterationBudget;
     let mut solution = None;
     for it in 1..=params.max_iter {
+        if super::should_stop(sink) {
+            budget = OutcomeKind::Interrupted;
+            break;
+        }
         if deadline.is_some_and(|d| Instant::now() >= d) {
             budget = OutcomeKind::TimeBudget;
             break;
@@ -173,8 +177,9 @@ where
         Some((path, length, at)) => (Outcome::Solved { path, length }, Some(at)),
         None => (Outcome::NoSolution { budget }, None),
     };
-    super::record_finished(sink, iterations, nodes, &outcome);
-    PlanResult::first_path(outcome, iterations, nodes, first, first_seconds)
+    let interrupted = budget == OutcomeKind::Interrupted;
+    super::record_finished(sink, iterations, nodes, &outcome, interrupted);
+    PlanResult { interrupted, ..PlanResult::first_path(outcome, iterations, nodes, first, first_seconds) }
 }
 
 /// EXTEND: one step of `tree` towards `target`, from its nearest node (or from `from` when

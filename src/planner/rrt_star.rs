@@ -182,6 +182,10 @@ where
     let mut stack: Vec<NodeId> = Vec::new();
     let mut updated: Vec<(NodeId, f64)> = Vec::new();
     for it in 1..=p.max_iter {
+        if super::should_stop(sink) {
+            budget = OutcomeKind::Interrupted;
+            break;
+        }
         if deadline.is_some_and(|d| Instant::now() >= d) {
             budget = OutcomeKind::TimeBudget;
             break;
@@ -354,8 +358,10 @@ where
         }
         None => Outcome::NoSolution { budget },
     };
-    super::record_finished(sink, iterations, nodes, &outcome);
+    let interrupted = budget == OutcomeKind::Interrupted;
+    super::record_finished(sink, iterations, nodes, &outcome, interrupted);
     PlanResult {
+        interrupted,
         outcome,
         iterations,
         nodes,

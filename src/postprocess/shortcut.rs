@@ -35,8 +35,13 @@ where
 {
     let mut path = path.to_vec();
     let mut accepted = 0u32;
+    let mut made = 0u32;
     if path.len() >= 2 {
         for attempt in 1..=tries {
+            if crate::planner::should_stop(sink) {
+                break;
+            }
+            made = attempt;
             let (a, b) = rng.sample_two(path.len() as u64);
             let (i, j) = (a.min(b) as usize, a.max(b) as usize);
             let (outcome, obstacle) = if j - i <= 1 {
@@ -66,7 +71,7 @@ where
     if recording_on(sink) {
         sink.record(&Event::ShortcutFinished(ShortcutFinished {
             iteration,
-            tries: if path.len() >= 2 { tries } else { 0 },
+            tries: made,
             accepted,
             path: path.clone(),
             length: space.path_length(&path),

@@ -6,6 +6,7 @@
 //! the recording. A truncated or corrupt file ends the stream; the events read until then stay
 //! valid and the error says what went wrong and where ([`McapEvents::finish`]).
 
+use super::validate::Validator;
 use super::ReadError;
 use crate::event::{Event, EventKind, FORMAT_VERSION};
 use crate::recording::RunHeader;
@@ -33,6 +34,89 @@ const BLOCK: usize = 64 * 1024;
 /// small metadata; a corrupt length field beyond this is reported instead of allocated.
 const RECORD_LIMIT: usize = 64 << 20;
 
+/// A chunk may decompress to at most this many times its size in the file (or to
+/// [`SMALL_CHUNK`], whichever is larger): a zstd bomb of a few kilobytes must not become
+/// gigabytes of events. rrtrace's own chunks compress 3 to 10 times.
+pub const MAX_CHUNK_RATIO: u64 = 50;
+
+/// Chunks up to this size decompressed are accepted whatever their ratio.
+pub const SMALL_CHUNK: u64 = 1 << 20;
+
+/// Watches the top-level record framing of the bytes as they are read and rejects a chunk
+/// whose header claims more decompressed bytes than [`MAX_CHUNK_RATIO`] allows, before the MCAP
+/// reader allocates or inflates anything. Needs no buffer beyond one chunk header.
+#[derive(Debug)]
+struct ChunkGuard {
+    /// Bytes of the stream seen.
+    pos: u64,
+    /// Where the current record started and where the next one starts.
+    record_start: u64,
+    next_record: u64,
+    /// The current record's first bytes: opcode, length, and (chunks) the header fields up to
+    /// the uncompressed size.
+    head: [u8; 33],
+    head_len: usize,
+}
+
+impl Default for ChunkGuard {
+    fn default() -> Self {
+        ChunkGuard { pos: 0, record_start: 0, next_record: 0, head: [0; 33], head_len: 0 }
+    }
+}
+
+impl ChunkGuard {
+    const MAGIC: u64 = 8;
+
+    fn feed(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let mut i = 0;
+        while i < bytes.len() {
+            if self.pos < Self::MAGIC {
+                let n = ((Self::MAGIC - self.pos) as usize).min(bytes.len() - i);
+                i += n;
+                self.pos += n as u64;
+                if self.pos == Self::MAGIC {
+                    self.record_start = Self::MAGIC;
+                    self.next_record = u64::MAX; // unknown until the length is read
+                    self.head_len = 0;
+                }
+                continue;
+            }
+            if self.pos == self.next_record {
+                self.record_start = self.pos;
+                self.next_record = u64::MAX;
+                self.head_len = 0;
+            }
+            let collecting = self.head_len < 9 || (self.head[0] == 0x06 && self.head_len < self.head.len());
+            if !collecting {
+                // Skip to the next record (or to the end of these bytes).
+                let n = (self.next_record.saturating_sub(self.pos)).min((bytes.len() - i) as u64) as usize;
+                i += n;
+                self.pos += n as u64;
+                continue;
+            }
+            self.head[self.head_len] = bytes[i];
+            self.head_len += 1;
+            i += 1;
+            self.pos += 1;
+            if self.head_len == 9 {
+                let len = u64::from_le_bytes(self.head[1..9].try_into().unwrap_or([0; 8]));
+                self.next_record = self.record_start.saturating_add(9).saturating_add(len);
+            }
+            if self.head[0] == 0x06 && self.head_len == self.head.len() {
+                let len = self.next_record - self.record_start - 9;
+                let uncompressed = u64::from_le_bytes(self.head[25..33].try_into().unwrap_or([0; 8]));
+                if uncompressed > SMALL_CHUNK.max(len.saturating_mul(MAX_CHUNK_RATIO)) {
+                    return Err(format!(
+                        "the chunk at byte {} claims {uncompressed} bytes decompressed from {len} (more than {MAX_CHUNK_RATIO} times its size)",
+                        self.record_start
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A streaming reader of an rrtrace `.mcap` file: the header on opening, then planner events
 /// as an iterator. Iteration stops at the end of the file or at the first problem; call
 /// [`McapEvents::finish`] to learn which.
@@ -40,6 +124,7 @@ pub struct McapEvents {
     path: String,
     file: Box<dyn Read>,
     reader: LinearReader,
+    guard: ChunkGuard,
     /// Bytes handed to the MCAP reader so far.
     offset: u64,
     /// Records read so far (top-level and inside chunks).
@@ -48,6 +133,8 @@ pub struct McapEvents {
     header: RunHeader,
     /// Events decoded so far.
     events: u64,
+    /// Every event is checked against what the file held before it (untrusted input).
+    validator: Validator,
     /// What stopped iteration early, if anything.
     error: Option<ReadError>,
     done: bool,
@@ -87,11 +174,13 @@ impl McapEvents {
             path: name,
             file,
             reader: LinearReader::new_with_options(options),
+            guard: ChunkGuard::default(),
             offset: 0,
             records: 0,
             topics: BTreeMap::new(),
             header: RunHeader::default(),
             events: 0,
+            validator: Validator::new(&RunHeader::default()),
             error: None,
             done: false,
         };
@@ -113,6 +202,7 @@ impl McapEvents {
                         sequence: 0,
                         message: e.to_string(),
                     })?;
+                    me.validator = Validator::new(&me.header);
                     return Ok(me);
                 }
                 Step::Record(Record::Channel(c)) => {
@@ -158,6 +248,16 @@ impl McapEvents {
 
     fn corrupt(&self, e: &McapError) -> ReadError {
         let truncated = matches!(e, McapError::UnexpectedEof | McapError::UnexpectedEoc);
+        if truncated && self.offset == 0 {
+            return ReadError::Corrupt {
+                path: self.path.clone(),
+                records: 0,
+                offset: 0,
+                events: 0,
+                truncated: false,
+                message: "the file is empty: not an MCAP recording".into(),
+            };
+        }
         ReadError::Corrupt {
             path: self.path.clone(),
             records: self.records,
@@ -188,6 +288,16 @@ impl McapEvents {
                             Err(error) => return Err(ReadError::Io { path: self.path.clone(), error }),
                         }
                     };
+                    if let Err(message) = self.guard.feed(&buf[..got]) {
+                        return Err(ReadError::Corrupt {
+                            path: self.path.clone(),
+                            records: self.records,
+                            offset: self.offset + got as u64,
+                            events: self.events,
+                            truncated: false,
+                            message,
+                        });
+                    }
                     self.reader.notify_read(got);
                     self.offset += got as u64;
                 }
@@ -223,6 +333,14 @@ impl McapEvents {
                         topic: topic.clone(),
                         sequence: mh.sequence,
                         message: e.to_string(),
+                    })?;
+                    self.validator.check(&ev).map_err(|v| ReadError::Invalid {
+                        path: self.path.clone(),
+                        topic: topic.clone(),
+                        sequence: mh.sequence,
+                        log_time: mh.log_time,
+                        field: v.field,
+                        message: v.message,
                     })?;
                     self.events += 1;
                     return Ok(Some(ev));

@@ -1,8 +1,10 @@
 //! Readers: recordings back into events, so analysis, diffing and conversion work on any file.
 
 mod mcap;
+pub mod rewrite;
 #[cfg(feature = "rrd")]
 mod rrd;
+pub mod validate;
 
 pub use self::mcap::{read_mcap, read_mcap_partial, McapEvents, Recording};
 #[cfg(feature = "rrd")]
@@ -70,6 +72,23 @@ pub enum ReadError {
         writer: String,
         /// What this build reads.
         supported: u32,
+    },
+    /// A message decoded but breaks a rule of the format (see [`validate`]): an id that does
+    /// not exist, a count that does not match, a coordinate that is not finite.
+    #[error("{path}: message {sequence} on {topic} (log time {log_time} ns): field `{field}`: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// The topic.
+        topic: String,
+        /// The message's sequence number.
+        sequence: u32,
+        /// The message's log time, nanoseconds.
+        log_time: u64,
+        /// The offending field.
+        field: String,
+        /// What is wrong with it.
+        message: String,
     },
     /// A message did not decode as its topic's event.
     #[error("{path}: message {sequence} on {topic} does not decode: {message}")]

@@ -66,6 +66,9 @@ impl Default for Frame {
     }
 }
 
+/// The tallest world area drawn, pixels.
+const MAX_HEIGHT: f64 = 8192.0;
+
 /// Start-tree and goal-tree colours (bidirectional planners draw the second tree in orange).
 const TREE_COLORS: [[f64; 4]; 2] = [palette::TREE, palette::GOAL_TREE];
 
@@ -73,11 +76,13 @@ const TREE_COLORS: [[f64; 4]; 2] = [palette::TREE, palette::GOAL_TREE];
 pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption: &str) -> Svg {
     let b = map.bounds;
     let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
-    let scale = frame.width as f64 / bw;
+    // The height follows the bounds' aspect ratio, but never past MAX_HEIGHT pixels (a map's
+    // bounds come from the file: a 1 x 10^6 map must not make a gigapixel picture).
+    let scale = (frame.width as f64 / bw).min(MAX_HEIGHT / bh);
     let m = frame.margin as f64;
     let caption_lines = caption.lines().count().max(1) as f64;
     let legend_h = if layers.legend { 68.0 + 16.0 * caption_lines } else { 0.0 };
-    let (w, h) = (frame.width as f64 + 2.0 * m, bh * scale + 2.0 * m + legend_h);
+    let (w, h) = ((bw * scale).max(1.0) + 2.0 * m, bh * scale + 2.0 * m + legend_h);
     let mut svg = Svg::new(w.round() as u32, h.round() as u32);
     let px = |p: [f64; 2]| [m + (p[0] - b.min[0]) * scale, m + (b.max[1] - p[1]) * scale];
     let k = scale / 40.0; // line widths grow with the picture
@@ -120,7 +125,7 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             HeatmapKind::Nodes => snap.live_positions(),
         };
         let cols = frame.heatmap_cells.max(1);
-        let rows = ((cols as f64) * bh / bw).round().max(1.0) as usize;
+        let rows = ((cols as f64) * bh / bw).round().clamp(1.0, 4096.0) as usize;
         let hm = Heatmap::from_points(points, &b, cols, rows);
         let max = hm.max().max(1) as f64;
         let (cw, ch) = (bw / cols as f64, bh / rows as f64);

@@ -168,6 +168,10 @@ impl McapSink {
 }
 
 impl<Q: State> EventSink<Q> for McapSink {
+    /// A write failed (disk full, file gone): the run stops rather than plan into a dead file.
+    fn stop_requested(&self) -> bool {
+        self.error.is_some()
+    }
     fn record(&mut self, event: &Event<Q>) {
         let t = match event.shortcut_step() {
             Some(step) => {

@@ -33,6 +33,12 @@ pub trait EventSink<Q> {
     }
     /// Takes one event.
     fn record(&mut self, event: &Event<Q>);
+    /// Whether the run should stop: nobody is listening any more, or the sink cannot write.
+    /// Planners check it once per iteration and end the run as `interrupted`.
+    #[inline(always)]
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
 /// The no-op sink: an unrecorded run.
@@ -54,6 +60,10 @@ impl<Q, S: EventSink<Q> + ?Sized> EventSink<Q> for &mut S {
     fn record(&mut self, event: &Event<Q>) {
         (**self).record(event)
     }
+    #[inline(always)]
+    fn stop_requested(&self) -> bool {
+        (**self).stop_requested()
+    }
 }
 
 /// Fan-out: both sinks get every event.
@@ -70,6 +80,10 @@ impl<Q, A: EventSink<Q>, B: EventSink<Q>> EventSink<Q> for (A, B) {
             self.1.record(event);
         }
     }
+    #[inline(always)]
+    fn stop_requested(&self) -> bool {
+        self.0.stop_requested() || self.1.stop_requested()
+    }
 }
 
 /// Optional sink: `None` is disabled.
@@ -82,6 +96,10 @@ impl<Q, S: EventSink<Q>> EventSink<Q> for Option<S> {
         if let Some(s) = self {
             s.record(event);
         }
+    }
+    #[inline(always)]
+    fn stop_requested(&self) -> bool {
+        self.as_ref().is_some_and(|s| s.stop_requested())
     }
 }
 

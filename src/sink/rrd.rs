@@ -456,6 +456,10 @@ impl RrdSink {
 }
 
 impl<Q: State> EventSink<Q> for RrdSink {
+    /// A write failed: the run stops rather than plan into a dead file.
+    fn stop_requested(&self) -> bool {
+        self.error.is_some()
+    }
     fn record(&mut self, event: &Event<Q>) {
         if event.shortcut_step().is_some() {
             if let Some(frame) = self.tracker.finish() {

@@ -128,32 +128,7 @@ fn rrt_star_python_medians_are_the_tutorials() {
     }
 }
 
-#[test]
-fn rrt_star_matches_the_reference_script_bit_for_bit() {
-    for seed in ["0", "3"] {
-        let want =
-            crate::reference::reference(&["rrt-star", "maps/tutorial.toml", "--seed", seed, "--max-iter", "800"]);
-        let out = rrtrace(&[
-            "plan",
-            "--map",
-            "maps/tutorial.toml",
-            "--planner",
-            "rrt-star",
-            "--rng",
-            "python",
-            "--seed",
-            seed,
-            "--max-iter",
-            "800",
-            "--json",
-        ]);
-        assert_eq!(out.status.code(), Some(0), "{}", show(&out));
-        let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        assert_eq!(got["nodes"], want["nodes"], "seed {seed}");
-        let (a, b) = (got["best_cost"].as_f64().unwrap(), want["best_cost"].as_f64().unwrap());
-        assert_eq!(a.to_bits(), b.to_bits(), "seed {seed}: {a} vs {b}");
-    }
-}
+// RRT* against the reference script bit for bit: `reference.rs` (cases `rrt-star-tutorial-seed*`).
 
 /// Replays an RRT* recording; after every rewire (and its propagation) checks every node's
 /// recorded cost against the cost recomputed along its parents. Returns the number of

@@ -7,11 +7,15 @@
 #![allow(clippy::unwrap_used)]
 
 mod bad_input;
+mod cases;
 mod common;
 mod debugger;
 mod family;
 mod foxglove;
+mod fuzz_corpus;
 mod golden;
+mod hostile;
+mod interrupt;
 mod invariants;
 mod pictures;
 mod reference;

@@ -1,0 +1,58 @@
+//! The bodies of the `cargo fuzz` targets (`fuzz/fuzz_targets/`), here so that the committed
+//! corpus also replays on stable in the ordinary test run (`tests/integration/fuzz_corpus.rs`).
+//! Each takes arbitrary bytes and must never panic, abort or allocate without bound.
+
+use crate::analyze::Snapshot;
+use crate::map::Map;
+use crate::read::McapEvents;
+use crate::render::scene::{draw, Frame, Layers};
+use crate::sink::SceneTracker;
+
+/// Events read per input at most (keeps one fuzz execution short).
+const MAX_EVENTS: usize = 20_000;
+
+/// A map file: parse and validate; on success build the collision world.
+pub fn map_parse(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    if let Ok(map) = Map::parse(text, "fuzz.toml") {
+        let world = crate::collision::ObstacleWorld::new(&map.obstacles);
+        let _ = world.rect_free(map.bounds.min, map.bounds.max);
+    }
+}
+
+/// An MCAP file: the header, then every event (validated), then the reader's verdict.
+pub fn mcap_events(data: &[u8]) {
+    let Ok(mut reader) = McapEvents::from_reader(Box::new(std::io::Cursor::new(data.to_vec())), "fuzz.mcap".into())
+    else {
+        return;
+    };
+    let _ = reader.by_ref().take(MAX_EVENTS).count();
+    let _ = reader.finish().map_err(|e| e.to_string());
+}
+
+/// What pictures and `convert` start from: the events replayed into a [`Snapshot`] and the
+/// scene tracker, then the snapshot drawn over the embedded map (as SVG text).
+pub fn replay(data: &[u8]) {
+    let Ok(mut reader) = McapEvents::from_reader(Box::new(std::io::Cursor::new(data.to_vec())), "fuzz.mcap".into())
+    else {
+        return;
+    };
+    let map = Map::parse(&reader.header().map_source, "embedded map.toml");
+    let mut snap = Snapshot::default();
+    let mut scene = SceneTracker::new();
+    for e in reader.by_ref().take(MAX_EVENTS) {
+        snap.apply(&e);
+        if e.shortcut_step().is_some() {
+            let _ = scene.finish();
+            let _ = scene.shortcut(&e);
+        } else {
+            let _ = scene.push(&e);
+        }
+    }
+    let _ = scene.finish();
+    if let Ok(map) = map {
+        let frame = Frame { width: 64, margin: 2, heatmap_cells: 8 };
+        let layers = Layers { voronoi: snap.nodes.len() < 2_000, ..Layers::default() };
+        let _ = draw(&map, &snap, &layers, &frame, "fuzz").to_string();
+    }
+}

@@ -1,0 +1,350 @@
+//! Recordings are untrusted input: every decoded event is checked against what the file has
+//! held so far before any reader, analysis or picture sees it.
+//!
+//! The rules keep every later allocation, loop and index bounded by what the file really holds:
+//! node ids are dense and in insertion order, and every id an event names is a node already
+//! added; iterations never go back and never run ahead of the events read (each iteration has
+//! at least one event); lists (paths, near sets, pruned sets) are no longer than the nodes or
+//! events they can refer to; states have the space's dimension and finite coordinates; names
+//! are short. A violation names the field; [`super::McapEvents`] adds the file, topic,
+//! sequence and log time.
+
+use crate::event::{Event, NodeId};
+use crate::recording::RunHeader;
+
+/// The largest state dimension accepted for a space this build does not know.
+pub const MAX_STATE_DIM: usize = 64;
+
+/// The longest planner, space or rng name accepted in `run_started`.
+pub const MAX_NAME_LEN: usize = 64;
+
+/// A field of an event breaks a rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    /// The field (`node`, `parent`, `path[3]`, ...).
+    pub field: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+fn bad(field: impl Into<String>, message: impl Into<String>) -> Violation {
+    Violation { field: field.into(), message: message.into() }
+}
+
+/// The running model of a recording that each event is checked against.
+#[derive(Debug, Clone)]
+pub struct Validator {
+    /// State dimension, from the header's space (None: unknown space, any dimension up to
+    /// [`MAX_STATE_DIM`], but the same throughout the file).
+    dim: Option<usize>,
+    nodes: u64,
+    events: u64,
+    iteration: u64,
+    started: bool,
+    /// The final path's waypoint count, once `finished` was read (shortcut indices refer to it).
+    finished_path: Option<usize>,
+    /// Grid size from `grid_built` (grid A*): cells must lie inside it.
+    grid: Option<[u32; 2]>,
+    cells: u64,
+}
+
+/// The state dimension of a space named in a header (`point2` → 2).
+pub fn space_dimension(space: &str) -> Option<usize> {
+    match space {
+        "point2" => Some(2),
+        _ => None,
+    }
+}
+
+impl Validator {
+    /// A validator for a recording with this header.
+    pub fn new(header: &RunHeader) -> Self {
+        Validator {
+            dim: space_dimension(&header.space),
+            nodes: 0,
+            events: 0,
+            iteration: 0,
+            started: false,
+            finished_path: None,
+            grid: None,
+            cells: 0,
+        }
+    }
+
+    /// Nodes added so far.
+    pub fn nodes(&self) -> u64 {
+        self.nodes
+    }
+
+    fn node(&self, field: &str, id: NodeId) -> Result<(), Violation> {
+        if u64::from(id) < self.nodes {
+            Ok(())
+        } else {
+            Err(bad(field, format!("node {id} does not exist ({} nodes added so far)", self.nodes)))
+        }
+    }
+
+    fn nodes_list(&self, field: &str, ids: &[NodeId]) -> Result<(), Violation> {
+        if ids.len() as u64 > self.nodes {
+            return Err(bad(field, format!("lists {} nodes, but only {} exist", ids.len(), self.nodes)));
+        }
+        for (k, &id) in ids.iter().enumerate() {
+            self.node(&format!("{field}[{k}]"), id)?;
+        }
+        Ok(())
+    }
+
+    fn state(&mut self, field: &str, q: &[f64]) -> Result<(), Violation> {
+        match self.dim {
+            Some(d) if q.len() != d => {
+                return Err(bad(field, format!("has {} coordinates, the space has {d}", q.len())));
+            }
+            None if q.len() > MAX_STATE_DIM || q.is_empty() => {
+                return Err(bad(field, format!("has {} coordinates (1 to {MAX_STATE_DIM} accepted)", q.len())));
+            }
+            None => self.dim = Some(q.len()),
+            _ => {}
+        }
+        if let Some(k) = q.iter().position(|c| !c.is_finite()) {
+            return Err(bad(format!("{field}[{k}]"), "is not a finite number"));
+        }
+        Ok(())
+    }
+
+    fn path(&mut self, field: &str, path: &[Vec<f64>], limit: u64) -> Result<(), Violation> {
+        if path.len() as u64 > limit {
+            return Err(bad(
+                field,
+                format!("has {} waypoints, more than the {limit} the file can account for", path.len()),
+            ));
+        }
+        for (k, q) in path.iter().enumerate() {
+            self.state(&format!("{field}[{k}]"), q)?;
+        }
+        Ok(())
+    }
+
+    fn finite(field: &str, x: f64) -> Result<(), Violation> {
+        if x.is_finite() {
+            Ok(())
+        } else {
+            Err(bad(field, format!("{x} is not a finite number")))
+        }
+    }
+
+    fn tree(t: u8) -> Result<(), Violation> {
+        if t <= 1 {
+            Ok(())
+        } else {
+            Err(bad("tree", format!("{t} is not a tree (0 = start tree, 1 = goal tree)")))
+        }
+    }
+
+    /// Checks one event (in file order) and, if it passes, takes it into the model.
+    pub fn check(&mut self, e: &Event<Vec<f64>>) -> Result<(), Violation> {
+        self.events += 1;
+        let it = e.iteration();
+        if !self.started && !matches!(e, Event::RunStarted(_)) {
+            return Err(bad("(kind)", "the first event must be run_started"));
+        }
+        if it < self.iteration {
+            return Err(bad("iteration", format!("{it} goes back (the previous event was at {})", self.iteration)));
+        }
+        if it > self.events {
+            return Err(bad(
+                "iteration",
+                format!("{it} runs ahead of the file: only {} events read (every iteration has one)", self.events),
+            ));
+        }
+        if self.finished_path.is_some() && e.shortcut_step().is_none() {
+            return Err(bad("(kind)", format!("a {} event after finished", e.kind().name())));
+        }
+        self.iteration = it;
+        // Anything that refers to nodes can only refer to those added so far.
+        let any_list = self.nodes.max(self.cells) + 2;
+        match e {
+            Event::RunStarted(r) => {
+                if self.started {
+                    return Err(bad("(kind)", "a second run_started"));
+                }
+                self.started = true;
+                for (field, s) in [("planner", &r.planner), ("space", &r.space), ("rng", &r.rng)] {
+                    if s.len() > MAX_NAME_LEN {
+                        return Err(bad(field, format!("is {} bytes long (at most {MAX_NAME_LEN})", s.len())));
+                    }
+                }
+                self.state("start", &r.start)?;
+                self.state("goal", &r.goal)?;
+            }
+            Event::Sample(s) => {
+                Self::tree(s.tree)?;
+                self.state("state", &s.state)?;
+            }
+            Event::Nearest(n) => {
+                Self::tree(n.tree)?;
+                self.node("node", n.node)?;
+                Self::finite("distance", n.distance)?;
+            }
+            Event::SampleSkipped(s) => {
+                Self::tree(s.tree)?;
+                self.node("node", s.node)?;
+            }
+            Event::Steer(s) => {
+                Self::tree(s.tree)?;
+                self.node("from", s.from)?;
+                self.state("state", &s.state)?;
+            }
+            Event::EdgeRejected(r) => {
+                Self::tree(r.tree)?;
+                self.node("from", r.from)?;
+                self.state("to", &r.to)?;
+                if let Some(c) = r.contact {
+                    self.state("contact", &c)?;
+                }
+            }
+            Event::NodeAdded(a) => {
+                Self::tree(a.tree)?;
+                if u64::from(a.node) != self.nodes {
+                    return Err(bad(
+                        "node",
+                        format!("{} is out of order: node ids are dense, the next is {}", a.node, self.nodes),
+                    ));
+                }
+                if let Some(p) = a.parent {
+                    self.node("parent", p)?;
+                }
+                self.state("state", &a.state)?;
+                Self::finite("cost", a.cost)?;
+                self.nodes += 1;
+            }
+            Event::GoalReached(g) => self.node("node", g.node)?,
+            Event::Finished(f) => {
+                let counted = if self.grid.is_some() { self.cells } else { self.nodes };
+                if f.nodes != counted {
+                    return Err(bad("nodes", format!("says {} nodes, the file added {counted}", f.nodes)));
+                }
+                self.path("path", &f.path, any_list)?;
+                self.finished_path = Some(f.path.len());
+            }
+            Event::ShortcutAttempt(s) => {
+                let n = self.finished_path.unwrap_or(0) as u64;
+                if !(s.i < s.j && u64::from(s.j) < n.max(1)) {
+                    return Err(bad("j", format!("waypoints {}..{} are not in a path of {n}", s.i, s.j)));
+                }
+            }
+            Event::ShortcutFinished(s) => {
+                let n = self.finished_path.unwrap_or(0) as u64;
+                self.path("path", &s.path, n)?;
+            }
+            Event::ConnectAttempt(c) => {
+                Self::tree(c.tree)?;
+                self.state("target", &c.target)?;
+                self.node("last", c.last)?;
+            }
+            Event::TreesSwapped(t) => Self::tree(t.active)?,
+            Event::TreesJoined(j) => {
+                self.node("start_node", j.start_node)?;
+                self.node("goal_node", j.goal_node)?;
+            }
+            Event::NearSet(n) => self.nodes_list("nodes", &n.nodes)?,
+            Event::ParentCandidate(p) => self.node("candidate", p.candidate)?,
+            Event::Rewired(r) => {
+                self.node("node", r.node)?;
+                self.node("old_parent", r.old_parent)?;
+                self.node("new_parent", r.new_parent)?;
+            }
+            Event::CostsPropagated(c) => {
+                self.node("root", c.root)?;
+                self.nodes_list("nodes", &c.nodes)?;
+                if c.costs.len() != c.nodes.len() {
+                    return Err(bad("costs", format!("has {} entries for {} nodes", c.costs.len(), c.nodes.len())));
+                }
+            }
+            Event::BestCost(b) => self.node("node", b.node)?,
+            Event::EllipseChanged(el) => {
+                for (field, x) in [("c_best", el.c_best), ("c_min", el.c_min), ("angle", el.angle)] {
+                    Self::finite(field, x)?;
+                }
+                self.state("centre", &el.centre)?;
+                self.state("axes", &el.axes)?;
+            }
+            Event::NodesPruned(p) => self.nodes_list("nodes", &p.nodes)?,
+            Event::GridBuilt(g) => {
+                if self.grid.is_some() {
+                    return Err(bad("(kind)", "a second grid_built"));
+                }
+                self.grid = Some([g.cols, g.rows]);
+            }
+            Event::CellExpanded(c) => {
+                let Some([cols, rows]) = self.grid else {
+                    return Err(bad("cell", "a cell before grid_built"));
+                };
+                if c.cell[0] >= cols || c.cell[1] >= rows {
+                    return Err(bad("cell", format!("{:?} lies outside the {cols} x {rows} grid", c.cell)));
+                }
+                self.state("at", &c.at)?;
+                self.cells += 1;
+            }
+            Event::RoadmapEdge(r) => {
+                self.node("a", r.a)?;
+                self.node("b", r.b)?;
+            }
+            Event::QueryExpansion(q) => self.node("node", q.node)?,
+            Event::QueryResult(q) => {
+                self.node("start_node", q.start_node)?;
+                self.node("goal_node", q.goal_node)?;
+                self.path("path", &q.path, any_list)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::event::{NodeAdded, RunStarted};
+
+    fn header() -> RunHeader {
+        RunHeader { space: "point2".into(), ..RunHeader::default() }
+    }
+
+    fn started() -> Event<Vec<f64>> {
+        Event::RunStarted(RunStarted {
+            iteration: 0,
+            planner: "rrt".into(),
+            space: "point2".into(),
+            rng: "chacha".into(),
+            seed: 0,
+            params: serde_json::Value::Null,
+            start: vec![0.0, 0.0],
+            goal: vec![1.0, 1.0],
+        })
+    }
+
+    fn add(iteration: u64, node: u32, parent: Option<u32>, state: Vec<f64>) -> Event<Vec<f64>> {
+        Event::NodeAdded(NodeAdded { iteration, node, parent, state, cost: 0.0, tree: 0 })
+    }
+
+    #[test]
+    fn accepts_dense_ids_and_rejects_the_rest() {
+        let mut v = Validator::new(&header());
+        v.check(&started()).unwrap();
+        v.check(&add(0, 0, None, vec![0.0, 0.0])).unwrap();
+        v.check(&add(1, 1, Some(0), vec![0.5, 0.0])).unwrap();
+        assert_eq!(v.check(&add(2, 4_000_000_000, Some(0), vec![0.5, 0.0])).unwrap_err().field, "node");
+        let mut v = Validator::new(&header());
+        v.check(&started()).unwrap();
+        v.check(&add(0, 0, None, vec![0.0, 0.0])).unwrap();
+        assert_eq!(v.check(&add(1, 1, Some(7), vec![0.5, 0.0])).unwrap_err().field, "parent");
+        assert_eq!(v.check(&add(1, 1, Some(0), vec![0.5])).unwrap_err().field, "state");
+        assert_eq!(v.check(&add(1, 1, Some(0), vec![0.5, f64::INFINITY])).unwrap_err().field, "state[1]");
+        assert_eq!(v.check(&add(999, 1, Some(0), vec![0.5, 0.0])).unwrap_err().field, "iteration");
+    }
+
+    #[test]
+    fn the_first_event_is_run_started() {
+        let mut v = Validator::new(&header());
+        assert_eq!(v.check(&add(0, 0, None, vec![0.0, 0.0])).unwrap_err().field, "(kind)");
+    }
+}
