@@ -199,15 +199,18 @@ pub struct VerifyArgs {
 struct ChannelSink {
     tx: std::sync::mpsc::SyncSender<Event<Vec<f64>>>,
     closed: bool,
-    /// Stop once this iteration's events are out (replaying an interrupted run).
+    /// Stop once this iteration's events are out (replaying an interrupted run); the
+    /// shortcutting after `finished` is replayed whole, as it ran.
     stop_after: Option<u64>,
     last_iteration: u64,
+    finished: bool,
 }
 
 impl<Q: serde::Serialize> EventSink<Q> for ChannelSink {
     fn record(&mut self, event: &Event<Q>) {
         // An event that cannot be encoded is left out: the comparison then shows it missing.
         self.last_iteration = event.iteration();
+        self.finished |= matches!(event, Event::Finished(_));
         if let Ok(e) = event.to_recorded() {
             self.closed |= self.tx.send(e).is_err();
         }
@@ -215,7 +218,7 @@ impl<Q: serde::Serialize> EventSink<Q> for ChannelSink {
     /// A closed receiver means the comparison has stopped reading: the replay stops too, so
     /// a recording's (untrusted) budget cannot keep it running.
     fn stop_requested(&self) -> bool {
-        self.closed || self.stop_after.is_some_and(|it| self.last_iteration >= it)
+        self.closed || (!self.finished && self.stop_after.is_some_and(|it| self.last_iteration >= it))
     }
 }
 
@@ -277,7 +280,7 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     let mut reader = reader;
     let (d, replayed) = std::thread::scope(|scope| {
         let replay = scope.spawn(|| {
-            let mut sink = ChannelSink { tx, closed: false, stop_after: interrupted_at, last_iteration: 0 };
+            let mut sink = ChannelSink { tx, closed: false, stop_after: interrupted_at, last_iteration: 0, finished: false };
             execute(&map, &world, &spec, &mut sink).map(|_| ())
         });
         let d = diff_streams(&header, &header, reader.by_ref(), rx.iter().map(fix), 3, false);

@@ -38,7 +38,10 @@ where
     let mut made = 0u32;
     if path.len() >= 2 {
         for attempt in 1..=tries {
-            if crate::planner::should_stop(sink) {
+            // Not the interrupt flag: shortcutting is a few hundred cheap attempts, and an
+            // interrupted run's best path is still worth shortening. Only a sink that can no
+            // longer record (or a reader that stopped listening) ends it early.
+            if sink.stop_requested() {
                 break;
             }
             made = attempt;

@@ -249,14 +249,7 @@ impl McapEvents {
     fn corrupt(&self, e: &McapError) -> ReadError {
         let truncated = matches!(e, McapError::UnexpectedEof | McapError::UnexpectedEoc);
         if truncated && self.offset == 0 {
-            return ReadError::Corrupt {
-                path: self.path.clone(),
-                records: 0,
-                offset: 0,
-                events: 0,
-                truncated: false,
-                message: "the file is empty: not an MCAP recording".into(),
-            };
+            return self.refuse(0, "the file is empty: not an MCAP recording".into());
         }
         ReadError::Corrupt {
             path: self.path.clone(),
@@ -265,6 +258,18 @@ impl McapEvents {
             events: self.events,
             truncated,
             message: e.to_string(),
+        }
+    }
+
+    /// A corrupt file refused by rrtrace's own checks, `ahead` bytes past the offset so far.
+    fn refuse(&self, ahead: u64, message: String) -> ReadError {
+        ReadError::Corrupt {
+            path: self.path.clone(),
+            records: self.records,
+            offset: self.offset + ahead,
+            events: self.events,
+            truncated: false,
+            message,
         }
     }
 
@@ -289,19 +294,15 @@ impl McapEvents {
                         }
                     };
                     if let Err(message) = self.guard.feed(&buf[..got]) {
-                        return Err(ReadError::Corrupt {
-                            path: self.path.clone(),
-                            records: self.records,
-                            offset: self.offset + got as u64,
-                            events: self.events,
-                            truncated: false,
-                            message,
-                        });
+                        return Err(self.refuse(got as u64, message));
                     }
                     self.reader.notify_read(got);
                     self.offset += got as u64;
                 }
                 LinearReadEvent::Record { data, opcode } => {
+                    if let Err(message) = super::record_check::check_record(opcode, data) {
+                        return Err(self.refuse(0, message));
+                    }
                     let rec = mcap::parse_record(opcode, data).map(|r| r.into_owned());
                     let rec = match rec {
                         Ok(r) => r,

@@ -1,6 +1,7 @@
 //! Readers: recordings back into events, so analysis, diffing and conversion work on any file.
 
 mod mcap;
+mod record_check;
 pub mod rewrite;
 #[cfg(feature = "rrd")]
 mod rrd;

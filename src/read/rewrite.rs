@@ -99,6 +99,8 @@ pub fn rewrite_mcap(
                             w.write_to_known_channel(&header, &data)?;
                         }
                     }
+                    // Not a match guard: the edit needs the record mutably.
+                    #[allow(clippy::collapsible_match)]
                     Record::Metadata(mut m) => {
                         if edit(Item::Metadata { name: &m.name, entries: &mut m.metadata }) {
                             w.write_metadata(&m)?;

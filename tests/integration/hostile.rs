@@ -76,3 +76,23 @@ proptest! {
         rrtrace::fuzz_targets::mcap_events(&edited);
     }
 }
+
+/// What the fuzzers found: a record whose string length claims gigabytes (the mcap crate
+/// reserved it before reading), kept under `fuzz/regressions/`. Each is now a clear error.
+#[test]
+fn fuzz_regressions_are_reported_not_allocated() {
+    for target in ["mcap_events", "replay"] {
+        for e in std::fs::read_dir(root().join("fuzz/regressions").join(target)).unwrap() {
+            let p = e.unwrap().path();
+            let data = std::fs::read(&p).unwrap();
+            let err = match rrtrace::read::McapEvents::from_reader(Box::new(std::io::Cursor::new(data)), "f".into()) {
+                Err(e) => e.to_string(),
+                Ok(mut r) => {
+                    let _ = r.by_ref().count();
+                    r.finish().map_or_else(|e| e.to_string(), |_| String::new())
+                }
+            };
+            assert!(!err.is_empty(), "{}: read without error", p.display());
+        }
+    }
+}

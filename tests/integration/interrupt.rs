@@ -159,6 +159,6 @@ fn bench_keeps_the_completed_runs_when_interrupted() {
     assert_eq!(out.status.code(), Some(130), "{}", show(&out));
     let rows = std::fs::read_to_string(&csv).unwrap();
     let n = rows.lines().count() - 1;
-    assert!(n >= 1 && n < 100_000, "{n} rows");
+    assert!((1..100_000).contains(&n), "{n} rows");
     assert!(String::from_utf8_lossy(&out.stderr).contains(&format!("interrupted: {n} of 100000 runs completed")));
 }
