@@ -280,7 +280,8 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     let mut reader = reader;
     let (d, replayed) = std::thread::scope(|scope| {
         let replay = scope.spawn(|| {
-            let mut sink = ChannelSink { tx, closed: false, stop_after: interrupted_at, last_iteration: 0, finished: false };
+            let mut sink =
+                ChannelSink { tx, closed: false, stop_after: interrupted_at, last_iteration: 0, finished: false };
             execute(&map, &world, &spec, &mut sink).map(|_| ())
         });
         let d = diff_streams(&header, &header, reader.by_ref(), rx.iter().map(fix), 3, false);
