@@ -300,6 +300,11 @@ impl McapEvents {
                     self.offset += got as u64;
                 }
                 LinearReadEvent::Record { data, opcode } => {
+                    // The reader inflates top-level chunks itself; a chunk record among a chunk's
+                    // records is nested, which no writer produces.
+                    if opcode == 0x06 {
+                        return Err(self.refuse(0, "a chunk record inside a chunk".into()));
+                    }
                     if let Err(message) = super::record_check::check_record(opcode, data) {
                         return Err(self.refuse(0, message));
                     }

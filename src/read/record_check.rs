@@ -3,7 +3,8 @@
 //! mcap 0.26 reads a string by reserving its declared length (a u32) before reading it, so a
 //! record claiming a 4 GB topic name allocates 4 GB even when the record is 50 bytes long; and
 //! an attachment record shorter than its fixed fields makes it slice out of range (a panic).
-//! Both were found by fuzzing (`fuzz/`). Every string, map and the attachment's fixed tail must
+//! Both were found by fuzzing (`fuzz/`), as was a chunk nested in a chunk (its compression
+//! name read the same way). Every string, map and the attachment's fixed tail must
 //! fit inside the record; a record that breaks off in fixed fields is left to the parser,
 //! which reports it without allocating.
 
@@ -84,6 +85,11 @@ pub(crate) fn check_record(op: u8, body: &[u8]) -> Check {
             if f.skip(4) && f.string("channel topic")? && f.string("channel message encoding")? {
                 f.string_map("channel metadata")?;
             }
+        }
+        // Chunk (only ever met nested inside another chunk, which the reader refuses): three u64,
+        // a u32 CRC, compression.
+        0x06 => {
+            let _ = f.skip(28) && f.string("chunk compression")?;
         }
         // Chunk index: four u64, message index offsets (a map), u64, compression.
         0x08 => {

@@ -60,11 +60,20 @@ impl std::fmt::Debug for McapSink {
     }
 }
 
+/// An MCAP error with its cause (`I/O error from writing: No space left on device (os error 28)`):
+/// the `mcap` crate's own text leaves the OS error out.
+fn error_text(e: &mcap::McapError) -> String {
+    match std::error::Error::source(e) {
+        Some(cause) => format!("{e}: {cause}"),
+        None => e.to_string(),
+    }
+}
+
 impl McapSink {
     /// Creates the file, writes the header records and the static world.
     pub fn create(path: impl AsRef<Path>, header: &RunHeader, map: &Map) -> Result<Self, SinkError> {
         let path_str = path.as_ref().display().to_string();
-        let mcap_err = |e: mcap::McapError| SinkError::Mcap { path: path_str.clone(), message: e.to_string() };
+        let mcap_err = |e: mcap::McapError| SinkError::Mcap { path: path_str.clone(), message: error_text(&e) };
         let file = File::create(path.as_ref()).map_err(|error| SinkError::Io { path: path_str.clone(), error })?;
         let options = WriteOptions::new()
             .profile(MCAP_PROFILE)
@@ -149,7 +158,7 @@ impl McapSink {
         *seq += 1;
         let header = MessageHeader { channel_id, sequence: *seq, log_time: t, publish_time: t };
         if let Err(e) = w.write_to_known_channel(&header, data) {
-            self.error = Some(SinkError::Mcap { path: self.path.clone(), message: e.to_string() });
+            self.error = Some(SinkError::Mcap { path: self.path.clone(), message: error_text(&e) });
         }
     }
 
@@ -223,7 +232,7 @@ impl RecordingSink for McapSink {
         let Some(mut w) = self.writer.take() else {
             return Ok(());
         };
-        w.finish().map_err(|e| SinkError::Mcap { path: self.path.clone(), message: e.to_string() })?;
+        w.finish().map_err(|e| SinkError::Mcap { path: self.path.clone(), message: error_text(&e) })?;
         let mut inner = w.into_inner();
         std::io::Write::flush(&mut inner).map_err(|error| SinkError::Io { path: self.path.clone(), error })
     }
