@@ -52,73 +52,72 @@ impl Fields<'_> {
     }
 
     /// A string-to-string map: its byte length, then strings that must stay inside it.
-    fn string_map(&mut self, what: &str) -> Check {
+    fn string_map(&mut self, what: &str) -> Result<bool, String> {
         let start = self.at;
-        let Some(len) = self.u32() else { return Ok(()) };
+        let Some(len) = self.u32() else { return Ok(false) };
         let end = self.at.saturating_add(len as usize);
         if end > self.body.len() {
             return Err(format!("{what} claims {len} bytes, {} remain in the record", self.body.len() - start - 4));
         }
         while self.at < end {
             if !self.sized(what, end)? {
-                return Ok(());
+                return Ok(false);
             }
         }
-        Ok(())
+        Ok(true)
+    }
+
+    /// At least `n` more bytes must follow (fixed fields the parser slices without checking).
+    fn at_least(&self, n: usize, what: &str) -> Result<bool, String> {
+        if self.left() < n {
+            return Err(format!("{what} has {} bytes, {n} needed", self.left()));
+        }
+        Ok(true)
     }
 }
 
 /// Checks the length fields of one record (`op` its opcode) against the record's size.
 pub(crate) fn check_record(op: u8, body: &[u8]) -> Check {
     let mut f = Fields { body, at: 0 };
-    match op {
+    // Each chain stops quietly where the record breaks off in fixed fields (the parser then
+    // reports it) and fails on the first length that does not fit.
+    let _complete = match op {
         // Header: profile, library.
-        0x01 => {
-            let _ = f.string("header profile")? && f.string("header library")?;
-        }
+        0x01 => f.string("header profile")? && f.string("header library")?,
         // Schema: id, name, encoding (data is checked by the parser).
-        0x03 => {
-            let _ = f.skip(2) && f.string("schema name")? && f.string("schema encoding")?;
-        }
+        0x03 => f.skip(2) && f.string("schema name")? && f.string("schema encoding")?,
         // Channel: id, schema id, topic, message encoding, metadata.
         0x04 => {
-            if f.skip(4) && f.string("channel topic")? && f.string("channel message encoding")? {
-                f.string_map("channel metadata")?;
-            }
+            f.skip(4)
+                && f.string("channel topic")?
+                && f.string("channel message encoding")?
+                && f.string_map("channel metadata")?
         }
         // Chunk (only ever met nested inside another chunk, which the reader refuses): three u64,
         // a u32 CRC, compression.
-        0x06 => {
-            let _ = f.skip(28) && f.string("chunk compression")?;
-        }
+        0x06 => f.skip(28) && f.string("chunk compression")?,
         // Chunk index: four u64, message index offsets (a map), u64, compression.
         0x08 => {
-            if f.skip(32) && f.sized("chunk index offsets", body.len())? && f.skip(8) {
-                f.string("chunk index compression")?;
-            }
+            f.skip(32)
+                && f.sized("chunk index offsets", body.len())?
+                && f.skip(8)
+                && f.string("chunk index compression")?
         }
-        // Attachment: two u64, name, media type, u64 data length, data, u32 CRC.
+        // Attachment: two u64, name, media type, then a u64 data length, data and a u32 CRC.
         0x09 => {
-            if f.skip(16) && f.string("attachment name")? && f.string("attachment media type")? && f.left() < 12 {
-                return Err(format!("attachment record ends {} bytes after its name (12 needed)", f.left()));
-            }
+            f.skip(16)
+                && f.string("attachment name")?
+                && f.string("attachment media type")?
+                && f.at_least(12, "attachment record after its name")?
         }
         // Attachment index: five u64, name, media type.
-        0x0A => {
-            let _ = f.skip(40) && f.string("attachment index name")? && f.string("attachment index media type")?;
-        }
+        0x0A => f.skip(40) && f.string("attachment index name")? && f.string("attachment index media type")?,
         // Metadata: name, map.
-        0x0C => {
-            if f.string("metadata name")? {
-                f.string_map("metadata map")?;
-            }
-        }
+        0x0C => f.string("metadata name")? && f.string_map("metadata map")?,
         // Metadata index: two u64, name.
-        0x0D => {
-            let _ = f.skip(16) && f.string("metadata index name")?;
-        }
-        _ => {}
-    }
+        0x0D => f.skip(16) && f.string("metadata index name")?,
+        _ => true,
+    };
     Ok(())
 }
 
