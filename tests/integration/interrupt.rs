@@ -87,16 +87,28 @@ fn sigterm_finishes_both_files_and_exits_130() {
 
 #[test]
 fn a_second_signal_exits_at_once() {
-    let dir = tempfile::tempdir().unwrap();
-    // Back to back: the handler sees the second signal long before the files are finished.
-    let (child, mcap, _) = long_run(dir.path(), &[]);
-    wait_until_growing(&mcap);
-    signal(&child, "-INT");
-    signal(&child, "-INT");
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130), "{}", show(&out));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("second interrupt: exiting at once"), "{}", show(&out));
-    assert!(!mcap.exists() && partial(&mcap).exists(), "exited before finishing: the file stays .partial");
+    // Standard signals do not queue: two sent back to back may arrive as one, and a second
+    // that lands after the files are finished changes nothing. So send the second a moment
+    // after the first, and require that at least one of a few tries exits before finishing.
+    let mut exited_at_once = 0;
+    for _ in 0..5 {
+        let dir = tempfile::tempdir().unwrap();
+        let (child, mcap, _) = long_run(dir.path(), &[]);
+        wait_until_growing(&mcap);
+        signal(&child, "-INT");
+        std::thread::sleep(Duration::from_millis(5));
+        signal(&child, "-INT");
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(130), "{}", show(&out));
+        if String::from_utf8_lossy(&out.stderr).contains("second interrupt: exiting at once") {
+            assert!(!mcap.exists() && partial(&mcap).exists(), "exited before finishing: the file stays .partial");
+            exited_at_once += 1;
+            break;
+        }
+        // Otherwise the first signal's orderly finish won the race: both files are complete.
+        assert!(mcap.exists() && !partial(&mcap).exists());
+    }
+    assert!(exited_at_once > 0, "the second signal never cut the finishing short in 5 tries");
 }
 
 #[test]
