@@ -71,11 +71,6 @@ impl Validator {
         }
     }
 
-    /// Nodes added so far.
-    pub fn nodes(&self) -> u64 {
-        self.nodes
-    }
-
     fn node(&self, field: &str, id: NodeId) -> Result<(), Violation> {
         if u64::from(id) < self.nodes {
             Ok(())
