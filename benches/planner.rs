@@ -17,7 +17,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rrtrace::map::Map;
 use rrtrace::nn::NnKind;
 use rrtrace::prelude::*;
-use rrtrace::run::{execute, RunSpec};
+use rrtrace::run::{execute_in, RunSpec};
+use rrtrace::scenario::Scenario;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -35,24 +36,24 @@ fn spec(map: &Map, nn: NnKind) -> RunSpec {
     spec
 }
 
-fn run<S: EventSink<[f64; 2]>>(map: &Map, world: &ObstacleWorld, spec: &RunSpec, sink: &mut S) -> u64 {
-    execute(map, world, spec, sink).unwrap().result.nodes
+fn run<S: rrtrace::run::RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -> u64 {
+    execute_in(scenario, spec, sink).unwrap().result.nodes
 }
 
 fn sinks(c: &mut Criterion) {
     let map = tutorial();
-    let world = ObstacleWorld::new(&map.obstacles);
+    let scenario = Scenario::certified(&map).unwrap();
     let p = spec(&map, NnKind::KdTree);
-    let header = p.header(&map, Vec::new());
+    let header = p.header(&scenario, Vec::new());
     let dir = tempfile::tempdir().unwrap();
     let mut g = c.benchmark_group("rrt_sinks");
     g.sample_size(10).measurement_time(Duration::from_secs(20)).warm_up_time(Duration::from_secs(2));
-    g.bench_function("none", |b| b.iter(|| black_box(run(&map, &world, &p, &mut ()))));
-    g.bench_function("counting", |b| b.iter(|| black_box(run(&map, &world, &p, &mut CountingSink::default()))));
+    g.bench_function("none", |b| b.iter(|| black_box(run(&scenario, &p, &mut ()))));
+    g.bench_function("counting", |b| b.iter(|| black_box(run(&scenario, &p, &mut CountingSink::default()))));
     g.bench_function("mcap", |b| {
         b.iter(|| {
             let mut sink = McapSink::create(dir.path().join("b.mcap"), &header, &map).unwrap();
-            let n = run(&map, &world, &p, &mut sink);
+            let n = run(&scenario, &p, &mut sink);
             sink.finish().unwrap();
             black_box(n)
         })
@@ -61,7 +62,7 @@ fn sinks(c: &mut Criterion) {
     g.bench_function("rrd", |b| {
         b.iter(|| {
             let mut sink = rrtrace::sink::RrdSink::create(dir.path().join("b.rrd"), &header, &map).unwrap();
-            let n = run(&map, &world, &p, &mut sink);
+            let n = run(&scenario, &p, &mut sink);
             sink.finish().unwrap();
             black_box(n)
         })
@@ -71,23 +72,23 @@ fn sinks(c: &mut Criterion) {
 
 fn family(c: &mut Criterion) {
     let map = tutorial();
-    let world = ObstacleWorld::new(&map.obstacles);
+    let scenario = Scenario::certified(&map).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let mut g = c.benchmark_group("family");
     g.sample_size(10).measurement_time(Duration::from_secs(5)).warm_up_time(Duration::from_secs(1));
     for planner in rrtrace::run::PlannerKind::ALL {
         let mut p = RunSpec { planner, shortcut: 0, ..RunSpec::defaults(&map) };
         p.params.max_iter = if planner == rrtrace::run::PlannerKind::Astar { 1_000_000 } else { 3000 };
-        let header = p.header(&map, Vec::new());
+        let header = p.header(&scenario, Vec::new());
         let name = planner.name();
-        g.bench_function(format!("{name}/none"), |b| b.iter(|| black_box(run(&map, &world, &p, &mut ()))));
+        g.bench_function(format!("{name}/none"), |b| b.iter(|| black_box(run(&scenario, &p, &mut ()))));
         g.bench_function(format!("{name}/counting"), |b| {
-            b.iter(|| black_box(run(&map, &world, &p, &mut CountingSink::default())))
+            b.iter(|| black_box(run(&scenario, &p, &mut CountingSink::default())))
         });
         g.bench_function(format!("{name}/mcap"), |b| {
             b.iter(|| {
                 let mut sink = McapSink::create(dir.path().join("f.mcap"), &header, &map).unwrap();
-                let n = run(&map, &world, &p, &mut sink);
+                let n = run(&scenario, &p, &mut sink);
                 sink.finish().unwrap();
                 black_box(n)
             })
@@ -98,13 +99,13 @@ fn family(c: &mut Criterion) {
 
 fn nearest_neighbours(c: &mut Criterion) {
     let map = tutorial();
-    let world = ObstacleWorld::new(&map.obstacles);
+    let scenario = Scenario::certified(&map).unwrap();
     let mut g = c.benchmark_group("rrt_nn");
     g.sample_size(10).measurement_time(Duration::from_secs(20)).warm_up_time(Duration::from_secs(2));
     for nn in [NnKind::Linear, NnKind::KdTree] {
         let p = spec(&map, nn);
         g.bench_with_input(BenchmarkId::from_parameter(format!("{nn:?}")), &p, |b, p| {
-            b.iter(|| black_box(run(&map, &world, p, &mut ())))
+            b.iter(|| black_box(run(&scenario, p, &mut ())))
         });
     }
     g.finish();

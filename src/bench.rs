@@ -3,10 +3,9 @@
 //! Runs are independent and are collected by index, so results do not depend on how many
 //! threads run them (only the measured times do).
 
-use crate::collision::ObstacleWorld;
 use crate::map::Map;
 use crate::planner::ParamError;
-use crate::run::{execute, RunSpec};
+use crate::run::{execute_in, RunSpec};
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -202,7 +201,12 @@ pub fn run_grid(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunRow>, ParamError> {
-    let world = ObstacleWorld::new(&map.obstacles);
+    // One scenario per configuration (its edge check and metric may differ), shared by its runs.
+    let scenarios =
+        configs.iter().map(|c| c.spec.scenario(map)).collect::<Result<Vec<_>, _>>().map_err(|e| match e {
+            crate::scenario::ScenarioError::Param(p) => p,
+            crate::scenario::ScenarioError::Map(m) => ParamError::new("map", m.to_string()),
+        })?;
     let jobs: Vec<(usize, u64)> = (0..configs.len()).flat_map(|c| seeds.iter().map(move |&s| (c, s))).collect();
     let next = AtomicUsize::new(0);
     let mut slots: Vec<Option<Result<RunRow, ParamError>>> = vec![None; jobs.len()];
@@ -219,7 +223,7 @@ pub fn run_grid(
                         let Some(&(c, seed)) = jobs.get(k) else { break };
                         let mut spec = configs[c].spec.clone();
                         spec.seed = seed;
-                        let row = execute(map, &world, &spec, &mut ()).map(|out| RunRow {
+                        let row = execute_in(&scenarios[c], &spec, &mut ()).map(|out| RunRow {
                             config: c,
                             seed,
                             solved: out.result.path().is_some(),

@@ -18,7 +18,12 @@ fn is_start_tree(t: &TreeId) -> bool {
 }
 
 /// Version of the event schema written to files. Bump on any incompatible change.
-pub const FORMAT_VERSION: u32 = 1;
+/// 2: the header describes the configuration space (`space_info`: dimension, coordinate
+/// names, wrapping) and states may be any robot's configuration, not only `[x, y]`.
+pub const FORMAT_VERSION: u32 = 2;
+
+/// The oldest format version this build reads (1: point robots only, no `space_info`).
+pub const MIN_FORMAT_VERSION: u32 = 1;
 
 /// Why a run stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]

@@ -26,6 +26,7 @@
 //! ```
 
 pub mod analyze;
+pub mod angle;
 pub mod bench;
 pub mod collision;
 pub mod event;
@@ -41,6 +42,7 @@ pub mod recording;
 pub mod render;
 pub mod rng;
 pub mod run;
+pub mod scenario;
 pub mod sink;
 pub mod space;
 

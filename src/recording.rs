@@ -17,6 +17,10 @@ pub struct RunHeader {
     pub planner: String,
     /// State space name.
     pub space: String,
+    /// The configuration space: dimension, coordinate names, which coordinates wrap (format 2;
+    /// absent in format 1, whose space is always `point2`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub space_info: Option<crate::space::SpaceInfo>,
     /// Random source name.
     pub rng: String,
     /// The seed.

@@ -3,15 +3,16 @@
 //! [`RunSpec`] is what a recording's header describes; [`execute`] runs it against any sink.
 //! `plan`, `bench` and (later) `verify` all go through here, so they cannot disagree.
 
-use crate::collision::{ObstacleWorld, PointRobot};
-use crate::map::Map;
+use crate::collision::MotionChecker;
+use crate::map::{Map, RobotSpec};
 use crate::nn::NnKind;
 use crate::planner::{plan_rrt, ParamError, PlanResult, Problem, RrtParams};
 use crate::postprocess::{shortcut, shortcut_seed_for};
 use crate::recording::{fnv1a_hex, RunHeader, VERSION};
 use crate::rng::{ChaChaSource, PlannerRng, PythonRandom, RngKind};
+use crate::scenario::{EdgeCheck, Scenario};
 use crate::sink::EventSink;
-use crate::space::Point2Space;
+use crate::space::{State, StateSpace};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -101,6 +102,12 @@ pub struct RunSpec {
     pub k: u32,
     /// PRM connection radius (instead of `k`).
     pub prm_radius: Option<f64>,
+    /// How edges are checked.
+    pub edge_check: EdgeCheck,
+    /// The discrete check's resolution (space metric).
+    pub edge_resolution: Option<f64>,
+    /// SE(2) metric: workspace length per radian (default: the footprint's radius).
+    pub rotation_weight: Option<f64>,
 }
 
 impl RunSpec {
@@ -121,7 +128,15 @@ impl RunSpec {
             prm_nodes: 500,
             k: 10,
             prm_radius: None,
+            edge_check: EdgeCheck::Certified,
+            edge_resolution: None,
+            rotation_weight: None,
         }
+    }
+
+    /// The scenario this run plans in: `map`'s robot with this run's edge check and metric.
+    pub fn scenario<'m>(&self, map: &'m Map) -> Result<Scenario<'m>, crate::scenario::ScenarioError> {
+        Scenario::new(map, self.edge_check, self.edge_resolution, self.rotation_weight)
     }
 
     /// The RRT* parameters of this run (the radius form follows the random source: the
@@ -200,6 +215,16 @@ impl RunSpec {
                     o.insert("prm_radius".into(), r.into());
                 }
             }
+            // Recorded only when not the default, so point-robot recordings keep their bytes.
+            if self.edge_check != EdgeCheck::Certified {
+                o.insert("edge_check".into(), self.edge_check.name().into());
+            }
+            if let Some(r) = self.edge_resolution {
+                o.insert("edge_resolution".into(), r.into());
+            }
+            if let Some(w) = self.rotation_weight {
+                o.insert("rotation_weight".into(), w.into());
+            }
         }
         v
     }
@@ -242,6 +267,18 @@ impl RunSpec {
                 c.push("--no-propagate".into());
             }
         }
+        if self.edge_check != EdgeCheck::Certified {
+            c.push("--edge-check".into());
+            c.push(self.edge_check.name().to_string());
+        }
+        if let Some(r) = self.edge_resolution {
+            c.push("--edge-resolution".into());
+            c.push(r.to_string());
+        }
+        if let Some(w) = self.rotation_weight {
+            c.push("--rotation-weight".into());
+            c.push(w.to_string());
+        }
         if self.params.explore {
             c.push("--explore".into());
         }
@@ -249,12 +286,15 @@ impl RunSpec {
     }
 
     /// The header a recording of this run carries.
-    pub fn header(&self, map: &Map, command_line: Vec<String>) -> RunHeader {
+    pub fn header(&self, scenario: &Scenario<'_>, command_line: Vec<String>) -> RunHeader {
+        let map = scenario.map;
+        let info = scenario.info();
         RunHeader {
             rrtrace_version: VERSION.to_string(),
             format_version: crate::event::FORMAT_VERSION,
             planner: self.planner.name().to_string(),
-            space: "point2".to_string(),
+            space: info.name.clone(),
+            space_info: Some(info),
             rng: self.rng.name().to_string(),
             seed: self.seed,
             params: self.params_json(),
@@ -302,17 +342,29 @@ impl RunSpec {
             prm_nodes: p.get("prm_nodes").and_then(|v| v.as_u64()).unwrap_or(500),
             k: p.get("k").and_then(|v| v.as_u64()).unwrap_or(10) as u32,
             prm_radius: p.get("prm_radius").and_then(|v| v.as_f64()),
+            edge_check: match p.get("edge_check").and_then(|v| v.as_str()) {
+                None | Some("certified") => EdgeCheck::Certified,
+                Some("discrete") => EdgeCheck::Discrete,
+                Some("derived") => EdgeCheck::Derived,
+                Some(other) => return Err(ParamError::new("edge_check", format!("unknown edge check {other:?}"))),
+            },
+            edge_resolution: p.get("edge_resolution").and_then(|v| v.as_f64()),
+            rotation_weight: p.get("rotation_weight").and_then(|v| v.as_f64()),
         })
     }
 }
 
-/// What a run produced.
+/// What a run produced, in recorded form (configurations as numbers).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOutput {
     /// The planner's result.
-    pub result: PlanResult<[f64; 2]>,
+    pub result: PlanResult<Vec<f64>>,
     /// The shortcut path (when solved and shortcutting is on).
-    pub shortcut_path: Option<Vec<[f64; 2]>>,
+    pub shortcut_path: Option<Vec<Vec<f64>>>,
+    /// Length of the planner's path under the space's metric.
+    pub path_length: Option<f64>,
+    /// Length of the shortcut path under the space's metric.
+    pub shortcut_length: Option<f64>,
     /// Wall-clock planning time in seconds (planner only, not shortcutting or I/O).
     pub planning_seconds: f64,
 }
@@ -320,38 +372,70 @@ pub struct RunOutput {
 impl RunOutput {
     /// Raw path length.
     pub fn path_length(&self) -> Option<f64> {
-        self.result.path().map(polyline_length)
+        self.path_length
     }
     /// Shortcut path length.
     pub fn shortcut_length(&self) -> Option<f64> {
-        self.shortcut_path.as_deref().map(polyline_length)
+        self.shortcut_length
     }
 }
 
-/// Length of a 2D polyline (the point space's metric).
-pub fn polyline_length(path: &[[f64; 2]]) -> f64 {
-    path.windows(2).map(|w| crate::space::python_dist(&w[0], &w[1])).sum()
+pub use crate::space::polyline_length;
+
+/// Every sink a run can record into: one that takes the states of every robot's space.
+pub trait RunSink: EventSink<[f64; 2]> + EventSink<[f64; 3]> + EventSink<Vec<f64>> {}
+impl<T: EventSink<[f64; 2]> + EventSink<[f64; 3]> + EventSink<Vec<f64>> + ?Sized> RunSink for T {}
+
+/// Why a run could not start.
+pub type RunError = crate::scenario::ScenarioError;
+
+/// Runs `spec` on `map`, recording into `sink`: builds the scenario (robot, edge check), then
+/// runs the planner and shortcutting in it.
+pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, RunError> {
+    spec.validate()?;
+    let scenario = spec.scenario(map)?;
+    Ok(execute_in(&scenario, spec, sink)?)
 }
 
-/// Runs `spec` on `map` (whose obstacles are `world`), recording into `sink`.
-pub fn execute<S: EventSink<[f64; 2]>>(
-    map: &Map,
-    world: &ObstacleWorld,
-    spec: &RunSpec,
-    sink: &mut S,
-) -> Result<RunOutput, ParamError> {
+/// Runs `spec` in an already built scenario.
+pub fn execute_in<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, ParamError> {
     spec.validate()?;
-    let space = Point2Space::new(map.bounds);
-    let robot = PointRobot { world };
-    let problem =
-        Problem { space: &space, checker: &robot, start: map.start, goal: map.goal, goal_tolerance: spec.goal_tol };
+    let map = scenario.map;
+    if spec.planner == PlannerKind::Astar {
+        return grid_astar(scenario, spec, sink);
+    }
+    crate::with_problem!(scenario, |space, checker| run_in(&space, &checker, map, spec, sink))
+}
+
+/// Runs `spec` with a concrete space and checker: the map's configurations become states.
+fn run_in<Sp, Mc, S>(space: &Sp, checker: &Mc, map: &Map, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    S: EventSink<Sp::State>,
+{
+    let state = |c: &[f64], field: &str| {
+        State::from_coords(c).ok_or_else(|| ParamError::new(field, format!("needs {} numbers", space.dimension())))
+    };
+    let problem = Problem {
+        space,
+        checker,
+        start: state(&map.start, "start")?,
+        goal: state(&map.goal, "goal")?,
+        goal_tolerance: spec.goal_tol,
+    };
+    let mut queries = vec![(problem.start.clone(), problem.goal.clone())];
+    for (i, q) in map.queries.iter().enumerate() {
+        queries
+            .push((state(&q.start, &format!("queries[{i}].start"))?, state(&q.goal, &format!("queries[{i}].goal"))?));
+    }
     match spec.rng {
         RngKind::Chacha => finish(
             &problem,
             spec,
             &mut ChaChaSource::new(spec.seed),
             ChaChaSource::new(spec.resolved_shortcut_seed()),
-            &map.queries,
+            &queries,
             sink,
         ),
         RngKind::Python => finish(
@@ -359,20 +443,158 @@ pub fn execute<S: EventSink<[f64; 2]>>(
             spec,
             &mut PythonRandom::new(spec.seed),
             PythonRandom::new(spec.resolved_shortcut_seed()),
-            &map.queries,
+            &queries,
             sink,
         ),
     }
 }
 
-fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
-    problem: &Problem<'_, Point2Space, PointRobot<'_>>,
+/// The number of cells a grid over every coordinate of `scenario`'s space would need at
+/// `resolution` (angles over (-pi, pi], positions over the bounds).
+pub fn grid_cells(scenario: &Scenario<'_>, resolution: f64) -> f64 {
+    let b = scenario.map.bounds;
+    let per_angle = (std::f64::consts::TAU / resolution).ceil();
+    let area = ((b.max[0] - b.min[0]) / resolution).ceil() * ((b.max[1] - b.min[1]) / resolution).ceil();
+    match &scenario.map.robot {
+        RobotSpec::Point | RobotSpec::Disk { .. } => area,
+        RobotSpec::Polygon { .. } => area * per_angle,
+        RobotSpec::Arm(arm) => (0..arm.links.len())
+            .map(|i| arm.limit(i).map_or(per_angle, |[lo, hi]| ((hi - lo) / resolution).ceil()))
+            .product(),
+    }
+}
+
+/// Checks that `spec`'s planner can plan for `scenario`'s robot: grid A* only for point and
+/// disk robots (for others the error names the number of cells a grid would need).
+pub fn check_supported(scenario: &Scenario<'_>, spec: &RunSpec) -> Result<(), ParamError> {
+    if spec.planner != PlannerKind::Astar || matches!(scenario.map.robot, RobotSpec::Point | RobotSpec::Disk { .. }) {
+        return Ok(());
+    }
+    let info = scenario.info();
+    let cells = grid_cells(scenario, spec.resolution);
+    let per = (std::f64::consts::TAU / spec.resolution).ceil();
+    Err(ParamError::new(
+        "planner",
+        format!(
+            "grid A* plans for point and disk robots only: a grid over the {} robot's {} coordinates ({}) at \
+             resolution {} would need {cells:.3e} cells ({per} per angle; at 100 cells per coordinate, {:.0e}); \
+             use a sampling planner",
+            scenario.map.robot.kind(),
+            info.dimension,
+            info.coordinates.join(", "),
+            spec.resolution,
+            100f64.powi(info.dimension as i32)
+        ),
+    ))
+}
+
+fn grid_astar<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, ParamError> {
+    check_supported(scenario, spec)?;
+    let map = scenario.map;
+    let robot_radius = match &map.robot {
+        RobotSpec::Disk { radius } => *radius,
+        _ => 0.0,
+    };
+    let params = crate::planner::grid_astar::GridParams {
+        resolution: spec.resolution,
+        max_expansions: spec.params.max_iter,
+        robot_radius,
+    };
+    let (start, goal) = ([map.start[0], map.start[1]], [map.goal[0], map.goal[1]]);
+    let started = Instant::now();
+    let result = crate::planner::grid_astar::plan(&scenario.world, &map.bounds, start, goal, &params, spec.seed, sink)?;
+    let planning_seconds = started.elapsed().as_secs_f64();
+    let path_length = result.path().map(polyline_length);
+    // The grid path is shortcut like any other, with the robot's own checker.
+    let space = crate::space::Point2Space::new(map.bounds);
+    let world = &scenario.world;
+    let shortcut_path = match result.path() {
+        Some(path) if spec.shortcut > 0 => Some(if robot_radius > 0.0 {
+            let body = crate::collision::DiskRobot { world, radius: robot_radius };
+            let checker = crate::collision::RobotChecker { space: &space, body, mode: scenario.mode };
+            shortcut_seeded(&space, &checker, path, spec, result.iterations, sink)
+        } else {
+            let body = crate::collision::PointRobot { world };
+            let checker = crate::collision::RobotChecker { space: &space, body, mode: scenario.mode };
+            shortcut_seeded(&space, &checker, path, spec, result.iterations, sink)
+        }),
+        _ => None,
+    };
+    let shortcut_length = shortcut_path.as_deref().map(polyline_length);
+    Ok(RunOutput {
+        result: to_recorded(result),
+        shortcut_path: shortcut_path.map(|p| p.iter().map(|q| q.to_vec()).collect()),
+        path_length,
+        shortcut_length,
+        planning_seconds,
+    })
+}
+
+/// Shortcutting with the run's own shortcut random stream.
+fn shortcut_seeded<Sp, Mc, S>(
+    space: &Sp,
+    checker: &Mc,
+    path: &[Sp::State],
+    spec: &RunSpec,
+    iteration: u64,
+    sink: &mut S,
+) -> Vec<Sp::State>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    S: EventSink<Sp::State>,
+{
+    let seed = spec.resolved_shortcut_seed();
+    match spec.rng {
+        RngKind::Chacha => shortcut(space, checker, path, spec.shortcut, &mut ChaChaSource::new(seed), iteration, sink),
+        RngKind::Python => shortcut(space, checker, path, spec.shortcut, &mut PythonRandom::new(seed), iteration, sink),
+    }
+}
+
+/// A result with its states as numbers.
+fn to_recorded<Q: State>(r: PlanResult<Q>) -> PlanResult<Vec<f64>> {
+    let v = |q: &Q| q.coords().to_vec();
+    PlanResult {
+        outcome: match r.outcome {
+            crate::planner::Outcome::Solved { path, length } => {
+                crate::planner::Outcome::Solved { path: path.iter().map(v).collect(), length }
+            }
+            crate::planner::Outcome::NoSolution { budget } => crate::planner::Outcome::NoSolution { budget },
+        },
+        iterations: r.iterations,
+        nodes: r.nodes,
+        first_solution_iteration: r.first_solution_iteration,
+        best_cost: r.best_cost,
+        first_solution_seconds: r.first_solution_seconds,
+        improvements: r.improvements,
+        queries: r
+            .queries
+            .into_iter()
+            .map(|q| crate::planner::QueryAnswer {
+                start: v(&q.start),
+                goal: v(&q.goal),
+                path: q.path.map(|p| p.iter().map(v).collect()),
+                cost: q.cost,
+            })
+            .collect(),
+        interrupted: r.interrupted,
+    }
+}
+
+fn finish<Sp, Mc, R, S>(
+    problem: &Problem<'_, Sp, Mc>,
     spec: &RunSpec,
     rng: &mut R,
     mut shortcut_rng: R,
-    queries: &[crate::map::Query],
+    queries: &[(Sp::State, Sp::State)],
     sink: &mut S,
-) -> Result<RunOutput, ParamError> {
+) -> Result<RunOutput, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng,
+    S: EventSink<Sp::State>,
+{
     let started = Instant::now();
     let result = match spec.planner {
         PlannerKind::Rrt => plan_rrt(problem, &spec.params, rng, sink)?,
@@ -387,25 +609,10 @@ fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
                 radius: spec.prm_radius,
                 max_draws: spec.params.max_iter,
             };
-            let mut all = vec![(problem.start, problem.goal)];
-            all.extend(queries.iter().map(|q| (q.start, q.goal)));
-            crate::planner::prm::plan(problem.space, problem.checker, &all, &params, rng, sink)?
+            crate::planner::prm::plan(problem.space, problem.checker, queries, &params, rng, sink)?
         }
         PlannerKind::Astar => {
-            let params = crate::planner::grid_astar::GridParams {
-                resolution: spec.resolution,
-                max_expansions: spec.params.max_iter,
-            };
-            let bounds = problem.space.bounds;
-            crate::planner::grid_astar::plan(
-                problem.checker.world,
-                &bounds,
-                problem.start,
-                problem.goal,
-                &params,
-                spec.seed,
-                sink,
-            )?
+            return Err(ParamError::new("planner", "grid A* runs outside the sampling planners' dispatch"));
         }
     };
     let planning_seconds = started.elapsed().as_secs_f64();
@@ -421,5 +628,14 @@ fn finish<R: PlannerRng, S: EventSink<[f64; 2]>>(
         )),
         _ => None,
     };
-    Ok(RunOutput { result, shortcut_path, planning_seconds })
+    let path_length = result.path().map(|p| problem.space.path_length(p));
+    let shortcut_length = shortcut_path.as_deref().map(|p| problem.space.path_length(p));
+    let v = |p: Vec<Sp::State>| p.iter().map(|q| q.coords().to_vec()).collect::<Vec<_>>();
+    Ok(RunOutput {
+        result: to_recorded(result),
+        shortcut_path: shortcut_path.map(v),
+        path_length,
+        shortcut_length,
+        planning_seconds,
+    })
 }

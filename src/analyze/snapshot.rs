@@ -2,6 +2,7 @@
 //! far, every sample so far and the iteration's own steps. Renders and analyses start here.
 
 use crate::event::{Event, NodeId};
+use crate::scenario::View;
 
 /// A rejected edge as drawn: from, to, and the contact point when known.
 pub type RejectedEdge = ([f64; 2], [f64; 2], Option<[f64; 2]>);
@@ -75,10 +76,22 @@ pub struct Snapshot {
     pub grid_resolution: Option<f64>,
     /// The informed set (Informed RRT*), once a solution exists.
     pub ellipse: Option<crate::event::EllipseChanged>,
-}
-
-fn xy(q: &[f64]) -> [f64; 2] {
-    [q.first().copied().unwrap_or(0.0), q.get(1).copied().unwrap_or(0.0)]
+    /// How configurations are drawn (the recording's robot).
+    pub view: View,
+    /// Full configurations, kept only for robots with a body (to draw them): by node id.
+    pub node_states: Vec<Vec<f64>>,
+    /// Start and goal configurations (robots with a body).
+    pub start_goal_states: Option<(Vec<f64>, Vec<f64>)>,
+    /// The path's configurations (robots with a body).
+    pub path_states: Vec<Vec<f64>>,
+    /// The shortcut path's configurations (robots with a body).
+    pub shortcut_states: Vec<Vec<f64>>,
+    /// This iteration's steered configuration (robots with a body).
+    pub steer_state: Option<Vec<f64>>,
+    /// The path's length as recorded (`finished`), in the space's metric.
+    pub path_length: Option<f64>,
+    /// The shortcut path's length as recorded.
+    pub shortcut_length: Option<f64>,
 }
 
 impl Snapshot {
@@ -86,7 +99,17 @@ impl Snapshot {
     /// iteration: they are included when `n` is at or past it). Past the run's end, the
     /// snapshot stands at its last iteration.
     pub fn at(events: impl IntoIterator<Item = Event<Vec<f64>>>, n: u64) -> Snapshot {
-        let mut s = Snapshot::default();
+        Self::at_in(View::default(), events, n)
+    }
+
+    /// An empty snapshot drawing configurations through `view`.
+    pub fn new(view: View) -> Snapshot {
+        Snapshot { view, ..Snapshot::default() }
+    }
+
+    /// [`Snapshot::at`], drawing configurations through `view` (the recording's robot).
+    pub fn at_in(view: View, events: impl IntoIterator<Item = Event<Vec<f64>>>, n: u64) -> Snapshot {
+        let mut s = Snapshot::new(view);
         for e in events {
             if e.iteration() > n {
                 break;
@@ -102,15 +125,28 @@ impl Snapshot {
             self.iteration = e.iteration();
             self.current = CurrentStep::default();
         }
+        let body = self.view.has_body();
+        let view = &self.view;
+        let xy = |q: &[f64]| view.point(q);
         match e {
-            Event::RunStarted(r) => self.start_goal = Some((xy(&r.start), xy(&r.goal))),
+            Event::RunStarted(r) => {
+                self.start_goal = Some((xy(&r.start), xy(&r.goal)));
+                if body {
+                    self.start_goal_states = Some((r.start.clone(), r.goal.clone()));
+                }
+            }
             Event::Sample(s) => {
                 self.samples.push((xy(&s.state), s.goal_biased));
                 self.current.sample = Some(xy(&s.state));
                 self.current.goal_biased = s.goal_biased;
             }
             Event::Nearest(n) => self.current.nearest = Some(n.node),
-            Event::Steer(s) => self.current.steer = Some(xy(&s.state)),
+            Event::Steer(s) => {
+                self.current.steer = Some(xy(&s.state));
+                if body {
+                    self.steer_state = Some(s.state.clone());
+                }
+            }
             Event::EdgeRejected(r) => {
                 let from = self.node_at(r.from);
                 let edge = (from, xy(&r.to), r.contact);
@@ -131,14 +167,35 @@ impl Snapshot {
                     self.nodes.resize(id + 1, node.clone());
                 }
                 self.nodes[id] = node;
+                if body {
+                    if id >= self.node_states.len() {
+                        self.node_states.resize(id + 1, Vec::new());
+                    }
+                    self.node_states[id] = a.state.clone();
+                }
                 self.current.added = Some(a.node);
             }
             Event::GoalReached(g) => {
                 self.solved_at.get_or_insert(g.iteration);
                 self.path = self.branch(g.node);
+                if body {
+                    self.path_states = self.branch_states(g.node);
+                }
             }
-            Event::Finished(f) if !f.path.is_empty() => self.path = f.path.iter().map(|q| xy(q)).collect(),
-            Event::ShortcutFinished(s) => self.shortcut = s.path.iter().map(|q| xy(q)).collect(),
+            Event::Finished(f) if !f.path.is_empty() => {
+                self.path = f.path.iter().map(|q| xy(q)).collect();
+                self.path_length = f.path_length;
+                if body {
+                    self.path_states = f.path.clone();
+                }
+            }
+            Event::ShortcutFinished(s) => {
+                self.shortcut = s.path.iter().map(|q| xy(q)).collect();
+                self.shortcut_length = Some(s.length);
+                if body {
+                    self.shortcut_states = s.path.clone();
+                }
+            }
             Event::Rewired(r) => {
                 if let Some(n) = self.nodes.get_mut(r.node as usize) {
                     n.parent = Some(r.new_parent);
@@ -155,6 +212,10 @@ impl Snapshot {
                 if q.query == 0 && !path.is_empty() {
                     self.solved_at.get_or_insert(q.iteration);
                     self.path = path.clone();
+                    self.path_length = q.cost;
+                    if body {
+                        self.path_states = q.path.clone();
+                    }
                 }
                 self.query_paths.push(path);
             }
@@ -180,6 +241,13 @@ impl Snapshot {
                     path.push(goal);
                 }
                 self.path = path;
+                if body {
+                    let mut states = self.branch_states(b.node);
+                    if let Some((_, goal)) = &self.start_goal_states {
+                        states.push(goal.clone());
+                    }
+                    self.path_states = states;
+                }
             }
             Event::TreesJoined(j) => {
                 self.solved_at.get_or_insert(j.iteration);
@@ -191,9 +259,42 @@ impl Snapshot {
                 }
                 path.extend(back);
                 self.path = path;
+                if body {
+                    let mut states = self.branch_states(j.start_node);
+                    let mut back = self.branch_states(j.goal_node);
+                    back.reverse();
+                    if states.last() == back.first() {
+                        back.remove(0);
+                    }
+                    states.extend(back);
+                    self.path_states = states;
+                }
             }
             _ => {}
         }
+    }
+
+    /// The robot's outline at node `id` (empty if unknown, or for a point robot).
+    pub fn outline_at(&self, id: NodeId) -> Vec<[f64; 2]> {
+        self.node_states.get(id as usize).map_or_else(Vec::new, |q| self.view.outline(q))
+    }
+
+    /// Outlines of the robot along the path (the shortcut path once there is one): at most
+    /// `max` ghosts, spread evenly over the waypoints, first and last included.
+    pub fn ghosts(&self, max: usize) -> Vec<Vec<[f64; 2]>> {
+        let states = if self.shortcut_states.len() >= 2 { &self.shortcut_states } else { &self.path_states };
+        if states.is_empty() || max == 0 {
+            return Vec::new();
+        }
+        let n = states.len();
+        let picks: Vec<usize> = if n <= max {
+            (0..n).collect()
+        } else {
+            let mut v: Vec<usize> = (0..max).map(|k| k * (n - 1) / (max - 1).max(1)).collect();
+            v.dedup();
+            v
+        };
+        picks.into_iter().map(|i| self.view.outline(&states[i])).collect()
     }
 
     /// Position of node `id` (the origin if unknown).
@@ -211,6 +312,22 @@ impl Snapshot {
             cur = n.parent;
             if out.len() > self.nodes.len() {
                 break; // a cycle in a corrupt recording: stop rather than loop
+            }
+        }
+        out.reverse();
+        out
+    }
+
+    /// The configurations from the root to node `id`, root first (robots with a body).
+    pub fn branch_states(&self, id: NodeId) -> Vec<Vec<f64>> {
+        let mut out = Vec::new();
+        let mut cur = Some(id);
+        while let Some(i) = cur {
+            let (Some(n), Some(q)) = (self.nodes.get(i as usize), self.node_states.get(i as usize)) else { break };
+            out.push(q.clone());
+            cur = n.parent;
+            if out.len() > self.nodes.len() {
+                break;
             }
         }
         out.reverse();

@@ -114,7 +114,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
             return Err(InputError(format!("--plot {}: use a .svg or .png file", p.display())).into());
         }
     }
-    let (map, _) = load_map(&args.map)?;
+    let map = load_map(&args.map)?;
     let seeds = parse_seeds(&args.seeds)?;
     let grid = args.sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
     let base = args.planner.spec(&map, 0)?;

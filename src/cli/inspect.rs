@@ -227,7 +227,7 @@ impl<Q: serde::Serialize> EventSink<Q> for ChannelSink {
 pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     let reader = McapEvents::open(&args.recording)?;
     let header = reader.header().clone();
-    let (map, world) = load_map_text(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
+    let map = load_map_text(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
     let mut spec = RunSpec::from_header(&header)?;
     let timed = spec.params.time_limit.is_some();
     // First pass: how the recorded run ended. A wall-clock budget stops at a machine-dependent
@@ -282,7 +282,7 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
         let replay = scope.spawn(|| {
             let mut sink =
                 ChannelSink { tx, closed: false, stop_after: interrupted_at, last_iteration: 0, finished: false };
-            execute(&map, &world, &spec, &mut sink).map(|_| ())
+            execute(&map, &spec, &mut sink).map(|_| ())
         });
         let d = diff_streams(&header, &header, reader.by_ref(), rx.iter().map(fix), 3, false);
         drop(rx);

@@ -88,6 +88,7 @@ fn is_input_error(e: &anyhow::Error) -> bool {
         c.is::<InputError>()
             || c.is::<rrtrace::map::MapError>()
             || c.is::<rrtrace::planner::ParamError>()
+            || c.is::<rrtrace::scenario::ScenarioError>()
             || c.is::<rrtrace::read::ReadError>()
             || c.downcast_ref::<rrtrace::render::RenderError>()
                 .is_some_and(|r| matches!(r, rrtrace::render::RenderError::Format { .. }))

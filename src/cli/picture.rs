@@ -144,7 +144,7 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
     let header = reader.header().clone();
     let map = embedded_map(&header, &args.recording)?;
     let n = args.iter.unwrap_or(u64::MAX);
-    let snap = Snapshot::at(reader.by_ref(), n);
+    let snap = Snapshot::at_in(rrtrace::scenario::View::new(&map.robot), reader.by_ref(), n);
     if reader.error().is_some() {
         eprintln!("note: drawing what was read before the problem below");
     }
@@ -207,7 +207,7 @@ pub fn run_animate(args: &AnimateArgs) -> anyhow::Result<u8> {
     let mut reader = McapEvents::open(&args.recording)?;
     let header = reader.header().clone();
     let map = embedded_map(&header, &args.recording)?;
-    let mut snap = Snapshot::default();
+    let mut snap = Snapshot::new(rrtrace::scenario::View::new(&map.robot));
     let mut gif: Option<GifWriter> = None;
     let push = |snap: &Snapshot, hold: u16, gif: &mut Option<GifWriter>| -> anyhow::Result<()> {
         let svg = draw(&map, snap, &layers, &frame, &caption(&header, snap));

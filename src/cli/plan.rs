@@ -4,15 +4,14 @@ use super::output::PartialFile;
 use super::{InputError, EXIT_INTERRUPTED, EXIT_NO_SOLUTION, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
-use rrtrace::collision::{ObstacleWorld, PointRobot};
 use rrtrace::event::EventKind;
 use rrtrace::map::Map;
 use rrtrace::nn::NnKind;
-use rrtrace::planner::{Problem, RrtParams};
+use rrtrace::planner::RrtParams;
 use rrtrace::rng::RngKind;
-use rrtrace::run::{execute, PlannerKind, RunOutput, RunSpec};
+use rrtrace::run::{execute_in, PlannerKind, RunOutput, RunSpec};
+use rrtrace::scenario::{EdgeCheck, Scenario};
 use rrtrace::sink::{CountingSink, McapSink, RecordingSink};
-use rrtrace::space::Point2Space;
 use std::path::{Path, PathBuf};
 
 /// Planner options shared by `plan` and `bench`.
@@ -71,6 +70,18 @@ pub struct PlannerArgs {
     /// PRM: connect each milestone to every one within this distance instead of the k nearest.
     #[arg(long)]
     pub prm_radius: Option<f64>,
+    /// How edges are checked: `certified` never accepts an edge through an obstacle;
+    /// `discrete` checks states every `--edge-resolution` (can tunnel through thin walls);
+    /// `derived` picks the resolution from the map's smallest obstacle feature.
+    #[arg(long, value_enum, default_value = "certified")]
+    pub edge_check: EdgeCheck,
+    /// `--edge-check discrete`: distance between checked states, in the space's metric.
+    #[arg(long)]
+    pub edge_resolution: Option<f64>,
+    /// SE(2) robots: workspace length one radian of turning counts as in the metric
+    /// (default: the footprint's radius, the farthest any vertex is from the reference point).
+    #[arg(long)]
+    pub rotation_weight: Option<f64>,
 }
 
 impl PlannerArgs {
@@ -97,35 +108,38 @@ impl PlannerArgs {
             prm_nodes: self.prm_nodes,
             k: self.k,
             prm_radius: self.prm_radius,
+            edge_check: self.edge_check,
+            edge_resolution: self.edge_resolution,
+            rotation_weight: self.rotation_weight,
         };
         spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
         Ok(spec)
     }
 }
 
-/// Loads a map and checks that its start and goal are free for the point robot.
-pub fn load_map(path: &Path) -> anyhow::Result<(Map, ObstacleWorld)> {
+/// Loads a map and checks that its configurations (start, goal, queries) are free for its robot.
+pub fn load_map(path: &Path) -> anyhow::Result<Map> {
     checked(Map::load(path)?)
 }
 
 /// Parses map text (e.g. embedded in a recording) and checks it as [`load_map`] does.
-pub fn load_map_text(text: &str, origin: &str) -> anyhow::Result<(Map, ObstacleWorld)> {
+pub fn load_map_text(text: &str, origin: &str) -> anyhow::Result<Map> {
     checked(Map::parse(text, origin)?)
 }
 
-fn checked(map: Map) -> anyhow::Result<(Map, ObstacleWorld)> {
-    let world = ObstacleWorld::new(&map.obstacles);
-    let space = Point2Space::new(map.bounds);
-    let robot = PointRobot { world: &world };
-    let problem = Problem {
-        space: &space,
-        checker: &robot,
-        start: map.start,
-        goal: map.goal,
-        goal_tolerance: map.goal_tolerance,
-    };
-    problem.validate().map_err(|e| InputError(format!("{}: {e}", map.origin())))?;
-    Ok((map, world))
+fn checked(map: Map) -> anyhow::Result<Map> {
+    Scenario::certified(&map)?;
+    Ok(map)
+}
+
+/// The scenario `spec` plans in on `map`; option errors name the option.
+pub fn scenario<'m>(map: &'m Map, spec: &RunSpec) -> anyhow::Result<Scenario<'m>> {
+    spec.scenario(map).map_err(|e| match e {
+        rrtrace::scenario::ScenarioError::Param(p) => {
+            InputError(format!("--{}: {}", p.name.replace('_', "-"), p.message)).into()
+        }
+        other => anyhow::Error::from(other),
+    })
 }
 
 /// Arguments of `rrtrace plan`.
@@ -158,9 +172,13 @@ pub struct PlanArgs {
 
 /// Runs `plan`; returns the exit code (0 solved, 3 no solution).
 pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
-    let (map, world) = load_map(&args.map)?;
+    let map = load_map(&args.map)?;
     let spec = args.planner.spec(&map, args.seed)?;
-    let header = spec.header(&map, spec.command_line(&args.map.display().to_string()));
+    let scenario = scenario(&map, &spec)?;
+    // Refused before any file is created (grid A* for an arm: the cell count).
+    rrtrace::run::check_supported(&scenario, &spec)
+        .map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
+    let header = spec.header(&scenario, spec.command_line(&args.map.display().to_string()));
     // Each file is written as NAME.partial and renamed once complete: a file under its own
     // name is always a finished recording.
     let mcap_file = args.mcap.as_deref().map(PartialFile::new).transpose()?;
@@ -189,7 +207,7 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     };
     let mut counts = CountingSink::default();
     let mut sink = ((mcap, rrd), &mut counts);
-    let output = execute(&map, &world, &spec, &mut sink)?;
+    let output = execute_in(&scenario, &spec, &mut sink)?;
     let ((mcap, rrd), _) = sink;
     let mcap_done = mcap.map(|s| s.finish().context("finishing the MCAP recording (what was written stays readable)"));
     let rrd_done = rrd.map(|s| s.finish().context("finishing the .rrd recording"));

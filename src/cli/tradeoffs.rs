@@ -52,7 +52,7 @@ pub fn run(args: &TradeoffsArgs) -> anyhow::Result<u8> {
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mut table: Vec<(String, Summary)> = Vec::new();
     for path in &args.maps {
-        let (map, _) = load_map(path)?;
+        let map = load_map(path)?;
         let configs: Vec<Config> = planners
             .iter()
             .map(|&planner| {

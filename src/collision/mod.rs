@@ -4,15 +4,21 @@
 //! parry2d shapes behind a bounding-volume hierarchy (broad phase), and [`PointRobot`]
 //! checks straight edges of a point robot against it exactly.
 
+mod robots;
 mod world;
 
+pub use robots::{
+    derived_step, obstacle_feature, polygon_width, ArmRobot, Body, DiskRobot, EdgeMode, PolygonRobot, RobotChecker,
+    CONTACT_TOLERANCE, MAX_ADVANCEMENT_STEPS,
+};
 pub use world::{ObstacleWorld, PointRobot};
 
 /// Why a motion was rejected.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Collision {
-    /// Index of the obstacle hit (its position in the map file).
-    pub obstacle: u32,
+    /// Index of the obstacle hit (its position in the map file); `None` for a robot touching
+    /// itself (an arm's links).
+    pub obstacle: Option<u32>,
     /// Where the motion first touches the obstacle, in workspace coordinates, when known.
     pub contact: Option<[f64; 2]>,
 }
@@ -26,4 +32,25 @@ pub trait MotionChecker<Q> {
     /// The first obstacle the motion from `a` to `b` hits, with the contact point; `None` if free.
     /// Slower than [`motion_free`](MotionChecker::motion_free): called only to explain a rejection.
     fn first_collision(&self, a: &Q, b: &Q) -> Option<Collision>;
+    /// What a single state touches (the lowest obstacle id; `obstacle: None` for a robot
+    /// touching itself), or `None` if it is free.
+    fn state_collision(&self, q: &Q) -> Option<Collision> {
+        if self.state_free(q) {
+            None
+        } else {
+            Some(self.first_collision(q, q).unwrap_or(Collision { obstacle: None, contact: None }))
+        }
+    }
+    /// Whether the local path a planner steered along is collision-free: `from`, then each
+    /// state of `steered.via`, then `steered.state`, each consecutive pair a motion.
+    fn steered_free(&self, from: &Q, steered: &crate::space::Steered<Q>) -> bool {
+        let mut prev = from;
+        for q in steered.via.iter().chain(std::iter::once(&steered.state)) {
+            if !self.motion_free(prev, q) {
+                return false;
+            }
+            prev = q;
+        }
+        true
+    }
 }

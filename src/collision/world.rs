@@ -3,7 +3,7 @@
 use super::{Collision, MotionChecker};
 use crate::map::obstacle_geometry::{point_in_polygon, segment_hits_circle};
 use crate::map::Obstacle;
-use parry2d_f64::bounding_volume::Aabb;
+use parry2d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d_f64::query::{intersection_test, Ray, RayCast};
@@ -145,6 +145,75 @@ impl ObstacleWorld {
         }
     }
 
+    /// Obstacles whose bounding box meets `aabb`, in increasing id order.
+    fn candidates_in(&self, aabb: &Aabb) -> Vec<usize> {
+        let mut ids: Vec<usize> = self.bvh.intersect_aabb(aabb).map(|i| i as usize).collect();
+        ids.sort_unstable();
+        ids
+    }
+
+    /// Whether `shape` at `pose` touches obstacle `i`; `probe` is a point of the shape (it
+    /// catches a shape lying wholly inside a non-convex obstacle).
+    fn shape_hits(&self, i: usize, shape: &dyn Shape, pose: &Pose, probe: [f64; 2]) -> bool {
+        let touching =
+            |p2: &Pose, s2: &dyn Shape| intersection_test(pose, shape, p2, s2).map_or(true, |r| r.intersecting);
+        match &self.parts[i] {
+            Part::Circle { center, ball, .. } => touching(&Pose::from_translation(v(*center)), ball),
+            Part::Convex { shape: s2, pose: p2 } => touching(p2, s2.as_ref()),
+            Part::Concave { points, boundary } => {
+                point_in_polygon(probe, points) || touching(&Pose::IDENTITY, boundary)
+            }
+        }
+    }
+
+    /// The distance from `shape` at `pose` to obstacle `i` (0 when touching or overlapping).
+    fn shape_distance(&self, i: usize, shape: &dyn Shape, pose: &Pose, probe: [f64; 2]) -> f64 {
+        let dist = |p2: &Pose, s2: &dyn Shape| {
+            // An unsupported pair counts as touching: never report more clearance than known.
+            parry2d_f64::query::distance(pose, shape, p2, s2).map_or(0.0, |d| d.distance.max(0.0))
+        };
+        match &self.parts[i] {
+            Part::Circle { center, ball, .. } => dist(&Pose::from_translation(v(*center)), ball),
+            Part::Convex { shape: s2, pose: p2 } => dist(p2, s2.as_ref()),
+            Part::Concave { points, boundary } => {
+                if point_in_polygon(probe, points) {
+                    0.0
+                } else {
+                    dist(&Pose::IDENTITY, boundary)
+                }
+            }
+        }
+    }
+
+    /// Whether `shape` at `pose` touches no obstacle (`probe`: any point of the shape).
+    pub fn shape_free(&self, shape: &dyn Shape, pose: &Pose, probe: [f64; 2]) -> bool {
+        let aabb = shape.compute_aabb(pose);
+        self.candidates_in(&aabb).into_iter().all(|i| !self.shape_hits(i, shape, pose, probe))
+    }
+
+    /// The lowest-id obstacle `shape` at `pose` touches.
+    pub fn shape_first_hit(&self, shape: &dyn Shape, pose: &Pose, probe: [f64; 2]) -> Option<u32> {
+        let aabb = shape.compute_aabb(pose);
+        self.candidates_in(&aabb).into_iter().find(|&i| self.shape_hits(i, shape, pose, probe)).map(|i| i as u32)
+    }
+
+    /// The distance from `shape` at `pose` to the nearest obstacle, when it is below `cutoff`
+    /// (0 when touching), else `cutoff`. With the obstacle it was measured to.
+    pub fn shape_clearance(&self, shape: &dyn Shape, pose: &Pose, probe: [f64; 2], cutoff: f64) -> (f64, Option<u32>) {
+        let aabb = shape.compute_aabb(pose).loosened(cutoff.max(0.0));
+        let mut best = (cutoff, None);
+        for i in self.candidates_in(&aabb) {
+            let d = self.shape_distance(i, shape, pose, probe);
+            if d < best.0 {
+                best = (d, Some(i as u32));
+                if d <= 0.0 {
+                    break;
+                }
+            }
+        }
+        best
+    }
+
     /// Whether segment `a`-`b` touches any obstacle.
     pub fn segment_free(&self, a: [f64; 2], b: [f64; 2]) -> bool {
         self.candidates(a, b).all(|i| !self.part_hits(&self.parts[i], a, b))
@@ -173,6 +242,13 @@ impl ObstacleWorld {
         })
     }
 
+    /// Whether every obstacle is farther than `margin` from the rectangle `min`-`max`.
+    pub fn rect_clear_by(&self, min: [f64; 2], max: [f64; 2], margin: f64) -> bool {
+        let cell = Cuboid::new(Vector::new((max[0] - min[0]) / 2.0, (max[1] - min[1]) / 2.0));
+        let pose = Pose::from_translation(Vector::new((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0));
+        self.shape_clearance(&cell, &pose, min, margin * 2.0 + 1.0).0 > margin
+    }
+
     /// The obstacle `a`-`b` enters first (lowest id on ties), with the entry point.
     pub fn segment_first_hit(&self, a: [f64; 2], b: [f64; 2]) -> Option<Collision> {
         let mut best: Option<(f64, usize, Option<[f64; 2]>)> = None;
@@ -186,7 +262,7 @@ impl ObstacleWorld {
                 best = Some((key, i, contact));
             }
         }
-        best.map(|(_, i, contact)| Collision { obstacle: i as u32, contact })
+        best.map(|(_, i, contact)| Collision { obstacle: Some(i as u32), contact })
     }
 }
 
@@ -247,9 +323,9 @@ mod tests {
     fn first_hit_reports_obstacle_and_entry_point() {
         let w = world();
         let c = w.segment_first_hit([0.0, 3.0], [9.0, 1.0]).unwrap();
-        assert_eq!(c.obstacle, 0);
+        assert_eq!(c.obstacle, Some(0));
         let c = w.segment_first_hit([7.0, 1.0], [9.0, 1.0]).unwrap();
-        assert_eq!(c.obstacle, 2);
+        assert_eq!(c.obstacle, Some(2));
         let p = c.contact.unwrap();
         assert!((p[0] - 8.0).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12, "{p:?}");
         let c = w.segment_first_hit([0.0, 3.0], [2.5, 3.0]).unwrap();

@@ -4,6 +4,7 @@
 //! the field at fault. The source text is kept so recordings can embed the map verbatim.
 
 mod obstacle;
+mod robot;
 
 /// Exact point and segment predicates shared with collision checking.
 pub(crate) mod obstacle_geometry {
@@ -11,8 +12,10 @@ pub(crate) mod obstacle_geometry {
 }
 
 pub use obstacle::{segment_hits_circle, Obstacle};
+pub use robot::{ArmSpec, RobotSpec, MAX_ARM_LINKS};
 
 use serde::Deserialize;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
@@ -43,9 +46,23 @@ impl Bounds {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Query {
     /// Start configuration.
-    pub start: [f64; 2],
+    pub start: Vec<f64>,
     /// Goal configuration.
-    pub goal: [f64; 2],
+    pub goal: Vec<f64>,
+}
+
+/// Where each configuration was written in the file, so checks that need the robot's geometry
+/// (a footprint or arm in collision, done by [`crate::scenario`]) can name the position.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ConfigSpans {
+    /// The name the file was parsed under.
+    pub origin: String,
+    /// `start`'s byte range.
+    pub start: Range<usize>,
+    /// `goal`'s byte range.
+    pub goal: Range<usize>,
+    /// Each query's start and goal byte ranges.
+    pub queries: Vec<(Range<usize>, Range<usize>)>,
 }
 
 /// A validated map.
@@ -53,12 +70,14 @@ pub struct Query {
 pub struct Map {
     /// The map's name (`name = "..."`).
     pub name: String,
-    /// World bounds; samples are drawn inside them.
+    /// World bounds; positions are sampled inside them.
     pub bounds: Bounds,
-    /// Start configuration.
-    pub start: [f64; 2],
+    /// The robot (`[robot]`; a point by default).
+    pub robot: RobotSpec,
+    /// Start configuration, in the robot's coordinates.
+    pub start: Vec<f64>,
     /// Goal configuration.
-    pub goal: [f64; 2],
+    pub goal: Vec<f64>,
     /// Distance to the goal under which a node may connect to it.
     pub goal_tolerance: f64,
     /// Obstacles, in file order; their index is the obstacle id used in events.
@@ -69,6 +88,8 @@ pub struct Map {
     pub source: String,
     /// Where the map was read from (for messages); `None` for in-memory maps.
     pub path: Option<PathBuf>,
+    /// Where the configurations were written (for messages).
+    pub spans: ConfigSpans,
 }
 
 /// What is wrong with a map file. The `Display` text names the file, the position and the field.
@@ -120,8 +141,8 @@ struct RawBounds {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawQuery {
-    start: Spanned<[f64; 2]>,
-    goal: Spanned<[f64; 2]>,
+    start: Spanned<Vec<f64>>,
+    goal: Spanned<Vec<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -129,8 +150,9 @@ struct RawQuery {
 struct RawMap {
     name: Option<Spanned<String>>,
     bounds: Spanned<RawBounds>,
-    start: Spanned<[f64; 2]>,
-    goal: Spanned<[f64; 2]>,
+    robot: Option<Spanned<robot::RawRobot>>,
+    start: Spanned<Vec<f64>>,
+    goal: Spanned<Vec<f64>>,
     goal_tolerance: Option<Spanned<f64>>,
     #[serde(default)]
     obstacles: Vec<Spanned<obstacle::RawObstacle>>,
@@ -160,6 +182,7 @@ pub(crate) struct Validator<'a> {
 }
 
 impl Validator<'_> {
+    /// A positioned error about `field` at byte range `span`.
     pub(crate) fn err<T>(
         &self,
         span: std::ops::Range<usize>,
@@ -191,6 +214,58 @@ impl Validator<'_> {
             );
         }
         Ok(v)
+    }
+
+    /// A configuration of `robot`: the right number of finite coordinates; headings wrapped
+    /// into (-pi, pi]; joint angles wrapped, or inside the joint's limits.
+    pub(crate) fn configuration(
+        &self,
+        p: &Spanned<Vec<f64>>,
+        field: &str,
+        robot: &RobotSpec,
+    ) -> Result<Vec<f64>, MapError> {
+        let q = p.get_ref();
+        if q.len() != robot.dimension() {
+            return self.err(
+                p.span(),
+                field,
+                format!(
+                    "a {} robot's configuration is {} ({} numbers), got {} numbers",
+                    robot.kind(),
+                    robot.configuration_form(),
+                    robot.dimension(),
+                    q.len()
+                ),
+            );
+        }
+        if !q.iter().all(|c| c.is_finite() && c.abs() <= MAX_COORDINATE) {
+            return self.err(
+                p.span(),
+                field,
+                format!("coordinates must be finite numbers within ±{MAX_COORDINATE:e}, got {q:?}"),
+            );
+        }
+        let mut q = q.clone();
+        match robot {
+            RobotSpec::Point | RobotSpec::Disk { .. } => {}
+            RobotSpec::Polygon { .. } => q[2] = crate::angle::wrap_angle(q[2]),
+            RobotSpec::Arm(arm) => {
+                for (i, a) in q.iter_mut().enumerate() {
+                    match arm.limit(i) {
+                        Some([lo, hi]) if !(lo <= *a && *a <= hi) => {
+                            return self.err(
+                                p.span(),
+                                format!("{field}[{i}]"),
+                                format!("joint {i} angle {a} lies outside its limits [{lo}, {hi}]"),
+                            );
+                        }
+                        Some(_) => {}
+                        None => *a = crate::angle::wrap_angle(*a),
+                    }
+                }
+            }
+        }
+        Ok(q)
     }
 
     pub(crate) fn positive(&self, x: &Spanned<f64>, field: &str) -> Result<f64, MapError> {
@@ -239,21 +314,31 @@ impl Map {
             .enumerate()
             .map(|(i, o)| o.get_ref().validate(&v, &format!("obstacles[{i}]"), o.span()))
             .collect::<Result<Vec<_>, _>>()?;
-        let check_free = |p: &Spanned<[f64; 2]>, field: &str| -> Result<[f64; 2], MapError> {
-            let q = v.point(p, field)?;
-            if !bounds.contains(q) {
-                return v.err(
-                    p.span(),
-                    field,
-                    format!("{q:?} lies outside the bounds {:?}..{:?}", bounds.min, bounds.max),
-                );
+        let robot = match &raw.robot {
+            Some(r) => r.get_ref().validate(&v, r.span())?,
+            None => RobotSpec::Point,
+        };
+        let check_free = |p: &Spanned<Vec<f64>>, field: &str| -> Result<Vec<f64>, MapError> {
+            let q = v.configuration(p, field, &robot)?;
+            if matches!(robot, RobotSpec::Point | RobotSpec::Disk { .. } | RobotSpec::Polygon { .. }) {
+                let xy = [q[0], q[1]];
+                if !bounds.contains(xy) {
+                    return v.err(
+                        p.span(),
+                        field,
+                        format!("{xy:?} lies outside the bounds {:?}..{:?}", bounds.min, bounds.max),
+                    );
+                }
             }
-            if let Some(i) = obstacles.iter().position(|o| o.contains_point(q)) {
-                return v.err(
-                    p.span(),
-                    field,
-                    format!("{q:?} lies inside obstacle {i} ({})", obstacles[i].shape_name()),
-                );
+            if robot == RobotSpec::Point {
+                let xy = [q[0], q[1]];
+                if let Some(i) = obstacles.iter().position(|o| o.contains_point(xy)) {
+                    return v.err(
+                        p.span(),
+                        field,
+                        format!("{xy:?} lies inside obstacle {i} ({})", obstacles[i].shape_name()),
+                    );
+                }
             }
             Ok(q)
         };
@@ -277,7 +362,38 @@ impl Map {
             Some(n) => n.get_ref().trim().to_string(),
             None => Path::new(origin).file_stem().map_or("map".into(), |s| s.to_string_lossy().into_owned()),
         };
-        Ok(Map { name, bounds, start, goal, goal_tolerance, obstacles, queries, source: text.to_string(), path: None })
+        let spans = ConfigSpans {
+            origin: origin.to_string(),
+            start: raw.start.span(),
+            goal: raw.goal.span(),
+            queries: raw.queries.iter().map(|q| (q.get_ref().start.span(), q.get_ref().goal.span())).collect(),
+        };
+        Ok(Map {
+            name,
+            bounds,
+            robot,
+            start,
+            goal,
+            goal_tolerance,
+            obstacles,
+            queries,
+            source: text.to_string(),
+            path: None,
+            spans,
+        })
+    }
+
+    /// A positioned error about `field`, written at byte range `span` of this map's text
+    /// (see [`ConfigSpans`]).
+    pub fn invalid(&self, span: &Range<usize>, field: impl Into<String>, message: impl Into<String>) -> MapError {
+        let (line, column) = line_col(&self.source, span.start);
+        MapError::Invalid {
+            path: self.spans.origin.clone(),
+            line,
+            column,
+            field: field.into(),
+            message: message.into(),
+        }
     }
 
     /// Where the map came from, for messages.

@@ -1,6 +1,8 @@
 //! An incremental (insert-only) k-d tree over node coordinates.
 
 use super::NearestNeighbors;
+use crate::space::AxisMetric;
+use std::f64::consts::PI;
 
 /// Relative slack when pruning by an axis difference, so rounding never prunes a subtree
 /// that holds an equally near node (ties must resolve to the smallest id, as the scan does).
@@ -19,14 +21,37 @@ const NONE: u32 = u32::MAX;
 #[derive(Debug, Clone)]
 pub struct KdTree {
     dim: usize,
+    axes: Vec<AxisMetric>,
     coords: Vec<f64>,
     nodes: Vec<KdNode>,
 }
 
 impl KdTree {
-    /// An empty tree for `dim`-dimensional coordinates.
+    /// An empty tree for `dim`-dimensional coordinates under the Euclidean metric.
     pub fn new(dim: usize) -> Self {
-        KdTree { dim, coords: Vec::new(), nodes: Vec::new() }
+        Self::with_axes(vec![AxisMetric { weight: 1.0, wraps: false }; dim])
+    }
+
+    /// An empty tree for a metric bounded below per coordinate by `axes` (weights, and angles
+    /// that wrap in (-pi, pi]): pruning uses the shorter way round for wrapping coordinates.
+    pub fn with_axes(axes: Vec<AxisMetric>) -> Self {
+        KdTree { dim: axes.len().max(1), axes, coords: Vec::new(), nodes: Vec::new() }
+    }
+
+    /// Lower bounds on the metric distance from `query` to anything left of the split
+    /// (coordinate `< split`) and right of it (`>= split`) on `axis`.
+    fn side_gaps(&self, query: &[f64], axis: usize, split: f64) -> (f64, f64) {
+        let q = query[axis];
+        let diff = q - split;
+        let (mut left, mut right) = (diff.max(0.0), (-diff).max(0.0));
+        let m = self.axes.get(axis).copied().unwrap_or(AxisMetric { weight: 1.0, wraps: false });
+        if m.wraps {
+            // The other way round: from q down through -pi (= pi) to the right side, or from
+            // q up through pi to the left side.
+            left = left.min((PI - q).max(0.0));
+            right = right.min((q + PI).max(0.0));
+        }
+        (left * m.weight, right * m.weight)
     }
 
     fn at(&self, id: u32, axis: usize) -> f64 {
@@ -58,10 +83,15 @@ impl KdTree {
             }
             let node = &self.nodes[id as usize];
             let axis = node.axis as usize;
-            let diff = query[axis] - self.at(id, axis);
-            let (near, far) = if diff < 0.0 { (node.left, node.right) } else { (node.right, node.left) };
+            let split = self.at(id, axis);
+            let (left_gap, right_gap) = self.side_gaps(query, axis, split);
+            let (near, far, far_gap) = if query[axis] < split {
+                (node.left, node.right, right_gap)
+            } else {
+                (node.right, node.left, left_gap)
+            };
             // Far side first onto the stack, so the near side is searched first.
-            stack.push((far, diff.abs().max(bound)));
+            stack.push((far, far_gap.max(bound)));
             stack.push((near, bound));
         }
         best
@@ -77,12 +107,11 @@ impl KdTree {
                 out.push(id);
             }
             let node = &self.nodes[id as usize];
-            let axis = node.axis as usize;
-            let diff = query[axis] - self.at(id, axis);
-            if Self::may_reach(diff.max(0.0), radius) {
+            let (left_gap, right_gap) = self.side_gaps(query, node.axis as usize, self.at(id, node.axis as usize));
+            if Self::may_reach(left_gap, radius) {
                 stack.push(node.left);
             }
-            if Self::may_reach((-diff).max(0.0), radius) {
+            if Self::may_reach(right_gap, radius) {
                 stack.push(node.right);
             }
         }

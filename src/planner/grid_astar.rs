@@ -20,6 +20,9 @@ pub struct GridParams {
     pub resolution: f64,
     /// Expansion budget.
     pub max_expansions: u64,
+    /// The robot's radius: a cell is blocked if an obstacle comes within it (0: a point robot).
+    #[serde(default)]
+    pub robot_radius: f64,
 }
 
 impl GridParams {
@@ -61,6 +64,12 @@ pub struct Grid {
 impl Grid {
     /// Rasterises `world` over `bounds`.
     pub fn new(world: &ObstacleWorld, bounds: &Bounds, resolution: f64) -> Self {
+        Self::inflated(world, bounds, resolution, 0.0)
+    }
+
+    /// Rasterises `world` for a disc of `radius`: a cell is blocked if any obstacle comes within
+    /// `radius` of it (touching counts), so a disc centred anywhere in a free cell is free.
+    pub fn inflated(world: &ObstacleWorld, bounds: &Bounds, resolution: f64, radius: f64) -> Self {
         let cols = (((bounds.max[0] - bounds.min[0]) / resolution).ceil() as usize).max(1);
         let rows = (((bounds.max[1] - bounds.min[1]) / resolution).ceil() as usize).max(1);
         let mut blocked = vec![false; cols * rows];
@@ -68,7 +77,8 @@ impl Grid {
             for c in 0..cols {
                 let min = [bounds.min[0] + c as f64 * resolution, bounds.min[1] + r as f64 * resolution];
                 let max = [min[0] + resolution, min[1] + resolution];
-                blocked[r * cols + c] = !world.rect_free(min, max);
+                blocked[r * cols + c] =
+                    !world.rect_free(min, max) || (radius > 0.0 && !world.rect_clear_by(min, max, radius));
             }
         }
         Grid { origin: bounds.min, resolution, cols, rows, blocked }
@@ -170,7 +180,7 @@ pub fn plan<S: EventSink<[f64; 2]>>(
             goal,
         })
     );
-    let grid = Grid::new(world, bounds, params.resolution);
+    let grid = Grid::inflated(world, bounds, params.resolution, params.robot_radius);
     let (s, t) = (grid.cell_of(start), grid.cell_of(goal));
     emit!(
         sink,
@@ -254,7 +264,7 @@ pub fn plan<S: EventSink<[f64; 2]>>(
         path.extend(cells.iter().map(|&k| grid.centre((k % grid.cols, k / grid.cols))));
         path.push(goal);
         path.dedup();
-        let length = crate::run::polyline_length(&path);
+        let length = crate::space::polyline_length(&path);
         Outcome::Solved { path, length }
     } else if interrupted {
         Outcome::NoSolution { budget: OutcomeKind::Interrupted }

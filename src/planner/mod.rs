@@ -231,7 +231,7 @@ pub(crate) fn record_rejection<Q: Clone, Mc: MotionChecker<Q>, S: crate::sink::E
             iteration,
             from: from_id,
             to: to.clone(),
-            obstacle: hit.map(|h| h.obstacle),
+            obstacle: hit.and_then(|h| h.obstacle),
             contact: hit.and_then(|h| h.contact),
             tree,
         }));

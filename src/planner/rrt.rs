@@ -95,8 +95,8 @@ where
         &problem.start,
         &problem.goal,
     );
-    let result = if problem.space.is_euclidean() && params.nn == NnKind::KdTree {
-        grow(problem, params, rng, sink, KdTree::new(problem.space.dimension()))
+    let result = if let (Some(axes), NnKind::KdTree) = (problem.space.axis_metrics(), params.nn) {
+        grow(problem, params, rng, sink, KdTree::with_axes(axes))
     } else {
         grow(problem, params, rng, sink, LinearScan::default())
     };
@@ -159,10 +159,19 @@ where
             continue;
         }
         let from = &tree.states[near as usize];
-        let t = (params.step / d).min(1.0);
-        let new = space.interpolate(from, &sample, t);
-        emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: t < 1.0, tree: 0 }));
-        if !checker.motion_free(from, &new) {
+        let steered = space.steer(from, &sample, d, params.step);
+        let new = steered.state.clone();
+        emit!(
+            sink,
+            Event::Steer(Steer {
+                iteration: it,
+                from: near,
+                state: new.clone(),
+                truncated: steered.truncated,
+                tree: 0
+            })
+        );
+        if !checker.steered_free(from, &steered) {
             super::record_rejection(sink, checker, it, near, from, &new, 0);
             continue;
         }

@@ -84,9 +84,8 @@ where
         &problem.start,
         &problem.goal,
     );
-    let dim = problem.space.dimension();
-    Ok(if problem.space.is_euclidean() && params.nn == NnKind::KdTree {
-        grow(problem, params, rng, sink, [KdTree::new(dim), KdTree::new(dim)])
+    Ok(if let (Some(axes), NnKind::KdTree) = (problem.space.axis_metrics(), params.nn) {
+        grow(problem, params, rng, sink, [KdTree::with_axes(axes.clone()), KdTree::with_axes(axes)])
     } else {
         grow(problem, params, rng, sink, [LinearScan::default(), LinearScan::default()])
     })
@@ -220,18 +219,21 @@ where
         return Step::AtTarget(near);
     }
     let origin = f.states[near as usize].clone();
-    let t = (params.step / d).min(1.0);
+    let mut steered = space.steer(&origin, target, d, params.step);
     // A full step lands exactly on the target (so the trees can meet exactly).
-    let new = if t >= 1.0 { target.clone() } else { space.interpolate(&origin, target, t) };
-    emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: t < 1.0, tree }));
-    if !checker.motion_free(&origin, &new) {
+    if !steered.truncated {
+        steered.state = target.clone();
+    }
+    let (new, arrived) = (steered.state.clone(), !steered.truncated);
+    emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: !arrived, tree }));
+    if !checker.steered_free(&origin, &steered) {
         super::record_rejection(sink, checker, it, near, &origin, &new, tree);
         return Step::Trapped(near);
     }
     let cost = f.cost[near as usize] + space.distance(&origin, &new);
     let id = f.add(tree, new.clone(), Some(near), cost);
     emit!(sink, Event::NodeAdded(NodeAdded { iteration: it, node: id, parent: Some(near), state: new, cost, tree }));
-    Step::Added(id, t >= 1.0)
+    Step::Added(id, arrived)
 }
 
 /// CONNECT: `tree` steps greedily towards `target` (the other tree's new node) until

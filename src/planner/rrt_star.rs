@@ -133,8 +133,8 @@ where
         &problem.start,
         &problem.goal,
     );
-    Ok(if problem.space.is_euclidean() && params.base.nn == NnKind::KdTree {
-        grow(problem, params, rng, sink, KdTree::new(problem.space.dimension()))
+    Ok(if let (Some(axes), NnKind::KdTree) = (problem.space.axis_metrics(), params.base.nn) {
+        grow(problem, params, rng, sink, KdTree::with_axes(axes))
     } else {
         grow(problem, params, rng, sink, LinearScan::default())
     })
@@ -212,13 +212,13 @@ where
             continue;
         }
         let from = t.states[i as usize].clone();
-        let step_t = (p.step / d).min(1.0);
-        let new = space.interpolate(&from, &sample, step_t);
+        let steered = space.steer(&from, &sample, d, p.step);
+        let new = steered.state.clone();
         emit!(
             sink,
-            Event::Steer(Steer { iteration: it, from: i, state: new.clone(), truncated: step_t < 1.0, tree: 0 })
+            Event::Steer(Steer { iteration: it, from: i, state: new.clone(), truncated: steered.truncated, tree: 0 })
         );
-        if !checker.motion_free(&from, &new) {
+        if !checker.steered_free(&from, &steered) {
             super::record_rejection(sink, checker, it, i, &from, &new, 0);
             continue;
         }

@@ -55,7 +55,7 @@ where
                 (ShortcutOutcome::Accepted, None)
             } else {
                 let hit = if recording_on(sink) { checker.first_collision(&path[i], &path[j]) } else { None };
-                (ShortcutOutcome::Collision, hit.map(|h| h.obstacle))
+                (ShortcutOutcome::Collision, hit.and_then(|h| h.obstacle))
             };
             if recording_on(sink) {
                 sink.record(&Event::ShortcutAttempt(ShortcutAttempt {

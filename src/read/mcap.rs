@@ -8,7 +8,7 @@
 
 use super::validate::Validator;
 use super::ReadError;
-use crate::event::{Event, EventKind, FORMAT_VERSION};
+use crate::event::{Event, EventKind, FORMAT_VERSION, MIN_FORMAT_VERSION};
 use crate::recording::RunHeader;
 use crate::sink::mcap_names::METADATA_NAME;
 use mcap::records::Record;
@@ -190,7 +190,7 @@ impl McapEvents {
                 Step::Record(Record::Metadata(m)) if m.name == METADATA_NAME => {
                     let found: u32 = m.metadata.get("format_version").and_then(|v| v.parse().ok()).unwrap_or(0);
                     let writer = m.metadata.get("rrtrace_version").cloned().unwrap_or_default();
-                    if found != FORMAT_VERSION {
+                    if !(MIN_FORMAT_VERSION..=FORMAT_VERSION).contains(&found) {
                         return Err(ReadError::Version { path: me.path, found, writer, supported: FORMAT_VERSION });
                     }
                     let Some(text) = m.metadata.get("header") else {

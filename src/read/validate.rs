@@ -52,7 +52,17 @@ pub struct Validator {
 pub fn space_dimension(space: &str) -> Option<usize> {
     match space {
         "point2" => Some(2),
+        "se2" => Some(3),
         _ => None,
+    }
+}
+
+/// The state dimension a header declares: its `space_info` (when within the bound), else what
+/// the space's name implies.
+pub fn header_dimension(header: &RunHeader) -> Option<usize> {
+    match &header.space_info {
+        Some(info) if (1..=MAX_STATE_DIM).contains(&info.dimension) => Some(info.dimension),
+        _ => space_dimension(&header.space),
     }
 }
 
@@ -60,7 +70,7 @@ impl Validator {
     /// A validator for a recording with this header.
     pub fn new(header: &RunHeader) -> Self {
         Validator {
-            dim: space_dimension(&header.space),
+            dim: header_dimension(header),
             nodes: 0,
             events: 0,
             iteration: 0,
@@ -101,6 +111,14 @@ impl Validator {
             _ => {}
         }
         if let Some(k) = q.iter().position(|c| !c.is_finite()) {
+            return Err(bad(format!("{field}[{k}]"), "is not a finite number"));
+        }
+        Ok(())
+    }
+
+    /// A workspace point (a contact, a cell centre): finite, whatever the space.
+    fn point(&self, field: &str, p: &[f64; 2]) -> Result<(), Violation> {
+        if let Some(k) = p.iter().position(|c| !c.is_finite()) {
             return Err(bad(format!("{field}[{k}]"), "is not a finite number"));
         }
         Ok(())
@@ -194,7 +212,7 @@ impl Validator {
                 self.node("from", r.from)?;
                 self.state("to", &r.to)?;
                 if let Some(c) = r.contact {
-                    self.state("contact", &c)?;
+                    self.point("contact", &c)?;
                 }
             }
             Event::NodeAdded(a) => {
@@ -260,7 +278,7 @@ impl Validator {
                 for (field, x) in [("c_best", el.c_best), ("c_min", el.c_min), ("angle", el.angle)] {
                     Self::finite(field, x)?;
                 }
-                self.state("centre", &el.centre)?;
+                self.point("centre", &el.centre)?;
                 self.state("axes", &el.axes)?;
             }
             Event::NodesPruned(p) => self.nodes_list("nodes", &p.nodes)?,
@@ -277,7 +295,7 @@ impl Validator {
                 if c.cell[0] >= cols || c.cell[1] >= rows {
                     return Err(bad("cell", format!("{:?} lies outside the {cols} x {rows} grid", c.cell)));
                 }
-                self.state("at", &c.at)?;
+                self.point("at", &c.at)?;
                 self.cells += 1;
             }
             Event::RoadmapEdge(r) => {

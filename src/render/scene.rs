@@ -238,10 +238,50 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             svg.circle(px(s), lw(3.2), &css(palette::SAMPLE), "#6b4d00", lw(0.8));
         }
     }
+    // The robot itself (disk, footprint, arm): ghosts along the path, the robot at this
+    // iteration's nearest node and new state, and at start and goal.
+    let view = &snap.view;
+    let outline = |svg: &mut Svg, pts: &[[f64; 2]], fill: &str, stroke: &str, width: f64| {
+        if pts.len() >= 2 {
+            let p: Vec<[f64; 2]> = pts.iter().map(|&q| px(q)).collect();
+            svg.poly(&p, view.outline_closed(), if view.outline_closed() { fill } else { "none" }, stroke, width);
+            if !view.outline_closed() {
+                for q in &p {
+                    svg.circle(*q, lw(1.8), stroke, "none", 0.0);
+                }
+            }
+        }
+    };
+    if view.has_body() {
+        if layers.path {
+            for g in snap.ghosts(24) {
+                outline(&mut svg, &g, "rgba(40,140,60,0.10)", "rgba(30,110,50,0.55)", lw(1.0));
+            }
+        }
+        if layers.current {
+            if let Some(n) = snap.current.nearest {
+                outline(&mut svg, &snap.outline_at(n), "rgba(120,40,200,0.12)", &css(palette::NEAREST), lw(1.4));
+            }
+            if let Some(q) = snap.current.added.and_then(|n| snap.node_states.get(n as usize)) {
+                outline(&mut svg, &view.outline(q), "rgba(40,160,60,0.15)", &css(palette::PATH), lw(1.4));
+            } else if let Some(q) = &snap.steer_state {
+                outline(&mut svg, &view.outline(q), "none", &css(palette::REJECTED_NOW), lw(1.4));
+            }
+        }
+    }
     if layers.world {
-        svg.circle(px(map.start), lw(5.0), &css(palette::START), "white", lw(1.0));
-        svg.circle(px(map.goal), (map.goal_tolerance * scale).max(lw(5.0)), &css(palette::GOAL), "none", 0.0);
-        svg.circle(px(map.goal), lw(2.5), &css([0.8, 0.35, 0.0, 1.0]), "none", 0.0);
+        if view.has_body() {
+            outline(&mut svg, &view.outline(&map.start), "rgba(40,90,220,0.25)", &css(palette::START), lw(2.0));
+            outline(&mut svg, &view.outline(&map.goal), "rgba(230,120,20,0.25)", &css(palette::GOAL), lw(2.0));
+        }
+        let (start, goal) = (view.point(&map.start), view.point(&map.goal));
+        svg.circle(px(start), lw(5.0), &css(palette::START), "white", lw(1.0));
+        if !matches!(map.robot, crate::map::RobotSpec::Arm(_)) {
+            // The goal tolerance is a distance in the space's metric: a disc in the plane only
+            // for a point or disk robot (and SE(2) positions at zero turn).
+            svg.circle(px(goal), (map.goal_tolerance * scale).max(lw(5.0)), &css(palette::GOAL), "none", 0.0);
+        }
+        svg.circle(px(goal), lw(2.5), &css([0.8, 0.35, 0.0, 1.0]), "none", 0.0);
     }
     if layers.legend {
         legend(&mut svg, layers, snap, [m, h - legend_h + 8.0], w - 2.0 * m, caption);

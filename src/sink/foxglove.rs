@@ -253,11 +253,20 @@ pub fn world_update(map: &Map) -> SceneUpdate {
             Obstacle::Segment { a, b } => obstacles.lines.push(line(0, [*a, *b], 0.05, palette::OBSTACLE, 0.0)),
         }
     }
+    let view = crate::scenario::View::new(&map.robot);
+    let (s, g) = (view.point(&map.start), view.point(&map.goal));
     let mut start = entity(0, "world/start".into());
-    start.spheres.push(sphere(map.start, 0.2, palette::START, 0.05));
+    start.spheres.push(sphere(s, 0.2, palette::START, 0.05));
     let mut goal = entity(0, "world/goal".into());
-    goal.cylinders.push(disc(map.goal, map.goal_tolerance, palette::GOAL, 0.005));
-    goal.spheres.push(sphere(map.goal, 0.12, palette::GOAL, 0.05));
+    if !matches!(map.robot, crate::map::RobotSpec::Arm(_)) {
+        goal.cylinders.push(disc(g, map.goal_tolerance, palette::GOAL, 0.005));
+    }
+    goal.spheres.push(sphere(g, 0.12, palette::GOAL, 0.05));
+    if view.has_body() {
+        let kind = if view.outline_closed() { 1 } else { 0 };
+        start.lines.push(line(kind, view.outline(&map.start), 0.04, palette::START, 0.05));
+        goal.lines.push(line(kind, view.outline(&map.goal), 0.04, palette::GOAL, 0.05));
+    }
     SceneUpdate { deletions: Vec::new(), entities: vec![obstacles, start, goal] }
 }
 
@@ -329,6 +338,23 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
     if let Some(path) = &f.path {
         let mut e = entity(it, "path".into());
         e.lines.push(line(0, path.iter().copied(), 0.06, palette::PATH, 0.06));
+        entities.push(e);
+    }
+    // The robot at this iteration's nearest node and steered state (one entity, replaced each
+    // iteration), and its ghosts along the final path.
+    if !f.robot_now.is_empty() {
+        let mut e = entity(it, "robot/current".into());
+        for (k, (outline, closed)) in f.robot_now.iter().enumerate() {
+            let c = if k == 0 { palette::NEAREST } else { palette::SAMPLE };
+            e.lines.push(line(u8::from(*closed), outline.iter().copied(), 0.03, c, 0.05));
+        }
+        entities.push(e);
+    }
+    if !f.ghosts.is_empty() {
+        let mut e = entity(it, "robot/ghosts".into());
+        for (outline, closed) in &f.ghosts {
+            e.lines.push(line(u8::from(*closed), outline.iter().copied(), 0.025, palette::PATH, 0.055));
+        }
         entities.push(e);
     }
     SceneUpdate { deletions: Vec::new(), entities }

@@ -134,7 +134,7 @@ impl McapSink {
             scene_channel,
             stats_channel,
             sequence: BTreeMap::new(),
-            tracker: SceneTracker::new(),
+            tracker: SceneTracker::with_view(crate::scenario::View::new(&map.robot)),
             error: None,
             buffer: Vec::new(),
         };

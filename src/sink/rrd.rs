@@ -111,7 +111,7 @@ impl RrdSink {
         let mut sink = RrdSink {
             path: path_str,
             rec,
-            tracker: SceneTracker::new(),
+            tracker: SceneTracker::with_view(crate::scenario::View::new(&map.robot)),
             error: None,
             voronoi_every: None,
             rewires_seen: false,
@@ -213,9 +213,28 @@ impl RrdSink {
                 &Points2D::new(disc_centers).with_radii(disc_radii).with_colors([rgba(fill)]).with_draw_order(5.0),
             );
         }
+        let view = crate::scenario::View::new(&map.robot);
+        let (start, goal) = (view.point(&map.start), view.point(&map.goal));
+        if view.has_body() {
+            let strip = |q: &[f64]| {
+                let mut o: Vec<[f32; 2]> = view.outline(q).iter().map(|p| p32(*p)).collect();
+                if view.outline_closed() {
+                    o.extend(o.first().copied());
+                }
+                o
+            };
+            self.log_static(
+                "world/robot/start",
+                &LineStrips2D::new([strip(&map.start)]).with_colors([rgba(palette::START)]).with_radii([0.025]),
+            );
+            self.log_static(
+                "world/robot/goal",
+                &LineStrips2D::new([strip(&map.goal)]).with_colors([rgba(palette::GOAL)]).with_radii([0.025]),
+            );
+        }
         self.log_static(
             "world/start",
-            &Points2D::new([p32(map.start)])
+            &Points2D::new([p32(start)])
                 .with_radii([0.12])
                 .with_colors([rgba(palette::START)])
                 .with_labels(["start"])
@@ -223,7 +242,7 @@ impl RrdSink {
         );
         self.log_static(
             "world/goal",
-            &LineStrips2D::new([circle_strip(map.goal, map.goal_tolerance)])
+            &LineStrips2D::new([circle_strip(goal, map.goal_tolerance)])
                 .with_colors([rgba(palette::GOAL)])
                 .with_radii([0.02])
                 .with_labels(["goal"]),
@@ -342,6 +361,33 @@ impl RrdSink {
             "world/current/edges",
             &LineStrips2D::new(strips).with_colors(colors).with_radii([0.022]).with_draw_order(46.0),
         );
+        if self.tracker.view().has_body() {
+            let strip = |(o, closed): &(Vec<[f64; 2]>, bool)| {
+                let mut s: Vec<[f32; 2]> = o.iter().map(|p| p32(*p)).collect();
+                if *closed {
+                    s.extend(s.first().copied());
+                }
+                s
+            };
+            let colors: Vec<Color> =
+                (0..f.robot_now.len()).map(|k| rgba(if k == 0 { palette::NEAREST } else { palette::SAMPLE })).collect();
+            self.log(
+                "world/robot/current",
+                &LineStrips2D::new(f.robot_now.iter().map(strip).collect::<Vec<_>>())
+                    .with_colors(colors)
+                    .with_radii([0.018])
+                    .with_draw_order(48.0),
+            );
+            if !f.ghosts.is_empty() {
+                self.log(
+                    "world/robot/ghosts",
+                    &LineStrips2D::new(f.ghosts.iter().map(strip).collect::<Vec<_>>())
+                        .with_colors([rgba(palette::PATH)])
+                        .with_radii([0.015])
+                        .with_draw_order(55.0),
+                );
+            }
+        }
         if let Some(path) = &f.path {
             self.log(
                 "world/path",

@@ -7,6 +7,7 @@
 //! or rewired (RRT*), so old chunks change only when their edges do.
 
 use crate::event::{Event, NodeId, ShortcutOutcome};
+use crate::scenario::View;
 use crate::space::State;
 
 /// Edges per tree (and rejected-edge) chunk: one entity each, re-sent while it fills.
@@ -79,6 +80,11 @@ pub struct Frame {
     pub ellipse: Option<Vec<[f64; 2]>>,
     /// The final path (in the last frame, when solved).
     pub path: Option<Vec<[f64; 2]>>,
+    /// The robot drawn this iteration (robots with a body): its outline at the nearest node
+    /// and at the steered state, each with whether the outline is closed.
+    pub robot_now: Vec<(Vec<[f64; 2]>, bool)>,
+    /// Outlines of the robot along the final path (in the last frame, when solved).
+    pub ghosts: Vec<(Vec<[f64; 2]>, bool)>,
     /// Counters after this iteration.
     pub stats: Stats,
 }
@@ -128,18 +134,32 @@ pub struct SceneTracker {
     rejected_dirty: bool,
     started: bool,
     shortcut_path: Vec<[f64; 2]>,
+    view: View,
+    /// Full configurations by node id, kept only for robots with a body.
+    node_states: Vec<Vec<f64>>,
 }
 
-/// The workspace point drawn for a state: its first two coordinates.
-pub fn xy<Q: State>(q: &Q) -> [f64; 2] {
-    let c = q.coords();
-    [c.first().copied().unwrap_or(0.0), c.get(1).copied().unwrap_or(0.0)]
-}
+/// How many ghosts of the robot the final frame draws along the path, at most.
+pub const MAX_GHOSTS: usize = 24;
 
 impl SceneTracker {
-    /// A tracker with an empty tree.
+    /// A tracker with an empty tree, for a point robot.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A tracker drawing configurations through `view` (the recording's robot).
+    pub fn with_view(view: View) -> Self {
+        SceneTracker { view, ..Self::default() }
+    }
+
+    /// The view configurations are drawn through.
+    pub fn view(&self) -> &View {
+        &self.view
+    }
+
+    fn outline_of(&self, q: &[f64]) -> (Vec<[f64; 2]>, bool) {
+        (self.view.outline(q), self.view.outline_closed())
     }
 
     /// Feeds one event. Returns the previous iteration's frame when `event` starts a new one.
@@ -170,7 +190,8 @@ impl SceneTracker {
                 Some(ShortcutView { step: e.attempt, attempt: seg, path: self.shortcut_path.clone(), length: e.length })
             }
             Event::ShortcutFinished(e) => {
-                self.shortcut_path = e.path.iter().map(xy).collect();
+                let view = &self.view;
+                self.shortcut_path = e.path.iter().map(|q| view.point(q.coords())).collect();
                 Some(ShortcutView {
                     step: e.tries + 1,
                     attempt: None,
@@ -207,6 +228,38 @@ impl SceneTracker {
     }
 
     fn apply<Q: State>(&mut self, event: &Event<Q>) {
+        let body = self.view.has_body();
+        match event {
+            Event::Nearest(e) if body => {
+                if let Some(q) = self.node_states.get(e.node as usize) {
+                    let o = self.outline_of(q);
+                    self.frame.robot_now.push(o);
+                }
+            }
+            Event::Steer(e) if body => {
+                let o = self.outline_of(e.state.coords());
+                self.frame.robot_now.push(o);
+            }
+            Event::NodeAdded(e) if body => {
+                let id = e.node as usize;
+                if self.node_states.len() <= id {
+                    self.node_states.resize(id + 1, Vec::new());
+                }
+                self.node_states[id] = e.state.coords().to_vec();
+            }
+            Event::Finished(e) if body && !e.path.is_empty() => {
+                let n = e.path.len();
+                let step = n.div_ceil(MAX_GHOSTS).max(1);
+                let mut picks: Vec<usize> = (0..n).step_by(step).collect();
+                if picks.last() != Some(&(n - 1)) {
+                    picks.push(n - 1);
+                }
+                self.frame.ghosts = picks.into_iter().map(|i| self.outline_of(e.path[i].coords())).collect();
+            }
+            _ => {}
+        }
+        let view = &self.view;
+        let xy = |q: &Q| view.point(q.coords());
         let f = &mut self.frame;
         match event {
             Event::Sample(e) => {
@@ -233,7 +286,10 @@ impl SceneTracker {
                 self.rejected_total += 1;
                 self.rejected_dirty = true;
             }
-            Event::NodeAdded(e) => self.add_node(e.node, e.parent, xy(&e.state), e.tree),
+            Event::NodeAdded(e) => {
+                let p = xy(&e.state);
+                self.add_node(e.node, e.parent, p, e.tree)
+            }
             Event::Rewired(e) => {
                 let id = e.node as usize;
                 if id < self.node_parent.len() {
@@ -260,7 +316,7 @@ impl SceneTracker {
                 }
             }
             Event::QueryResult(e) => {
-                let path: Vec<[f64; 2]> = e.path.iter().map(xy).collect();
+                let path: Vec<[f64; 2]> = e.path.iter().map(&xy).collect();
                 if e.query == 0 {
                     f.stats.path_length = e.cost;
                 }
@@ -297,8 +353,8 @@ impl SceneTracker {
             }
             Event::TreesJoined(e) => self.frame.stats.path_length = Some(e.cost),
             Event::Finished(e) if !e.path.is_empty() => {
-                f.path = Some(e.path.iter().map(xy).collect());
-                self.shortcut_path = e.path.iter().map(xy).collect();
+                f.path = Some(e.path.iter().map(&xy).collect());
+                self.shortcut_path = e.path.iter().map(&xy).collect();
                 f.stats.path_length = e.path_length;
             }
             Event::GoalReached(e) => f.stats.path_length = Some(e.cost),

@@ -4,9 +4,13 @@
 //! Planners are generic over [`StateSpace`], so a disk robot, SE(2) or an arm plug in
 //! without touching the planners or the event model.
 
+mod joints;
 mod point2;
+mod se2;
 
-pub use point2::{python_dist, Ellipse, Point2Space};
+pub use joints::JointSpace;
+pub use point2::{polyline_length, python_dist, Ellipse, Point2Space};
+pub use se2::Se2Space;
 
 use crate::rng::PlannerRng;
 use serde::{de::DeserializeOwned, Serialize};
@@ -16,11 +20,25 @@ use std::fmt::Debug;
 pub trait State: Clone + Debug + PartialEq + Serialize + DeserializeOwned + Send + Sync + 'static {
     /// The configuration as numbers, in the space's own order.
     fn coords(&self) -> &[f64];
+    /// The configuration with these numbers; `None` if there are not the right number of them.
+    fn from_coords(c: &[f64]) -> Option<Self>;
 }
 
 impl State for [f64; 2] {
     fn coords(&self) -> &[f64] {
         self
+    }
+    fn from_coords(c: &[f64]) -> Option<Self> {
+        c.try_into().ok()
+    }
+}
+
+impl State for [f64; 3] {
+    fn coords(&self) -> &[f64] {
+        self
+    }
+    fn from_coords(c: &[f64]) -> Option<Self> {
+        c.try_into().ok()
     }
 }
 
@@ -28,16 +46,50 @@ impl State for Vec<f64> {
     fn coords(&self) -> &[f64] {
         self
     }
+    fn from_coords(c: &[f64]) -> Option<Self> {
+        Some(c.to_vec())
+    }
 }
 
-/// The result of steering from one state towards another.
+/// The result of steering from one state towards another: the local path the planner
+/// proposes to add, which the motion checker then checks as a whole.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Steered<Q> {
     /// The new state, at most `step` from the origin.
     pub state: Q,
     /// Whether the step was cut short (the target was farther than `step`).
     pub truncated: bool,
+    /// States the local path passes through between the origin and `state`, in order; empty
+    /// for the straight-line local path of a geometric space (the space's `interpolate`). A
+    /// kinodynamic space's simulated trajectory lists its integration states here.
+    pub via: Vec<Q>,
 }
+
+/// How one coordinate enters the metric: `distance(a, b) >= weight * gap(a_i, b_i)` for
+/// every coordinate `i`, where `gap` is `|a_i - b_i|`, or the shorter way round the circle
+/// for a coordinate that wraps in (-pi, pi]. Indexes prune subtrees with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisMetric {
+    /// Weight of the coordinate in the metric.
+    pub weight: f64,
+    /// Whether the coordinate is an angle wrapping in (-pi, pi].
+    pub wraps: bool,
+}
+
+/// What a recording says about its configuration space.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct SpaceInfo {
+    /// The space's name (`point2`, `se2`, `joints7`).
+    pub name: String,
+    /// Number of coordinates.
+    pub dimension: usize,
+    /// Coordinate names, in order (`x`, `y`, `theta`, `q1`, ...).
+    pub coordinates: Vec<String>,
+    /// Which coordinates are angles wrapping in (-pi, pi].
+    pub wraps: Vec<bool>,
+}
+
+pub use crate::angle::{angle_diff, wrap_angle};
 
 /// A configuration space.
 pub trait StateSpace {
@@ -59,16 +111,20 @@ pub trait StateSpace {
     /// The state a fraction `t` of the way from `a` to `b`.
     fn interpolate(&self, a: &Self::State, b: &Self::State, t: f64) -> Self::State;
 
-    /// Moves from `from` towards `to` by at most `step` (the tutorial's `t = min(1, step / d)`).
-    fn steer(&self, from: &Self::State, to: &Self::State, step: f64) -> Steered<Self::State> {
-        let d = self.distance(from, to);
+    /// Moves from `from` towards `to` by at most `step` (the tutorial's `t = min(1, step / d)`),
+    /// given `d = distance(from, to)` already computed by the caller. The default is the
+    /// straight local path of a geometric space.
+    fn steer(&self, from: &Self::State, to: &Self::State, d: f64, step: f64) -> Steered<Self::State> {
         let t = if d > 0.0 { (step / d).min(1.0) } else { 1.0 };
-        Steered { state: self.interpolate(from, to, t), truncated: t < 1.0 }
+        Steered { state: self.interpolate(from, to, t), truncated: t < 1.0, via: Vec::new() }
     }
 
-    /// Whether [`distance`](StateSpace::distance) is the Euclidean distance of the coordinates,
-    /// so a k-d tree over them can prune by per-axis differences.
-    fn is_euclidean(&self) -> bool;
+    /// Per-coordinate lower bounds of the metric (see [`AxisMetric`]), so a k-d tree can prune;
+    /// `None` when the metric has no such bound (nearest neighbours then scan linearly).
+    fn axis_metrics(&self) -> Option<Vec<AxisMetric>>;
+
+    /// Name, dimension, coordinate names and wrapping, as recorded in a file's header.
+    fn info(&self) -> SpaceInfo;
 
     /// Where the state is drawn in the 2D views (the robot's reference point).
     fn workspace_point(&self, s: &Self::State) -> [f64; 2];

@@ -18,6 +18,11 @@ impl Point2Space {
     }
 }
 
+/// Length of a 2D polyline (the point space's metric).
+pub fn polyline_length(path: &[[f64; 2]]) -> f64 {
+    path.windows(2).map(|w| python_dist(&w[0], &w[1])).sum()
+}
+
 /// Error-free product: `x * y == hi + lo` exactly.
 fn dl_mul(x: f64, y: f64) -> (f64, f64) {
     let z = x * y;
@@ -170,8 +175,17 @@ impl StateSpace for Point2Space {
         [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
     }
 
-    fn is_euclidean(&self) -> bool {
-        true
+    fn axis_metrics(&self) -> Option<Vec<super::AxisMetric>> {
+        Some(vec![super::AxisMetric { weight: 1.0, wraps: false }; 2])
+    }
+
+    fn info(&self) -> super::SpaceInfo {
+        super::SpaceInfo {
+            name: "point2".into(),
+            dimension: 2,
+            coordinates: vec!["x".into(), "y".into()],
+            wraps: vec![false, false],
+        }
     }
 
     /// Direct sampling: a uniform point of the unit disc stretched onto the ellipse with foci

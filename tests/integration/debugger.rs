@@ -198,12 +198,20 @@ fn convert_gives_the_same_rrd_content_as_plan() {
 
 #[test]
 fn a_recording_written_before_the_planner_family_still_reads_and_verifies() {
-    // Written by the first version (before the planner family added event kinds and the
-    // optional `tree` field): same format version, so it must decode to the same events.
+    // Written by the first version (format 1: before the planner family added event kinds and
+    // the optional `tree` field, and before format 2 described the space in the header): it
+    // must decode to the same events, and to the same header but for what format 2 added.
     let old = root().join("tests/golden/tutorial_session1.mcap");
     let (a, b) = (read_mcap(&old).unwrap(), read_mcap(root().join("recordings/tutorial.mcap")).unwrap());
     assert_eq!(a.events, b.events);
-    assert_eq!(a.header, b.header);
+    assert_eq!((a.header.format_version, b.header.format_version), (1, 2));
+    assert!(a.header.space_info.is_none() && b.header.space_info.as_ref().is_some_and(|i| i.dimension == 2));
+    let strip = |h: &rrtrace::recording::RunHeader| rrtrace::recording::RunHeader {
+        format_version: 0,
+        space_info: None,
+        ..h.clone()
+    };
+    assert_eq!(strip(&a.header), strip(&b.header));
     let out = rrtrace(&["verify", old.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
 }

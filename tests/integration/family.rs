@@ -111,7 +111,6 @@ fn rrt_connect_needs_fewer_iterations_than_rrt_on_the_tutorial_map() {
 #[test]
 fn rrt_star_python_medians_are_the_tutorials() {
     let map = tutorial();
-    let world = rrtrace::collision::ObstacleWorld::new(&map.obstacles);
     for (budget, want) in [(500, "13.97"), (1000, "13.91"), (3000, "13.82"), (6000, "13.60")] {
         let costs: Vec<f64> = (0..5)
             .map(|seed| {
@@ -121,7 +120,7 @@ fn rrt_star_python_medians_are_the_tutorials() {
                 spec.seed = seed;
                 spec.params.max_iter = budget;
                 spec.shortcut = 0;
-                rrtrace::run::execute(&map, &world, &spec, &mut ()).unwrap().result.best_cost.unwrap()
+                rrtrace::run::execute(&map, &spec, &mut ()).unwrap().result.best_cost.unwrap()
             })
             .collect();
         assert_eq!(format!("{:.2}", median(&costs).unwrap()), want, "{budget} iterations: {costs:?}");
@@ -293,13 +292,18 @@ fn grid_astar_length_equals_dijkstra_on_the_same_grid() {
         assert_eq!(out.status.code(), Some(0), "{map}: {}", show(&out));
         let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let world = rrtrace::collision::ObstacleWorld::new(&m.obstacles);
-        let grid = rrtrace::planner::grid_astar::Grid::new(&world, &m.bounds, res.parse().unwrap());
-        let want = dijkstra(&grid, grid.cell_of(m.start), grid.cell_of(m.goal)).unwrap();
+        let radius = match m.robot {
+            rrtrace::map::RobotSpec::Disk { radius } => radius,
+            _ => 0.0,
+        };
+        let grid = rrtrace::planner::grid_astar::Grid::inflated(&world, &m.bounds, res.parse().unwrap(), radius);
+        let want =
+            dijkstra(&grid, grid.cell_of([m.start[0], m.start[1]]), grid.cell_of([m.goal[0], m.goal[1]])).unwrap();
         let got = j["best_cost"].as_f64().unwrap();
         assert!((got - want).abs() < 1e-9, "{map}: A* {got} vs Dijkstra {want}");
         // The path: start, free cell centres one move apart, goal; no segment collides.
         let path: Vec<[f64; 2]> = serde_json::from_value(j["path"].clone()).unwrap();
-        assert_eq!((path[0], *path.last().unwrap()), (m.start, m.goal));
+        assert_eq!((path[0].to_vec(), path.last().unwrap().to_vec()), (m.start.clone(), m.goal.clone()));
         for w in path.windows(2) {
             assert!(world.segment_free(w[0], w[1]), "{map}: segment {w:?}");
         }
@@ -375,9 +379,13 @@ fn prm_check(extra: &[&str]) {
     }
     assert_eq!(results.len(), 5);
     for (q, r) in results.iter().enumerate() {
-        let path: Vec<[f64; 2]> = r.path.iter().map(|p| p2(p)).collect();
-        let want = if q == 0 { (map.start, map.goal) } else { (map.queries[q - 1].start, map.queries[q - 1].goal) };
-        assert_eq!((path[0], *path.last().unwrap()), want, "query {q} runs from its start to its goal");
+        let path = &r.path;
+        let want = if q == 0 {
+            (map.start.clone(), map.goal.clone())
+        } else {
+            (map.queries[q - 1].start.clone(), map.queries[q - 1].goal.clone())
+        };
+        assert_eq!((path[0].clone(), path.last().unwrap().clone()), want, "query {q} runs from its start to its goal");
     }
     let out = rrtrace(&["verify", mcap.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));

@@ -1,24 +1,52 @@
 //! Checks on decoded events: what a recording says must be true of the world it carries.
 
 use crate::common::{plan_into, rrtrace, show};
-use rrtrace::collision::ObstacleWorld;
+use rrtrace::collision::{Collision, MotionChecker};
 use rrtrace::event::{Event, OutcomeKind, ShortcutOutcome};
 use rrtrace::map::Map;
 use rrtrace::read::{read_mcap, Recording};
+use rrtrace::run::RunSpec;
+use rrtrace::scenario::Scenario;
+use rrtrace::space::{State, StateSpace};
 use std::collections::HashMap;
 
-fn p2(v: &[f64]) -> [f64; 2] {
-    [v[0], v[1]]
+/// The recorded run's own space and checker (its robot and edge check), asked about states
+/// given as numbers.
+struct Oracle<'m>(Scenario<'m>);
+
+impl Oracle<'_> {
+    fn motion_free(&self, a: &[f64], b: &[f64]) -> bool {
+        rrtrace::with_problem!(&self.0, |_space, checker| checker
+            .motion_free(&State::from_coords(a).unwrap(), &State::from_coords(b).unwrap()))
+    }
+    fn state_free(&self, q: &[f64]) -> bool {
+        self.motion_free(q, q)
+    }
+    fn first_collision(&self, a: &[f64], b: &[f64]) -> Option<Collision> {
+        rrtrace::with_problem!(&self.0, |_space, checker| checker
+            .first_collision(&State::from_coords(a).unwrap(), &State::from_coords(b).unwrap()))
+    }
+    fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        rrtrace::with_problem!(&self.0, |space, _checker| space
+            .distance(&State::from_coords(a).unwrap(), &State::from_coords(b).unwrap()))
+    }
+    fn in_bounds(&self, q: &[f64]) -> bool {
+        match self.0.map.robot {
+            rrtrace::map::RobotSpec::Arm(_) => q.iter().all(|a| a.abs() <= std::f64::consts::PI),
+            _ => self.0.map.bounds.contains([q[0], q[1]]),
+        }
+    }
 }
 
-/// Every invariant of a recording (any planner of the RRT family); returns the outcome.
+/// Every invariant of a recording (any planner of the RRT family, any robot); returns the outcome.
 pub fn check_recording(rec: &Recording) -> OutcomeKind {
     let map = Map::parse(&rec.header.map_source, "embedded map").expect("the embedded map parses");
-    let world = ObstacleWorld::new(&map.obstacles);
-    let mut nodes: HashMap<u32, ([f64; 2], Option<u32>)> = HashMap::new();
+    let spec = RunSpec::from_header(&rec.header).expect("the header rebuilds the run");
+    let world = Oracle(spec.scenario(&map).expect("the recorded scenario builds"));
+    let mut nodes: HashMap<u32, (Vec<f64>, Option<u32>)> = HashMap::new();
     let (mut samples, mut max_iter_seen) = (0u64, 0u64);
     let mut finished = None;
-    let mut shortcut: Vec<[f64; 2]> = Vec::new();
+    let mut shortcut: Vec<Vec<f64>> = Vec::new();
     let mut shortcut_done = false;
     assert!(matches!(rec.events.first(), Some(Event::RunStarted(_))), "a recording starts with run_started");
     let planner = rec.header.planner.as_str();
@@ -34,56 +62,57 @@ pub fn check_recording(rec: &Recording) -> OutcomeKind {
                 } else {
                     assert_eq!(s.iteration, samples, "one sample per iteration, in order");
                 }
-                let p = p2(&s.state);
-                assert!(map.bounds.contains(p), "sample inside the bounds: {p:?}");
+                let p = s.state.clone();
+                assert!(world.in_bounds(&p), "sample inside the bounds: {p:?}");
             }
             Event::NodeAdded(n) => {
-                let p = p2(&n.state);
-                assert!(nodes.insert(n.node, (p, n.parent)).is_none(), "node ids are unique");
+                let p = n.state.clone();
+                assert!(nodes.insert(n.node, (p.clone(), n.parent)).is_none(), "node ids are unique");
                 assert_eq!(n.node as usize, nodes.len() - 1, "node ids are dense, in order");
-                assert!(world.segment_free(p, p), "node {} lies in free space", n.node);
+                assert!(world.state_free(&p), "node {} lies in free space", n.node);
                 match n.parent {
                     None if roadmap => {}
                     None if n.tree == 0 => assert_eq!(p, map.start, "the start tree's root is the start"),
                     None => assert_eq!(p, map.goal, "the goal tree's root is the goal"),
                     Some(parent) => {
-                        let (a, _) = nodes[&parent];
-                        assert!(world.segment_free(a, p), "node {} edge {a:?}-{p:?} is collision-free", n.node);
+                        let a = &nodes[&parent].0;
+                        assert!(world.motion_free(a, &p), "node {} edge {a:?}-{p:?} is collision-free", n.node);
                     }
                 }
             }
             Event::RoadmapEdge(r) => {
-                let (a, b) = (nodes[&r.a].0, nodes[&r.b].0);
-                assert!(world.segment_free(a, b), "roadmap edge {a:?}-{b:?} is collision-free");
+                let (a, b) = (&nodes[&r.a].0, &nodes[&r.b].0);
+                assert!(world.motion_free(a, b), "roadmap edge {a:?}-{b:?} is collision-free");
             }
             Event::CellExpanded(c) => {
-                assert!(world.segment_free(c.at, c.at), "expanded cell centre {:?} is free", c.at);
+                assert!(world.state_free(&c.at), "expanded cell centre {:?} is free", c.at);
                 assert!(c.f >= c.g, "f = g + h with h >= 0");
             }
             Event::Rewired(r) => {
-                let (a, b) = (nodes[&r.new_parent].0, nodes[&r.node].0);
-                assert!(world.segment_free(a, b), "rewired edge {a:?}-{b:?} is collision-free");
+                let (a, b) = (&nodes[&r.new_parent].0, &nodes[&r.node].0);
+                assert!(world.motion_free(a, b), "rewired edge {a:?}-{b:?} is collision-free");
                 assert!(r.new_cost < r.old_cost, "a rewire lowers the cost");
                 nodes.get_mut(&r.node).unwrap().1 = Some(r.new_parent);
             }
             Event::EdgeRejected(r) => {
-                let a = nodes[&r.from].0;
-                let b = p2(&r.to);
-                assert!(!world.segment_free(a, b), "rejected edge {a:?}-{b:?} really collides");
-                let obstacle = r.obstacle.expect("the obstacle hit is recorded") as usize;
-                assert!(obstacle < map.obstacles.len());
-                let hit = world.segment_first_hit(a, b).unwrap();
-                assert_eq!(hit.obstacle as usize, obstacle);
+                let a = &nodes[&r.from].0;
+                let b = &r.to;
+                assert!(!world.motion_free(a, b), "rejected edge {a:?}-{b:?} really collides");
+                let hit = world.first_collision(a, b).unwrap();
+                assert_eq!(hit.obstacle, r.obstacle, "the obstacle recorded is the one hit first");
+                if let Some(o) = r.obstacle {
+                    assert!((o as usize) < map.obstacles.len());
+                }
             }
             Event::Finished(f) => {
                 finished = Some(f.clone());
-                shortcut = f.path.iter().map(|q| p2(q)).collect();
+                shortcut = f.path.clone();
             }
             Event::ShortcutAttempt(a) => {
                 assert!(finished.is_some(), "shortcutting comes after the planner");
                 let (i, j) = (a.i as usize, a.j as usize);
                 assert!(i < j && j < shortcut.len(), "attempt indices within the path");
-                let free = world.segment_free(shortcut[i], shortcut[j]);
+                let free = world.motion_free(&shortcut[i], &shortcut[j]);
                 match a.outcome {
                     ShortcutOutcome::Adjacent => assert_eq!(j - i, 1),
                     ShortcutOutcome::Collision => {
@@ -97,12 +126,12 @@ pub fn check_recording(rec: &Recording) -> OutcomeKind {
                 assert_eq!(a.waypoints as usize, shortcut.len());
             }
             Event::ShortcutFinished(sf) => {
-                let path: Vec<[f64; 2]> = sf.path.iter().map(|q| p2(q)).collect();
+                let path = sf.path.clone();
                 assert_eq!(path, shortcut, "the final shortcut path is the replayed one");
                 assert_eq!(path.first(), Some(&map.start));
                 assert_eq!(path.last(), Some(&map.goal));
                 for w in path.windows(2) {
-                    assert!(world.segment_free(w[0], w[1]), "shortcut segment is free");
+                    assert!(world.motion_free(&w[0], &w[1]), "shortcut segment is free");
                 }
                 let raw = finished.as_ref().and_then(|f| f.path_length).unwrap();
                 assert!(sf.length <= raw + 1e-12, "shortcutting never lengthens the path");
@@ -120,20 +149,20 @@ pub fn check_recording(rec: &Recording) -> OutcomeKind {
     }
     assert_eq!(shortcut_done, f.outcome == OutcomeKind::Solved, "solved runs are shortcut");
     if f.outcome == OutcomeKind::Solved {
-        let path: Vec<[f64; 2]> = f.path.iter().map(|q| p2(q)).collect();
+        let path = f.path.clone();
         assert_eq!(path.first(), Some(&map.start), "path starts at the start");
         assert_eq!(path.last(), Some(&map.goal), "path ends at the goal");
         let mut length = 0.0;
         for w in path.windows(2) {
-            assert!(world.segment_free(w[0], w[1]), "path segment {:?}-{:?} is collision-free", w[0], w[1]);
-            length += rrtrace::space::python_dist(&w[0], &w[1]);
+            assert!(world.motion_free(&w[0], &w[1]), "path segment {:?}-{:?} is collision-free", w[0], w[1]);
+            length += world.distance(&w[0], &w[1]);
             if rec.header.planner != "rrt" {
                 continue;
             }
             // Continuity (RRT): each waypoint is the tree parent of the next.
             let child = nodes.values().find(|(p, _)| *p == w[1]).expect("waypoints are tree nodes");
-            let parent = child.1.map(|id| nodes[&id].0);
-            assert_eq!(parent, Some(w[0]), "consecutive waypoints are joined by a tree edge");
+            let parent = child.1.map(|id| nodes[&id].0.clone());
+            assert_eq!(parent.as_ref(), Some(&w[0]), "consecutive waypoints are joined by a tree edge");
         }
         assert!((length - f.path_length.unwrap()).abs() < 1e-9);
     } else {

@@ -1,0 +1,553 @@
+//! Robots with a body: a disk, a rigid polygon in SE(2) and a planar arm, plus the checker
+//! that turns any body into a [`MotionChecker`] with a chosen edge check.
+//!
+//! **Certified edge checks** (the default) never accept a motion that touches an obstacle.
+//! A point's and a disk's straight motions are tested exactly (the segment, or the capsule the
+//! disk sweeps). Other bodies use conservative advancement: at parameter `t` of the local path
+//! the body's clearance `c` (its exact distance to the nearest obstacle, from parry) is measured;
+//! no point of the body moves farther than `M * dt` while the parameter advances by `dt`
+//! ([`Body::sweep_bound`] is `M`), so the body cannot touch anything before `t + c / M`, and the
+//! check jumps there. A clearance below [`CONTACT_TOLERANCE`], or more than
+//! [`MAX_ADVANCEMENT_STEPS`] steps, counts as a collision: the check may reject a free motion
+//! that grazes an obstacle, never accept one that touches it.
+
+use super::{Collision, MotionChecker, ObstacleWorld, PointRobot};
+use crate::map::{ArmSpec, Obstacle};
+use crate::space::StateSpace;
+use parry2d_f64::math::{Pose, Vector};
+use parry2d_f64::shape::{Ball, Capsule, ConvexPolygon, Segment, Shape};
+
+/// Clearance at or below which a body counts as touching (conservative advancement).
+pub const CONTACT_TOLERANCE: f64 = 1e-9;
+
+/// Steps after which conservative advancement gives up and reports a collision.
+pub const MAX_ADVANCEMENT_STEPS: usize = 10_000;
+
+/// A robot's geometry at a configuration, as the checkers need it.
+pub trait Body<Q> {
+    /// The first thing the body touches at `q` (lowest obstacle id; `obstacle: None` for a
+    /// self-collision), with the body's reference point as the contact; `None` if free.
+    fn collision_at(&self, q: &Q) -> Option<Collision>;
+    /// Whether the body is free at `q`.
+    fn free_at(&self, q: &Q) -> bool {
+        self.collision_at(q).is_none()
+    }
+    /// A lower bound on how far any point of the body can move from `q` before it touches an
+    /// obstacle (or, for self-collision, another link), when below `cutoff`; else `cutoff`.
+    /// With the obstacle it was measured to (`None`: another link, or nothing within `cutoff`).
+    fn clearance(&self, q: &Q, cutoff: f64) -> (f64, Option<u32>);
+    /// An upper bound on how far any point of the body moves along the local path `a`-`b`.
+    fn sweep_bound(&self, a: &Q, b: &Q) -> f64;
+    /// One step of conservative advancement at `q`, the state at parameter `t` of the local
+    /// path `a`-`b`: how far the parameter can advance before the body can touch anything,
+    /// the clearance it was measured from (at or below [`CONTACT_TOLERANCE`]: touching) and
+    /// the obstacle nearest. The default divides the whole body's clearance by its sweep
+    /// bound; bodies with parts that move at different speeds (an arm) do better per part.
+    fn safe_step(&self, q: &Q, a: &Q, b: &Q, t: f64) -> (f64, f64, Option<u32>) {
+        let m = self.sweep_bound(a, b);
+        let (c, near) = self.clearance(q, m * (1.0 - t) + 1.0);
+        (if m > 0.0 { c / m } else { f64::INFINITY }, c, near)
+    }
+    /// The body's thickness: the smallest width any of its parts has (0 for a point or a
+    /// chain of segments). Used to derive a check resolution.
+    fn thickness(&self) -> f64;
+    /// An exact test of the straight motion `a`-`b`, when the body has one.
+    fn exact_motion_free(&self, _a: &Q, _b: &Q) -> Option<bool> {
+        None
+    }
+    /// The exact first collision of the motion `a`-`b`, when the body has one.
+    fn exact_first_collision(&self, _a: &Q, _b: &Q) -> Option<Option<Collision>> {
+        None
+    }
+}
+
+fn v(p: [f64; 2]) -> Vector {
+    Vector::new(p[0], p[1])
+}
+
+impl Body<[f64; 2]> for PointRobot<'_> {
+    fn collision_at(&self, q: &[f64; 2]) -> Option<Collision> {
+        self.world.segment_first_hit(*q, *q).map(|c| Collision { contact: Some(*q), ..c })
+    }
+    fn free_at(&self, q: &[f64; 2]) -> bool {
+        self.world.segment_free(*q, *q)
+    }
+    fn clearance(&self, q: &[f64; 2], cutoff: f64) -> (f64, Option<u32>) {
+        self.world.shape_clearance(&Ball::new(0.0), &Pose::from_translation(v(*q)), *q, cutoff)
+    }
+    fn sweep_bound(&self, a: &[f64; 2], b: &[f64; 2]) -> f64 {
+        (b[0] - a[0]).hypot(b[1] - a[1])
+    }
+    fn thickness(&self) -> f64 {
+        0.0
+    }
+    fn exact_motion_free(&self, a: &[f64; 2], b: &[f64; 2]) -> Option<bool> {
+        Some(self.world.segment_free(*a, *b))
+    }
+    fn exact_first_collision(&self, a: &[f64; 2], b: &[f64; 2]) -> Option<Option<Collision>> {
+        Some(self.world.segment_first_hit(*a, *b))
+    }
+}
+
+/// A disc of `radius` translating in the plane.
+#[derive(Debug)]
+pub struct DiskRobot<'w> {
+    /// The obstacles.
+    pub world: &'w ObstacleWorld,
+    /// The disc's radius.
+    pub radius: f64,
+}
+
+impl Body<[f64; 2]> for DiskRobot<'_> {
+    fn collision_at(&self, q: &[f64; 2]) -> Option<Collision> {
+        let obstacle = self.world.shape_first_hit(&Ball::new(self.radius), &Pose::from_translation(v(*q)), *q)?;
+        Some(Collision { obstacle: Some(obstacle), contact: Some(*q) })
+    }
+    fn clearance(&self, q: &[f64; 2], cutoff: f64) -> (f64, Option<u32>) {
+        self.world.shape_clearance(&Ball::new(self.radius), &Pose::from_translation(v(*q)), *q, cutoff)
+    }
+    fn sweep_bound(&self, a: &[f64; 2], b: &[f64; 2]) -> f64 {
+        (b[0] - a[0]).hypot(b[1] - a[1])
+    }
+    fn thickness(&self) -> f64 {
+        2.0 * self.radius
+    }
+    /// The swept region of a translating disc is the capsule around the segment: the motion
+    /// is free exactly when the capsule touches nothing (every obstacle at distance > radius).
+    fn exact_motion_free(&self, a: &[f64; 2], b: &[f64; 2]) -> Option<bool> {
+        let capsule = Capsule::new(v(*a), v(*b), self.radius);
+        Some(self.world.shape_free(&capsule, &Pose::IDENTITY, *a))
+    }
+}
+
+/// A rigid convex polygon moving in SE(2): configurations `[x, y, theta]`.
+#[derive(Debug)]
+pub struct PolygonRobot<'w> {
+    /// The obstacles.
+    pub world: &'w ObstacleWorld,
+    footprint: ConvexPolygon,
+    first_vertex: [f64; 2],
+    radius: f64,
+    width: f64,
+}
+
+impl<'w> PolygonRobot<'w> {
+    /// The robot with footprint `points` (robot frame); `None` unless the footprint is convex.
+    pub fn new(world: &'w ObstacleWorld, points: &[[f64; 2]]) -> Option<Self> {
+        let verts: Vec<Vector> = points.iter().map(|p| v(*p)).collect();
+        let footprint = ConvexPolygon::from_convex_hull(&verts)?;
+        if footprint.points().len() != points.len() {
+            return None; // some vertex is not on the hull: the footprint is not convex
+        }
+        let radius = points.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
+        Some(PolygonRobot { world, footprint, first_vertex: points[0], radius, width: polygon_width(points) })
+    }
+
+    fn pose(q: &[f64; 3]) -> Pose {
+        Pose::new(Vector::new(q[0], q[1]), q[2])
+    }
+
+    fn probe(&self, q: &[f64; 3]) -> [f64; 2] {
+        let (s, c) = q[2].sin_cos();
+        let p = self.first_vertex;
+        [q[0] + c * p[0] - s * p[1], q[1] + s * p[0] + c * p[1]]
+    }
+}
+
+impl Body<[f64; 3]> for PolygonRobot<'_> {
+    fn collision_at(&self, q: &[f64; 3]) -> Option<Collision> {
+        let obstacle = self.world.shape_first_hit(&self.footprint, &Self::pose(q), self.probe(q))?;
+        Some(Collision { obstacle: Some(obstacle), contact: Some([q[0], q[1]]) })
+    }
+    fn clearance(&self, q: &[f64; 3], cutoff: f64) -> (f64, Option<u32>) {
+        self.world.shape_clearance(&self.footprint, &Self::pose(q), self.probe(q), cutoff)
+    }
+    /// Every point `p` of the footprint moves at most `|dxy| + |p| * |dtheta|` (translation plus
+    /// the arc of rotation about the reference point).
+    fn sweep_bound(&self, a: &[f64; 3], b: &[f64; 3]) -> f64 {
+        (b[0] - a[0]).hypot(b[1] - a[1]) + self.radius * crate::angle::angle_diff(a[2], b[2]).abs()
+    }
+    fn thickness(&self) -> f64 {
+        self.width
+    }
+}
+
+/// A planar serial arm among the obstacles (joint angles relative to the previous link).
+#[derive(Debug)]
+pub struct ArmRobot<'w> {
+    /// The obstacles.
+    pub world: &'w ObstacleWorld,
+    /// The arm.
+    pub arm: ArmSpec,
+}
+
+impl ArmRobot<'_> {
+    fn link_shape(&self, a: [f64; 2], b: [f64; 2]) -> Box<dyn Shape> {
+        if self.arm.link_radius > 0.0 {
+            Box::new(Capsule::new(v(a), v(b), self.arm.link_radius))
+        } else {
+            Box::new(Segment::new(v(a), v(b)))
+        }
+    }
+
+    /// The clearance of link `k` (joints `p[k]`-`p[k + 1]`) when below `cutoff`: the distance
+    /// from its centre segment less the link radius (exact for a capsule, and cheaper than
+    /// parry's general capsule query).
+    fn link_clearance(&self, p: &[[f64; 2]], k: usize, cutoff: f64) -> (f64, Option<u32>) {
+        let seg = Segment::new(v(p[k]), v(p[k + 1]));
+        let r = self.arm.link_radius;
+        let (d, o) = self.world.shape_clearance(&seg, &Pose::IDENTITY, p[k], cutoff + r);
+        ((d - r).max(0.0).min(cutoff), o)
+    }
+
+    /// The joint's turn along `a`-`b` (the shorter way for a wrapping joint).
+    fn turn(&self, i: usize, a: &[f64], b: &[f64]) -> f64 {
+        match self.arm.limit(i) {
+            Some(_) => b[i] - a[i],
+            None => crate::angle::angle_diff(a[i], b[i]),
+        }
+    }
+
+    /// How far any point of link `k` moves along `a`-`b`, at most: joint `i <= k` turning by
+    /// `dq_i` moves it by at most `|dq_i|` times its distance from joint `i`, itself at most
+    /// the lengths of links `i..=k` plus the radius.
+    fn link_sweep(&self, k: usize, a: &[f64], b: &[f64]) -> f64 {
+        let r = self.arm.link_radius;
+        (0..=k).map(|i| self.turn(i, a, b).abs() * (self.arm.links[i..=k].iter().sum::<f64>() + r)).sum()
+    }
+
+    /// Pairs of links that may not touch (non-adjacent), when self-collision is on.
+    fn self_pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let n = if self.arm.self_collision { self.arm.links.len() } else { 0 };
+        (0..n).flat_map(move |i| (i + 2..n).map(move |j| (i, j)))
+    }
+
+    fn link_distance(&self, p: &[[f64; 2]], i: usize, j: usize) -> f64 {
+        let (a, b) = (Segment::new(v(p[i]), v(p[i + 1])), Segment::new(v(p[j]), v(p[j + 1])));
+        parry2d_f64::query::distance(&Pose::IDENTITY, &a, &Pose::IDENTITY, &b).map_or(0.0, |d| d.distance)
+            - 2.0 * self.arm.link_radius
+    }
+}
+
+impl Body<Vec<f64>> for ArmRobot<'_> {
+    fn collision_at(&self, q: &Vec<f64>) -> Option<Collision> {
+        let p = self.arm.joint_positions(q);
+        let tip = p.last().copied();
+        for i in 0..self.arm.links.len() {
+            let shape = self.link_shape(p[i], p[i + 1]);
+            if let Some(obstacle) = self.world.shape_first_hit(shape.as_ref(), &Pose::IDENTITY, p[i]) {
+                return Some(Collision { obstacle: Some(obstacle), contact: tip });
+            }
+        }
+        for (i, j) in self.self_pairs() {
+            if self.link_distance(&p, i, j) <= CONTACT_TOLERANCE {
+                return Some(Collision { obstacle: None, contact: tip });
+            }
+        }
+        None
+    }
+    fn clearance(&self, q: &Vec<f64>, cutoff: f64) -> (f64, Option<u32>) {
+        let p = self.arm.joint_positions(q);
+        let mut best = (cutoff, None);
+        for i in 0..self.arm.links.len() {
+            let (d, o) = self.link_clearance(&p, i, best.0);
+            if d < best.0 {
+                best = (d, o);
+            }
+            if best.0 <= 0.0 {
+                return best;
+            }
+        }
+        // Two links close in on each other at most twice as fast as either moves.
+        for (i, j) in self.self_pairs() {
+            let d = self.link_distance(&p, i, j).max(0.0) / 2.0;
+            if d < best.0 {
+                best = (d, None);
+            }
+        }
+        best
+    }
+    /// Joint `i` turning by `dq_i` moves any point beyond it by at most `|dq_i|` times its
+    /// distance from the joint, itself at most the reach of the links after it.
+    fn sweep_bound(&self, a: &Vec<f64>, b: &Vec<f64>) -> f64 {
+        (0..self.arm.links.len()).map(|i| self.turn(i, a, b).abs() * self.arm.reach_from(i)).sum()
+    }
+
+    /// Per link: link `k`'s clearance over link `k`'s own sweep bound (links near the base
+    /// move little); per pair of links that may not meet, their distance over the sum of their
+    /// sweeps. The smallest of these is the safe step.
+    fn safe_step(&self, q: &Vec<f64>, a: &Vec<f64>, b: &Vec<f64>, t: f64) -> (f64, f64, Option<u32>) {
+        let p = self.arm.joint_positions(q);
+        let n = self.arm.links.len();
+        let sweeps: Vec<f64> = (0..n).map(|k| self.link_sweep(k, a, b)).collect();
+        let (mut step, mut clearance, mut near) = (f64::INFINITY, f64::INFINITY, None);
+        for k in 0..n {
+            let (c, o) = self.link_clearance(&p, k, sweeps[k] * (1.0 - t) + 1.0);
+            if c < clearance {
+                (clearance, near) = (c, o);
+            }
+            if c <= CONTACT_TOLERANCE {
+                return (0.0, c, o);
+            }
+            if sweeps[k] > 0.0 {
+                step = step.min(c / sweeps[k]);
+            }
+        }
+        for (i, j) in self.self_pairs() {
+            let d = self.link_distance(&p, i, j).max(0.0);
+            if d <= CONTACT_TOLERANCE {
+                return (0.0, d, None);
+            }
+            clearance = clearance.min(d);
+            let m = sweeps[i] + sweeps[j];
+            if m > 0.0 {
+                step = step.min(d / m);
+            }
+        }
+        (step, clearance, near)
+    }
+    fn thickness(&self) -> f64 {
+        2.0 * self.arm.link_radius
+    }
+}
+
+/// How edges (local paths) are checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EdgeMode {
+    /// Never accepts a motion that touches an obstacle (exact, or conservative advancement).
+    Certified,
+    /// States every `resolution` (in the space's metric) along the edge, each checked alone.
+    Discrete(f64),
+    /// States such that no point of the robot moves more than this (workspace units) between
+    /// two checked states.
+    Derived(f64),
+}
+
+/// The smallest width of a polygon: for each edge, the farthest vertex from its line; the
+/// smallest of those (exact for convex polygons, a bound for others).
+pub fn polygon_width(points: &[[f64; 2]]) -> f64 {
+    let n = points.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+            if len == 0.0 {
+                return f64::INFINITY;
+            }
+            points
+                .iter()
+                .map(|p| ((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])).abs() / len)
+                .fold(0.0, f64::max)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// An obstacle's smallest feature: a disc's diameter, a rectangle's shorter side, a polygon's
+/// width; 0 for a wall segment.
+pub fn obstacle_feature(o: &Obstacle) -> f64 {
+    match o {
+        Obstacle::Circle { radius, .. } => 2.0 * radius,
+        Obstacle::Rect { min, max } => (max[0] - min[0]).min(max[1] - min[1]),
+        Obstacle::Polygon { points } => polygon_width(points),
+        Obstacle::Segment { .. } => 0.0,
+    }
+}
+
+/// The `derived` check's step: no robot point moves more than the smallest obstacle feature
+/// between checked states (the tutorial's rule). A zero-thickness wall has no width, so for it
+/// the step is a twentieth of the robot's own thickness: successive copies of the robot then
+/// overlap so much that a wall passing between them would have to cut less than 0.2 % of the
+/// robot's radius. `None` when that is 0 too (a point, or an arm of bare segments, among walls).
+pub fn derived_step(obstacles: &[Obstacle], robot_thickness: f64) -> Option<f64> {
+    let step = obstacles
+        .iter()
+        .map(|o| match obstacle_feature(o) {
+            f if f > 0.0 => f,
+            _ => robot_thickness / 20.0,
+        })
+        .fold(f64::INFINITY, f64::min);
+    // With no obstacles any step is safe; use the robot's size so checks stay cheap.
+    let step = if step.is_infinite() { robot_thickness.max(1.0) } else { step };
+    (step > 0.0 && step.is_finite()).then_some(step)
+}
+
+/// A body plus its space's local paths, checked in a chosen [`EdgeMode`].
+#[derive(Debug)]
+pub struct RobotChecker<'a, Sp, B> {
+    /// The configuration space (its `interpolate` is the local path).
+    pub space: &'a Sp,
+    /// The robot.
+    pub body: B,
+    /// How edges are checked.
+    pub mode: EdgeMode,
+}
+
+impl<Sp: StateSpace, B: Body<Sp::State>> RobotChecker<'_, Sp, B> {
+    /// Conservative advancement along `a`-`b`: the first parameter at which the body may
+    /// touch something (with the obstacle it is closest to there), or `None` if the whole
+    /// motion is free.
+    pub fn advance(&self, a: &Sp::State, b: &Sp::State) -> Option<(f64, Option<u32>)> {
+        let mut t = 0.0f64;
+        let mut last = None;
+        for _ in 0..MAX_ADVANCEMENT_STEPS {
+            let q = self.space.interpolate(a, b, t);
+            let (dt, c, near) = self.body.safe_step(&q, a, b, t);
+            last = near;
+            if c <= CONTACT_TOLERANCE {
+                return Some((t, near));
+            }
+            if t >= 1.0 {
+                return None;
+            }
+            t = (t + dt).min(1.0);
+        }
+        Some((t, last))
+    }
+
+    /// The parameters of the states a discrete check looks at (`k / n`, `k = 1..=n`).
+    fn discrete_steps(&self, a: &Sp::State, b: &Sp::State) -> Option<u64> {
+        let n = match self.mode {
+            EdgeMode::Certified => return None,
+            EdgeMode::Discrete(res) => (self.space.distance(a, b) / res).ceil(),
+            EdgeMode::Derived(step) => (self.body.sweep_bound(a, b) / step).ceil(),
+        };
+        // Bounded: a huge count (a tiny resolution) is still finite work per edge.
+        Some(n.clamp(1.0, 1e7) as u64)
+    }
+
+    /// The first colliding parameter of the motion under this checker's mode, with the
+    /// obstacle there when known.
+    fn first_colliding_t(&self, a: &Sp::State, b: &Sp::State) -> Option<(f64, Option<u32>)> {
+        match self.discrete_steps(a, b) {
+            None => self.advance(a, b),
+            Some(n) => (1..=n).find_map(|k| {
+                let t = k as f64 / n as f64;
+                self.body.collision_at(&self.space.interpolate(a, b, t)).map(|c| (t, c.obstacle))
+            }),
+        }
+    }
+}
+
+impl<Sp: StateSpace, B: Body<Sp::State>> MotionChecker<Sp::State> for RobotChecker<'_, Sp, B> {
+    fn state_free(&self, q: &Sp::State) -> bool {
+        self.body.free_at(q)
+    }
+
+    fn state_collision(&self, q: &Sp::State) -> Option<Collision> {
+        self.body.collision_at(q)
+    }
+
+    fn motion_free(&self, a: &Sp::State, b: &Sp::State) -> bool {
+        if self.mode == EdgeMode::Certified {
+            if let Some(free) = self.body.exact_motion_free(a, b) {
+                return free;
+            }
+        }
+        self.first_colliding_t(a, b).is_none()
+    }
+
+    fn first_collision(&self, a: &Sp::State, b: &Sp::State) -> Option<Collision> {
+        if self.mode == EdgeMode::Certified {
+            if let Some(hit) = self.body.exact_first_collision(a, b) {
+                return hit;
+            }
+            if self.body.exact_motion_free(a, b) == Some(true) {
+                return None;
+            }
+        }
+        // The contact is the robot's reference point at the first colliding state (for the
+        // certified check: where advancement came within tolerance of the obstacle).
+        let (t, obstacle) = self.first_colliding_t(a, b)?;
+        let q = self.space.interpolate(a, b, t);
+        let obstacle = self.body.collision_at(&q).map_or(obstacle, |c| c.obstacle);
+        Some(Collision { obstacle, contact: Some(self.space.workspace_point(&q)) })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::Bounds;
+    use crate::rng::{ChaChaSource, PlannerRng};
+    use crate::space::{JointSpace, Point2Space, Se2Space};
+
+    fn wall() -> ObstacleWorld {
+        ObstacleWorld::new(&[Obstacle::Segment { a: [5.0, 0.0], b: [5.0, 8.5] }])
+    }
+    const B: Bounds = Bounds { min: [0.0, 0.0], max: [10.0, 10.0] };
+
+    #[test]
+    fn disk_capsule_check_is_exact_and_discrete_tunnels() {
+        let w = wall();
+        let sp = Point2Space::new(B);
+        let exact = RobotChecker { space: &sp, body: DiskRobot { world: &w, radius: 0.1 }, mode: EdgeMode::Certified };
+        let coarse =
+            RobotChecker { space: &sp, body: DiskRobot { world: &w, radius: 0.1 }, mode: EdgeMode::Discrete(1.0) };
+        let (a, b) = ([4.8, 2.0], [5.2, 2.0]);
+        assert!(!exact.motion_free(&a, &b));
+        assert!(coarse.motion_free(&a, &b), "a coarse check only looks at the far end");
+        // Clearance exactly the radius counts as touching; a hair more is free.
+        assert!(!exact.motion_free(&[4.9, 9.0], &[4.9, 1.0]));
+        assert!(exact.motion_free(&[4.8999, 9.0], &[4.8999, 1.0]));
+        let hit = exact.first_collision(&a, &b).unwrap();
+        assert_eq!(hit.obstacle, Some(0));
+    }
+
+    #[test]
+    fn advancement_never_accepts_a_touching_motion() {
+        // Random SE(2) motions of a long bar among thin walls: whenever conservative
+        // advancement calls a motion free, a fine sampling of it (with the exact shape test)
+        // finds no contact; and motions it rejects mostly do collide.
+        let w = ObstacleWorld::new(&[
+            Obstacle::Segment { a: [5.0, 0.0], b: [5.0, 4.0] },
+            Obstacle::Segment { a: [5.0, 6.0], b: [5.0, 10.0] },
+            Obstacle::Circle { center: [2.0, 7.0], radius: 0.5 },
+        ]);
+        let sp = Se2Space::new(B, 1.0);
+        let pts = [[-1.0, -0.1], [1.0, -0.1], [1.0, 0.1], [-1.0, 0.1]];
+        let robot = PolygonRobot::new(&w, &pts).unwrap();
+        let checker = RobotChecker { space: &sp, body: robot, mode: EdgeMode::Certified };
+        let mut rng = ChaChaSource::new(5);
+        let (mut free, mut rejected) = (0, 0);
+        for _ in 0..400 {
+            let a = sp.sample_uniform(&mut rng);
+            let b = [a[0] + rng.uniform(-1.5, 1.5), a[1] + rng.uniform(-1.5, 1.5), rng.uniform(-3.1, 3.1)];
+            if !checker.state_free(&a) {
+                continue;
+            }
+            if checker.motion_free(&a, &b) {
+                free += 1;
+                for k in 0..=2000 {
+                    let q = sp.interpolate(&a, &b, k as f64 / 2000.0);
+                    assert!(checker.state_free(&q), "accepted {a:?} -> {b:?} collides at {q:?}");
+                }
+            } else {
+                rejected += 1;
+            }
+        }
+        assert!(free > 50 && rejected > 20, "free {free}, rejected {rejected}");
+    }
+
+    #[test]
+    fn arm_links_and_self_collision() {
+        let w = ObstacleWorld::new(&[Obstacle::Segment { a: [0.0, 2.5], b: [3.0, 2.5] }]);
+        let arm = ArmSpec {
+            base: [0.0, 0.0],
+            links: vec![1.0, 1.0, 1.0],
+            link_radius: 0.0,
+            self_collision: true,
+            limits: None,
+        };
+        let sp = JointSpace::new(arm.clone());
+        let robot = ArmRobot { world: &w, arm };
+        let checker = RobotChecker { space: &sp, body: robot, mode: EdgeMode::Certified };
+        assert!(checker.state_free(&vec![0.0, 0.0, 0.0]));
+        assert!(!checker.state_free(&vec![std::f64::consts::FRAC_PI_2, 0.0, 0.0]), "reaches through the wall");
+        // Folded back on itself: link 2 lies along link 0.
+        let folded = vec![0.0, std::f64::consts::PI, std::f64::consts::PI];
+        assert_eq!(checker.body.collision_at(&folded).map(|c| c.obstacle), Some(None));
+        // Sweeping up from along +x hits the wall.
+        assert!(!checker.motion_free(&vec![0.0, 0.0, 0.0], &vec![1.4, 0.0, 0.0]));
+        assert!(checker.motion_free(&vec![0.0, 0.0, 0.0], &vec![0.5, 0.0, 0.0]));
+    }
+}
