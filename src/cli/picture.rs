@@ -221,7 +221,7 @@ pub fn run_animate(args: &AnimateArgs) -> anyhow::Result<u8> {
     };
     for e in reader.by_ref() {
         let it = e.iteration();
-        if it != snap.iteration && snap.iteration % every == 0 && e.shortcut_step().is_none() {
+        if it != snap.iteration && snap.iteration.is_multiple_of(every) && e.shortcut_step().is_none() {
             push(&snap, 1, &mut gif)?;
         }
         snap.apply(&e);

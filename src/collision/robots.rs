@@ -281,16 +281,16 @@ impl Body<Vec<f64>> for ArmRobot<'_> {
         let n = self.arm.links.len();
         let sweeps: Vec<f64> = (0..n).map(|k| self.link_sweep(k, a, b)).collect();
         let (mut step, mut clearance, mut near) = (f64::INFINITY, f64::INFINITY, None);
-        for k in 0..n {
-            let (c, o) = self.link_clearance(&p, k, sweeps[k] * (1.0 - t) + 1.0);
+        for (k, &sweep) in sweeps.iter().enumerate() {
+            let (c, o) = self.link_clearance(&p, k, sweep * (1.0 - t) + 1.0);
             if c < clearance {
                 (clearance, near) = (c, o);
             }
             if c <= CONTACT_TOLERANCE {
                 return (0.0, c, o);
             }
-            if sweeps[k] > 0.0 {
-                step = step.min(c / sweeps[k]);
+            if sweep > 0.0 {
+                step = step.min(c / sweep);
             }
         }
         for (i, j) in self.self_pairs() {
