@@ -19,3 +19,10 @@ pub fn wrap_angle(a: f64) -> f64 {
 pub fn angle_diff(a: f64, b: f64) -> f64 {
     wrap_angle(b - a)
 }
+
+/// `(sin a, cos a)` from `libm` (a port of musl's): the same bits on every platform, unlike
+/// the system math library, so configurations computed with it (an arm's joints, a
+/// footprint's vertices) are recorded identically everywhere.
+pub fn sin_cos(a: f64) -> (f64, f64) {
+    libm::sincos(a)
+}

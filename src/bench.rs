@@ -10,7 +10,8 @@ use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A parameter that `--set` can vary.
-pub const GRID_KEYS: [&str; 5] = ["step", "goal_bias", "goal_tol", "max_iter", "shortcut"];
+pub const GRID_KEYS: [&str; 7] =
+    ["step", "goal_bias", "goal_tol", "max_iter", "shortcut", "rotation_weight", "edge_resolution"];
 
 /// One configuration of a grid: a base spec with some parameters set.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -54,6 +55,11 @@ pub fn set_param(spec: &mut RunSpec, key: &str, value: f64) -> Result<(), ParamE
         "goal_tol" => spec.goal_tol = value,
         "max_iter" => spec.params.max_iter = whole(value)?,
         "shortcut" => spec.shortcut = whole(value)? as u32,
+        "rotation_weight" => spec.rotation_weight = Some(value),
+        "edge_resolution" => {
+            spec.edge_resolution = Some(value);
+            spec.edge_check = crate::scenario::EdgeCheck::Discrete;
+        }
         other => {
             return Err(ParamError::new(other, format!("not a grid parameter; use one of {}", GRID_KEYS.join(", "))))
         }

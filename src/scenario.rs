@@ -274,8 +274,8 @@ impl View {
                 let c = self.point(q);
                 (0..32)
                     .map(|k| {
-                        let a = std::f64::consts::TAU * k as f64 / 32.0;
-                        [c[0] + radius * a.cos(), c[1] + radius * a.sin()]
+                        let (s, co) = crate::angle::sin_cos(std::f64::consts::TAU * k as f64 / 32.0);
+                        [c[0] + radius * co, c[1] + radius * s]
                     })
                     .collect()
             }

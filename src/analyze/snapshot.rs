@@ -92,6 +92,9 @@ pub struct Snapshot {
     pub path_length: Option<f64>,
     /// The shortcut path's length as recorded.
     pub shortcut_length: Option<f64>,
+    /// Accepted edges that pass through an obstacle (set by the caller from
+    /// [`crate::analyze::edges::find_tunnels`]): the edge as drawn and where it crosses.
+    pub tunnels: Vec<([[f64; 2]; 2], [f64; 2])>,
 }
 
 impl Snapshot {

@@ -1,11 +1,13 @@
-//! `rrtrace analyze voronoi|region`: measurements over recordings.
+//! `rrtrace analyze voronoi|region|edges`: measurements over recordings.
 
 use super::{InputError, EXIT_OK};
 use clap::{Args, Subcommand};
+use rrtrace::analyze::edges::find_tunnels;
 use rrtrace::analyze::region::{region_report, Rect};
 use rrtrace::analyze::voronoi::{analyze_run, summarise, Selection};
 use rrtrace::map::Map;
 use rrtrace::read::McapEvents;
+use rrtrace::scenario::{EdgeCheck, Scenario};
 use std::path::PathBuf;
 
 /// Arguments of `rrtrace analyze`.
@@ -25,6 +27,73 @@ pub enum AnalyzeCommand {
     /// A region (narrow passage): samples, nearest selections, extensions and rejected edges
     /// inside it over time, and when the tree first entered it.
     Region(RegionArgs),
+    /// Edge tunnelling: re-checks every accepted edge (tree, rewire, roadmap, shortcut) with
+    /// the certified checker and lists each one that passes through an obstacle. Exit 1 when
+    /// any does (a thin-wall regression check), 0 when none.
+    Edges(EdgesArgs),
+}
+
+/// Arguments of `rrtrace analyze edges`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  rrtrace plan --map maps/thin_wall.toml --edge-check discrete --edge-resolution 0.5 --step 2 --mcap t.mcap\n  rrtrace analyze edges t.mcap --json"
+)]
+pub struct EdgesArgs {
+    /// Recording (`.mcap`).
+    pub recording: PathBuf,
+    /// One JSON object on stdout (`edges_checked`, `tunnels`).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `analyze edges`: exit 1 when an accepted edge passes through an obstacle.
+pub fn run_edges(args: &EdgesArgs) -> anyhow::Result<u8> {
+    let (mut reader, map) = open_with_map(&args.recording)?;
+    let spec = rrtrace::run::RunSpec::from_header(reader.header())?;
+    let scenario = Scenario::new(&map, EdgeCheck::Certified, None, spec.rotation_weight)?;
+    let report = find_tunnels(&scenario, reader.by_ref());
+    if let Some(code) = super::inspect::partial_exit(reader) {
+        return Ok(code);
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "recording": args.recording.display().to_string(),
+                "edge_check": spec.edge_check.name(),
+                "edge_resolution": spec.edge_resolution,
+                "edges_checked": report.edges_checked,
+                "tunnels": report.tunnels,
+            })
+        );
+    } else {
+        let how = match spec.edge_resolution {
+            Some(r) => format!("{} (resolution {r})", spec.edge_check.name()),
+            None => spec.edge_check.name().to_string(),
+        };
+        println!(
+            "{}: {} accepted edges re-checked with the certified checker (recorded with the {how} check): {} pass through an obstacle",
+            args.recording.display(),
+            report.edges_checked,
+            report.tunnels.len()
+        );
+        if !report.tunnels.is_empty() {
+            println!("  {:>9} {:>8} {:>7} {:>7} {:>8}  crossing", "iteration", "kind", "from", "to", "obstacle");
+            for t in report.tunnels.iter().take(50) {
+                let kind =
+                    serde_json::to_value(t.kind).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+                let obstacle = t.obstacle.map_or("self".to_string(), |o| o.to_string());
+                println!(
+                    "  {:>9} {:>8} {:>7} {:>7} {:>8}  ({:.3}, {:.3})",
+                    t.iteration, kind, t.from, t.to, obstacle, t.crossing[0], t.crossing[1]
+                );
+            }
+            if report.tunnels.len() > 50 {
+                println!("  ... and {} more (all of them with --json)", report.tunnels.len() - 50);
+            }
+        }
+    }
+    Ok(if report.tunnels.is_empty() { EXIT_OK } else { super::EXIT_FAILURE })
 }
 
 /// Arguments of `rrtrace analyze voronoi`.

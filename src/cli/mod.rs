@@ -119,6 +119,7 @@ pub fn main_exit_code() -> ExitCode {
         Command::Analyze(args) => match &args.what {
             analyze::AnalyzeCommand::Voronoi(a) => analyze::run_voronoi(a),
             analyze::AnalyzeCommand::Region(a) => analyze::run_region(a),
+            analyze::AnalyzeCommand::Edges(a) => analyze::run_edges(a),
         },
         Command::Sweep(args) => sweep::run(&args),
         Command::Tradeoffs(args) => tradeoffs::run(&args),

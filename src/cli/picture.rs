@@ -113,14 +113,14 @@ fn embedded_map(header: &RunHeader, recording: &Path) -> anyhow::Result<Map> {
 }
 
 fn caption(h: &RunHeader, snap: &Snapshot) -> String {
+    // Lengths as the run measured them (the space's metric: joint space for an arm), else the
+    // drawn polyline's.
+    let drawn = |p: &[[f64; 2]]| rrtrace::run::polyline_length(p);
+    let path_len = snap.path_length.unwrap_or_else(|| drawn(&snap.path));
     let path = if snap.shortcut.len() >= 2 {
-        format!(
-            ", path {:.2}, shortcut {:.2}",
-            rrtrace::run::polyline_length(&snap.path),
-            rrtrace::run::polyline_length(&snap.shortcut)
-        )
+        format!(", path {path_len:.2}, shortcut {:.2}", snap.shortcut_length.unwrap_or_else(|| drawn(&snap.shortcut)))
     } else if snap.path.len() >= 2 {
-        format!(", path {:.2}", rrtrace::run::polyline_length(&snap.path))
+        format!(", path {path_len:.2}")
     } else {
         String::new()
     };
@@ -136,6 +136,26 @@ fn caption(h: &RunHeader, snap: &Snapshot) -> String {
     )
 }
 
+/// The edges of a recording made without the certified check that pass through an obstacle,
+/// up to iteration `upto` (none for certified recordings: the check is not repeated).
+fn tunnels(
+    recording: &Path,
+    header: &RunHeader,
+    map: &Map,
+    upto: u64,
+) -> anyhow::Result<Vec<([[f64; 2]; 2], [f64; 2])>> {
+    let spec = rrtrace::run::RunSpec::from_header(header)?;
+    if spec.edge_check == rrtrace::scenario::EdgeCheck::Certified {
+        return Ok(Vec::new());
+    }
+    let scenario =
+        rrtrace::scenario::Scenario::new(map, rrtrace::scenario::EdgeCheck::Certified, None, spec.rotation_weight)?;
+    let mut reader = McapEvents::open(recording)?;
+    let report =
+        rrtrace::analyze::edges::find_tunnels(&scenario, reader.by_ref().take_while(|e| e.iteration() <= upto));
+    Ok(report.tunnels.into_iter().map(|t| (t.segment, t.crossing)).collect())
+}
+
 /// Runs `render`.
 pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
     let layers = args.picture.layers()?;
@@ -144,7 +164,8 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
     let header = reader.header().clone();
     let map = embedded_map(&header, &args.recording)?;
     let n = args.iter.unwrap_or(u64::MAX);
-    let snap = Snapshot::at_in(rrtrace::scenario::View::new(&map.robot), reader.by_ref(), n);
+    let mut snap = Snapshot::at_in(rrtrace::scenario::View::new(&map.robot), reader.by_ref(), n);
+    snap.tunnels = tunnels(&args.recording, &header, &map, snap.iteration)?;
     if reader.error().is_some() {
         eprintln!("note: drawing what was read before the problem below");
     }

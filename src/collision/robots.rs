@@ -148,7 +148,7 @@ impl<'w> PolygonRobot<'w> {
     }
 
     fn probe(&self, q: &[f64; 3]) -> [f64; 2] {
-        let (s, c) = q[2].sin_cos();
+        let (s, c) = crate::angle::sin_cos(q[2]);
         let p = self.first_vertex;
         [q[0] + c * p[0] - s * p[1], q[1] + s * p[0] + c * p[1]]
     }

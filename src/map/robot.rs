@@ -55,7 +55,8 @@ impl ArmSpec {
         out.push(p);
         for (l, a) in self.links.iter().zip(q) {
             heading += a;
-            p = [p[0] + l * heading.cos(), p[1] + l * heading.sin()];
+            let (s, c) = crate::angle::sin_cos(heading);
+            p = [p[0] + l * c, p[1] + l * s];
             out.push(p);
         }
         out
@@ -115,7 +116,7 @@ impl RobotSpec {
 
     /// The footprint polygon at pose `[x, y, theta]` (polygon robots).
     pub fn footprint_at(points: &[[f64; 2]], pose: &[f64]) -> Vec<[f64; 2]> {
-        let (s, c) = pose.get(2).copied().unwrap_or(0.0).sin_cos();
+        let (s, c) = crate::angle::sin_cos(pose.get(2).copied().unwrap_or(0.0));
         let (x, y) = (pose.first().copied().unwrap_or(0.0), pose.get(1).copied().unwrap_or(0.0));
         points.iter().map(|p| [x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]]).collect()
     }

@@ -72,6 +72,51 @@ mod tests {
         }
     }
 
+    /// The k-d tree under a weighted metric with wrapping angles (SE(2), joint spaces) gives
+    /// exactly the linear scan's answers, including across the +-pi seam.
+    #[test]
+    fn kd_tree_equals_linear_scan_with_wrapping_metrics() {
+        use crate::space::{JointSpace, Se2Space, StateSpace};
+        let bounds = crate::map::Bounds { min: [0.0, 0.0], max: [10.0, 10.0] };
+        let se2 = Se2Space::new(bounds, 2.5);
+        let arm = JointSpace::new(crate::map::ArmSpec {
+            base: [0.0, 0.0],
+            links: vec![1.0; 4],
+            link_radius: 0.0,
+            self_collision: false,
+            limits: None,
+        });
+        let mut rng = ChaChaSource::new(11);
+        let mut pts3: Vec<[f64; 3]> = Vec::new();
+        let mut pts7: Vec<Vec<f64>> = Vec::new();
+        let (mut lin3, mut kd3) = (LinearScan::default(), KdTree::with_axes(se2.axis_metrics().unwrap()));
+        let (mut lin7, mut kd7) = (LinearScan::default(), KdTree::with_axes(arm.axis_metrics().unwrap()));
+        for i in 0..4000 {
+            let mut p = se2.sample_uniform(&mut rng);
+            if i % 4 == 0 {
+                // Headings near the seam, where the short way round crosses +-pi.
+                p[2] = if i % 8 == 0 { 3.1 + 0.04 * rng.random() } else { -3.1 - 0.04 * rng.random() };
+            }
+            pts3.push(p);
+            lin3.insert(&p);
+            kd3.insert(&p);
+            let q = arm.sample_uniform(&mut rng);
+            pts7.push(q.clone());
+            lin7.insert(&q);
+            kd7.insert(&q);
+            let s = se2.sample_uniform(&mut rng);
+            let d3 = |id: u32| se2.distance(&pts3[id as usize], &s);
+            assert_eq!(lin3.nearest(&s, &d3), kd3.nearest(&s, &d3), "se2 query {i}");
+            let t = arm.sample_uniform(&mut rng);
+            let d7 = |id: u32| arm.distance(&pts7[id as usize], &t);
+            assert_eq!(lin7.nearest(&t, &d7), kd7.nearest(&t, &d7), "joint query {i}");
+            if i % 97 == 0 {
+                assert_eq!(lin3.within(&s, 1.5, &d3), kd3.within(&s, 1.5, &d3));
+                assert_eq!(lin7.within(&t, 2.0, &d7), kd7.within(&t, 2.0, &d7));
+            }
+        }
+    }
+
     #[test]
     fn kd_tree_survives_a_degenerate_insertion_order() {
         // Nodes along a line, in order (a corridor): the tree degenerates into a list.

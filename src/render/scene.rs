@@ -238,6 +238,11 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             svg.circle(px(s), lw(3.2), &css(palette::SAMPLE), "#6b4d00", lw(0.8));
         }
     }
+    // Edges that tunnel through an obstacle (found by re-checking with the certified checker).
+    for (seg, crossing) in &snap.tunnels {
+        svg.line(px(seg[0]), px(seg[1]), &css(palette::TUNNEL), lw(3.2));
+        svg.circle(px(*crossing), lw(5.0), "none", &css(palette::TUNNEL), lw(2.0));
+    }
     // The robot itself (disk, footprint, arm): ghosts along the path, the robot at this
     // iteration's nearest node and new state, and at start and goal.
     let view = &snap.view;
@@ -318,6 +323,9 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
     }
     if layers.current && snap_has_rewires {
         items.push(("rewired", css(palette::REWIRED), "line"));
+    }
+    if !snap.tunnels.is_empty() {
+        items.push(("tunnels through an obstacle", css(palette::TUNNEL), "line"));
     }
     if layers.rejected {
         items.push(("rejected edge", css(palette::REJECTED_NOW), "line"));

@@ -113,6 +113,19 @@ impl<Q: Clone> EventSink<Q> for VecSink<Q> {
     }
 }
 
+/// Collects events of any space in recorded form (states as numbers), as a reader would
+/// return them from a file (tests, analyses of in-memory runs).
+#[derive(Debug, Clone, Default)]
+pub struct RecordedSink(pub Vec<Event<Vec<f64>>>);
+
+impl<Q: crate::space::State> EventSink<Q> for RecordedSink {
+    fn record(&mut self, event: &Event<Q>) {
+        if let Ok(e) = event.to_recorded() {
+            self.0.push(e);
+        }
+    }
+}
+
 /// Counts events per kind.
 #[derive(Debug, Clone, Default)]
 pub struct CountingSink(pub BTreeMap<EventKind, u64>);

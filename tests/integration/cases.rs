@@ -213,15 +213,22 @@ fn bad_input_matrix() {
         ));
     }
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+    check_readme_section("bad-input-matrix", &table);
+}
+
+/// Checks that README's section between `<!-- NAME:start -->` and `<!-- NAME:end -->` is
+/// `text` (with `RRTRACE_BLESS=1`, writes it there).
+pub fn check_readme_section(name: &str, text: &str) {
     let readme_path = root().join("README.md");
     let readme = std::fs::read_to_string(&readme_path).unwrap();
-    let (start, end) = ("<!-- bad-input-matrix:start -->\n", "<!-- bad-input-matrix:end -->");
-    let (a, b) = (readme.find(start).expect("README has the matrix markers"), readme.find(end).unwrap());
+    let (start, end) = (format!("<!-- {name}:start -->\n"), format!("<!-- {name}:end -->"));
+    let a = readme.find(&start).unwrap_or_else(|| panic!("README has the {name} markers"));
+    let b = readme.find(&end).unwrap();
     let current = &readme[a + start.len()..b];
     if blessing() {
-        let updated = format!("{}{table}{}", &readme[..a + start.len()], &readme[b..]);
+        let updated = format!("{}{text}{}", &readme[..a + start.len()], &readme[b..]);
         std::fs::write(&readme_path, updated).unwrap();
     } else {
-        assert_eq!(current, table, "README's bad-input table is stale: re-bless with RRTRACE_BLESS=1");
+        assert_eq!(current, text, "README's {name} section is stale: re-bless with RRTRACE_BLESS=1");
     }
 }

@@ -17,6 +17,17 @@ const GOLDEN: &[(&str, &str, &[&str])] = &[
     ),
     ("tutorial_prm", "maps/tutorial_queries.toml", &["--planner", "prm", "--seed", "0", "--prm-nodes", "200"]),
     ("tutorial_astar", "maps/tutorial.toml", &["--planner", "astar", "--resolution", "0.2"]),
+    // One per robot: a disk (and the same map tunnelling with a coarse discrete check), an
+    // SE(2) bar, a seven-joint arm.
+    ("thin_wall_disk", "maps/thin_wall.toml", &["--seed", "0"]),
+    (
+        "thin_wall_tunnels",
+        "maps/thin_wall.toml",
+        &["--seed", "0", "--step", "2", "--edge-check", "discrete", "--edge-resolution", "1"],
+    ),
+    ("se2_doorway_rrt_connect", "maps/se2_doorway.toml", &["--planner", "rrt-connect", "--seed", "0"]),
+    ("arm7_rrt", "maps/arm7.toml", &["--planner", "rrt", "--seed", "1"]),
+    ("arm7_rrt_connect", "maps/arm7.toml", &["--planner", "rrt-connect", "--seed", "0"]),
 ];
 
 fn check(name: &str, map: &str, extra: &[&str]) {

@@ -159,10 +159,11 @@ pub fn check_recording(rec: &Recording) -> OutcomeKind {
             if rec.header.planner != "rrt" {
                 continue;
             }
-            // Continuity (RRT): each waypoint is the tree parent of the next.
-            let child = nodes.values().find(|(p, _)| *p == w[1]).expect("waypoints are tree nodes");
-            let parent = child.1.map(|id| nodes[&id].0.clone());
-            assert_eq!(parent.as_ref(), Some(&w[0]), "consecutive waypoints are joined by a tree edge");
+            // Continuity (RRT): each waypoint is the tree parent of the next. (A state can be in
+            // the tree twice: a full step onto the goal adds it, then the goal connection.)
+            assert!(nodes.values().any(|(p, _)| *p == w[1]), "waypoints are tree nodes");
+            let joined = nodes.values().any(|(p, parent)| *p == w[1] && parent.map(|id| &nodes[&id].0) == Some(&w[0]));
+            assert!(joined, "consecutive waypoints {:?} -> {:?} are joined by a tree edge", w[0], w[1]);
         }
         assert!((length - f.path_length.unwrap()).abs() < 1e-9);
     } else {
@@ -195,6 +196,10 @@ fn golden_recordings_hold_their_invariants() {
         "tutorial_informed_rrt_star",
         "tutorial_prm",
         "tutorial_astar",
+        "thin_wall_disk",
+        "se2_doorway_rrt_connect",
+        "arm7_rrt",
+        "arm7_rrt_connect",
     ] {
         let rec = read_mcap(crate::common::root().join(format!("recordings/{name}.mcap"))).unwrap();
         assert_eq!(check_recording(&rec), OutcomeKind::Solved);

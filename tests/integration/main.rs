@@ -19,3 +19,4 @@ mod interrupt;
 mod invariants;
 mod pictures;
 mod reference;
+mod robots;
