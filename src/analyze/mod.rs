@@ -7,7 +7,7 @@ pub mod region;
 mod snapshot;
 pub mod voronoi;
 
-pub use snapshot::{CurrentStep, SnapNode, Snapshot};
+pub use snapshot::{CurrentStep, SnapNode, Snapshot, TunnelEdge};
 
 use crate::event::{Event, EventKind, OutcomeKind};
 use crate::read::Recording;

@@ -4,6 +4,9 @@
 use crate::event::{Event, NodeId};
 use crate::scenario::View;
 
+/// An edge that passes through an obstacle, as drawn: its ends and where it crosses.
+pub type TunnelEdge = ([[f64; 2]; 2], [f64; 2]);
+
 /// A rejected edge as drawn: from, to, and the contact point when known.
 pub type RejectedEdge = ([f64; 2], [f64; 2], Option<[f64; 2]>);
 
@@ -94,7 +97,7 @@ pub struct Snapshot {
     pub shortcut_length: Option<f64>,
     /// Accepted edges that pass through an obstacle (set by the caller from
     /// [`crate::analyze::edges::find_tunnels`]): the edge as drawn and where it crosses.
-    pub tunnels: Vec<([[f64; 2]; 2], [f64; 2])>,
+    pub tunnels: Vec<TunnelEdge>,
 }
 
 impl Snapshot {

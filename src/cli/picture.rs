@@ -143,7 +143,7 @@ fn tunnels(
     header: &RunHeader,
     map: &Map,
     upto: u64,
-) -> anyhow::Result<Vec<([[f64; 2]; 2], [f64; 2])>> {
+) -> anyhow::Result<Vec<rrtrace::analyze::TunnelEdge>> {
     let spec = rrtrace::run::RunSpec::from_header(header)?;
     if spec.edge_check == rrtrace::scenario::EdgeCheck::Certified {
         return Ok(Vec::new());
