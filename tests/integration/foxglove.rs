@@ -9,7 +9,25 @@ fn scene_and_stats_messages_follow_their_schemas() {
     let dir = tempfile::tempdir().unwrap();
     let (out, mcap, _) = plan_into(dir.path(), "fg", "maps/cluttered.toml", &["--seed", "1"]);
     assert!(out.status.success(), "{}", show(&out));
-    let bytes = std::fs::read(mcap).unwrap();
+    let (scene, stats, events) = validate_file(&mcap, 7);
+    assert!(scene > 10 && stats > 100 && events > 1000, "{scene} {stats} {events}");
+}
+
+/// Every robot's recording (the goldens: disk, SE(2) bar, seven-joint arm, whose scenes draw
+/// the robot's outline) validates too, every scene update of it.
+#[test]
+fn every_robots_scene_follows_the_schemas() {
+    for name in ["thin_wall_disk", "thin_wall_tunnels", "se2_doorway_rrt_connect", "arm7_rrt", "arm7_rrt_connect"] {
+        let path = crate::common::root().join(format!("recordings/{name}.mcap"));
+        let (scene, stats, events) = validate_file(&path, 1);
+        assert!(scene > 2 && stats > 2 && events > 20, "{name}: {scene} {stats} {events}");
+    }
+}
+
+/// Validates every message of `path` against the schema its channel names (every `every`-th
+/// scene update); returns how many scene, stats and event messages were checked.
+fn validate_file(path: &std::path::Path, every: u32) -> (u64, u64, u64) {
+    let bytes = std::fs::read(path).unwrap();
     let mut schemas = std::collections::HashMap::new();
     let mut channels = std::collections::HashMap::new();
     let mut validators = std::collections::HashMap::new();
@@ -35,7 +53,7 @@ fn scene_and_stats_messages_follow_their_schemas() {
                 // Every message (every 7th scene update, to keep the test quick) is valid.
                 if topic == "/scene" {
                     assert_eq!(name, "foxglove.SceneUpdate");
-                    if header.sequence % 7 == 1 {
+                    if header.sequence % every == 1 % every {
                         if let Err(e) = v.validate(&msg) {
                             panic!("/scene message {} invalid: {e}", header.sequence);
                         }
@@ -65,10 +83,7 @@ fn scene_and_stats_messages_follow_their_schemas() {
             _ => {}
         }
     }
-    assert!(
-        checked_scene > 10 && checked_stats > 100 && event_msgs > 1000,
-        "{checked_scene} {checked_stats} {event_msgs}"
-    );
+    (checked_scene, checked_stats, event_msgs)
 }
 
 #[test]
