@@ -10,7 +10,8 @@
 //! let world = ObstacleWorld::new(&map.obstacles);
 //! let space = Point2Space::new(map.bounds);
 //! let robot = PointRobot { world: &world };
-//! let problem = Problem { space: &space, checker: &robot, start: map.start, goal: map.goal, goal_tolerance: map.goal_tolerance };
+//! let (start, goal) = ([map.start[0], map.start[1]], [map.goal[0], map.goal[1]]);
+//! let problem = Problem { space: &space, checker: &robot, start, goal, goal_tolerance: map.goal_tolerance };
 //! let mut events = VecSink::default();
 //! let result = plan_rrt(&problem, &RrtParams::default(), &mut ChaChaSource::new(0), &mut events).unwrap();
 //! assert!(result.path().is_some());
@@ -22,7 +23,14 @@
 //! assert!(star.improvements.windows(2).all(|w| w[1].1 < w[0].1));
 //! // A whole run as the CLI does it, with any planner (here PRM), into no sink.
 //! let spec = rrtrace::run::RunSpec { planner: rrtrace::run::PlannerKind::Prm, ..rrtrace::run::RunSpec::defaults(&map) };
-//! assert!(rrtrace::run::execute(&map, &world, &spec, &mut ()).unwrap().result.path().is_some());
+//! assert!(rrtrace::run::execute(&map, &spec, &mut ()).unwrap().result.path().is_some());
+//!
+//! // Any robot through the same pipeline: the map names it, the scenario builds its space
+//! // and certified checker (here a seven-joint arm).
+//! let arm = Map::parse(include_str!("../maps/arm7.toml"), "arm7.toml").unwrap();
+//! let spec = rrtrace::run::RunSpec { planner: rrtrace::run::PlannerKind::RrtConnect, ..rrtrace::run::RunSpec::defaults(&arm) };
+//! let out = rrtrace::run::execute(&arm, &spec, &mut ()).unwrap();
+//! assert_eq!(out.result.path().unwrap()[0].len(), 7);
 //! ```
 
 pub mod analyze;
@@ -30,8 +38,10 @@ pub mod angle;
 pub mod bench;
 pub mod collision;
 pub mod event;
+pub mod format;
 #[doc(hidden)]
 pub mod fuzz_targets;
+pub mod geometry;
 pub mod interrupt;
 pub mod map;
 pub mod nn;

@@ -52,7 +52,7 @@ pub struct Query {
 }
 
 /// Where each configuration was written in the file, so checks that need the robot's geometry
-/// (a footprint or arm in collision, done by [`crate::scenario`]) can name the position.
+/// (a footprint or arm in collision, checked by the scenario layer) can name the position.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ConfigSpans {
     /// The name the file was parsed under.

@@ -9,8 +9,8 @@
 use super::validate::Validator;
 use super::ReadError;
 use crate::event::{Event, EventKind, FORMAT_VERSION, MIN_FORMAT_VERSION};
+use crate::format::METADATA_NAME;
 use crate::recording::RunHeader;
-use crate::sink::mcap_names::METADATA_NAME;
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::McapError;

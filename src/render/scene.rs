@@ -4,8 +4,8 @@ use super::svg::{css, Svg};
 use crate::analyze::region::{Heatmap, HeatmapKind};
 use crate::analyze::voronoi;
 use crate::analyze::Snapshot;
+use crate::format::palette;
 use crate::map::{Map, Obstacle};
-use crate::sink::foxglove::palette;
 
 /// Layers that can be switched on and off.
 #[derive(Debug, Clone, PartialEq)]

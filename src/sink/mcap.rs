@@ -11,6 +11,7 @@ use super::foxglove::{self, iteration_time_ns, shortcut_time_ns, SCENE_UPDATE_SC
 use super::scene::{Frame, SceneTracker};
 use super::{EventSink, RecordingSink, SinkError};
 use crate::event::{payload_schema, Event, EventKind, FORMAT_VERSION};
+pub use crate::format::{MCAP_LIBRARY, MCAP_PROFILE, METADATA_NAME, SCENE_TOPIC, STATS_TOPIC};
 use crate::map::Map;
 use crate::recording::{RunHeader, VERSION};
 use crate::space::State;
@@ -22,21 +23,10 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-/// The MCAP library string (pinned: part of the bytes).
-pub const MCAP_LIBRARY: &str = concat!("rrtrace ", env!("CARGO_PKG_VERSION"));
-/// The MCAP profile (none: plain JSON channels).
-pub const MCAP_PROFILE: &str = "";
 /// Uncompressed chunk size target.
 const CHUNK_SIZE: u64 = 256 * 1024;
 /// zstd level (pinned).
 const ZSTD_LEVEL: u32 = 3;
-
-/// Topic of the numeric stats messages.
-pub const STATS_TOPIC: &str = "/planner/stats";
-/// Topic of the Foxglove scene.
-pub const SCENE_TOPIC: &str = "/scene";
-/// Name of the metadata record holding the run header.
-pub const METADATA_NAME: &str = "rrtrace";
 
 const STATS_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"rrtrace.Stats","type":"object","properties":{"iteration":{"type":"integer"},"nodes":{"type":"integer"},"samples":{"type":"integer"},"rejections":{"type":"integer"},"skipped":{"type":"integer"},"path_length":{"type":["number","null"]}},"required":["iteration","nodes","samples","rejections","skipped"]}"#;
 

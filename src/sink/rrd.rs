@@ -140,9 +140,9 @@ impl RrdSink {
 
     fn log_voronoi(&mut self) {
         let live: Vec<[f64; 2]> = self.sites.iter().copied().filter(|p| !p[0].is_nan()).collect();
-        let cells = crate::analyze::voronoi::cells(&live, &self.bounds);
+        let cells = crate::geometry::cells(&live, &self.bounds);
         let area = (self.bounds.max[0] - self.bounds.min[0]) * (self.bounds.max[1] - self.bounds.min[1]);
-        let shares: Vec<f64> = cells.iter().map(|c| crate::analyze::voronoi::signed_area(c).abs() / area).collect();
+        let shares: Vec<f64> = cells.iter().map(|c| crate::geometry::signed_area(c).abs() / area).collect();
         let max = shares.iter().copied().fold(1e-12, f64::max);
         let strips: Vec<Vec<[f32; 2]>> =
             cells.iter().map(|c| c.iter().chain(c.first()).map(|p| p32(*p)).collect()).collect();

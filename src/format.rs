@@ -1,0 +1,53 @@
+//! What files look like, shared by writers and readers: MCAP names and the colours every view
+//! uses (sinks, pictures), so readers and renderers need not reach into a sink.
+
+/// The MCAP library string (pinned: part of the bytes).
+pub const MCAP_LIBRARY: &str = concat!("rrtrace ", env!("CARGO_PKG_VERSION"));
+/// The MCAP profile (none: plain JSON channels).
+pub const MCAP_PROFILE: &str = "";
+/// Topic of the numeric stats messages.
+pub const STATS_TOPIC: &str = "/planner/stats";
+/// Topic of the Foxglove scene.
+pub const SCENE_TOPIC: &str = "/scene";
+/// Name of the metadata record holding the run header.
+pub const METADATA_NAME: &str = "rrtrace";
+
+/// Colours shared by the Foxglove scene, the .rrd view and the pictures (RGBA, 0..1).
+pub mod palette {
+    /// Obstacles.
+    pub const OBSTACLE: [f64; 4] = [0.35, 0.38, 0.45, 1.0];
+    /// World bounds.
+    pub const BOUNDS: [f64; 4] = [0.6, 0.6, 0.6, 1.0];
+    /// Tree edges and nodes.
+    pub const TREE: [f64; 4] = [0.25, 0.55, 0.95, 1.0];
+    /// The goal tree of a bidirectional planner.
+    pub const GOAL_TREE: [f64; 4] = [0.93, 0.55, 0.12, 1.0];
+    /// Paths of a PRM's extra queries.
+    pub const QUERY: [f64; 4] = [0.85, 0.45, 0.05, 0.9];
+    /// Cells expanded by grid A*.
+    pub const EXPANDED: [f64; 4] = [0.55, 0.75, 1.0, 0.45];
+    /// The informed set (Informed RRT*'s ellipse).
+    pub const INFORMED: [f64; 4] = [0.05, 0.55, 0.25, 0.9];
+    /// Edges created by a rewire this iteration.
+    pub const REWIRED: [f64; 4] = [0.95, 0.2, 0.75, 1.0];
+    /// Rejected edges, accumulated.
+    pub const REJECTED: [f64; 4] = [0.9, 0.3, 0.3, 0.35];
+    /// The rejected edge of the current iteration.
+    pub const REJECTED_NOW: [f64; 4] = [1.0, 0.1, 0.1, 1.0];
+    /// An accepted edge that passes through an obstacle (edge tunnelling).
+    pub const TUNNEL: [f64; 4] = [0.85, 0.0, 0.25, 1.0];
+    /// The current sample.
+    pub const SAMPLE: [f64; 4] = [1.0, 0.75, 0.0, 1.0];
+    /// The nearest node.
+    pub const NEAREST: [f64; 4] = [0.6, 0.2, 0.9, 1.0];
+    /// The path.
+    pub const PATH: [f64; 4] = [0.1, 0.8, 0.3, 1.0];
+    /// Start.
+    pub const START: [f64; 4] = [0.1, 0.7, 0.2, 1.0];
+    /// Goal region.
+    pub const GOAL: [f64; 4] = [0.95, 0.5, 0.1, 0.5];
+    /// The shortcut path.
+    pub const SHORTCUT: [f64; 4] = [0.0, 0.75, 0.85, 1.0];
+    /// A shortcut attempt that was adjacent (nothing to cut).
+    pub const ADJACENT: [f64; 4] = [0.55, 0.55, 0.55, 1.0];
+}
