@@ -104,6 +104,14 @@ pub struct RenderArgs {
     /// Output picture, `.png` or `.svg`.
     #[arg(long)]
     pub out: PathBuf,
+    /// Draw the configuration space instead of the workspace: C-obstacles rasterised and the
+    /// tree in configuration coordinates (a two-link arm's joint angles; for an SE(2) body, the
+    /// slice at `--heading`).
+    #[arg(long)]
+    pub cspace: bool,
+    /// `--cspace` for an SE(2) body: the slice's heading in radians (default: the start's).
+    #[arg(long)]
+    pub heading: Option<f64>,
     #[command(flatten)]
     pub picture: PictureArgs,
 }
@@ -165,6 +173,22 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
     let map = embedded_map(&header, &args.recording)?;
     let n = args.iter.unwrap_or(u64::MAX);
     let mut snap = Snapshot::at_in(rrtrace::scenario::View::new(&map.robot), reader.by_ref(), n);
+    if args.cspace {
+        let spec = rrtrace::run::RunSpec::from_header(&header)?;
+        let scenario = super::plan::scenario(&map, &spec)?;
+        let heading = args.heading.unwrap_or_else(|| map.start.get(2).copied().unwrap_or(0.0));
+        let svg =
+            rrtrace::render::cspace::draw_cspace(&scenario, &snap, frame.width, heading, &caption(&header, &snap))
+                .map_err(|e| InputError(format!("--cspace: {e}")))?;
+        write_picture(&svg, &args.out)?;
+        println!(
+            "wrote {} (configuration space, iteration {}, {} nodes)",
+            args.out.display(),
+            snap.iteration,
+            snap.nodes.len()
+        );
+        return Ok(super::inspect::partial_exit(reader).unwrap_or(EXIT_OK));
+    }
     snap.tunnels = tunnels(&args.recording, &header, &map, snap.iteration)?;
     if reader.error().is_some() {
         eprintln!("note: drawing what was read before the problem below");

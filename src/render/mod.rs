@@ -1,6 +1,7 @@
 //! Pictures, headless: a small SVG builder, PNG output through resvg, and the plots.
 
 mod boxplot;
+pub mod cspace;
 mod gif;
 mod lineplot;
 pub mod scene;

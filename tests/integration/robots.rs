@@ -220,3 +220,25 @@ fn rotation_weight_decides_success_on_the_doorway() {
     assert!(solved_by[2] > solved_by[0] && solved_by[2] > solved_by[4], "{solved_by:?}");
     crate::cases::check_readme_section("rotation-weight", &table);
 }
+
+/// The configuration-space picture of a two-link arm (and of an SE(2) slice) renders; other
+/// robots are refused with exit 2.
+#[test]
+fn cspace_view_of_two_dof_spaces() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, mcap, _) = plan_into(dir.path(), "arm2", "maps/arm2.toml", &["--seed", "0"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let m = mcap.display().to_string();
+    let svg = dir.path().join("c.svg").display().to_string();
+    let out = rrtrace(&["render", &m, "--cspace", "--out", &svg]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("q1 (rad)") && text.matches("<rect").count() > 100, "C-obstacles drawn");
+    let se2 = root().join("recordings/se2_doorway_rrt_connect.mcap").display().to_string();
+    let out = rrtrace(&["render", &se2, "--cspace", "--heading", "0", "--out", &svg]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let arm7 = root().join("recordings/arm7_rrt.mcap").display().to_string();
+    let out = rrtrace(&["render", &arm7, "--cspace", "--out", &svg]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("two coordinates"));
+}
