@@ -285,10 +285,10 @@ impl Snapshot {
         self.node_states.get(id as usize).map_or_else(Vec::new, |q| self.view.outline(q))
     }
 
-    /// Outlines of the robot along the path (the shortcut path once there is one): at most
-    /// `max` ghosts, spread evenly over the waypoints, first and last included.
+    /// Outlines of the robot along the planner's path (the shortcut path when there is no
+    /// other): at most `max` ghosts, spread evenly over the waypoints, first and last included.
     pub fn ghosts(&self, max: usize) -> Vec<Vec<[f64; 2]>> {
-        let states = if self.shortcut_states.len() >= 2 { &self.shortcut_states } else { &self.path_states };
+        let states = if self.path_states.len() >= 2 { &self.path_states } else { &self.shortcut_states };
         if states.is_empty() || max == 0 {
             return Vec::new();
         }

@@ -1,7 +1,7 @@
 //! Obstacles as parry2d shapes with a BVH broad phase.
 
 use super::{Collision, MotionChecker};
-use crate::map::obstacle_geometry::{point_in_polygon, segment_hits_circle};
+use crate::map::obstacle_geometry::{is_convex, point_in_polygon, segment_hits_circle};
 use crate::map::Obstacle;
 use parry2d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry2d_f64::math::{Pose, Vector};
@@ -20,22 +20,6 @@ enum Part {
 
 fn v(p: [f64; 2]) -> Vector {
     Vector::new(p[0], p[1])
-}
-
-fn is_convex(points: &[[f64; 2]]) -> bool {
-    let n = points.len();
-    let mut sign = 0.0f64;
-    for i in 0..n {
-        let (a, b, c) = (points[i], points[(i + 1) % n], points[(i + 2) % n]);
-        let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
-        if cross != 0.0 {
-            if sign != 0.0 && cross.signum() != sign {
-                return false;
-            }
-            sign = cross.signum();
-        }
-    }
-    true
 }
 
 /// A map's obstacles, ready for queries. Obstacle ids are map-file indices.

@@ -9,6 +9,7 @@ mod robot;
 /// Exact point and segment predicates shared with collision checking.
 pub(crate) mod obstacle_geometry {
     pub(crate) use super::obstacle::{point_in_polygon, segment_hits_circle};
+    pub(crate) use super::robot::is_convex;
 }
 
 pub use obstacle::{segment_hits_circle, Obstacle};

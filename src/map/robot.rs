@@ -278,7 +278,7 @@ impl RawRobot {
 }
 
 /// Whether the polygon turns the same way at every vertex (collinear vertices allowed).
-fn is_convex(points: &[[f64; 2]]) -> bool {
+pub(crate) fn is_convex(points: &[[f64; 2]]) -> bool {
     let n = points.len();
     let mut sign = 0.0f64;
     for i in 0..n {

@@ -260,7 +260,7 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
     if view.has_body() {
         if layers.path {
             for g in snap.ghosts(24) {
-                outline(&mut svg, &g, "rgba(40,140,60,0.10)", "rgba(30,110,50,0.55)", lw(1.0));
+                outline(&mut svg, &g, "rgba(40,140,60,0.12)", "rgba(20,120,50,0.85)", lw(1.3));
             }
         }
         if layers.current {
