@@ -1,8 +1,9 @@
 //! Collision checking: "does this short motion collide?", the tutorial's second requirement.
 //!
 //! [`MotionChecker`] is what planners call. [`ObstacleWorld`] holds a map's obstacles as
-//! parry2d shapes behind a bounding-volume hierarchy (broad phase), and [`PointRobot`]
-//! checks straight edges of a point robot against it exactly.
+//! parry2d shapes behind a bounding-volume hierarchy (broad phase). Each robot is a [`Body`]
+//! ([`PointRobot`], [`DiskRobot`], [`PolygonRobot`], [`ArmRobot`]); a [`RobotChecker`] joins a
+//! body, its space's local paths and an [`EdgeMode`] (certified, discrete or derived).
 
 mod robots;
 mod world;

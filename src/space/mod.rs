@@ -1,8 +1,9 @@
 //! State spaces: what a configuration is, how to sample one, measure distance and steer.
 //!
 //! The tutorial's first requirement on the world ("a way to sample configurations").
-//! Planners are generic over [`StateSpace`], so a disk robot, SE(2) or an arm plug in
-//! without touching the planners or the event model.
+//! Planners are generic over [`StateSpace`]: [`Point2Space`] (point and disk robots),
+//! [`Se2Space`] (a rigid body) and [`JointSpace`] (an arm) plug in without touching the
+//! planners or the event model.
 
 mod joints;
 mod point2;
