@@ -1,6 +1,6 @@
 //! A scenario: the robot a map names, turned into a configuration space and a motion checker.
 //!
-//! Everything that runs a planner goes through [`Scenario`] and the [`with_problem!`] macro,
+//! Everything that runs a planner goes through [`Scenario`] and the [`with_problem!`](crate::with_problem) macro,
 //! which builds the concrete space and checker for the map's robot and runs one generic body
 //! with them, so the run layer, the CLI and every planner are written once for all robots.
 //! [`View`] is the drawing side: where a configuration sits in the workspace and the robot's
