@@ -72,6 +72,12 @@ pub fn default_rotation_weight(robot: &RobotSpec) -> f64 {
     }
 }
 
+/// The length of the workspace rectangle's diagonal.
+fn diagonal(map: &Map) -> f64 {
+    let [w, h] = map.bounds.size();
+    w.hypot(h)
+}
+
 /// The body's thickness (for the derived check): 0 for a point or bare segments.
 fn robot_thickness(robot: &RobotSpec) -> f64 {
     match robot {
@@ -140,7 +146,19 @@ impl<'m> Scenario<'m> {
         let mode = match edge_check {
             EdgeCheck::Certified => EdgeMode::Certified,
             EdgeCheck::Discrete => match edge_resolution {
-                Some(r) if r.is_finite() && r > 0.0 => EdgeMode::Discrete(r),
+                // Finer than a millionth of the workspace's diagonal checks nothing a user can
+                // see, and a file could use it to make every edge check slow.
+                Some(r) if r.is_finite() && r >= 1e-6 * diagonal(map) => EdgeMode::Discrete(r),
+                Some(r) if r.is_finite() && r > 0.0 => {
+                    return Err(ParamError::new(
+                        "edge_resolution",
+                        format!(
+                            "{r} is finer than a millionth of the workspace's diagonal ({:e})",
+                            1e-6 * diagonal(map)
+                        ),
+                    )
+                    .into())
+                }
                 Some(r) => {
                     return Err(
                         ParamError::new("edge_resolution", format!("must be a finite number > 0, got {r}")).into()

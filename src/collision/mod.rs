@@ -10,7 +10,7 @@ mod world;
 
 pub use robots::{
     derived_step, obstacle_feature, polygon_width, ArmRobot, Body, DiskRobot, EdgeMode, PolygonRobot, RobotChecker,
-    CONTACT_TOLERANCE, MAX_ADVANCEMENT_STEPS,
+    CONTACT_TOLERANCE, MAX_ADVANCEMENT_STEPS, MAX_DISCRETE_STEPS,
 };
 pub use world::{ObstacleWorld, PointRobot};
 

@@ -23,6 +23,10 @@ pub const CONTACT_TOLERANCE: f64 = 1e-9;
 /// Steps after which conservative advancement gives up and reports a collision.
 pub const MAX_ADVANCEMENT_STEPS: usize = 10_000;
 
+/// The most states a discrete or derived check looks at on one edge (a resolution or an
+/// obstacle feature from a file cannot make one edge check take unbounded time).
+pub const MAX_DISCRETE_STEPS: f64 = 100_000.0;
+
 /// A robot's geometry at a configuration, as the checkers need it.
 pub trait Body<Q> {
     /// The first thing the body touches at `q` (lowest obstacle id; `obstacle: None` for a
@@ -411,8 +415,9 @@ impl<Sp: StateSpace, B: Body<Sp::State>> RobotChecker<'_, Sp, B> {
             EdgeMode::Discrete(res) => (self.space.distance(a, b) / res).ceil(),
             EdgeMode::Derived(step) => (self.body.sweep_bound(a, b) / step).ceil(),
         };
-        // Bounded: a huge count (a tiny resolution) is still finite work per edge.
-        Some(n.clamp(1.0, 1e7) as u64)
+        // Bounded: a tiny resolution (or obstacle feature) read from a file costs at most
+        // MAX_DISCRETE_STEPS state checks per edge.
+        Some(n.clamp(1.0, MAX_DISCRETE_STEPS) as u64)
     }
 
     /// The first colliding parameter of the motion under this checker's mode, with the
