@@ -136,13 +136,11 @@ pub struct PolygonRobot<'w> {
 }
 
 impl<'w> PolygonRobot<'w> {
-    /// The robot with footprint `points` (robot frame); `None` unless the footprint is convex.
+    /// The robot with footprint `points` (robot frame, convex: the map checks that; collinear
+    /// vertices are dropped by the hull); `None` if parry finds no hull (a degenerate polygon).
     pub fn new(world: &'w ObstacleWorld, points: &[[f64; 2]]) -> Option<Self> {
         let verts: Vec<Vector> = points.iter().map(|p| v(*p)).collect();
         let footprint = ConvexPolygon::from_convex_hull(&verts)?;
-        if footprint.points().len() != points.len() {
-            return None; // some vertex is not on the hull: the footprint is not convex
-        }
         let radius = points.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
         Some(PolygonRobot { world, footprint, first_vertex: points[0], radius, width: polygon_width(points) })
     }
@@ -531,6 +529,15 @@ mod tests {
             }
         }
         assert!(free > 50 && rejected > 20, "free {free}, rejected {rejected}");
+    }
+
+    #[test]
+    fn a_footprint_with_a_collinear_vertex_builds() {
+        // Convex with a vertex in the middle of an edge: the hull drops it (this once panicked).
+        let w = wall();
+        let pts = [[-0.5, -0.2], [0.0, -0.2], [0.5, -0.2], [0.5, 0.2], [-0.5, 0.2]];
+        let robot = PolygonRobot::new(&w, &pts).expect("a hull");
+        assert!(robot.free_at(&[2.0, 2.0, 0.0]) && !robot.free_at(&[5.0, 2.0, 0.0]));
     }
 
     #[test]

@@ -206,6 +206,13 @@ impl RawRobot {
                 if area == 0.0 {
                     return v.err(p.span(), "robot.points", "the footprint has zero area");
                 }
+                // The collision checker builds the footprint as parry's convex hull: a polygon
+                // it cannot build (too thin to have a hull) is refused here, not later.
+                let verts: Vec<parry2d_f64::math::Vector> =
+                    points.iter().map(|q| parry2d_f64::math::Vector::new(q[0], q[1])).collect();
+                if parry2d_f64::shape::ConvexPolygon::from_convex_hull(&verts).is_none() {
+                    return v.err(p.span(), "robot.points", "the footprint is too thin to have a convex hull");
+                }
                 Ok(RobotSpec::Polygon { points: points.clone() })
             }
             "arm" => {
