@@ -63,6 +63,9 @@ where
     Mc: MotionChecker<Sp::State>,
 {
     let mut report = EdgeReport::default();
+    // A recording's header may claim another dimension than its embedded map's robot has:
+    // states of the wrong length are skipped, never handed to the checker.
+    let state = |c: &[f64]| if c.len() == space.dimension() { Sp::State::from_coords(c) } else { None };
     // Node states by id: bounded by the file (the reader checked ids are dense).
     let mut nodes: Vec<Option<Sp::State>> = Vec::new();
     let check =
@@ -86,7 +89,7 @@ where
     for e in events {
         match &e {
             Event::NodeAdded(n) => {
-                let Some(q) = Sp::State::from_coords(&n.state) else { continue };
+                let Some(q) = state(&n.state) else { continue };
                 let id = n.node as usize;
                 if nodes.len() <= id {
                     nodes.resize(id + 1, None);
@@ -110,7 +113,7 @@ where
                 }
             }
             Event::ShortcutFinished(s) => {
-                let path: Vec<Sp::State> = s.path.iter().filter_map(|q| Sp::State::from_coords(q)).collect();
+                let path: Vec<Sp::State> = s.path.iter().filter_map(|q| state(q)).collect();
                 for (k, w) in path.windows(2).enumerate() {
                     check(&mut report, s.iteration, EdgeKind::Shortcut, (k as NodeId, k as NodeId + 1), &w[0], &w[1]);
                 }
@@ -119,4 +122,24 @@ where
         }
     }
     report
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::event::NodeAdded;
+
+    #[test]
+    fn states_of_the_wrong_length_are_skipped() {
+        // A hostile recording: an arm map embedded, but 3-coordinate states (the header can
+        // claim any dimension). Re-checking must not index past the states.
+        let map = crate::map::Map::parse(include_str!("../../maps/arm7.toml"), "arm7.toml").unwrap();
+        let sc = Scenario::certified(&map).unwrap();
+        let add = |node, parent, state: Vec<f64>| {
+            Event::NodeAdded(NodeAdded { iteration: node as u64, node, parent, state, cost: 0.0, tree: 0 })
+        };
+        let events = vec![add(0, None, vec![0.0; 3]), add(1, Some(0), vec![0.1; 3]), add(2, Some(0), vec![0.0; 9])];
+        let report = find_tunnels(&sc, events);
+        assert_eq!(report.edges_checked, 0);
+    }
 }
