@@ -28,4 +28,14 @@ impl NearestNeighbors for LinearScan {
     fn within(&self, _query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
         (0..self.len as u32).filter(|&id| dist(id) <= radius).collect()
     }
+    fn k_nearest(&self, _query: &[f64], k: usize, dist: &dyn Fn(u32) -> f64) -> Vec<(f64, u32)> {
+        let mut all: Vec<(f64, u32)> = (0..self.len as u32).map(|id| (dist(id), id)).collect();
+        let order = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        if k < all.len() {
+            all.select_nth_unstable_by(k, order);
+            all.truncate(k);
+        }
+        all.sort_by(order);
+        all
+    }
 }

@@ -1,5 +1,11 @@
 //! Nearest-neighbour search over tree nodes.
 //!
+//! [`KdTree`] is our own rather than a crate's (kiddo's, say): it must prune with metrics
+//! that wrap around (headings, joint angles) and are weighted per coordinate, measure every
+//! surviving candidate with the planner's own distance (CPython's `math.dist` for the point
+//! robot, so runs match Python prototypes bit for bit), and break ties by id. `benches/`
+//! keeps a bare kiddo loop as the yardstick for its speed.
+//!
 //! Both indexes answer with the node of smallest distance and, on ties, the smallest id
 //! (the first minimum of a linear scan, as the tutorial's `min(range(n), key=...)`), so
 //! switching index never changes a run.
@@ -36,6 +42,8 @@ pub trait NearestNeighbors {
     fn nearest(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)>;
     /// All nodes with `dist(id) <= radius`, in increasing id order.
     fn within(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32>;
+    /// The `k` nodes of smallest `(dist(id), id)`, in that order (fewer if there are fewer).
+    fn k_nearest(&self, query: &[f64], k: usize, dist: &dyn Fn(u32) -> f64) -> Vec<(f64, u32)>;
 }
 
 #[cfg(test)]
@@ -68,6 +76,9 @@ mod tests {
             assert_eq!(lin.nearest(&q, &dist), kd.nearest(&q, &dist), "query {i}");
             if i % 50 == 0 {
                 assert_eq!(lin.within(&q, 0.7, &dist), kd.within(&q, 0.7, &dist));
+                for k in [1, 5, 40] {
+                    assert_eq!(lin.k_nearest(&q, k, &dist), kd.k_nearest(&q, k, &dist), "k {k} query {i}");
+                }
             }
         }
     }
@@ -113,6 +124,8 @@ mod tests {
             if i % 97 == 0 {
                 assert_eq!(lin3.within(&s, 1.5, &d3), kd3.within(&s, 1.5, &d3));
                 assert_eq!(lin7.within(&t, 2.0, &d7), kd7.within(&t, 2.0, &d7));
+                assert_eq!(lin3.k_nearest(&s, 10, &d3), kd3.k_nearest(&s, 10, &d3));
+                assert_eq!(lin7.k_nearest(&t, 10, &d7), kd7.k_nearest(&t, 10, &d7));
             }
         }
     }
@@ -133,5 +146,53 @@ mod tests {
         }
         assert_eq!(kd.nearest(&q, &dist), lin.nearest(&q, &dist));
         assert_eq!(kd.within(&q, 0.25, &dist), lin.within(&q, 0.25, &dist));
+        assert_eq!(kd.k_nearest(&q, 7, &dist), lin.k_nearest(&q, 7, &dist));
+        // Balanced despite the order: 40,000 points in buckets of 16 need about 12 levels.
+        assert!(kd.depth() <= 24, "depth {}", kd.depth());
+    }
+
+    /// Nodes grown the way RRT grows them (each new point a short step from an existing one,
+    /// starting in a corner) keep the tree shallow, and answers exact.
+    #[test]
+    fn kd_tree_stays_balanced_on_rrt_insertion_order() {
+        let mut rng = ChaChaSource::new(5);
+        let mut pts: Vec<[f64; 2]> = vec![[0.5, 0.5]];
+        let mut kd = KdTree::new(2);
+        let mut lin = LinearScan::default();
+        kd.insert(&pts[0]);
+        lin.insert(&pts[0]);
+        for i in 0..60_000 {
+            let s = [rng.uniform(0.0, 10.0), rng.uniform(0.0, 10.0)];
+            let dist = |id: u32| python_dist(&pts[id as usize], &s);
+            let (near, d) = kd.nearest(&s, &dist).expect("non-empty");
+            if i % 1000 == 0 {
+                assert_eq!(Some((near, d)), lin.nearest(&s, &dist));
+            }
+            let from = pts[near as usize];
+            let t = (0.5 / d).min(1.0);
+            let new = [from[0] + t * (s[0] - from[0]), from[1] + t * (s[1] - from[1])];
+            pts.push(new);
+            kd.insert(&new);
+            lin.insert(&new);
+        }
+        assert!(kd.depth() <= 26, "depth {}", kd.depth());
+    }
+
+    #[test]
+    fn kd_tree_handles_many_identical_points() {
+        let mut kd = KdTree::new(2);
+        let mut lin = LinearScan::default();
+        let mut pts = Vec::new();
+        for i in 0..2000 {
+            let p = if i % 2 == 0 { [1.0, 1.0] } else { [1.0 + i as f64 * 1e-3, 2.0] };
+            pts.push(p);
+            kd.insert(&p);
+            lin.insert(&p);
+        }
+        let q = [1.0, 1.0];
+        let dist = |id: u32| python_dist(&pts[id as usize], &q);
+        assert_eq!(kd.nearest(&q, &dist), Some((0, 0.0)));
+        assert_eq!(kd.within(&q, 0.0, &dist), lin.within(&q, 0.0, &dist));
+        assert_eq!(kd.k_nearest(&q, 1200, &dist), lin.k_nearest(&q, 1200, &dist));
     }
 }

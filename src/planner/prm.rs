@@ -9,6 +9,7 @@ use super::{Outcome, ParamError, PlanResult, QueryAnswer};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{Event, NodeAdded, NodeId, OutcomeKind, QueryExpansion, QueryResult, RoadmapEdge, Sample};
+use crate::nn::{KdTree, LinearScan, NearestNeighbors};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{State, StateSpace};
@@ -50,10 +51,11 @@ impl PrmParams {
     }
 }
 
-/// The roadmap: states and adjacency.
+/// The roadmap: states, adjacency and the nearest-neighbour index over the states.
 struct Roadmap<Q> {
     states: Vec<Q>,
     adj: Vec<Vec<(NodeId, f64)>>,
+    index: Box<dyn NearestNeighbors>,
 }
 
 impl<Q: State> Roadmap<Q> {
@@ -75,21 +77,22 @@ impl<Q: State> Roadmap<Q> {
         S: EventSink<Q>,
     {
         let id = self.states.len() as NodeId;
-        let mut near: Vec<(f64, NodeId)> =
-            self.states.iter().enumerate().map(|(j, s)| (space.distance(s, &q), j as NodeId)).collect();
-        if let Some(r) = radius {
-            near.retain(|(d, _)| *d <= r);
-        }
-        let kk = if radius.is_some() { near.len() } else { (k as usize).min(near.len()) };
-        if kk < near.len() {
-            near.select_nth_unstable_by(kk, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            near.truncate(kk);
-        }
-        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let states = &self.states;
+        let dist = |j: NodeId| space.distance(&states[j as usize], &q);
+        let near: Vec<(f64, NodeId)> = match radius {
+            Some(r) => {
+                let mut within: Vec<(f64, NodeId)> =
+                    self.index.within(q.coords(), r, &dist).into_iter().map(|j| (dist(j), j)).collect();
+                within.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                within
+            }
+            None => self.index.k_nearest(q.coords(), k as usize, &dist),
+        };
         emit!(
             sink,
             Event::NodeAdded(NodeAdded { iteration: it, node: id, parent: None, state: q.clone(), cost: 0.0, tree: 0 })
         );
+        self.index.insert(q.coords());
         self.states.push(q.clone());
         self.adj.push(Vec::new());
         for (d, j) in near {
@@ -157,7 +160,11 @@ where
         &goal,
     );
     let clock = Instant::now();
-    let mut map = Roadmap { states: Vec::new(), adj: Vec::new() };
+    let index: Box<dyn NearestNeighbors> = match space.axis_metrics() {
+        Some(axes) => Box::new(KdTree::with_axes(axes)),
+        None => Box::new(LinearScan::default()),
+    };
+    let mut map = Roadmap { states: Vec::new(), adj: Vec::new(), index };
     let mut it = 0;
     let mut placed = 0;
     let mut interrupted = false;

@@ -66,9 +66,10 @@ pub struct Steered<Q> {
     pub via: Vec<Q>,
 }
 
-/// How one coordinate enters the metric: `distance(a, b) >= weight * gap(a_i, b_i)` for
-/// every coordinate `i`, where `gap` is `|a_i - b_i|`, or the shorter way round the circle
-/// for a coordinate that wraps in (-pi, pi]. Indexes prune subtrees with it.
+/// How one coordinate enters the metric: `distance(a, b)^2 >= sum_i (weight_i * gap(a_i, b_i))^2`
+/// (up to rounding), where `gap` is `|a_i - b_i|`, or the shorter way round the circle for a
+/// coordinate that wraps in (-pi, pi]. Every metric here is that weighted norm exactly.
+/// Indexes prune subtrees with it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AxisMetric {
     /// Weight of the coordinate in the metric.
