@@ -3,6 +3,9 @@
 //! - `rrt_sinks`: RRT on the tutorial map with `--explore` (no early stop, 20,000
 //!   iterations): no sink, a counting sink, the MCAP sink and the .rrd sink.
 //! - `rrt_nn`: the same run with the linear scan and the k-d tree.
+//! - `scale`: unrecorded RRT with `--explore` at 2*10^4 and 2*10^5 iterations next to the
+//!   bare k-d loop (kiddo's `KdTree`: uniform sample, nearest, steer by 0.5, insert; no
+//!   collision checks), the limit of the data structure. 10^6 nodes: `rrtrace bench --perf`.
 //! - `family`: every planner on the tutorial map (3,000-iteration budget; RRT and RRT-Connect
 //!   stop at their first path) with no sink, a counting sink and the MCAP sink.
 //!
@@ -111,5 +114,46 @@ fn nearest_neighbours(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sinks, nearest_neighbours, family);
+/// The bare k-d loop: the tutorial map's bounds, ChaCha samples with the same goal bias,
+/// nearest by kiddo, steer by 0.5, insert every new point. Returns the nodes.
+fn bare_kiddo_loop(iterations: u64) -> usize {
+    use kiddo::{KdTree, SquaredEuclidean};
+    let mut rng = ChaChaSource::new(0);
+    let (goal, step) = ([9.5, 9.5], 0.5);
+    let mut pts: Vec<[f64; 2]> = vec![[0.5, 0.5]];
+    let mut kd: KdTree<f64, 2> = KdTree::new();
+    kd.add(&pts[0], 0);
+    for _ in 0..iterations {
+        let s = if rng.random() < 0.05 { goal } else { [rng.uniform(0.0, 10.0), rng.uniform(0.0, 10.0)] };
+        let nn = kd.nearest_one::<SquaredEuclidean>(&s);
+        let d = nn.distance.sqrt();
+        if d == 0.0 {
+            continue;
+        }
+        let from = pts[nn.item as usize];
+        let t = (step / d).min(1.0);
+        let new = [from[0] + t * (s[0] - from[0]), from[1] + t * (s[1] - from[1])];
+        kd.add(&new, pts.len() as u64);
+        pts.push(new);
+    }
+    pts.len()
+}
+
+fn scale(c: &mut Criterion) {
+    let map = tutorial();
+    let scenario = Scenario::certified(&map).unwrap();
+    let mut g = c.benchmark_group("scale");
+    g.sample_size(10).measurement_time(Duration::from_secs(15)).warm_up_time(Duration::from_secs(1));
+    for iterations in [20_000u64, 200_000] {
+        let mut p = spec(&map, NnKind::KdTree);
+        p.params.max_iter = iterations;
+        g.bench_function(format!("rrt_unrecorded/{iterations}"), |b| b.iter(|| black_box(run(&scenario, &p, &mut ()))));
+        g.bench_function(format!("bare_kiddo_loop/{iterations}"), |b| {
+            b.iter(|| black_box(bare_kiddo_loop(iterations)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, sinks, nearest_neighbours, scale, family);
 criterion_main!(benches);

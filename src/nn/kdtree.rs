@@ -4,12 +4,15 @@
 //! `O(log n)`, so insert and query stay `O(log n)` amortised on RRT's insertion order, which
 //! adds nodes next to the ones already there (the worst case of a tree that never rebalances).
 //!
-//! Exactness: the tree only prunes with lower bounds on the metric (see [`AxisMetric`]); every
-//! candidate that survives is measured with the caller's own distance, and ties go to the
-//! smallest id, so answers are the linear scan's to the bit.
+//! Exactness: the metric must be the weighted norm of [`AxisMetric`] up to rounding. The tree
+//! searches with its own copy of the coordinates (cache-local, no call per point), keeps every
+//! point within a relative slack of `1e-9` of the best (far wider than rounding), and lets the
+//! caller's own distance decide among those, ties to the smallest id: answers are the linear
+//! scan's to the bit, with about one call of the caller's distance per query.
 
 use super::NearestNeighbors;
 use crate::space::AxisMetric;
+use std::cell::{Cell, RefCell};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::PI;
@@ -18,7 +21,7 @@ use std::f64::consts::PI;
 /// holds an equally near node (ties must resolve to the smallest id, as the scan does).
 const PRUNE_SLACK: f64 = 1e-9;
 /// Points a leaf holds before it splits.
-const BUCKET: usize = 16;
+const BUCKET: usize = 32;
 /// A child holding more than this fraction of its parent's points makes the parent a
 /// scapegoat: its subtree is rebuilt balanced.
 const ALPHA: f64 = 0.72;
@@ -26,20 +29,29 @@ const ALPHA: f64 = 0.72;
 const MIN_REBUILD: usize = 4 * BUCKET;
 
 const NONE: u32 = u32::MAX;
+/// `Node::axis` of a leaf.
+const LEAF: u32 = u32::MAX;
+/// Slots per leaf: a leaf splits when it holds one more than `BUCKET`.
+const CAP: usize = BUCKET + 1;
 
-#[derive(Debug, Clone)]
-enum Node {
-    /// Points with `coord[axis] < value` on the left, the rest on the right.
-    Split { axis: u32, value: f64, left: u32, right: u32, count: u32 },
-    /// A bucket of points.
-    Leaf { bucket: u32 },
+/// A split or a leaf, in 24 bytes (a third of a cache line: the search is bound by loads).
+///
+/// A split at `value` on `axis` keeps points with `coord <= value` on the left and
+/// `coord >= value` on the right (closed on both sides, so a median split always halves, even
+/// through equal coordinates). A leaf (`axis == LEAF`) holds `count` points in slot `a`.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    value: f64,
+    a: u32,
+    b: u32,
+    count: u32,
+    axis: u32,
 }
 
-#[derive(Debug, Clone, Default)]
-struct Bucket {
-    ids: Vec<u32>,
-    /// `ids.len() * dim` coordinates, point by point.
-    coords: Vec<f64>,
+impl Node {
+    fn leaf(slot: u32, count: u32) -> Node {
+        Node { value: 0.0, a: slot, b: NONE, count, axis: LEAF }
+    }
 }
 
 /// A balanced, insert-only k-d tree; ids are `0..len` in insertion order.
@@ -47,12 +59,19 @@ struct Bucket {
 pub struct KdTree {
     dim: usize,
     axes: Vec<AxisMetric>,
+    any_wraps: bool,
     len: usize,
     root: u32,
     nodes: Vec<Node>,
-    buckets: Vec<Bucket>,
+    /// Per leaf node, the tight bounding box of its points: `dim` minima, then `dim` maxima.
+    /// The search skips a leaf whose box is out of reach (its cell may reach far into empty
+    /// space, such as an obstacle, where the box of its points does not).
+    boxes: Vec<f64>,
+    /// Leaf slots: `CAP` ids and `CAP * dim` coordinates each.
+    leaf_ids: Vec<u32>,
+    leaf_coords: Vec<f64>,
     free_nodes: Vec<u32>,
-    free_buckets: Vec<u32>,
+    free_slots: Vec<u32>,
     /// Scratch for inserts and rebuilds (kept to avoid reallocating).
     path: Vec<u32>,
     scratch_ids: Vec<u32>,
@@ -61,8 +80,20 @@ pub struct KdTree {
 
 /// A lower bound on the squared metric distance between two points.
 #[inline]
-fn bound_sq(axes: &[AxisMetric], a: &[f64], b: &[f64]) -> f64 {
+fn bound_sq(axes: &[AxisMetric], any_wraps: bool, a: &[f64], b: &[f64]) -> f64 {
     let mut s = 0.0;
+    if let (false, [m0, m1], [a0, a1, ..], [b0, b1, ..]) = (any_wraps, axes, a, b) {
+        // The plane, unrolled.
+        let (g0, g1) = ((a0 - b0) * m0.weight, (a1 - b1) * m1.weight);
+        return g0 * g0 + g1 * g1;
+    }
+    if !any_wraps {
+        for ((m, x), y) in axes.iter().zip(a).zip(b) {
+            let g = (x - y) * m.weight;
+            s += g * g;
+        }
+        return s;
+    }
     for ((m, x), y) in axes.iter().zip(a).zip(b) {
         let mut g = (x - y).abs();
         if m.wraps && g > PI {
@@ -74,11 +105,11 @@ fn bound_sq(axes: &[AxisMetric], a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
-/// Whether something at squared lower bound `bound_sq` may be within `radius`.
+/// Whether a squared distance `x` is within the rounding slack of the squared distance
+/// `limit` (so a point there may still tie or beat it under the caller's own distance).
 #[inline]
-fn may_reach(bound_sq: f64, radius: f64) -> bool {
-    let r = radius * (1.0 + PRUNE_SLACK) + f64::MIN_POSITIVE;
-    bound_sq <= r * r
+fn within_slack(x: f64, limit: f64) -> bool {
+    x <= limit * (1.0 + PRUNE_SLACK) + f64::MIN_POSITIVE
 }
 
 /// A candidate in the k-nearest search, ordered by (distance, id).
@@ -113,20 +144,23 @@ impl KdTree {
         }
         KdTree {
             dim: axes.len(),
+            any_wraps: axes.iter().any(|m| m.wraps),
             axes,
             len: 0,
             root: NONE,
             nodes: Vec::new(),
-            buckets: Vec::new(),
+            boxes: Vec::new(),
+            leaf_ids: Vec::new(),
+            leaf_coords: Vec::new(),
             free_nodes: Vec::new(),
-            free_buckets: Vec::new(),
+            free_slots: Vec::new(),
             path: Vec::new(),
             scratch_ids: Vec::new(),
             scratch_coords: Vec::new(),
         }
     }
 
-    /// The depth of the deepest leaf (0 for a single bucket); `O(log n)` by construction.
+    /// The depth of the deepest leaf (0 for a single leaf); `O(log n)` by construction.
     pub fn depth(&self) -> usize {
         if self.root == NONE {
             return 0;
@@ -134,44 +168,98 @@ impl KdTree {
         let mut deepest = 0;
         let mut stack = vec![(self.root, 0usize)];
         while let Some((n, d)) = stack.pop() {
-            match self.nodes[n as usize] {
-                Node::Split { left, right, .. } => {
-                    stack.push((left, d + 1));
-                    stack.push((right, d + 1));
-                }
-                Node::Leaf { .. } => deepest = deepest.max(d),
+            let node = self.nodes[n as usize];
+            if node.axis == LEAF {
+                deepest = deepest.max(d);
+            } else {
+                stack.push((node.a, d + 1));
+                stack.push((node.b, d + 1));
             }
         }
         deepest
     }
 
-    fn count(&self, n: u32) -> usize {
-        match self.nodes[n as usize] {
-            Node::Split { count, .. } => count as usize,
-            Node::Leaf { bucket } => self.buckets[bucket as usize].ids.len(),
-        }
-    }
-
     fn new_node(&mut self, node: Node) -> u32 {
-        if let Some(n) = self.free_nodes.pop() {
+        let n = if let Some(n) = self.free_nodes.pop() {
             self.nodes[n as usize] = node;
             n
         } else {
             self.nodes.push(node);
+            self.boxes.resize(self.nodes.len() * 2 * self.dim, 0.0);
             (self.nodes.len() - 1) as u32
+        };
+        self.reset_box(n);
+        n
+    }
+
+    /// Makes node `n`'s box empty.
+    fn reset_box(&mut self, n: u32) {
+        let d = self.dim;
+        let b = &mut self.boxes[n as usize * 2 * d..(n as usize + 1) * 2 * d];
+        b[..d].fill(f64::INFINITY);
+        b[d..].fill(f64::NEG_INFINITY);
+    }
+
+    /// Grows node `n`'s box to hold `p`.
+    #[inline]
+    fn grow_box(&mut self, n: u32, p: &[f64]) {
+        let d = self.dim;
+        let b = &mut self.boxes[n as usize * 2 * d..(n as usize + 1) * 2 * d];
+        let (lo, hi) = b.split_at_mut(d);
+        for i in 0..d {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
         }
     }
 
-    fn new_bucket(&mut self) -> u32 {
-        if let Some(b) = self.free_buckets.pop() {
-            b
+    /// A lower bound on the squared metric distance from `q` to anything in node `n`'s box.
+    #[inline]
+    fn box_dist_sq(&self, n: u32, q: &[f64]) -> f64 {
+        let d = self.dim;
+        let b = &self.boxes[n as usize * 2 * d..(n as usize + 1) * 2 * d];
+        let (lo, hi) = b.split_at(d);
+        let mut s = 0.0;
+        for i in 0..d {
+            let x = q[i];
+            let mut g = if x < lo[i] {
+                lo[i] - x
+            } else if x > hi[i] {
+                x - hi[i]
+            } else {
+                0.0
+            };
+            let m = self.axes[i];
+            if m.wraps && g > 0.0 {
+                // The other way round the circle.
+                let other = if x < lo[i] { x - hi[i] + 2.0 * PI } else { lo[i] + 2.0 * PI - x };
+                g = g.min(other.max(0.0));
+            }
+            let g = g * m.weight;
+            s += g * g;
+        }
+        s
+    }
+
+    fn new_slot(&mut self) -> u32 {
+        if let Some(s) = self.free_slots.pop() {
+            s
         } else {
-            self.buckets.push(Bucket::default());
-            (self.buckets.len() - 1) as u32
+            let s = self.leaf_ids.len() / CAP;
+            self.leaf_ids.resize(self.leaf_ids.len() + CAP, NONE);
+            self.leaf_coords.resize(self.leaf_coords.len() + CAP * self.dim, 0.0);
+            s as u32
         }
     }
 
-    /// Lower bounds on the weighted axis gap from `q` to the left (`< split`) and right
+    /// Where a leaf's points start in `leaf_ids` (point `j` is at `base + j`), and their
+    /// coordinates (NaN for removed points, which no comparison accepts).
+    #[inline]
+    fn leaf(&self, node: &Node) -> (usize, &[f64]) {
+        let (slot, n) = (node.a as usize, node.count as usize);
+        (slot * CAP, &self.leaf_coords[slot * CAP * self.dim..(slot * CAP + n) * self.dim])
+    }
+
+    /// Lower bounds on the weighted axis gap from `q` to the left (`<= split`) and right
     /// (`>= split`) half-spaces on `axis`.
     #[inline]
     fn side_gaps(&self, q: f64, axis: usize, split: f64) -> (f64, f64) {
@@ -188,23 +276,26 @@ impl KdTree {
     }
 
     /// Moves every point under `n` into the scratch arrays and frees the subtree's nodes
-    /// (except `n` itself) and buckets.
+    /// (except `n` itself) and leaf slots.
     fn drain_subtree(&mut self, n: u32) {
         self.scratch_ids.clear();
         self.scratch_coords.clear();
         let mut stack = vec![n];
         while let Some(m) = stack.pop() {
-            match self.nodes[m as usize] {
-                Node::Split { left, right, .. } => {
-                    stack.push(left);
-                    stack.push(right);
+            let node = self.nodes[m as usize];
+            if node.axis == LEAF {
+                let (slot, k, dim) = (node.a as usize, node.count as usize, self.dim);
+                for j in slot * CAP..slot * CAP + k {
+                    let c = &self.leaf_coords[j * dim..(j + 1) * dim];
+                    if !c[0].is_nan() {
+                        self.scratch_ids.push(self.leaf_ids[j]);
+                        self.scratch_coords.extend_from_slice(c);
+                    }
                 }
-                Node::Leaf { bucket } => {
-                    let b = &mut self.buckets[bucket as usize];
-                    self.scratch_ids.append(&mut b.ids);
-                    self.scratch_coords.append(&mut b.coords);
-                    self.free_buckets.push(bucket);
-                }
+                self.free_slots.push(node.a);
+            } else {
+                stack.push(node.a);
+                stack.push(node.b);
             }
             if m != n {
                 self.free_nodes.push(m);
@@ -223,143 +314,113 @@ impl KdTree {
         self.scratch_coords = coords;
     }
 
-    /// Builds a balanced subtree into slot `slot` over the points `order` indexes in
-    /// (`ids`, `coords`). Recursion depth is `log2(points / BUCKET)`.
+    /// Builds a balanced subtree into node `slot` over the points `order` indexes in
+    /// (`ids`, `coords`): median splits on the axis of widest weighted spread, halves of
+    /// equal size. Recursion depth is `log2(points / BUCKET)`.
     fn build(&mut self, slot: u32, order: &mut [u32], ids: &[u32], coords: &[f64]) {
         let dim = self.dim;
         let at = |i: u32, axis: usize| coords[i as usize * dim + axis];
-        // The axis of widest weighted spread.
-        let mut best: Option<(usize, f64)> = None;
-        if order.len() > BUCKET {
-            for axis in 0..dim {
-                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                for &i in order.iter() {
-                    let c = at(i, axis);
-                    lo = lo.min(c);
-                    hi = hi.max(c);
-                }
-                let spread = (hi - lo) * self.axes[axis].weight;
-                if spread > 0.0 && best.is_none_or(|(_, s)| spread > s) {
-                    best = Some((axis, spread));
-                }
+        if order.len() <= BUCKET {
+            let leaf = self.new_slot();
+            let base = leaf as usize * CAP;
+            for (k, &i) in order.iter().enumerate() {
+                self.leaf_ids[base + k] = ids[i as usize];
+                self.leaf_coords[(base + k) * dim..(base + k + 1) * dim]
+                    .copy_from_slice(&coords[i as usize * dim..(i as usize + 1) * dim]);
             }
-        }
-        let Some((axis, _)) = best else {
-            // Few enough points, or all identical: one bucket.
-            let bucket = self.new_bucket();
-            let b = &mut self.buckets[bucket as usize];
+            self.nodes[slot as usize] = Node::leaf(leaf, order.len() as u32);
+            self.reset_box(slot);
             for &i in order.iter() {
-                b.ids.push(ids[i as usize]);
-                b.coords.extend_from_slice(&coords[i as usize * dim..(i as usize + 1) * dim]);
+                self.grow_box(slot, &coords[i as usize * dim..(i as usize + 1) * dim]);
             }
-            self.nodes[slot as usize] = Node::Leaf { bucket };
             return;
-        };
-        let mid = order.len() / 2;
-        order.select_nth_unstable_by(mid, |&a, &b| at(a, axis).total_cmp(&at(b, axis)));
-        let mut value = at(order[mid], axis);
-        // Left: strictly below `value`. If the median is also the minimum, split just above it.
-        let mut split_at = partition(order, |i| at(i, axis) < value);
-        if split_at == 0 {
-            value = order.iter().map(|&i| at(i, axis)).filter(|&c| c > value).fold(f64::INFINITY, f64::min);
-            split_at = partition(order, |i| at(i, axis) < value);
         }
+        // The axis of widest weighted spread (axis 0 if every point is the same).
+        let mut axis = 0;
+        let mut widest = f64::NEG_INFINITY;
+        for a in 0..dim {
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &i in order.iter() {
+                let c = at(i, a);
+                lo = lo.min(c);
+                hi = hi.max(c);
+            }
+            let spread = (hi - lo) * self.axes[a].weight;
+            if spread > widest {
+                widest = spread;
+                axis = a;
+            }
+        }
+        let mid = order.len() / 2;
+        order.select_nth_unstable_by(mid, |&x, &y| at(x, axis).total_cmp(&at(y, axis)));
+        // Everything before `mid` is <= the median, everything from it on is >= it.
+        let value = at(order[mid], axis);
         let count = order.len() as u32;
-        let (lo, hi) = order.split_at_mut(split_at);
-        let left = self.new_node(Node::Leaf { bucket: NONE });
-        let right = self.new_node(Node::Leaf { bucket: NONE });
-        self.nodes[slot as usize] = Node::Split { axis: axis as u32, value, left, right, count };
+        let (lo, hi) = order.split_at_mut(mid);
+        let left = self.new_node(Node::leaf(NONE, 0));
+        let right = self.new_node(Node::leaf(NONE, 0));
+        self.nodes[slot as usize] = Node { value, a: left, b: right, count, axis: axis as u32 };
         self.build(left, lo, ids, coords);
         self.build(right, hi, ids, coords);
     }
 
-    fn nearest_in(
+    /// Visits, near side first, every leaf whose cell may hold a point with squared lower
+    /// bound within `reach()` (re-read as the search tightens it); `leaf` gets what
+    /// [`leaf`](Self::leaf) returns.
+    fn visit<R: Fn() -> f64, L: FnMut(usize, &[f64])>(
         &self,
         n: u32,
         q: &[f64],
         offsets: &mut [f64],
         rd: f64,
-        best: &mut Option<(u32, f64)>,
-        dist: &dyn Fn(u32) -> f64,
+        reach: &R,
+        leaf: &mut L,
     ) {
-        match self.nodes[n as usize] {
-            Node::Leaf { bucket } => {
-                let b = &self.buckets[bucket as usize];
-                for (j, &id) in b.ids.iter().enumerate() {
-                    if let Some((_, bd)) = *best {
-                        let lb = bound_sq(&self.axes, q, &b.coords[j * self.dim..(j + 1) * self.dim]);
-                        if !may_reach(lb, bd) {
-                            continue;
-                        }
-                    }
-                    let d = dist(id);
-                    let better = match *best {
-                        None => true,
-                        Some((bid, bd)) => d < bd || (d == bd && id < bid),
-                    };
-                    if better {
-                        *best = Some((id, d));
-                    }
-                }
+        let node = self.nodes[n as usize];
+        if node.axis == LEAF {
+            // The box of the leaf's points is tighter than its cell (which may reach far into
+            // empty space, such as an obstacle).
+            if within_slack(self.box_dist_sq(n, q), reach()) {
+                let (base, coords) = self.leaf(&node);
+                leaf(base, coords);
             }
-            Node::Split { axis, value, left, right, .. } => {
-                let axis = axis as usize;
-                let (gl, gr) = self.side_gaps(q[axis], axis, value);
-                let (near, far, far_gap) = if q[axis] < value { (left, right, gr) } else { (right, left, gl) };
-                self.nearest_in(near, q, offsets, rd, best, dist);
-                let old = offsets[axis];
-                let new = far_gap.max(old);
-                let rd_far = rd - old * old + new * new;
-                if best.is_none_or(|(_, bd)| may_reach(rd_far, bd)) {
-                    offsets[axis] = new;
-                    self.nearest_in(far, q, offsets, rd_far, best, dist);
-                    offsets[axis] = old;
-                }
-            }
+            return;
+        }
+        let axis = node.axis as usize;
+        let (gl, gr) = self.side_gaps(q[axis], axis, node.value);
+        let (near, far, far_gap) = if q[axis] < node.value { (node.a, node.b, gr) } else { (node.b, node.a, gl) };
+        self.visit(near, q, offsets, rd, reach, leaf);
+        let old = offsets[axis];
+        let new = far_gap.max(old);
+        let rd_far = rd - old * old + new * new;
+        if within_slack(rd_far, reach()) {
+            offsets[axis] = new;
+            self.visit(far, q, offsets, rd_far, reach, leaf);
+            offsets[axis] = old;
         }
     }
 
-    /// Visits every leaf whose cell may hold a point with squared lower bound within
-    /// `radius()` (re-read after each leaf, as the k-nearest search tightens it).
-    fn visit_within(
-        &self,
-        n: u32,
-        q: &[f64],
-        offsets: &mut [f64],
-        rd: f64,
-        radius: &mut dyn FnMut() -> f64,
-        leaf: &mut dyn FnMut(&Bucket, &mut dyn FnMut() -> f64),
-    ) {
-        match self.nodes[n as usize] {
-            Node::Leaf { bucket } => leaf(&self.buckets[bucket as usize], radius),
-            Node::Split { axis, value, left, right, .. } => {
-                let axis = axis as usize;
-                let (gl, gr) = self.side_gaps(q[axis], axis, value);
-                let (near, far, far_gap) = if q[axis] < value { (left, right, gr) } else { (right, left, gl) };
-                self.visit_within(near, q, offsets, rd, radius, leaf);
-                let old = offsets[axis];
-                let new = far_gap.max(old);
-                let rd_far = rd - old * old + new * new;
-                if may_reach(rd_far, radius()) {
-                    offsets[axis] = new;
-                    self.visit_within(far, q, offsets, rd_far, radius, leaf);
-                    offsets[axis] = old;
-                }
-            }
+    /// Runs `visit` from the root.
+    fn search<R: Fn() -> f64, L: FnMut(usize, &[f64])>(&self, q: &[f64], reach: &R, leaf: &mut L) {
+        if self.root == NONE {
+            return;
         }
+        let mut small = [0.0f64; 64];
+        let mut big = Vec::new();
+        let offsets: &mut [f64] = if self.dim <= small.len() {
+            &mut small[..self.dim]
+        } else {
+            big.resize(self.dim, 0.0);
+            &mut big
+        };
+        self.visit(self.root, q, offsets, 0.0, reach, leaf);
     }
-}
 
-/// Moves the elements satisfying `pred` to the front; returns how many there are.
-fn partition(v: &mut [u32], pred: impl Fn(u32) -> bool) -> usize {
-    let mut k = 0;
-    for i in 0..v.len() {
-        if pred(v[i]) {
-            v.swap(i, k);
-            k += 1;
-        }
+    /// The deepest a leaf may sit before the path to it is searched for a scapegoat.
+    fn depth_limit(&self) -> usize {
+        let leaves = (self.len / BUCKET).max(1) as f64;
+        (leaves.ln() / (1.0 / ALPHA).ln()).ceil() as usize + 2
     }
-    k
 }
 
 impl NearestNeighbors for KdTree {
@@ -368,39 +429,40 @@ impl NearestNeighbors for KdTree {
         self.len += 1;
         let dim = self.dim;
         if self.root == NONE {
-            let bucket = self.new_bucket();
-            self.root = self.new_node(Node::Leaf { bucket });
+            let slot = self.new_slot();
+            self.root = self.new_node(Node::leaf(slot, 0));
         }
         let mut path = std::mem::take(&mut self.path);
         path.clear();
         let mut cur = self.root;
-        let leaf_bucket = loop {
+        loop {
+            let node = &mut self.nodes[cur as usize];
+            if node.axis == LEAF {
+                break;
+            }
             path.push(cur);
-            match &mut self.nodes[cur as usize] {
-                Node::Split { axis, value, left, right, count } => {
-                    *count += 1;
-                    cur = if coords[*axis as usize] < *value { *left } else { *right };
-                }
-                Node::Leaf { bucket } => break *bucket,
+            node.count += 1;
+            cur = if coords[node.axis as usize] < node.value { node.a } else { node.b };
+        }
+        self.grow_box(cur, coords);
+        let leaf = &mut self.nodes[cur as usize];
+        let (slot, k) = (leaf.a as usize, leaf.count as usize);
+        leaf.count += 1;
+        self.leaf_ids[slot * CAP + k] = id;
+        self.leaf_coords[(slot * CAP + k) * dim..(slot * CAP + k + 1) * dim].copy_from_slice(&coords[..dim]);
+        if path.len() > self.depth_limit() {
+            // Too deep: the lowest ancestor with a lopsided split is rebuilt balanced (the
+            // scapegoat; one exists on any path this deep).
+            let count = |n: u32| self.nodes[n as usize].count as f64;
+            let scapegoat = path.iter().rev().copied().find(|&n| {
+                let node = self.nodes[n as usize];
+                node.count as usize >= MIN_REBUILD && count(node.a).max(count(node.b)) > ALPHA * node.count as f64
+            });
+            if let Some(n) = scapegoat {
+                self.rebuild(n);
             }
-        };
-        let b = &mut self.buckets[leaf_bucket as usize];
-        b.ids.push(id);
-        b.coords.extend_from_slice(&coords[..dim]);
-        // A full bucket splits; one that cannot (all its points identical) retries only as it
-        // doubles, so duplicates cost amortised O(1).
-        let n_in = b.ids.len();
-        let full = n_in == BUCKET + 1 || (n_in > BUCKET && n_in.is_power_of_two());
-        // The highest lopsided node on the path is rebuilt; else a full leaf splits.
-        let scapegoat = path.iter().copied().find(|&n| match self.nodes[n as usize] {
-            Node::Split { left, right, count, .. } => {
-                count as usize >= MIN_REBUILD && self.count(left).max(self.count(right)) as f64 > ALPHA * count as f64
-            }
-            Node::Leaf { .. } => false,
-        });
-        if let Some(n) = scapegoat {
-            self.rebuild(n);
-        } else if full {
+        }
+        if k + 1 > BUCKET && self.nodes[cur as usize].axis == LEAF {
             self.rebuild(cur);
         }
         self.path = path;
@@ -410,28 +472,78 @@ impl NearestNeighbors for KdTree {
         self.len
     }
 
-    fn nearest(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
-        if self.root == NONE {
-            return None;
+    fn remove(&mut self, id: u32, coords: &[f64]) {
+        // Down every branch whose closed cell holds `coords` (a point equal to a split value
+        // may sit on either side).
+        let mut stack = vec![self.root];
+        while let Some(n) = stack.pop() {
+            if n == NONE {
+                continue;
+            }
+            let node = self.nodes[n as usize];
+            if node.axis == LEAF {
+                let (slot, k, dim) = (node.a as usize, node.count as usize, self.dim);
+                if let Some(j) = (slot * CAP..slot * CAP + k).find(|&j| self.leaf_ids[j] == id) {
+                    self.leaf_ids[j] = NONE;
+                    self.leaf_coords[j * dim..(j + 1) * dim].fill(f64::NAN);
+                    return;
+                }
+                continue;
+            }
+            let c = coords[node.axis as usize];
+            if c <= node.value {
+                stack.push(node.a);
+            }
+            if c >= node.value {
+                stack.push(node.b);
+            }
         }
-        let mut offsets = vec![0.0; self.dim];
-        let mut best = None;
-        self.nearest_in(self.root, query, &mut offsets, 0.0, &mut best, dist);
+    }
+
+    fn nearest(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
+        // By the tree's own (cache-local) squared distance, keeping every point within the
+        // rounding slack of the best; then the caller's distance decides among those.
+        let best_sq = Cell::new(f64::INFINITY);
+        let mut ties = Ties::default();
+        let (axes, wraps, dim) = (&self.axes, self.any_wraps, self.dim);
+        self.search(query, &|| best_sq.get(), &mut |base, coords| {
+            for (j, c) in coords.chunks_exact(dim).enumerate() {
+                let f = bound_sq(axes, wraps, query, c);
+                if f < best_sq.get() {
+                    best_sq.set(f);
+                }
+                if within_slack(f, best_sq.get()) {
+                    ties.push((base + j) as u32, f);
+                }
+            }
+        });
+        let limit = best_sq.get();
+        let mut best: Option<(u32, f64)> = None;
+        for (at, f) in ties.iter() {
+            if !within_slack(f, limit) {
+                continue;
+            }
+            let id = self.leaf_ids[at as usize];
+            let d = dist(id);
+            if best.is_none_or(|(bid, bd)| d < bd || (d == bd && id < bid)) {
+                best = Some((id, d));
+            }
+        }
         best
     }
 
     fn within(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
         let mut out = Vec::new();
-        if self.root == NONE {
-            return out;
-        }
-        let mut offsets = vec![0.0; self.dim];
-        let dim = self.dim;
-        self.visit_within(self.root, query, &mut offsets, 0.0, &mut || radius, &mut |b, _| {
-            for (j, &id) in b.ids.iter().enumerate() {
-                let lb = bound_sq(&self.axes, query, &b.coords[j * dim..(j + 1) * dim]);
-                if may_reach(lb, radius) && dist(id) <= radius {
-                    out.push(id);
+        let (axes, wraps, dim) = (&self.axes, self.any_wraps, self.dim);
+        let r_sq = radius * radius;
+        let leaf_ids = &self.leaf_ids;
+        self.search(query, &|| r_sq, &mut |base, coords| {
+            for (j, c) in coords.chunks_exact(dim).enumerate() {
+                if within_slack(bound_sq(axes, wraps, query, c), r_sq) {
+                    let id = leaf_ids[base + j];
+                    if dist(id) <= radius {
+                        out.push(id);
+                    }
                 }
             }
         });
@@ -440,13 +552,12 @@ impl NearestNeighbors for KdTree {
     }
 
     fn k_nearest(&self, query: &[f64], k: usize, dist: &dyn Fn(u32) -> f64) -> Vec<(f64, u32)> {
-        if self.root == NONE || k == 0 {
+        if k == 0 {
             return Vec::new();
         }
-        let mut offsets = vec![0.0; self.dim];
-        let dim = self.dim;
-        let heap = std::cell::RefCell::new(BinaryHeap::<Cand>::with_capacity(k + 1));
-        // The k-th best distance so far (infinite until k are found).
+        // The k smallest by the tree's distance, plus every point that came within the
+        // rounding slack of the k-th (the fringe); the caller's distance orders them.
+        let heap = RefCell::new(BinaryHeap::<Cand>::with_capacity(k + 1));
         let kth = || {
             let h = heap.borrow();
             if h.len() < k {
@@ -455,25 +566,68 @@ impl NearestNeighbors for KdTree {
                 h.peek().map_or(f64::INFINITY, |c| c.d)
             }
         };
-        let mut radius = kth;
-        self.visit_within(self.root, query, &mut offsets, 0.0, &mut radius, &mut |b, radius| {
-            for (j, &id) in b.ids.iter().enumerate() {
-                let r = radius();
-                if r.is_finite() && !may_reach(bound_sq(&self.axes, query, &b.coords[j * dim..(j + 1) * dim]), r) {
+        let mut fringe: Vec<Cand> = Vec::new();
+        let (axes, wraps, dim) = (&self.axes, self.any_wraps, self.dim);
+        let leaf_ids = &self.leaf_ids;
+        self.search(query, &kth, &mut |base, coords| {
+            for (j, p) in coords.chunks_exact(dim).enumerate() {
+                let d = bound_sq(axes, wraps, query, p);
+                if d.is_nan() || !within_slack(d, kth()) {
                     continue;
                 }
-                let c = Cand { d: dist(id), id };
+                let c = Cand { d, id: leaf_ids[base + j] };
                 let mut h = heap.borrow_mut();
-                if h.len() < k {
+                let out = if h.len() < k {
                     h.push(c);
+                    None
                 } else if h.peek().is_some_and(|top| c < *top) {
-                    h.pop();
+                    let top = h.pop();
                     h.push(c);
+                    top
+                } else {
+                    Some(c)
+                };
+                drop(h);
+                if let Some(o) = out {
+                    if within_slack(o.d, kth()) {
+                        fringe.push(o);
+                    }
                 }
             }
         });
-        let mut out: Vec<(f64, u32)> = heap.into_inner().into_iter().map(|c| (c.d, c.id)).collect();
-        out.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        out
+        let limit = kth();
+        let mut all: Vec<(f64, u32)> = heap
+            .into_inner()
+            .into_iter()
+            .chain(fringe)
+            .filter(|c| within_slack(c.d, limit))
+            .map(|c| (dist(c.id), c.id))
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        all.truncate(k);
+        all
+    }
+}
+
+/// Points tied (within rounding) for nearest, by position in `leaf_ids`: a few on the
+/// stack, more on the heap.
+#[derive(Default)]
+struct Ties {
+    n: usize,
+    small: [(u32, f64); 8],
+    more: Vec<(u32, f64)>,
+}
+
+impl Ties {
+    fn push(&mut self, id: u32, f: f64) {
+        if self.n < self.small.len() {
+            self.small[self.n] = (id, f);
+        } else {
+            self.more.push((id, f));
+        }
+        self.n += 1;
+    }
+    fn iter(&self) -> impl Iterator<Item = (u32, f64)> + '_ {
+        self.small[..self.n.min(self.small.len())].iter().chain(&self.more).copied()
     }
 }

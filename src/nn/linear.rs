@@ -6,18 +6,33 @@ use super::NearestNeighbors;
 #[derive(Debug, Default, Clone)]
 pub struct LinearScan {
     len: usize,
+    removed: Vec<bool>,
+}
+
+impl LinearScan {
+    fn live(&self) -> impl Iterator<Item = u32> + '_ {
+        (0..self.len as u32).filter(|&id| !self.removed.get(id as usize).copied().unwrap_or(false))
+    }
 }
 
 impl NearestNeighbors for LinearScan {
     fn insert(&mut self, _coords: &[f64]) {
         self.len += 1;
     }
+    fn remove(&mut self, id: u32, _coords: &[f64]) {
+        if self.removed.len() < self.len {
+            self.removed.resize(self.len, false);
+        }
+        if let Some(r) = self.removed.get_mut(id as usize) {
+            *r = true;
+        }
+    }
     fn len(&self) -> usize {
         self.len
     }
     fn nearest(&self, _query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
         let mut best: Option<(u32, f64)> = None;
-        for id in 0..self.len as u32 {
+        for id in self.live() {
             let d = dist(id);
             if best.is_none_or(|(_, bd)| d < bd) {
                 best = Some((id, d));
@@ -26,10 +41,10 @@ impl NearestNeighbors for LinearScan {
         best
     }
     fn within(&self, _query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
-        (0..self.len as u32).filter(|&id| dist(id) <= radius).collect()
+        self.live().filter(|&id| dist(id) <= radius).collect()
     }
     fn k_nearest(&self, _query: &[f64], k: usize, dist: &dyn Fn(u32) -> f64) -> Vec<(f64, u32)> {
-        let mut all: Vec<(f64, u32)> = (0..self.len as u32).map(|id| (dist(id), id)).collect();
+        let mut all: Vec<(f64, u32)> = self.live().map(|id| (dist(id), id)).collect();
         let order = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
         if k < all.len() {
             all.select_nth_unstable_by(k, order);

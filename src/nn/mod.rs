@@ -28,17 +28,23 @@ pub enum NnKind {
 }
 
 /// An index of node coordinates, with ids `0..len` in insertion order.
+///
+/// `dist(id)` is the caller's distance from node `id` to the query: the space's metric,
+/// which must equal the weighted norm of the index's [`AxisMetric`](crate::space::AxisMetric)s
+/// up to rounding. The index finds candidates with its own copy of the coordinates and calls
+/// `dist` only to decide among them, so answers are exactly the linear scan's under `dist`.
 pub trait NearestNeighbors {
     /// Adds node `len()` at `coords`.
     fn insert(&mut self, coords: &[f64]);
-    /// Number of nodes.
+    /// Removes node `id` (inserted at `coords`): no later query returns it. Ids are not reused.
+    fn remove(&mut self, id: u32, coords: &[f64]);
+    /// Number of nodes inserted (removed ones included).
     fn len(&self) -> usize;
-    /// Whether empty.
+    /// Whether nothing was inserted.
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
-    /// The nearest node to `query` under `dist(id)` (which must be >= the per-axis coordinate
-    /// difference for indexes that prune), smallest id on ties.
+    /// The nearest node to `query` under `dist`, smallest id on ties.
     fn nearest(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)>;
     /// All nodes with `dist(id) <= radius`, in increasing id order.
     fn within(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32>;

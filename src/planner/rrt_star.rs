@@ -338,7 +338,7 @@ where
                 improvements.push((it, c));
                 emit!(sink, Event::BestCost(BestCost { iteration: it, node: k, cost: c }));
                 if params.informed {
-                    informed_update(problem, &mut t, &mut candidates, c, it, sink);
+                    informed_update(problem, &mut t, &mut index, &mut candidates, c, it, sink);
                 }
             }
         }
@@ -375,9 +375,10 @@ where
 
 /// Informed RRT*: records the new ellipse and prunes every node that cannot improve a
 /// solution of cost `c_best` (outside the ellipse, with no descendant inside it).
-fn informed_update<Sp, Mc, S>(
+fn informed_update<Sp, Mc, S, N>(
     problem: &Problem<'_, Sp, Mc>,
     t: &mut StarTree<Sp::State>,
+    index: &mut N,
     candidates: &mut Vec<NodeId>,
     c_best: f64,
     it: u64,
@@ -386,6 +387,7 @@ fn informed_update<Sp, Mc, S>(
     Sp: StateSpace,
     Mc: MotionChecker<Sp::State>,
     S: EventSink<Sp::State>,
+    N: NearestNeighbors,
 {
     let space = problem.space;
     let e =
@@ -416,6 +418,7 @@ fn informed_update<Sp, Mc, S>(
             continue;
         }
         t.pruned[u as usize] = true;
+        index.remove(u, q.coords());
         if let Some(p) = t.parent[u as usize] {
             t.kids[p as usize].retain(|&x| x != u);
         }
