@@ -23,7 +23,7 @@ pub enum Format {
 /// Arguments of `rrtrace bench`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  rrtrace bench --map maps/tutorial.toml --rng python --seeds 0..50 --set goal_bias=0,0.05,0.2,0.5\n  rrtrace bench --map maps/tutorial.toml --seeds 0..20 --runs-out runs.csv --plot iterations.svg"
+    after_help = "Examples:\n  rrtrace bench --map maps/tutorial.toml --rng python --seeds 0..50 --set goal_bias=0,0.05,0.2,0.5\n  rrtrace bench --map maps/tutorial.toml --seeds 0..20 --runs-out runs.csv --plot iterations.svg\n  rrtrace bench --perf --map maps/tutorial.toml --perf-sizes 20000,200000,1000000"
 )]
 pub struct BenchArgs {
     /// Map file (TOML).
@@ -61,6 +61,17 @@ pub struct BenchArgs {
     /// this value (runs that never reach it count as not reached).
     #[arg(long)]
     pub target_cost: Option<f64>,
+    /// Print the scale table instead: RRT with `--explore` on `--map`, unrecorded, to MCAP
+    /// and to `.rrd`, at each of `--perf-sizes` iterations (nodes/s, time ratio to the
+    /// unrecorded run, bytes per event, peak memory), one child process per cell.
+    #[arg(long)]
+    pub perf: bool,
+    /// Iteration counts for `--perf`.
+    #[arg(long, value_delimiter = ',', default_value = "20000,200000,1000000")]
+    pub perf_sizes: Vec<u64>,
+    /// Sinks for `--perf`.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "none,mcap,rrd")]
+    pub perf_sinks: Vec<super::perf::PerfSink>,
 }
 
 /// Parses `A..B`, `A..=B` or `a,b,c`.
@@ -108,6 +119,10 @@ fn fmt_med(v: f64) -> String {
 
 /// Runs `bench`.
 pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
+    if args.perf {
+        load_map(&args.map)?;
+        return super::perf::run(&args.map, &args.perf_sizes, &args.perf_sinks, args.format == Format::Json);
+    }
     if let Some(p) = &args.plot {
         let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         if ext != "svg" && ext != "png" {

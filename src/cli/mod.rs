@@ -5,6 +5,7 @@ mod analyze;
 mod bench;
 mod inspect;
 mod output;
+mod perf;
 mod picture;
 mod plan;
 mod sweep;

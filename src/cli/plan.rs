@@ -258,6 +258,7 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
             "events": events,
             "files": files,
             "planning_s": out.planning_seconds,
+            "peak_rss_bytes": super::perf::peak_rss_bytes(),
         });
         println!("{}", serde_json::to_string(&json)?);
         return Ok(());

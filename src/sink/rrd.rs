@@ -60,7 +60,12 @@ pub struct RrdSink {
     /// Node positions, kept only when the Voronoi layer is on.
     sites: Vec<[f64; 2]>,
     bounds: crate::map::Bounds,
+    /// The iteration at which the next blocking flush happens.
+    next_flush: u64,
 }
+
+/// Iterations between blocking flushes (see `log_frame`).
+const FLUSH_EVERY: u64 = 8192;
 
 impl std::fmt::Debug for RrdSink {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -117,6 +122,7 @@ impl RrdSink {
             rewires_seen: false,
             sites: Vec::new(),
             bounds: map.bounds,
+            next_flush: FLUSH_EVERY,
         };
         sink.log_world(map, header);
         // Flush the static data on its own: the batcher orders the chunks of one entity by a
@@ -277,6 +283,14 @@ impl RrdSink {
     }
 
     fn log_frame(&mut self, f: &Frame) {
+        // Backpressure: the SDK hands chunks to its file writer through an unbounded queue,
+        // which grows without limit while planning outpaces encoding. Waiting for it every
+        // FLUSH_EVERY iterations bounds memory by what those iterations log.
+        if f.iteration >= self.next_flush {
+            self.next_flush = f.iteration + FLUSH_EVERY;
+            let r = self.rec.flush_blocking();
+            self.check(r);
+        }
         self.rec.set_time_sequence(ITERATION_TIMELINE, f.iteration as i64);
         for c in &f.tree {
             let id = format!("world/tree/chunk_{:05}", c.index);

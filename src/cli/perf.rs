@@ -1,0 +1,137 @@
+//! `rrtrace bench --perf`: the scale table. Each cell is one `rrtrace plan --explore` run in
+//! a child process of this same binary (so peak memory is that run's alone): no sink, the
+//! MCAP sink, the `.rrd` sink, at each size. Printed: nodes per second, the time ratio to
+//! the unrecorded run, bytes per event and peak resident memory.
+
+use super::InputError;
+use anyhow::Context;
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+/// Which sink a cell of the table records to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PerfSink {
+    /// Unrecorded (events counted only).
+    None,
+    /// The MCAP log.
+    Mcap,
+    /// The Rerun `.rrd` view.
+    Rrd,
+}
+
+/// One measured run.
+#[derive(Debug, serde::Serialize)]
+struct Cell {
+    iterations: u64,
+    sink: PerfSink,
+    nodes: u64,
+    events: u64,
+    /// Wall time of the child process: planning, recording and finishing the file.
+    wall_s: f64,
+    /// The planner's own clock (recording included, file finishing not).
+    planning_s: f64,
+    nodes_per_s: f64,
+    /// `wall_s` over the unrecorded run's at the same size.
+    ratio_to_unrecorded: Option<f64>,
+    file_bytes: Option<u64>,
+    bytes_per_event: Option<f64>,
+    peak_rss_mb: Option<f64>,
+}
+
+/// Runs the table for `map` at each size in `sizes` with each of `sinks`; prints it (or JSON).
+pub fn run(map: &Path, sizes: &[u64], sinks: &[PerfSink], json: bool) -> anyhow::Result<u8> {
+    if sizes.is_empty() || sizes.contains(&0) {
+        return Err(InputError("--perf-sizes: give one or more iteration counts > 0".into()).into());
+    }
+    let exe = std::env::current_exe().context("finding this rrtrace binary")?;
+    let dir = tempfile_dir()?;
+    let mut cells: Vec<Cell> = Vec::new();
+    if !json {
+        println!(
+            "{:>10} {:>5} {:>9} {:>9} {:>8} {:>10} {:>7} {:>9} {:>8} {:>8}",
+            "iterations", "sink", "nodes", "events", "wall s", "nodes/s", "ratio", "MB", "B/event", "peak MB"
+        );
+    }
+    for &n in sizes {
+        let mut unrecorded: Option<f64> = None;
+        for &sink in sinks {
+            let file = dir.join(format!("perf_{n}.{}", if sink == PerfSink::Rrd { "rrd" } else { "mcap" }));
+            let mut cmd = Command::new(&exe);
+            cmd.args(["plan", "--explore", "--json", "--seed", "0", "--max-iter", &n.to_string(), "--map"]).arg(map);
+            match sink {
+                PerfSink::None => {}
+                PerfSink::Mcap => {
+                    cmd.arg("--mcap").arg(&file);
+                }
+                PerfSink::Rrd => {
+                    cmd.arg("--rrd").arg(&file);
+                }
+            }
+            let t0 = Instant::now();
+            let out = cmd.output().with_context(|| format!("running {}", exe.display()))?;
+            let wall_s = t0.elapsed().as_secs_f64();
+            if !out.status.success() && out.status.code() != Some(3) {
+                anyhow::bail!("plan --max-iter {n} ({sink:?}) failed: {}", String::from_utf8_lossy(&out.stderr).trim());
+            }
+            let v: serde_json::Value = serde_json::from_slice(&out.stdout).context("reading plan --json output")?;
+            let events: u64 = v["events"].as_object().map_or(0, |m| m.values().filter_map(|x| x.as_u64()).sum());
+            let nodes = v["nodes"].as_u64().unwrap_or(0);
+            let file_bytes = (sink != PerfSink::None).then(|| std::fs::metadata(&file).map(|m| m.len()).ok()).flatten();
+            if sink == PerfSink::None {
+                unrecorded = Some(wall_s);
+            }
+            let cell = Cell {
+                iterations: n,
+                sink,
+                nodes,
+                events,
+                wall_s,
+                planning_s: v["planning_s"].as_f64().unwrap_or(f64::NAN),
+                nodes_per_s: nodes as f64 / wall_s,
+                ratio_to_unrecorded: unrecorded.map(|u| wall_s / u),
+                file_bytes,
+                bytes_per_event: file_bytes.map(|b| b as f64 / events.max(1) as f64),
+                peak_rss_mb: v["peak_rss_bytes"].as_u64().map(|b| b as f64 / 1e6),
+            };
+            let _ = std::fs::remove_file(&file);
+            if !json {
+                let opt = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |x| format!("{x:.p$}"));
+                println!(
+                    "{:>10} {:>5} {:>9} {:>9} {:>8.3} {:>10.0} {:>7} {:>9} {:>8} {:>8}",
+                    cell.iterations,
+                    format!("{:?}", cell.sink).to_lowercase(),
+                    cell.nodes,
+                    cell.events,
+                    cell.wall_s,
+                    cell.nodes_per_s,
+                    opt(cell.ratio_to_unrecorded, 2),
+                    opt(cell.file_bytes.map(|b| b as f64 / 1e6), 1),
+                    opt(cell.bytes_per_event, 1),
+                    opt(cell.peak_rss_mb, 0),
+                );
+            }
+            cells.push(cell);
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&cells)?);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(super::EXIT_OK)
+}
+
+fn tempfile_dir() -> anyhow::Result<std::path::PathBuf> {
+    let dir = std::env::temp_dir().join(format!("rrtrace-perf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    Ok(dir)
+}
+
+/// This process's peak resident memory in bytes (Linux: `VmHWM` of `/proc/self/status`).
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
