@@ -248,8 +248,22 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
         }
         entities.push(e);
     }
-    if let Some(c) = &f.rejected {
+    if let Some(c) = &f.fresh {
+        // The tree's newest edges, not yet in their chunk's entity.
+        let mut e = entity(it, "tree/fresh".into());
+        e.lines.push(segments(&c.segments, 0.02, palette::TREE, 0.01));
+        if !c.goal_segments.is_empty() {
+            e.lines.push(segments(&c.goal_segments, 0.02, palette::GOAL_TREE, 0.01));
+        }
+        entities.push(e);
+    }
+    for c in &f.rejected {
         let mut e = entity(it, format!("rejected/chunk_{:05}", c.index));
+        e.lines.push(segments(&c.segments, 0.015, palette::REJECTED, 0.008));
+        entities.push(e);
+    }
+    if let Some(c) = &f.rejected_fresh {
+        let mut e = entity(it, "rejected/fresh".into());
         e.lines.push(segments(&c.segments, 0.015, palette::REJECTED, 0.008));
         entities.push(e);
     }

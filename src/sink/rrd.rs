@@ -62,6 +62,8 @@ pub struct RrdSink {
     bounds: crate::map::Bounds,
     /// The iteration at which the next blocking flush happens.
     next_flush: u64,
+    /// Whether the fresh goal-tree entities exist (from then on they are logged with the rest).
+    goal_fresh_seen: bool,
 }
 
 /// Iterations between blocking flushes (see `log_frame`).
@@ -123,6 +125,7 @@ impl RrdSink {
             sites: Vec::new(),
             bounds: map.bounds,
             next_flush: FLUSH_EVERY,
+            goal_fresh_seen: false,
         };
         sink.log_world(map, header);
         // Flush the static data on its own: the batcher orders the chunks of one entity by a
@@ -325,7 +328,50 @@ impl RrdSink {
                     .with_draw_order(21.0),
             );
         }
-        if let Some(c) = &f.rejected {
+        if let Some(c) = &f.fresh {
+            // The tree's newest edges, not yet in their chunk's entity (cleared when empty).
+            self.log(
+                "world/tree/fresh/edges",
+                &LineStrips2D::new(seg_strips(&c.segments))
+                    .with_colors([rgba(palette::TREE)])
+                    .with_radii([0.012])
+                    .with_draw_order(20.0),
+            );
+            self.log(
+                "world/tree/fresh/nodes",
+                &Points2D::new(c.points.iter().map(|p| p32(*p)))
+                    .with_colors([rgba(palette::TREE)])
+                    .with_radii([0.035])
+                    .with_draw_order(21.0),
+            );
+            if !c.goal_segments.is_empty() || !c.goal_points.is_empty() || self.goal_fresh_seen {
+                self.goal_fresh_seen = true;
+                self.log(
+                    "world/tree/fresh/goal_edges",
+                    &LineStrips2D::new(seg_strips(&c.goal_segments))
+                        .with_colors([rgba(palette::GOAL_TREE)])
+                        .with_radii([0.012])
+                        .with_draw_order(20.0),
+                );
+                self.log(
+                    "world/tree/fresh/goal_nodes",
+                    &Points2D::new(c.goal_points.iter().map(|p| p32(*p)))
+                        .with_colors([rgba(palette::GOAL_TREE)])
+                        .with_radii([0.035])
+                        .with_draw_order(21.0),
+                );
+            }
+        }
+        if let Some(c) = &f.rejected_fresh {
+            self.log(
+                "world/rejected/fresh",
+                &LineStrips2D::new(seg_strips(&c.segments))
+                    .with_colors([rgba(palette::REJECTED)])
+                    .with_radii([0.01])
+                    .with_draw_order(15.0),
+            );
+        }
+        for c in &f.rejected {
             self.log(
                 &format!("world/rejected/chunk_{:05}", c.index),
                 &LineStrips2D::new(seg_strips(&c.segments))

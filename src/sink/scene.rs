@@ -3,8 +3,12 @@
 //!
 //! Both the Foxglove scene (MCAP) and the Rerun view are built from [`Frame`]s, so they
 //! show the same thing. The tracker keeps each node's position, parent and tree (memory
-//! bounded by the tree itself); a chunk is rebuilt and re-sent when one of its nodes is added
-//! or rewired (RRT*), so old chunks change only when their edges do.
+//! bounded by the tree itself). The chunk that is filling is re-sent only every [`FRESH`]
+//! edges (and when it completes); the edges added since then go in one small `fresh` entity,
+//! re-sent each iteration, so a view always shows the whole tree while the data sent per
+//! iteration stays a few edges (re-sending the whole filling chunk cost ~32 edges an
+//! iteration). A chunk is also rebuilt and re-sent when one of its nodes is rewired (RRT*) or
+//! pruned, so old chunks change only when their edges do.
 
 use crate::event::{Event, NodeId, ShortcutOutcome};
 use crate::scenario::View;
@@ -12,6 +16,9 @@ use crate::space::State;
 
 /// Edges per tree (and rejected-edge) chunk: one entity each, re-sent while it fills.
 pub const TREE_CHUNK: usize = 64;
+
+/// The filling chunk's entity is re-sent every this many of its edges; the rest are `fresh`.
+pub const FRESH: usize = 8;
 
 /// A drawn segment.
 pub type Seg = [[f64; 2]; 2];
@@ -58,8 +65,12 @@ pub struct Frame {
     pub iteration: u64,
     /// Tree chunks that changed (a node added, or rewired), by index.
     pub tree: Vec<Chunk>,
-    /// The rejected-edge chunk that grew, if any.
-    pub rejected: Option<Chunk>,
+    /// Rejected-edge chunks re-sent this iteration (every [`FRESH`] rejections, and when full).
+    pub rejected: Vec<Chunk>,
+    /// The tree's edges not yet in a chunk entity, when they changed (may be empty: clear it).
+    pub fresh: Option<Chunk>,
+    /// The rejected edges not yet in a chunk entity, when they changed (may be empty).
+    pub rejected_fresh: Option<Chunk>,
     /// This iteration's sample and whether it was the goal.
     pub sample: Option<([f64; 2], bool)>,
     /// This iteration's nearest node position.
@@ -132,6 +143,14 @@ pub struct SceneTracker {
     rejected_total: usize,
     frame: Frame,
     rejected_dirty: bool,
+    /// Rejected edges of the current chunk already sent in its entity.
+    rejected_published: usize,
+    /// The rejected-fresh range last sent: (chunk, from, to).
+    rejected_fresh_sent: (usize, usize, usize),
+    /// Nodes `0..published_end` are in sent chunk entities; the rest are fresh.
+    published_end: usize,
+    /// The fresh node range last sent.
+    fresh_sent: (usize, usize),
     started: bool,
     shortcut_path: Vec<[f64; 2]>,
     view: View,
@@ -216,11 +235,30 @@ impl SceneTracker {
     fn take_frame(&mut self, next_iteration: u64) -> Frame {
         let mut f = std::mem::take(&mut self.frame);
         let dirty = std::mem::take(&mut self.dirty_chunks);
+        let len = self.node_xy.len();
+        for &c in &dirty {
+            self.published_end = self.published_end.max(((c + 1) * TREE_CHUNK).min(len));
+        }
         f.tree = dirty.into_iter().map(|c| self.build_chunk(c)).collect();
+        let fresh = (self.published_end.min(len), len);
+        if fresh != self.fresh_sent {
+            let index = fresh.0 / TREE_CHUNK;
+            f.fresh = Some(self.build_range(index, fresh.0, fresh.1));
+            self.fresh_sent = fresh;
+        }
         if self.rejected_dirty {
-            f.rejected = Some(self.rejected_chunk.clone());
+            f.rejected.push(self.rejected_chunk.clone());
+            self.rejected_published = self.rejected_chunk.segments.len();
         }
         self.rejected_dirty = false;
+        let r = (self.rejected_chunk.index, self.rejected_published, self.rejected_chunk.segments.len());
+        let r_sent = self.rejected_fresh_sent;
+        // Changed, unless both the old and the new range are empty.
+        if r != r_sent && !(r.1 == r.2 && r_sent.1 == r_sent.2) {
+            let segments = self.rejected_chunk.segments[r.1..r.2].to_vec();
+            f.rejected_fresh = Some(Chunk { index: r.0, segments, ..Chunk::default() });
+        }
+        self.rejected_fresh_sent = r;
         self.frame.stats = f.stats;
         self.frame.stats.iteration = next_iteration;
         self.frame.iteration = next_iteration;
@@ -280,11 +318,20 @@ impl SceneTracker {
                 f.stats.rejections += 1;
                 let index = self.rejected_total / TREE_CHUNK;
                 if index != self.rejected_chunk.index || self.rejected_chunk.segments.is_empty() {
-                    self.rejected_chunk = Chunk { index, ..Chunk::default() };
+                    let done = std::mem::replace(&mut self.rejected_chunk, Chunk { index, ..Chunk::default() });
+                    if self.rejected_dirty {
+                        // Completed in this same iteration: send it before starting the next.
+                        f.rejected.push(done);
+                        self.rejected_dirty = false;
+                    }
+                    self.rejected_published = 0;
                 }
                 self.rejected_chunk.segments.push(seg);
                 self.rejected_total += 1;
-                self.rejected_dirty = true;
+                let k = self.rejected_chunk.segments.len();
+                if k.is_multiple_of(FRESH) || k == TREE_CHUNK {
+                    self.rejected_dirty = true;
+                }
             }
             Event::NodeAdded(e) => {
                 let p = xy(&e.state);
@@ -373,15 +420,25 @@ impl SceneTracker {
         self.node_xy[id] = p;
         self.node_parent[id] = parent;
         self.node_tree[id] = tree;
-        self.dirty_chunks.insert(id / TREE_CHUNK);
+        // Nodes in their chunk after this one (ids are dense): the chunk is re-sent every
+        // FRESH nodes and when full; in between the node is fresh.
+        let k = id % TREE_CHUNK + 1;
+        if k.is_multiple_of(FRESH) || k == TREE_CHUNK || id < self.published_end {
+            self.dirty_chunks.insert(id / TREE_CHUNK);
+        }
         self.frame.stats.nodes = self.node_xy.len() as u64;
     }
 
     /// Chunk `index` as it stands: its nodes in id order, each with the edge from its parent.
     fn build_chunk(&self, index: usize) -> Chunk {
+        self.build_range(index, index * TREE_CHUNK, (index + 1) * TREE_CHUNK)
+    }
+
+    /// Nodes `from..to` (as far as they exist), labelled chunk `index`.
+    fn build_range(&self, index: usize, from: usize, to: usize) -> Chunk {
         let mut c = Chunk { index, ..Chunk::default() };
-        let end = ((index + 1) * TREE_CHUNK).min(self.node_xy.len());
-        for id in (index * TREE_CHUNK..end).filter(|&id| !self.node_pruned[id]) {
+        let end = to.min(self.node_xy.len());
+        for id in (from.min(end)..end).filter(|&id| !self.node_pruned[id]) {
             let p = self.node_xy[id];
             let seg = self.node_parent[id].and_then(|q| self.node_xy.get(q as usize)).map(|a| [*a, p]);
             if self.node_tree[id] == 0 {
@@ -393,5 +450,94 @@ impl SceneTracker {
             }
         }
         c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::event::{EdgeRejected, NodeAdded};
+    use std::collections::BTreeMap;
+
+    /// After every frame, the latest contents of the chunk entities plus the fresh entity are
+    /// exactly the edges added so far (and likewise for rejected edges), while a frame sends
+    /// at most a chunk plus the fresh edges, not the whole filling chunk each time.
+    #[test]
+    fn chunks_plus_fresh_always_show_the_whole_tree() {
+        let mut t = SceneTracker::new();
+        let (mut tree, mut rejected): (BTreeMap<usize, Vec<Seg>>, BTreeMap<usize, Vec<Seg>>) = Default::default();
+        let (mut fresh, mut rejected_fresh): (Vec<Seg>, Vec<Seg>) = Default::default();
+        let (mut want, mut want_rejected): (Vec<Seg>, Vec<Seg>) = Default::default();
+        let mut pts: Vec<[f64; 2]> = Vec::new();
+        let mut sent_per_frame = Vec::new();
+        let mut check = |f: Frame, want: &[Seg], want_rejected: &[Seg]| {
+            let mut sent = 0;
+            for c in f.tree {
+                sent += c.segments.len();
+                tree.insert(c.index, c.segments);
+            }
+            for c in f.rejected {
+                rejected.insert(c.index, c.segments);
+            }
+            if let Some(c) = f.fresh {
+                sent += c.segments.len();
+                fresh = c.segments;
+            }
+            if let Some(c) = f.rejected_fresh {
+                rejected_fresh = c.segments;
+            }
+            sent_per_frame.push(sent);
+            let mut shown: Vec<Seg> = tree.values().flatten().copied().chain(fresh.iter().copied()).collect();
+            let mut all = want.to_vec();
+            let key = |s: &Seg| s.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+            shown.sort_by_key(key);
+            all.sort_by_key(key);
+            assert_eq!(shown, all, "tree shown at iteration {}", f.iteration);
+            let mut shown_r: Vec<Seg> =
+                rejected.values().flatten().copied().chain(rejected_fresh.iter().copied()).collect();
+            let mut all_r = want_rejected.to_vec();
+            shown_r.sort_by_key(key);
+            all_r.sort_by_key(key);
+            assert_eq!(shown_r, all_r, "rejections shown at iteration {}", f.iteration);
+        };
+        for it in 0..1000u64 {
+            // Up to three nodes an iteration (as RRT-Connect adds), and some rejections.
+            for k in 0..(it % 3 + 1) {
+                let id = pts.len() as u32;
+                let p = [it as f64, k as f64];
+                let parent = if id == 0 { None } else { Some((id * 7 + 3) % id) };
+                if let Some(q) = parent {
+                    want.push([pts[q as usize], p]);
+                }
+                pts.push(p);
+                let e: Event<[f64; 2]> =
+                    Event::NodeAdded(NodeAdded { iteration: it, node: id, parent, state: p, cost: 0.0, tree: 0 });
+                if let Some(f) = t.push(&e) {
+                    check(f, &want[..want.len() - usize::from(parent.is_some())], &want_rejected);
+                }
+            }
+            for _ in 0..(it % 4 == 1) as usize * (1 + it as usize % 3) {
+                let from = (it as u32 * 13) % pts.len() as u32;
+                let to = [it as f64 + 0.5, -1.0];
+                let e: Event<[f64; 2]> = Event::EdgeRejected(EdgeRejected {
+                    iteration: it,
+                    from,
+                    to,
+                    obstacle: None,
+                    contact: None,
+                    tree: 0,
+                });
+                let before = want_rejected.clone();
+                want_rejected.push([pts[from as usize], to]);
+                if let Some(f) = t.push(&e) {
+                    check(f, &want, &before);
+                }
+            }
+        }
+        if let Some(f) = t.finish() {
+            check(f, &want, &want_rejected);
+        }
+        let mean = sent_per_frame.iter().sum::<usize>() as f64 / sent_per_frame.len() as f64;
+        assert!(mean < 20.0, "edges sent per frame: {mean}");
     }
 }
