@@ -168,9 +168,15 @@ where
     // Nodes within the goal tolerance that see the goal (their positions never change).
     let mut candidates: Vec<NodeId> = Vec::new();
     let sees_goal = |q: &Sp::State| space.distance(q, goal) <= problem.goal_tolerance && checker.motion_free(q, goal);
+    let mut is_candidate: Vec<bool> = vec![false];
     if sees_goal(&problem.start) {
         candidates.push(0);
+        is_candidate[0] = true;
     }
+    // Nodes whose cost dropped (or that joined) this iteration. Costs only ever drop, so the
+    // best solution can only change through one of them: checking these instead of every
+    // candidate keeps the step independent of how many nodes crowd the goal region.
+    let mut touched: Vec<NodeId> = candidates.clone();
     let mut best: Option<(f64, NodeId)> = None;
     let mut first = None;
     let clock = Instant::now();
@@ -284,6 +290,7 @@ where
             let old_cost = t.cost[k as usize];
             t.parent[k as usize] = Some(id);
             t.cost[k as usize] = c;
+            touched.push(k);
             updated.clear();
             if params.propagate {
                 stack.clear();
@@ -294,6 +301,7 @@ where
                         let cv = t.cost[u as usize] + space.distance(&t.states[u as usize], &t.states[v as usize]);
                         t.cost[v as usize] = cv;
                         updated.push((v, cv));
+                        touched.push(v);
                         stack.push(v);
                     }
                 }
@@ -319,15 +327,20 @@ where
                 }));
             }
         }
+        is_candidate.push(false);
         if sees_goal(&new) {
             candidates.push(id);
+            is_candidate[id as usize] = true;
+            touched.push(id);
         }
-        // The best solution as it stands (costs may have dropped through rewiring).
-        let now = candidates
-            .iter()
-            .map(|&k| (t.cost[k as usize] + space.distance(&t.states[k as usize], goal), k))
+        // The best solution as it stands (costs may have dropped through rewiring): the
+        // cheapest touched candidate, the smallest id on ties (the first in `candidates`).
+        let now = touched
+            .drain(..)
+            .filter(|&k| is_candidate[k as usize] && !t.pruned[k as usize])
+            .map(|k| (t.cost[k as usize] + space.distance(&t.states[k as usize], goal), k))
             .fold(None, |acc: Option<(f64, NodeId)>, x| match acc {
-                Some(a) if a.0 <= x.0 => Some(a),
+                Some(a) if a.0 < x.0 || (a.0 == x.0 && a.1 <= x.1) => Some(a),
                 _ => Some(x),
             });
         if let Some((c, k)) = now {
