@@ -5,7 +5,7 @@
 //! - `rrt_nn`: the same run with the linear scan and the k-d tree.
 //! - `scale`: unrecorded RRT with `--explore` at 2*10^4 and 2*10^5 iterations next to the
 //!   bare k-d loop (kiddo's `KdTree`: uniform sample, nearest, steer by 0.5, insert; no
-//!   collision checks), the limit of the data structure. 10^6 nodes: `rrtrace bench --perf`.
+//!   collision checks), the limit of the data structure; also at 10^6 iterations.
 //! - `family`: every planner on the tutorial map (3,000-iteration budget; RRT and RRT-Connect
 //!   stop at their first path) with no sink, a counting sink and the MCAP sink.
 //!
@@ -144,7 +144,7 @@ fn scale(c: &mut Criterion) {
     let scenario = Scenario::certified(&map).unwrap();
     let mut g = c.benchmark_group("scale");
     g.sample_size(10).measurement_time(Duration::from_secs(15)).warm_up_time(Duration::from_secs(1));
-    for iterations in [20_000u64, 200_000] {
+    for iterations in [20_000u64, 200_000, 1_000_000] {
         let mut p = spec(&map, NnKind::KdTree);
         p.params.max_iter = iterations;
         g.bench_function(format!("rrt_unrecorded/{iterations}"), |b| b.iter(|| black_box(run(&scenario, &p, &mut ()))));

@@ -72,6 +72,9 @@ const MAX_HEIGHT: f64 = 8192.0;
 /// Start-tree and goal-tree colours (bidirectional planners draw the second tree in orange).
 const TREE_COLORS: [[f64; 4]; 2] = [palette::TREE, palette::GOAL_TREE];
 
+/// Trees with more nodes than this are drawn as batched paths without node dots.
+const LARGE_TREE: usize = 20_000;
+
 /// Draws `snap` over `map`, with `caption` (one or more lines) above the legend.
 pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption: &str) -> Svg {
     let b = map.bounds;
@@ -163,8 +166,12 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
     }
     if layers.rejected {
         let c = css(palette::REJECTED);
-        for (a, to, contact) in &snap.rejected {
-            svg.line(px(*a), px(contact.unwrap_or(*to)), &c, lw(1.0));
+        if snap.rejected.len() > LARGE_TREE {
+            svg.segments(snap.rejected.iter().map(|(a, to, contact)| (px(*a), px(contact.unwrap_or(*to)))), &c, lw(1.0));
+        } else {
+            for (a, to, contact) in &snap.rejected {
+                svg.line(px(*a), px(contact.unwrap_or(*to)), &c, lw(1.0));
+            }
         }
     }
     if let (true, Some(res)) = (layers.tree, snap.grid_resolution) {
@@ -187,7 +194,16 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             svg.poly(&pts, false, "none", &css(palette::QUERY), lw(2.8));
         }
     }
-    if layers.tree {
+    if layers.tree && snap.nodes.len() > LARGE_TREE {
+        // A large tree: edges batched into a few paths per tree, no node dots (at this density
+        // they would only cover the edges).
+        for tree in 0..2u8 {
+            let edges = snap.nodes.iter().filter(|n| !n.pruned && n.tree.min(1) == tree).filter_map(|n| {
+                n.parent.and_then(|p| snap.nodes.get(p as usize)).map(|p| (px(p.at), px(n.at)))
+            });
+            svg.segments(edges, &css(TREE_COLORS[usize::from(tree)]), lw(1.0));
+        }
+    } else if layers.tree {
         for n in snap.nodes.iter().filter(|n| !n.pruned) {
             let col = css(TREE_COLORS[usize::from(n.tree.min(1))]);
             if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {

@@ -54,6 +54,30 @@ impl Svg {
         );
     }
 
+    /// Many segments of one colour as `<path>` elements of at most 4,096 segments each (a
+    /// picture of a 10^6-node tree stays within the SVG parser's element limit).
+    pub fn segments(&mut self, segs: impl IntoIterator<Item = ([f64; 2], [f64; 2])>, stroke: &str, width: f64) {
+        let mut d = String::new();
+        let mut n = 0;
+        let flush = |d: &mut String, body: &mut String| {
+            if !d.is_empty() {
+                let _ = writeln!(
+                    body,
+                    r#"<path d="{d}" fill="none" stroke="{stroke}" stroke-width="{width:.2}" stroke-linecap="round"/>"#
+                );
+                d.clear();
+            }
+        };
+        for (a, b) in segs {
+            let _ = write!(d, "M{:.2} {:.2}L{:.2} {:.2}", a[0], a[1], b[0], b[1]);
+            n += 1;
+            if n % 4096 == 0 {
+                flush(&mut d, &mut self.body);
+            }
+        }
+        flush(&mut d, &mut self.body);
+    }
+
     /// A circle.
     pub fn circle(&mut self, c: [f64; 2], r: f64, fill: &str, stroke: &str, stroke_width: f64) {
         let _ = writeln!(
