@@ -167,7 +167,11 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
     if layers.rejected {
         let c = css(palette::REJECTED);
         if snap.rejected.len() > LARGE_TREE {
-            svg.segments(snap.rejected.iter().map(|(a, to, contact)| (px(*a), px(contact.unwrap_or(*to)))), &c, lw(1.0));
+            svg.segments(
+                snap.rejected.iter().map(|(a, to, contact)| (px(*a), px(contact.unwrap_or(*to)))),
+                &c,
+                lw(1.0),
+            );
         } else {
             for (a, to, contact) in &snap.rejected {
                 svg.line(px(*a), px(contact.unwrap_or(*to)), &c, lw(1.0));
@@ -198,9 +202,11 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         // A large tree: edges batched into a few paths per tree, no node dots (at this density
         // they would only cover the edges).
         for tree in 0..2u8 {
-            let edges = snap.nodes.iter().filter(|n| !n.pruned && n.tree.min(1) == tree).filter_map(|n| {
-                n.parent.and_then(|p| snap.nodes.get(p as usize)).map(|p| (px(p.at), px(n.at)))
-            });
+            let edges = snap
+                .nodes
+                .iter()
+                .filter(|n| !n.pruned && n.tree.min(1) == tree)
+                .filter_map(|n| n.parent.and_then(|p| snap.nodes.get(p as usize)).map(|p| (px(p.at), px(n.at))));
             svg.segments(edges, &css(TREE_COLORS[usize::from(tree)]), lw(1.0));
         }
     } else if layers.tree {
