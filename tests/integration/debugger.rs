@@ -240,3 +240,49 @@ fn a_corrupt_record_length_is_reported_not_allocated() {
     let out = rrtrace(&["inspect", bad.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", show(&out));
 }
+
+#[test]
+fn bench_perf_measures_every_sink_at_every_size() {
+    let out = rrtrace(&[
+        "bench",
+        "--perf",
+        "--map",
+        "maps/tutorial.toml",
+        "--perf-sizes",
+        "2000,4000",
+        "--perf-sinks",
+        "none,mcap",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let cells: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cells = cells.as_array().unwrap();
+    assert_eq!(cells.len(), 4, "{cells:?}");
+    for pair in cells.chunks(2) {
+        let (none, mcap) = (&pair[0], &pair[1]);
+        assert_eq!((none["sink"].as_str(), mcap["sink"].as_str()), (Some("none"), Some("mcap")));
+        // The same run either way: the sink does not change what the planner does.
+        assert_eq!(none["nodes"], mcap["nodes"]);
+        assert_eq!(none["events"], mcap["events"]);
+        assert!(none["events"].as_u64().unwrap() > none["nodes"].as_u64().unwrap());
+        assert_eq!(none["ratio_to_unrecorded"].as_f64(), Some(1.0));
+        assert!(none["file_bytes"].is_null());
+        let bytes = mcap["file_bytes"].as_u64().unwrap();
+        let per_event = mcap["bytes_per_event"].as_f64().unwrap();
+        assert!((per_event - bytes as f64 / mcap["events"].as_f64().unwrap()).abs() < 1e-9);
+        assert!(mcap["ratio_to_unrecorded"].as_f64().unwrap() > 0.0);
+        if cfg!(target_os = "linux") {
+            assert!(mcap["peak_rss_mb"].as_f64().unwrap() > 0.0);
+        }
+    }
+    assert!(cells[2]["nodes"].as_u64() > cells[0]["nodes"].as_u64(), "more iterations, more nodes");
+    // The plain table has a header and one line per cell.
+    let out =
+        rrtrace(&["bench", "--perf", "--map", "maps/tutorial.toml", "--perf-sizes", "1000", "--perf-sinks", "none"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.lines().next().unwrap().contains("nodes/s") && text.lines().count() == 2, "{text}");
+    let bad = rrtrace(&["bench", "--perf", "--map", "maps/tutorial.toml", "--perf-sizes", "0"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", show(&bad));
+}
