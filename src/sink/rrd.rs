@@ -7,7 +7,7 @@
 //! time series under `stats/`, and a default blueprint (2D world + time series + run info).
 
 use super::foxglove::palette;
-use super::scene::{Frame, SceneTracker, Seg, ShortcutView};
+use super::scene::{Chunk, Frame, SceneTracker, Seg, ShortcutView};
 use super::{EventSink, RecordingSink, SinkError};
 use crate::event::Event;
 use crate::event::ShortcutOutcome;
@@ -285,6 +285,31 @@ impl RrdSink {
         self.log_static("run", &TextDocument::from_markdown(text));
     }
 
+    /// Logs a tree chunk's (or the fresh range's) edges and nodes under `id`, and the goal
+    /// tree's (bidirectional planners) when `goal_tree`.
+    fn log_tree_part(&mut self, id: &str, c: &Chunk, goal_tree: bool) {
+        let parts = [
+            (palette::TREE, "", &c.segments, &c.points),
+            (palette::GOAL_TREE, "goal_", &c.goal_segments, &c.goal_points),
+        ];
+        for (colour, prefix, segments, points) in parts.into_iter().rev().filter(|p| goal_tree || p.1.is_empty()) {
+            self.log(
+                &format!("{id}/{prefix}edges"),
+                &LineStrips2D::new(seg_strips(segments))
+                    .with_colors([rgba(colour)])
+                    .with_radii([0.012])
+                    .with_draw_order(20.0),
+            );
+            self.log(
+                &format!("{id}/{prefix}nodes"),
+                &Points2D::new(points.iter().map(|p| p32(*p)))
+                    .with_colors([rgba(colour)])
+                    .with_radii([0.035])
+                    .with_draw_order(21.0),
+            );
+        }
+    }
+
     fn log_frame(&mut self, f: &Frame) {
         // Backpressure: the SDK hands chunks to its file writer through an unbounded queue,
         // which grows without limit while planning outpaces encoding. Waiting for it every
@@ -296,71 +321,13 @@ impl RrdSink {
         }
         self.rec.set_time_sequence(ITERATION_TIMELINE, f.iteration as i64);
         for c in &f.tree {
-            let id = format!("world/tree/chunk_{:05}", c.index);
-            if !c.goal_segments.is_empty() || !c.goal_points.is_empty() {
-                self.log(
-                    &format!("{id}/goal_edges"),
-                    &LineStrips2D::new(seg_strips(&c.goal_segments))
-                        .with_colors([rgba(palette::GOAL_TREE)])
-                        .with_radii([0.012])
-                        .with_draw_order(20.0),
-                );
-                self.log(
-                    &format!("{id}/goal_nodes"),
-                    &Points2D::new(c.goal_points.iter().map(|p| p32(*p)))
-                        .with_colors([rgba(palette::GOAL_TREE)])
-                        .with_radii([0.035])
-                        .with_draw_order(21.0),
-                );
-            }
-            self.log(
-                &format!("{id}/edges"),
-                &LineStrips2D::new(seg_strips(&c.segments))
-                    .with_colors([rgba(palette::TREE)])
-                    .with_radii([0.012])
-                    .with_draw_order(20.0),
-            );
-            self.log(
-                &format!("{id}/nodes"),
-                &Points2D::new(c.points.iter().map(|p| p32(*p)))
-                    .with_colors([rgba(palette::TREE)])
-                    .with_radii([0.035])
-                    .with_draw_order(21.0),
-            );
+            let has_goal_tree = !c.goal_segments.is_empty() || !c.goal_points.is_empty();
+            self.log_tree_part(&format!("world/tree/chunk_{:05}", c.index), c, has_goal_tree);
         }
         if let Some(c) = &f.fresh {
             // The tree's newest edges, not yet in their chunk's entity (cleared when empty).
-            self.log(
-                "world/tree/fresh/edges",
-                &LineStrips2D::new(seg_strips(&c.segments))
-                    .with_colors([rgba(palette::TREE)])
-                    .with_radii([0.012])
-                    .with_draw_order(20.0),
-            );
-            self.log(
-                "world/tree/fresh/nodes",
-                &Points2D::new(c.points.iter().map(|p| p32(*p)))
-                    .with_colors([rgba(palette::TREE)])
-                    .with_radii([0.035])
-                    .with_draw_order(21.0),
-            );
-            if !c.goal_segments.is_empty() || !c.goal_points.is_empty() || self.goal_fresh_seen {
-                self.goal_fresh_seen = true;
-                self.log(
-                    "world/tree/fresh/goal_edges",
-                    &LineStrips2D::new(seg_strips(&c.goal_segments))
-                        .with_colors([rgba(palette::GOAL_TREE)])
-                        .with_radii([0.012])
-                        .with_draw_order(20.0),
-                );
-                self.log(
-                    "world/tree/fresh/goal_nodes",
-                    &Points2D::new(c.goal_points.iter().map(|p| p32(*p)))
-                        .with_colors([rgba(palette::GOAL_TREE)])
-                        .with_radii([0.035])
-                        .with_draw_order(21.0),
-                );
-            }
+            self.goal_fresh_seen |= !c.goal_segments.is_empty() || !c.goal_points.is_empty();
+            self.log_tree_part("world/tree/fresh", c, self.goal_fresh_seen);
         }
         if let Some(c) = &f.rejected_fresh {
             self.log(
