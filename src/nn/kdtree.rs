@@ -303,8 +303,10 @@ impl KdTree {
         }
     }
 
-    /// Rebuilds the subtree at slot `n` balanced, from its own points.
-    fn rebuild(&mut self, n: u32) {
+    /// Rebuilds the subtree at slot `n` balanced, from its own live points (removed ones are
+    /// dropped); returns how many points it dropped, for the ancestors' counts.
+    fn rebuild(&mut self, n: u32) -> u32 {
+        let before = self.nodes[n as usize].count;
         self.drain_subtree(n);
         let ids = std::mem::take(&mut self.scratch_ids);
         let coords = std::mem::take(&mut self.scratch_coords);
@@ -312,6 +314,7 @@ impl KdTree {
         self.build(n, &mut order, &ids, &coords);
         self.scratch_ids = ids;
         self.scratch_coords = coords;
+        before - self.nodes[n as usize].count
     }
 
     /// Builds a balanced subtree into node `slot` over the points `order` indexes in
@@ -416,6 +419,64 @@ impl KdTree {
         self.visit(self.root, q, offsets, 0.0, reach, leaf);
     }
 
+    /// Checks the tree's structure (tests): every live point in exactly one leaf, counts and
+    /// boxes that hold their subtrees, no live node or leaf slot on a free list.
+    #[cfg(test)]
+    pub(crate) fn check_structure(&self) {
+        use std::collections::HashSet;
+        if self.root == NONE {
+            return;
+        }
+        let (mut seen, mut nodes, mut slots) = (HashSet::new(), HashSet::new(), HashSet::new());
+        // (node, points under it by the walk)
+        fn walk(
+            t: &KdTree,
+            n: u32,
+            seen: &mut HashSet<u32>,
+            nodes: &mut HashSet<u32>,
+            slots: &mut HashSet<u32>,
+        ) -> usize {
+            assert!(nodes.insert(n), "node {n} reached twice");
+            let node = t.nodes[n as usize];
+            if node.axis == LEAF {
+                assert!(slots.insert(node.a), "leaf slot {} used twice", node.a);
+                assert!(node.count as usize <= BUCKET, "leaf of {} points", node.count);
+                let (base, coords) = t.leaf(&node);
+                for (j, c) in coords.chunks_exact(t.dim).enumerate() {
+                    let id = t.leaf_ids[base + j];
+                    if id != NONE {
+                        assert!(seen.insert(id), "point {id} in two leaves");
+                        let b = &t.boxes[n as usize * 2 * t.dim..(n as usize + 1) * 2 * t.dim];
+                        for i in 0..t.dim {
+                            assert!(b[i] <= c[i] && c[i] <= b[t.dim + i], "point {id} outside its leaf box");
+                        }
+                    }
+                }
+                return node.count as usize;
+            }
+            let under = walk(t, node.a, seen, nodes, slots) + walk(t, node.b, seen, nodes, slots);
+            assert_eq!(under, node.count as usize, "count of node {n}");
+            under
+        }
+        let total = walk(self, self.root, &mut seen, &mut nodes, &mut slots);
+        assert!(total <= self.len);
+        for n in &self.free_nodes {
+            assert!(!nodes.contains(n), "live node {n} on the free list");
+        }
+        for s in &self.free_slots {
+            assert!(!slots.contains(s), "live leaf slot {s} on the free list");
+        }
+    }
+
+    /// Takes `dropped` removed points off the counts of the split nodes `ancestors`.
+    fn uncount(&mut self, ancestors: &[u32], dropped: u32) {
+        if dropped > 0 {
+            for &a in ancestors {
+                self.nodes[a as usize].count -= dropped;
+            }
+        }
+    }
+
     /// The deepest a leaf may sit before the path to it is searched for a scapegoat.
     fn depth_limit(&self) -> usize {
         let leaves = (self.len / BUCKET).max(1) as f64;
@@ -459,11 +520,17 @@ impl NearestNeighbors for KdTree {
                 node.count as usize >= MIN_REBUILD && count(node.a).max(count(node.b)) > ALPHA * node.count as f64
             });
             if let Some(n) = scapegoat {
-                self.rebuild(n);
+                // The subtree holds the new point's leaf, which the rebuild re-buckets (and
+                // whose node slot it may free): nothing is left to split.
+                let dropped = self.rebuild(n);
+                self.uncount(&path[..path.iter().position(|&p| p == n).unwrap_or(0)], dropped);
+                self.path = path;
+                return;
             }
         }
-        if k + 1 > BUCKET && self.nodes[cur as usize].axis == LEAF {
-            self.rebuild(cur);
+        if k + 1 > BUCKET {
+            let dropped = self.rebuild(cur);
+            self.uncount(&path, dropped);
         }
         self.path = path;
     }

@@ -153,8 +153,9 @@ mod tests {
         assert_eq!(kd.nearest(&q, &dist), lin.nearest(&q, &dist));
         assert_eq!(kd.within(&q, 0.25, &dist), lin.within(&q, 0.25, &dist));
         assert_eq!(kd.k_nearest(&q, 7, &dist), lin.k_nearest(&q, 7, &dist));
-        // Balanced despite the order: 40,000 points in buckets of 16 need about 12 levels.
+        // Balanced despite the order: 40,000 points in buckets of 32 need about 11 levels.
         assert!(kd.depth() <= 24, "depth {}", kd.depth());
+        kd.check_structure();
     }
 
     /// Nodes grown the way RRT grows them (each new point a short step from an existing one,
@@ -180,8 +181,42 @@ mod tests {
             pts.push(new);
             kd.insert(&new);
             lin.insert(&new);
+            if i % 5000 == 0 {
+                kd.check_structure();
+            }
         }
         assert!(kd.depth() <= 26, "depth {}", kd.depth());
+        kd.check_structure();
+    }
+
+    /// Orders that force many scapegoat rebuilds (sorted, reversed, zig-zag, clustered) keep
+    /// the structure sound after every insert, and removals leave it answering as the scan.
+    #[test]
+    fn kd_tree_structure_survives_rebuilds_and_removals() {
+        let orders: Vec<Vec<[f64; 2]>> = vec![
+            (0..3000).map(|i| [i as f64, (i % 7) as f64]).collect(),
+            (0..3000).rev().map(|i| [i as f64 * 0.01, 1.0]).collect(),
+            (0..3000).map(|i| [if i % 2 == 0 { i as f64 } else { -(i as f64) }, 0.0]).collect(),
+            (0..3000).map(|i| [(i / 100) as f64 + (i % 100) as f64 * 1e-6, (i % 100) as f64 * 1e-6]).collect(),
+        ];
+        for pts in orders {
+            let (mut kd, mut lin) = (KdTree::new(2), LinearScan::default());
+            for (i, p) in pts.iter().enumerate() {
+                kd.insert(p);
+                lin.insert(p);
+                kd.check_structure();
+                if i % 3 == 1 {
+                    kd.remove(i as u32 - 1, &pts[i - 1]);
+                    lin.remove(i as u32 - 1, &pts[i - 1]);
+                }
+            }
+            kd.check_structure();
+            let q = [12.3, 0.4];
+            let dist = |id: u32| python_dist(&pts[id as usize], &q);
+            assert_eq!(kd.nearest(&q, &dist), lin.nearest(&q, &dist));
+            assert_eq!(kd.within(&q, 30.0, &dist), lin.within(&q, 30.0, &dist));
+            assert_eq!(kd.k_nearest(&q, 25, &dist), lin.k_nearest(&q, 25, &dist));
+        }
     }
 
     #[test]
