@@ -98,7 +98,7 @@ impl RrtStarParams {
     }
 }
 
-/// The tree with children lists (for propagation) and the goal candidates.
+/// The tree with children lists (for propagation) and pruned flags.
 struct StarTree<Q> {
     states: Vec<Q>,
     parent: Vec<Option<NodeId>>,
@@ -165,18 +165,16 @@ where
     };
     index.insert(problem.start.coords());
     super::record_root(sink, 0, &problem.start, 0);
-    // Nodes within the goal tolerance that see the goal (their positions never change).
-    let mut candidates: Vec<NodeId> = Vec::new();
+    // Goal candidates: nodes within the goal tolerance that see the goal (positions never change).
     let sees_goal = |q: &Sp::State| space.distance(q, goal) <= problem.goal_tolerance && checker.motion_free(q, goal);
     let mut is_candidate: Vec<bool> = vec![false];
     if sees_goal(&problem.start) {
-        candidates.push(0);
         is_candidate[0] = true;
     }
     // Nodes whose cost dropped (or that joined) this iteration. Costs only ever drop, so the
     // best solution can only change through one of them: checking these instead of every
     // candidate keeps the step independent of how many nodes crowd the goal region.
-    let mut touched: Vec<NodeId> = candidates.clone();
+    let mut touched: Vec<NodeId> = if is_candidate[0] { vec![0] } else { Vec::new() };
     let mut best: Option<(f64, NodeId)> = None;
     let mut first = None;
     let clock = Instant::now();
@@ -329,12 +327,11 @@ where
         }
         is_candidate.push(false);
         if sees_goal(&new) {
-            candidates.push(id);
             is_candidate[id as usize] = true;
             touched.push(id);
         }
         // The best solution as it stands (costs may have dropped through rewiring): the
-        // cheapest touched candidate, the smallest id on ties (the first in `candidates`).
+        // cheapest touched candidate, the smallest id on ties.
         let now = touched
             .drain(..)
             .filter(|&k| is_candidate[k as usize] && !t.pruned[k as usize])
@@ -351,7 +348,7 @@ where
                 improvements.push((it, c));
                 emit!(sink, Event::BestCost(BestCost { iteration: it, node: k, cost: c }));
                 if params.informed {
-                    informed_update(problem, &mut t, &mut index, &mut candidates, c, it, sink);
+                    informed_update(problem, &mut t, &mut index, c, it, sink);
                 }
             }
         }
@@ -392,7 +389,6 @@ fn informed_update<Sp, Mc, S, N>(
     problem: &Problem<'_, Sp, Mc>,
     t: &mut StarTree<Sp::State>,
     index: &mut N,
-    candidates: &mut Vec<NodeId>,
     c_best: f64,
     it: u64,
     sink: &mut S,
@@ -438,7 +434,6 @@ fn informed_update<Sp, Mc, S, N>(
         pruned.push(u);
     }
     if !pruned.is_empty() {
-        candidates.retain(|&k| !t.pruned[k as usize]);
         pruned.sort_unstable();
         emit!(sink, Event::NodesPruned(NodesPruned { iteration: it, nodes: pruned.clone() }));
     }
