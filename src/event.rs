@@ -65,7 +65,9 @@ pub struct RunStarted<Q> {
     pub rng: String,
     /// The seed.
     pub seed: u64,
-    /// The planner's full parameters.
+    /// The planner's full parameters (in protobuf: a string of JSON).
+    #[serde(with = "crate::proto::json_text")]
+    #[schemars(with = "serde_json::Value")]
     pub params: serde_json::Value,
     /// Start state.
     pub start: Q,
@@ -529,6 +531,29 @@ macro_rules! events {
             }
         }
 
+        impl<Q: Serialize> Event<Q> {
+            /// Appends the payload as a protobuf message to `out` (see [`crate::proto`]).
+            pub fn write_payload_proto(&self, out: &mut Vec<u8>) -> Result<(), crate::proto::ProtoError> {
+                match self { $( Event::$variant(e) => crate::proto::encode(e, out), )* }
+            }
+        }
+
+        impl Event<Vec<f64>> {
+            /// Decodes a protobuf payload of the given kind (states become `Vec<f64>`).
+            pub fn from_payload_proto(kind: EventKind, data: &[u8]) -> Result<Self, crate::proto::ProtoError> {
+                #[allow(dead_code)]
+                type Q = Vec<f64>;
+                Ok(match kind { $( EventKind::$variant => Event::$variant(crate::proto::decode::<$payload>(data)?), )* })
+            }
+        }
+
+        /// The protobuf shape of a kind's payload (states as `rrtrace.Values`).
+        pub fn payload_shape(kind: EventKind) -> Result<crate::proto::schema::Shape, crate::proto::ProtoError> {
+            #[allow(dead_code)]
+            type Q = Vec<f64>;
+            match kind { $( EventKind::$variant => crate::proto::schema::trace::<$payload>(), )* }
+        }
+
         impl Event<Vec<f64>> {
             /// Decodes a payload of the given kind (states become `Vec<f64>`).
             pub fn from_payload_json(kind: EventKind, data: &[u8]) -> serde_json::Result<Self> {
@@ -627,6 +652,14 @@ impl EventKind {
             .collect();
         format!("rrtrace.{pascal}")
     }
+}
+
+/// The serialized `FileDescriptorSet` of a kind's protobuf payload (message
+/// [`EventKind::schema_name`]), as embedded in MCAP.
+pub fn payload_descriptor(kind: EventKind) -> Result<Vec<u8>, crate::proto::ProtoError> {
+    let shape = payload_shape(kind)?;
+    let name = kind.schema_name();
+    crate::proto::schema::file_descriptor_set(name.trim_start_matches("rrtrace."), &shape)
 }
 
 impl<Q> Event<Q> {

@@ -3,7 +3,7 @@
 
 /// The MCAP library string (pinned: part of the bytes).
 pub const MCAP_LIBRARY: &str = concat!("rrtrace ", env!("CARGO_PKG_VERSION"));
-/// The MCAP profile (none: plain JSON channels).
+/// The MCAP profile (none: plain protobuf or JSON channels, no ROS conventions).
 pub const MCAP_PROFILE: &str = "";
 /// Topic of the numeric stats messages.
 pub const STATS_TOPIC: &str = "/planner/stats";
@@ -50,4 +50,57 @@ pub mod palette {
     pub const SHORTCUT: [f64; 4] = [0.0, 0.75, 0.85, 1.0];
     /// A shortcut attempt that was adjacent (nothing to cut).
     pub const ADJACENT: [f64; 4] = [0.55, 0.55, 0.55, 1.0];
+}
+
+/// How an MCAP file's messages are encoded (every channel alike; the run header and the
+/// attachments are JSON and TOML either way).
+///
+/// Protobuf is the default: an event takes about a third of the bytes and a fraction of the
+/// time to write and read, and each channel's schema is a `FileDescriptorSet` that Foxglove
+/// and the `mcap` tools decode without rrtrace. JSON stays available for reading messages
+/// with a text tool (`mcap cat --json`, `jq`); readers accept both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub enum MessageEncoding {
+    /// `protobuf` messages with `protobuf` schemas (serialized `FileDescriptorSet`s).
+    #[default]
+    Protobuf,
+    /// `json` messages with `jsonschema` schemas.
+    Json,
+}
+
+impl MessageEncoding {
+    /// Every encoding, default first.
+    pub const ALL: [MessageEncoding; 2] = [MessageEncoding::Protobuf, MessageEncoding::Json];
+
+    /// The MCAP `message_encoding` of the channels.
+    pub fn name(self) -> &'static str {
+        match self {
+            MessageEncoding::Protobuf => "protobuf",
+            MessageEncoding::Json => "json",
+        }
+    }
+
+    /// The MCAP schema encoding that goes with it.
+    pub fn schema_encoding(self) -> &'static str {
+        match self {
+            MessageEncoding::Protobuf => "protobuf",
+            MessageEncoding::Json => "jsonschema",
+        }
+    }
+}
+
+impl std::fmt::Display for MessageEncoding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for MessageEncoding {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        MessageEncoding::ALL
+            .into_iter()
+            .find(|e| e.name() == s)
+            .ok_or_else(|| format!("unknown message encoding `{s}` (expected protobuf or json)"))
+    }
 }

@@ -47,6 +47,7 @@ pub mod map;
 pub mod nn;
 pub mod planner;
 pub mod postprocess;
+pub mod proto;
 pub mod read;
 pub mod recording;
 pub mod render;

@@ -313,35 +313,65 @@ pub struct ConvertArgs {
     /// Recording (`.mcap`).
     pub recording: PathBuf,
     /// Write the Rerun view here (equal in content to what `plan --rrd` writes).
+    #[arg(long, required_unless_present = "mcap")]
+    pub rrd: Option<PathBuf>,
+    /// Write the MCAP log again here, from the same events (equal to what `plan --mcap` writes
+    /// with `--mcap-encoding`): e.g. a JSON copy of a protobuf recording, or the reverse.
     #[arg(long)]
-    pub rrd: PathBuf,
-    /// Also log the Voronoi diagram of the tree every K iterations.
+    pub mcap: Option<PathBuf>,
+    /// Message encoding of the `--mcap` copy.
+    #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
+    pub mcap_encoding: rrtrace::format::MessageEncoding,
+    /// Also log the Voronoi diagram of the tree every K iterations (`--rrd`).
     #[arg(long, value_name = "K")]
     pub voronoi_every: Option<u64>,
 }
 
-/// Runs `convert`: the .rrd view of any MCAP recording, from its events and embedded map.
-#[cfg(feature = "rrd")]
+/// Runs `convert`: the .rrd view (and/or an MCAP copy) of any MCAP recording, from its events
+/// and embedded map.
 pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
     use anyhow::Context;
-    use rrtrace::sink::{RecordingSink, RrdSink};
+    use rrtrace::sink::{EventSink, McapSink, RecordingSink};
+    #[cfg(not(feature = "rrd"))]
+    if args.rrd.is_some() {
+        return Err(super::InputError(
+            "convert --rrd: this build has no .rrd support (built without the `rrd` feature)".into(),
+        )
+        .into());
+    }
     let mut reader = McapEvents::open(&args.recording)?;
     let header = reader.header().clone();
     let map =
         rrtrace::map::Map::parse(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
-    let mut sink = RrdSink::create(&args.rrd, &header, &map)
-        .context("cannot create the recording")?
-        .with_voronoi_every(args.voronoi_every.unwrap_or(0));
+    let mut mcap = match &args.mcap {
+        Some(path) => Some(
+            McapSink::create_encoded(path, &header, &map, args.mcap_encoding).context("cannot create the MCAP copy")?,
+        ),
+        None => None,
+    };
+    #[cfg(feature = "rrd")]
+    let mut rrd = match &args.rrd {
+        Some(path) => Some(
+            rrtrace::sink::RrdSink::create(path, &header, &map)
+                .context("cannot create the recording")?
+                .with_voronoi_every(args.voronoi_every.unwrap_or(0)),
+        ),
+        None => None,
+    };
     for e in reader.by_ref() {
-        sink.record(&e);
+        mcap.record(&e);
+        #[cfg(feature = "rrd")]
+        rrd.record(&e);
     }
-    sink.finish().context("finishing the .rrd recording")?;
-    println!("wrote {} ({} events)", args.rrd.display(), reader.events_read());
+    if let Some(sink) = mcap {
+        sink.finish().context("finishing the MCAP copy")?;
+    }
+    #[cfg(feature = "rrd")]
+    if let Some(sink) = rrd {
+        sink.finish().context("finishing the .rrd recording")?;
+    }
+    for path in [&args.rrd, &args.mcap].into_iter().flatten() {
+        println!("wrote {} ({} events)", path.display(), reader.events_read());
+    }
     Ok(partial_exit(reader).unwrap_or(EXIT_OK))
-}
-
-/// Without the `rrd` feature there is no .rrd writer.
-#[cfg(not(feature = "rrd"))]
-pub fn run_convert(_args: &ConvertArgs) -> anyhow::Result<u8> {
-    Err(super::InputError("convert: this build has no .rrd support (built without the `rrd` feature)".into()).into())
 }

@@ -159,6 +159,10 @@ pub struct PlanArgs {
     /// Write the canonical MCAP log here.
     #[arg(long)]
     pub mcap: Option<PathBuf>,
+    /// Message encoding of the MCAP log: protobuf (compact; Foxglove and the mcap tools decode
+    /// it from the schemas in the file) or json (readable with a text tool).
+    #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
+    pub mcap_encoding: rrtrace::format::MessageEncoding,
     /// Write the Rerun .rrd view here.
     #[arg(long)]
     pub rrd: Option<PathBuf>,
@@ -184,7 +188,10 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let mcap_file = args.mcap.as_deref().map(PartialFile::new).transpose()?;
     let rrd_file = args.rrd.as_deref().map(PartialFile::new).transpose()?;
     let mcap = match &mcap_file {
-        Some(f) => Some(McapSink::create(&f.partial, &header, &map).context("cannot create the recording")?),
+        Some(f) => Some(
+            McapSink::create_encoded(&f.partial, &header, &map, args.mcap_encoding)
+                .context("cannot create the recording")?,
+        ),
         None => None,
     };
     #[cfg(feature = "rrd")]

@@ -129,7 +129,8 @@ pub struct McapEvents {
     offset: u64,
     /// Records read so far (top-level and inside chunks).
     records: u64,
-    topics: BTreeMap<u16, String>,
+    /// Topic and message encoding of each channel seen so far.
+    topics: BTreeMap<u16, (String, String)>,
     header: RunHeader,
     /// Events decoded so far.
     events: u64,
@@ -206,7 +207,7 @@ impl McapEvents {
                     return Ok(me);
                 }
                 Step::Record(Record::Channel(c)) => {
-                    me.topics.insert(c.id, c.topic.to_string());
+                    me.topics.insert(c.id, (c.topic.to_string(), c.message_encoding.to_string()));
                 }
                 Step::Record(Record::Message { .. }) => {
                     // Messages before the header: not something rrtrace writes.
@@ -325,20 +326,25 @@ impl McapEvents {
             match self.step()? {
                 Step::End => return Ok(None),
                 Step::Record(Record::Channel(c)) => {
-                    self.topics.insert(c.id, c.topic.to_string());
+                    self.topics.insert(c.id, (c.topic.to_string(), c.message_encoding.to_string()));
                 }
                 Step::Record(Record::Message { header: mh, data }) => {
-                    let Some(topic) = self.topics.get(&mh.channel_id) else {
+                    let Some((topic, encoding)) = self.topics.get(&mh.channel_id) else {
                         continue;
                     };
                     let Some(kind) = EventKind::from_topic(topic) else {
                         continue;
                     };
-                    let ev = Event::from_payload_json(kind, &data).map_err(|e| ReadError::Decode {
+                    let decoded = match encoding.as_str() {
+                        "protobuf" => Event::from_payload_proto(kind, &data).map_err(|e| e.to_string()),
+                        "json" => Event::from_payload_json(kind, &data).map_err(|e| e.to_string()),
+                        other => Err(format!("message encoding `{other}` (rrtrace reads protobuf and json)")),
+                    };
+                    let ev = decoded.map_err(|message| ReadError::Decode {
                         path: self.path.clone(),
                         topic: topic.clone(),
                         sequence: mh.sequence,
-                        message: e.to_string(),
+                        message,
                     })?;
                     self.validator.check(&ev).map_err(|v| ReadError::Invalid {
                         path: self.path.clone(),

@@ -100,7 +100,7 @@ pub enum ReadError {
         topic: String,
         /// The message's sequence number.
         sequence: u32,
-        /// What serde said.
+        /// What the decoder said.
         message: String,
     },
 }

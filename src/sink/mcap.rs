@@ -1,8 +1,9 @@
 //! The MCAP sink: the canonical, deterministic log.
 //!
-//! One topic per event kind (`/planner/<kind>`, JSON with a JSON schema), `/scene`
-//! (`foxglove.SceneUpdate`) for Foxglove's 3D panel and `/planner/stats` for its Plot
-//! panel. Log time is derived from the iteration (1 ms each), never the wall clock. The
+//! One topic per event kind (`/planner/<kind>`), `/scene` (`foxglove.SceneUpdate`) for
+//! Foxglove's 3D panel and `/planner/stats` for its Plot panel. Messages are protobuf with
+//! `FileDescriptorSet` schemas (the default) or JSON with JSON schemas
+//! ([`MessageEncoding`]). Log time is derived from the iteration (1 ms each), never the wall clock. The
 //! run's inputs are embedded as metadata `rrtrace` and attachments `map.toml` and
 //! `run.json`. Library string, chunk size and compression are pinned, so the same inputs
 //! give the same bytes.
@@ -10,7 +11,8 @@
 use super::foxglove::{self, iteration_time_ns, shortcut_time_ns, SCENE_UPDATE_SCHEMA, SCENE_UPDATE_SCHEMA_NAME};
 use super::scene::{Frame, SceneTracker};
 use super::{EventSink, RecordingSink, SinkError};
-use crate::event::{payload_schema, Event, EventKind, FORMAT_VERSION};
+use crate::event::{payload_descriptor, payload_schema, Event, EventKind, FORMAT_VERSION};
+pub use crate::format::MessageEncoding;
 pub use crate::format::{MCAP_LIBRARY, MCAP_PROFILE, METADATA_NAME, SCENE_TOPIC, STATS_TOPIC};
 use crate::map::Map;
 use crate::recording::{RunHeader, VERSION};
@@ -28,20 +30,109 @@ const CHUNK_SIZE: u64 = 256 * 1024;
 /// zstd level (pinned).
 const ZSTD_LEVEL: u32 = 3;
 
+/// Foxglove's `foxglove.SceneUpdate` as a serialized `FileDescriptorSet` (with its
+/// dependencies), vendored from PyPI's `foxglove-schemas-protobuf` 0.4.0 (see
+/// `.ci/foxglove_descriptor.py`, which CI runs to check the copy).
+const SCENE_UPDATE_DESCRIPTOR: &[u8] = include_bytes!("schemas/foxglove.SceneUpdate.fds");
+
 const STATS_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"rrtrace.Stats","type":"object","properties":{"iteration":{"type":"integer"},"nodes":{"type":"integer"},"samples":{"type":"integer"},"rejections":{"type":"integer"},"skipped":{"type":"integer"},"path_length":{"type":["number","null"]}},"required":["iteration","nodes","samples","rejections","skipped"]}"#;
 
 /// Streams events to an `.mcap` file.
+///
+/// The planner's thread encodes each message into a batch; a writer thread owns the MCAP
+/// writer and does the chunking, zstd compression, CRCs and indexes, so on a machine with
+/// two cores recording overlaps planning. The writer sees the messages in the order they
+/// were recorded, so the bytes are the same as writing them inline. At most
+/// [`BATCHES_IN_FLIGHT`] batches of [`BATCH`] bytes wait for it: memory stays bounded and a
+/// slow disk slows the planner down instead of filling memory.
 pub struct McapSink {
     path: String,
-    writer: Option<Writer<BufWriter<File>>>,
+    writer: Option<WriterThread>,
     channels: BTreeMap<EventKind, u16>,
     scene_channel: u16,
     stats_channel: u16,
-    sequence: BTreeMap<u16, u32>,
+    /// Last sequence number per channel id.
+    sequence: Vec<u32>,
     tracker: SceneTracker,
+    encoding: MessageEncoding,
     error: Option<SinkError>,
     /// Reused serialisation buffer.
     buffer: Vec<u8>,
+    /// Messages encoded and not yet handed to the writer thread.
+    batch: Vec<u8>,
+}
+
+/// Bytes of encoded messages handed to the writer thread at a time.
+pub const BATCH: usize = 256 * 1024;
+/// Batches that may wait for the writer thread before the planner blocks.
+pub const BATCHES_IN_FLIGHT: usize = 2;
+
+/// Bytes before each message in a batch: channel id, sequence, log time, length.
+const RECORD_HEAD: usize = 2 + 4 + 8 + 4;
+
+/// The writer thread and the channels to it.
+struct WriterThread {
+    batches: std::sync::mpsc::SyncSender<Vec<u8>>,
+    /// Emptied batches coming back for reuse.
+    spare: std::sync::mpsc::Receiver<Vec<u8>>,
+    /// Set once a write failed: the run should stop.
+    failed: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    handle: std::thread::JoinHandle<Result<(), SinkError>>,
+}
+
+impl WriterThread {
+    fn spawn(mut w: Writer<BufWriter<File>>, path: String) -> Result<Self, SinkError> {
+        let (batches, inbox) = std::sync::mpsc::sync_channel::<Vec<u8>>(BATCHES_IN_FLIGHT);
+        let (give_back, spare) = std::sync::mpsc::sync_channel::<Vec<u8>>(BATCHES_IN_FLIGHT + 1);
+        let failed = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = failed.clone();
+        let thread_path = path.clone();
+        let handle = std::thread::Builder::new()
+            .name("mcap-writer".into())
+            .spawn(move || {
+                let path = thread_path;
+                let fail = |message: String| {
+                    flag.store(true, std::sync::atomic::Ordering::Relaxed);
+                    SinkError::Mcap { path: path.clone(), message }
+                };
+                let mut error = None;
+                for mut batch in inbox {
+                    if error.is_none() {
+                        if let Err(e) = write_batch(&mut w, &batch) {
+                            error = Some(fail(e));
+                        }
+                    }
+                    batch.clear();
+                    let _ = give_back.try_send(batch);
+                }
+                if let Some(e) = error {
+                    return Err(e);
+                }
+                w.finish().map_err(|e| fail(error_text(&e)))?;
+                let mut inner = w.into_inner();
+                std::io::Write::flush(&mut inner).map_err(|error| SinkError::Io { path: path.clone(), error })
+            })
+            .map_err(|error| SinkError::Io { path, error })?;
+        Ok(WriterThread { batches, spare, failed, handle })
+    }
+}
+
+/// Writes every message of a batch.
+fn write_batch(w: &mut Writer<BufWriter<File>>, mut batch: &[u8]) -> Result<(), String> {
+    while batch.len() >= RECORD_HEAD {
+        let (head, rest) = batch.split_at(RECORD_HEAD);
+        let channel_id = u16::from_le_bytes([head[0], head[1]]);
+        let sequence = u32::from_le_bytes([head[2], head[3], head[4], head[5]]);
+        let mut t = [0u8; 8];
+        t.copy_from_slice(&head[6..14]);
+        let log_time = u64::from_le_bytes(t);
+        let len = u32::from_le_bytes([head[14], head[15], head[16], head[17]]) as usize;
+        let (data, rest) = rest.split_at(len.min(rest.len()));
+        let header = MessageHeader { channel_id, sequence, log_time, publish_time: log_time };
+        w.write_to_known_channel(&header, data).map_err(|e| error_text(&e))?;
+        batch = rest;
+    }
+    Ok(())
 }
 
 impl std::fmt::Debug for McapSink {
@@ -60,8 +151,18 @@ fn error_text(e: &mcap::McapError) -> String {
 }
 
 impl McapSink {
-    /// Creates the file, writes the header records and the static world.
+    /// Creates the file, writes the header records and the static world, with protobuf messages.
     pub fn create(path: impl AsRef<Path>, header: &RunHeader, map: &Map) -> Result<Self, SinkError> {
+        Self::create_encoded(path, header, map, MessageEncoding::default())
+    }
+
+    /// As [`McapSink::create`], with messages in `encoding`.
+    pub fn create_encoded(
+        path: impl AsRef<Path>,
+        header: &RunHeader,
+        map: &Map,
+        encoding: MessageEncoding,
+    ) -> Result<Self, SinkError> {
         let path_str = path.as_ref().display().to_string();
         let mcap_err = |e: mcap::McapError| SinkError::Mcap { path: path_str.clone(), message: error_text(&e) };
         let file = File::create(path.as_ref()).map_err(|error| SinkError::Io { path: path_str.clone(), error })?;
@@ -75,17 +176,34 @@ impl McapSink {
         let mut w = options.create(BufWriter::new(file)).map_err(mcap_err)?;
         let mut channels = BTreeMap::new();
         let no_meta = BTreeMap::new();
+        let (schema_encoding, message_encoding) = (encoding.schema_encoding(), encoding.name());
+        let schema_error = |e: crate::proto::ProtoError| SinkError::Mcap {
+            path: path_str.clone(),
+            message: format!("cannot describe the messages: {e}"),
+        };
         for &kind in EventKind::ALL {
-            let schema = serde_json::to_vec(&payload_schema(kind)).unwrap_or_default();
-            let sid = w.add_schema(&kind.schema_name(), "jsonschema", &schema).map_err(mcap_err)?;
-            let cid = w.add_channel(sid, &kind.topic(), "json", &no_meta).map_err(mcap_err)?;
+            let schema = match encoding {
+                MessageEncoding::Json => serde_json::to_vec(&payload_schema(kind)).unwrap_or_default(),
+                MessageEncoding::Protobuf => payload_descriptor(kind).map_err(schema_error)?,
+            };
+            let sid = w.add_schema(&kind.schema_name(), schema_encoding, &schema).map_err(mcap_err)?;
+            let cid = w.add_channel(sid, &kind.topic(), message_encoding, &no_meta).map_err(mcap_err)?;
             channels.insert(kind, cid);
         }
-        let sid = w.add_schema("rrtrace.Stats", "jsonschema", STATS_SCHEMA.as_bytes()).map_err(mcap_err)?;
-        let stats_channel = w.add_channel(sid, STATS_TOPIC, "json", &no_meta).map_err(mcap_err)?;
-        let sid =
-            w.add_schema(SCENE_UPDATE_SCHEMA_NAME, "jsonschema", SCENE_UPDATE_SCHEMA.as_bytes()).map_err(mcap_err)?;
-        let scene_channel = w.add_channel(sid, SCENE_TOPIC, "json", &no_meta).map_err(mcap_err)?;
+        let stats_schema = match encoding {
+            MessageEncoding::Json => STATS_SCHEMA.as_bytes().to_vec(),
+            MessageEncoding::Protobuf => crate::proto::schema::trace::<super::scene::Stats>()
+                .and_then(|shape| crate::proto::schema::file_descriptor_set("Stats", &shape))
+                .map_err(schema_error)?,
+        };
+        let sid = w.add_schema("rrtrace.Stats", schema_encoding, &stats_schema).map_err(mcap_err)?;
+        let stats_channel = w.add_channel(sid, STATS_TOPIC, message_encoding, &no_meta).map_err(mcap_err)?;
+        let scene_schema = match encoding {
+            MessageEncoding::Json => SCENE_UPDATE_SCHEMA.as_bytes(),
+            MessageEncoding::Protobuf => SCENE_UPDATE_DESCRIPTOR,
+        };
+        let sid = w.add_schema(SCENE_UPDATE_SCHEMA_NAME, schema_encoding, scene_schema).map_err(mcap_err)?;
+        let scene_channel = w.add_channel(sid, SCENE_TOPIC, message_encoding, &no_meta).map_err(mcap_err)?;
 
         let header_json = serde_json::to_string(header).unwrap_or_default();
         let mut meta = BTreeMap::new();
@@ -117,52 +235,87 @@ impl McapSink {
             data: Cow::Borrowed(header_json.as_bytes()),
         })
         .map_err(mcap_err)?;
+        let writer = WriterThread::spawn(w, path_str.clone())?;
         let mut sink = McapSink {
             path: path_str,
-            writer: Some(w),
+            writer: Some(writer),
             channels,
             scene_channel,
             stats_channel,
-            sequence: BTreeMap::new(),
+            sequence: Vec::new(),
             tracker: SceneTracker::with_view(crate::scenario::View::new(&map.robot)),
+            encoding,
             error: None,
             buffer: Vec::new(),
+            batch: Vec::with_capacity(BATCH + 4096),
         };
-        let world = serde_json::to_vec(&foxglove::world_update(map)).unwrap_or_default();
-        sink.write(scene_channel, 0, &world);
+        sink.write_message(scene_channel, 0, &foxglove::world_update(map));
         Ok(sink)
     }
 
-    fn write(&mut self, channel_id: u16, iteration: u64, data: &[u8]) {
-        self.write_at(channel_id, iteration_time_ns(iteration), data);
+    /// Encodes `message` in the file's encoding and writes it at log time `t`.
+    fn write_message<T: serde::Serialize>(&mut self, channel_id: u16, t: u64, message: &T) {
+        let mut buf = std::mem::take(&mut self.buffer);
+        buf.clear();
+        let encoded = match self.encoding {
+            MessageEncoding::Json => serde_json::to_writer(&mut buf, message).map_err(|e| e.to_string()),
+            MessageEncoding::Protobuf => crate::proto::encode(message, &mut buf).map_err(|e| e.to_string()),
+        };
+        match encoded {
+            Ok(()) => self.write_at(channel_id, t, &buf),
+            Err(e) => self.fail_encoding(e),
+        }
+        self.buffer = buf;
     }
 
+    fn fail_encoding(&mut self, e: String) {
+        if self.error.is_none() {
+            self.error =
+                Some(SinkError::Mcap { path: self.path.clone(), message: format!("cannot encode a message: {e}") })
+        }
+    }
+
+    /// Queues one message for the writer thread.
     fn write_at(&mut self, channel_id: u16, t: u64, data: &[u8]) {
-        if self.error.is_some() {
+        if self.error.is_some() || self.writer.is_none() {
             return;
         }
-        let Some(w) = self.writer.as_mut() else {
+        let id = channel_id as usize;
+        if self.sequence.len() <= id {
+            self.sequence.resize(id + 1, 0);
+        }
+        self.sequence[id] += 1;
+        let Ok(len) = u32::try_from(data.len()) else {
+            self.fail_encoding(format!("a message of {} bytes", data.len()));
             return;
         };
-        let seq = self.sequence.entry(channel_id).or_insert(0);
-        *seq += 1;
-        let header = MessageHeader { channel_id, sequence: *seq, log_time: t, publish_time: t };
-        if let Err(e) = w.write_to_known_channel(&header, data) {
-            self.error = Some(SinkError::Mcap { path: self.path.clone(), message: error_text(&e) });
+        self.batch.extend_from_slice(&channel_id.to_le_bytes());
+        self.batch.extend_from_slice(&self.sequence[id].to_le_bytes());
+        self.batch.extend_from_slice(&t.to_le_bytes());
+        self.batch.extend_from_slice(&len.to_le_bytes());
+        self.batch.extend_from_slice(data);
+        if self.batch.len() >= BATCH {
+            self.send_batch();
+        }
+    }
+
+    /// Hands the batch to the writer thread (blocking while it is [`BATCHES_IN_FLIGHT`] behind).
+    fn send_batch(&mut self) {
+        let Some(writer) = &self.writer else {
+            return;
+        };
+        let next = writer.spare.try_recv().unwrap_or_else(|_| Vec::with_capacity(BATCH + 4096));
+        let full = std::mem::replace(&mut self.batch, next);
+        if writer.batches.send(full).is_err() {
+            // The thread is gone (it ended on an error): `finish` reports it.
+            writer.failed.store(true, std::sync::atomic::Ordering::Relaxed);
         }
     }
 
     fn write_frame(&mut self, frame: &Frame) {
-        let mut buf = std::mem::take(&mut self.buffer);
-        buf.clear();
-        if serde_json::to_writer(&mut buf, &foxglove::frame_update(frame)).is_ok() {
-            self.write(self.scene_channel, frame.iteration, &buf);
-        }
-        buf.clear();
-        if serde_json::to_writer(&mut buf, &frame.stats).is_ok() {
-            self.write(self.stats_channel, frame.iteration, &buf);
-        }
-        self.buffer = buf;
+        let t = iteration_time_ns(frame.iteration);
+        self.write_message(self.scene_channel, t, &foxglove::frame_update(frame));
+        self.write_message(self.stats_channel, t, &frame.stats);
     }
 }
 
@@ -170,6 +323,7 @@ impl<Q: State> EventSink<Q> for McapSink {
     /// A write failed (disk full, file gone): the run stops rather than plan into a dead file.
     fn stop_requested(&self) -> bool {
         self.error.is_some()
+            || self.writer.as_ref().is_some_and(|w| w.failed.load(std::sync::atomic::Ordering::Relaxed))
     }
     fn record(&mut self, event: &Event<Q>) {
         let t = match event.shortcut_step() {
@@ -178,12 +332,8 @@ impl<Q: State> EventSink<Q> for McapSink {
                     self.write_frame(&frame);
                 }
                 if let Some(view) = self.tracker.shortcut(event) {
-                    let mut buf = std::mem::take(&mut self.buffer);
-                    buf.clear();
-                    if serde_json::to_writer(&mut buf, &foxglove::shortcut_update(event.iteration(), &view)).is_ok() {
-                        self.write_at(self.scene_channel, shortcut_time_ns(event.iteration(), step), &buf);
-                    }
-                    self.buffer = buf;
+                    let update = foxglove::shortcut_update(event.iteration(), &view);
+                    self.write_message(self.scene_channel, shortcut_time_ns(event.iteration(), step), &update);
                 }
                 shortcut_time_ns(event.iteration(), step)
             }
@@ -199,15 +349,15 @@ impl<Q: State> EventSink<Q> for McapSink {
         };
         let mut buf = std::mem::take(&mut self.buffer);
         buf.clear();
-        match event.write_payload_json(&mut buf) {
+        let encoded = match self.encoding {
+            MessageEncoding::Json => event.write_payload_json(&mut buf).map_err(|e| e.to_string()),
+            MessageEncoding::Protobuf => event.write_payload_proto(&mut buf).map_err(|e| e.to_string()),
+        };
+        match encoded {
             Ok(()) => self.write_at(cid, t, &buf),
-            Err(e) => {
-                if self.error.is_none() {
-                    self.error =
-                        Some(SinkError::Mcap { path: self.path.clone(), message: format!("cannot encode event: {e}") })
-                }
-            }
+            Err(e) => self.fail_encoding(e),
         }
+        self.buffer = buf;
     }
 }
 
@@ -216,14 +366,38 @@ impl RecordingSink for McapSink {
         if let Some(frame) = self.tracker.finish() {
             self.write_frame(&frame);
         }
-        if let Some(e) = self.error.take() {
-            return Err(e);
+        if !self.batch.is_empty() && self.error.is_none() {
+            self.send_batch();
         }
-        let Some(mut w) = self.writer.take() else {
+        let joined = self.join();
+        match self.error.take() {
+            Some(e) => Err(e),
+            None => joined,
+        }
+    }
+}
+
+impl McapSink {
+    /// Closes the batch channel and waits for the writer thread to finish the file.
+    fn join(&mut self) -> Result<(), SinkError> {
+        let Some(writer) = self.writer.take() else {
             return Ok(());
         };
-        w.finish().map_err(|e| SinkError::Mcap { path: self.path.clone(), message: error_text(&e) })?;
-        let mut inner = w.into_inner();
-        std::io::Write::flush(&mut inner).map_err(|error| SinkError::Io { path: self.path.clone(), error })
+        drop(writer.batches);
+        match writer.handle.join() {
+            Ok(result) => result,
+            Err(_) => Err(SinkError::Mcap { path: self.path.clone(), message: "the writer thread panicked".into() }),
+        }
+    }
+}
+
+impl Drop for McapSink {
+    /// Dropped without [`RecordingSink::finish`] (the run failed): what was queued is still
+    /// written and the file closed, so it stays readable.
+    fn drop(&mut self) {
+        if !self.batch.is_empty() {
+            self.send_batch();
+        }
+        let _ = self.join();
     }
 }

@@ -24,7 +24,7 @@ pub const FRESH: usize = 8;
 pub type Seg = [[f64; 2]; 2];
 
 /// Counters shown as time series.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Stats {
     /// Iteration.
     pub iteration: u64,
@@ -39,7 +39,7 @@ pub struct Stats {
     /// Length of the path once found.
     pub path_length: Option<f64>,
     /// Best solution cost so far (RRT*).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub best_cost: Option<f64>,
 }
 

@@ -103,6 +103,20 @@ fn crafted(base: &[u8]) -> Vec<(&'static str, Vec<u8>)> {
             true
         }),
     ));
+    // A protobuf message whose `from` (a varint) arrives as a double.
+    let proto = base_recording_encoded("protobuf");
+    out.push((
+        "bad_protobuf.mcap",
+        rewrite_mcap(&proto, RewriteOptions::default(), &mut |item: Item<'_>| {
+            if let Item::Message { topic: "/planner/steer", sequence: 2, data } = item {
+                let mut bad = vec![0x08, 0x02, 0x11];
+                bad.extend_from_slice(&1.0f64.to_le_bytes());
+                *data = bad;
+            }
+            true
+        })
+        .unwrap(),
+    ));
     out.push(("truncated.mcap", base[..base.len() / 2].to_vec()));
     let mut flipped = base.to_vec();
     let mid = flipped.len() / 4;
@@ -121,8 +135,14 @@ fn crafted(base: &[u8]) -> Vec<(&'static str, Vec<u8>)> {
     out
 }
 
-/// The base recording, made fresh (MCAP bytes are a function of the inputs).
+/// The base recording, made fresh (MCAP bytes are a function of the inputs), with JSON
+/// messages so that the cases can edit single fields.
 fn base_recording() -> Vec<u8> {
+    base_recording_encoded("json")
+}
+
+/// The base recording with messages in `encoding`.
+fn base_recording_encoded(encoding: &str) -> Vec<u8> {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("base.mcap");
     let out = rrtrace(&[
@@ -133,6 +153,8 @@ fn base_recording() -> Vec<u8> {
         "0",
         "--max-iter",
         "30",
+        "--mcap-encoding",
+        encoding,
         "--mcap",
         p.to_str().unwrap(),
     ]);

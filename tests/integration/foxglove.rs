@@ -7,7 +7,8 @@ use mcap::records::Record;
 #[test]
 fn scene_and_stats_messages_follow_their_schemas() {
     let dir = tempfile::tempdir().unwrap();
-    let (out, mcap, _) = plan_into(dir.path(), "fg", "maps/cluttered.toml", &["--seed", "1"]);
+    let (out, mcap, _) =
+        plan_into(dir.path(), "fg", "maps/cluttered.toml", &["--seed", "1", "--mcap-encoding", "json"]);
     assert!(out.status.success(), "{}", show(&out));
     let (scene, stats, events) = validate_file(&mcap, 7);
     assert!(scene > 10 && stats > 100 && events > 1000, "{scene} {stats} {events}");
@@ -17,8 +18,14 @@ fn scene_and_stats_messages_follow_their_schemas() {
 /// the robot's outline) validates too, every scene update of it.
 #[test]
 fn every_robots_scene_follows_the_schemas() {
+    let dir = tempfile::tempdir().unwrap();
     for name in ["thin_wall_disk", "thin_wall_tunnels", "se2_doorway_rrt_connect", "arm7_rrt", "arm7_rrt_connect"] {
-        let path = crate::common::root().join(format!("recordings/{name}.mcap"));
+        // The goldens are protobuf: their JSON copy, by `convert`, carries the same messages.
+        let golden = format!("recordings/{name}.mcap");
+        let path = dir.path().join(format!("{name}.json.mcap"));
+        let out =
+            crate::common::rrtrace(&["convert", &golden, "--mcap", path.to_str().unwrap(), "--mcap-encoding", "json"]);
+        assert!(out.status.success(), "{}", crate::common::show(&out));
         let (scene, stats, events) = validate_file(&path, 1);
         assert!(scene > 2 && stats > 2 && events > 20, "{name}: {scene} {stats} {events}");
     }

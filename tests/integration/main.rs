@@ -10,6 +10,7 @@ mod bad_input;
 mod cases;
 mod common;
 mod debugger;
+mod encoding;
 mod family;
 mod foxglove;
 mod fuzz_corpus;

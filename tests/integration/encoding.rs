@@ -1,0 +1,75 @@
+//! The two MCAP message encodings: protobuf (the default) and JSON hold the same recording,
+//! and `convert --mcap` turns one into the other byte for byte as `plan` would write it.
+
+use crate::common::{rrtrace, show};
+use rrtrace::read::read_mcap;
+
+#[test]
+fn protobuf_and_json_recordings_hold_the_same_events_and_convert_into_each_other() {
+    let dir = tempfile::tempdir().unwrap();
+    for (map, planner) in [
+        ("maps/tutorial.toml", "rrt"),
+        ("maps/tutorial.toml", "rrt-star"),
+        ("maps/corridor.toml", "rrt-connect"),
+        ("maps/tutorial.toml", "prm"),
+        ("maps/tutorial.toml", "astar"),
+        ("maps/se2_doorway.toml", "rrt"),
+        ("maps/arm2.toml", "rrt"),
+    ] {
+        let file = |enc: &str| dir.path().join(format!("{planner}-{}.{enc}.mcap", map.len()));
+        for enc in ["protobuf", "json"] {
+            let path = file(enc);
+            let out = rrtrace(&[
+                "plan",
+                "--map",
+                map,
+                "--planner",
+                planner,
+                "--seed",
+                "4",
+                "--max-iter",
+                "600",
+                "--prm-nodes",
+                "150",
+                "--shortcut",
+                "20",
+                "--mcap-encoding",
+                enc,
+                "--mcap",
+                path.to_str().unwrap(),
+            ]);
+            assert!(matches!(out.status.code(), Some(0 | 3)), "{}", show(&out));
+        }
+        let (proto, json) = (read_mcap(file("protobuf")).unwrap(), read_mcap(file("json")).unwrap());
+        assert!(proto.events.len() > 50, "{map} {planner}: {} events", proto.events.len());
+        assert_eq!(proto.header, json.header, "{map} {planner}");
+        assert!(proto.events == json.events, "{map} {planner}: the encodings hold different events");
+        let (pb, js) = (std::fs::read(file("protobuf")).unwrap(), std::fs::read(file("json")).unwrap());
+        assert!(pb.len() < js.len(), "{map} {planner}: protobuf {} bytes, JSON {}", pb.len(), js.len());
+        // Each converts into the other exactly as `plan` wrote it.
+        for (from, to, want) in [("json", "protobuf", &pb), ("protobuf", "json", &js)] {
+            let copy = dir.path().join(format!("copy.{to}.mcap"));
+            let out = rrtrace(&[
+                "convert",
+                file(from).to_str().unwrap(),
+                "--mcap",
+                copy.to_str().unwrap(),
+                "--mcap-encoding",
+                to,
+            ]);
+            assert!(out.status.success(), "{}", show(&out));
+            assert!(
+                std::fs::read(&copy).unwrap() == **want,
+                "{map} {planner}: convert {from} -> {to} differs from plan"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_mcap_encoding_flag_names_the_choices() {
+    let out = rrtrace(&["plan", "--map", "maps/tutorial.toml", "--mcap-encoding", "cbor"]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(text.contains("protobuf or json"), "{text}");
+}
