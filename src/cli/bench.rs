@@ -70,7 +70,7 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_value = "20000,200000,1000000")]
     pub perf_sizes: Vec<u64>,
     /// Sinks for `--perf`.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "none,mcap,rrd")]
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "none,mcap,mcap-json,rrd,both")]
     pub perf_sinks: Vec<super::perf::PerfSink>,
 }
 

@@ -15,10 +15,28 @@ use std::time::Instant;
 pub enum PerfSink {
     /// Unrecorded (events counted only).
     None,
-    /// The MCAP log.
+    /// The MCAP log (protobuf messages, the default).
     Mcap,
+    /// The MCAP log with JSON messages.
+    #[serde(rename = "mcap-json")]
+    McapJson,
     /// The Rerun `.rrd` view.
     Rrd,
+    /// Both files at once (MCAP and `.rrd`), as `plan --mcap A --rrd B` writes them.
+    Both,
+}
+
+impl PerfSink {
+    /// The name in the table (as on the command line).
+    fn name(self) -> &'static str {
+        match self {
+            PerfSink::None => "none",
+            PerfSink::Mcap => "mcap",
+            PerfSink::McapJson => "mcap-json",
+            PerfSink::Rrd => "rrd",
+            PerfSink::Both => "both",
+        }
+    }
 }
 
 /// One measured run.
@@ -50,24 +68,24 @@ pub fn run(map: &Path, sizes: &[u64], sinks: &[PerfSink], json: bool) -> anyhow:
     let mut cells: Vec<Cell> = Vec::new();
     if !json {
         println!(
-            "{:>10} {:>5} {:>9} {:>9} {:>8} {:>10} {:>7} {:>9} {:>8} {:>8}",
+            "{:>10} {:>9} {:>9} {:>9} {:>8} {:>10} {:>7} {:>9} {:>8} {:>8}",
             "iterations", "sink", "nodes", "events", "wall s", "nodes/s", "ratio", "MB", "B/event", "peak MB"
         );
     }
     for &n in sizes {
         let mut unrecorded: Option<f64> = None;
         for &sink in sinks {
-            let file = dir.join(format!("perf_{n}.{}", if sink == PerfSink::Rrd { "rrd" } else { "mcap" }));
+            let (mcap, rrd) = (dir.join(format!("perf_{n}.mcap")), dir.join(format!("perf_{n}.rrd")));
             let mut cmd = Command::new(&exe);
             cmd.args(["plan", "--explore", "--json", "--seed", "0", "--max-iter", &n.to_string(), "--map"]).arg(map);
-            match sink {
-                PerfSink::None => {}
-                PerfSink::Mcap => {
-                    cmd.arg("--mcap").arg(&file);
-                }
-                PerfSink::Rrd => {
-                    cmd.arg("--rrd").arg(&file);
-                }
+            if matches!(sink, PerfSink::Mcap | PerfSink::McapJson | PerfSink::Both) {
+                cmd.arg("--mcap").arg(&mcap);
+            }
+            if sink == PerfSink::McapJson {
+                cmd.args(["--mcap-encoding", "json"]);
+            }
+            if matches!(sink, PerfSink::Rrd | PerfSink::Both) {
+                cmd.arg("--rrd").arg(&rrd);
             }
             let t0 = Instant::now();
             let out = cmd.output().with_context(|| format!("running {}", exe.display()))?;
@@ -78,7 +96,11 @@ pub fn run(map: &Path, sizes: &[u64], sinks: &[PerfSink], json: bool) -> anyhow:
             let v: serde_json::Value = serde_json::from_slice(&out.stdout).context("reading plan --json output")?;
             let events: u64 = v["events"].as_object().map_or(0, |m| m.values().filter_map(|x| x.as_u64()).sum());
             let nodes = v["nodes"].as_u64().unwrap_or(0);
-            let file_bytes = (sink != PerfSink::None).then(|| std::fs::metadata(&file).map(|m| m.len()).ok()).flatten();
+            // Bytes of every file the run wrote.
+            let file_bytes = [&mcap, &rrd]
+                .into_iter()
+                .filter_map(|f| std::fs::metadata(f).ok().map(|m| m.len()))
+                .reduce(|a, b| a + b);
             if sink == PerfSink::None {
                 unrecorded = Some(wall_s);
             }
@@ -95,13 +117,14 @@ pub fn run(map: &Path, sizes: &[u64], sinks: &[PerfSink], json: bool) -> anyhow:
                 bytes_per_event: file_bytes.map(|b| b as f64 / events.max(1) as f64),
                 peak_rss_mb: v["peak_rss_bytes"].as_u64().map(|b| b as f64 / 1e6),
             };
-            let _ = std::fs::remove_file(&file);
+            let _ = std::fs::remove_file(&mcap);
+            let _ = std::fs::remove_file(&rrd);
             if !json {
                 let opt = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |x| format!("{x:.p$}"));
                 println!(
-                    "{:>10} {:>5} {:>9} {:>9} {:>8.3} {:>10.0} {:>7} {:>9} {:>8} {:>8}",
+                    "{:>10} {:>9} {:>9} {:>9} {:>8.3} {:>10.0} {:>7} {:>9} {:>8} {:>8}",
                     cell.iterations,
-                    format!("{:?}", cell.sink).to_lowercase(),
+                    cell.sink.name(),
                     cell.nodes,
                     cell.events,
                     cell.wall_s,

@@ -78,9 +78,12 @@ struct StructAccess<'de> {
 impl<'de> de::MapAccess<'de> for StructAccess<'de> {
     type Error = ProtoError;
     fn next_key_seed<K: DeserializeSeed<'de>>(&mut self, seed: K) -> Result<Option<K::Value>, ProtoError> {
-        match self.fields.get(self.next) {
-            Some(&name) => seed.deserialize(name.into_deserializer()).map(Some),
-            None => Ok(None),
+        // By index, not name: serde's derived field visitors take both, and an index needs no
+        // string comparison.
+        if self.next < self.fields.len() {
+            seed.deserialize((self.next as u64).into_deserializer()).map(Some)
+        } else {
+            Ok(None)
         }
     }
     fn next_value_seed<S: DeserializeSeed<'de>>(&mut self, seed: S) -> Result<S::Value, ProtoError> {

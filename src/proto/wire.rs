@@ -86,6 +86,7 @@ impl<'a> Reader<'a> {
     }
 
     /// Reads a varint (at most 10 bytes).
+    #[inline]
     pub fn varint(&mut self) -> Result<u64, ProtoError> {
         let mut v = 0u64;
         for shift in (0..70).step_by(7) {
@@ -123,6 +124,7 @@ impl<'a> Reader<'a> {
     }
 
     /// The next field (number and value), or `None` at the end of the message.
+    #[inline]
     pub fn field(&mut self) -> Result<Option<(u32, Value<'a>)>, ProtoError> {
         if self.is_empty() {
             return Ok(None);

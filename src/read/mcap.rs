@@ -129,8 +129,8 @@ pub struct McapEvents {
     offset: u64,
     /// Records read so far (top-level and inside chunks).
     records: u64,
-    /// Topic and message encoding of each channel seen so far.
-    topics: BTreeMap<u16, (String, String)>,
+    /// Each channel seen so far.
+    topics: BTreeMap<u16, ChannelInfo>,
     header: RunHeader,
     /// Events decoded so far.
     events: u64,
@@ -144,6 +144,26 @@ pub struct McapEvents {
 impl std::fmt::Debug for McapEvents {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("McapEvents").field("path", &self.path).field("offset", &self.offset).finish_non_exhaustive()
+    }
+}
+
+/// What the reader knows of a channel, worked out once from its record.
+#[derive(Debug, Clone)]
+struct ChannelInfo {
+    topic: String,
+    /// The event kind its messages are (`None`: a derived topic such as `/scene`, skipped).
+    kind: Option<EventKind>,
+    /// Its message encoding.
+    encoding: String,
+}
+
+impl ChannelInfo {
+    fn of(c: &mcap::records::Channel) -> Self {
+        ChannelInfo {
+            topic: c.topic.to_string(),
+            kind: EventKind::from_topic(&c.topic),
+            encoding: c.message_encoding.to_string(),
+        }
     }
 }
 
@@ -207,7 +227,7 @@ impl McapEvents {
                     return Ok(me);
                 }
                 Step::Record(Record::Channel(c)) => {
-                    me.topics.insert(c.id, (c.topic.to_string(), c.message_encoding.to_string()));
+                    me.topics.insert(c.id, ChannelInfo::of(&c));
                 }
                 Step::Record(Record::Message { .. }) => {
                     // Messages before the header: not something rrtrace writes.
@@ -306,6 +326,14 @@ impl McapEvents {
                     if opcode == 0x06 {
                         return Err(self.refuse(0, "a chunk record inside a chunk".into()));
                     }
+                    // A message on a derived topic (the scene, stats): counted, not parsed.
+                    if opcode == 0x05 && data.len() >= 2 {
+                        let channel = u16::from_le_bytes([data[0], data[1]]);
+                        if self.topics.get(&channel).is_some_and(|c| c.kind.is_none()) {
+                            self.records += 1;
+                            continue;
+                        }
+                    }
                     if let Err(message) = super::record_check::check_record(opcode, data) {
                         return Err(self.refuse(0, message));
                     }
@@ -326,15 +354,14 @@ impl McapEvents {
             match self.step()? {
                 Step::End => return Ok(None),
                 Step::Record(Record::Channel(c)) => {
-                    self.topics.insert(c.id, (c.topic.to_string(), c.message_encoding.to_string()));
+                    self.topics.insert(c.id, ChannelInfo::of(&c));
                 }
                 Step::Record(Record::Message { header: mh, data }) => {
-                    let Some((topic, encoding)) = self.topics.get(&mh.channel_id) else {
+                    let Some(ChannelInfo { topic, kind: Some(kind), encoding }) = self.topics.get(&mh.channel_id)
+                    else {
                         continue;
                     };
-                    let Some(kind) = EventKind::from_topic(topic) else {
-                        continue;
-                    };
+                    let kind = *kind;
                     let decoded = match encoding.as_str() {
                         "protobuf" => Event::from_payload_proto(kind, &data).map_err(|e| e.to_string()),
                         "json" => Event::from_payload_json(kind, &data).map_err(|e| e.to_string()),

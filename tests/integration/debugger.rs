@@ -251,17 +251,22 @@ fn bench_perf_measures_every_sink_at_every_size() {
         "--perf-sizes",
         "2000,4000",
         "--perf-sinks",
-        "none,mcap",
+        "none,mcap,mcap-json",
         "--format",
         "json",
     ]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
     let cells: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let cells = cells.as_array().unwrap();
-    assert_eq!(cells.len(), 4, "{cells:?}");
-    for pair in cells.chunks(2) {
-        let (none, mcap) = (&pair[0], &pair[1]);
-        assert_eq!((none["sink"].as_str(), mcap["sink"].as_str()), (Some("none"), Some("mcap")));
+    assert_eq!(cells.len(), 6, "{cells:?}");
+    for triple in cells.chunks(3) {
+        let (none, mcap, json) = (&triple[0], &triple[1], &triple[2]);
+        assert_eq!(
+            (none["sink"].as_str(), mcap["sink"].as_str(), json["sink"].as_str()),
+            (Some("none"), Some("mcap"), Some("mcap-json"))
+        );
+        assert_eq!(mcap["events"], json["events"]);
+        assert!(mcap["file_bytes"].as_u64() < json["file_bytes"].as_u64(), "protobuf is the smaller encoding");
         // The same run either way: the sink does not change what the planner does.
         assert_eq!(none["nodes"], mcap["nodes"]);
         assert_eq!(none["events"], mcap["events"]);
@@ -276,7 +281,7 @@ fn bench_perf_measures_every_sink_at_every_size() {
             assert!(mcap["peak_rss_mb"].as_f64().unwrap() > 0.0);
         }
     }
-    assert!(cells[2]["nodes"].as_u64() > cells[0]["nodes"].as_u64(), "more iterations, more nodes");
+    assert!(cells[3]["nodes"].as_u64() > cells[0]["nodes"].as_u64(), "more iterations, more nodes");
     // The plain table has a header and one line per cell.
     let out =
         rrtrace(&["bench", "--perf", "--map", "maps/tutorial.toml", "--perf-sizes", "1000", "--perf-sinks", "none"]);
