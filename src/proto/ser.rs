@@ -96,6 +96,43 @@ macro_rules! no_compounds {
     };
 }
 
+/// `Serializer` methods for the scalars that are varints on the wire (and `f32`, widened),
+/// given the type's `varint(self, u64)` and `serialize_f64`.
+macro_rules! varints {
+    () => {
+        fn serialize_bool(self, v: bool) -> Result<(), ProtoError> {
+            self.varint(u64::from(v))
+        }
+        fn serialize_i8(self, v: i8) -> Result<(), ProtoError> {
+            self.varint(i64::from(v) as u64)
+        }
+        fn serialize_i16(self, v: i16) -> Result<(), ProtoError> {
+            self.varint(i64::from(v) as u64)
+        }
+        fn serialize_i32(self, v: i32) -> Result<(), ProtoError> {
+            self.varint(i64::from(v) as u64)
+        }
+        fn serialize_i64(self, v: i64) -> Result<(), ProtoError> {
+            self.varint(v as u64)
+        }
+        fn serialize_u8(self, v: u8) -> Result<(), ProtoError> {
+            self.varint(u64::from(v))
+        }
+        fn serialize_u16(self, v: u16) -> Result<(), ProtoError> {
+            self.varint(u64::from(v))
+        }
+        fn serialize_u32(self, v: u32) -> Result<(), ProtoError> {
+            self.varint(u64::from(v))
+        }
+        fn serialize_u64(self, v: u64) -> Result<(), ProtoError> {
+            self.varint(v)
+        }
+        fn serialize_f32(self, v: f32) -> Result<(), ProtoError> {
+            self.serialize_f64(f64::from(v))
+        }
+    };
+}
+
 impl<'a> ser::Serializer for TopSer<'a> {
     type Ok = ();
     type Error = ProtoError;
@@ -160,36 +197,7 @@ impl<'a> ser::Serializer for FieldSer<'a> {
     type SerializeTuple = SeqSer<'a>;
     type SerializeStruct = MessageSer<'a>;
     no_compounds!();
-    fn serialize_bool(self, v: bool) -> Result<(), ProtoError> {
-        self.varint(u64::from(v))
-    }
-    fn serialize_i8(self, v: i8) -> Result<(), ProtoError> {
-        self.varint(i64::from(v) as u64)
-    }
-    fn serialize_i16(self, v: i16) -> Result<(), ProtoError> {
-        self.varint(i64::from(v) as u64)
-    }
-    fn serialize_i32(self, v: i32) -> Result<(), ProtoError> {
-        self.varint(i64::from(v) as u64)
-    }
-    fn serialize_i64(self, v: i64) -> Result<(), ProtoError> {
-        self.varint(v as u64)
-    }
-    fn serialize_u8(self, v: u8) -> Result<(), ProtoError> {
-        self.varint(u64::from(v))
-    }
-    fn serialize_u16(self, v: u16) -> Result<(), ProtoError> {
-        self.varint(u64::from(v))
-    }
-    fn serialize_u32(self, v: u32) -> Result<(), ProtoError> {
-        self.varint(u64::from(v))
-    }
-    fn serialize_u64(self, v: u64) -> Result<(), ProtoError> {
-        self.varint(v)
-    }
-    fn serialize_f32(self, v: f32) -> Result<(), ProtoError> {
-        self.serialize_f64(f64::from(v))
-    }
+    varints!();
     fn serialize_f64(self, v: f64) -> Result<(), ProtoError> {
         if v.to_bits() != 0 || self.present {
             put_tag(self.out, self.field, FIXED64);
@@ -331,36 +339,7 @@ impl<'a> ser::Serializer for ElemSer<'a> {
     reject! {
         serialize_none(); serialize_unit(); serialize_unit_struct(&'static str); serialize_bytes(&[u8]);
     }
-    fn serialize_bool(self, v: bool) -> Result<(), ProtoError> {
-        self.varint(u64::from(v))
-    }
-    fn serialize_i8(self, v: i8) -> Result<(), ProtoError> {
-        self.varint(i64::from(v) as u64)
-    }
-    fn serialize_i16(self, v: i16) -> Result<(), ProtoError> {
-        self.varint(i64::from(v) as u64)
-    }
-    fn serialize_i32(self, v: i32) -> Result<(), ProtoError> {
-        self.varint(i64::from(v) as u64)
-    }
-    fn serialize_i64(self, v: i64) -> Result<(), ProtoError> {
-        self.varint(v as u64)
-    }
-    fn serialize_u8(self, v: u8) -> Result<(), ProtoError> {
-        self.varint(u64::from(v))
-    }
-    fn serialize_u16(self, v: u16) -> Result<(), ProtoError> {
-        self.varint(u64::from(v))
-    }
-    fn serialize_u32(self, v: u32) -> Result<(), ProtoError> {
-        self.varint(u64::from(v))
-    }
-    fn serialize_u64(self, v: u64) -> Result<(), ProtoError> {
-        self.varint(v)
-    }
-    fn serialize_f32(self, v: f32) -> Result<(), ProtoError> {
-        self.serialize_f64(f64::from(v))
-    }
+    varints!();
     fn serialize_f64(self, v: f64) -> Result<(), ProtoError> {
         self.scalar()?.extend_from_slice(&v.to_le_bytes());
         Ok(())
