@@ -20,7 +20,10 @@ fn is_start_tree(t: &TreeId) -> bool {
 /// Version of the event schema written to files. Bump on any incompatible change.
 /// 2: the header describes the configuration space (`space_info`: dimension, coordinate
 /// names, wrapping) and states may be any robot's configuration, not only `[x, y]`.
-pub const FORMAT_VERSION: u32 = 2;
+/// 3: messages may be protobuf (each channel's `message_encoding` says which; the default), so
+/// a reader of version 2, which decodes JSON only, refuses the file by its version instead of
+/// failing on its first message. The events themselves are those of version 2.
+pub const FORMAT_VERSION: u32 = 3;
 
 /// The oldest format version this build reads (1: point robots only, no `space_info`).
 pub const MIN_FORMAT_VERSION: u32 = 1;

@@ -79,10 +79,10 @@ fn crafted(base: &[u8]) -> Vec<(&'static str, Vec<u8>)> {
         }),
     ));
     out.push((
-        "format_version_3.mcap",
+        "format_version_4.mcap",
         edit(&mut |item| {
             if let Item::Metadata { name: "rrtrace", entries } = item {
-                entries.insert("format_version".into(), "3".into());
+                entries.insert("format_version".into(), "4".into());
             }
             true
         }),

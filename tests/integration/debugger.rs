@@ -204,7 +204,7 @@ fn a_recording_written_before_the_planner_family_still_reads_and_verifies() {
     let old = root().join("tests/golden/tutorial_session1.mcap");
     let (a, b) = (read_mcap(&old).unwrap(), read_mcap(root().join("recordings/tutorial.mcap")).unwrap());
     assert_eq!(a.events, b.events);
-    assert_eq!((a.header.format_version, b.header.format_version), (1, 2));
+    assert_eq!((a.header.format_version, b.header.format_version), (1, rrtrace::event::FORMAT_VERSION));
     assert!(a.header.space_info.is_none() && b.header.space_info.as_ref().is_some_and(|i| i.dimension == 2));
     let strip = |h: &rrtrace::recording::RunHeader| rrtrace::recording::RunHeader {
         format_version: 0,
