@@ -45,11 +45,14 @@ pub fn summarise(rec: &Recording) -> RecordingSummary {
 
 /// Summarises a recording's event stream, in one pass.
 pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Event<Vec<f64>>>) -> RecordingSummary {
-    let mut counts: BTreeMap<String, u64> = EventKind::ALL.iter().map(|k| (k.name().to_string(), 0)).collect();
+    // Counted by kind (no string per event), named at the end.
+    let mut by_kind = vec![0u64; EventKind::ALL.len()];
     let (mut outcome, mut path_length, mut shortcut_length, mut first) = (None, None, None, None);
     let mut iterations = 0;
     for e in events {
-        *counts.entry(e.kind().name().to_string()).or_default() += 1;
+        if let Some(n) = by_kind.get_mut(e.kind() as usize) {
+            *n += 1;
+        }
         match e {
             Event::Sample(s) => iterations = iterations.max(s.iteration),
             Event::GoalReached(g) if first.is_none() => first = Some(g.iteration),
@@ -64,6 +67,8 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
             _ => {}
         }
     }
+    let counts: BTreeMap<String, u64> =
+        EventKind::ALL.iter().zip(by_kind).map(|(k, n)| (k.name().to_string(), n)).collect();
     let steer = counts.get("steer").copied().unwrap_or(0);
     let rejected = counts.get("edge_rejected").copied().unwrap_or(0);
     RecordingSummary {

@@ -260,7 +260,7 @@ pub fn run_animate(args: &AnimateArgs) -> anyhow::Result<u8> {
             *gif = Some(GifWriter::create(&args.out, svg.width(), svg.height(), args.fps)?);
         }
         if let Some(g) = gif.as_mut() {
-            g.push(&svg.to_string(), hold)?;
+            g.push(&svg, hold)?;
         }
         Ok(())
     };

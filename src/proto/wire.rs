@@ -88,6 +88,11 @@ impl<'a> Reader<'a> {
     /// Reads a varint (at most 10 bytes).
     #[inline]
     pub fn varint(&mut self) -> Result<u64, ProtoError> {
+        // Most varints here (tags, small counts and ids) are one byte.
+        if let Some(&b) = self.buf.get(self.pos).filter(|&&b| b < 0x80) {
+            self.pos += 1;
+            return Ok(u64::from(b));
+        }
         let mut v = 0u64;
         for shift in (0..70).step_by(7) {
             let Some(&b) = self.buf.get(self.pos) else {

@@ -11,7 +11,7 @@ use super::ReadError;
 use crate::event::{Event, EventKind, FORMAT_VERSION, MIN_FORMAT_VERSION};
 use crate::format::METADATA_NAME;
 use crate::recording::RunHeader;
-use mcap::records::Record;
+use mcap::records::{MessageHeader, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::McapError;
 use std::collections::BTreeMap;
@@ -139,6 +139,79 @@ pub struct McapEvents {
     /// What stopped iteration early, if anything.
     error: Option<ReadError>,
     done: bool,
+    /// A chunk met in the stream, held until the message indexes after it tell its channels.
+    held: Option<HeldChunk>,
+    /// The records of the chunk being read, inflated, and the position of the next one.
+    inflated: Vec<u8>,
+    inflated_at: usize,
+    /// The data of the last message returned (reused).
+    message: Vec<u8>,
+    /// What the MCAP reader returned after a held chunk, to be handled once the chunk's
+    /// records have been.
+    after: Option<After>,
+    /// The MCAP reader has reached the end of the file.
+    reader_done: bool,
+    chunks: ChunkCounts,
+}
+
+/// How many chunks a reader inflated and how many it skipped as holding only derived topics.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ChunkCounts {
+    /// Chunks inflated and read.
+    pub inflated: u64,
+    /// Chunks skipped unread (their message indexes named only `/scene` and the stats).
+    pub skipped: u64,
+}
+
+/// A chunk record (its body, as in the file) and the channels its message indexes name.
+#[derive(Debug)]
+struct HeldChunk {
+    body: Vec<u8>,
+    /// Channel ids of the message index records read after it.
+    channels: Vec<u16>,
+}
+
+/// Something the MCAP reader returned while a chunk was held.
+#[derive(Debug)]
+enum After {
+    /// A top-level record: opcode and body.
+    Record(u8, Vec<u8>),
+    /// A problem reading on: reported after the held chunk's events.
+    Error(ReadError),
+}
+
+/// A message record's fixed fields: channel id, sequence, log time, publish time.
+const MESSAGE_HEADER: usize = 2 + 4 + 8 + 8;
+
+/// A record checked and parsed, its data (for a message) still in the buffer it was read from.
+enum Parsed<'a> {
+    /// A message on a derived topic.
+    Skip,
+    Record(Record<'static>),
+    Message(MessageHeader, &'a [u8]),
+}
+
+impl Parsed<'_> {
+    /// The step to return (a message's data copied into `message`), `None` if skipped.
+    fn into_step(self, message: &mut Vec<u8>) -> Option<Step> {
+        match self {
+            Parsed::Skip => None,
+            Parsed::Record(r) => Some(Step::Record(r)),
+            Parsed::Message(header, data) => {
+                message.clear();
+                message.extend_from_slice(data);
+                Some(Step::Message(header))
+            }
+        }
+    }
+}
+
+/// Why a record was refused.
+enum Refusal {
+    /// rrtrace's own length checks.
+    Check(String),
+    /// The `mcap` crate's parser.
+    Parse(McapError),
 }
 
 impl std::fmt::Debug for McapEvents {
@@ -154,7 +227,15 @@ struct ChannelInfo {
     /// The event kind its messages are (`None`: a derived topic such as `/scene`, skipped).
     kind: Option<EventKind>,
     /// Its message encoding.
-    encoding: String,
+    encoding: Encoding,
+}
+
+/// A channel's message encoding, as far as rrtrace reads it.
+#[derive(Debug, Clone)]
+enum Encoding {
+    Protobuf,
+    Json,
+    Other(String),
 }
 
 impl ChannelInfo {
@@ -162,7 +243,11 @@ impl ChannelInfo {
         ChannelInfo {
             topic: c.topic.to_string(),
             kind: EventKind::from_topic(&c.topic),
-            encoding: c.message_encoding.to_string(),
+            encoding: match c.message_encoding.as_str() {
+                "protobuf" => Encoding::Protobuf,
+                "json" => Encoding::Json,
+                other => Encoding::Other(other.to_string()),
+            },
         }
     }
 }
@@ -170,6 +255,8 @@ impl ChannelInfo {
 /// One step of the low-level loop.
 enum Step {
     Record(Record<'static>),
+    /// A message on an event channel; its data is in `McapEvents::message`.
+    Message(MessageHeader),
     End,
 }
 
@@ -190,7 +277,9 @@ impl McapEvents {
             .with_prevalidate_chunk_crcs(true)
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true)
-            .with_record_length_limit(RECORD_LIMIT);
+            .with_record_length_limit(RECORD_LIMIT)
+            // Chunks are inflated here, only those holding events (see `HeldChunk`).
+            .with_emit_chunks(true);
         let mut me = McapEvents {
             path: name,
             file,
@@ -204,6 +293,13 @@ impl McapEvents {
             validator: Validator::new(&RunHeader::default()),
             error: None,
             done: false,
+            held: None,
+            message: Vec::new(),
+            inflated: Vec::new(),
+            inflated_at: 0,
+            after: None,
+            reader_done: false,
+            chunks: ChunkCounts::default(),
         };
         loop {
             match me.step()? {
@@ -229,7 +325,7 @@ impl McapEvents {
                 Step::Record(Record::Channel(c)) => {
                     me.topics.insert(c.id, ChannelInfo::of(&c));
                 }
-                Step::Record(Record::Message { .. }) => {
+                Step::Record(Record::Message { .. }) | Step::Message(_) => {
                     // Messages before the header: not something rrtrace writes.
                     return Err(ReadError::NotRrtrace { path: me.path });
                 }
@@ -251,6 +347,11 @@ impl McapEvents {
     /// Events returned so far.
     pub fn events_read(&self) -> u64 {
         self.events
+    }
+
+    /// Chunks inflated and skipped so far.
+    pub fn chunks(&self) -> ChunkCounts {
+        self.chunks
     }
 
     /// Ends reading: `Ok` if the whole file was read cleanly, else the problem that stopped
@@ -294,12 +395,51 @@ impl McapEvents {
         }
     }
 
-    /// Advances the MCAP reader to its next record (feeding it file blocks as it asks).
+    /// The next record: from the chunk being read, then what followed a held chunk, then
+    /// from the MCAP reader (feeding it file blocks as it asks).
+    ///
+    /// The reader hands over chunks whole. A chunk is held until the message index records
+    /// after it name its channels; one that holds only derived topics (`/scene`, the stats,
+    /// which rrtrace writes to chunks of their own) is skipped without inflating it. A chunk
+    /// with no message indexes, or cut short before them, is always read.
     fn step(&mut self) -> Result<Step, ReadError> {
         loop {
+            if let Some(step) = self.next_inflated()? {
+                return Ok(step);
+            }
+            match self.after.take() {
+                Some(After::Error(e)) => return Err(e),
+                Some(After::Record(opcode, body)) => {
+                    let parsed = Self::check_and_parse(&self.topics, opcode, &body);
+                    self.records += 1;
+                    match parsed {
+                        Ok(p) => match p.into_step(&mut self.message) {
+                            Some(step) => return Ok(step),
+                            None => continue,
+                        },
+                        Err(refusal) => return Err(self.refused(refusal)),
+                    }
+                }
+                None => {}
+            }
+            if self.reader_done {
+                return Ok(Step::End);
+            }
             let event = match self.reader.next_event() {
-                None => return Ok(Step::End),
-                Some(Err(e)) => return Err(self.corrupt(&e)),
+                None => {
+                    self.reader_done = true;
+                    self.release_held(false)?;
+                    continue;
+                }
+                Some(Err(e)) => {
+                    let error = self.corrupt(&e);
+                    if self.held.is_some() {
+                        self.release_held(true)?;
+                        self.after = Some(After::Error(error));
+                        continue;
+                    }
+                    return Err(error);
+                }
                 Some(Ok(ev)) => ev,
             };
             match event {
@@ -320,33 +460,177 @@ impl McapEvents {
                     self.reader.notify_read(got);
                     self.offset += got as u64;
                 }
-                LinearReadEvent::Record { data, opcode } => {
-                    // The reader inflates top-level chunks itself; a chunk record among a chunk's
-                    // records is nested, which no writer produces.
-                    if opcode == 0x06 {
-                        return Err(self.refuse(0, "a chunk record inside a chunk".into()));
-                    }
-                    // A message on a derived topic (the scene, stats): counted, not parsed.
-                    if opcode == 0x05 && data.len() >= 2 {
-                        let channel = u16::from_le_bytes([data[0], data[1]]);
-                        if self.topics.get(&channel).is_some_and(|c| c.kind.is_none()) {
-                            self.records += 1;
-                            continue;
-                        }
-                    }
-                    if let Err(message) = super::record_check::check_record(opcode, data) {
+                LinearReadEvent::Record { data, opcode: 0x06 } => {
+                    if let Err(message) = super::record_check::check_record(0x06, data) {
                         return Err(self.refuse(0, message));
                     }
-                    let rec = mcap::parse_record(opcode, data).map(|r| r.into_owned());
-                    let rec = match rec {
-                        Ok(r) => r,
-                        Err(e) => return Err(self.corrupt(&e)),
-                    };
+                    let body = data.to_vec();
                     self.records += 1;
-                    return Ok(Step::Record(rec));
+                    self.release_held(false)?;
+                    self.held = Some(HeldChunk { body, channels: Vec::new() });
+                }
+                LinearReadEvent::Record { data, opcode: 0x07 } => {
+                    // A message index (read for its channel id only: rrtrace reads in file order).
+                    self.records += 1;
+                    if let (Some(held), [a, b, ..]) = (&mut self.held, data) {
+                        held.channels.push(u16::from_le_bytes([*a, *b]));
+                    }
+                }
+                LinearReadEvent::Record { data, opcode } => {
+                    if self.held.is_some() {
+                        let body = data.to_vec();
+                        self.release_held(false)?;
+                        self.after = Some(After::Record(opcode, body));
+                        continue;
+                    }
+                    let parsed =
+                        Self::check_and_parse(&self.topics, opcode, data).map(|p| p.into_step(&mut self.message));
+                    self.records += 1;
+                    match parsed {
+                        Ok(Some(step)) => return Ok(step),
+                        Ok(None) => {}
+                        Err(refusal) => return Err(self.refused(refusal)),
+                    }
                 }
             }
         }
+    }
+
+    /// Checks and parses one record. A message is parsed here (its header is fixed-size) and
+    /// its data left in place; one on a derived topic (the scene, stats) is skipped.
+    fn check_and_parse<'a>(
+        topics: &BTreeMap<u16, ChannelInfo>,
+        opcode: u8,
+        data: &'a [u8],
+    ) -> Result<Parsed<'a>, Refusal> {
+        if opcode == 0x05 && data.len() >= MESSAGE_HEADER {
+            let channel_id = u16::from_le_bytes([data[0], data[1]]);
+            if topics.get(&channel_id).is_some_and(|c| c.kind.is_none()) {
+                return Ok(Parsed::Skip);
+            }
+            let u64_at = |i: usize| {
+                let mut b = [0u8; 8];
+                b.copy_from_slice(&data[i..i + 8]);
+                u64::from_le_bytes(b)
+            };
+            let header = MessageHeader {
+                channel_id,
+                sequence: u32::from_le_bytes([data[2], data[3], data[4], data[5]]),
+                log_time: u64_at(6),
+                publish_time: u64_at(14),
+            };
+            return Ok(Parsed::Message(header, &data[MESSAGE_HEADER..]));
+        }
+        super::record_check::check_record(opcode, data).map_err(Refusal::Check)?;
+        mcap::parse_record(opcode, data).map(|r| Parsed::Record(r.into_owned())).map_err(Refusal::Parse)
+    }
+
+    fn refused(&self, refusal: Refusal) -> ReadError {
+        match refusal {
+            Refusal::Check(message) => self.refuse(0, message),
+            Refusal::Parse(e) => self.corrupt(&e),
+        }
+    }
+
+    /// The next record of the inflated chunk, if one is left.
+    fn next_inflated(&mut self) -> Result<Option<Step>, ReadError> {
+        while self.inflated_at < self.inflated.len() {
+            let at = self.inflated_at;
+            let rest = &self.inflated[at..];
+            let (opcode, len) = match rest {
+                [op, l @ ..] if l.len() >= 8 => {
+                    let mut n = [0u8; 8];
+                    n.copy_from_slice(&l[..8]);
+                    (*op, u64::from_le_bytes(n))
+                }
+                _ => {
+                    return Err(
+                        self.refuse(0, format!("a chunk's records break off at byte {at} of {}", self.inflated.len()))
+                    )
+                }
+            };
+            let end =
+                usize::try_from(len).ok().and_then(|n| (at + 9).checked_add(n)).filter(|&e| e <= self.inflated.len());
+            let Some(end) = end else {
+                return Err(self.refuse(
+                    0,
+                    format!("a record in a chunk claims {len} bytes, {} remain in it", self.inflated.len() - at - 9),
+                ));
+            };
+            self.inflated_at = end;
+            if opcode == 0x06 {
+                return Err(self.refuse(0, "a chunk record inside a chunk".into()));
+            }
+            let parsed = Self::check_and_parse(&self.topics, opcode, &self.inflated[at + 9..end])
+                .map(|p| p.into_step(&mut self.message));
+            self.records += 1;
+            match parsed {
+                Ok(Some(step)) => return Ok(Some(step)),
+                Ok(None) => {}
+                Err(refusal) => return Err(self.refused(refusal)),
+            }
+        }
+        Ok(None)
+    }
+
+    /// Ends holding the held chunk: skipped if its message indexes name only derived topics
+    /// (and `force` is off), else inflated (CRC checked) for [`Self::next_inflated`].
+    fn release_held(&mut self, force: bool) -> Result<(), ReadError> {
+        let Some(held) = self.held.take() else {
+            return Ok(());
+        };
+        let derived_only = !held.channels.is_empty()
+            && held.channels.iter().all(|c| self.topics.get(c).is_some_and(|info| info.kind.is_none()));
+        if derived_only && !force {
+            self.chunks.skipped += 1;
+            return Ok(());
+        }
+        self.chunks.inflated += 1;
+        let (header, data) = match mcap::parse_record(0x06, &held.body) {
+            Ok(Record::Chunk { header, data }) => (header, data),
+            Ok(_) => return Err(self.refuse(0, "a chunk that does not parse as one".into())),
+            Err(e) => return Err(self.corrupt(&e)),
+        };
+        let mut out = std::mem::take(&mut self.inflated);
+        out.clear();
+        // The size was checked against the compressed size by `ChunkGuard` before the chunk
+        // was read.
+        let size = usize::try_from(header.uncompressed_size).unwrap_or(usize::MAX);
+        let inflated = match header.compression.as_str() {
+            "" => {
+                out.extend_from_slice(&data);
+                Ok(())
+            }
+            "zstd" => {
+                out.reserve(size);
+                zstd::bulk::Decompressor::new()
+                    .and_then(|mut d| d.decompress_to_buffer(&data[..], &mut out))
+                    .map(|_| ())
+                    .map_err(|e| format!("a chunk does not inflate: {e}"))
+            }
+            other => Err(format!("chunk compression `{other}` (rrtrace reads zstd and uncompressed chunks)")),
+        };
+        if let Err(message) = inflated {
+            return Err(self.refuse(0, message));
+        }
+        if out.len() as u64 != header.uncompressed_size {
+            return Err(self.refuse(
+                0,
+                format!("a chunk inflates to {} bytes, its header says {}", out.len(), header.uncompressed_size),
+            ));
+        }
+        if header.uncompressed_crc != 0 {
+            let crc = crc32fast::hash(&out);
+            if crc != header.uncompressed_crc {
+                return Err(self.refuse(
+                    0,
+                    format!("a chunk's CRC is {crc:#010x}, its header says {:#010x}", header.uncompressed_crc),
+                ));
+            }
+        }
+        self.inflated = out;
+        self.inflated_at = 0;
+        Ok(())
     }
 
     fn next_event(&mut self) -> Result<Option<Event<Vec<f64>>>, ReadError> {
@@ -356,16 +640,19 @@ impl McapEvents {
                 Step::Record(Record::Channel(c)) => {
                     self.topics.insert(c.id, ChannelInfo::of(&c));
                 }
-                Step::Record(Record::Message { header: mh, data }) => {
+                Step::Message(mh) => {
+                    let data = &self.message;
                     let Some(ChannelInfo { topic, kind: Some(kind), encoding }) = self.topics.get(&mh.channel_id)
                     else {
                         continue;
                     };
                     let kind = *kind;
-                    let decoded = match encoding.as_str() {
-                        "protobuf" => Event::from_payload_proto(kind, &data).map_err(|e| e.to_string()),
-                        "json" => Event::from_payload_json(kind, &data).map_err(|e| e.to_string()),
-                        other => Err(format!("message encoding `{other}` (rrtrace reads protobuf and json)")),
+                    let decoded = match encoding {
+                        Encoding::Protobuf => Event::from_payload_proto(kind, data).map_err(|e| e.to_string()),
+                        Encoding::Json => Event::from_payload_json(kind, data).map_err(|e| e.to_string()),
+                        Encoding::Other(other) => {
+                            Err(format!("message encoding `{other}` (rrtrace reads protobuf and json)"))
+                        }
                     };
                     let ev = decoded.map_err(|message| ReadError::Decode {
                         path: self.path.clone(),

@@ -7,7 +7,7 @@ pub mod rewrite;
 mod rrd;
 pub mod validate;
 
-pub use self::mcap::{read_mcap, read_mcap_partial, McapEvents, Recording};
+pub use self::mcap::{read_mcap, read_mcap_partial, ChunkCounts, McapEvents, Recording};
 #[cfg(feature = "rrd")]
 pub use self::rrd::rrd_content;
 

@@ -1,6 +1,6 @@
 //! Animated GIFs: SVG frames rasterised with resvg, quantised and encoded with the `gif` crate.
 
-use super::{Rasteriser, RenderError};
+use super::{Rasteriser, RenderError, Svg};
 use std::io::BufWriter;
 use std::path::Path;
 
@@ -48,9 +48,9 @@ impl GifWriter {
     }
 
     /// Appends one frame (an SVG of the writer's size); `hold` multiplies its display time.
-    pub fn push(&mut self, svg: &str, hold: u16) -> Result<(), RenderError> {
+    pub fn push(&mut self, svg: &Svg, hold: u16) -> Result<(), RenderError> {
         let p = self.path.clone();
-        let mut pixmap = self.raster.pixmap(svg).map_err(|message| RenderError::Raster { path: p.clone(), message })?;
+        let mut pixmap = self.raster.render(svg).map_err(|message| RenderError::Raster { path: p.clone(), message })?;
         if (pixmap.width(), pixmap.height()) != (u32::from(self.size.0), u32::from(self.size.1)) {
             return Err(RenderError::Gif { path: p, message: "frame size changed".into() });
         }

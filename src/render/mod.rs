@@ -4,6 +4,7 @@ mod boxplot;
 pub mod cspace;
 mod gif;
 mod lineplot;
+mod raster;
 pub mod scene;
 pub mod svg;
 
@@ -55,9 +56,10 @@ pub fn write_picture(svg: &Svg, path: &Path) -> Result<(), RenderError> {
     let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
     let bytes = match ext.as_deref() {
         Some("svg") => svg.to_string().into_bytes(),
-        Some("png") => {
-            svg_to_png(&svg.to_string()).map_err(|message| RenderError::Raster { path: p.clone(), message })?
-        }
+        Some("png") => Rasteriser::new()
+            .render(svg)
+            .and_then(|pixmap| pixmap.encode_png().map_err(|e| e.to_string()))
+            .map_err(|message| RenderError::Raster { path: p.clone(), message })?,
         _ => return Err(RenderError::Format { path: p }),
     };
     std::fs::write(path, bytes).map_err(|error| RenderError::Io { path: p, error })
@@ -94,7 +96,26 @@ impl Rasteriser {
         Rasteriser { options }
     }
 
-    /// The picture on a white background, at the SVG's size.
+    /// Draws `svg` on a white background at its size: its markup through resvg, its
+    /// segment batches directly (the same picture, without parsing and stroking 10^6
+    /// segments as SVG paths).
+    pub fn render(&self, svg: &Svg) -> Result<resvg::tiny_skia::Pixmap, String> {
+        let mut pixmap = resvg::tiny_skia::Pixmap::new(svg.width(), svg.height()).ok_or("empty picture")?;
+        pixmap.fill(resvg::tiny_skia::Color::WHITE);
+        for (k, (markup, batch)) in svg.parts().enumerate() {
+            if k == 0 || !markup.trim().is_empty() {
+                let doc = svg.document(markup, k == 0);
+                let tree = resvg::usvg::Tree::from_str(&doc, &self.options).map_err(|e| e.to_string())?;
+                resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
+            }
+            if let Some(b) = batch {
+                raster::stroke_segments(&mut pixmap, &b.segments, b.colour, b.width);
+            }
+        }
+        Ok(pixmap)
+    }
+
+    /// SVG text on a white background, at the SVG's size.
     pub fn pixmap(&self, svg: &str) -> Result<resvg::tiny_skia::Pixmap, String> {
         let tree = resvg::usvg::Tree::from_str(svg, &self.options).map_err(|e| e.to_string())?;
         let size = tree.size().to_int_size();

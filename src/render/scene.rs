@@ -169,7 +169,7 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         if snap.rejected.len() > LARGE_TREE {
             svg.segments(
                 snap.rejected.iter().map(|(a, to, contact)| (px(*a), px(contact.unwrap_or(*to)))),
-                &c,
+                palette::REJECTED,
                 lw(1.0),
             );
         } else {
@@ -207,7 +207,7 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
                 .iter()
                 .filter(|n| !n.pruned && n.tree.min(1) == tree)
                 .filter_map(|n| n.parent.and_then(|p| snap.nodes.get(p as usize)).map(|p| (px(p.at), px(n.at))));
-            svg.segments(edges, &css(TREE_COLORS[usize::from(tree)]), lw(1.0));
+            svg.segments(edges, TREE_COLORS[usize::from(tree)], lw(1.0));
         }
     } else if layers.tree {
         for n in snap.nodes.iter().filter(|n| !n.pruned) {

@@ -3,11 +3,25 @@
 use std::fmt::Write as _;
 
 /// An SVG document being built.
+///
+/// Large batches of segments ([`Svg::segments`]) are kept as numbers, not markup, at their
+/// place among the other shapes: written out as `<path>` elements for an SVG file, and
+/// stroked directly (`render::raster`) when the picture is rasterised.
 #[derive(Debug, Clone)]
 pub struct Svg {
     width: u32,
     height: u32,
     body: String,
+    batches: Vec<SegmentBatch>,
+}
+
+/// Segments of one colour and width, drawn after the first `at` bytes of the markup.
+#[derive(Debug, Clone)]
+pub(crate) struct SegmentBatch {
+    pub(crate) at: usize,
+    pub(crate) segments: Vec<[f32; 4]>,
+    pub(crate) colour: [f64; 4],
+    pub(crate) width: f64,
 }
 
 /// CSS colour from RGBA in 0..1.
@@ -23,7 +37,7 @@ fn esc(s: &str) -> String {
 impl Svg {
     /// An empty canvas of `width` x `height` pixels.
     pub fn new(width: u32, height: u32) -> Self {
-        Svg { width, height, body: String::new() }
+        Svg { width, height, body: String::new(), batches: Vec::new() }
     }
 
     /// Canvas width.
@@ -54,28 +68,38 @@ impl Svg {
         );
     }
 
-    /// Many segments of one colour as `<path>` elements of at most 4,096 segments each (a
-    /// picture of a 10^6-node tree stays within the SVG parser's element limit).
-    pub fn segments(&mut self, segs: impl IntoIterator<Item = ([f64; 2], [f64; 2])>, stroke: &str, width: f64) {
-        let mut d = String::new();
-        let mut n = 0;
-        let flush = |d: &mut String, body: &mut String| {
-            if !d.is_empty() {
-                let _ = writeln!(
-                    body,
-                    r#"<path d="{d}" fill="none" stroke="{stroke}" stroke-width="{width:.2}" stroke-linecap="round"/>"#
-                );
-                d.clear();
-            }
-        };
-        for (a, b) in segs {
-            let _ = write!(d, "M{:.2} {:.2}L{:.2} {:.2}", a[0], a[1], b[0], b[1]);
-            n += 1;
-            if n % 4096 == 0 {
-                flush(&mut d, &mut self.body);
-            }
+    /// Many segments of one colour (RGBA in 0..1), for large trees: in an SVG file, `<path>`
+    /// elements of at most 4,096 segments each (a picture of a 10^6-node tree stays within
+    /// the SVG parser's element limit); rasterised directly.
+    pub fn segments(&mut self, segs: impl IntoIterator<Item = ([f64; 2], [f64; 2])>, colour: [f64; 4], width: f64) {
+        let segments = segs.into_iter().map(|(a, b)| [a[0] as f32, a[1] as f32, b[0] as f32, b[1] as f32]).collect();
+        self.batches.push(SegmentBatch { at: self.body.len(), segments, colour, width });
+    }
+
+    /// The markup and the segment batches, in drawing order.
+    pub(crate) fn parts(&self) -> impl Iterator<Item = (&str, Option<&SegmentBatch>)> {
+        let mut from = 0;
+        let batches = self.batches.iter().map(Some).chain(std::iter::once(None));
+        batches.map(move |b| {
+            let to = b.map_or(self.body.len(), |b| b.at);
+            let markup = &self.body[from..to];
+            from = to;
+            (markup, b)
+        })
+    }
+
+    /// A standalone document of this canvas holding `body` (with the white background or not).
+    pub(crate) fn document(&self, body: &str, background: bool) -> String {
+        let mut out = String::with_capacity(body.len() + 200);
+        let (w, h) = (self.width, self.height);
+        let _ =
+            writeln!(out, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#);
+        if background {
+            let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
         }
-        flush(&mut d, &mut self.body);
+        out.push_str(body);
+        out.push_str("</svg>\n");
+        out
     }
 
     /// A circle.
@@ -113,6 +137,19 @@ impl Svg {
     }
 }
 
+/// Writes a batch as `<path>` elements.
+fn write_batch(out: &mut impl std::fmt::Write, b: &SegmentBatch) -> std::fmt::Result {
+    let stroke = css(b.colour);
+    for group in b.segments.chunks(4096) {
+        write!(out, r#"<path d=""#)?;
+        for s in group {
+            write!(out, "M{:.2} {:.2}L{:.2} {:.2}", s[0], s[1], s[2], s[3])?;
+        }
+        writeln!(out, r#"" fill="none" stroke="{stroke}" stroke-width="{:.2}" stroke-linecap="round"/>"#, b.width)?;
+    }
+    Ok(())
+}
+
 impl std::fmt::Display for Svg {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
@@ -122,7 +159,12 @@ impl std::fmt::Display for Svg {
             h = self.height
         )?;
         writeln!(f, r#"<rect width="100%" height="100%" fill="white"/>"#)?;
-        f.write_str(&self.body)?;
+        for (markup, batch) in self.parts() {
+            f.write_str(markup)?;
+            if let Some(b) = batch {
+                write_batch(f, b)?;
+            }
+        }
         writeln!(f, "</svg>")
     }
 }

@@ -25,7 +25,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-/// Uncompressed chunk size target.
+/// Uncompressed chunk size target (per lane: see [`Lanes`]).
 const CHUNK_SIZE: u64 = 256 * 1024;
 /// zstd level (pinned).
 const ZSTD_LEVEL: u32 = 3;
@@ -81,7 +81,7 @@ struct WriterThread {
 }
 
 impl WriterThread {
-    fn spawn(mut w: Writer<BufWriter<File>>, path: String) -> Result<Self, SinkError> {
+    fn spawn(w: Writer<BufWriter<File>>, derived: [u16; 2], path: String) -> Result<Self, SinkError> {
         let (batches, inbox) = std::sync::mpsc::sync_channel::<Vec<u8>>(BATCHES_IN_FLIGHT);
         let (give_back, spare) = std::sync::mpsc::sync_channel::<Vec<u8>>(BATCHES_IN_FLIGHT + 1);
         let failed = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -96,9 +96,10 @@ impl WriterThread {
                     SinkError::Mcap { path: path.clone(), message }
                 };
                 let mut error = None;
+                let mut lanes = Lanes::new(w, derived);
                 for mut batch in inbox {
                     if error.is_none() {
-                        if let Err(e) = write_batch(&mut w, &batch) {
+                        if let Err(e) = lanes.write_batch(&batch) {
                             error = Some(fail(e));
                         }
                     }
@@ -108,6 +109,7 @@ impl WriterThread {
                 if let Some(e) = error {
                     return Err(e);
                 }
+                let mut w = lanes.finish().map_err(&fail)?;
                 w.finish().map_err(|e| fail(error_text(&e)))?;
                 let mut inner = w.into_inner();
                 std::io::Write::flush(&mut inner).map_err(|error| SinkError::Io { path: path.clone(), error })
@@ -117,22 +119,75 @@ impl WriterThread {
     }
 }
 
-/// Writes every message of a batch.
-fn write_batch(w: &mut Writer<BufWriter<File>>, mut batch: &[u8]) -> Result<(), String> {
-    while batch.len() >= RECORD_HEAD {
-        let (head, rest) = batch.split_at(RECORD_HEAD);
-        let channel_id = u16::from_le_bytes([head[0], head[1]]);
-        let sequence = u32::from_le_bytes([head[2], head[3], head[4], head[5]]);
-        let mut t = [0u8; 8];
-        t.copy_from_slice(&head[6..14]);
-        let log_time = u64::from_le_bytes(t);
-        let len = u32::from_le_bytes([head[14], head[15], head[16], head[17]]) as usize;
-        let (data, rest) = rest.split_at(len.min(rest.len()));
-        let header = MessageHeader { channel_id, sequence, log_time, publish_time: log_time };
-        w.write_to_known_channel(&header, data).map_err(|e| error_text(&e))?;
-        batch = rest;
+/// Bytes a message record takes in a chunk besides its data: opcode, length, channel id,
+/// sequence, log time and publish time.
+const MESSAGE_RECORD_OVERHEAD: usize = 1 + 8 + 2 + 4 + 8 + 8;
+
+/// The writer thread's two lanes: planner events, and the derived topics (`/scene`,
+/// `/planner/stats`). Each lane collects [`CHUNK_SIZE`] bytes of message records and is then
+/// written as chunks of its own, so a reader that wants only the events can skip the derived
+/// chunks (three quarters of the bytes) by their message indexes, without inflating them.
+/// Within a topic messages stay in log-time order; chunks of the two lanes overlap in time,
+/// which MCAP allows and its readers sort out (by the chunk indexes).
+struct Lanes {
+    w: Writer<BufWriter<File>>,
+    derived: [u16; 2],
+    /// Queued message records per lane (batch layout, see [`RECORD_HEAD`]) and their size
+    /// in a chunk.
+    queued: [(Vec<u8>, usize); 2],
+}
+
+impl Lanes {
+    fn new(w: Writer<BufWriter<File>>, derived: [u16; 2]) -> Self {
+        Lanes { w, derived, queued: [(Vec::new(), 0), (Vec::new(), 0)] }
     }
-    Ok(())
+
+    /// Sorts a batch's messages into the lanes, writing out each lane that fills a chunk.
+    fn write_batch(&mut self, mut batch: &[u8]) -> Result<(), String> {
+        while batch.len() >= RECORD_HEAD {
+            let channel_id = u16::from_le_bytes([batch[0], batch[1]]);
+            let len = u32::from_le_bytes([batch[14], batch[15], batch[16], batch[17]]) as usize;
+            let end = (RECORD_HEAD + len).min(batch.len());
+            let lane = usize::from(self.derived.contains(&channel_id));
+            let (queue, size) = &mut self.queued[lane];
+            queue.extend_from_slice(&batch[..end]);
+            *size += MESSAGE_RECORD_OVERHEAD + len;
+            if *size >= CHUNK_SIZE as usize {
+                self.write_lane(lane)?;
+            }
+            batch = &batch[end..];
+        }
+        Ok(())
+    }
+
+    /// Writes a lane's queued messages as one chunk (closed here).
+    fn write_lane(&mut self, lane: usize) -> Result<(), String> {
+        let (queue, size) = &mut self.queued[lane];
+        let mut rest = &queue[..];
+        while rest.len() >= RECORD_HEAD {
+            let (head, tail) = rest.split_at(RECORD_HEAD);
+            let channel_id = u16::from_le_bytes([head[0], head[1]]);
+            let sequence = u32::from_le_bytes([head[2], head[3], head[4], head[5]]);
+            let mut t = [0u8; 8];
+            t.copy_from_slice(&head[6..14]);
+            let log_time = u64::from_le_bytes(t);
+            let len = u32::from_le_bytes([head[14], head[15], head[16], head[17]]) as usize;
+            let (data, tail) = tail.split_at(len.min(tail.len()));
+            let header = MessageHeader { channel_id, sequence, log_time, publish_time: log_time };
+            self.w.write_to_known_channel(&header, data).map_err(|e| error_text(&e))?;
+            rest = tail;
+        }
+        queue.clear();
+        *size = 0;
+        self.w.flush().map_err(|e| error_text(&e))
+    }
+
+    /// Writes what is left in both lanes (events first) and gives the writer back.
+    fn finish(mut self) -> Result<Writer<BufWriter<File>>, String> {
+        self.write_lane(0)?;
+        self.write_lane(1)?;
+        Ok(self.w)
+    }
 }
 
 impl std::fmt::Debug for McapSink {
@@ -172,7 +227,7 @@ impl McapSink {
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(ZSTD_LEVEL)
             .compression_threads(0)
-            .chunk_size(Some(CHUNK_SIZE));
+            .chunk_size(None); // chunks are cut by the writer thread's lanes
         let mut w = options.create(BufWriter::new(file)).map_err(mcap_err)?;
         let mut channels = BTreeMap::new();
         let no_meta = BTreeMap::new();
@@ -235,7 +290,7 @@ impl McapSink {
             data: Cow::Borrowed(header_json.as_bytes()),
         })
         .map_err(mcap_err)?;
-        let writer = WriterThread::spawn(w, path_str.clone())?;
+        let writer = WriterThread::spawn(w, [scene_channel, stats_channel], path_str.clone())?;
         let mut sink = McapSink {
             path: path_str,
             writer: Some(writer),

@@ -73,3 +73,59 @@ fn the_mcap_encoding_flag_names_the_choices() {
     let text = String::from_utf8_lossy(&out.stderr);
     assert!(text.contains("protobuf or json"), "{text}");
 }
+
+/// rrtrace writes the derived topics (`/scene`, the stats: most of the bytes) to chunks of
+/// their own, and its reader skips those by their message indexes. The events it returns are
+/// every event in the file, as an independent reader (the `mcap` crate's) finds them; a file
+/// whose chunks mix all topics (another writer's, here a re-chunked copy, compressed or not)
+/// reads the same (a re-chunked chunk is skipped only where it still holds derived topics alone).
+#[test]
+fn derived_chunks_are_skipped_and_every_event_is_still_read() {
+    use rrtrace::event::{Event, EventKind};
+    use rrtrace::read::rewrite::{rewrite_mcap, RewriteOptions};
+    use rrtrace::read::McapEvents;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("explore.mcap");
+    let out = rrtrace(&[
+        "plan",
+        "--map",
+        "maps/tutorial.toml",
+        "--explore",
+        "--max-iter",
+        "6000",
+        "--mcap",
+        path.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", show(&out));
+    let bytes = std::fs::read(&path).unwrap();
+
+    // Every event message, by the mcap crate's own reader, in file order.
+    let mut independent = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if let Some(kind) = EventKind::from_topic(&m.channel.topic) {
+            independent.push(Event::from_payload_proto(kind, &m.data).unwrap());
+        }
+    }
+    let read = |file: &std::path::Path| {
+        let mut r = McapEvents::open(file).unwrap();
+        let events: Vec<_> = r.by_ref().collect();
+        let chunks = r.chunks();
+        r.finish().unwrap();
+        (events, chunks)
+    };
+    let (events, chunks) = read(&path);
+    assert_eq!(events.len(), independent.len());
+    assert!(events == independent, "the reader's events differ from the mcap crate's");
+    assert!(chunks.skipped > chunks.inflated && chunks.inflated > 2, "{chunks:?}");
+
+    for compress in [true, false] {
+        let options = RewriteOptions { compress, ..RewriteOptions::default() };
+        let mixed = rewrite_mcap(&bytes, options, |_| true).unwrap();
+        let copy = dir.path().join(format!("mixed-{compress}.mcap"));
+        std::fs::write(&copy, mixed).unwrap();
+        let (again, chunks) = read(&copy);
+        assert!(again == events, "compress {compress}: events differ ({chunks:?})");
+        assert!(chunks.inflated > 0, "compress {compress}: {chunks:?}");
+    }
+}
