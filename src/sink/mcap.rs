@@ -124,9 +124,11 @@ impl WriterThread {
 const MESSAGE_RECORD_OVERHEAD: usize = 1 + 8 + 2 + 4 + 8 + 8;
 
 /// The writer thread's two lanes: planner events, and the derived topics (`/scene`,
-/// `/planner/stats`). Each lane collects [`CHUNK_SIZE`] bytes of message records and is then
-/// written as chunks of its own, so a reader that wants only the events can skip the derived
-/// chunks (three quarters of the bytes) by their message indexes, without inflating them.
+/// `/planner/stats`). Each lane collects up to [`CHUNK_SIZE`] bytes of message records and is
+/// then written as chunks of its own, so a reader that wants only the events can skip the
+/// derived chunks (three quarters of the bytes) by their message indexes, without inflating
+/// them. The events lane is written whenever either lane fills, so both lanes on disk reach
+/// the same iteration within a chunk's worth of the scene (what a killed run loses).
 /// Within a topic messages stay in log-time order; chunks of the two lanes overlap in time,
 /// which MCAP allows and its readers sort out (by the chunk indexes).
 struct Lanes {
@@ -153,7 +155,13 @@ impl Lanes {
             queue.extend_from_slice(&batch[..end]);
             *size += MESSAGE_RECORD_OVERHEAD + len;
             if *size >= CHUNK_SIZE as usize {
-                self.write_lane(lane)?;
+                // The events go out with every derived chunk too, so a killed run loses no
+                // more iterations of events than of scene (the events alone fill a chunk
+                // several times slower).
+                self.write_lane(0)?;
+                if lane == 1 {
+                    self.write_lane(1)?;
+                }
             }
             batch = &batch[end..];
         }

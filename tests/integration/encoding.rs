@@ -117,7 +117,7 @@ fn derived_chunks_are_skipped_and_every_event_is_still_read() {
     let (events, chunks) = read(&path);
     assert_eq!(events.len(), independent.len());
     assert!(events == independent, "the reader's events differ from the mcap crate's");
-    assert!(chunks.skipped > chunks.inflated && chunks.inflated > 2, "{chunks:?}");
+    assert!(chunks.skipped > 2 && chunks.inflated > 2, "{chunks:?}");
 
     for compress in [true, false] {
         let options = RewriteOptions { compress, ..RewriteOptions::default() };
