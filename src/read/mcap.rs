@@ -2,8 +2,8 @@
 //!
 //! [`McapEvents`] reads a file in fixed-size blocks through mcap's sans-io `LinearReader`,
 //! validating every chunk's CRC before any of its messages are returned, and yields planner
-//! events one at a time: memory stays bounded by one chunk (256 KiB) plus one block, however long
-//! the recording. A truncated or corrupt file ends the stream; the events read until then stay
+//! events one at a time: memory stays bounded by one chunk as stored and the same chunk
+//! inflated (256 KiB for rrtrace's files), plus one block, however long the recording. A truncated or corrupt file ends the stream; the events read until then stay
 //! valid and the error says what went wrong and where ([`McapEvents::finish`]).
 
 use super::validate::Validator;

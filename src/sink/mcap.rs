@@ -119,6 +119,20 @@ impl WriterThread {
     }
 }
 
+/// The first queued message of `batch` (the layout `McapSink::write_at` writes): its header,
+/// its data and the bytes after it.
+fn next_queued(batch: &[u8]) -> Option<(MessageHeader, &[u8], &[u8])> {
+    let (head, rest) = batch.split_at_checked(RECORD_HEAD)?;
+    let channel_id = u16::from_le_bytes([head[0], head[1]]);
+    let sequence = u32::from_le_bytes([head[2], head[3], head[4], head[5]]);
+    let mut t = [0u8; 8];
+    t.copy_from_slice(&head[6..14]);
+    let log_time = u64::from_le_bytes(t);
+    let len = u32::from_le_bytes([head[14], head[15], head[16], head[17]]) as usize;
+    let (data, rest) = rest.split_at(len.min(rest.len()));
+    Some((MessageHeader { channel_id, sequence, log_time, publish_time: log_time }, data, rest))
+}
+
 /// Bytes a message record takes in a chunk besides its data: opcode, length, channel id,
 /// sequence, log time and publish time.
 const MESSAGE_RECORD_OVERHEAD: usize = 1 + 8 + 2 + 4 + 8 + 8;
@@ -146,14 +160,12 @@ impl Lanes {
 
     /// Sorts a batch's messages into the lanes, writing out each lane that fills a chunk.
     fn write_batch(&mut self, mut batch: &[u8]) -> Result<(), String> {
-        while batch.len() >= RECORD_HEAD {
-            let channel_id = u16::from_le_bytes([batch[0], batch[1]]);
-            let len = u32::from_le_bytes([batch[14], batch[15], batch[16], batch[17]]) as usize;
-            let end = (RECORD_HEAD + len).min(batch.len());
-            let lane = usize::from(self.derived.contains(&channel_id));
+        while let Some((header, data, rest)) = next_queued(batch) {
+            let record = &batch[..batch.len() - rest.len()];
+            let lane = usize::from(self.derived.contains(&header.channel_id));
             let (queue, size) = &mut self.queued[lane];
-            queue.extend_from_slice(&batch[..end]);
-            *size += MESSAGE_RECORD_OVERHEAD + len;
+            queue.extend_from_slice(record);
+            *size += MESSAGE_RECORD_OVERHEAD + data.len();
             if *size >= CHUNK_SIZE as usize {
                 // The events go out with every derived chunk too, so a killed run loses no
                 // more iterations of events than of scene (the events alone fill a chunk
@@ -163,7 +175,7 @@ impl Lanes {
                     self.write_lane(1)?;
                 }
             }
-            batch = &batch[end..];
+            batch = rest;
         }
         Ok(())
     }
@@ -172,16 +184,7 @@ impl Lanes {
     fn write_lane(&mut self, lane: usize) -> Result<(), String> {
         let (queue, size) = &mut self.queued[lane];
         let mut rest = &queue[..];
-        while rest.len() >= RECORD_HEAD {
-            let (head, tail) = rest.split_at(RECORD_HEAD);
-            let channel_id = u16::from_le_bytes([head[0], head[1]]);
-            let sequence = u32::from_le_bytes([head[2], head[3], head[4], head[5]]);
-            let mut t = [0u8; 8];
-            t.copy_from_slice(&head[6..14]);
-            let log_time = u64::from_le_bytes(t);
-            let len = u32::from_le_bytes([head[14], head[15], head[16], head[17]]) as usize;
-            let (data, tail) = tail.split_at(len.min(tail.len()));
-            let header = MessageHeader { channel_id, sequence, log_time, publish_time: log_time };
+        while let Some((header, data, tail)) = next_queued(rest) {
             self.w.write_to_known_channel(&header, data).map_err(|e| error_text(&e))?;
             rest = tail;
         }
