@@ -566,6 +566,16 @@ macro_rules! events {
             }
         }
 
+        impl Event<Vec<f64>> {
+            /// Decodes a payload of the given kind from any serde deserializer (the JSON Lines
+            /// reader passes one that tracks the field path and reports unknown fields).
+            pub fn deserialize_payload<'de, D: serde::Deserializer<'de>>(kind: EventKind, d: D) -> Result<Self, D::Error> {
+                #[allow(dead_code)]
+                type Q = Vec<f64>;
+                Ok(match kind { $( EventKind::$variant => Event::$variant(<$payload as Deserialize>::deserialize(d)?), )* })
+            }
+        }
+
         /// The JSON schema of a kind's payload (states as arrays of numbers), as embedded in MCAP.
         pub fn payload_schema(kind: EventKind) -> serde_json::Value {
             #[allow(dead_code)]

@@ -38,6 +38,26 @@ pub struct RunHeader {
 }
 
 impl RunHeader {
+    /// The header of a run of `planner` on `map` in `space` from `seed`: what a planner
+    /// outside this crate records (see [`crate::recorder::Recorder`]). `params` starts empty
+    /// and `rng` as `"external"`; set them, and `command_line`, on the result.
+    pub fn new(planner: &str, map: &crate::map::Map, space: crate::space::SpaceInfo, seed: u64) -> RunHeader {
+        RunHeader {
+            rrtrace_version: VERSION.to_string(),
+            format_version: crate::event::FORMAT_VERSION,
+            planner: planner.to_string(),
+            space: space.name.clone(),
+            space_info: Some(space),
+            rng: "external".to_string(),
+            seed,
+            params: serde_json::Value::Object(Default::default()),
+            map_name: map.name.clone(),
+            map_hash: fnv1a_hex(map.source.as_bytes()),
+            map_source: map.source.clone(),
+            command_line: Vec::new(),
+        }
+    }
+
     /// A stable id for the run derived from its inputs (not the command line or version),
     /// used as the Rerun recording id.
     pub fn run_id(&self) -> String {

@@ -313,7 +313,7 @@ pub struct ConvertArgs {
     /// Recording (`.mcap`).
     pub recording: PathBuf,
     /// Write the Rerun view here (equal in content to what `plan --rrd` writes).
-    #[arg(long, required_unless_present = "mcap")]
+    #[arg(long, required_unless_present_any = ["mcap", "events"])]
     pub rrd: Option<PathBuf>,
     /// Write the MCAP log again here, from the same events (equal to what `plan --mcap` writes
     /// with `--mcap-encoding`): e.g. a JSON copy of a protobuf recording, or the reverse.
@@ -322,6 +322,10 @@ pub struct ConvertArgs {
     /// Message encoding of the `--mcap` copy.
     #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
     pub mcap_encoding: rrtrace::format::MessageEncoding,
+    /// Write the header and events as JSON Lines here (`-`: standard output), the stream
+    /// `rrtrace record` reads (docs/format.md).
+    #[arg(long, value_name = "FILE|-")]
+    pub events: Option<PathBuf>,
     /// Also log the Voronoi diagram of the tree every K iterations (`--rrd`).
     #[arg(long, value_name = "K")]
     pub voronoi_every: Option<u64>,
@@ -358,10 +362,28 @@ pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
         ),
         None => None,
     };
+    let mut jsonl: Option<Box<dyn std::io::Write>> = match &args.events {
+        Some(p) if p.as_os_str() == "-" => Some(Box::new(std::io::BufWriter::new(std::io::stdout().lock()))),
+        Some(p) => Some(Box::new(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?,
+        ))),
+        None => None,
+    };
+    let jsonl_to_stdout = args.events.as_ref().is_some_and(|p| p.as_os_str() == "-");
+    let events_path = args.events.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+    if let Some(out) = &mut jsonl {
+        rrtrace::jsonl::write_header(out, &header).with_context(|| format!("{events_path}: cannot write"))?;
+    }
     for e in reader.by_ref() {
         mcap.record(&e);
         #[cfg(feature = "rrd")]
         rrd.record(&e);
+        if let Some(out) = &mut jsonl {
+            rrtrace::jsonl::write_event(out, &e).with_context(|| format!("{events_path}: cannot write"))?;
+        }
+    }
+    if let Some(mut out) = jsonl {
+        out.flush().with_context(|| format!("{events_path}: cannot write"))?;
     }
     if let Some(sink) = mcap {
         sink.finish().context("finishing the MCAP copy")?;
@@ -370,8 +392,13 @@ pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
     if let Some(sink) = rrd {
         sink.finish().context("finishing the .rrd recording")?;
     }
-    for path in [&args.rrd, &args.mcap].into_iter().flatten() {
-        println!("wrote {} ({} events)", path.display(), reader.events_read());
+    for path in [&args.rrd, &args.mcap, &args.events].into_iter().flatten().filter(|p| p.as_os_str() != "-") {
+        let line = format!("wrote {} ({} events)", path.display(), reader.events_read());
+        if jsonl_to_stdout {
+            eprintln!("{line}"); // standard output is the stream
+        } else {
+            println!("{line}");
+        }
     }
     Ok(partial_exit(reader).unwrap_or(EXIT_OK))
 }

@@ -8,6 +8,7 @@ mod output;
 mod perf;
 mod picture;
 mod plan;
+mod record;
 mod sweep;
 mod tradeoffs;
 
@@ -49,8 +50,10 @@ pub enum Command {
     Diff(inspect::DiffArgs),
     /// Re-run a recording from its embedded inputs and compare (exit 0 reproduced, 1 not).
     Verify(inspect::VerifyArgs),
-    /// Write the Rerun .rrd view of an MCAP recording.
+    /// Write the Rerun .rrd view of an MCAP recording, an MCAP copy, or its JSON Lines events.
     Convert(inspect::ConvertArgs),
+    /// Record a JSON Lines event stream (any planner's) as validated MCAP and .rrd files.
+    Record(record::RecordArgs),
     /// Draw the world and the tree at one iteration (PNG or SVG).
     Render(picture::RenderArgs),
     /// Draw the tree's growth as an animated GIF.
@@ -115,6 +118,7 @@ pub fn main_exit_code() -> ExitCode {
         Command::Diff(args) => inspect::run_diff(&args),
         Command::Verify(args) => inspect::run_verify(&args),
         Command::Convert(args) => inspect::run_convert(&args),
+        Command::Record(args) => record::run(&args),
         Command::Render(args) => picture::run_render(&args),
         Command::Animate(args) => picture::run_animate(&args),
         Command::Analyze(args) => match &args.what {

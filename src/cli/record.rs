@@ -1,0 +1,94 @@
+//! `rrtrace record`: JSON Lines events from any program (a planner we did not write) into
+//! validated recordings.
+
+use super::output::PartialFile;
+use super::{InputError, EXIT_OK};
+use anyhow::Context;
+use clap::Args;
+use rrtrace::jsonl::JsonlEvents;
+use rrtrace::recorder::Recorder;
+use rrtrace::sink::EventSink;
+use std::io::BufRead;
+use std::path::PathBuf;
+
+/// Arguments of `record`.
+#[derive(Debug, Args)]
+#[command(after_help = "The stream: one JSON object a line, the header first ({\"kind\":\"header\", \"planner\", \
+\"space\" or \"space_info\", \"seed\", \"params\", \"map_source\": the map's TOML text}), then one event a line \
+({\"kind\":\"sample\", \"iteration\":1, \"state\":[x, y], \"goal_biased\":false}); see docs/format.md. \
+A bad line exits 2 naming its number and field; the recordings keep every event before it.")]
+pub struct RecordArgs {
+    /// The JSON Lines stream (`-` for standard input).
+    #[arg(long, value_name = "FILE|-")]
+    pub events: PathBuf,
+    /// Write the MCAP log here.
+    #[arg(long, required_unless_present = "rrd")]
+    pub mcap: Option<PathBuf>,
+    /// Write the Rerun view here.
+    #[arg(long)]
+    pub rrd: Option<PathBuf>,
+    /// Message encoding of the MCAP log.
+    #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
+    pub mcap_encoding: rrtrace::format::MessageEncoding,
+}
+
+/// Runs `record`.
+pub fn run(args: &RecordArgs) -> anyhow::Result<u8> {
+    if args.events.as_os_str() == "-" {
+        record(std::io::stdin().lock(), "<stdin>", args)
+    } else {
+        let name = args.events.display().to_string();
+        let file = std::fs::File::open(&args.events).with_context(|| format!("{name}: cannot open"))?;
+        record(std::io::BufReader::with_capacity(1 << 20, file), &name, args)
+    }
+}
+
+fn record(input: impl BufRead, name: &str, args: &RecordArgs) -> anyhow::Result<u8> {
+    let mut events = JsonlEvents::new(input, name).map_err(|e| InputError(e.to_string()))?;
+    let mcap = args.mcap.as_deref().map(PartialFile::new).transpose()?;
+    let rrd = args.rrd.as_deref().map(PartialFile::new).transpose()?;
+    let mut builder = Recorder::builder(events.header().clone(), events.embedded_map())
+        .mcap_encoding(args.mcap_encoding)
+        .validate(false); // `events` has checked every event already
+    if let Some(f) = &mcap {
+        builder = builder.mcap(&f.partial);
+    }
+    if let Some(f) = &rrd {
+        builder = builder.rrd(&f.partial);
+    }
+    let mut recorder = builder.create().context("cannot create the recordings")?;
+    let mut bad_line = None;
+    for event in events.by_ref() {
+        match event {
+            Ok(e) => {
+                recorder.record(&e);
+                if EventSink::<Vec<f64>>::stop_requested(&recorder) {
+                    break; // a write failed: `finish` says which
+                }
+            }
+            Err(e) => bad_line = Some(e),
+        }
+    }
+    let written = recorder.finish().context("finishing the recordings")?;
+    for f in mcap.iter().chain(rrd.iter()) {
+        f.commit()?;
+        println!("wrote {} ({written} events)", f.target.display());
+    }
+    if let Some(e) = bad_line {
+        return Err(InputError(format!("{e} (the recordings keep the {written} events before it)")).into());
+    }
+    let complete = matches!(
+        events.last_kind(),
+        Some(rrtrace::event::EventKind::Finished)
+            | Some(rrtrace::event::EventKind::ShortcutAttempt)
+            | Some(rrtrace::event::EventKind::ShortcutFinished)
+    );
+    if !complete {
+        return Err(InputError(format!(
+            "{name}:{}: the stream ended without a `finished` event (the recordings keep its {written} events)",
+            events.line()
+        ))
+        .into());
+    }
+    Ok(EXIT_OK)
+}
