@@ -241,16 +241,22 @@ fn bad_input_matrix() {
 /// Checks that README's section between `<!-- NAME:start -->` and `<!-- NAME:end -->` is
 /// `text` (with `RRTRACE_BLESS=1`, writes it there).
 pub fn check_readme_section(name: &str, text: &str) {
-    let readme_path = root().join("README.md");
-    let readme = std::fs::read_to_string(&readme_path).unwrap();
+    check_section(&root().join("README.md"), name, text)
+}
+
+/// Checks that the section of `path` between `<!-- NAME:start -->` and `<!-- NAME:end -->` is
+/// `text` (with `RRTRACE_BLESS=1`, writes it there).
+pub fn check_section(path: &std::path::Path, name: &str, text: &str) {
+    let doc = std::fs::read_to_string(path).unwrap();
+    let file = path.file_name().unwrap().to_string_lossy();
     let (start, end) = (format!("<!-- {name}:start -->\n"), format!("<!-- {name}:end -->"));
-    let a = readme.find(&start).unwrap_or_else(|| panic!("README has the {name} markers"));
-    let b = readme.find(&end).unwrap();
-    let current = &readme[a + start.len()..b];
+    let a = doc.find(&start).unwrap_or_else(|| panic!("{file} has the {name} markers"));
+    let b = doc.find(&end).unwrap();
+    let current = &doc[a + start.len()..b];
     if blessing() {
-        let updated = format!("{}{text}{}", &readme[..a + start.len()], &readme[b..]);
-        std::fs::write(&readme_path, updated).unwrap();
+        let updated = format!("{}{text}{}", &doc[..a + start.len()], &doc[b..]);
+        std::fs::write(path, updated).unwrap();
     } else {
-        assert_eq!(current, text, "README's {name} section is stale: re-bless with RRTRACE_BLESS=1");
+        assert_eq!(current, text, "{file}'s {name} section is stale: re-bless with RRTRACE_BLESS=1");
     }
 }

@@ -12,6 +12,7 @@ mod common;
 mod debugger;
 mod encoding;
 mod family;
+mod format_doc;
 mod foxglove;
 mod fuzz_corpus;
 mod golden;
