@@ -7,7 +7,7 @@
 //! JSON encoding writes them. Blank lines are skipped. Reading is strict, because a stream
 //! comes from programs we did not write: an unknown kind, an unknown or missing field, a wrong
 //! type or an event that does not fit what came before (a node that does not exist, a state of
-//! the wrong dimension; [`crate::read::Validator`]) stops the stream with a [`JsonlError`]
+//! the wrong dimension; [`crate::read::validate::Validator`]) stops the stream with a [`JsonlError`]
 //! naming the line and the field. Every event before it has been returned, so a caller can
 //! finish its recording with them.
 

@@ -2,7 +2,7 @@
 //! state type and gets the same MCAP log and `.rrd` view as our planners.
 //!
 //! ```
-//! use rrtrace::event::{Event, Finished, NodeAdded, OutcomeKind, RunStarted, Sample};
+//! use rrtrace::event::{Event, NodeAdded, RunStarted, Sample};
 //! use rrtrace::map::Map;
 //! use rrtrace::recorder::Recorder;
 //! use rrtrace::recording::RunHeader;
@@ -21,16 +21,15 @@
 //! rec.try_record(&Event::NodeAdded(NodeAdded { iteration: 0, node: 0, parent: None, state: start, cost: 0.0, tree: 0 }))
 //!     .unwrap();
 //! rec.try_record(&Event::Sample(Sample { iteration: 1, state: [1.0, 2.0], goal_biased: false, tree: 0 })).unwrap();
-//! // An event that does not fit the run so far is refused, naming the field:
+//! // An event that does not fit the run so far is refused, naming the field. The recorder then
+//! // takes no more events; `finish` completes the files with those before it and reports it.
 //! let bad = Event::NodeAdded(NodeAdded { iteration: 1, node: 1, parent: Some(5), state: [1.0, 2.0], cost: 1.0, tree: 0 });
 //! assert_eq!(rec.try_record(&bad).unwrap_err().field(), Some("parent"));
-//! rec.try_record(&Event::Finished(Finished {
-//!     iteration: 1, outcome: OutcomeKind::IterationBudget, nodes: 1, path: vec![], path_length: None,
-//! })).unwrap();
-//! assert_eq!(rec.finish().unwrap(), 4);
+//! let err = rec.finish().unwrap_err();
+//! assert_eq!(err.to_string(), "event 4 (node_added): field `parent`: node 5 does not exist (1 nodes added so far)");
 //! let read = rrtrace::read::read_mcap(&path).unwrap();
 //! assert_eq!(read.header.planner, "my_planner");
-//! assert_eq!(read.events.len(), 4);
+//! assert_eq!(read.events.len(), 3);
 //! ```
 
 use crate::event::Event;
@@ -45,7 +44,7 @@ use std::path::{Path, PathBuf};
 /// An event was refused or a file could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    /// The event does not fit the run recorded so far (see [`crate::read::Validator`]); it was
+    /// The event does not fit the run recorded so far (see [`crate::read::validate::Validator`]); it was
     /// not written.
     #[error("event {number} ({kind}): field `{}`: {}", .violation.field, .violation.message)]
     Invalid {
@@ -75,6 +74,19 @@ pub enum RecordError {
 }
 
 impl RecordError {
+    /// The same refusal (the recorder keeps the original for [`Recorder::finish`]).
+    fn refusal_copy(&self) -> RecordError {
+        match self {
+            RecordError::Invalid { number, kind, violation } => {
+                RecordError::Invalid { number: *number, kind, violation: violation.clone() }
+            }
+            RecordError::Encoding { number, kind, message } => {
+                RecordError::Encoding { number: *number, kind, message: message.clone() }
+            }
+            other => RecordError::Encoding { number: 0, kind: "", message: other.to_string() },
+        }
+    }
+
     /// The field at fault, for a refused event.
     pub fn field(&self) -> Option<&str> {
         match self {
@@ -187,21 +199,24 @@ impl Recorder {
 
     /// Checks `event` against the run so far and writes it; a refused event is not written,
     /// and nor is any after it.
-    pub fn try_record<Q: State>(&mut self, event: &Event<Q>) -> Result<(), &RecordError> {
-        if self.error.is_none() {
-            self.offered += 1;
-            if let Err(e) = self.check(event) {
+    pub fn try_record<Q: State>(&mut self, event: &Event<Q>) -> Result<(), RecordError> {
+        if let Some(e) = &self.error {
+            return Err(e.refusal_copy());
+        }
+        self.offered += 1;
+        match self.check(event) {
+            Err(e) => {
+                let copy = e.refusal_copy();
                 self.error = Some(e);
-            } else {
+                Err(copy)
+            }
+            Ok(()) => {
                 self.mcap.record(event);
                 #[cfg(feature = "rrd")]
                 self.rrd.record(event);
                 self.written += 1;
+                Ok(())
             }
-        }
-        match &self.error {
-            Some(e) => Err(e),
-            None => Ok(()),
         }
     }
 

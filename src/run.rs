@@ -354,6 +354,40 @@ impl RunSpec {
     }
 }
 
+/// How a recording's edges were checked, read from its header: what the views and
+/// `analyze edges` need, for any recording, including one of a planner rrtrace did not write.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedChecks {
+    /// The edge check our planner used; `None` for a planner we did not write (its edges
+    /// were checked by its own code, so views re-check them).
+    pub edge_check: Option<EdgeCheck>,
+    /// The fixed resolution of a discrete check, when one was given.
+    pub edge_resolution: Option<f64>,
+    /// The SE(2) rotation weight, when one was given.
+    pub rotation_weight: Option<f64>,
+}
+
+impl RecordedChecks {
+    /// Reads them from `h` (recordings older than the `edge_check` parameter were certified).
+    pub fn of(h: &RunHeader) -> Result<Self, ParamError> {
+        let p = &h.params;
+        let ours = PlannerKind::from_name(&h.planner).is_some() && h.rng != "external";
+        let edge_check = match p.get("edge_check").and_then(|v| v.as_str()) {
+            None if ours => Some(EdgeCheck::Certified),
+            None => None,
+            Some("certified") => Some(EdgeCheck::Certified),
+            Some("discrete") => Some(EdgeCheck::Discrete),
+            Some("derived") => Some(EdgeCheck::Derived),
+            Some(other) => return Err(ParamError::new("edge_check", format!("unknown edge check {other:?}"))),
+        };
+        Ok(RecordedChecks {
+            edge_check,
+            edge_resolution: p.get("edge_resolution").and_then(|v| v.as_f64()),
+            rotation_weight: p.get("rotation_weight").and_then(|v| v.as_f64()),
+        })
+    }
+}
+
 /// What a run produced, in recorded form (configurations as numbers).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOutput {

@@ -49,8 +49,9 @@ pub struct EdgesArgs {
 /// Runs `analyze edges`: exit 1 when an accepted edge passes through an obstacle.
 pub fn run_edges(args: &EdgesArgs) -> anyhow::Result<u8> {
     let (mut reader, map) = open_with_map(&args.recording)?;
-    let spec = rrtrace::run::RunSpec::from_header(reader.header())?;
+    let spec = rrtrace::run::RecordedChecks::of(reader.header())?;
     let scenario = Scenario::new(&map, EdgeCheck::Certified, None, spec.rotation_weight)?;
+    let check_name = spec.edge_check.map_or("planner's own", |c| c.name());
     let report = find_tunnels(&scenario, reader.by_ref());
     if let Some(code) = super::inspect::partial_exit(reader) {
         return Ok(code);
@@ -60,7 +61,7 @@ pub fn run_edges(args: &EdgesArgs) -> anyhow::Result<u8> {
             "{}",
             serde_json::json!({
                 "recording": args.recording.display().to_string(),
-                "edge_check": spec.edge_check.name(),
+                "edge_check": spec.edge_check.map(|c| c.name()),
                 "edge_resolution": spec.edge_resolution,
                 "edges_checked": report.edges_checked,
                 "tunnels": report.tunnels,
@@ -68,8 +69,8 @@ pub fn run_edges(args: &EdgesArgs) -> anyhow::Result<u8> {
         );
     } else {
         let how = match spec.edge_resolution {
-            Some(r) => format!("{} (resolution {r})", spec.edge_check.name()),
-            None => spec.edge_check.name().to_string(),
+            Some(r) => format!("{check_name} (resolution {r})"),
+            None => check_name.to_string(),
         };
         println!(
             "{}: {} accepted edges re-checked with the certified checker (recorded with the {how} check): {} pass through an obstacle",

@@ -152,12 +152,12 @@ fn tunnels(
     map: &Map,
     upto: u64,
 ) -> anyhow::Result<Vec<rrtrace::analyze::TunnelEdge>> {
-    let spec = rrtrace::run::RunSpec::from_header(header)?;
-    if spec.edge_check == rrtrace::scenario::EdgeCheck::Certified {
+    let checks = rrtrace::run::RecordedChecks::of(header)?;
+    if checks.edge_check == Some(rrtrace::scenario::EdgeCheck::Certified) {
         return Ok(Vec::new());
     }
     let scenario =
-        rrtrace::scenario::Scenario::new(map, rrtrace::scenario::EdgeCheck::Certified, None, spec.rotation_weight)?;
+        rrtrace::scenario::Scenario::new(map, rrtrace::scenario::EdgeCheck::Certified, None, checks.rotation_weight)?;
     let mut reader = McapEvents::open(recording)?;
     let report =
         rrtrace::analyze::edges::find_tunnels(&scenario, reader.by_ref().take_while(|e| e.iteration() <= upto));

@@ -43,7 +43,7 @@ const STATS_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/
 /// writer and does the chunking, zstd compression, CRCs and indexes, so on a machine with
 /// two cores recording overlaps planning. The writer sees the messages in the order they
 /// were recorded, so the bytes are the same as writing them inline. At most
-/// [`BATCHES_IN_FLIGHT`] batches of [`BATCH`] bytes wait for it: memory stays bounded and a
+/// `BATCHES_IN_FLIGHT` batches of `BATCH` bytes wait for it: memory stays bounded and a
 /// slow disk slows the planner down instead of filling memory.
 pub struct McapSink {
     path: String,

@@ -85,10 +85,8 @@ fn the_document_names_every_channel_metadata_key_and_attachment_a_recording_hold
                     }
                 }
             }
-            mcap::records::Record::Attachment { header, .. } => {
-                if !doc.contains(&format!("`{}`", header.name)) {
-                    missing.push(format!("attachment `{}`", header.name));
-                }
+            mcap::records::Record::Attachment { header, .. } if !doc.contains(&format!("`{}`", header.name)) => {
+                missing.push(format!("attachment `{}`", header.name));
             }
             _ => {}
         }

@@ -20,5 +20,6 @@ mod hostile;
 mod interrupt;
 mod invariants;
 mod pictures;
+mod record;
 mod reference;
 mod robots;
