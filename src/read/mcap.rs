@@ -369,17 +369,25 @@ impl McapEvents {
     }
 
     fn corrupt(&self, e: &McapError) -> ReadError {
-        let truncated = matches!(e, McapError::UnexpectedEof | McapError::UnexpectedEoc);
+        // The mcap writer starts a chunk with a placeholder length of all ones and fills it in
+        // when the chunk is complete: a run killed while writing one leaves that placeholder.
+        let unfinished_chunk = matches!(e, McapError::RecordTooLarge { opcode: 0x06, len: u64::MAX });
+        let truncated = unfinished_chunk || matches!(e, McapError::UnexpectedEof | McapError::UnexpectedEoc);
         if truncated && self.offset == 0 {
             return self.refuse(0, "the file is empty: not an MCAP recording".into());
         }
+        let message = if unfinished_chunk {
+            "the last chunk was never completed (its length is still the writer's placeholder)".to_string()
+        } else {
+            e.to_string()
+        };
         ReadError::Corrupt {
             path: self.path.clone(),
             records: self.records,
             offset: self.offset,
             events: self.events,
             truncated,
-            message: e.to_string(),
+            message,
         }
     }
 

@@ -134,6 +134,19 @@ fn a_truncated_recording_is_reported_clearly_and_read_in_part() {
     );
     let out = rrtrace(&["verify", cut.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    // Killed while the writer was inside a chunk: the chunk's length is still the mcap
+    // writer's placeholder (all ones), followed by some of its bytes. Truncated, not corrupt.
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let at = summary.chunk_indexes[summary.chunk_indexes.len() / 2].chunk_start_offset as usize;
+    let mut killed = bytes[..at + 1].to_vec();
+    killed.extend_from_slice(&u64::MAX.to_le_bytes());
+    killed.extend_from_slice(&bytes[at + 9..at + 5000]);
+    std::fs::write(&cut, &killed).unwrap();
+    let (part, err) = rrtrace::read::read_mcap_partial(&cut).unwrap();
+    let err = err.expect("a killed file reports a problem").to_string();
+    assert!(err.contains("truncated MCAP") && err.contains("never completed"), "{err}");
+    assert_eq!(part.events[..], whole.events[..part.events.len()]);
+    assert!(part.events.len() > 1000, "{}", part.events.len());
     // Cut inside the header: not even the inputs can be read.
     std::fs::write(&cut, &bytes[..200]).unwrap();
     let out = rrtrace(&["inspect", cut.to_str().unwrap()]);
