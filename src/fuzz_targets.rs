@@ -56,3 +56,16 @@ pub fn replay(data: &[u8]) {
         let _ = draw(&map, &snap, &layers, &frame, "fuzz").to_string();
     }
 }
+
+/// A JSON Lines event stream (what `rrtrace record` reads): the header, then every event
+/// (strictly decoded and validated) until the first bad line.
+pub fn jsonl_events(data: &[u8]) {
+    let Ok(mut events) = crate::jsonl::JsonlEvents::new(std::io::Cursor::new(data), "fuzz.jsonl") else {
+        return;
+    };
+    for e in events.by_ref().take(MAX_EVENTS) {
+        if let Err(e) = e {
+            let _ = e.to_string();
+        }
+    }
+}

@@ -35,6 +35,52 @@ fn replay_corpus_replays() {
     assert!(replay("replay", rrtrace::fuzz_targets::replay) >= 10);
 }
 
+#[test]
+fn jsonl_events_corpus_replays() {
+    assert!(replay("jsonl_events", rrtrace::fuzz_targets::jsonl_events) >= 10);
+}
+
+/// Writes the seed corpus of `jsonl_events`: each golden recording's stream cut after 60
+/// lines, and the same with one line broken (a wrong type, an unknown field, a node that does
+/// not exist, a cut object).
+/// Run by hand: `cargo test --release --test integration make_jsonl_fuzz_seeds -- --ignored`.
+#[test]
+#[ignore = "writes the seed corpus into fuzz/corpus; run by hand"]
+fn make_jsonl_fuzz_seeds() {
+    let dir = root().join("fuzz/corpus/jsonl_events");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut recordings: Vec<_> = std::fs::read_dir(root().join("recordings"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    recordings.sort();
+    for p in &recordings {
+        let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+        let rec = rrtrace::read::read_mcap(p).unwrap();
+        let mut text = Vec::new();
+        rrtrace::jsonl::write_header(&mut text, &rec.header).unwrap();
+        for e in rec.events.iter().take(59) {
+            rrtrace::jsonl::write_event(&mut text, e).unwrap();
+        }
+        let text = String::from_utf8(text).unwrap();
+        std::fs::write(dir.join(format!("seed-{stem}.jsonl")), &text).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        let broken = [
+            ("type", lines[..30].join("\n") + "\n{\"kind\":\"sample\",\"iteration\":\"x\"}\n"),
+            ("unknown", lines[..30].join("\n") + "\n{\"kind\":\"nearest\",\"iteration\":9,\"zz\":1}\n"),
+            (
+                "node",
+                lines[..30].join("\n") + "\n{\"kind\":\"nearest\",\"iteration\":9,\"node\":999,\"distance\":1.0}\n",
+            ),
+            ("cut", text[..text.len() * 2 / 3].to_string()),
+        ];
+        for (what, t) in broken {
+            std::fs::write(dir.join(format!("seed-{stem}-{what}.jsonl")), t).unwrap();
+        }
+    }
+}
+
 /// Writes the seed corpus: every bundled, reference and bad-input map for `map_parse`; for the
 /// MCAP targets each golden recording's first 40 and 400 planner messages (uncompressed, CRCs
 /// off, so a fuzzer's edits reach the decoders; without the derived scene and stats topics), a
