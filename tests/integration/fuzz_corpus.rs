@@ -35,6 +35,17 @@ fn replay_corpus_replays() {
     assert!(replay("replay", rrtrace::fuzz_targets::replay) >= 10);
 }
 
+/// The golden MCAP recordings, sorted.
+fn golden_mcaps() -> Vec<std::path::PathBuf> {
+    let mut recordings: Vec<_> = std::fs::read_dir(root().join("recordings"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    recordings.sort();
+    recordings
+}
+
 #[test]
 fn jsonl_events_corpus_replays() {
     assert!(replay("jsonl_events", rrtrace::fuzz_targets::jsonl_events) >= 10);
@@ -49,13 +60,7 @@ fn jsonl_events_corpus_replays() {
 fn make_jsonl_fuzz_seeds() {
     let dir = root().join("fuzz/corpus/jsonl_events");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut recordings: Vec<_> = std::fs::read_dir(root().join("recordings"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    recordings.sort();
-    for p in &recordings {
+    for p in &golden_mcaps() {
         let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
         let rec = rrtrace::read::read_mcap(p).unwrap();
         let mut text = Vec::new();
@@ -104,13 +109,7 @@ fn make_fuzz_seeds() {
             }
         }
     }
-    let mut recordings: Vec<_> = std::fs::read_dir(root().join("recordings"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    recordings.sort();
-    for p in &recordings {
+    for p in &golden_mcaps() {
         let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
         let bytes = std::fs::read(p).unwrap();
         for n in [40, 400] {
