@@ -12,3 +12,8 @@ $r render target/corridor_explore.mcap --heatmap rejections --layers world,legen
 $r sweep --planners rrt,rrt-connect --seeds 0..50 --plot docs/sweep.svg
 $r bench --map maps/tutorial.toml --planners rrt-star,informed-rrt-star --max-iter 3000 --seeds 0..20 \
   --cost-curve docs/informed_vs_rrt_star.svg --target-cost 13.6
+# OMPL's RRTConnect and RRTstar, recorded from outside (the committed streams of tests/golden/ompl).
+for p in rrtconnect rrtstar; do
+  $r record --events tests/golden/ompl/tutorial_$p.jsonl --mcap target/ompl_$p.mcap > /dev/null
+  $r render target/ompl_$p.mcap --width 600 --out docs/ompl_tutorial_$p.png
+done

@@ -486,6 +486,36 @@ pub struct BestCost {
     pub cost: f64,
 }
 
+/// A state-validity query a planner made (OMPL's `StateValidityChecker::isValid`), seen from
+/// outside the planner: recorded for planners we did not write, whose samples and nodes we
+/// cannot see directly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct StateChecked<Q> {
+    /// Iteration.
+    pub iteration: u64,
+    /// The state asked about.
+    pub state: Q,
+    /// Whether it is free.
+    pub valid: bool,
+}
+
+/// A motion-validity query a planner made (OMPL's `MotionValidator::checkMotion`: is the local
+/// path from `from` to `to` free?), seen from outside the planner. Where `from` or `to` is a
+/// known tree node and the motion is not free, the producer also writes an `edge_rejected`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct MotionChecked<Q> {
+    /// Iteration.
+    pub iteration: u64,
+    /// Where the motion starts.
+    pub from: Q,
+    /// Where it ends.
+    pub to: Q,
+    /// Whether it is free.
+    pub valid: bool,
+    /// The obstacle hit (map index), when the checker says.
+    pub obstacle: Option<u32>,
+}
+
 /// Declares the event enum, its kinds and the per-variant plumbing from one list, so adding a
 /// variant is one line here plus its payload struct. `Q` in a payload type is the state type;
 /// decoding and schemas use `Vec<f64>` for it.
@@ -639,6 +669,10 @@ events! {
     QueryExpansion(QueryExpansion) = "query_expansion";
     /// See [`QueryResult`].
     QueryResult(QueryResult<Q>) = "query_result";
+    /// See [`StateChecked`].
+    StateChecked(StateChecked<Q>) = "state_checked";
+    /// See [`MotionChecked`].
+    MotionChecked(MotionChecked<Q>) = "motion_checked";
 }
 
 impl EventKind {

@@ -28,8 +28,11 @@ pub struct RecordingSummary {
     pub nodes: u64,
     /// Events per kind.
     pub counts: BTreeMap<String, u64>,
-    /// Rejected edges / steer attempts.
+    /// Rejected edges / steer attempts; for planners we did not write, which report motion
+    /// checks and no steps, invalid motion checks / motion checks.
     pub rejection_rate: f64,
+    /// What `rejection_rate` is a share of: `"steps"` or `"motion checks"`.
+    pub rejection_of: &'static str,
     /// Iteration at which the goal was first reached.
     pub first_solution_iteration: Option<u64>,
     /// Raw path length.
@@ -48,7 +51,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
     // Counted by kind (no string per event), named at the end.
     let mut by_kind = vec![0u64; EventKind::ALL.len()];
     let (mut outcome, mut path_length, mut shortcut_length, mut first) = (None, None, None, None);
-    let mut iterations = 0;
+    let (mut iterations, mut invalid_motions) = (0, 0u64);
     for e in events {
         if let Some(n) = by_kind.get_mut(e.kind() as usize) {
             *n += 1;
@@ -64,6 +67,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
                 iterations = f.iteration;
             }
             Event::ShortcutFinished(s) => shortcut_length = Some(s.length),
+            Event::MotionChecked(m) if !m.valid => invalid_motions += 1,
             _ => {}
         }
     }
@@ -71,12 +75,19 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         EventKind::ALL.iter().zip(by_kind).map(|(k, n)| (k.name().to_string(), n)).collect();
     let steer = counts.get("steer").copied().unwrap_or(0);
     let rejected = counts.get("edge_rejected").copied().unwrap_or(0);
+    let motions = counts.get("motion_checked").copied().unwrap_or(0);
+    let (rejection_rate, rejection_of) = match (steer, motions) {
+        (0, m) if m > 0 => (invalid_motions as f64 / m as f64, "motion checks"),
+        (0, _) => (0.0, "steps"),
+        (s, _) => (rejected as f64 / s as f64, "steps"),
+    };
     RecordingSummary {
         header: header.clone(),
         outcome,
         iterations,
         nodes: counts.get("node_added").copied().unwrap_or(0),
-        rejection_rate: if steer == 0 { 0.0 } else { rejected as f64 / steer as f64 },
+        rejection_rate,
+        rejection_of,
         counts,
         first_solution_iteration: first,
         path_length,

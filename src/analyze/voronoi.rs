@@ -73,7 +73,8 @@ pub struct VoronoiSummary {
     pub mean_share_goal_biased: Option<f64>,
 }
 
-/// Measures every selection of a run: the first `nearest` of each iteration, against the cells
+/// Measures every selection of a run: the first `nearest` of each iteration (or, without one,
+/// the tree node its first `motion_checked` leaves from), against the cells
 /// of the searched tree's live nodes as they stood before that iteration's node was added.
 /// Only iterations that `full_every` divides are measured (each needs every cell, for the
 /// frontier and the median); `full_every = 1` measures them all.
@@ -87,16 +88,27 @@ pub fn analyze_run(
     let mut out = Vec::new();
     let mut measured_iteration = None;
     for e in events {
-        // The first nearest-node query of an iteration is the sample's (RRT-Connect's later
-        // ones aim at the other tree's new node, not at a sample).
-        if let Event::Nearest(n) = &e {
-            if measured_iteration != Some(n.iteration) && (full_every <= 1 || n.iteration % full_every == 0) {
-                measured_iteration = Some(n.iteration);
+        // The node extended: the first nearest-node query of an iteration (RRT-Connect's later
+        // ones aim at the other tree's new node, not at a sample); for planners we did not
+        // write, which report no nearest query, the tree node at either end of the
+        // iteration's first motion check (OMPL checks nearest -> new, or new -> nearest in
+        // RRTConnect's goal tree).
+        let extended = match &e {
+            Event::Nearest(n) => Some((n.iteration, n.node as usize, n.tree)),
+            Event::MotionChecked(m) if measured_iteration != Some(m.iteration) => {
+                let at = |q: &[f64]| snap.nodes.iter().position(|s| !s.pruned && q == s.at.as_slice());
+                at(&m.from).or_else(|| at(&m.to)).map(|k| (m.iteration, k, snap.nodes[k].tree))
+            }
+            _ => None,
+        };
+        if let Some((iteration, node, tree)) = extended {
+            if measured_iteration != Some(iteration) && (full_every <= 1 || iteration % full_every == 0) {
+                measured_iteration = Some(iteration);
                 // The cells of the searched tree's live nodes, as the search saw them.
                 let ids: Vec<usize> =
-                    (0..snap.nodes.len()).filter(|&k| snap.nodes[k].tree == n.tree && !snap.nodes[k].pruned).collect();
+                    (0..snap.nodes.len()).filter(|&k| snap.nodes[k].tree == tree && !snap.nodes[k].pruned).collect();
                 let sites: Vec<[f64; 2]> = ids.iter().map(|&k| snap.nodes[k].at).collect();
-                if let Some(i) = ids.iter().position(|&k| k == n.node as usize) {
+                if let Some(i) = ids.iter().position(|&k| k == node) {
                     let all = cells(&sites, bounds);
                     let shares: Vec<f64> = all.iter().map(|c| signed_area(c).abs() / area).collect();
                     let mut sorted = shares.clone();
@@ -104,7 +116,7 @@ pub fn analyze_run(
                     let median = sorted[sorted.len() / 2];
                     let frontier = all.iter().filter(|c| touches_border(c, bounds)).count();
                     out.push(Selection {
-                        iteration: n.iteration,
+                        iteration,
                         nodes: sites.len(),
                         share: shares[i],
                         expected_if_proportional: shares.iter().map(|s| s * s).sum(),

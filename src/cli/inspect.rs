@@ -129,7 +129,7 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
         s.nodes,
         s.first_solution_iteration.map_or("-".into(), |i| i.to_string())
     );
-    println!("  rejection rate {:.1}% of steps", s.rejection_rate * 100.0);
+    println!("  rejection rate {:.1}% of {}", s.rejection_rate * 100.0, s.rejection_of);
     if let Some(l) = s.path_length {
         println!(
             "  path length {l:.4}, after shortcutting {}",

@@ -303,6 +303,11 @@ impl Validator {
                 self.node("b", r.b)?;
             }
             Event::QueryExpansion(q) => self.node("node", q.node)?,
+            Event::StateChecked(c) => self.state("state", &c.state)?,
+            Event::MotionChecked(m) => {
+                self.state("from", &m.from)?;
+                self.state("to", &m.to)?;
+            }
             Event::QueryResult(q) => {
                 self.node("start_node", q.start_node)?;
                 self.node("goal_node", q.goal_node)?;

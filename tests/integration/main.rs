@@ -19,6 +19,7 @@ mod golden;
 mod hostile;
 mod interrupt;
 mod invariants;
+mod ompl;
 mod pictures;
 mod record;
 mod reference;
