@@ -42,6 +42,7 @@ pub mod format;
 #[doc(hidden)]
 pub mod fuzz_targets;
 pub mod geometry;
+pub mod html;
 pub mod interrupt;
 pub mod jsonl;
 pub mod map;

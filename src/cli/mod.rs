@@ -3,6 +3,7 @@
 
 mod analyze;
 mod bench;
+mod html;
 mod inspect;
 mod output;
 mod perf;
@@ -58,6 +59,8 @@ pub enum Command {
     Render(picture::RenderArgs),
     /// Draw the tree's growth as an animated GIF.
     Animate(picture::AnimateArgs),
+    /// Write a recording as one self-contained web page (scrubber, layers, node inspector).
+    Html(html::HtmlArgs),
     /// Measure a recording: Voronoi bias, a region (narrow passage).
     Analyze(analyze::AnalyzeArgs),
     /// Success rate against corridor width over a generated map family (narrow passages).
@@ -121,6 +124,7 @@ pub fn main_exit_code() -> ExitCode {
         Command::Record(args) => record::run(&args),
         Command::Render(args) => picture::run_render(&args),
         Command::Animate(args) => picture::run_animate(&args),
+        Command::Html(args) => html::run(&args),
         Command::Analyze(args) => match &args.what {
             analyze::AnalyzeCommand::Voronoi(a) => analyze::run_voronoi(a),
             analyze::AnalyzeCommand::Region(a) => analyze::run_region(a),

@@ -17,6 +17,7 @@ mod foxglove;
 mod fuzz_corpus;
 mod golden;
 mod hostile;
+mod html;
 mod interrupt;
 mod invariants;
 mod ompl;

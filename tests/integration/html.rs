@@ -1,0 +1,99 @@
+//! `rrtrace html`: one self-contained page per recording, holding every event. (The page's
+//! behaviour in a browser is tested by `tests/browser`, which CI runs in Chromium.)
+
+use crate::common::{root, rrtrace, show};
+use base64::Engine;
+use std::io::Read;
+use std::path::Path;
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// The JSON Lines events a page holds (base64 of gzip in its `rrtrace-events` element).
+fn page_events(page: &str) -> Vec<serde_json::Value> {
+    let (_, rest) = page.split_once("<script type=\"application/octet-stream\" id=\"rrtrace-events\">").unwrap();
+    let (b64, _) = rest.split_once("</script>").unwrap();
+    let gz = base64::engine::general_purpose::STANDARD.decode(b64.trim()).unwrap();
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(&gz[..]).read_to_string(&mut text).unwrap();
+    text.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+#[test]
+fn every_golden_recording_becomes_one_self_contained_page_with_all_its_events() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut checked = 0;
+    for entry in std::fs::read_dir(root().join("recordings")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "mcap") {
+            continue;
+        }
+        let page_path = dir.path().join("page.html");
+        let out = rrtrace(&["html", &s(&path), "--out", &s(&page_path)]);
+        assert!(out.status.success(), "{}", show(&out));
+        let page = std::fs::read_to_string(&page_path).unwrap();
+        // Nothing is loaded from anywhere: no addresses, no external scripts, styles or fonts.
+        for needle in ["http://", "https://", " src=", "<link", "@import", "url("] {
+            assert!(!page.contains(needle), "{}: contains {needle:?}", path.display());
+        }
+        let rec = rrtrace::read::read_mcap(&path).unwrap();
+        let events = page_events(&page);
+        assert_eq!(events.len(), rec.events.len(), "{}", path.display());
+        for (k, (got, e)) in events.iter().zip(&rec.events).enumerate() {
+            assert_eq!(got["kind"], e.kind().name(), "{}: event {k}", path.display());
+            assert_eq!(got["iteration"], e.iteration(), "{}: event {k}", path.display());
+        }
+        checked += 1;
+    }
+    assert!(checked >= 10, "{checked} golden recordings");
+}
+
+#[test]
+fn a_hostile_recording_cannot_put_markup_into_its_page() {
+    let dir = tempfile::tempdir().unwrap();
+    // A map whose text and name try to close the data element and open a script.
+    let map = std::fs::read_to_string(root().join("maps/tutorial.toml")).unwrap().replace(
+        "name = \"tutorial\"",
+        "name = \"</script><script>alert(1)</script>\"\n# <!-- </script><img onerror=alert(2)>",
+    );
+    let header =
+        serde_json::json!({"kind": "header", "planner": "evil</script>", "space": "point2", "map_source": map});
+    let jsonl = dir.path().join("evil.jsonl");
+    let lines = [
+        header.to_string(),
+        r#"{"kind":"run_started","iteration":0,"planner":"x","space":"point2","rng":"r","seed":1,"params":{"note":"</script><b>"},"start":[0.5,0.5],"goal":[9.5,9.5]}"#.to_string(),
+        r#"{"kind":"node_added","iteration":0,"node":0,"parent":null,"state":[0.5,0.5],"cost":0.0}"#.to_string(),
+        r#"{"kind":"finished","iteration":0,"outcome":"iteration_budget","nodes":1,"path":[],"path_length":null}"#.to_string(),
+    ];
+    std::fs::write(&jsonl, lines.join("\n") + "\n").unwrap();
+    let mcap = dir.path().join("evil.mcap");
+    let out = rrtrace(&["record", "--events", &s(&jsonl), "--mcap", &s(&mcap)]);
+    assert!(out.status.success(), "{}", show(&out));
+    let page_path = dir.path().join("evil.html");
+    let out = rrtrace(&["html", &s(&mcap), "--out", &s(&page_path)]);
+    assert!(out.status.success(), "{}", show(&out));
+    let page = std::fs::read_to_string(&page_path).unwrap();
+    let template_scripts = include_str!("../../src/html/page.html").matches("</script>").count();
+    assert_eq!(page.matches("</script>").count(), template_scripts, "a script element was closed early");
+    assert_eq!(page.matches("<script").count(), template_scripts);
+    assert!(!page.contains("<!-- </script>") && !page.contains("<img"));
+    // The header still reads back whole.
+    let (_, rest) = page.split_once("id=\"rrtrace-meta\">").unwrap();
+    let (meta, _) = rest.split_once("</script>").unwrap();
+    let meta: serde_json::Value = serde_json::from_str(meta).unwrap();
+    assert_eq!(meta["header"]["planner"], "evil</script>");
+}
+
+#[test]
+fn a_truncated_recording_gives_a_page_of_what_was_recovered_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let page_path = dir.path().join("cut.html");
+    let input = root().join("tests/cases/inputs/truncated.mcap");
+    let out = rrtrace(&["html", &s(&input), "--out", &s(&page_path)]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    let events = page_events(&std::fs::read_to_string(&page_path).unwrap());
+    // Every event recovered is in the page.
+    assert!(show(&out).contains(&format!("{} events recovered", events.len())), "{}: {}", events.len(), show(&out));
+    assert!(events.len() > 100, "{} events", events.len());
+}
