@@ -53,3 +53,19 @@ pub fn first_divergence(a: &[Event<Vec<f64>>], b: &[Event<Vec<f64>>]) -> Option<
         s
     })
 }
+
+/// Every golden recording (`recordings/*.mcap`), sorted.
+pub fn golden_mcaps() -> Vec<PathBuf> {
+    let mut recordings: Vec<_> = std::fs::read_dir(root().join("recordings"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    recordings.sort();
+    recordings
+}
+
+/// A path as a command-line argument.
+pub fn arg(p: &Path) -> String {
+    p.display().to_string()
+}

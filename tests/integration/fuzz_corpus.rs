@@ -2,7 +2,7 @@
 //! ever crashed on (`fuzz/regressions/<target>/`) replay through the same target bodies on
 //! stable, in the ordinary test run: none may panic.
 
-use crate::common::root;
+use crate::common::{golden_mcaps, root};
 
 fn replay(target: &str, f: fn(&[u8])) -> usize {
     let mut n = 0;
@@ -36,16 +36,6 @@ fn replay_corpus_replays() {
 }
 
 /// The golden MCAP recordings, sorted.
-fn golden_mcaps() -> Vec<std::path::PathBuf> {
-    let mut recordings: Vec<_> = std::fs::read_dir(root().join("recordings"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    recordings.sort();
-    recordings
-}
-
 #[test]
 fn jsonl_events_corpus_replays() {
     assert!(replay("jsonl_events", rrtrace::fuzz_targets::jsonl_events) >= 10);

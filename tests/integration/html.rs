@@ -1,14 +1,9 @@
 //! `rrtrace html`: one self-contained page per recording, holding every event. (The page's
 //! behaviour in a browser is tested by `tests/browser`, which CI runs in Chromium.)
 
-use crate::common::{root, rrtrace, show};
+use crate::common::{arg, golden_mcaps, root, rrtrace, show};
 use base64::Engine;
 use std::io::Read;
-use std::path::Path;
-
-fn s(p: &Path) -> String {
-    p.display().to_string()
-}
 
 /// The JSON Lines events a page holds (base64 of gzip in its `rrtrace-events` element).
 fn page_events(page: &str) -> Vec<serde_json::Value> {
@@ -24,13 +19,9 @@ fn page_events(page: &str) -> Vec<serde_json::Value> {
 fn every_golden_recording_becomes_one_self_contained_page_with_all_its_events() {
     let dir = tempfile::tempdir().unwrap();
     let mut checked = 0;
-    for entry in std::fs::read_dir(root().join("recordings")).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_none_or(|e| e != "mcap") {
-            continue;
-        }
+    for path in golden_mcaps() {
         let page_path = dir.path().join("page.html");
-        let out = rrtrace(&["html", &s(&path), "--out", &s(&page_path)]);
+        let out = rrtrace(&["html", &arg(&path), "--out", &arg(&page_path)]);
         assert!(out.status.success(), "{}", show(&out));
         let page = std::fs::read_to_string(&page_path).unwrap();
         // Nothing is loaded from anywhere: no addresses, no external scripts, styles or fonts.
@@ -68,10 +59,10 @@ fn a_hostile_recording_cannot_put_markup_into_its_page() {
     ];
     std::fs::write(&jsonl, lines.join("\n") + "\n").unwrap();
     let mcap = dir.path().join("evil.mcap");
-    let out = rrtrace(&["record", "--events", &s(&jsonl), "--mcap", &s(&mcap)]);
+    let out = rrtrace(&["record", "--events", &arg(&jsonl), "--mcap", &arg(&mcap)]);
     assert!(out.status.success(), "{}", show(&out));
     let page_path = dir.path().join("evil.html");
-    let out = rrtrace(&["html", &s(&mcap), "--out", &s(&page_path)]);
+    let out = rrtrace(&["html", &arg(&mcap), "--out", &arg(&page_path)]);
     assert!(out.status.success(), "{}", show(&out));
     let page = std::fs::read_to_string(&page_path).unwrap();
     let template_scripts = include_str!("../../src/html/page.html").matches("</script>").count();
@@ -90,7 +81,7 @@ fn a_truncated_recording_gives_a_page_of_what_was_recovered_and_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let page_path = dir.path().join("cut.html");
     let input = root().join("tests/cases/inputs/truncated.mcap");
-    let out = rrtrace(&["html", &s(&input), "--out", &s(&page_path)]);
+    let out = rrtrace(&["html", &arg(&input), "--out", &arg(&page_path)]);
     assert_eq!(out.status.code(), Some(2), "{}", show(&out));
     let events = page_events(&std::fs::read_to_string(&page_path).unwrap());
     // Every event recovered is in the page.

@@ -5,19 +5,15 @@
 //! tests/golden/ompl/tutorial_rrtconnect.jsonl` and, for RRTstar, `--planner RRTstar --seed 1
 //! --max-iter 600 > tests/golden/ompl/tutorial_rrtstar.jsonl`.
 
-use crate::common::{root, rrtrace, show};
+use crate::common::{arg, root, rrtrace, show};
 use rrtrace::event::{Event, OutcomeKind};
 use std::path::Path;
-
-fn s(p: &Path) -> String {
-    p.display().to_string()
-}
 
 /// Records a committed OMPL stream into MCAP and `.rrd`; returns the MCAP's path.
 fn record(dir: &Path, name: &str) -> std::path::PathBuf {
     let stream = root().join(format!("tests/golden/ompl/{name}.jsonl"));
     let (mcap, rrd) = (dir.join(format!("{name}.mcap")), dir.join(format!("{name}.rrd")));
-    let out = rrtrace(&["record", "--events", &s(&stream), "--mcap", &s(&mcap), "--rrd", &s(&rrd)]);
+    let out = rrtrace(&["record", "--events", &arg(&stream), "--mcap", &arg(&mcap), "--rrd", &arg(&rrd)]);
     assert!(out.status.success(), "{name}: {}", show(&out));
     mcap
 }
@@ -97,19 +93,19 @@ fn ompl_trees_replay_consistently_from_their_recordings() {
 fn views_read_ompl_recordings() {
     let dir = tempfile::tempdir().unwrap();
     let mcap = record(dir.path(), "tutorial_rrtstar");
-    let out = rrtrace(&["inspect", &s(&mcap)]);
+    let out = rrtrace(&["inspect", &arg(&mcap)]);
     let text = show(&out);
     assert!(out.status.success(), "{text}");
     assert!(text.contains("planner    ompl_rrtstar on point2, rng ompl seed 1"), "{text}");
     assert!(text.contains("% of motion checks"), "{text}");
     // Every tree edge OMPL kept passes rrtrace's own certified check (the Python checker agrees).
-    let out = rrtrace(&["analyze", "edges", &s(&mcap)]);
+    let out = rrtrace(&["analyze", "edges", &arg(&mcap)]);
     assert!(out.status.success() && show(&out).contains(" 0 pass through an obstacle"), "{}", show(&out));
     let png = dir.path().join("ompl.png");
-    let out = rrtrace(&["render", &s(&mcap), "--out", &s(&png), "--iter", "300"]);
+    let out = rrtrace(&["render", &arg(&mcap), "--out", &arg(&png), "--iter", "300"]);
     assert!(out.status.success() && png.exists(), "{}", show(&out));
     // The Voronoi analysis takes the extended node from each iteration's first motion check.
-    let out = rrtrace(&["analyze", "voronoi", &s(&mcap), "--every", "20"]);
+    let out = rrtrace(&["analyze", "voronoi", &arg(&mcap), "--every", "20"]);
     let text = show(&out);
     assert!(out.status.success() && text.contains("30 selections"), "{text}");
     // Recording the same stream twice gives the same bytes.

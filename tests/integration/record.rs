@@ -1,30 +1,22 @@
 //! `rrtrace record` (JSON Lines events into recordings) and `convert --events` (the reverse):
 //! the round trip, and what a bad stream gets.
 
-use crate::common::{root, rrtrace, show};
+use crate::common::{arg, golden_mcaps, root, rrtrace, show};
 use rrtrace::event::Event;
 use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-fn s(p: &Path) -> String {
-    p.display().to_string()
-}
-
 #[test]
 fn every_golden_recording_round_trips_through_json_lines_to_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let mut checked = 0;
-    for entry in std::fs::read_dir(root().join("recordings")).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_none_or(|e| e != "mcap") {
-            continue;
-        }
+    for path in golden_mcaps() {
         let name = path.file_stem().unwrap().to_string_lossy().to_string();
         let (jsonl, mcap) = (dir.path().join(format!("{name}.jsonl")), dir.path().join(format!("{name}.mcap")));
-        let out = rrtrace(&["convert", &s(&path), "--events", &s(&jsonl)]);
+        let out = rrtrace(&["convert", &arg(&path), "--events", &arg(&jsonl)]);
         assert!(out.status.success(), "{name}: {}", show(&out));
-        let out = rrtrace(&["record", "--events", &s(&jsonl), "--mcap", &s(&mcap)]);
+        let out = rrtrace(&["record", "--events", &arg(&jsonl), "--mcap", &arg(&mcap)]);
         assert!(out.status.success(), "{name}: {}", show(&out));
         let (a, b) = (rrtrace::read::read_mcap(&path).unwrap(), rrtrace::read::read_mcap(&mcap).unwrap());
         assert_eq!(a.events, b.events, "{name}: events");
@@ -39,7 +31,7 @@ fn every_golden_recording_round_trips_through_json_lines_to_the_same_bytes() {
 /// The first `lines` lines of the tutorial golden's stream, then `tail`.
 fn stream_with(dir: &Path, lines: usize, tail: &str) -> String {
     let jsonl = dir.join("all.jsonl");
-    let out = rrtrace(&["convert", &s(&root().join("recordings/tutorial.mcap")), "--events", &s(&jsonl)]);
+    let out = rrtrace(&["convert", &arg(&root().join("recordings/tutorial.mcap")), "--events", &arg(&jsonl)]);
     assert!(out.status.success(), "{}", show(&out));
     let text = std::fs::read_to_string(jsonl).unwrap();
     let mut kept: String = text.lines().take(lines).flat_map(|l| [l, "\n"]).collect();
@@ -78,7 +70,7 @@ fn a_bad_line_exits_2_naming_line_and_field_and_the_files_keep_every_event_befor
     ];
     for (line, expected) in cases {
         let input = stream_with(dir.path(), 31, &format!("{line}\n"));
-        let out = record_stdin(&input, &["--mcap", &s(&mcap), "--rrd", &s(&rrd)]);
+        let out = record_stdin(&input, &["--mcap", &arg(&mcap), "--rrd", &arg(&rrd)]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{line}: {}", show(&out));
         assert!(err.contains("<stdin>:32: "), "{line}: names the line: {err}");
@@ -95,14 +87,14 @@ fn a_bad_line_exits_2_naming_line_and_field_and_the_files_keep_every_event_befor
 fn a_stream_that_ends_without_finished_is_recorded_and_exits_2() {
     let dir = tempfile::tempdir().unwrap();
     let mcap = dir.path().join("cut.mcap");
-    let out = record_stdin(&stream_with(dir.path(), 101, ""), &["--mcap", &s(&mcap)]);
+    let out = record_stdin(&stream_with(dir.path(), 101, ""), &["--mcap", &arg(&mcap)]);
     assert_eq!(out.status.code(), Some(2), "{}", show(&out));
     assert!(String::from_utf8_lossy(&out.stderr).contains("<stdin>:101: the stream ended without a `finished` event"));
     let read = rrtrace::read::read_mcap(&mcap).unwrap();
     assert_eq!(read.events.len(), 100);
     // The views work on what was recorded.
     let png = dir.path().join("cut.png");
-    let out = rrtrace(&["render", &s(&mcap), "--out", &s(&png)]);
+    let out = rrtrace(&["render", &arg(&mcap), "--out", &arg(&png)]);
     assert!(out.status.success(), "{}", show(&out));
 }
 
@@ -128,7 +120,7 @@ fn a_bad_header_exits_2_naming_the_field_and_writes_nothing() {
         (String::new(), "the stream is empty"),
     ];
     for (input, expected) in cases {
-        let out = record_stdin(&input, &["--mcap", &s(&mcap)]);
+        let out = record_stdin(&input, &["--mcap", &arg(&mcap)]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{input}: {}", show(&out));
         assert!(err.contains(expected), "expected {expected:?} in {err}");
@@ -151,7 +143,7 @@ fn a_minimal_outside_stream_is_recorded_with_defaults_filled_in() {
         String::new(),
         r#"{"kind":"finished","iteration":1,"outcome":"iteration_budget","nodes":2,"path":[],"path_length":null}"#.into(),
     ];
-    let out = record_stdin(&(lines.join("\r\n") + "\n"), &["--mcap", &s(&mcap)]);
+    let out = record_stdin(&(lines.join("\r\n") + "\n"), &["--mcap", &arg(&mcap)]);
     assert!(out.status.success(), "{}", show(&out));
     let read = rrtrace::read::read_mcap(&mcap).unwrap();
     assert_eq!(read.header.rng, "external");
