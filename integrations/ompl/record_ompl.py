@@ -7,8 +7,14 @@ stream everything an outside observer can see to `rrtrace record` as JSON Lines.
     rrtrace inspect ompl.mcap && rrtrace render ompl.mcap --out ompl.png
 
 Needs the `ompl` package from PyPI (`pip install ompl`, OMPL 2.0 with nanobind bindings) and
-Python 3.11 or later (tomllib). Point robots only (the map's `[robot]` absent or `point`);
-obstacles may be circles, rects, polygons and segments.
+Python 3.11 or later (tomllib). Every robot of rrtrace's maps: a point or a disk (OMPL's
+RealVectorStateSpace(2)), a polygon body (SE2StateSpace) and an arm (a compound of one SO2 or
+bounded RealVector(1) per joint). Collisions are checked exactly: for a point robot by this
+script's own geometry (circles, rects, polygons, segments) unless `--checker rrtrace`; for the
+other robots, and with `--checker rrtrace`, by `rrtrace check --map MAP` (rrtrace's certified
+checker, asked one JSON line per query over a pipe). Costs and distances are OMPL's own metric
+(for SE(2): position distance plus 0.5 x heading difference; for an arm: the sum of joint
+differences' weights, OMPL's compound metric).
 
 What OMPL lets an outside observer see, and how each becomes events:
 
@@ -39,6 +45,7 @@ iteration beyond what the snapshots between validity queries show.
 import argparse
 import json
 import math
+import subprocess
 import sys
 import tomllib
 from collections import deque
@@ -148,12 +155,123 @@ class Obstacle:
         return any(segs_touch(p, q, self.poly[k], self.poly[(k + 1) % n]) for k in range(n))
 
 
+class RrtraceChecker:
+    """rrtrace's own checker for the map's robot, served by `rrtrace check` over a pipe."""
+
+    def __init__(self, rrtrace, map_path):
+        self.proc = subprocess.Popen([rrtrace, "check", "--map", map_path], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True, bufsize=1)
+
+    def ask(self, query):
+        self.proc.stdin.write(json.dumps(query, separators=(",", ":")) + "\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            sys.exit(f"record_ompl: rrtrace check stopped answering (exit {self.proc.wait()})")
+        return json.loads(line)
+
+    def state(self, q):
+        a = self.ask({"state": list(q)})
+        return a["valid"]
+
+    def motion(self, p, q):
+        a = self.ask({"from": list(p), "to": list(q)})
+        return (None, None) if a["valid"] else (a.get("obstacle"), a.get("contact"))
+
+
+class PythonChecker:
+    """The point robot's exact checks in this script (no rrtrace needed)."""
+
+    def __init__(self, obstacles, lo, hi):
+        self.obstacles, self.lo, self.hi = obstacles, lo, hi
+
+    def state(self, q):
+        return self.lo[0] <= q[0] <= self.hi[0] and self.lo[1] <= q[1] <= self.hi[1] and not any(
+            o.contains(q) for o in self.obstacles)
+
+    def motion(self, p, q):
+        hit = next((o.index for o in self.obstacles if o.hits(p, q)), None)
+        return (hit, None)
+
+
+class Robot:
+    """How the map's robot becomes an OMPL state space, and OMPL states coordinates."""
+
+    def __init__(self, world, path):
+        spec = world.get("robot", {})
+        self.kind = spec.get("kind", "point")
+        lo, hi = world["bounds"]["min"], world["bounds"]["max"]
+        bounds = ob.RealVectorBounds(2)
+        for axis in range(2):
+            bounds.setLow(axis, lo[axis])
+            bounds.setHigh(axis, hi[axis])
+        if self.kind in ("point", "disk"):
+            self.space = ob.RealVectorStateSpace(2)
+            self.space.setBounds(bounds)
+            self.name, self.info = "point2", None
+        elif self.kind == "polygon":
+            self.space = ob.SE2StateSpace()
+            self.space.setBounds(bounds)
+            self.name = "se2"
+            self.info = {"name": "se2", "dimension": 3, "coordinates": ["x", "y", "theta"], "wraps": [False, False, True]}
+        elif self.kind == "arm":
+            n = len(spec["links"])
+            limits = spec.get("limits") or [None] * n
+            self.space = ob.CompoundStateSpace()
+            self.wraps = []
+            for lim in limits:
+                if lim is None:
+                    self.space.addSubspace(ob.SO2StateSpace(), 1.0)
+                else:
+                    joint = ob.RealVectorStateSpace(1)
+                    jb = ob.RealVectorBounds(1)
+                    jb.setLow(0, lim[0])
+                    jb.setHigh(0, lim[1])
+                    joint.setBounds(jb)
+                    self.space.addSubspace(joint, 1.0)
+                self.wraps.append(lim is None)
+            self.name = "joints"
+            self.info = {"name": "joints", "dimension": n, "coordinates": [f"q{i + 1}" for i in range(n)],
+                         "wraps": self.wraps}
+        else:
+            sys.exit(f"{path}: robot {self.kind!r} is not one this script knows")
+        self.scratch = (self.space.allocState(), self.space.allocState())
+
+    def coords(self, s):
+        if self.kind == "polygon":
+            return (s.getX(), s.getY(), s.getYaw())
+        if self.kind == "arm":
+            return tuple(s[i].value if w else s[i][0] for i, w in enumerate(self.wraps))
+        return (s[0], s[1])
+
+    def set(self, s, q):
+        if self.kind == "polygon":
+            s.setX(q[0])
+            s.setY(q[1])
+            s.setYaw(q[2])
+        elif self.kind == "arm":
+            for i, w in enumerate(self.wraps):
+                if w:
+                    s[i].value = q[i]
+                else:
+                    s[i][0] = q[i]
+        else:
+            s[0], s[1] = q[0], q[1]
+
+    def distance(self, p, q):
+        """OMPL's metric between two configurations."""
+        a, b = self.scratch
+        self.set(a, p)
+        self.set(b, q)
+        return self.space.distance(a, b)
+
+
 class Recorder:
     """Writes JSON Lines in rrtrace's event schema (docs/format.md) and keeps the tree model
     the PlannerData snapshots are diffed against."""
 
-    def __init__(self, out, planner, si):
-        self.out, self.planner, self.si = out, planner, si
+    def __init__(self, out, planner, si, robot):
+        self.out, self.planner, self.si, self.robot = out, planner, si, robot
         self.iteration = 0
         self.dirty = True  # a validity query passed since the last snapshot
         self.ids = {}  # (tree, coordinates) -> node id
@@ -177,8 +295,7 @@ class Recorder:
         coords, tags = [], []
         for v in range(n):
             vertex = pd.getVertex(v)
-            s = vertex.getState()
-            coords.append((s[0], s[1]))
+            coords.append(self.robot.coords(vertex.getState()))
             tags.append(vertex.getTag())
         adjacent = [[] for _ in range(n)]
         for v in range(n):
@@ -228,7 +345,7 @@ class Recorder:
     def add(self, key, parent):
         tree, q = key
         node = len(self.states)
-        cost = 0.0 if parent is None else self.cost[parent] + math.dist(self.states[parent], q)
+        cost = 0.0 if parent is None else self.cost[parent] + self.robot.distance(self.states[parent], q)
         self.ids[key] = node
         self.by_coords.setdefault(q, node)
         self.states.append(q)
@@ -248,11 +365,11 @@ class Recorder:
         self.children[old_parent].remove(node)
         self.children[new_parent].append(node)
         self.parent[node] = new_parent
-        self.cost[node] = self.cost[new_parent] + math.dist(self.states[new_parent], self.states[node])
+        self.cost[node] = self.cost[new_parent] + self.robot.distance(self.states[new_parent], self.states[node])
         updated, queue = [], deque(self.children[node])
         while queue:
             d = queue.popleft()
-            self.cost[d] = self.cost[self.parent[d]] + math.dist(self.states[self.parent[d]], self.states[d])
+            self.cost[d] = self.cost[self.parent[d]] + self.robot.distance(self.states[self.parent[d]], self.states[d])
             updated.append(d)
             queue.extend(self.children[d])
         self.emit("rewired", iteration=self.iteration, node=node, old_parent=old_parent, new_parent=new_parent,
@@ -277,12 +394,15 @@ def ompl_version():
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("map", help="an rrtrace map with a point robot")
+    ap.add_argument("map", help="an rrtrace map (any robot)")
     ap.add_argument("--planner", default="RRTConnect", choices=sorted(PLANNERS))
     ap.add_argument("--seed", type=int, default=1, help="OMPL's global seed (ompl.util.RNG.setSeed)")
     ap.add_argument("--range", type=float, default=0.5, help="the planner's range (step)")
     ap.add_argument("--goal-bias", type=float, default=0.05, help="RRT and RRTstar's goal bias")
     ap.add_argument("--max-iter", type=int, default=5000, help="iterations (termination-condition calls)")
+    ap.add_argument("--checker", choices=["python", "rrtrace"], default=None,
+                    help="who checks collisions (default: python for a point robot, else rrtrace)")
+    ap.add_argument("--rrtrace", default="rrtrace", help="the rrtrace binary, for `rrtrace check`")
     args = ap.parse_args()
 
     ou.RNG.setSeed(args.seed)  # before anything draws: OMPL seeds every RNG from this one
@@ -291,25 +411,24 @@ def main():
     with open(args.map, "rb") as f:
         source = f.read().decode("utf-8")
     world = tomllib.loads(source)
-    robot = world.get("robot", {}).get("kind", "point")
-    if robot != "point":
-        sys.exit(f"{args.map}: robot {robot!r}: this script records point robots only")
-    obstacles = [Obstacle(k, o, args.map) for k, o in enumerate(world.get("obstacles", []))]
+    robot = Robot(world, args.map)
     lo, hi = world["bounds"]["min"], world["bounds"]["max"]
     start, goal, tol = world["start"], world["goal"], world.get("goal_tolerance", 0.5)  # rrtrace's default
+    checker_name = args.checker or ("python" if robot.kind == "point" else "rrtrace")
+    if checker_name == "python":
+        if robot.kind != "point":
+            sys.exit(f"{args.map}: a {robot.kind} robot needs --checker rrtrace")
+        checker = PythonChecker([Obstacle(k, o, args.map) for k, o in enumerate(world.get("obstacles", []))], lo, hi)
+    else:
+        checker = RrtraceChecker(args.rrtrace, args.map)
 
-    space = ob.RealVectorStateSpace(2)
-    bounds = ob.RealVectorBounds(2)
-    for axis in range(2):
-        bounds.setLow(axis, lo[axis])
-        bounds.setHigh(axis, hi[axis])
-    space.setBounds(bounds)
+    space = robot.space
     si = ob.SpaceInformation(space)
     rec = None  # set below; the checkers need it
 
     def is_valid(s):
-        q = (s[0], s[1])
-        valid = lo[0] <= q[0] <= hi[0] and lo[1] <= q[1] <= hi[1] and not any(o.contains(q) for o in obstacles)
+        q = robot.coords(s)
+        valid = si.satisfiesBounds(s) and checker.state(q)
         rec.stats["state_checks"] += 1
         rec.dirty |= valid
         rec.emit("state_checked", iteration=rec.iteration, state=list(q), valid=valid)
@@ -319,9 +438,9 @@ def main():
         """The exact segment test (OMPL's default samples the segment at a resolution)."""
 
         def checkMotion(self, a, b, *rest):
-            p, q = (a[0], a[1]), (b[0], b[1])
-            hit = next((o.index for o in obstacles if o.hits(p, q)), None)
-            valid = hit is None
+            p, q = robot.coords(a), robot.coords(b)
+            hit, contact = checker.motion(p, q)
+            valid = hit is None and contact is None
             rec.stats["motion_checks"] += 1
             rec.emit("motion_checked", iteration=rec.iteration, **{"from": list(p)}, to=list(q), valid=valid,
                      obstacle=hit)
@@ -339,7 +458,7 @@ def main():
                 rec.stats["unattributed"] += 1
                 return False
             rec.stats["rejections"] += 1
-            fields = {"iteration": rec.iteration, "from": node, "to": list(to), "obstacle": hit, "contact": None}
+            fields = {"iteration": rec.iteration, "from": node, "to": list(to), "obstacle": hit, "contact": contact}
             if rec.tree[node]:
                 fields["tree"] = rec.tree[node]
             rec.emit("edge_rejected", **fields)
@@ -351,7 +470,8 @@ def main():
     si.setup()
     pdef = ob.ProblemDefinition(si)
     s, g = space.allocState(), space.allocState()
-    s[0], s[1], g[0], g[1] = start[0], start[1], goal[0], goal[1]
+    robot.set(s, start)
+    robot.set(g, goal)
     pdef.setStartAndGoalStates(s, g, tol)
     pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     planner = PLANNERS[args.planner](si)
@@ -363,13 +483,17 @@ def main():
 
     name = "ompl_" + args.planner.lower()
     params = {"range": args.range, "max_iter": args.max_iter, "goal_tolerance": tol,
-              "motion_validator": "exact segment", "ompl_package": ompl_version()}
+              "motion_validator": "exact segment" if checker_name == "python" else "rrtrace check (certified)",
+              "ompl_package": ompl_version()}
     if hasattr(planner, "setGoalBias"):
         params["goal_bias"] = args.goal_bias
-    rec = Recorder(sys.stdout, planner, si)
-    rec.emit("header", planner=name, space="point2", rng="ompl", seed=args.seed, params=params,
-             map_source=source, command_line=sys.argv)
-    rec.emit("run_started", iteration=0, planner=name, space="point2", rng="ompl", seed=args.seed,
+    rec = Recorder(sys.stdout, planner, si, robot)
+    header = {"planner": name, "space": robot.name, "rng": "ompl", "seed": args.seed, "params": params,
+              "map_source": source, "command_line": sys.argv}
+    if robot.info:
+        header["space_info"] = robot.info
+    rec.emit("header", **header)
+    rec.emit("run_started", iteration=0, planner=name, space=robot.name, rng="ompl", seed=args.seed,
              params=params, start=start, goal=goal)
 
     def terminate():
@@ -387,7 +511,7 @@ def main():
     path_states, length = [], None
     if solved:
         path = pdef.getSolutionPath()
-        path_states = [[path.getState(k)[0], path.getState(k)[1]] for k in range(path.getStateCount())]
+        path_states = [list(robot.coords(path.getState(k))) for k in range(path.getStateCount())]
         length = path.length()
         end = rec.node_at(tuple(path_states[-1]))
         if end is not None:

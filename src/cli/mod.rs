@@ -3,6 +3,7 @@
 
 mod analyze;
 mod bench;
+mod check;
 mod html;
 mod inspect;
 mod output;
@@ -61,6 +62,8 @@ pub enum Command {
     Animate(picture::AnimateArgs),
     /// Write a recording as one self-contained web page (scrubber, layers, node inspector).
     Html(html::HtmlArgs),
+    /// Answer collision queries for a map's robot, one JSON line each (for outside planners).
+    Check(check::CheckArgs),
     /// Measure a recording: Voronoi bias, a region (narrow passage).
     Analyze(analyze::AnalyzeArgs),
     /// Success rate against corridor width over a generated map family (narrow passages).
@@ -125,6 +128,7 @@ pub fn main_exit_code() -> ExitCode {
         Command::Render(args) => picture::run_render(&args),
         Command::Animate(args) => picture::run_animate(&args),
         Command::Html(args) => html::run(&args),
+        Command::Check(args) => check::run(&args),
         Command::Analyze(args) => match &args.what {
             analyze::AnalyzeCommand::Voronoi(a) => analyze::run_voronoi(a),
             analyze::AnalyzeCommand::Region(a) => analyze::run_region(a),

@@ -112,3 +112,37 @@ fn views_read_ompl_recordings() {
     let again = tempfile::tempdir().unwrap();
     assert!(std::fs::read(&mcap).unwrap() == std::fs::read(record(again.path(), "tutorial_rrtstar")).unwrap());
 }
+
+/// `rrtrace check` answers OMPL's (or anyone's) collision queries with our certified checker.
+#[test]
+fn check_answers_state_and_motion_queries_line_by_line() {
+    use std::io::Write;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rrtrace"))
+        .args(["check", "--map", &arg(&root().join("maps/se2_doorway.toml"))])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The bar upright at the start; lying flat through the doorway; upright into the wall; a
+    // state with two numbers.
+    let queries = concat!(
+        "{\"state\":[2.0,5.0,1.5707963267948966]}\n",
+        "{\"from\":[2.0,5.0,0.0],\"to\":[8.0,5.0,0.0]}\n",
+        "{\"from\":[2.0,5.0,1.57],\"to\":[8.0,5.0,1.57]}\n",
+        "{\"state\":[2.0,5.0]}\n",
+    );
+    child.stdin.take().unwrap().write_all(queries.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let answers: Vec<serde_json::Value> =
+        String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(answers.len(), 3, "{}", show(&out));
+    assert_eq!(answers[0]["valid"], true);
+    assert_eq!(answers[1]["valid"], true);
+    assert_eq!(answers[2]["valid"], false);
+    assert_eq!(answers[2]["obstacle"], 1, "the upper wall");
+    let contact = answers[2]["contact"].as_array().unwrap();
+    assert!((contact[0].as_f64().unwrap() - 4.65).abs() < 0.01, "{contact:?}");
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    assert!(show(&out).contains("<stdin>:4: field `state`: 2 coordinates, the robot has 3"), "{}", show(&out));
+}
