@@ -516,6 +516,90 @@ pub struct MotionChecked<Q> {
     pub obstacle: Option<u32>,
 }
 
+/// The controls a kinodynamic steer tried from a node (kinodynamic RRT): each simulated for
+/// `duration` from the node, scored by the metric from its end state to the sample; the
+/// lowest score is chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ControlsSampled<Q> {
+    /// Iteration.
+    pub iteration: u64,
+    /// The node simulated from (the metric's nearest).
+    pub from: NodeId,
+    /// How long each control was applied, seconds.
+    pub duration: f64,
+    /// The candidate controls, `[acceleration, steering angle]`.
+    pub controls: Vec<[f64; 2]>,
+    /// Each candidate's end state.
+    pub ends: Vec<Q>,
+    /// Each end state's metric distance to the sample.
+    pub scores: Vec<f64>,
+    /// Index of the chosen control.
+    pub chosen: u32,
+}
+
+/// A simulated edge (kinodynamic RRT): the chosen control's trajectory from a node, every
+/// integration state of it, and its collision check. State `i` is at time
+/// `min(i * dt, duration)` after the node; state 0 is the node's own.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TrajectorySimulated<Q> {
+    /// Iteration.
+    pub iteration: u64,
+    /// The node it starts at.
+    pub from: NodeId,
+    /// The control, `[acceleration, steering angle]`.
+    pub control: [f64; 2],
+    /// How long it was applied, seconds (cut short where it entered the goal region).
+    pub duration: f64,
+    /// The integration step, seconds.
+    pub dt: f64,
+    /// The states, from the node's to the end.
+    pub states: Vec<Q>,
+    /// Whether the whole trajectory is free (certified check of every piece, inside the bounds).
+    pub valid: bool,
+    /// Index of the first state whose piece from the previous state collides (or that leaves
+    /// the bounds).
+    pub first_collision: Option<u32>,
+    /// The obstacle hit, when one was (`None` with `first_collision` set: the bounds).
+    pub obstacle: Option<u32>,
+}
+
+/// How well the metric picked the node to extend (kinodynamic RRT), judged in hindsight: for
+/// the chosen node and a sample of others (the nodes nearest the sample by position), the best
+/// end state the iteration's candidate controls reach, measured from the sample by the
+/// weighted state norm. `regret = chosen_reach - best_reach` (0: the metric chose as well as
+/// hindsight could).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct MetricRegret {
+    /// Iteration.
+    pub iteration: u64,
+    /// The metric's node.
+    pub chosen: NodeId,
+    /// How close the chosen node's best candidate got to the sample.
+    pub chosen_reach: f64,
+    /// The node that got closest among those sampled.
+    pub best: NodeId,
+    /// How close it got.
+    pub best_reach: f64,
+    /// Nodes compared (the chosen one included).
+    pub nodes: u32,
+}
+
+/// The solution as a trajectory (kinodynamic RRT): every integration state from start to the
+/// goal region with its time, and the control and duration of each edge.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PathTrajectory<Q> {
+    /// The final iteration.
+    pub iteration: u64,
+    /// Time of each state, seconds from the start.
+    pub times: Vec<f64>,
+    /// The states.
+    pub states: Vec<Q>,
+    /// Each edge's control, `[acceleration, steering angle]`, start first.
+    pub controls: Vec<[f64; 2]>,
+    /// Each edge's duration, seconds.
+    pub durations: Vec<f64>,
+}
+
 /// Declares the event enum, its kinds and the per-variant plumbing from one list, so adding a
 /// variant is one line here plus its payload struct. `Q` in a payload type is the state type;
 /// decoding and schemas use `Vec<f64>` for it.
@@ -673,6 +757,14 @@ events! {
     StateChecked(StateChecked<Q>) = "state_checked";
     /// See [`MotionChecked`].
     MotionChecked(MotionChecked<Q>) = "motion_checked";
+    /// See [`ControlsSampled`].
+    ControlsSampled(ControlsSampled<Q>) = "controls_sampled";
+    /// See [`TrajectorySimulated`].
+    TrajectorySimulated(TrajectorySimulated<Q>) = "trajectory_simulated";
+    /// See [`MetricRegret`].
+    MetricRegret(MetricRegret) = "metric_regret";
+    /// See [`PathTrajectory`].
+    PathTrajectory(PathTrajectory<Q>) = "path_trajectory";
 }
 
 impl EventKind {

@@ -6,13 +6,14 @@
 use crate::collision::MotionChecker;
 use crate::map::{Map, RobotSpec};
 use crate::nn::NnKind;
+use crate::planner::kino_rrt::{ControlSet, KinoRrtParams};
 use crate::planner::{plan_rrt, ParamError, PlanResult, Problem, RrtParams};
 use crate::postprocess::{shortcut, shortcut_seed_for};
 use crate::recording::{fnv1a_hex, RunHeader, VERSION};
 use crate::rng::{ChaChaSource, PlannerRng, PythonRandom, RngKind};
 use crate::scenario::{EdgeCheck, Scenario};
 use crate::sink::EventSink;
-use crate::space::{State, StateSpace};
+use crate::space::{CarMetric, CarSpace, State, StateSpace};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -32,6 +33,8 @@ pub enum PlannerKind {
     Astar,
     /// PRM, multi-query: a roadmap of `prm_nodes` milestones (k nearest), A* per query.
     Prm,
+    /// Kinodynamic RRT (the car): every edge a simulated trajectory under a chosen control.
+    KinoRrt,
 }
 
 impl PlannerKind {
@@ -44,10 +47,11 @@ impl PlannerKind {
             PlannerKind::InformedRrtStar => "informed-rrt-star",
             PlannerKind::Astar => "astar",
             PlannerKind::Prm => "prm",
+            PlannerKind::KinoRrt => "kino-rrt",
         }
     }
 
-    /// Every planner.
+    /// Every geometric planner (kinodynamic RRT, for the car alone, is not among them).
     pub const ALL: [PlannerKind; 6] = [
         PlannerKind::Rrt,
         PlannerKind::RrtConnect,
@@ -64,7 +68,7 @@ impl PlannerKind {
 
     /// The planner called `name` (as in files and on the command line).
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
+        Self::ALL.into_iter().chain([PlannerKind::KinoRrt]).find(|k| k.name() == name)
     }
 
     /// Whether the planner runs to its budget (anytime) rather than stopping at a first path.
@@ -106,8 +110,17 @@ pub struct RunSpec {
     pub edge_check: EdgeCheck,
     /// The discrete check's resolution (space metric).
     pub edge_resolution: Option<f64>,
-    /// SE(2) metric: workspace length per radian (default: the footprint's radius).
+    /// SE(2) metric: workspace length per radian (default: the footprint's radius; the car's
+    /// weighted metric: its turning radius).
     pub rotation_weight: Option<f64>,
+    /// The car's metric (default: Reeds-Shepp if it reverses, else Dubins).
+    pub metric: Option<CarMetric>,
+    /// Kinodynamic RRT: how long each candidate control is simulated, seconds.
+    pub duration: f64,
+    /// Kinodynamic RRT: the candidate controls of a steer.
+    pub controls: ControlSet,
+    /// Kinodynamic RRT: nodes metric regret compares with (0: none).
+    pub regret_nodes: u32,
 }
 
 impl RunSpec {
@@ -131,12 +144,40 @@ impl RunSpec {
             edge_check: EdgeCheck::Certified,
             edge_resolution: None,
             rotation_weight: None,
+            metric: None,
+            duration: 1.0,
+            controls: ControlSet::Random(8),
+            regret_nodes: 16,
+        }
+    }
+
+    /// Shortcut attempts this run makes: none for kinodynamic RRT (a straight shortcut is not
+    /// a trajectory the car can drive).
+    pub fn effective_shortcut(&self) -> u32 {
+        if self.planner == PlannerKind::KinoRrt {
+            0
+        } else {
+            self.shortcut
+        }
+    }
+
+    /// The kinodynamic RRT parameters of this run.
+    pub fn kino_params(&self) -> KinoRrtParams {
+        KinoRrtParams {
+            goal_bias: self.params.goal_bias,
+            max_iter: self.params.max_iter,
+            time_limit: self.params.time_limit,
+            nn: self.params.nn,
+            duration: self.duration,
+            controls: self.controls,
+            regret_nodes: self.regret_nodes,
         }
     }
 
     /// The scenario this run plans in: `map`'s robot with this run's edge check and metric.
     pub fn scenario<'m>(&self, map: &'m Map) -> Result<Scenario<'m>, crate::scenario::ScenarioError> {
-        Scenario::new(map, self.edge_check, self.edge_resolution, self.rotation_weight)
+        Ok(Scenario::new(map, self.edge_check, self.edge_resolution, self.rotation_weight)?
+            .with_car_metric(self.metric))
     }
 
     /// The RRT* parameters of this run (the radius form follows the random source: the
@@ -197,7 +238,7 @@ impl RunSpec {
             "time_limit": self.params.time_limit,
             "explore": self.params.explore,
             "nn": self.params.nn,
-            "shortcut": self.shortcut,
+            "shortcut": self.effective_shortcut(),
             "shortcut_seed": self.resolved_shortcut_seed(),
         });
         if let Some(o) = v.as_object_mut() {
@@ -225,6 +266,14 @@ impl RunSpec {
             if let Some(w) = self.rotation_weight {
                 o.insert("rotation_weight".into(), w.into());
             }
+            if self.planner == PlannerKind::KinoRrt {
+                if let Some(m) = self.metric {
+                    o.insert("metric".into(), m.name().into());
+                }
+                o.insert("duration".into(), self.duration.into());
+                o.insert("controls".into(), serde_json::to_value(self.controls).unwrap_or_default());
+                o.insert("regret_nodes".into(), self.regret_nodes.into());
+            }
         }
         v
     }
@@ -249,7 +298,7 @@ impl RunSpec {
             arg("time-limit", t.to_string());
         }
         arg("nn", if self.params.nn == NnKind::Linear { "linear" } else { "kd-tree" }.to_string());
-        arg("shortcut", self.shortcut.to_string());
+        arg("shortcut", self.effective_shortcut().to_string());
         arg("shortcut-seed", self.resolved_shortcut_seed().to_string());
         if self.planner == PlannerKind::Astar {
             arg("resolution", self.resolution.to_string());
@@ -278,6 +327,17 @@ impl RunSpec {
         if let Some(w) = self.rotation_weight {
             c.push("--rotation-weight".into());
             c.push(w.to_string());
+        }
+        if self.planner == PlannerKind::KinoRrt {
+            if let Some(m) = self.metric {
+                c.extend(["--metric".into(), m.name().to_string()]);
+            }
+            c.extend(["--duration".into(), self.duration.to_string()]);
+            match self.controls {
+                ControlSet::Random(k) => c.extend(["--controls".into(), k.to_string()]),
+                ControlSet::Fixed => c.extend(["--control-set".into(), "fixed".to_string()]),
+            }
+            c.extend(["--regret-nodes".into(), self.regret_nodes.to_string()]);
         }
         if self.params.explore {
             c.push("--explore".into());
@@ -350,6 +410,20 @@ impl RunSpec {
             },
             edge_resolution: p.get("edge_resolution").and_then(|v| v.as_f64()),
             rotation_weight: p.get("rotation_weight").and_then(|v| v.as_f64()),
+            metric: match p.get("metric").and_then(|v| v.as_str()) {
+                None => None,
+                Some(name) => Some(
+                    CarMetric::from_name(name)
+                        .ok_or_else(|| ParamError::new("metric", format!("unknown metric {name:?}")))?,
+                ),
+            },
+            duration: p.get("duration").and_then(|v| v.as_f64()).unwrap_or(1.0),
+            controls: match p.get("controls") {
+                None => ControlSet::Random(8),
+                Some(c) => serde_json::from_value(c.clone())
+                    .map_err(|e| ParamError::new("controls", format!("not a control set: {e}")))?,
+            },
+            regret_nodes: p.get("regret_nodes").and_then(|v| v.as_u64()).unwrap_or(16).min(u64::from(u32::MAX)) as u32,
         })
     }
 }
@@ -417,8 +491,8 @@ impl RunOutput {
 pub use crate::space::polyline_length;
 
 /// Every sink a run can record into: one that takes the states of every robot's space.
-pub trait RunSink: EventSink<[f64; 2]> + EventSink<[f64; 3]> + EventSink<Vec<f64>> {}
-impl<T: EventSink<[f64; 2]> + EventSink<[f64; 3]> + EventSink<Vec<f64>> + ?Sized> RunSink for T {}
+pub trait RunSink: EventSink<[f64; 2]> + EventSink<[f64; 3]> + EventSink<[f64; 4]> + EventSink<Vec<f64>> {}
+impl<T: EventSink<[f64; 2]> + EventSink<[f64; 3]> + EventSink<[f64; 4]> + EventSink<Vec<f64>> + ?Sized> RunSink for T {}
 
 /// Why a run could not start.
 pub type RunError = crate::scenario::ScenarioError;
@@ -438,6 +512,10 @@ pub fn execute_in<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mu
     if spec.planner == PlannerKind::Astar {
         return grid_astar(scenario, spec, sink);
     }
+    if spec.planner == PlannerKind::KinoRrt {
+        return kino_rrt(scenario, spec, sink);
+    }
+    check_supported(scenario, spec)?;
     crate::with_problem!(scenario, |space, checker| run_in(&space, &checker, map, spec, sink))
 }
 
@@ -495,12 +573,33 @@ pub fn grid_cells(scenario: &Scenario<'_>, resolution: f64) -> f64 {
         RobotSpec::Arm(arm) => (0..arm.links.len())
             .map(|i| arm.limit(i).map_or(per_angle, |[lo, hi]| ((hi - lo) / resolution).ceil()))
             .product(),
+        RobotSpec::Car(car) => area * per_angle * ((car.v_max - car.v_min) / resolution).ceil(),
     }
 }
 
 /// Checks that `spec`'s planner can plan for `scenario`'s robot: grid A* only for point and
 /// disk robots (for others the error names the number of cells a grid would need).
 pub fn check_supported(scenario: &Scenario<'_>, spec: &RunSpec) -> Result<(), ParamError> {
+    let car = matches!(scenario.map.robot, RobotSpec::Car(_));
+    if car && spec.planner != PlannerKind::KinoRrt {
+        return Err(ParamError::new(
+            "planner",
+            format!(
+                "{} joins states by straight lines, which a car cannot drive (it cannot move sideways); \
+                 the car plans with `--planner kino-rrt`, whose edges are simulated trajectories",
+                spec.planner.name()
+            ),
+        ));
+    }
+    if !car && spec.planner == PlannerKind::KinoRrt {
+        return Err(ParamError::new(
+            "planner",
+            format!(
+                "kino-rrt plans for a car (`[robot] kind = \"car\"`); this map's robot is a {}",
+                scenario.map.robot.kind()
+            ),
+        ));
+    }
     if spec.planner != PlannerKind::Astar || matches!(scenario.map.robot, RobotSpec::Point | RobotSpec::Disk { .. }) {
         return Ok(());
     }
@@ -560,6 +659,60 @@ fn grid_astar<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S)
         shortcut_path: shortcut_path.map(|p| p.iter().map(|q| q.to_vec()).collect()),
         path_length,
         shortcut_length,
+        planning_seconds,
+    })
+}
+
+/// Kinodynamic RRT on the map's car, with the run's random stream.
+fn kino_rrt<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, ParamError> {
+    check_supported(scenario, spec)?;
+    let map = scenario.map;
+    let RobotSpec::Car(car) = &map.robot else {
+        return Err(ParamError::new("planner", "kino-rrt plans for a car"));
+    };
+    let metric = scenario.car_metric.unwrap_or_else(|| CarMetric::cost_to_go_for(car));
+    let space = CarSpace::new(map.bounds, car.clone(), metric, Some(scenario.rotation_weight));
+    let body = crate::collision::PolygonRobot::new(&scenario.world, &car.footprint())
+        .ok_or_else(|| ParamError::new("robot", "the car's rectangle has no hull"))?;
+    let checker =
+        crate::collision::RobotChecker { space: &space, body: crate::collision::CarBody { body }, mode: scenario.mode };
+    let state = |c: &[f64], field: &str| -> Result<[f64; 4], ParamError> {
+        c.try_into().map_err(|_| ParamError::new(field, "needs 4 numbers [x, y, theta, v]"))
+    };
+    let (start, goal) = (state(&map.start, "start")?, state(&map.goal, "goal")?);
+    let params = spec.kino_params();
+    let started = Instant::now();
+    let result = match spec.rng {
+        RngKind::Chacha => crate::planner::kino_rrt::plan(
+            &space,
+            &checker,
+            start,
+            goal,
+            spec.goal_tol,
+            &params,
+            spec.params_json(),
+            &mut ChaChaSource::new(spec.seed),
+            sink,
+        )?,
+        RngKind::Python => crate::planner::kino_rrt::plan(
+            &space,
+            &checker,
+            start,
+            goal,
+            spec.goal_tol,
+            &params,
+            spec.params_json(),
+            &mut PythonRandom::new(spec.seed),
+            sink,
+        )?,
+    };
+    let planning_seconds = started.elapsed().as_secs_f64();
+    let path_length = result.outcome.length();
+    Ok(RunOutput {
+        result: to_recorded(result),
+        shortcut_path: None,
+        path_length,
+        shortcut_length: None,
         planning_seconds,
     })
 }
@@ -645,8 +798,8 @@ where
             };
             crate::planner::prm::plan(problem.space, problem.checker, queries, &params, rng, sink)?
         }
-        PlannerKind::Astar => {
-            return Err(ParamError::new("planner", "grid A* runs outside the sampling planners' dispatch"));
+        PlannerKind::Astar | PlannerKind::KinoRrt => {
+            return Err(ParamError::new("planner", "grid A* and kino-rrt run outside the sampling planners' dispatch"));
         }
     };
     let planning_seconds = started.elapsed().as_secs_f64();

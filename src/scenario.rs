@@ -9,7 +9,7 @@
 use crate::collision::{derived_step, polygon_width, EdgeMode, MotionChecker, ObstacleWorld};
 use crate::map::{ArmSpec, Map, MapError, RobotSpec};
 use crate::planner::ParamError;
-use crate::space::{SpaceInfo, State, StateSpace};
+use crate::space::{CarMetric, SpaceInfo, State, StateSpace};
 use serde::{Deserialize, Serialize};
 
 /// How edges are checked, as chosen on the command line (`--edge-check`).
@@ -58,8 +58,11 @@ pub struct Scenario<'m> {
     pub world: ObstacleWorld,
     /// How edges are checked.
     pub mode: EdgeMode,
-    /// SE(2): workspace length per radian in the metric.
+    /// SE(2): workspace length per radian in the metric (the car: in its weighted metric).
     pub rotation_weight: f64,
+    /// The car: the metric its nearest-neighbour search uses (default: the cost-to-go one,
+    /// Reeds-Shepp for a car that reverses, else Dubins).
+    pub car_metric: Option<CarMetric>,
 }
 
 /// The rotation weight used when none is given: the footprint's radius (the distance of its
@@ -68,6 +71,7 @@ pub struct Scenario<'m> {
 pub fn default_rotation_weight(robot: &RobotSpec) -> f64 {
     match robot {
         RobotSpec::Polygon { .. } => robot.radius(),
+        RobotSpec::Car(car) => car.turning_radius(),
         _ => 1.0,
     }
 }
@@ -85,6 +89,7 @@ fn robot_thickness(robot: &RobotSpec) -> f64 {
         RobotSpec::Disk { radius } => 2.0 * radius,
         RobotSpec::Polygon { points } => polygon_width(points),
         RobotSpec::Arm(a) => 2.0 * a.link_radius,
+        RobotSpec::Car(c) => c.width.min(c.length),
     }
 }
 
@@ -119,6 +124,18 @@ macro_rules! with_problem {
                 let body = $crate::collision::PolygonRobot::new(world, points)
                     .expect("the map checked that the footprint is convex");
                 let $checker = $crate::collision::RobotChecker { space: &$space, body, mode: sc.mode };
+                $body
+            }
+            $crate::map::RobotSpec::Car(car) => {
+                let metric = sc.car_metric.unwrap_or_else(|| $crate::space::CarMetric::cost_to_go_for(car));
+                let $space = $crate::space::CarSpace::new(sc.map.bounds, car.clone(), metric, Some(sc.rotation_weight));
+                let body = $crate::collision::PolygonRobot::new(world, &car.footprint())
+                    .expect("a car's rectangle has a hull (the map checked its sides)");
+                let $checker = $crate::collision::RobotChecker {
+                    space: &$space,
+                    body: $crate::collision::CarBody { body },
+                    mode: sc.mode,
+                };
                 $body
             }
             $crate::map::RobotSpec::Arm(arm) => {
@@ -195,7 +212,7 @@ impl<'m> Scenario<'m> {
             )
             .into());
         }
-        let sc = Scenario { map, world: ObstacleWorld::new(&map.obstacles), mode, rotation_weight };
+        let sc = Scenario { map, world: ObstacleWorld::new(&map.obstacles), mode, rotation_weight, car_metric: None };
         sc.check_configurations()?;
         Ok(sc)
     }
@@ -212,7 +229,14 @@ impl<'m> Scenario<'m> {
             world: ObstacleWorld::new(&self.map.obstacles),
             mode: EdgeMode::Certified,
             rotation_weight: self.rotation_weight,
+            car_metric: self.car_metric,
         }
+    }
+
+    /// This scenario with the car searching by `metric` (no effect for other robots).
+    pub fn with_car_metric(mut self, metric: Option<CarMetric>) -> Self {
+        self.car_metric = metric;
+        self
     }
 
     /// The configuration space, as recorded in headers.
@@ -298,6 +322,7 @@ impl View {
                     .collect()
             }
             RobotSpec::Polygon { points } => RobotSpec::footprint_at(points, q),
+            RobotSpec::Car(car) => RobotSpec::footprint_at(&car.footprint(), q),
             RobotSpec::Arm(arm) => arm_points(arm, q),
         }
     }

@@ -82,6 +82,32 @@ pub struct PlannerArgs {
     /// (default: the footprint's radius, the farthest any vertex is from the reference point).
     #[arg(long)]
     pub rotation_weight: Option<f64>,
+    /// Car (kino-rrt): the metric nearest neighbours are chosen by (default: reeds-shepp for
+    /// a car that reverses, dubins for one that does not).
+    #[arg(long, value_enum)]
+    pub metric: Option<rrtrace::space::CarMetric>,
+    /// Car (kino-rrt): seconds each candidate control is simulated for.
+    #[arg(long, default_value_t = 1.0)]
+    pub duration: f64,
+    /// Car (kino-rrt): random candidate controls per steer (the one ending nearest the sample wins).
+    #[arg(long, default_value_t = 8)]
+    pub controls: u32,
+    /// Car (kino-rrt): `random` (`--controls` of them) or `fixed` (the nine of
+    /// {-max_accel, 0, max_accel} x {-max_steer, 0, max_steer}).
+    #[arg(long, value_enum, default_value = "random")]
+    pub control_set: ControlSetArg,
+    /// Car (kino-rrt): nodes nearest the sample that metric regret compares the chosen one with (0: off).
+    #[arg(long, default_value_t = 16)]
+    pub regret_nodes: u32,
+}
+
+/// `--control-set`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControlSetArg {
+    /// `--controls K` random controls per steer.
+    Random,
+    /// The nine extreme and zero controls.
+    Fixed,
 }
 
 impl PlannerArgs {
@@ -111,6 +137,13 @@ impl PlannerArgs {
             edge_check: self.edge_check,
             edge_resolution: self.edge_resolution,
             rotation_weight: self.rotation_weight,
+            metric: self.metric,
+            duration: self.duration,
+            controls: match self.control_set {
+                ControlSetArg::Random => rrtrace::planner::kino_rrt::ControlSet::Random(self.controls),
+                ControlSetArg::Fixed => rrtrace::planner::kino_rrt::ControlSet::Fixed,
+            },
+            regret_nodes: self.regret_nodes,
         };
         spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
         Ok(spec)

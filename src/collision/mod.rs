@@ -9,8 +9,8 @@ mod robots;
 mod world;
 
 pub use robots::{
-    derived_step, obstacle_feature, polygon_width, ArmRobot, Body, DiskRobot, EdgeMode, PolygonRobot, RobotChecker,
-    CONTACT_TOLERANCE, MAX_ADVANCEMENT_STEPS, MAX_DISCRETE_STEPS,
+    derived_step, obstacle_feature, polygon_width, ArmRobot, Body, CarBody, DiskRobot, EdgeMode, PolygonRobot,
+    RobotChecker, CONTACT_TOLERANCE, MAX_ADVANCEMENT_STEPS, MAX_DISCRETE_STEPS,
 };
 pub use world::{ObstacleWorld, PointRobot};
 

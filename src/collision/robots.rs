@@ -174,6 +174,63 @@ impl Body<[f64; 3]> for PolygonRobot<'_> {
     }
 }
 
+/// A car's rectangle among the obstacles: states `[x, y, theta, v]` (the speed does not
+/// change the body).
+///
+/// Its local paths are the pieces of a simulated trajectory between consecutive integration
+/// states, arcs of constant curvature that the checker follows along the SE(2) chord. Along
+/// such a piece the heading changes linearly in the arc parameter, exactly as along the chord,
+/// and the arc's points are at most `s * dtheta` from the chord's (arc length `s`, turn
+/// `dtheta`): so the certified check demands a clearance above that margin at every
+/// advancement step, and a motion it accepts is free along the arc too.
+#[derive(Debug)]
+pub struct CarBody<'w> {
+    /// The footprint (a convex rectangle, reference point on the rear axle).
+    pub body: PolygonRobot<'w>,
+}
+
+impl CarBody<'_> {
+    fn pose(q: &[f64; 4]) -> [f64; 3] {
+        [q[0], q[1], q[2]]
+    }
+
+    /// How far the arc from `a` to `b` (constant curvature, tangent to the headings) can be
+    /// from the SE(2) chord between them: `s * |dtheta|`, `s` the arc length.
+    pub fn arc_margin(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+        let chord = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let turn = crate::angle::angle_diff(a[2], b[2]).abs();
+        if turn < 1e-12 {
+            return 0.0;
+        }
+        let half = (turn / 2.0).min(std::f64::consts::FRAC_PI_2);
+        let s = chord * half / libm::sin(half);
+        s * turn
+    }
+}
+
+impl Body<[f64; 4]> for CarBody<'_> {
+    fn collision_at(&self, q: &[f64; 4]) -> Option<Collision> {
+        self.body.collision_at(&Self::pose(q))
+    }
+    fn clearance(&self, q: &[f64; 4], cutoff: f64) -> (f64, Option<u32>) {
+        self.body.clearance(&Self::pose(q), cutoff)
+    }
+    fn sweep_bound(&self, a: &[f64; 4], b: &[f64; 4]) -> f64 {
+        self.body.sweep_bound(&Self::pose(a), &Self::pose(b))
+    }
+    /// The polygon's step, with the clearance less the arc margin of `a`-`b`.
+    fn safe_step(&self, q: &[f64; 4], a: &[f64; 4], b: &[f64; 4], t: f64) -> (f64, f64, Option<u32>) {
+        let m = self.sweep_bound(a, b);
+        let margin = Self::arc_margin(a, b);
+        let (c, near) = self.clearance(q, m * (1.0 - t) + margin + 1.0);
+        let c = c - margin;
+        (if m > 0.0 { c.max(0.0) / m } else { f64::INFINITY }, c, near)
+    }
+    fn thickness(&self) -> f64 {
+        self.body.thickness()
+    }
+}
+
 /// A planar serial arm among the obstacles (joint angles relative to the previous link).
 #[derive(Debug)]
 pub struct ArmRobot<'w> {

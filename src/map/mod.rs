@@ -13,7 +13,7 @@ pub(crate) mod obstacle_geometry {
 }
 
 pub use obstacle::{segment_hits_circle, Obstacle};
-pub use robot::{ArmSpec, RobotSpec, MAX_ARM_LINKS};
+pub use robot::{ArmSpec, CarSpec, RobotSpec, MAX_ARM_LINKS};
 
 use serde::Deserialize;
 use std::ops::Range;
@@ -250,6 +250,16 @@ impl Validator<'_> {
         match robot {
             RobotSpec::Point | RobotSpec::Disk { .. } => {}
             RobotSpec::Polygon { .. } => q[2] = crate::angle::wrap_angle(q[2]),
+            RobotSpec::Car(car) => {
+                q[2] = crate::angle::wrap_angle(q[2]);
+                if !(car.v_min <= q[3] && q[3] <= car.v_max) {
+                    return self.err(
+                        p.span(),
+                        format!("{field}[3]"),
+                        format!("speed {} lies outside [v_min, v_max] = [{}, {}]", q[3], car.v_min, car.v_max),
+                    );
+                }
+            }
             RobotSpec::Arm(arm) => {
                 for (i, a) in q.iter_mut().enumerate() {
                     match arm.limit(i) {
@@ -321,7 +331,10 @@ impl Map {
         };
         let check_free = |p: &Spanned<Vec<f64>>, field: &str| -> Result<Vec<f64>, MapError> {
             let q = v.configuration(p, field, &robot)?;
-            if matches!(robot, RobotSpec::Point | RobotSpec::Disk { .. } | RobotSpec::Polygon { .. }) {
+            if matches!(
+                robot,
+                RobotSpec::Point | RobotSpec::Disk { .. } | RobotSpec::Polygon { .. } | RobotSpec::Car(_)
+            ) {
                 let xy = [q[0], q[1]];
                 if !bounds.contains(xy) {
                     return v.err(

@@ -29,6 +29,55 @@ pub enum RobotSpec {
     },
     /// A planar serial chain: configurations are one angle per joint.
     Arm(ArmSpec),
+    /// A car (kinematic bicycle): states `[x, y, theta, v]` of its rear axle's centre.
+    Car(CarSpec),
+}
+
+/// A car-like robot: a rectangle whose reference point is the middle of the rear axle,
+/// moving by the kinematic bicycle model (`x' = v cos theta`, `y' = v sin theta`,
+/// `theta' = v tan(steer) / wheelbase`, `v' = accel`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CarSpec {
+    /// Body length, bumper to bumper.
+    pub length: f64,
+    /// Body width.
+    pub width: f64,
+    /// Distance from the rear bumper to the rear axle (default: `(length - wheelbase) / 2`).
+    pub rear_overhang: f64,
+    /// Distance between the axles.
+    pub wheelbase: f64,
+    /// Largest steering angle, radians, in (0, pi/2).
+    pub max_steer: f64,
+    /// Lowest speed (negative: the car can reverse).
+    pub v_min: f64,
+    /// Highest speed.
+    pub v_max: f64,
+    /// Largest acceleration magnitude.
+    pub max_accel: f64,
+    /// Integration step of the simulation (fixed-step RK4), seconds.
+    pub dt: f64,
+    /// The goal region's heading tolerance, radians.
+    pub heading_tolerance: f64,
+    /// The goal region's speed tolerance.
+    pub speed_tolerance: f64,
+}
+
+impl CarSpec {
+    /// The footprint in the car's frame (x forward from the rear axle).
+    pub fn footprint(&self) -> Vec<[f64; 2]> {
+        let (back, front, half) = (-self.rear_overhang, self.length - self.rear_overhang, self.width / 2.0);
+        vec![[back, -half], [front, -half], [front, half], [back, half]]
+    }
+
+    /// The smallest turning radius of the rear axle's centre: `wheelbase / tan(max_steer)`.
+    pub fn turning_radius(&self) -> f64 {
+        self.wheelbase / self.max_steer.tan()
+    }
+
+    /// Whether the car can drive backwards (`v_min < 0`).
+    pub fn reverses(&self) -> bool {
+        self.v_min < 0.0
+    }
 }
 
 /// A planar serial arm: joint `i` sits at the end of link `i - 1` (joint 0 at `base`), and
@@ -82,6 +131,7 @@ impl RobotSpec {
             RobotSpec::Disk { .. } => "disk",
             RobotSpec::Polygon { .. } => "polygon",
             RobotSpec::Arm(_) => "arm",
+            RobotSpec::Car(_) => "car",
         }
     }
 
@@ -91,6 +141,7 @@ impl RobotSpec {
             RobotSpec::Point | RobotSpec::Disk { .. } => 2,
             RobotSpec::Polygon { .. } => 3,
             RobotSpec::Arm(a) => a.links.len(),
+            RobotSpec::Car(_) => 4,
         }
     }
 
@@ -100,6 +151,7 @@ impl RobotSpec {
             RobotSpec::Point | RobotSpec::Disk { .. } => "[x, y]".into(),
             RobotSpec::Polygon { .. } => "[x, y, theta]".into(),
             RobotSpec::Arm(a) => format!("{} joint angles", a.links.len()),
+            RobotSpec::Car(_) => "[x, y, theta, v]".into(),
         }
     }
 
@@ -111,6 +163,7 @@ impl RobotSpec {
             RobotSpec::Disk { radius } => *radius,
             RobotSpec::Polygon { points } => points.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max),
             RobotSpec::Arm(a) => a.reach_from(0),
+            RobotSpec::Car(c) => c.footprint().iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max),
         }
     }
 
@@ -133,6 +186,17 @@ pub(super) struct RawRobot {
     link_radius: Option<Spanned<f64>>,
     self_collision: Option<bool>,
     limits: Option<Spanned<Vec<[f64; 2]>>>,
+    length: Option<Spanned<f64>>,
+    width: Option<Spanned<f64>>,
+    rear_overhang: Option<Spanned<f64>>,
+    wheelbase: Option<Spanned<f64>>,
+    max_steer: Option<Spanned<f64>>,
+    v_min: Option<Spanned<f64>>,
+    v_max: Option<Spanned<f64>>,
+    max_accel: Option<Spanned<f64>>,
+    dt: Option<Spanned<f64>>,
+    heading_tolerance: Option<Spanned<f64>>,
+    speed_tolerance: Option<Spanned<f64>>,
 }
 
 impl RawRobot {
@@ -144,8 +208,25 @@ impl RawRobot {
             }
             Ok(())
         };
+        if kind != "car" {
+            for (name, present) in [
+                ("length", self.length.is_some()),
+                ("width", self.width.is_some()),
+                ("rear_overhang", self.rear_overhang.is_some()),
+                ("wheelbase", self.wheelbase.is_some()),
+                ("max_steer", self.max_steer.is_some()),
+                ("v_min", self.v_min.is_some()),
+                ("v_max", self.v_max.is_some()),
+                ("max_accel", self.max_accel.is_some()),
+                ("dt", self.dt.is_some()),
+                ("heading_tolerance", self.heading_tolerance.is_some()),
+                ("speed_tolerance", self.speed_tolerance.is_some()),
+            ] {
+                unused(name, present)?;
+            }
+        }
         match kind {
-            "point" | "disk" | "polygon" => {
+            "point" | "disk" | "polygon" | "car" => {
                 unused("base", self.base.is_some())?;
                 unused("links", self.links.is_some())?;
                 unused("link_radius", self.link_radius.is_some())?;
@@ -275,12 +356,89 @@ impl RawRobot {
                     limits,
                 }))
             }
+            "car" => {
+                unused("radius", self.radius.is_some())?;
+                unused("points", self.points.is_some())?;
+                self.car(v, span)
+            }
             other => v.err(
                 self.kind.span(),
                 "robot.kind",
-                format!("unknown robot kind {other:?} (expected point, disk, polygon or arm)"),
+                format!("unknown robot kind {other:?} (expected point, disk, polygon, arm or car)"),
             ),
         }
+    }
+}
+
+impl RawRobot {
+    fn car(&self, v: &Validator<'_>, span: Range<usize>) -> Result<RobotSpec, MapError> {
+        let need = |x: &Option<Spanned<f64>>, name: &str, what: &str| -> Result<f64, MapError> {
+            match x {
+                Some(x) => v.positive(x, &format!("robot.{name}")),
+                None => v.err(span.clone(), format!("robot.{name}"), format!("a car needs `{name}` ({what})")),
+            }
+        };
+        let length = need(&self.length, "length", "body length")?;
+        let width = need(&self.width, "width", "body width")?;
+        let wheelbase = need(&self.wheelbase, "wheelbase", "distance between the axles")?;
+        let max_steer = need(&self.max_steer, "max_steer", "largest steering angle, radians")?;
+        let v_max = need(&self.v_max, "v_max", "highest speed")?;
+        let max_accel = need(&self.max_accel, "max_accel", "largest acceleration")?;
+        let finite = |x: &Option<Spanned<f64>>, name: &str, default: f64| -> Result<(f64, Range<usize>), MapError> {
+            match x {
+                Some(x) if x.get_ref().is_finite() && x.get_ref().abs() <= 1e6 => Ok((*x.get_ref(), x.span())),
+                Some(x) => {
+                    v.err(x.span(), format!("robot.{name}"), format!("must be a finite number, got {}", x.get_ref()))
+                }
+                None => Ok((default, span.clone())),
+            }
+        };
+        let (v_min, v_min_span) = finite(&self.v_min, "v_min", 0.0)?;
+        if v_min >= v_max {
+            return v.err(v_min_span, "robot.v_min", format!("must be below v_max ({v_max}), got {v_min}"));
+        }
+        if !(max_steer < 1.5) {
+            return v.err(span, "robot.max_steer", format!("must be below 1.5 rad (86 degrees), got {max_steer}"));
+        }
+        if length > 1e6 || width > 1e6 || wheelbase > length {
+            return v.err(
+                span,
+                "robot.wheelbase",
+                format!("must fit in the body: wheelbase {wheelbase} is longer than the length {length}"),
+            );
+        }
+        let (rear_overhang, ro_span) = finite(&self.rear_overhang, "rear_overhang", (length - wheelbase) / 2.0)?;
+        if !(0.0..=length).contains(&rear_overhang) {
+            return v.err(ro_span, "robot.rear_overhang", format!("must lie in [0, length], got {rear_overhang}"));
+        }
+        let dt = match &self.dt {
+            Some(x) => v.positive(x, "robot.dt")?,
+            None => 0.05,
+        };
+        if dt > 10.0 {
+            return v.err(span, "robot.dt", format!("must be at most 10 s, got {dt}"));
+        }
+        let heading_tolerance = match &self.heading_tolerance {
+            Some(x) => v.positive(x, "robot.heading_tolerance")?,
+            None => 0.3,
+        };
+        let speed_tolerance = match &self.speed_tolerance {
+            Some(x) => v.positive(x, "robot.speed_tolerance")?,
+            None => v_max - v_min,
+        };
+        Ok(RobotSpec::Car(CarSpec {
+            length,
+            width,
+            rear_overhang,
+            wheelbase,
+            max_steer,
+            v_min,
+            v_max,
+            max_accel,
+            dt,
+            heading_tolerance,
+            speed_tolerance,
+        }))
     }
 }
 

@@ -2,6 +2,7 @@
 //! generic over an [`EventSink`](crate::sink::EventSink) that sees every step.
 
 pub mod grid_astar;
+pub mod kino_rrt;
 pub mod prm;
 pub mod rrt;
 pub mod rrt_connect;

@@ -308,6 +308,59 @@ impl Validator {
                 self.state("from", &m.from)?;
                 self.state("to", &m.to)?;
             }
+            Event::ControlsSampled(c) => {
+                self.node("from", c.from)?;
+                Self::finite("duration", c.duration)?;
+                let n = c.controls.len();
+                if c.ends.len() != n || c.scores.len() != n {
+                    return Err(bad(
+                        "ends",
+                        format!("{} ends and {} scores for {n} controls", c.ends.len(), c.scores.len()),
+                    ));
+                }
+                if c.chosen as usize >= n {
+                    return Err(bad("chosen", format!("{} is not one of the {n} controls", c.chosen)));
+                }
+                for (k, u) in c.controls.iter().enumerate() {
+                    self.point(&format!("controls[{k}]"), u)?;
+                }
+                // The states come from the message itself: its length bounds them.
+                self.path("ends", &c.ends, u64::MAX)?;
+            }
+            Event::TrajectorySimulated(t) => {
+                self.node("from", t.from)?;
+                self.point("control", &t.control)?;
+                Self::finite("duration", t.duration)?;
+                Self::finite("dt", t.dt)?;
+                if t.states.is_empty() {
+                    return Err(bad("states", "is empty (state 0 is the node's own)"));
+                }
+                if let Some(k) = t.first_collision {
+                    if k as usize >= t.states.len() {
+                        return Err(bad("first_collision", format!("{k} is not one of {} states", t.states.len())));
+                    }
+                }
+                self.path("states", &t.states, u64::MAX)?;
+            }
+            Event::MetricRegret(r) => {
+                self.node("chosen", r.chosen)?;
+                self.node("best", r.best)?;
+            }
+            Event::PathTrajectory(p) => {
+                if p.times.len() != p.states.len() {
+                    return Err(bad("times", format!("{} times for {} states", p.times.len(), p.states.len())));
+                }
+                if p.controls.len() != p.durations.len() {
+                    return Err(bad(
+                        "durations",
+                        format!("{} durations for {} controls", p.durations.len(), p.controls.len()),
+                    ));
+                }
+                for (k, t) in p.times.iter().enumerate() {
+                    Self::finite(&format!("times[{k}]"), *t)?;
+                }
+                self.path("states", &p.states, u64::MAX)?;
+            }
             Event::QueryResult(q) => {
                 self.node("start_node", q.start_node)?;
                 self.node("goal_node", q.goal_node)?;

@@ -2,13 +2,15 @@
 //!
 //! The tutorial's first requirement on the world ("a way to sample configurations").
 //! Planners are generic over [`StateSpace`]: [`Point2Space`] (point and disk robots),
-//! [`Se2Space`] (a rigid body) and [`JointSpace`] (an arm) plug in without touching the
+//! [`Se2Space`] (a rigid body), [`JointSpace`] (an arm) and [`CarSpace`] (a car, kinodynamic) plug in without touching the
 //! planners or the event model.
 
+mod car;
 mod joints;
 mod point2;
 mod se2;
 
+pub use car::{reeds_shepp_length, CarControl, CarMetric, CarSpace};
 pub use joints::JointSpace;
 pub use point2::{polyline_length, python_dist, Ellipse, Point2Space};
 pub use se2::Se2Space;
