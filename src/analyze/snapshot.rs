@@ -46,6 +46,9 @@ pub struct CurrentStep {
     pub rewired: Vec<NodeId>,
     /// The near set of this iteration's new state and its radius (RRT*).
     pub near: Option<(f64, Vec<NodeId>)>,
+    /// The rejected trajectory of this iteration, as drawn (kinodynamic: up to the state that
+    /// collides; empty for a straight edge).
+    pub rejected_curve: Vec<[f64; 2]>,
 }
 
 /// The state of a run after the events of iterations `0..=iteration`.
@@ -98,6 +101,17 @@ pub struct Snapshot {
     /// Accepted edges that pass through an obstacle (set by the caller from
     /// [`crate::analyze::edges::find_tunnels`]): the edge as drawn and where it crosses.
     pub tunnels: Vec<TunnelEdge>,
+    /// Kinodynamic planners: the simulated trajectory into each node as drawn (after its
+    /// parent, ending at the node), by node id; empty for a straight edge.
+    pub curves: Vec<Vec<[f64; 2]>>,
+    /// Kinodynamic planners: each rejected edge's trajectory up to the colliding state, aligned
+    /// with `rejected`; empty for a straight edge.
+    pub rejected_curves: Vec<Vec<[f64; 2]>>,
+    /// This iteration's simulated trajectory (from node, states after it), waiting for the
+    /// node it adds or the rejection it ends in.
+    pending_curve: Option<(NodeId, Vec<[f64; 2]>)>,
+    /// The solution as a trajectory (kinodynamic planners): times and states.
+    pub trajectory: Option<crate::event::PathTrajectory<Vec<f64>>>,
 }
 
 impl Snapshot {
@@ -153,11 +167,22 @@ impl Snapshot {
                     self.steer_state = Some(s.state.clone());
                 }
             }
+            Event::TrajectorySimulated(t) => {
+                let upto = t.first_collision.map_or(t.states.len(), |k| k as usize + 1).min(t.states.len());
+                let pts = t.states[..upto].iter().skip(1).map(|q| xy(q)).collect();
+                self.pending_curve = Some((t.from, pts));
+            }
             Event::EdgeRejected(r) => {
                 let from = self.node_at(r.from);
                 let edge = (from, xy(&r.to), r.contact);
                 self.rejected.push(edge);
                 self.current.rejected = Some(edge);
+                let curve = match self.pending_curve.take() {
+                    Some((f, pts)) if f == r.from => pts,
+                    _ => Vec::new(),
+                };
+                self.current.rejected_curve = curve.clone();
+                self.rejected_curves.push(curve);
             }
             Event::NodeAdded(a) => {
                 let node = SnapNode {
@@ -173,6 +198,14 @@ impl Snapshot {
                     self.nodes.resize(id + 1, node.clone());
                 }
                 self.nodes[id] = node;
+                if let Some((f, pts)) = self.pending_curve.take() {
+                    if Some(f) == a.parent {
+                        if id >= self.curves.len() {
+                            self.curves.resize(id + 1, Vec::new());
+                        }
+                        self.curves[id] = pts;
+                    }
+                }
                 if body {
                     if id >= self.node_states.len() {
                         self.node_states.resize(id + 1, Vec::new());
@@ -188,11 +221,21 @@ impl Snapshot {
                     self.path_states = self.branch_states(g.node);
                 }
             }
-            Event::Finished(f) if !f.path.is_empty() => {
-                self.path = f.path.iter().map(|q| xy(q)).collect();
-                self.path_length = f.path_length;
+            Event::PathTrajectory(t) => {
+                self.path = t.states.iter().map(|q| xy(q)).collect();
                 if body {
-                    self.path_states = f.path.clone();
+                    self.path_states = t.states.clone();
+                }
+                self.trajectory = Some(t.clone());
+            }
+            Event::Finished(f) if !f.path.is_empty() => {
+                self.path_length = f.path_length;
+                // A trajectory, when recorded, is the path as driven: keep it.
+                if self.trajectory.is_none() {
+                    self.path = f.path.iter().map(|q| xy(q)).collect();
+                    if body {
+                        self.path_states = f.path.clone();
+                    }
                 }
             }
             Event::ShortcutFinished(s) => {
@@ -312,11 +355,17 @@ impl Snapshot {
     pub fn branch(&self, id: NodeId) -> Vec<[f64; 2]> {
         let mut out = Vec::new();
         let mut cur = Some(id);
+        let mut steps = 0;
         while let Some(i) = cur {
             let Some(n) = self.nodes.get(i as usize) else { break };
-            out.push(n.at);
+            // A simulated edge is drawn as its trajectory (which ends at the node).
+            match self.curves.get(i as usize).filter(|c| !c.is_empty() && n.parent.is_some()) {
+                Some(c) => out.extend(c.iter().rev()),
+                None => out.push(n.at),
+            }
             cur = n.parent;
-            if out.len() > self.nodes.len() {
+            steps += 1;
+            if steps > self.nodes.len() {
                 break; // a cycle in a corrupt recording: stop rather than loop
             }
         }

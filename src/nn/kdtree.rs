@@ -599,6 +599,28 @@ impl NearestNeighbors for KdTree {
         best
     }
 
+    fn nearest_bounded(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
+        // Prune by the bound against the best true distance so far; every point that survives
+        // the bound is measured by the caller's distance.
+        let best: Cell<Option<(u32, f64)>> = Cell::new(None);
+        let best_sq = Cell::new(f64::INFINITY);
+        let (axes, wraps, dim) = (&self.axes, self.any_wraps, self.dim);
+        self.search(query, &|| best_sq.get(), &mut |base, coords| {
+            for (j, c) in coords.chunks_exact(dim).enumerate() {
+                if !within_slack(bound_sq(axes, wraps, query, c), best_sq.get()) {
+                    continue;
+                }
+                let id = self.leaf_ids[base + j];
+                let d = dist(id);
+                if best.get().is_none_or(|(bid, bd)| d < bd || (d == bd && id < bid)) {
+                    best.set(Some((id, d)));
+                    best_sq.set(d * d);
+                }
+            }
+        });
+        best.get()
+    }
+
     fn within(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
         let mut out = Vec::new();
         let (axes, wraps, dim) = (&self.axes, self.any_wraps, self.dim);

@@ -40,6 +40,9 @@ impl NearestNeighbors for LinearScan {
         }
         best
     }
+    fn nearest_bounded(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
+        self.nearest(query, dist)
+    }
     fn within(&self, _query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
         self.live().filter(|&id| dist(id) <= radius).collect()
     }

@@ -46,6 +46,11 @@ pub trait NearestNeighbors {
     }
     /// The nearest node to `query` under `dist`, smallest id on ties.
     fn nearest(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)>;
+    /// The nearest node to `query` under a `dist` that the index's axis norm only bounds from
+    /// below (`dist(id) >= norm`, as a path length bounds a straight line: the car's Dubins and
+    /// Reeds-Shepp metrics). Calls `dist` on every node whose bound could still beat the best
+    /// so far; smallest id on ties, the linear scan's answer.
+    fn nearest_bounded(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)>;
     /// All nodes with `dist(id) <= radius`, in increasing id order.
     fn within(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32>;
     /// The `k` nodes of smallest `(dist(id), id)`, in that order (fewer if there are fewer).
@@ -132,6 +137,40 @@ mod tests {
                 assert_eq!(lin7.within(&t, 2.0, &d7), kd7.within(&t, 2.0, &d7));
                 assert_eq!(lin3.k_nearest(&s, 10, &d3), kd3.k_nearest(&s, 10, &d3));
                 assert_eq!(lin7.k_nearest(&t, 10, &d7), kd7.k_nearest(&t, 10, &d7));
+            }
+        }
+    }
+
+    #[test]
+    fn bounded_search_equals_linear_scan_under_the_car_metrics() {
+        use crate::space::{CarMetric, CarSpace, StateSpace};
+        let bounds = crate::map::Bounds { min: [0.0, 0.0], max: [30.0, 20.0] };
+        let car = crate::map::CarSpec {
+            length: 4.0,
+            width: 1.8,
+            rear_overhang: 0.7,
+            wheelbase: 2.6,
+            max_steer: 0.6,
+            v_min: -1.0,
+            v_max: 2.0,
+            max_accel: 1.5,
+            dt: 0.05,
+            heading_tolerance: 0.3,
+            speed_tolerance: 0.5,
+        };
+        for metric in [CarMetric::Euclidean, CarMetric::Weighted, CarMetric::Dubins, CarMetric::ReedsShepp] {
+            let sp = CarSpace::new(bounds, car.clone(), metric, None);
+            let mut rng = ChaChaSource::new(5);
+            let (mut lin, mut kd) = (LinearScan::default(), KdTree::with_axes(sp.axis_metrics().unwrap()));
+            let mut pts: Vec<[f64; 4]> = Vec::new();
+            for i in 0..1500 {
+                let p = sp.sample_uniform(&mut rng);
+                pts.push(p);
+                lin.insert(&p);
+                kd.insert(&p);
+                let s = sp.sample_uniform(&mut rng);
+                let d = |id: u32| sp.distance(&pts[id as usize], &s);
+                assert_eq!(lin.nearest(&s, &d), kd.nearest_bounded(&s, &d), "{metric:?} query {i}");
             }
         }
     }

@@ -214,7 +214,7 @@ where
         let sample = if goal_biased { goal } else { space.sample_uniform(rng) };
         emit!(sink, Event::Sample(Sample { iteration: it, state: sample, goal_biased, tree: 0 }));
         let dist = |id: NodeId| space.distance(&tree.states[id as usize], &sample);
-        let Some((near, d)) = index.nearest(&sample, &dist) else { break };
+        let Some((near, d)) = index.nearest_bounded(&sample, &dist) else { break };
         emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree: 0 }));
         if d == 0.0 {
             emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near, tree: 0 }));

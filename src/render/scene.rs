@@ -173,8 +173,14 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
                 lw(1.0),
             );
         } else {
-            for (a, to, contact) in &snap.rejected {
-                svg.line(px(*a), px(contact.unwrap_or(*to)), &c, lw(1.0));
+            for (k, (a, to, contact)) in snap.rejected.iter().enumerate() {
+                match snap.rejected_curves.get(k).filter(|c| !c.is_empty()) {
+                    Some(curve) => {
+                        let pts: Vec<[f64; 2]> = std::iter::once(*a).chain(curve.iter().copied()).map(px).collect();
+                        svg.poly(&pts, false, "none", &c, lw(1.0));
+                    }
+                    None => svg.line(px(*a), px(contact.unwrap_or(*to)), &c, lw(1.0)),
+                }
             }
         }
     }
@@ -210,10 +216,27 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             svg.segments(edges, TREE_COLORS[usize::from(tree)], lw(1.0));
         }
     } else if layers.tree {
-        for n in snap.nodes.iter().filter(|n| !n.pruned) {
+        for (id, n) in snap.nodes.iter().enumerate().filter(|(_, n)| !n.pruned) {
             let col = css(TREE_COLORS[usize::from(n.tree.min(1))]);
             if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
-                svg.line(px(p.at), px(n.at), &col, lw(1.4));
+                match snap.curves.get(id).filter(|c| !c.is_empty()) {
+                    // A simulated edge: its trajectory, not the chord.
+                    Some(curve) => {
+                        let pts: Vec<[f64; 2]> = std::iter::once(p.at).chain(curve.iter().copied()).map(px).collect();
+                        svg.poly(&pts, false, "none", &col, lw(1.4));
+                    }
+                    None => svg.line(px(p.at), px(n.at), &col, lw(1.4)),
+                }
+            }
+        }
+        if let crate::map::RobotSpec::Car(car) = &snap.view.robot {
+            // Heading arrows: a car's node is a pose (and a speed), not a point.
+            let len = car.length * 0.3;
+            for (id, n) in snap.nodes.iter().enumerate().filter(|(_, n)| !n.pruned) {
+                if let Some(q) = snap.node_states.get(id).filter(|q| q.len() >= 3) {
+                    let (s, c) = crate::angle::sin_cos(q[2]);
+                    svg.line(px(n.at), px([n.at[0] + len * c, n.at[1] + len * s]), &css([0.1, 0.3, 0.7, 0.8]), lw(1.0));
+                }
             }
         }
         for n in snap.nodes.iter().filter(|n| !n.pruned) {
@@ -234,7 +257,12 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             svg.line(px(n.at), px(s), &css([0.6, 0.2, 0.9, 0.6]), lw(1.0));
         }
         if let Some((a, to, contact)) = cur.rejected {
-            svg.line(px(a), px(to), &css(palette::REJECTED_NOW), lw(2.2));
+            if cur.rejected_curve.is_empty() {
+                svg.line(px(a), px(to), &css(palette::REJECTED_NOW), lw(2.2));
+            } else {
+                let pts: Vec<[f64; 2]> = std::iter::once(a).chain(cur.rejected_curve.iter().copied()).map(px).collect();
+                svg.poly(&pts, false, "none", &css(palette::REJECTED_NOW), lw(2.2));
+            }
             if let Some(c) = contact {
                 svg.circle(px(c), lw(3.5), "none", &css(palette::REJECTED_NOW), lw(1.4));
             }

@@ -227,6 +227,9 @@ impl StateSpace for CarSpace {
     /// Every metric here is at least the Euclidean distance of the positions (a path of the
     /// car's reference point is at least as long as the straight line), so the k-d tree
     /// prunes on `x`, `y` for all of them, and on heading and speed too for the weighted norm.
+    /// For Dubins and Reeds-Shepp this is a lower bound only, not the metric itself: kinodynamic
+    /// RRT searches with [`NearestNeighbors::nearest_bounded`](crate::nn::NearestNeighbors::nearest_bounded),
+    /// which measures every node the bound cannot rule out.
     fn axis_metrics(&self) -> Option<Vec<AxisMetric>> {
         let xy = AxisMetric { weight: 1.0, wraps: false };
         let (theta, v) = match self.metric {
