@@ -86,8 +86,25 @@ fn deterministic_batching() -> rerun::log::ChunkBatcherConfig {
     }
 }
 
-/// The default layout: the world on the left, time series and run info on the right.
-pub fn default_blueprint() -> Blueprint {
+/// The default layout: the world on the left, time series and run info on the right; for a
+/// kinodynamic robot (the car) also the path's speed over its own time.
+pub fn default_blueprint(kinodynamic: bool) -> Blueprint {
+    if kinodynamic {
+        return Blueprint::new(
+            Horizontal::new([
+                Spatial2DView::new("World").with_origin("/world").into(),
+                Vertical::new([
+                    TimeSeriesView::new("Tree size and rejections").with_origin("/stats/counts").into(),
+                    TimeSeriesView::new("Path length and best cost").with_origin("/stats/cost").into(),
+                    TimeSeriesView::new("Path speed over time (timeline path_time)").with_origin("/path").into(),
+                    TextDocumentView::new("Run").with_origin("/run").into(),
+                ])
+                .with_row_shares([0.25, 0.25, 0.25, 0.25])
+                .into(),
+            ])
+            .with_column_shares([0.65, 0.35]),
+        );
+    }
     Blueprint::new(
         Horizontal::new([
             Spatial2DView::new("World").with_origin("/world").into(),
@@ -110,7 +127,7 @@ impl RrdSink {
         let rrd_err = |e: &dyn std::fmt::Display| SinkError::Rrd { path: path_str.clone(), message: e.to_string() };
         let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_id(header.run_id())
-            .with_blueprint(default_blueprint())
+            .with_blueprint(default_blueprint(matches!(map.robot, crate::map::RobotSpec::Car(_))))
             .batcher_config(deterministic_batching())
             .save(path.as_ref())
             .map_err(|e| rrd_err(&e))?;
@@ -528,6 +545,23 @@ impl RrdSink {
     }
 }
 
+impl RrdSink {
+    /// The solution trajectory's speed against its own time (kinodynamic planners): a time
+    /// series on the `path_time` timeline, in seconds.
+    fn log_path_speed<Q: State>(&mut self, t: &crate::event::PathTrajectory<Q>) {
+        for (time, q) in t.times.iter().zip(&t.states) {
+            if let Some(&v) = q.coords().get(3) {
+                self.rec.set_duration_secs(PATH_TIME_TIMELINE, *time);
+                self.log("path/speed", &Scalars::single(v));
+            }
+        }
+        self.rec.disable_timeline(PATH_TIME_TIMELINE);
+    }
+}
+
+/// The timeline of a kinodynamic solution's own time (seconds along the trajectory).
+pub const PATH_TIME_TIMELINE: &str = "path_time";
+
 impl<Q: State> EventSink<Q> for RrdSink {
     /// A write failed: the run stops rather than plan into a dead file.
     fn stop_requested(&self) -> bool {
@@ -545,6 +579,9 @@ impl<Q: State> EventSink<Q> for RrdSink {
         }
         if let Some(frame) = self.tracker.push(event) {
             self.log_frame(&frame);
+        }
+        if let Event::PathTrajectory(t) = event {
+            self.log_path_speed(t);
         }
         if let (Some(_), Event::NodesPruned(p)) = (self.voronoi_every, event) {
             // Pruned nodes leave the tree: drop them from the diagram (ids keep their slots).

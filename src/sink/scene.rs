@@ -156,7 +156,17 @@ pub struct SceneTracker {
     view: View,
     /// Full configurations by node id, kept only for robots with a body.
     node_states: Vec<Vec<f64>>,
+    /// Kinodynamic edges: the simulated trajectory into each node, thinned to at most
+    /// [`CURVE_POINTS`] interior points (empty: a straight edge).
+    node_curve: Vec<Vec<[f64; 2]>>,
+    /// This iteration's simulated trajectory (from node, interior points), until its node is added.
+    pending_curve: Option<(NodeId, Vec<[f64; 2]>)>,
+    /// The solution's trajectory states (kinodynamic planners), once recorded.
+    trajectory: Option<Vec<Vec<f64>>>,
 }
+
+/// Interior points a simulated edge keeps when drawn (the rest are thinned out).
+pub const CURVE_POINTS: usize = 8;
 
 /// How many ghosts of the robot the final frame draws along the path, at most.
 pub const MAX_GHOSTS: usize = 24;
@@ -286,13 +296,17 @@ impl SceneTracker {
                 self.node_states[id] = e.state.coords().to_vec();
             }
             Event::Finished(e) if body && !e.path.is_empty() => {
-                let n = e.path.len();
+                let states: Vec<Vec<f64>> = match &self.trajectory {
+                    Some(t) => t.clone(),
+                    None => e.path.iter().map(|q| q.coords().to_vec()).collect(),
+                };
+                let n = states.len();
                 let step = n.div_ceil(MAX_GHOSTS).max(1);
                 let mut picks: Vec<usize> = (0..n).step_by(step).collect();
                 if picks.last() != Some(&(n - 1)) {
                     picks.push(n - 1);
                 }
-                self.frame.ghosts = picks.into_iter().map(|i| self.outline_of(e.path[i].coords())).collect();
+                self.frame.ghosts = picks.into_iter().map(|i| self.outline_of(&states[i])).collect();
             }
             _ => {}
         }
@@ -333,8 +347,27 @@ impl SceneTracker {
                     self.rejected_dirty = true;
                 }
             }
+            Event::TrajectorySimulated(t) => {
+                // Interior points only (the ends are the nodes), thinned evenly.
+                let inner = t.states.len().saturating_sub(2);
+                let step = inner.div_ceil(CURVE_POINTS).max(1);
+                let pts = (1..=inner).step_by(step).map(|i| xy(&t.states[i])).collect();
+                self.pending_curve = Some((t.from, pts));
+            }
+            Event::PathTrajectory(t) => {
+                self.trajectory = Some(t.states.iter().map(|q| q.coords().to_vec()).collect());
+            }
             Event::NodeAdded(e) => {
                 let p = xy(&e.state);
+                if let Some((from, pts)) = self.pending_curve.take() {
+                    if Some(from) == e.parent {
+                        let id = e.node as usize;
+                        if self.node_curve.len() <= id {
+                            self.node_curve.resize(id + 1, Vec::new());
+                        }
+                        self.node_curve[id] = pts;
+                    }
+                }
                 self.add_node(e.node, e.parent, p, e.tree)
             }
             Event::Rewired(e) => {
@@ -400,7 +433,10 @@ impl SceneTracker {
             }
             Event::TreesJoined(e) => self.frame.stats.path_length = Some(e.cost),
             Event::Finished(e) if !e.path.is_empty() => {
-                f.path = Some(e.path.iter().map(&xy).collect());
+                f.path = Some(match &self.trajectory {
+                    Some(t) => t.iter().map(|q| view.point(q)).collect(),
+                    None => e.path.iter().map(&xy).collect(),
+                });
                 self.shortcut_path = e.path.iter().map(&xy).collect();
                 f.stats.path_length = e.path_length;
             }
@@ -440,13 +476,28 @@ impl SceneTracker {
         let end = to.min(self.node_xy.len());
         for id in (from.min(end)..end).filter(|&id| !self.node_pruned[id]) {
             let p = self.node_xy[id];
-            let seg = self.node_parent[id].and_then(|q| self.node_xy.get(q as usize)).map(|a| [*a, p]);
+            let Some(a) = self.node_parent[id].and_then(|q| self.node_xy.get(q as usize)).copied() else {
+                if self.node_tree[id] == 0 {
+                    c.points.push(p);
+                } else {
+                    c.goal_points.push(p);
+                }
+                continue;
+            };
+            // A simulated edge goes through its trajectory's points.
+            let curve = self.node_curve.get(id).map_or(&[][..], |v| v.as_slice());
+            let mut prev = a;
+            let segs = curve.iter().chain(std::iter::once(&p)).map(|&q| {
+                let seg = [prev, q];
+                prev = q;
+                seg
+            });
             if self.node_tree[id] == 0 {
                 c.points.push(p);
-                c.segments.extend(seg);
+                c.segments.extend(segs);
             } else {
                 c.goal_points.push(p);
-                c.goal_segments.extend(seg);
+                c.goal_segments.extend(segs);
             }
         }
         c

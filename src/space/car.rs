@@ -99,18 +99,15 @@ impl CarSpace {
     }
 
     /// The state derivative under `control`: `x' = v cos theta`, `y' = v sin theta`,
-    /// `theta' = v tan(steer) / wheelbase`, `v' = accel`, the acceleration cut to 0 once the
-    /// speed is at a limit and the control pushes past it.
+    /// `theta' = v tan(steer) / wheelbase`, `v' = accel`.
     pub fn derivative(&self, s: &[f64; 4], control: CarControl) -> [f64; 4] {
         let [accel, steer] = control;
         let (sin, cos) = sin_cos(s[2]);
         let v = s[3];
-        let a = if (v >= self.car.v_max && accel > 0.0) || (v <= self.car.v_min && accel < 0.0) { 0.0 } else { accel };
-        [v * cos, v * sin, v * libm::tan(steer) / self.car.wheelbase, a]
+        [v * cos, v * sin, v * libm::tan(steer) / self.car.wheelbase, accel]
     }
 
-    /// One RK4 step of length `h`; the heading is wrapped and the speed kept within its limits.
-    pub fn rk4_step(&self, s: &[f64; 4], control: CarControl, h: f64) -> [f64; 4] {
+    fn rk4(&self, s: &[f64; 4], control: CarControl, h: f64) -> [f64; 4] {
         let add =
             |a: &[f64; 4], k: &[f64; 4], f: f64| [a[0] + f * k[0], a[1] + f * k[1], a[2] + f * k[2], a[3] + f * k[3]];
         let k1 = self.derivative(s, control);
@@ -121,6 +118,26 @@ impl CarSpace {
         for i in 0..4 {
             n[i] = s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
+        n
+    }
+
+    /// One RK4 step of length `h`. The speed saturates at its limits: a step in which the
+    /// acceleration would carry it past one is split where it reaches the limit, and the rest
+    /// is integrated with no acceleration (so the model stays smooth within each RK4 step).
+    /// The heading is wrapped and the speed kept within its limits against rounding.
+    pub fn rk4_step(&self, s: &[f64; 4], control: CarControl, h: f64) -> [f64; 4] {
+        let [accel, steer] = control;
+        let limit = if accel > 0.0 { self.car.v_max } else { self.car.v_min };
+        let to_limit = if accel != 0.0 { (limit - s[3]) / accel } else { f64::INFINITY };
+        let mut n = if to_limit <= 0.0 {
+            self.rk4(s, [0.0, steer], h)
+        } else if to_limit < h {
+            let mut mid = self.rk4(s, control, to_limit);
+            mid[3] = limit;
+            self.rk4(&mid, [0.0, steer], h - to_limit)
+        } else {
+            self.rk4(s, control, h)
+        };
         n[2] = wrap_angle(n[2]);
         n[3] = n[3].clamp(self.car.v_min, self.car.v_max);
         n

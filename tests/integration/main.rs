@@ -7,6 +7,7 @@
 #![allow(clippy::unwrap_used)]
 
 mod bad_input;
+mod car;
 mod cases;
 mod common;
 mod debugger;
