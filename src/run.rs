@@ -225,6 +225,20 @@ impl RunSpec {
         if !(self.goal_tol.is_finite() && self.goal_tol > 0.0) {
             return Err(ParamError::new("goal_tol", format!("must be a finite number > 0, got {}", self.goal_tol)));
         }
+        if self.planner == PlannerKind::KinoRrt {
+            if !(self.duration.is_finite() && self.duration > 0.0) {
+                return Err(ParamError::new(
+                    "duration",
+                    format!("must be a finite number of seconds > 0, got {}", self.duration),
+                ));
+            }
+            if let ControlSet::Random(k) = self.controls {
+                let most = crate::planner::kino_rrt::MAX_CONTROLS;
+                if !(1..=most).contains(&k) {
+                    return Err(ParamError::new("controls", format!("must be in 1..={most}, got {k}")));
+                }
+            }
+        }
         Ok(())
     }
 

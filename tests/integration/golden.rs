@@ -28,6 +28,8 @@ const GOLDEN: &[(&str, &str, &[&str])] = &[
     ("se2_doorway_rrt_connect", "maps/se2_doorway.toml", &["--planner", "rrt-connect", "--seed", "0"]),
     ("arm7_rrt", "maps/arm7.toml", &["--planner", "rrt", "--seed", "1"]),
     ("arm7_rrt_connect", "maps/arm7.toml", &["--planner", "rrt-connect", "--seed", "0"]),
+    // The car: kinodynamic RRT, edges simulated trajectories.
+    ("car_parking_kino", "maps/car_parking.toml", &["--planner", "kino-rrt", "--metric", "weighted", "--seed", "1"]),
 ];
 
 fn check(name: &str, map: &str, extra: &[&str]) {
