@@ -17,3 +17,8 @@ for p in rrtconnect rrtstar; do
   $r record --events tests/golden/ompl/tutorial_$p.jsonl --mcap target/ompl_$p.mcap > /dev/null
   $r render target/ompl_$p.mcap --width 600 --out docs/ompl_tutorial_$p.png
 done
+# The car: kinodynamic RRT with the Reeds-Shepp metric, edges drawn as their trajectories.
+$r plan --map maps/car_parking.toml --planner kino-rrt --metric reeds-shepp --seed 0 --mcap target/car_parking.mcap > /dev/null
+$r render target/car_parking.mcap --width 600 --out docs/car_parking.png --speed-plot docs/car_parking_speed.png
+$r plan --map maps/car_uturn.toml --planner kino-rrt --metric reeds-shepp --seed 0 --max-iter 10000 --mcap target/car_uturn.mcap > /dev/null
+$r render target/car_uturn.mcap --width 900 --out docs/car_uturn.png

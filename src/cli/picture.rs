@@ -112,8 +112,36 @@ pub struct RenderArgs {
     /// `--cspace` for an SE(2) body: the slice's heading in radians (default: the start's).
     #[arg(long)]
     pub heading: Option<f64>,
+    /// Also draw the solution trajectory's speed, acceleration and steering against time to
+    /// this picture (`.png` or `.svg`; kinodynamic recordings, which record a trajectory).
+    #[arg(long)]
+    pub speed_plot: Option<PathBuf>,
     #[command(flatten)]
     pub picture: PictureArgs,
+}
+
+/// The path's speed (with the car's limits), acceleration and steering angle against time.
+fn speed_plot(map: &Map, t: &rrtrace::event::PathTrajectory<Vec<f64>>) -> rrtrace::render::Svg {
+    use rrtrace::render::{line_plot, LineSeries};
+    let speed: Vec<(f64, f64)> = t.times.iter().zip(&t.states).filter_map(|(&x, q)| Some((x, *q.get(3)?))).collect();
+    // Controls are piecewise constant: a step per edge.
+    let (mut accel, mut steer, mut t0) = (Vec::new(), Vec::new(), 0.0);
+    for (u, d) in t.controls.iter().zip(&t.durations) {
+        accel.extend([(t0, u[0]), (t0 + d, u[0])]);
+        steer.extend([(t0, u[1]), (t0 + d, u[1])]);
+        t0 += d;
+    }
+    let mut series = vec![
+        LineSeries { label: "speed".into(), points: speed },
+        LineSeries { label: "accel (control)".into(), points: accel },
+        LineSeries { label: "steer, rad (control)".into(), points: steer },
+    ];
+    if let rrtrace::map::RobotSpec::Car(car) = &map.robot {
+        let end = t.times.last().copied().unwrap_or(0.0);
+        series.push(LineSeries { label: "v_max".into(), points: vec![(0.0, car.v_max), (end, car.v_max)] });
+        series.push(LineSeries { label: "v_min".into(), points: vec![(0.0, car.v_min), (end, car.v_min)] });
+    }
+    line_plot("The path over time", "time (s)", "value", &series, None)
 }
 
 fn embedded_map(header: &RunHeader, recording: &Path) -> anyhow::Result<Map> {
@@ -198,6 +226,17 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
     }
     let svg = draw(&map, &snap, &layers, &frame, &caption(&header, &snap));
     write_picture(&svg, &args.out)?;
+    if let Some(out) = &args.speed_plot {
+        let Some(t) = &snap.trajectory else {
+            return Err(InputError(format!(
+                "--speed-plot: {} records no trajectory (only a solved kinodynamic run does)",
+                args.recording.display()
+            ))
+            .into());
+        };
+        write_picture(&speed_plot(&map, t), out)?;
+        println!("wrote {} (speed, acceleration and steering of the path over {} states)", out.display(), t.states.len());
+    }
     println!(
         "wrote {} ({}x{}, iteration {}, {} nodes)",
         args.out.display(),

@@ -304,6 +304,12 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
         return Ok(());
     }
     match (path, out.path_length()) {
+        (Some(p), Some(l)) if spec.planner == PlannerKind::KinoRrt => println!(
+            "{name}: solved in {} iterations, {} nodes; a trajectory through {} nodes, duration {l:.2} s",
+            result.iterations,
+            result.nodes,
+            p.len()
+        ),
         (Some(p), Some(l)) => {
             println!(
                 "{name}: solved in {} iterations, {} nodes; path of {} waypoints, length {l:.2}",

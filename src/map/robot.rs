@@ -397,7 +397,7 @@ impl RawRobot {
         if v_min >= v_max {
             return v.err(v_min_span, "robot.v_min", format!("must be below v_max ({v_max}), got {v_min}"));
         }
-        if !(max_steer < 1.5) {
+        if max_steer >= 1.5 {
             return v.err(span, "robot.max_steer", format!("must be below 1.5 rad (86 degrees), got {max_steer}"));
         }
         if length > 1e6 || width > 1e6 || wheelbase > length {

@@ -184,6 +184,51 @@ fn geometric_planners_refuse_the_car_and_kino_rrt_refuses_other_robots() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("plans for a car"), "{}", show(&out));
 }
 
+/// The README's nearest-neighbour table: how many metric evaluations a query costs under each
+/// car metric with the bounded k-d search, against the linear scan's one per node (counted,
+/// not timed), on 10,000 uniform states of `car_parking`'s space.
+#[test]
+fn car_nearest_neighbour_evaluations() {
+    use rrtrace::nn::{KdTree, NearestNeighbors};
+    use rrtrace::rng::ChaChaSource;
+    use rrtrace::space::StateSpace;
+    use std::cell::Cell;
+    let (map, car) = car_map("car_parking");
+    let mut table = String::from(
+        "| metric | nodes | queries | metric evaluations per query (bounded k-d search) | linear scan |\n|---|---|---|---|---|\n",
+    );
+    for metric in [CarMetric::Euclidean, CarMetric::Weighted, CarMetric::Dubins, CarMetric::ReedsShepp] {
+        let space = CarSpace::new(map.bounds, car.clone(), metric, None);
+        let mut rng = ChaChaSource::new(9);
+        let mut kd = KdTree::with_axes(space.axis_metrics().unwrap());
+        let nodes: Vec<[f64; 4]> = (0..10_000).map(|_| space.sample_uniform(&mut rng)).collect();
+        for q in &nodes {
+            kd.insert(q);
+        }
+        let calls = Cell::new(0u64);
+        let queries = 200;
+        for _ in 0..queries {
+            let s = space.sample_uniform(&mut rng);
+            let d = |id: u32| {
+                calls.set(calls.get() + 1);
+                space.distance(&nodes[id as usize], &s)
+            };
+            let (id, best) = kd.nearest_bounded(&s, &d).unwrap();
+            let scan = (0..nodes.len()).map(|i| space.distance(&nodes[i], &s)).fold(f64::INFINITY, f64::min);
+            assert_eq!(best, scan, "{metric:?}: the bounded search finds the scan's nearest (node {id})");
+        }
+        table.push_str(&format!(
+            "| {} | {} | {queries} | {:.0} | {} |\n",
+            metric.name(),
+            nodes.len(),
+            calls.get() as f64 / queries as f64,
+            nodes.len()
+        ));
+    }
+    eprintln!("{table}");
+    crate::cases::check_readme_section("car-nn-table", &table);
+}
+
 /// Collects metric regret and ignores every other event.
 #[derive(Default)]
 struct RegretSink(Vec<MetricRegret>);
@@ -195,6 +240,9 @@ impl<Q> EventSink<Q> for RegretSink {
         }
     }
 }
+
+/// One seed's outcome: (first-solution iteration, path duration) when solved, and its regrets.
+type SeedRun = (Option<(u64, f64)>, Vec<MetricRegret>);
 
 fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
@@ -220,7 +268,7 @@ fn car_metric_table_over_20_seeds() {
     for name in ["car_parking", "car_uturn"] {
         let (map, _) = car_map(name);
         for metric in metrics {
-            let runs: Vec<(Option<(u64, f64)>, Vec<MetricRegret>)> = std::thread::scope(|s| {
+            let runs: Vec<SeedRun> = std::thread::scope(|s| {
                 let handles: Vec<_> = (0..2u64)
                     .map(|half| {
                         let map = &map;
