@@ -696,30 +696,22 @@ fn kino_rrt<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -
     let (start, goal) = (state(&map.start, "start")?, state(&map.goal, "goal")?);
     let params = spec.kino_params();
     let started = Instant::now();
-    let result = match spec.rng {
-        RngKind::Chacha => crate::planner::kino_rrt::plan(
-            &space,
-            &checker,
-            start,
-            goal,
-            spec.goal_tol,
-            &params,
-            spec.params_json(),
-            &mut ChaChaSource::new(spec.seed),
-            sink,
-        )?,
-        RngKind::Python => crate::planner::kino_rrt::plan(
-            &space,
-            &checker,
-            start,
-            goal,
-            spec.goal_tol,
-            &params,
-            spec.params_json(),
-            &mut PythonRandom::new(spec.seed),
-            sink,
-        )?,
+    // The random stream behind a trait object: a draw costs little next to a simulation.
+    let mut rng: Box<dyn PlannerRng> = match spec.rng {
+        RngKind::Chacha => Box::new(ChaChaSource::new(spec.seed)),
+        RngKind::Python => Box::new(PythonRandom::new(spec.seed)),
     };
+    let result = crate::planner::kino_rrt::plan(
+        &space,
+        &checker,
+        start,
+        goal,
+        spec.goal_tol,
+        &params,
+        spec.params_json(),
+        rng.as_mut(),
+        sink,
+    )?;
     let planning_seconds = started.elapsed().as_secs_f64();
     let path_length = result.outcome.length();
     Ok(RunOutput {

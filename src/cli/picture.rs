@@ -235,7 +235,11 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
             .into());
         };
         write_picture(&speed_plot(&map, t), out)?;
-        println!("wrote {} (speed, acceleration and steering of the path over {} states)", out.display(), t.states.len());
+        println!(
+            "wrote {} (speed, acceleration and steering of the path over {} states)",
+            out.display(),
+            t.states.len()
+        );
     }
     println!(
         "wrote {} ({}x{}, iteration {}, {} nodes)",

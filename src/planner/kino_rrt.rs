@@ -65,17 +65,7 @@ pub const MAX_CONTROLS: u32 = 1000;
 impl KinoRrtParams {
     /// Checks every parameter; the error names the one at fault.
     pub fn validate(&self, space: &CarSpace) -> Result<(), ParamError> {
-        if !(0.0..=1.0).contains(&self.goal_bias) {
-            return Err(ParamError::new("goal_bias", format!("must be in [0, 1], got {}", self.goal_bias)));
-        }
-        if self.max_iter == 0 {
-            return Err(ParamError::new("max_iter", "must be at least 1"));
-        }
-        if let Some(t) = self.time_limit {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(ParamError::new("time_limit", format!("must be a finite number of seconds > 0, got {t}")));
-            }
-        }
+        super::validate_budget(self.goal_bias, self.max_iter, self.time_limit)?;
         let most = 10_000.0 * space.car.dt;
         if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= most) {
             return Err(ParamError::new(
@@ -201,12 +191,8 @@ where
         if reached.is_some() {
             break;
         }
-        if super::should_stop(sink) {
-            budget = OutcomeKind::Interrupted;
-            break;
-        }
-        if deadline.is_some_and(|d| Instant::now() >= d) {
-            budget = OutcomeKind::TimeBudget;
+        if let Some(stop) = super::budget_stop(sink, deadline) {
+            budget = stop;
             break;
         }
         iterations = it;

@@ -41,6 +41,38 @@ pub(crate) fn should_stop<Q, S: crate::sink::EventSink<Q> + ?Sized>(sink: &S) ->
     crate::interrupt::requested() || sink.stop_requested()
 }
 
+/// Checks the budget parameters every sampling planner shares; the error names the one at fault.
+pub(crate) fn validate_budget(goal_bias: f64, max_iter: u64, time_limit: Option<f64>) -> Result<(), ParamError> {
+    if !(0.0..=1.0).contains(&goal_bias) {
+        return Err(ParamError::new("goal_bias", format!("must be in [0, 1], got {goal_bias}")));
+    }
+    if max_iter == 0 {
+        return Err(ParamError::new("max_iter", "must be at least 1"));
+    }
+    if let Some(t) = time_limit {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(ParamError::new("time_limit", format!("must be a finite number of seconds > 0, got {t}")));
+        }
+    }
+    Ok(())
+}
+
+/// Why the run must stop before its next iteration, if it must: an interrupt or the sink
+/// ([`should_stop`]), or the wall-clock `deadline`. Checked once per iteration.
+#[inline(always)]
+pub(crate) fn budget_stop<Q, S: crate::sink::EventSink<Q> + ?Sized>(
+    sink: &S,
+    deadline: Option<std::time::Instant>,
+) -> Option<OutcomeKind> {
+    if should_stop(sink) {
+        return Some(OutcomeKind::Interrupted);
+    }
+    if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+        return Some(OutcomeKind::TimeBudget);
+    }
+    None
+}
+
 /// A planning query: a space, a collision checker, start, goal and goal tolerance.
 #[derive(Debug)]
 pub struct Problem<'a, Sp: StateSpace, Mc> {

@@ -42,18 +42,7 @@ impl RrtParams {
         if !(self.step.is_finite() && self.step > 0.0) {
             return Err(ParamError::new("step", format!("must be a finite number > 0, got {}", self.step)));
         }
-        if !(0.0..=1.0).contains(&self.goal_bias) {
-            return Err(ParamError::new("goal_bias", format!("must be in [0, 1], got {}", self.goal_bias)));
-        }
-        if self.max_iter == 0 {
-            return Err(ParamError::new("max_iter", "must be at least 1"));
-        }
-        if let Some(t) = self.time_limit {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(ParamError::new("time_limit", format!("must be a finite number of seconds > 0, got {t}")));
-            }
-        }
-        Ok(())
+        super::validate_budget(self.goal_bias, self.max_iter, self.time_limit)
     }
 }
 
@@ -134,15 +123,9 @@ where
     let mut iterations = 0u64;
     let mut budget = OutcomeKind::IterationBudget;
     for it in 1..=params.max_iter {
-        if super::should_stop(sink) {
-            budget = OutcomeKind::Interrupted;
+        if let Some(stop) = super::budget_stop(sink, deadline) {
+            budget = stop;
             break;
-        }
-        if let Some(deadline) = deadline {
-            if Instant::now() >= deadline {
-                budget = OutcomeKind::TimeBudget;
-                break;
-            }
         }
         iterations = it;
         // The tutorial draws random() for the bias test even when the bias is 0.

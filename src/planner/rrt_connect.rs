@@ -119,12 +119,8 @@ where
     let mut budget = OutcomeKind::IterationBudget;
     let mut solution = None;
     for it in 1..=params.max_iter {
-        if super::should_stop(sink) {
-            budget = OutcomeKind::Interrupted;
-            break;
-        }
-        if deadline.is_some_and(|d| Instant::now() >= d) {
-            budget = OutcomeKind::TimeBudget;
+        if let Some(stop) = super::budget_stop(sink, deadline) {
+            budget = stop;
             break;
         }
         iterations = it;

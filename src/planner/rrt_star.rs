@@ -186,12 +186,8 @@ where
     let mut stack: Vec<NodeId> = Vec::new();
     let mut updated: Vec<(NodeId, f64)> = Vec::new();
     for it in 1..=p.max_iter {
-        if super::should_stop(sink) {
-            budget = OutcomeKind::Interrupted;
-            break;
-        }
-        if deadline.is_some_and(|d| Instant::now() >= d) {
-            budget = OutcomeKind::TimeBudget;
+        if let Some(stop) = super::budget_stop(sink, deadline) {
+            budget = stop;
             break;
         }
         iterations = it;
