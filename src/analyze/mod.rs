@@ -39,6 +39,21 @@ pub struct RecordingSummary {
     pub path_length: Option<f64>,
     /// Shortcut path length.
     pub shortcut_length: Option<f64>,
+    /// Kinodynamic planners: metric regret over the recording, when it holds any.
+    pub regret: Option<RegretSummary>,
+}
+
+/// Metric regret over a recording (kinodynamic RRT's `metric_regret`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RegretSummary {
+    /// Iterations measured.
+    pub iterations: u64,
+    /// Mean of `chosen_reach - best_reach`.
+    pub mean: f64,
+    /// The largest.
+    pub max: f64,
+    /// Share of iterations in which another node would have got closer.
+    pub positive_share: f64,
 }
 
 /// Summarises a recording.
@@ -52,6 +67,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
     let mut by_kind = vec![0u64; EventKind::ALL.len()];
     let (mut outcome, mut path_length, mut shortcut_length, mut first) = (None, None, None, None);
     let (mut iterations, mut invalid_motions) = (0, 0u64);
+    let (mut regret_n, mut regret_sum, mut regret_max, mut regret_pos) = (0u64, 0.0f64, 0.0f64, 0u64);
     for e in events {
         if let Some(n) = by_kind.get_mut(e.kind() as usize) {
             *n += 1;
@@ -68,9 +84,24 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
             }
             Event::ShortcutFinished(s) => shortcut_length = Some(s.length),
             Event::MotionChecked(m) if !m.valid => invalid_motions += 1,
+            Event::MetricRegret(r) => {
+                let x = r.chosen_reach - r.best_reach;
+                if x.is_finite() {
+                    regret_n += 1;
+                    regret_sum += x;
+                    regret_max = regret_max.max(x);
+                    regret_pos += u64::from(x > 0.0);
+                }
+            }
             _ => {}
         }
     }
+    let regret = (regret_n > 0).then(|| RegretSummary {
+        iterations: regret_n,
+        mean: regret_sum / regret_n as f64,
+        max: regret_max,
+        positive_share: regret_pos as f64 / regret_n as f64,
+    });
     let counts: BTreeMap<String, u64> =
         EventKind::ALL.iter().zip(by_kind).map(|(k, n)| (k.name().to_string(), n)).collect();
     let steer = counts.get("steer").copied().unwrap_or(0);
@@ -92,6 +123,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         first_solution_iteration: first,
         path_length,
         shortcut_length,
+        regret,
     }
 }
 

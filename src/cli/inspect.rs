@@ -130,7 +130,18 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
         s.first_solution_iteration.map_or("-".into(), |i| i.to_string())
     );
     println!("  rejection rate {:.1}% of {}", s.rejection_rate * 100.0, s.rejection_of);
-    if let Some(l) = s.path_length {
+    if let Some(r) = s.regret {
+        println!(
+            "  metric regret mean {:.3}, max {:.3}, another node would have done better in {:.0}% of {} iterations",
+            r.mean,
+            r.max,
+            r.positive_share * 100.0,
+            r.iterations
+        );
+    }
+    if let (Some(l), true) = (s.path_length, h.planner == "kino-rrt") {
+        println!("  path duration {l:.4} s (a simulated trajectory; not shortcut)");
+    } else if let Some(l) = s.path_length {
         println!(
             "  path length {l:.4}, after shortcutting {}",
             s.shortcut_length.map_or("-".into(), |l| format!("{l:.4}"))
