@@ -154,6 +154,29 @@ fn car_paths_resimulate_respect_the_limits_and_stay_free() {
 }
 
 #[test]
+fn the_fixed_control_set_tries_its_nine_controls() {
+    let (map, car) = car_map("car_uturn");
+    let mut spec = kino(&map, CarMetric::Weighted, 0, 5000);
+    spec.controls = rrtrace::planner::kino_rrt::ControlSet::Fixed;
+    let scenario = spec.scenario(&map).unwrap();
+    let mut sink = RecordedSink::default();
+    let out = execute_in(&scenario, &spec, &mut sink).unwrap();
+    assert!(out.result.path().is_some(), "the nine extreme controls turn the car round (seed 0)");
+    let (a, d) = (car.max_accel, car.max_steer);
+    let nine: Vec<[f64; 2]> = [-a, 0.0, a].iter().flat_map(|&x| [-d, 0.0, d].map(|y| [x, y])).collect();
+    let mut steers = 0;
+    for e in &sink.0 {
+        if let Event::ControlsSampled(c) = e {
+            assert_eq!(c.controls, nine);
+            let best = c.scores.iter().copied().fold(f64::INFINITY, f64::min);
+            assert_eq!(c.scores[c.chosen as usize], best, "the chosen control scores lowest");
+            steers += 1;
+        }
+    }
+    assert!(steers > 0);
+}
+
+#[test]
 fn a_car_recording_verifies_and_two_metrics_diverge_at_the_first_nearest() {
     let dir = tempfile::tempdir().unwrap();
     let args = ["--planner", "kino-rrt", "--seed", "1", "--max-iter", "3000"];
