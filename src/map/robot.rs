@@ -411,6 +411,20 @@ impl RawRobot {
         if !(0.0..=length).contains(&rear_overhang) {
             return v.err(ro_span, "robot.rear_overhang", format!("must lie in [0, length], got {rear_overhang}"));
         }
+        // The checker builds the rectangle as parry's convex hull: one too thin to have a hull
+        // (a width of 1e-300) is refused here, not later.
+        let half = width / 2.0;
+        let corners = [
+            [-rear_overhang, -half],
+            [length - rear_overhang, -half],
+            [length - rear_overhang, half],
+            [-rear_overhang, half],
+        ];
+        let verts: Vec<parry2d_f64::math::Vector> =
+            corners.iter().map(|q| parry2d_f64::math::Vector::new(q[0], q[1])).collect();
+        if parry2d_f64::shape::ConvexPolygon::from_convex_hull(&verts).is_none() {
+            return v.err(span, "robot.width", "the car's rectangle is too thin to have a convex hull");
+        }
         let dt = match &self.dt {
             Some(x) => v.positive(x, "robot.dt")?,
             None => 0.05,
