@@ -649,7 +649,16 @@ fn grid_astar<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S)
     };
     let (start, goal) = ([map.start[0], map.start[1]], [map.goal[0], map.goal[1]]);
     let started = Instant::now();
-    let result = crate::planner::grid_astar::plan(&scenario.world, &map.bounds, start, goal, &params, spec.seed, sink)?;
+    let result = crate::planner::grid_astar::plan(
+        &scenario.world,
+        map.grid.as_ref(),
+        &map.bounds,
+        start,
+        goal,
+        &params,
+        spec.seed,
+        sink,
+    )?;
     let planning_seconds = started.elapsed().as_secs_f64();
     let path_length = result.path().map(polyline_length);
     // The grid path is shortcut like any other, with the robot's own checker.

@@ -11,6 +11,7 @@ mod perf;
 mod picture;
 mod plan;
 mod record;
+mod scen;
 mod sweep;
 mod tradeoffs;
 
@@ -66,6 +67,8 @@ pub enum Command {
     Check(check::CheckArgs),
     /// Measure a recording: Voronoi bias, a region (narrow passage).
     Analyze(analyze::AnalyzeArgs),
+    /// Run every problem of a MovingAI scenario file: success, length, ratio to optimal.
+    Scen(scen::ScenArgs),
     /// Success rate against corridor width over a generated map family (narrow passages).
     Sweep(sweep::SweepArgs),
     /// The tutorial's trade-offs table, measured: every planner on the given maps.
@@ -114,7 +117,10 @@ pub fn main_exit_code() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { EXIT_OK });
         }
     };
-    if matches!(cli.command, Command::Plan(_) | Command::Bench(_) | Command::Sweep(_) | Command::Tradeoffs(_)) {
+    if matches!(
+        cli.command,
+        Command::Plan(_) | Command::Bench(_) | Command::Sweep(_) | Command::Scen(_) | Command::Tradeoffs(_)
+    ) {
         install_interrupt_handler();
     }
     let result = match cli.command {
@@ -135,6 +141,7 @@ pub fn main_exit_code() -> ExitCode {
             analyze::AnalyzeCommand::Edges(a) => analyze::run_edges(a),
         },
         Command::Sweep(args) => sweep::run(&args),
+        Command::Scen(args) => scen::run(&args),
         Command::Tradeoffs(args) => tradeoffs::run(&args),
     };
     match result {

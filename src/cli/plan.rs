@@ -5,7 +5,7 @@ use super::{InputError, EXIT_INTERRUPTED, EXIT_NO_SOLUTION, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
 use rrtrace::event::EventKind;
-use rrtrace::map::Map;
+use rrtrace::map::{Endpoints, Map};
 use rrtrace::nn::NnKind;
 use rrtrace::planner::RrtParams;
 use rrtrace::rng::RngKind;
@@ -13,6 +13,9 @@ use rrtrace::run::{execute_in, PlannerKind, RunOutput, RunSpec};
 use rrtrace::scenario::{EdgeCheck, Scenario};
 use rrtrace::sink::{CountingSink, McapSink, RecordingSink};
 use std::path::{Path, PathBuf};
+
+/// `--max-iter` when not given.
+pub const DEFAULT_MAX_ITER: u64 = 5000;
 
 /// Planner options shared by `plan` and `bench`.
 #[derive(Debug, Args, Clone)]
@@ -32,9 +35,10 @@ pub struct PlannerArgs {
     /// Goal tolerance (default: the map's `goal_tolerance`, else 0.5).
     #[arg(long)]
     pub goal_tol: Option<f64>,
-    /// Iteration budget.
-    #[arg(long, default_value_t = 5000)]
-    pub max_iter: u64,
+    /// Iteration budget [default: 5000; grid A*: at least the grid's cell count, so a
+    /// reachable goal is always found].
+    #[arg(long)]
+    pub max_iter: Option<u64>,
     /// Wall-clock budget in seconds (the stopping point then depends on the machine).
     #[arg(long)]
     pub time_limit: Option<f64>,
@@ -58,9 +62,10 @@ pub struct PlannerArgs {
     /// tutorial warns about, for teaching: their recorded costs go stale).
     #[arg(long)]
     pub no_propagate: bool,
-    /// Grid A*: cell size in world units (`--max-iter` bounds the expansions).
-    #[arg(long, default_value_t = 0.1)]
-    pub resolution: f64,
+    /// Grid A*: cell size in world units (`--max-iter` bounds the expansions) [default: the
+    /// map's `[grid]` cell size, else 0.1].
+    #[arg(long)]
+    pub resolution: Option<f64>,
     /// PRM: milestones in the roadmap (`--max-iter` bounds the draws).
     #[arg(long, default_value_t = 500)]
     pub prm_nodes: u64,
@@ -113,6 +118,16 @@ pub enum ControlSetArg {
 impl PlannerArgs {
     /// The run these options describe on `map` with `seed`; errors name the option.
     pub fn spec(&self, map: &Map, seed: u64) -> Result<RunSpec, InputError> {
+        let resolution = self.resolution.unwrap_or_else(|| map.grid.as_ref().map_or(0.1, |g| g.resolution));
+        let max_iter = self.max_iter.unwrap_or_else(|| {
+            let size = map.bounds.size();
+            let cells = (size[0] / resolution).ceil() * (size[1] / resolution).ceil();
+            match self.planner {
+                // Bounded: an absurd resolution is refused by the parameter check, not here.
+                PlannerKind::Astar if cells.is_finite() => (cells.min(2.0e7) as u64).max(DEFAULT_MAX_ITER),
+                _ => DEFAULT_MAX_ITER,
+            }
+        });
         let spec = RunSpec {
             planner: self.planner,
             rng: self.rng,
@@ -120,7 +135,7 @@ impl PlannerArgs {
             params: RrtParams {
                 step: self.step,
                 goal_bias: self.goal_bias,
-                max_iter: self.max_iter,
+                max_iter,
                 time_limit: self.time_limit,
                 explore: self.explore,
                 nn: self.nn,
@@ -130,7 +145,7 @@ impl PlannerArgs {
             shortcut_seed: self.shortcut_seed,
             gamma: self.gamma,
             propagate: !self.no_propagate,
-            resolution: self.resolution,
+            resolution,
             prm_nodes: self.prm_nodes,
             k: self.k,
             prm_radius: self.prm_radius,
@@ -153,6 +168,61 @@ impl PlannerArgs {
 /// Loads a map and checks that its configurations (start, goal, queries) are free for its robot.
 pub fn load_map(path: &Path) -> anyhow::Result<Map> {
     checked(Map::load(path)?)
+}
+
+/// [`load_map`] with the start and goal replaced (`--start`, `--goal`).
+pub fn load_map_with(path: &Path, endpoints: &Endpoints) -> anyhow::Result<Map> {
+    checked(Map::load_with(path, endpoints)?)
+}
+
+/// A configuration on the command line: comma-separated numbers (`X,Y`, `X,Y,THETA`, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Configuration(pub Vec<f64>);
+
+impl std::str::FromStr for Configuration {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let q = s
+            .split(',')
+            .map(|c| c.trim().parse::<f64>().map_err(|_| format!("`{}` is not a number", c.trim())))
+            .collect::<Result<Vec<f64>, String>>()?;
+        if let Some(bad) = q.iter().find(|c| !c.is_finite()) {
+            return Err(format!("coordinates must be finite numbers, got {bad}"));
+        }
+        Ok(Configuration(q))
+    }
+}
+
+/// `--start` and `--goal` of `plan` and `check`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct EndpointArgs {
+    /// Start configuration in world coordinates, comma-separated (`X,Y`; `X,Y,THETA` for a
+    /// polygon robot, ...): replaces the map's. A ROS or MovingAI map needs it.
+    #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
+    pub start: Option<Configuration>,
+    /// Goal configuration, as `--start`.
+    #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
+    pub goal: Option<Configuration>,
+}
+
+impl EndpointArgs {
+    /// The endpoints to load a map with.
+    pub fn endpoints(&self) -> Endpoints {
+        Endpoints { start: self.start.as_ref().map(|c| c.0.clone()), goal: self.goal.as_ref().map(|c| c.0.clone()) }
+    }
+
+    /// The options as command-line words (for a recording's command line).
+    pub fn words(&self) -> Vec<String> {
+        let list = |q: &Configuration| q.0.iter().map(|c| format!("{c:?}")).collect::<Vec<_>>().join(",");
+        let mut out = Vec::new();
+        for (name, q) in [("--start", &self.start), ("--goal", &self.goal)] {
+            if let Some(q) = q {
+                out.push(name.to_string());
+                out.push(list(q));
+            }
+        }
+        out
+    }
 }
 
 /// Parses map text (e.g. embedded in a recording) and checks it as [`load_map`] does.
@@ -181,9 +251,12 @@ pub fn scenario<'m>(map: &'m Map, spec: &RunSpec) -> anyhow::Result<Scenario<'m>
     after_help = "Examples:\n  rrtrace plan --map maps/tutorial.toml --seed 0 --mcap recordings/tutorial.mcap --rrd recordings/tutorial.rrd\n  rrtrace plan --map maps/tutorial.toml --rng python --seed 17 --json\n  rrtrace plan --map maps/corridor.toml --max-iter 20000 --explore --json"
 )]
 pub struct PlanArgs {
-    /// Map file (TOML).
+    /// Map file: rrtrace TOML, a ROS map_server `.yaml` or a MovingAI `.map` (these two need
+    /// `--start` and `--goal`).
     #[arg(long)]
     pub map: PathBuf,
+    #[command(flatten)]
+    pub endpoints: EndpointArgs,
     /// Random seed (logged in every recording).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -209,13 +282,15 @@ pub struct PlanArgs {
 
 /// Runs `plan`; returns the exit code (0 solved, 3 no solution).
 pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
-    let map = load_map(&args.map)?;
+    let map = load_map_with(&args.map, &args.endpoints.endpoints())?;
     let spec = args.planner.spec(&map, args.seed)?;
     let scenario = scenario(&map, &spec)?;
     // Refused before any file is created (grid A* for an arm: the cell count).
     rrtrace::run::check_supported(&scenario, &spec)
         .map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
-    let header = spec.header(&scenario, spec.command_line(&args.map.display().to_string()));
+    let mut command_line = spec.command_line(&args.map.display().to_string());
+    command_line.extend(args.endpoints.words());
+    let header = spec.header(&scenario, command_line);
     // Each file is written as NAME.partial and renamed once complete: a file under its own
     // name is always a finished recording.
     let mcap_file = args.mcap.as_deref().map(PartialFile::new).transpose()?;

@@ -3,6 +3,8 @@
 //! A map is parsed with spans so that every error names the file, the line and column and
 //! the field at fault. The source text is kept so recordings can embed the map verbatim.
 
+pub mod grid;
+pub mod import;
 mod obstacle;
 mod robot;
 
@@ -12,6 +14,7 @@ pub(crate) mod obstacle_geometry {
     pub(crate) use super::robot::is_convex;
 }
 
+pub use grid::OccupancyGrid;
 pub use obstacle::{segment_hits_circle, Obstacle};
 pub use robot::{ArmSpec, CarSpec, RobotSpec, MAX_ARM_LINKS};
 
@@ -81,8 +84,11 @@ pub struct Map {
     pub goal: Vec<f64>,
     /// Distance to the goal under which a node may connect to it.
     pub goal_tolerance: f64,
-    /// Obstacles, in file order; their index is the obstacle id used in events.
+    /// Obstacles, in file order, then the grid's blocked cells as rectangles; their index is
+    /// the obstacle id used in events.
     pub obstacles: Vec<Obstacle>,
+    /// The occupancy grid (`[grid]`), if the map has one; its cells are also in `obstacles`.
+    pub grid: Option<OccupancyGrid>,
     /// Extra queries (`[[queries]]`), possibly empty.
     pub queries: Vec<Query>,
     /// The file's text, embedded verbatim in recordings.
@@ -103,6 +109,24 @@ pub enum MapError {
         path: String,
         /// The I/O error.
         error: std::io::Error,
+    },
+    /// A file the map is read from (an image, a foreign map format) is malformed.
+    #[error("{path}: {message}")]
+    Format {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A configuration given on the command line (`--start`, `--goal`) is not allowed.
+    #[error("{option}: {message} (map {path})")]
+    Endpoint {
+        /// The option.
+        option: &'static str,
+        /// The map file.
+        path: String,
+        /// What is wrong.
+        message: String,
     },
     /// The TOML did not parse or did not have the expected shape (missing field, unknown shape, wrong type).
     #[error("{path}:{line}:{column}: {message}")]
@@ -159,6 +183,12 @@ struct RawMap {
     obstacles: Vec<Spanned<obstacle::RawObstacle>>,
     #[serde(default)]
     queries: Vec<Spanned<RawQuery>>,
+    grid: Option<Spanned<grid::RawGrid>>,
+}
+
+/// A configuration as TOML text, every number written so it reads back the same.
+fn configuration_text(q: &[f64]) -> String {
+    format!("[{}]", q.iter().map(|c| format!("{c:?}")).collect::<Vec<_>>().join(", "))
 }
 
 /// 1-based (line, column) of a byte offset in `text`.
@@ -288,13 +318,79 @@ impl Validator<'_> {
     }
 }
 
+/// Start and goal given apart from the map file (`--start`, `--goal`): they replace the map's
+/// own, and are the only endpoints an imported grid map has.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Endpoints {
+    /// The start configuration.
+    pub start: Option<Vec<f64>>,
+    /// The goal configuration.
+    pub goal: Option<Vec<f64>>,
+}
+
 impl Map {
-    /// Reads and validates a map file.
+    /// Reads and validates a map file: rrtrace TOML, or (by extension) a ROS map_server
+    /// `.yaml` or a MovingAI `.map`, which need start and goal from [`Map::load_with`].
     pub fn load(path: impl AsRef<Path>) -> Result<Map, MapError> {
+        Map::load_with(path, &Endpoints::default())
+    }
+
+    /// [`Map::load`] with `endpoints` replacing the map's start and goal. The map's text (what
+    /// recordings embed) is rewritten to hold them, so a replay plans the same problem.
+    pub fn load_with(path: impl AsRef<Path>, endpoints: &Endpoints) -> Result<Map, MapError> {
         let path = path.as_ref();
-        let text =
-            std::fs::read_to_string(path).map_err(|error| MapError::Io { path: path.display().to_string(), error })?;
-        let mut map = Map::parse(&text, &path.display().to_string())?;
+        let origin = path.display().to_string();
+        let format = import::MapFormat::of(path);
+        let text = match format {
+            import::MapFormat::Toml => {
+                let text =
+                    std::fs::read_to_string(path).map_err(|error| MapError::Io { path: origin.clone(), error })?;
+                if endpoints == &Endpoints::default() {
+                    text
+                } else {
+                    // Splice the new configurations into the text where the old ones stand.
+                    let map = Map::parse(&text, &origin)?;
+                    let mut pieces =
+                        vec![(map.spans.start.clone(), &endpoints.start), (map.spans.goal.clone(), &endpoints.goal)];
+                    pieces.sort_by_key(|(span, _)| std::cmp::Reverse(span.start));
+                    let mut text = text;
+                    for (span, q) in pieces {
+                        if let Some(q) = q {
+                            text.replace_range(span, &configuration_text(q));
+                        }
+                    }
+                    text
+                }
+            }
+            import::MapFormat::RosYaml | import::MapFormat::MovingAi => {
+                let grid = match format {
+                    import::MapFormat::RosYaml => import::read_ros(path)?,
+                    _ => import::read_movingai(path)?,
+                };
+                let missing = |option: &'static str| MapError::Endpoint {
+                    option,
+                    path: origin.clone(),
+                    message: format!("a {} has no start or goal: give --start and --goal", format.describe()),
+                };
+                let start = endpoints.start.as_ref().ok_or_else(|| missing("--start"))?;
+                let goal = endpoints.goal.as_ref().ok_or_else(|| missing("--goal"))?;
+                grid.to_map_text(start, goal)
+            }
+        };
+        let mut map = Map::parse(&text, &origin).map_err(|e| match e {
+            // An error about a configuration given on the command line names the option.
+            MapError::Invalid { field, message, .. }
+                if (field.starts_with("start") && endpoints.start.is_some())
+                    || (field.starts_with("goal") && endpoints.goal.is_some()) =>
+            {
+                MapError::Endpoint {
+                    option: if field.starts_with("start") { "--start" } else { "--goal" },
+                    path: origin.clone(),
+                    message,
+                }
+            }
+            other => other,
+        })?;
         map.path = Some(path.to_path_buf());
         Ok(map)
     }
@@ -319,12 +415,16 @@ impl Map {
             Some(t) => v.positive(t, "goal_tolerance")?,
             None => DEFAULT_GOAL_TOLERANCE,
         };
-        let obstacles = raw
+        let mut obstacles = raw
             .obstacles
             .iter()
             .enumerate()
             .map(|(i, o)| o.get_ref().validate(&v, &format!("obstacles[{i}]"), o.span()))
             .collect::<Result<Vec<_>, _>>()?;
+        let grid = raw.grid.as_ref().map(|g| g.get_ref().validate(&v)).transpose()?;
+        if let Some(g) = &grid {
+            obstacles.extend(g.blocked_rects());
+        }
         let robot = match &raw.robot {
             Some(r) => r.get_ref().validate(&v, r.span())?,
             None => RobotSpec::Point,
@@ -390,6 +490,7 @@ impl Map {
             goal,
             goal_tolerance,
             obstacles,
+            grid,
             queries,
             source: text.to_string(),
             path: None,

@@ -84,6 +84,43 @@ impl Grid {
         Grid { origin: bounds.min, resolution, cols, rows, blocked }
     }
 
+    /// The grid A* plans on: `occupancy`'s own cells when it is aligned with this grid (same
+    /// origin, cell size and extent), inflated for a disc of `radius`; otherwise `world`
+    /// rasterised. (Rasterising an occupancy map would block the free cells next to blocked
+    /// ones, since touching counts.)
+    pub fn for_map(
+        world: &ObstacleWorld,
+        bounds: &Bounds,
+        resolution: f64,
+        radius: f64,
+        occupancy: Option<&crate::map::OccupancyGrid>,
+    ) -> Self {
+        let mut grid = Grid { origin: bounds.min, resolution, cols: 0, rows: 0, blocked: Vec::new() };
+        grid.cols = (((bounds.max[0] - bounds.min[0]) / resolution).ceil() as usize).max(1);
+        grid.rows = (((bounds.max[1] - bounds.min[1]) / resolution).ceil() as usize).max(1);
+        match occupancy {
+            Some(o)
+                if o.resolution == resolution
+                    && o.origin == bounds.min
+                    && (o.cols, o.rows) == (grid.cols, grid.rows) =>
+            {
+                grid.blocked = o.blocked.clone();
+                if radius > 0.0 {
+                    for r in 0..grid.rows {
+                        for c in 0..grid.cols {
+                            let min = [grid.origin[0] + c as f64 * resolution, grid.origin[1] + r as f64 * resolution];
+                            let max = [min[0] + resolution, min[1] + resolution];
+                            let k = r * grid.cols + c;
+                            grid.blocked[k] = grid.blocked[k] || !world.rect_clear_by(min, max, radius);
+                        }
+                    }
+                }
+                grid
+            }
+            _ => Self::inflated(world, bounds, resolution, radius),
+        }
+    }
+
     /// The cell holding `p` (clamped to the grid).
     pub fn cell_of(&self, p: [f64; 2]) -> (usize, usize) {
         let c = ((p[0] - self.origin[0]) / self.resolution).floor().max(0.0) as usize;
@@ -155,9 +192,12 @@ impl PartialOrd for Open {
     }
 }
 
-/// Runs grid A* from `start` to `goal` over `world` within `bounds`.
+/// Runs grid A* from `start` to `goal` over `world` within `bounds` (on `occupancy`'s cells
+/// where they align, see [`Grid::for_map`]).
+#[allow(clippy::too_many_arguments)]
 pub fn plan<S: EventSink<[f64; 2]>>(
     world: &ObstacleWorld,
+    occupancy: Option<&crate::map::OccupancyGrid>,
     bounds: &Bounds,
     start: [f64; 2],
     goal: [f64; 2],
@@ -180,7 +220,7 @@ pub fn plan<S: EventSink<[f64; 2]>>(
             goal,
         })
     );
-    let grid = Grid::inflated(world, bounds, params.resolution, params.robot_radius);
+    let grid = Grid::for_map(world, bounds, params.resolution, params.robot_radius, occupancy);
     let (s, t) = (grid.cell_of(start), grid.cell_of(goal));
     emit!(
         sink,
