@@ -144,7 +144,9 @@ pub fn read_movingai(path: &Path) -> Result<ImportedGrid, MapError> {
 
 /// Parses the text of a MovingAI `.map` file; `path` names it in errors.
 pub fn parse_movingai(bytes: &[u8], path: &Path) -> Result<OccupancyGrid, MapError> {
-    let mut lines = bytes.split(|b| *b == b'\n').map(|l| l.strip_suffix(b"\r").unwrap_or(l)).enumerate();
+    // Trailing blank lines end the file; blank lines among the rows are errors.
+    let end = bytes.iter().rposition(|b| !b.is_ascii_whitespace()).map_or(0, |i| i + 1);
+    let mut lines = bytes[..end].split(|b| *b == b'\n').map(|l| l.strip_suffix(b"\r").unwrap_or(l)).enumerate();
     let (mut height, mut width) = (None, None);
     loop {
         let Some((i, line)) = lines.next() else {
@@ -509,6 +511,7 @@ pub fn parse_ros_yaml(text: &str, path: &Path) -> Result<RosMapYaml, MapError> {
 
 /// A decoded image: `channels` 8-bit samples a pixel, rows top first; `alpha` when the last
 /// channel is alpha.
+#[derive(Debug)]
 struct Image {
     width: usize,
     height: usize,
