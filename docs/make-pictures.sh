@@ -22,3 +22,8 @@ $r plan --map maps/car_parking.toml --planner kino-rrt --metric reeds-shepp --se
 $r render target/car_parking.mcap --width 600 --out docs/car_parking.png --speed-plot docs/car_parking_speed.png
 $r plan --map maps/car_uturn.toml --planner kino-rrt --metric reeds-shepp --seed 0 --max-iter 10000 --mcap target/car_uturn.mcap > /dev/null
 $r render target/car_uturn.mcap --width 900 --out docs/car_uturn.png
+# Real maps: a ROS map_server map and a MovingAI map (maps/real/), RRT on each.
+$r plan --map maps/real/warehouse.yaml --start -0.5,5.0 --goal 7.75,1.5 --seed 0 --max-iter 20000 --mcap target/warehouse.mcap > /dev/null
+$r render target/warehouse.mcap --width 700 --out docs/warehouse_rrt.png
+$r plan --map maps/real/maze.map --start 1.5,62.5 --goal 60.5,1.5 --step 2 --seed 0 --max-iter 40000 --mcap target/maze.mcap > /dev/null
+$r render target/maze.mcap --width 600 --out docs/maze_rrt.png

@@ -11,9 +11,30 @@ use crate::sink::SceneTracker;
 /// Events read per input at most (keeps one fuzz execution short).
 const MAX_EVENTS: usize = 20_000;
 
-/// A map file: parse and validate; on success build the collision world.
+/// A map file: parse and validate; on success build the collision world. The same bytes go
+/// through the importers too: a MovingAI map, a map_server YAML, a scenario file, and an
+/// image (PGM and PNG) under default thresholds.
 pub fn map_parse(data: &[u8]) {
+    use crate::map::import;
+    use std::path::Path;
+    if let Ok(grid) = import::parse_movingai(data, Path::new("fuzz.map")) {
+        let _ = grid.blocked_rects();
+    }
+    let yaml = import::RosMapYaml {
+        image: "fuzz".into(),
+        resolution: 0.05,
+        origin: [0.0; 3],
+        negate: false,
+        occupied_thresh: 0.65,
+        free_thresh: 0.196,
+        mode: import::RosMode::Scale,
+    };
+    for name in ["fuzz.pgm", "fuzz.png"] {
+        let _ = import::ros_image_grid(&yaml, data, Path::new(name));
+    }
     let Ok(text) = std::str::from_utf8(data) else { return };
+    let _ = import::parse_ros_yaml(text, Path::new("fuzz.yaml"));
+    let _ = import::parse_scen(text, Path::new("fuzz.scen"));
     if let Ok(map) = Map::parse(text, "fuzz.toml") {
         let world = crate::collision::ObstacleWorld::new(&map.obstacles);
         let _ = world.rect_free(map.bounds.min, map.bounds.max);

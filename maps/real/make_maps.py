@@ -5,7 +5,8 @@
 
 - warehouse.yaml + warehouse.pgm: a ROS map_server map (0.05 m cells, 10 x 6 m): outer walls,
   shelf rows, a doorway, an unknown (grey) region behind the wall, a few noise pixels.
-- warehouse_png.yaml + warehouse.png: the same picture as an 8-bit grey PNG with alpha 255.
+- warehouse_png.yaml + warehouse.png: the same picture as an 8-bit grey PNG with alpha 255, read
+  in `scale` mode (map_server averages alpha into the grey in `trinary` mode).
 - maze.map + maze.map.scen: a MovingAI octile map (64 x 64) and its scenarios, whose optimal
   lengths come from the Dijkstra below (8-connected, diagonal sqrt 2, no corner cutting): an
   implementation independent of rrtrace's grid A*, which the tests compare against.
@@ -74,7 +75,7 @@ origin: [-1.0, -0.5, 0.0]
 negate: 0
 occupied_thresh: 0.65
 free_thresh: 0.196
-mode: trinary
+mode: {mode}
 """
 
 
@@ -131,9 +132,10 @@ def main():
     write_pgm(os.path.join(HERE, "warehouse.pgm"), w, h, px)
     write_png(os.path.join(HERE, "warehouse.png"), w, h, px)
     with open(os.path.join(HERE, "warehouse.yaml"), "w") as f:
-        f.write(YAML.format(image="warehouse.pgm"))
+        f.write(YAML.format(image="warehouse.pgm", mode="trinary"))
     with open(os.path.join(HERE, "warehouse_png.yaml"), "w") as f:
-        f.write(YAML.format(image="warehouse.png"))
+        # scale: map_server leaves alpha out of the average (in trinary mode it averages it in).
+        f.write(YAML.format(image="warehouse.png", mode="scale"))
 
     w, h, g = maze()
     with open(os.path.join(HERE, "maze.map"), "w") as f:

@@ -5,4 +5,4 @@ origin: [-1.0, -0.5, 0.0]
 negate: 0
 occupied_thresh: 0.65
 free_thresh: 0.196
-mode: trinary
+mode: scale

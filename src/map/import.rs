@@ -609,6 +609,14 @@ fn decode_png(bytes: &[u8], path: &Path) -> Result<Image, MapError> {
         return Err(format_error(path, format!("{w} x {h} pixels; at most {} cells", super::grid::MAX_GRID_CELLS)));
     }
     let size = reader.output_buffer_size().ok_or_else(|| format_error(path, "PNG: image too large"))?;
+    // Deflate expands at most 1032 to 1: a header claiming more pixels than the file's bytes
+    // can hold is refused before the buffer is allocated.
+    if size > bytes.len().saturating_mul(1032).max(1 << 16) {
+        return Err(format_error(
+            path,
+            format!("PNG: {w} x {h} pixels cannot come from {} bytes (truncated or corrupt)", bytes.len()),
+        ));
+    }
     let mut buf = vec![0; size];
     let frame = reader.next_frame(&mut buf).map_err(|e| format_error(path, format!("PNG: {e}")))?;
     let channels = frame.color_type.samples();
@@ -627,14 +635,7 @@ pub fn read_ros(yaml_path: &Path) -> Result<ImportedGrid, MapError> {
     let yaml = parse_ros_yaml(&text, yaml_path)?;
     let image_path = yaml_path.parent().unwrap_or(Path::new("")).join(&yaml.image);
     let bytes = read_bytes(&image_path)?;
-    let image = match image_path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("pgm" | "pnm") => decode_pgm(&bytes, &image_path)?,
-        Some("png") => decode_png(&bytes, &image_path)?,
-        _ if bytes.starts_with(b"\x89PNG") => decode_png(&bytes, &image_path)?,
-        _ if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") => decode_pgm(&bytes, &image_path)?,
-        _ => return Err(format_error(&image_path, "the image must be PGM or PNG")),
-    };
-    let grid = ros_grid(&yaml, &image);
+    let (grid, [width, height]) = ros_image_grid(&yaml, &bytes, &image_path)?;
     let mode = match yaml.mode {
         RosMode::Trinary => "trinary",
         RosMode::Scale => "scale",
@@ -645,8 +646,8 @@ pub fn read_ros(yaml_path: &Path) -> Result<ImportedGrid, MapError> {
             format!("Imported from the ROS map_server map `{}` (image `{}`,", yaml_path.display(), yaml.image),
             format!(
                 "{} x {} pixels, resolution {}, origin [{}, {}], negate {}, occupied_thresh {}, free_thresh {}, mode {mode}).",
-                image.width,
-                image.height,
+                width,
+                height,
                 yaml.resolution,
                 yaml.origin[0],
                 yaml.origin[1],
@@ -659,6 +660,23 @@ pub fn read_ros(yaml_path: &Path) -> Result<ImportedGrid, MapError> {
         name: stem(yaml_path),
         grid,
     })
+}
+
+/// The grid of a map_server image (PGM or PNG, told by its name or its first bytes) under
+/// `yaml`'s thresholds and mode, with the image's width and height.
+pub fn ros_image_grid(
+    yaml: &RosMapYaml,
+    bytes: &[u8],
+    image_path: &Path,
+) -> Result<(OccupancyGrid, [usize; 2]), MapError> {
+    let image = match image_path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("pgm" | "pnm") => decode_pgm(bytes, image_path)?,
+        Some("png") => decode_png(bytes, image_path)?,
+        _ if bytes.starts_with(b"\x89PNG") => decode_png(bytes, image_path)?,
+        _ if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") => decode_pgm(bytes, image_path)?,
+        _ => return Err(format_error(image_path, "the image must be PGM or PNG")),
+    };
+    Ok((ros_grid(yaml, &image), [image.width, image.height]))
 }
 
 /// map_server's classification of each pixel; a cell is free only if it is known free.

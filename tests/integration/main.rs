@@ -23,6 +23,7 @@ mod interrupt;
 mod invariants;
 mod ompl;
 mod pictures;
+mod real_maps;
 mod record;
 mod reference;
 mod robots;
