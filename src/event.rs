@@ -516,6 +516,29 @@ pub struct MotionChecked<Q> {
     pub obstacle: Option<u32>,
 }
 
+/// How a narrow-passage sampler (`--sampler bridge|gaussian`) found this iteration's sample,
+/// just before its `sample`: the tries it took (the accepted one included), the collision
+/// checks they cost, and the first point of each rejected try (the first 32). Not emitted for
+/// uniform sampling.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct SamplerTries<Q> {
+    /// Iteration.
+    pub iteration: u64,
+    /// `bridge` or `gaussian`.
+    pub sampler: String,
+    /// Tries drawn for this sample, the accepted one included.
+    pub tries: u32,
+    /// State collision checks the tries cost.
+    pub state_checks: u32,
+    /// The first point of each rejected try (at most 32; `tries - 1` were rejected).
+    pub rejected: Vec<Q>,
+    /// No try succeeded within the limit: the sample is a uniform draw.
+    pub fallback: bool,
+    /// The tree the sample is drawn for (RRT-Connect: the active tree).
+    #[serde(default, skip_serializing_if = "is_start_tree")]
+    pub tree: TreeId,
+}
+
 /// The controls a kinodynamic steer tried from a node (kinodynamic RRT): each simulated for
 /// `duration` from the node, scored by the metric from its end state to the sample; the
 /// lowest score is chosen.
@@ -765,6 +788,8 @@ events! {
     MetricRegret(MetricRegret) = "metric_regret";
     /// See [`PathTrajectory`].
     PathTrajectory(PathTrajectory<Q>) = "path_trajectory";
+    /// See [`SamplerTries`].
+    SamplerTries(SamplerTries<Q>) = "sampler_tries";
 }
 
 impl EventKind {

@@ -7,6 +7,7 @@ use crate::collision::MotionChecker;
 use crate::map::{Map, RobotSpec};
 use crate::nn::NnKind;
 use crate::planner::kino_rrt::{ControlSet, KinoRrtParams};
+use crate::planner::sampler::Sampler;
 use crate::planner::{plan_rrt, ParamError, PlanResult, Problem, RrtParams};
 use crate::postprocess::{shortcut, shortcut_seed_for};
 use crate::recording::{fnv1a_hex, RunHeader, VERSION};
@@ -171,6 +172,7 @@ impl RunSpec {
             duration: self.duration,
             controls: self.controls,
             regret_nodes: self.regret_nodes,
+            sampler: self.params.sampler,
         }
     }
 
@@ -216,6 +218,7 @@ impl RunSpec {
                 k: self.k,
                 radius: self.prm_radius,
                 max_draws: self.params.max_iter,
+                sampler: self.params.sampler,
             }
             .validate()?;
         }
@@ -271,6 +274,11 @@ impl RunSpec {
                 }
             }
             // Recorded only when not the default, so point-robot recordings keep their bytes.
+            if let Some((sigma, mix)) = self.params.sampler.sigma_mix() {
+                o.insert("sampler".into(), self.params.sampler.name().into());
+                o.insert("sampler_sigma".into(), sigma.into());
+                o.insert("sampler_mix".into(), mix.into());
+            }
             if self.edge_check != EdgeCheck::Certified {
                 o.insert("edge_check".into(), self.edge_check.name().into());
             }
@@ -329,6 +337,11 @@ impl RunSpec {
             if !self.propagate {
                 c.push("--no-propagate".into());
             }
+        }
+        if let Some((sigma, mix)) = self.params.sampler.sigma_mix() {
+            c.extend(["--sampler".into(), self.params.sampler.name().to_string()]);
+            c.extend(["--sampler-sigma".into(), sigma.to_string()]);
+            c.extend(["--sampler-mix".into(), mix.to_string()]);
         }
         if self.edge_check != EdgeCheck::Certified {
             c.push("--edge-check".into());
@@ -406,6 +419,11 @@ impl RunSpec {
                 time_limit: p.get("time_limit").and_then(|v| v.as_f64()),
                 explore: p.get("explore").and_then(|v| v.as_bool()).unwrap_or(false),
                 nn,
+                sampler: match p.get("sampler").and_then(|v| v.as_str()) {
+                    None => Sampler::Uniform,
+                    Some(name) => Sampler::from_name(name, f("sampler_sigma")?, f("sampler_mix")?)
+                        .ok_or_else(|| ParamError::new("sampler", format!("unknown sampler {name:?}")))?,
+                },
             },
             goal_tol: f("goal_tol")?,
             shortcut: u("shortcut")? as u32,
@@ -810,6 +828,7 @@ where
                 k: spec.k,
                 radius: spec.prm_radius,
                 max_draws: spec.params.max_iter,
+                sampler: spec.params.sampler,
             };
             crate::planner::prm::plan(problem.space, problem.checker, queries, &params, rng, sink)?
         }

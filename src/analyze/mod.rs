@@ -7,7 +7,7 @@ pub mod region;
 mod snapshot;
 pub mod voronoi;
 
-pub use snapshot::{CurrentStep, SnapNode, Snapshot, TunnelEdge};
+pub use snapshot::{CurrentStep, SamplerCost, SnapNode, Snapshot, TunnelEdge};
 
 use crate::event::{Event, EventKind, OutcomeKind};
 use crate::read::Recording;

@@ -49,6 +49,23 @@ pub struct CurrentStep {
     /// The rejected trajectory of this iteration, as drawn (kinodynamic: up to the state that
     /// collides; empty for a straight edge).
     pub rejected_curve: Vec<[f64; 2]>,
+    /// Where this iteration's rejected sampler tries started (bridge / Gaussian samplers).
+    pub sampler_rejects: Vec<[f64; 2]>,
+}
+
+/// What a narrow-passage sampler cost so far (`sampler_tries` events).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SamplerCost {
+    /// The sampler's name.
+    pub sampler: String,
+    /// Samples it produced.
+    pub samples: u64,
+    /// Tries they took, accepted ones included.
+    pub tries: u64,
+    /// State collision checks the tries cost.
+    pub state_checks: u64,
+    /// Samples that fell back to a uniform draw.
+    pub fallbacks: u64,
 }
 
 /// The state of a run after the events of iterations `0..=iteration`.
@@ -112,6 +129,10 @@ pub struct Snapshot {
     pending_curve: Option<(NodeId, Vec<[f64; 2]>)>,
     /// The solution as a trajectory (kinodynamic planners): times and states.
     pub trajectory: Option<crate::event::PathTrajectory<Vec<f64>>>,
+    /// Where the rejected sampler tries started, so far (as recorded: up to 32 a sample).
+    pub sampler_rejects: Vec<[f64; 2]>,
+    /// The narrow-passage sampler's cost so far; `None` for uniform sampling.
+    pub sampler_cost: Option<SamplerCost>,
 }
 
 impl Snapshot {
@@ -154,6 +175,18 @@ impl Snapshot {
                 if body {
                     self.start_goal_states = Some((r.start.clone(), r.goal.clone()));
                 }
+            }
+            Event::SamplerTries(t) => {
+                let points: Vec<[f64; 2]> = t.rejected.iter().map(|q| xy(q)).collect();
+                self.sampler_rejects.extend_from_slice(&points);
+                self.current.sampler_rejects = points;
+                let c = self
+                    .sampler_cost
+                    .get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
+                c.samples += 1;
+                c.tries += u64::from(t.tries);
+                c.state_checks += u64::from(t.state_checks);
+                c.fallbacks += u64::from(t.fallback);
             }
             Event::Sample(s) => {
                 self.samples.push((xy(&s.state), s.goal_biased));

@@ -45,6 +45,19 @@ pub struct PlannerArgs {
     /// Keep growing the tree until the budget even after the goal is reached.
     #[arg(long)]
     pub explore: bool,
+    /// Where samples come from: `uniform`, or for narrow passages `bridge` (two points in
+    /// collision a Gaussian distance apart, their free midpoint) or `gaussian` (one point in
+    /// collision, one free: the free one).
+    #[arg(long, value_enum, default_value = "uniform")]
+    pub sampler: SamplerArg,
+    /// `--sampler bridge|gaussian`: standard deviation of the pair's distance, in the space's
+    /// metric; a bridge must straddle the passage, so it should exceed the passage's width
+    /// [default: twice --step].
+    #[arg(long)]
+    pub sampler_sigma: Option<f64>,
+    /// `--sampler bridge|gaussian`: the fraction of samples drawn that way (the rest uniform).
+    #[arg(long, default_value_t = 0.5)]
+    pub sampler_mix: f64,
     /// Nearest-neighbour index (both give identical runs).
     #[arg(long, value_enum, default_value = "kd-tree")]
     pub nn: NnKind,
@@ -106,6 +119,17 @@ pub struct PlannerArgs {
     pub regret_nodes: u32,
 }
 
+/// `--sampler`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SamplerArg {
+    /// Uniform over the space.
+    Uniform,
+    /// The bridge test.
+    Bridge,
+    /// Gaussian obstacle-biased sampling.
+    Gaussian,
+}
+
 /// `--control-set`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ControlSetArg {
@@ -139,6 +163,15 @@ impl PlannerArgs {
                 time_limit: self.time_limit,
                 explore: self.explore,
                 nn: self.nn,
+                sampler: {
+                    use rrtrace::planner::sampler::Sampler;
+                    let (sigma, mix) = (self.sampler_sigma.unwrap_or(2.0 * self.step), self.sampler_mix);
+                    match self.sampler {
+                        SamplerArg::Uniform => Sampler::Uniform,
+                        SamplerArg::Bridge => Sampler::Bridge { sigma, mix },
+                        SamplerArg::Gaussian => Sampler::Gaussian { sigma, mix },
+                    }
+                },
             },
             goal_tol: self.goal_tol.unwrap_or(map.goal_tolerance),
             shortcut: self.shortcut,

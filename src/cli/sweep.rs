@@ -6,6 +6,7 @@ use super::{InputError, EXIT_OK};
 use clap::Args;
 use rrtrace::bench::{median, run_grid, Config};
 use rrtrace::map::Map;
+use rrtrace::planner::sampler::Sampler;
 use rrtrace::render::{line_plot, write_picture, LineSeries};
 use rrtrace::rng::RngKind;
 use rrtrace::run::{PlannerKind, RunSpec};
@@ -19,6 +20,18 @@ pub struct SweepArgs {
     /// Planners to compare.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "rrt")]
     pub planners: Vec<PlannerKind>,
+    /// Samplers to compare, each with every planner (`uniform`, `bridge`, `gaussian`).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "uniform")]
+    pub samplers: Vec<super::plan::SamplerArg>,
+    /// `bridge`/`gaussian`: standard deviation of the pair's distance [default: twice --step].
+    #[arg(long)]
+    pub sampler_sigma: Option<f64>,
+    /// `bridge`/`gaussian`: fraction of the samples drawn that way.
+    #[arg(long, default_value_t = 0.5)]
+    pub sampler_mix: f64,
+    /// PRM: milestones (`--max-iter` bounds the draws).
+    #[arg(long, default_value_t = 500)]
+    pub prm_nodes: u64,
     /// Corridor widths, widest first.
     #[arg(long, value_delimiter = ',', default_value = "1,0.5,0.3,0.2,0.15,0.1,0.07,0.05")]
     pub widths: Vec<f64>,
@@ -105,6 +118,8 @@ fn corridor_text(width: f64, length: f64, robot: &str, start: &str, goal: &str) 
 pub struct SweepRow {
     /// Planner.
     pub planner: String,
+    /// Sampler.
+    pub sampler: String,
     /// Corridor width.
     pub width: f64,
     /// Runs.
@@ -113,6 +128,8 @@ pub struct SweepRow {
     pub success_rate: f64,
     /// Median iterations of the solved runs.
     pub iterations_median: Option<f64>,
+    /// Median planning time of all runs, seconds (machine-dependent).
+    pub seconds_median: f64,
 }
 
 /// Runs `sweep`.
@@ -135,9 +152,18 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
             std::fs::write(dir.join(format!("corridor_w{width}.toml")), &text)?;
         }
         let mut configs = Vec::new();
-        for &planner in &args.planners {
+        let mut labels = Vec::new();
+        for (&planner, &sampler) in args.planners.iter().flat_map(|p| args.samplers.iter().map(move |s| (p, s))) {
             let mut spec = RunSpec::defaults(&map);
             spec.planner = planner;
+            spec.prm_nodes = args.prm_nodes;
+            let (sigma, mix) = (args.sampler_sigma.unwrap_or(2.0 * args.step), args.sampler_mix);
+            spec.params.sampler = match sampler {
+                super::plan::SamplerArg::Uniform => Sampler::Uniform,
+                super::plan::SamplerArg::Bridge => Sampler::Bridge { sigma, mix },
+                super::plan::SamplerArg::Gaussian => Sampler::Gaussian { sigma, mix },
+            };
+            labels.push((planner.name().to_string(), spec.params.sampler.name().to_string()));
             spec.rng = args.rng;
             spec.params.max_iter = args.max_iter;
             spec.params.step = args.step;
@@ -150,19 +176,22 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
         if rrtrace::interrupt::requested() {
             eprintln!(
                 "interrupted during width {width}: reporting the {} widths completed before it",
-                rows.len() / args.planners.len().max(1)
+                rows.len() / (args.planners.len() * args.samplers.len()).max(1)
             );
             break;
         }
-        for (c, &planner) in args.planners.iter().enumerate() {
+        for (c, (planner, sampler)) in labels.iter().enumerate() {
             let mine: Vec<_> = runs.iter().filter(|r| r.config == c).collect();
             let solved: Vec<f64> = mine.iter().filter(|r| r.solved).map(|r| r.iterations as f64).collect();
+            let seconds: Vec<f64> = mine.iter().map(|r| r.seconds).collect();
             rows.push(SweepRow {
-                planner: planner.name().to_string(),
+                planner: planner.clone(),
+                sampler: sampler.clone(),
                 width,
                 runs: mine.len(),
                 success_rate: solved.len() as f64 / mine.len().max(1) as f64,
                 iterations_median: median(&solved),
+                seconds_median: median(&seconds).unwrap_or(0.0),
             });
         }
     }
@@ -178,26 +207,33 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
             args.max_iter,
             args.length
         );
-        println!("  {:<14} {:>6} {:>8} {:>18}", "planner", "width", "success", "median iterations");
+        println!(
+            "  {:<14} {:<9} {:>6} {:>8} {:>18} {:>12}",
+            "planner", "sampler", "width", "success", "median iterations", "median time"
+        );
         for r in &rows {
             println!(
-                "  {:<14} {:>6} {:>7.0}% {:>18}",
+                "  {:<14} {:<9} {:>6} {:>7.0}% {:>18} {:>10.1}ms",
                 r.planner,
+                r.sampler,
                 r.width,
                 100.0 * r.success_rate,
-                r.iterations_median.map_or("-".into(), |m| format!("{m:.0}"))
+                r.iterations_median.map_or("-".into(), |m| format!("{m:.0}")),
+                1e3 * r.seconds_median
             );
         }
     }
     if let Some(plot) = &args.plot {
-        let series: Vec<LineSeries> = args
-            .planners
-            .iter()
-            .map(|p| LineSeries {
-                label: p.name().to_string(),
-                points: rows.iter().filter(|r| r.planner == p.name()).map(|r| (r.width, r.success_rate)).collect(),
-            })
-            .collect();
+        let mut series: Vec<LineSeries> = Vec::new();
+        for r in &rows {
+            // One line per planner (and sampler, when several are compared).
+            let label =
+                if args.samplers.len() > 1 { format!("{} {}", r.planner, r.sampler) } else { r.planner.clone() };
+            match series.iter_mut().find(|s| s.label == label) {
+                Some(s) => s.points.push((r.width, r.success_rate)),
+                None => series.push(LineSeries { label, points: vec![(r.width, r.success_rate)] }),
+            }
+        }
         let title = format!("Success within {} iterations vs corridor width ({} seeds)", args.max_iter, seeds.len());
         let svg = line_plot(&title, "corridor width", "success rate", &series, Some((0.0, 1.0)));
         write_picture(&svg, plot)?;

@@ -57,6 +57,9 @@ pub struct KinoRrtParams {
     /// Nodes (nearest the sample by position) metric regret compares the chosen one with;
     /// 0: no regret measured. Measured only when recording.
     pub regret_nodes: u32,
+    /// Where samples come from (uniform unless a narrow-passage sampler is asked for).
+    #[serde(default)]
+    pub sampler: super::sampler::Sampler,
 }
 
 /// The most candidate controls per steer.
@@ -197,7 +200,8 @@ where
         }
         iterations = it;
         let goal_biased = rng.random() < params.goal_bias;
-        let sample = if goal_biased { goal } else { space.sample_uniform(rng) };
+        let sample =
+            if goal_biased { goal } else { super::sampler::draw(&params.sampler, space, checker, rng, it, 0, sink) };
         emit!(sink, Event::Sample(Sample { iteration: it, state: sample, goal_biased, tree: 0 }));
         let dist = |id: NodeId| space.distance(&tree.states[id as usize], &sample);
         let Some((near, d)) = index.nearest_bounded(&sample, &dist) else { break };

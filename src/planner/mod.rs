@@ -7,6 +7,7 @@ pub mod prm;
 pub mod rrt;
 pub mod rrt_connect;
 pub mod rrt_star;
+pub mod sampler;
 
 pub use rrt::{plan as plan_rrt, RrtParams};
 pub use rrt_connect::plan as plan_rrt_connect;

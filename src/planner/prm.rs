@@ -28,6 +28,9 @@ pub struct PrmParams {
     pub radius: Option<f64>,
     /// Draw budget while building.
     pub max_draws: u64,
+    /// Where milestones are drawn from (uniform unless a narrow-passage sampler is asked for).
+    #[serde(default)]
+    pub sampler: super::sampler::Sampler,
 }
 
 impl PrmParams {
@@ -174,7 +177,7 @@ where
             break;
         }
         it += 1;
-        let q = space.sample_uniform(rng);
+        let q = super::sampler::draw(&params.sampler, space, checker, rng, it, 0, sink);
         emit!(sink, Event::Sample(Sample { iteration: it, state: q.clone(), goal_biased: false, tree: 0 }));
         if checker.state_free(&q) {
             map.add(space, checker, q, (params.k, params.radius), it, sink);

@@ -27,12 +27,23 @@ pub struct RrtParams {
     pub explore: bool,
     /// Nearest-neighbour index.
     pub nn: NnKind,
+    /// Where samples come from (uniform unless a narrow-passage sampler is asked for).
+    #[serde(default)]
+    pub sampler: super::sampler::Sampler,
 }
 
 impl Default for RrtParams {
     /// The tutorial's defaults: step 0.5, goal bias 0.05, 5000 iterations.
     fn default() -> Self {
-        RrtParams { step: 0.5, goal_bias: 0.05, max_iter: 5000, time_limit: None, explore: false, nn: NnKind::KdTree }
+        RrtParams {
+            step: 0.5,
+            goal_bias: 0.05,
+            max_iter: 5000,
+            time_limit: None,
+            explore: false,
+            nn: NnKind::KdTree,
+            sampler: super::sampler::Sampler::Uniform,
+        }
     }
 }
 
@@ -42,6 +53,7 @@ impl RrtParams {
         if !(self.step.is_finite() && self.step > 0.0) {
             return Err(ParamError::new("step", format!("must be a finite number > 0, got {}", self.step)));
         }
+        self.sampler.validate()?;
         super::validate_budget(self.goal_bias, self.max_iter, self.time_limit)
     }
 }
@@ -130,7 +142,11 @@ where
         iterations = it;
         // The tutorial draws random() for the bias test even when the bias is 0.
         let goal_biased = rng.random() < params.goal_bias;
-        let sample = if goal_biased { goal.clone() } else { space.sample_uniform(rng) };
+        let sample = if goal_biased {
+            goal.clone()
+        } else {
+            super::sampler::draw(&params.sampler, space, checker, rng, it, 0, sink)
+        };
         emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
         let dist = |id: NodeId| space.distance(&tree.states[id as usize], &sample);
         let Some((near, d)) = index.nearest(sample.coords(), &dist) else {

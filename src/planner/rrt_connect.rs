@@ -126,7 +126,11 @@ where
         iterations = it;
         let goal_biased = rng.random() < params.goal_bias;
         let other = 1 - active;
-        let sample = if goal_biased { f.states[other as usize].clone() } else { space.sample_uniform(rng) };
+        let sample = if goal_biased {
+            f.states[other as usize].clone()
+        } else {
+            super::sampler::draw(&params.sampler, space, problem.checker, rng, it, active, sink)
+        };
         emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: active }));
         let step = extend(problem, params, &mut f, active, &sample, None, it, sink);
         let new = match step {

@@ -195,7 +195,7 @@ where
         let sample = match best {
             _ if goal_biased => goal.clone(),
             Some((c, _)) if params.informed => space.sample_informed(rng, &problem.start, goal, c),
-            _ => space.sample_uniform(rng),
+            _ => super::sampler::draw(&p.sampler, space, problem.checker, rng, it, 0, sink),
         };
         emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
         let dist = |id: NodeId| {

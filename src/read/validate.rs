@@ -193,6 +193,20 @@ impl Validator {
                 Self::tree(s.tree)?;
                 self.state("state", &s.state)?;
             }
+            Event::SamplerTries(t) => {
+                Self::tree(t.tree)?;
+                if t.sampler.len() > MAX_NAME_LEN {
+                    return Err(bad("sampler", format!("is {} bytes long (at most {MAX_NAME_LEN})", t.sampler.len())));
+                }
+                if t.tries == 0 || t.rejected.len() as u64 > u64::from(t.tries) {
+                    return Err(bad(
+                        "tries",
+                        format!("{} tries cannot have {} rejected points", t.tries, t.rejected.len()),
+                    ));
+                }
+                // The points come from the message itself: its length bounds them.
+                self.path("rejected", &t.rejected, u64::MAX)?;
+            }
             Event::Nearest(n) => {
                 Self::tree(n.tree)?;
                 self.node("node", n.node)?;

@@ -159,6 +159,9 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         svg.poly(&pts, true, &css([0.1, 0.8, 0.3, 0.07]), &css(palette::INFORMED), lw(1.6));
     }
     if layers.samples {
+        for p in &snap.sampler_rejects {
+            svg.circle(px(*p), lw(1.0), &css(palette::SAMPLER_REJECT), "none", 0.0);
+        }
         for (s, goal) in &snap.samples {
             let c = if *goal { css(palette::GOAL) } else { css([0.85, 0.6, 0.0, 0.55]) };
             svg.circle(px(*s), lw(1.3), &c, "none", 0.0);
@@ -284,6 +287,12 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         if let Some(s) = cur.steer {
             svg.circle(px(s), lw(3.0), &css(palette::PATH), "#114411", lw(0.6));
         }
+        // The sampler's rejected tries of this iteration, then the sample they led to.
+        for p in &cur.sampler_rejects {
+            let (q, d) = (px(*p), lw(2.2));
+            svg.line([q[0] - d, q[1] - d], [q[0] + d, q[1] + d], &css(palette::SAMPLER_REJECT), lw(1.0));
+            svg.line([q[0] - d, q[1] + d], [q[0] + d, q[1] - d], &css(palette::SAMPLER_REJECT), lw(1.0));
+        }
         if let Some(s) = cur.sample {
             svg.circle(px(s), lw(3.2), &css(palette::SAMPLE), "#6b4d00", lw(0.8));
         }
@@ -376,6 +385,11 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
     }
     if !snap.tunnels.is_empty() {
         items.push(("tunnels through an obstacle", css(palette::TUNNEL), "line"));
+    }
+    if (layers.current && !snap.current.sampler_rejects.is_empty())
+        || (layers.samples && !snap.sampler_rejects.is_empty())
+    {
+        items.push(("rejected sampler try", css(palette::SAMPLER_REJECT), "dot"));
     }
     if layers.rejected {
         items.push(("rejected edge", css(palette::REJECTED_NOW), "line"));
