@@ -27,3 +27,4 @@ $r plan --map maps/real/warehouse.yaml --start -0.5,5.0 --goal 7.75,1.5 --seed 0
 $r render target/warehouse.mcap --width 700 --out docs/warehouse_rrt.png
 $r plan --map maps/real/maze.map --start 1.5,62.5 --goal 60.5,1.5 --step 2 --seed 0 --max-iter 40000 --mcap target/maze.mcap > /dev/null
 $r render target/maze.mcap --width 600 --out docs/maze_rrt.png
+$r sweep --planners rrt,prm --samplers uniform,bridge,gaussian --widths 1,0.5,0.3,0.2,0.15,0.1,0.07 --seeds 0..20 --plot docs/sampler_sweep.svg

@@ -41,6 +41,8 @@ pub struct RecordingSummary {
     pub shortcut_length: Option<f64>,
     /// Kinodynamic planners: metric regret over the recording, when it holds any.
     pub regret: Option<RegretSummary>,
+    /// Narrow-passage samplers: what the samples cost, when the recording holds any.
+    pub sampler: Option<SamplerCost>,
 }
 
 /// Metric regret over a recording (kinodynamic RRT's `metric_regret`).
@@ -68,6 +70,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
     let (mut outcome, mut path_length, mut shortcut_length, mut first) = (None, None, None, None);
     let (mut iterations, mut invalid_motions) = (0, 0u64);
     let (mut regret_n, mut regret_sum, mut regret_max, mut regret_pos) = (0u64, 0.0f64, 0.0f64, 0u64);
+    let mut sampler: Option<SamplerCost> = None;
     for e in events {
         if let Some(n) = by_kind.get_mut(e.kind() as usize) {
             *n += 1;
@@ -84,6 +87,14 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
             }
             Event::ShortcutFinished(s) => shortcut_length = Some(s.length),
             Event::MotionChecked(m) if !m.valid => invalid_motions += 1,
+            Event::SamplerTries(t) => {
+                let c =
+                    sampler.get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
+                c.samples += 1;
+                c.tries += u64::from(t.tries);
+                c.state_checks += u64::from(t.state_checks);
+                c.fallbacks += u64::from(t.fallback);
+            }
             Event::MetricRegret(r) => {
                 let x = r.chosen_reach - r.best_reach;
                 if x.is_finite() {
@@ -124,6 +135,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         path_length,
         shortcut_length,
         regret,
+        sampler,
     }
 }
 

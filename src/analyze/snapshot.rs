@@ -54,7 +54,7 @@ pub struct CurrentStep {
 }
 
 /// What a narrow-passage sampler cost so far (`sampler_tries` events).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct SamplerCost {
     /// The sampler's name.
     pub sampler: String,

@@ -130,6 +130,16 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
         s.first_solution_iteration.map_or("-".into(), |i| i.to_string())
     );
     println!("  rejection rate {:.1}% of {}", s.rejection_rate * 100.0, s.rejection_of);
+    if let Some(c) = s.sampler.as_ref().filter(|c| c.samples > 0) {
+        println!(
+            "  {} sampler: {} samples, {:.1} tries and {:.1} collision checks a sample, {} fell back to uniform",
+            c.sampler,
+            c.samples,
+            c.tries as f64 / c.samples as f64,
+            c.state_checks as f64 / c.samples as f64,
+            c.fallbacks
+        );
+    }
     if let Some(r) = s.regret {
         println!(
             "  metric regret mean {:.3}, max {:.3}, another node would have done better in {:.0}% of {} iterations",

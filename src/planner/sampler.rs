@@ -221,26 +221,30 @@ mod tests {
             RobotChecker { space: &space, body: PointRobot { world: &w }, mode: crate::collision::EdgeMode::Certified };
         for sampler in [Sampler::Bridge { sigma: 0.8, mix: 1.0 }, Sampler::Gaussian { sigma: 0.3, mix: 1.0 }] {
             let mut rng = ChaChaSource::new(1);
-            let mut near_wall = 0;
+            let (mut accepted, mut near_wall) = (0, 0);
             for it in 0..200 {
                 let mut events = crate::sink::VecSink::<[f64; 2]>::default();
                 let s = draw(&sampler, &space, &checker, &mut rng, it, 0, &mut events);
                 let Some(Event::SamplerTries(t)) = events.0.first() else { panic!("no sampler_tries event") };
                 assert!(t.tries >= 1 && t.tries <= MAX_TRIES && t.state_checks >= t.tries);
                 assert_eq!(t.rejected.len(), (t.tries as usize - 1).min(MAX_RECORDED_REJECTS));
-                if !t.fallback {
-                    assert!(checker.state_free(&s), "{sampler:?} gave {s:?} in collision");
-                    near_wall += usize::from((s[1] - 5.0).abs() < 1.5);
+                if t.fallback {
+                    continue;
                 }
+                accepted += 1;
+                assert!(checker.state_free(&s), "{sampler:?} gave {s:?} in collision");
+                if matches!(sampler, Sampler::Bridge { .. }) {
+                    // Midway between two points of the wall band, and free: inside the gap.
+                    assert!((4.5..=5.5).contains(&s[1]) && (4.9..=5.1).contains(&s[0]), "bridge sample {s:?}");
+                }
+                near_wall += usize::from((s[1] - 5.0).abs() < 1.5);
             }
-            // Uniform samples would fall within 1.5 of the wall band's centre 20 % of the time.
-            assert!(near_wall > 120, "{sampler:?}: {near_wall} of 200 near the wall");
+            // Uniform samples would fall within 1.5 of the wall band's centre 30 % of the time.
+            assert!(
+                accepted > 20 && near_wall * 10 > accepted * 6,
+                "{sampler:?}: {near_wall} of {accepted} near the wall"
+            );
         }
-        // Bridge samples sit in the gap or at the wall's ends: between two obstacle points.
-        let mut rng = ChaChaSource::new(2);
-        let mut events = crate::sink::VecSink::<[f64; 2]>::default();
-        let s = draw(&Sampler::Bridge { sigma: 0.8, mix: 1.0 }, &space, &checker, &mut rng, 1, 0, &mut events);
-        assert!((s[1] - 5.0).abs() < 1.3, "{s:?}");
     }
 
     #[test]

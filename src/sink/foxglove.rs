@@ -275,6 +275,9 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
     if let Some(p) = f.nearest {
         current.spheres.push(sphere(p, 0.14, palette::NEAREST, 0.04));
     }
+    for p in &f.sampler_rejects {
+        current.spheres.push(sphere(*p, 0.07, palette::SAMPLER_REJECT, 0.04));
+    }
     if let Some(s) = f.steer {
         current.lines.push(segments(&[s], 0.03, palette::SAMPLE, 0.03));
     }

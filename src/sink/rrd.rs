@@ -381,6 +381,12 @@ impl RrdSink {
             radii.push(0.08);
             labels.push("nearest");
         }
+        for p in &f.sampler_rejects {
+            points.push(p32(*p));
+            colors.push(rgba(palette::SAMPLER_REJECT));
+            radii.push(0.04);
+            labels.push("rejected sampler try");
+        }
         for c in f.rejected_now.iter().filter_map(|(_, c)| *c) {
             points.push(p32(c));
             colors.push(rgba(palette::REJECTED_NOW));

@@ -75,6 +75,8 @@ pub struct Frame {
     pub sample: Option<([f64; 2], bool)>,
     /// This iteration's nearest node position.
     pub nearest: Option<[f64; 2]>,
+    /// Where this iteration's rejected sampler tries started (bridge / Gaussian samplers).
+    pub sampler_rejects: Vec<[f64; 2]>,
     /// This iteration's steer segment.
     pub steer: Option<Seg>,
     /// Edges rejected this iteration, with contact points.
@@ -318,6 +320,7 @@ impl SceneTracker {
                 f.sample = Some((xy(&e.state), e.goal_biased));
                 f.stats.samples += 1;
             }
+            Event::SamplerTries(e) => f.sampler_rejects = e.rejected.iter().map(xy).collect(),
             Event::Nearest(e) => f.nearest = self.node_xy.get(e.node as usize).copied(),
             Event::SampleSkipped(_) => f.stats.skipped += 1,
             Event::Steer(e) => {

@@ -27,3 +27,4 @@ mod real_maps;
 mod record;
 mod reference;
 mod robots;
+mod samplers;
