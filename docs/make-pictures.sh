@@ -28,3 +28,6 @@ $r render target/warehouse.mcap --width 700 --out docs/warehouse_rrt.png
 $r plan --map maps/real/maze.map --start 1.5,62.5 --goal 60.5,1.5 --step 2 --seed 0 --max-iter 40000 --mcap target/maze.mcap > /dev/null
 $r render target/maze.mcap --width 600 --out docs/maze_rrt.png
 $r sweep --planners rrt,prm --samplers uniform,bridge,gaussian --widths 1,0.5,0.3,0.2,0.15,0.1,0.07 --seeds 0..20 --plot docs/sampler_sweep.svg
+# Smoothing with time parameterisation: the timed path on the map and its limits over time.
+$r plan --map maps/cluttered.toml --seed 2 --max-iter 20000 --v-max 2,1 --a-max 1,0.5 --mcap target/timed.mcap > /dev/null
+$r render target/timed.mcap --width 600 --out docs/timed_cluttered.png --trajectory-plot docs/timed_cluttered_limits.png

@@ -516,6 +516,43 @@ pub struct MotionChecked<Q> {
     pub obstacle: Option<u32>,
 }
 
+/// The solution smoothed and time-parameterised (`--v-max`, `--a-max`): linear segments with
+/// parabolic blends through the (shortcut) path's waypoints under per-axis velocity and
+/// acceleration limits, described exactly (waypoints, segment and half-blend durations) and
+/// sampled every `dt` (the last sample at `duration`). After `shortcut_finished`, at step
+/// `step` of the shortcut timeline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TimedTrajectory<Q> {
+    /// The run's last iteration.
+    pub iteration: u64,
+    /// Position on the shortcut timeline (after the shortcut's own steps).
+    pub step: u32,
+    /// Velocity limit of each axis.
+    pub v_max: Vec<f64>,
+    /// Acceleration limit of each axis.
+    pub a_max: Vec<f64>,
+    /// The waypoints the segments join (the blends round their corners).
+    pub waypoints: Vec<Q>,
+    /// Each segment's duration along its line, seconds.
+    pub segment_durations: Vec<f64>,
+    /// Each waypoint's half-blend duration, seconds (first and last: speeding up, stopping).
+    pub half_blends: Vec<f64>,
+    /// Total duration, seconds.
+    pub duration: f64,
+    /// The duration of the same waypoints with a stop at each (no smoothing), seconds.
+    pub stop_and_go_duration: f64,
+    /// Sampling interval of the samples below, seconds.
+    pub dt: f64,
+    /// Sample times.
+    pub times: Vec<f64>,
+    /// Positions at those times.
+    pub positions: Vec<Q>,
+    /// Velocities at those times.
+    pub velocities: Vec<Vec<f64>>,
+    /// Accelerations at those times.
+    pub accelerations: Vec<Vec<f64>>,
+}
+
 /// How a narrow-passage sampler (`--sampler bridge|gaussian`) found this iteration's sample,
 /// just before its `sample`: the tries it took (the accepted one included), the collision
 /// checks they cost, and the first point of each rejected try (the first 32). Not emitted for
@@ -790,6 +827,8 @@ events! {
     PathTrajectory(PathTrajectory<Q>) = "path_trajectory";
     /// See [`SamplerTries`].
     SamplerTries(SamplerTries<Q>) = "sampler_tries";
+    /// See [`TimedTrajectory`].
+    TimedTrajectory(TimedTrajectory<Q>) = "timed_trajectory";
 }
 
 impl EventKind {
@@ -833,6 +872,7 @@ impl<Q> Event<Q> {
         match self {
             Event::ShortcutAttempt(e) => Some(e.attempt),
             Event::ShortcutFinished(e) => Some(e.tries + 1),
+            Event::TimedTrajectory(e) => Some(e.step),
             _ => None,
         }
     }

@@ -22,6 +22,8 @@ pub mod palette {
     pub const TREE: [f64; 4] = [0.25, 0.55, 0.95, 1.0];
     /// The goal tree of a bidirectional planner.
     pub const GOAL_TREE: [f64; 4] = [0.93, 0.55, 0.12, 1.0];
+    /// The smoothed, time-parameterised path.
+    pub const TIMED: [f64; 4] = [0.75, 0.1, 0.75, 1.0];
     /// A narrow-passage sampler's rejected try (where it started).
     pub const SAMPLER_REJECT: [f64; 4] = [0.45, 0.45, 0.5, 0.8];
     /// Paths of a PRM's extra queries.

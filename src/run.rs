@@ -8,6 +8,10 @@ use crate::map::{Map, RobotSpec};
 use crate::nn::NnKind;
 use crate::planner::kino_rrt::{ControlSet, KinoRrtParams};
 use crate::planner::sampler::Sampler;
+use crate::postprocess::timing::Limits;
+
+/// The time-parameterised trajectory's default sampling interval, seconds.
+pub const DEFAULT_TRAJECTORY_DT: f64 = 0.01;
 use crate::planner::{plan_rrt, ParamError, PlanResult, Problem, RrtParams};
 use crate::postprocess::{shortcut, shortcut_seed_for};
 use crate::recording::{fnv1a_hex, RunHeader, VERSION};
@@ -122,6 +126,10 @@ pub struct RunSpec {
     pub controls: ControlSet,
     /// Kinodynamic RRT: nodes metric regret compares with (0: none).
     pub regret_nodes: u32,
+    /// Smoothing with time parameterisation of the solution under these limits (`None`: off).
+    pub timing: Option<Limits>,
+    /// The time-parameterised trajectory's sampling interval, seconds.
+    pub trajectory_dt: f64,
 }
 
 impl RunSpec {
@@ -149,6 +157,8 @@ impl RunSpec {
             duration: 1.0,
             controls: ControlSet::Random(8),
             regret_nodes: 16,
+            timing: None,
+            trajectory_dt: DEFAULT_TRAJECTORY_DT,
         }
     }
 
@@ -222,6 +232,15 @@ impl RunSpec {
             }
             .validate()?;
         }
+        if let Some(l) = &self.timing {
+            l.for_axes(l.v_max.len().max(l.a_max.len()).max(1)).map_err(|e| ParamError::new("v_max", e.to_string()))?;
+            if !(self.trajectory_dt.is_finite() && self.trajectory_dt > 0.0) {
+                return Err(ParamError::new(
+                    "trajectory_dt",
+                    format!("must be a finite number > 0, got {}", self.trajectory_dt),
+                ));
+            }
+        }
         if self.planner == PlannerKind::Astar && !(self.resolution.is_finite() && self.resolution > 0.0) {
             return Err(ParamError::new("resolution", format!("must be a finite number > 0, got {}", self.resolution)));
         }
@@ -274,6 +293,11 @@ impl RunSpec {
                 }
             }
             // Recorded only when not the default, so point-robot recordings keep their bytes.
+            if let Some(l) = &self.timing {
+                o.insert("v_max".into(), l.v_max.clone().into());
+                o.insert("a_max".into(), l.a_max.clone().into());
+                o.insert("trajectory_dt".into(), self.trajectory_dt.into());
+            }
             if let Some((sigma, mix)) = self.params.sampler.sigma_mix() {
                 o.insert("sampler".into(), self.params.sampler.name().into());
                 o.insert("sampler_sigma".into(), sigma.into());
@@ -337,6 +361,11 @@ impl RunSpec {
             if !self.propagate {
                 c.push("--no-propagate".into());
             }
+        }
+        if let Some(l) = &self.timing {
+            let list = |v: &[f64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
+            c.extend(["--v-max".into(), list(&l.v_max), "--a-max".into(), list(&l.a_max)]);
+            c.extend(["--trajectory-dt".into(), self.trajectory_dt.to_string()]);
         }
         if let Some((sigma, mix)) = self.params.sampler.sigma_mix() {
             c.extend(["--sampler".into(), self.params.sampler.name().to_string()]);
@@ -456,6 +485,16 @@ impl RunSpec {
                     .map_err(|e| ParamError::new("controls", format!("not a control set: {e}")))?,
             },
             regret_nodes: p.get("regret_nodes").and_then(|v| v.as_u64()).unwrap_or(16).min(u64::from(u32::MAX)) as u32,
+            timing: match (p.get("v_max"), p.get("a_max")) {
+                (Some(v), Some(a)) => Some(Limits {
+                    v_max: serde_json::from_value(v.clone())
+                        .map_err(|e| ParamError::new("v_max", format!("not a list of numbers: {e}")))?,
+                    a_max: serde_json::from_value(a.clone())
+                        .map_err(|e| ParamError::new("a_max", format!("not a list of numbers: {e}")))?,
+                }),
+                _ => None,
+            },
+            trajectory_dt: p.get("trajectory_dt").and_then(|v| v.as_f64()).unwrap_or(DEFAULT_TRAJECTORY_DT),
         })
     }
 }
@@ -507,6 +546,8 @@ pub struct RunOutput {
     pub shortcut_length: Option<f64>,
     /// Wall-clock planning time in seconds (planner only, not shortcutting or I/O).
     pub planning_seconds: f64,
+    /// The smoothed, time-parameterised solution (`--v-max`, `--a-max`).
+    pub trajectory: Option<crate::postprocess::timing::Blended>,
 }
 
 impl RunOutput {
@@ -542,13 +583,85 @@ pub fn execute_in<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mu
     spec.validate()?;
     let map = scenario.map;
     if spec.planner == PlannerKind::Astar {
-        return grid_astar(scenario, spec, sink);
+        let mut out = grid_astar(scenario, spec, sink)?;
+        time_parameterise(scenario, spec, &mut out, sink)?;
+        return Ok(out);
     }
     if spec.planner == PlannerKind::KinoRrt {
         return kino_rrt(scenario, spec, sink);
     }
     check_supported(scenario, spec)?;
-    crate::with_problem!(scenario, |space, checker| run_in(&space, &checker, map, spec, sink))
+    let mut out = crate::with_problem!(scenario, |space, checker| run_in(&space, &checker, map, spec, sink))?;
+    time_parameterise(scenario, spec, &mut out, sink)?;
+    Ok(out)
+}
+
+/// The most samples a time-parameterised trajectory records (its `dt` grows to stay within).
+pub const MAX_TRAJECTORY_SAMPLES: usize = 100_000;
+
+/// Smooths and time-parameterises the solution (`spec.timing`): the shortcut path, else the
+/// planner's, with each blend's triangle checked exactly against the obstacles (for a disk,
+/// kept farther than its radius from them). Records a `timed_trajectory` event.
+fn time_parameterise<S: RunSink>(
+    scenario: &Scenario<'_>,
+    spec: &RunSpec,
+    out: &mut RunOutput,
+    sink: &mut S,
+) -> Result<(), ParamError> {
+    use crate::postprocess::timing;
+    let Some(limits) = &spec.timing else { return Ok(()) };
+    let Some(path) = out.shortcut_path.clone().or_else(|| out.result.path().map(|p| p.to_vec())) else {
+        return Ok(());
+    };
+    let limits = limits.for_axes(2).map_err(|e| ParamError::new("v_max", e.to_string()))?;
+    let radius = match &scenario.map.robot {
+        RobotSpec::Disk { radius } => *radius,
+        _ => 0.0,
+    };
+    let world = &scenario.world;
+    let blend_free = |t: &[Vec<f64>; 3]| {
+        let (ab, ac) = ([t[1][0] - t[0][0], t[1][1] - t[0][1]], [t[2][0] - t[0][0], t[2][1] - t[0][1]]);
+        let cross = ab[0] * ac[1] - ab[1] * ac[0];
+        if cross.abs() <= 1e-12 * ab[0].hypot(ab[1]) * ac[0].hypot(ac[1]) {
+            return true; // a straight continuation: the blend lies on the path itself
+        }
+        let p = |q: &Vec<f64>| parry2d_f64::math::Vector::new(q[0], q[1]);
+        let tri = parry2d_f64::shape::Triangle::new(p(&t[0]), p(&t[1]), p(&t[2]));
+        let pose = parry2d_f64::math::Pose::IDENTITY;
+        let corner = [t[1][0], t[1][1]];
+        if radius > 0.0 {
+            world.shape_clearance(&tri, &pose, corner, 2.0 * radius + 1.0).0 > radius
+        } else {
+            world.shape_free(&tri, &pose, corner)
+        }
+    };
+    let blended =
+        timing::parameterise(&path, &limits, blend_free).map_err(|e| ParamError::new("v_max", e.to_string()))?;
+    let duration = blended.duration();
+    let dt = spec.trajectory_dt.max(duration / MAX_TRAJECTORY_SAMPLES as f64);
+    let (times, points) = timing::sample(&blended, dt);
+    let xy = |q: &[f64]| [q[0], q[1]];
+    let event: crate::event::Event<[f64; 2]> = crate::event::Event::TimedTrajectory(crate::event::TimedTrajectory {
+        iteration: out.result.iterations,
+        step: spec.effective_shortcut() + 2,
+        v_max: limits.v_max.clone(),
+        a_max: limits.a_max.clone(),
+        waypoints: blended.waypoints.iter().map(|q| xy(q)).collect(),
+        segment_durations: blended.segment_durations.clone(),
+        half_blends: blended.half_blends.clone(),
+        duration,
+        stop_and_go_duration: blended.stop_and_go,
+        dt,
+        times,
+        positions: points.iter().map(|p| xy(&p.position)).collect(),
+        velocities: points.iter().map(|p| p.velocity.clone()).collect(),
+        accelerations: points.iter().map(|p| p.acceleration.clone()).collect(),
+    });
+    if crate::planner::recording_on::<[f64; 2], S>(sink) {
+        EventSink::<[f64; 2]>::record(sink, &event);
+    }
+    out.trajectory = Some(blended);
+    Ok(())
 }
 
 /// Runs `spec` with a concrete space and checker: the map's configurations become states.
@@ -620,6 +733,16 @@ pub fn check_supported(scenario: &Scenario<'_>, spec: &RunSpec) -> Result<(), Pa
                 "{} joins states by straight lines, which a car cannot drive (it cannot move sideways); \
                  the car plans with `--planner kino-rrt`, whose edges are simulated trajectories",
                 spec.planner.name()
+            ),
+        ));
+    }
+    if spec.timing.is_some() && !matches!(scenario.map.robot, RobotSpec::Point | RobotSpec::Disk { .. }) {
+        return Err(ParamError::new(
+            "v_max",
+            format!(
+                "smoothing with time parameterisation is for point and disk robots (a blend is certified by its \
+                 workspace triangle); this map's robot is a {}",
+                scenario.map.robot.kind()
             ),
         ));
     }
@@ -701,6 +824,7 @@ fn grid_astar<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S)
         path_length,
         shortcut_length,
         planning_seconds,
+        trajectory: None,
     })
 }
 
@@ -747,6 +871,7 @@ fn kino_rrt<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -
         path_length,
         shortcut_length: None,
         planning_seconds,
+        trajectory: None,
     })
 }
 
@@ -858,5 +983,6 @@ where
         path_length,
         shortcut_length,
         planning_seconds,
+        trajectory: None,
     })
 }

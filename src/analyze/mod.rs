@@ -43,6 +43,8 @@ pub struct RecordingSummary {
     pub regret: Option<RegretSummary>,
     /// Narrow-passage samplers: what the samples cost, when the recording holds any.
     pub sampler: Option<SamplerCost>,
+    /// The time-parameterised trajectory's duration and the stop-at-every-waypoint one.
+    pub timed: Option<(f64, f64)>,
 }
 
 /// Metric regret over a recording (kinodynamic RRT's `metric_regret`).
@@ -71,6 +73,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
     let (mut iterations, mut invalid_motions) = (0, 0u64);
     let (mut regret_n, mut regret_sum, mut regret_max, mut regret_pos) = (0u64, 0.0f64, 0.0f64, 0u64);
     let mut sampler: Option<SamplerCost> = None;
+    let mut timed = None;
     for e in events {
         if let Some(n) = by_kind.get_mut(e.kind() as usize) {
             *n += 1;
@@ -87,6 +90,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
             }
             Event::ShortcutFinished(s) => shortcut_length = Some(s.length),
             Event::MotionChecked(m) if !m.valid => invalid_motions += 1,
+            Event::TimedTrajectory(t) => timed = Some((t.duration, t.stop_and_go_duration)),
             Event::SamplerTries(t) => {
                 let c =
                     sampler.get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
@@ -136,6 +140,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         shortcut_length,
         regret,
         sampler,
+        timed,
     }
 }
 

@@ -133,6 +133,10 @@ pub struct Snapshot {
     pub sampler_rejects: Vec<[f64; 2]>,
     /// The narrow-passage sampler's cost so far; `None` for uniform sampling.
     pub sampler_cost: Option<SamplerCost>,
+    /// The smoothed, time-parameterised solution (`--v-max`, `--a-max`), once recorded.
+    pub timed: Option<crate::event::TimedTrajectory<Vec<f64>>>,
+    /// Its positions as drawn.
+    pub timed_path: Vec<[f64; 2]>,
 }
 
 impl Snapshot {
@@ -270,6 +274,10 @@ impl Snapshot {
                         self.path_states = f.path.clone();
                     }
                 }
+            }
+            Event::TimedTrajectory(t) => {
+                self.timed_path = t.positions.iter().map(|q| xy(q)).collect();
+                self.timed = Some(t.clone());
             }
             Event::ShortcutFinished(s) => {
                 self.shortcut = s.path.iter().map(|q| xy(q)).collect();

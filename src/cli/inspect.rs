@@ -140,6 +140,9 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
             c.fallbacks
         );
     }
+    if let Some((d, stop)) = s.timed {
+        println!("  timed trajectory {d:.4} s (stopping at every waypoint: {stop:.4} s)");
+    }
     if let Some(r) = s.regret {
         println!(
             "  metric regret mean {:.3}, max {:.3}, another node would have done better in {:.0}% of {} iterations",

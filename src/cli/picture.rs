@@ -116,6 +116,11 @@ pub struct RenderArgs {
     /// this picture (`.png` or `.svg`; kinodynamic recordings, which record a trajectory).
     #[arg(long)]
     pub speed_plot: Option<PathBuf>,
+    /// Also draw the time-parameterised trajectory's velocity and acceleration of each axis,
+    /// each over its limit (so the limits are the lines at -1 and 1), to this picture
+    /// (recordings made with `--v-max` and `--a-max`).
+    #[arg(long)]
+    pub trajectory_plot: Option<PathBuf>,
     #[command(flatten)]
     pub picture: PictureArgs,
 }
@@ -142,6 +147,30 @@ fn speed_plot(map: &Map, t: &rrtrace::event::PathTrajectory<Vec<f64>>) -> rrtrac
         series.push(LineSeries { label: "v_min".into(), points: vec![(0.0, car.v_min), (end, car.v_min)] });
     }
     line_plot("The path over time", "time (s)", "value", &series, None)
+}
+
+/// Velocity and acceleration of each axis over its limit, against time.
+fn trajectory_plot(t: &rrtrace::event::TimedTrajectory<Vec<f64>>) -> rrtrace::render::Svg {
+    use rrtrace::render::{line_plot, LineSeries};
+    let axes = ["x", "y"];
+    let mut series = Vec::new();
+    for (name, values, limits) in [("v", &t.velocities, &t.v_max), ("a", &t.accelerations, &t.a_max)] {
+        for (i, axis) in axes.iter().enumerate() {
+            let Some(&limit) = limits.get(i) else { continue };
+            series.push(LineSeries {
+                label: format!("{name}{axis} / {limit}"),
+                points: t.times.iter().zip(values.iter()).filter_map(|(&x, v)| Some((x, v.get(i)? / limit))).collect(),
+            });
+        }
+    }
+    let end = t.duration;
+    series
+        .push(LineSeries {
+            label: "limits ±1".into(), points: vec![(0.0, 1.0), (end, 1.0), (end, -1.0), (0.0, -1.0)]
+        });
+    let title =
+        format!("Timed trajectory: {:.2} s (stopping at every waypoint: {:.2} s)", t.duration, t.stop_and_go_duration);
+    line_plot(&title, "time (s)", "fraction of the limit", &series, Some((-1.1, 1.1)))
 }
 
 fn embedded_map(header: &RunHeader, recording: &Path) -> anyhow::Result<Map> {
@@ -251,6 +280,17 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
             out.display(),
             t.states.len()
         );
+    }
+    if let Some(out) = &args.trajectory_plot {
+        let Some(t) = &snap.timed else {
+            return Err(InputError(format!(
+                "--trajectory-plot: {} records no timed trajectory (plan with --v-max and --a-max)",
+                args.recording.display()
+            ))
+            .into());
+        };
+        write_picture(&trajectory_plot(t), out)?;
+        println!("wrote {} (velocity and acceleration over their limits, {} samples)", out.display(), t.times.len());
     }
     println!(
         "wrote {} ({}x{}, iteration {}, {} nodes)",

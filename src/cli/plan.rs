@@ -114,6 +114,16 @@ pub struct PlannerArgs {
     /// {-max_accel, 0, max_accel} x {-max_steer, 0, max_steer}).
     #[arg(long, value_enum, default_value = "random")]
     pub control_set: ControlSetArg,
+    /// Smooth and time-parameterise the solution (after shortcutting): velocity limit of each
+    /// axis (`V` for all, or `VX,VY`); needs `--a-max`. Point and disk robots.
+    #[arg(long, value_name = "V[,V]")]
+    pub v_max: Option<super::plan::Configuration>,
+    /// Acceleration limit of each axis (`A` or `AX,AY`), with `--v-max`.
+    #[arg(long, value_name = "A[,A]")]
+    pub a_max: Option<super::plan::Configuration>,
+    /// Sampling interval of the time-parameterised trajectory, seconds.
+    #[arg(long, default_value_t = rrtrace::run::DEFAULT_TRAJECTORY_DT)]
+    pub trajectory_dt: f64,
     /// Car (kino-rrt): nodes nearest the sample that metric regret compares the chosen one with (0: off).
     #[arg(long, default_value_t = 16)]
     pub regret_nodes: u32,
@@ -192,6 +202,15 @@ impl PlannerArgs {
                 ControlSetArg::Fixed => rrtrace::planner::kino_rrt::ControlSet::Fixed,
             },
             regret_nodes: self.regret_nodes,
+            timing: match (&self.v_max, &self.a_max) {
+                (Some(v), Some(a)) => {
+                    Some(rrtrace::postprocess::timing::Limits { v_max: v.0.clone(), a_max: a.0.clone() })
+                }
+                (None, None) => None,
+                (Some(_), None) => return Err(InputError("--v-max: needs --a-max too".into())),
+                (None, Some(_)) => return Err(InputError("--a-max: needs --v-max too".into())),
+            },
+            trajectory_dt: self.trajectory_dt,
         };
         spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
         Ok(spec)
@@ -403,6 +422,8 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
             "first_solution_iteration": result.first_solution_iteration,
             "shortcut_path": out.shortcut_path,
             "shortcut_length": out.shortcut_length(),
+            "trajectory_duration": out.trajectory.as_ref().map(|t| t.duration()),
+            "stop_and_go_duration": out.trajectory.as_ref().map(|t| t.stop_and_go),
             "events": events,
             "files": files,
             "planning_s": out.planning_seconds,
@@ -435,6 +456,15 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
     }
     if let (Some(p), Some(l)) = (&out.shortcut_path, out.shortcut_length()) {
         println!("  shortcut ({} tries): {} waypoints, length {l:.2}", spec.shortcut, p.len());
+    }
+    if let Some(t) = &out.trajectory {
+        let stop = t.stop_and_go;
+        println!(
+            "  timed trajectory: {:.2} s with parabolic blends (stopping at each waypoint: {stop:.2} s), v_max {:?}, a_max {:?}",
+            t.duration(),
+            t.limits.v_max,
+            t.limits.a_max
+        );
     }
     if spec.planner.is_anytime() {
         if let (Some(first), Some(best)) = (result.first_solution_iteration, result.best_cost) {

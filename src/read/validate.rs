@@ -193,6 +193,44 @@ impl Validator {
                 Self::tree(s.tree)?;
                 self.state("state", &s.state)?;
             }
+            Event::TimedTrajectory(t) => {
+                let n = t.waypoints.len();
+                if t.segment_durations.len() + 1 != n || t.half_blends.len() != n {
+                    return Err(bad(
+                        "segment_durations",
+                        format!(
+                            "{} segments and {} blends for {n} waypoints",
+                            t.segment_durations.len(),
+                            t.half_blends.len()
+                        ),
+                    ));
+                }
+                let m = t.times.len();
+                if t.positions.len() != m || t.velocities.len() != m || t.accelerations.len() != m {
+                    return Err(bad("positions", format!("samples of unequal lengths for {m} times")));
+                }
+                for (field, xs) in [
+                    ("v_max", &t.v_max),
+                    ("a_max", &t.a_max),
+                    ("segment_durations", &t.segment_durations),
+                    ("half_blends", &t.half_blends),
+                    ("times", &t.times),
+                ] {
+                    for x in xs.iter() {
+                        Self::finite(field, *x)?;
+                    }
+                }
+                Self::finite("duration", t.duration)?;
+                Self::finite("stop_and_go_duration", t.stop_and_go_duration)?;
+                // The points come from the message itself: its length bounds them.
+                self.path("waypoints", &t.waypoints, u64::MAX)?;
+                self.path("positions", &t.positions, u64::MAX)?;
+                for v in t.velocities.iter().chain(&t.accelerations) {
+                    for x in v {
+                        Self::finite("velocities", *x)?;
+                    }
+                }
+            }
             Event::SamplerTries(t) => {
                 Self::tree(t.tree)?;
                 if t.sampler.len() > MAX_NAME_LEN {

@@ -97,8 +97,11 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[LineSeries
         if p.len() >= 2 {
             svg.poly(&p, false, "none", &c, 2.2);
         }
-        for q in &p {
-            svg.circle(*q, 3.2, &c, "white", 1.0);
+        // Markers for measured points; a dense series is a curve.
+        if p.len() <= 60 {
+            for q in &p {
+                svg.circle(*q, 3.2, &c, "white", 1.0);
+            }
         }
         let lx = left + 10.0 + 170.0 * i as f64;
         svg.line([lx, h as f64 - 22.0], [lx + 22.0, h as f64 - 22.0], &c, 3.0);

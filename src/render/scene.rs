@@ -254,6 +254,10 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         let pts: Vec<[f64; 2]> = snap.shortcut.iter().map(|&p| px(p)).collect();
         svg.poly(&pts, false, "none", &css(palette::SHORTCUT), lw(2.6));
     }
+    if layers.shortcut && snap.timed_path.len() >= 2 {
+        let pts: Vec<[f64; 2]> = snap.timed_path.iter().map(|&p| px(p)).collect();
+        svg.poly(&pts, false, "none", &css(palette::TIMED), lw(1.8));
+    }
     if layers.current {
         let cur = &snap.current;
         if let (Some(n), Some(s)) = (cur.nearest.and_then(|n| snap.nodes.get(n as usize)), cur.sample) {
@@ -404,6 +408,9 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
     }
     if layers.shortcut {
         items.push(("shortcut", css(palette::SHORTCUT), "line"));
+        if !snap.timed_path.is_empty() {
+            items.push(("smoothed, timed", css(palette::TIMED), "line"));
+        }
     }
     if layers.voronoi {
         items.push(("Voronoi cell (darker = larger)", css([0.55, 0.35, 0.85, 0.45]), "box"));

@@ -565,6 +565,45 @@ impl RrdSink {
     }
 }
 
+impl RrdSink {
+    /// The time-parameterised trajectory: its path in the world, and position, velocity and
+    /// acceleration of each axis (with the limits) as time series on `path_time`.
+    fn log_timed_trajectory<Q: State>(&mut self, t: &crate::event::TimedTrajectory<Q>) {
+        let pts: Vec<[f32; 2]> = t
+            .positions
+            .iter()
+            .map(|q| {
+                let c = q.coords();
+                [c[0] as f32, c.get(1).copied().unwrap_or(0.0) as f32]
+            })
+            .collect();
+        self.log(
+            "world/timed_path",
+            &rerun::LineStrips2D::new([pts]).with_colors([rgba(palette::TIMED)]).with_radii([0.02]),
+        );
+        let axes = ["x", "y"];
+        for (k, time) in t.times.iter().enumerate() {
+            self.rec.set_duration_secs(PATH_TIME_TIMELINE, *time);
+            let coords = t.positions[k].coords();
+            for (i, axis) in axes.iter().enumerate() {
+                if let (Some(p), Some(v), Some(a)) = (coords.get(i), t.velocities[k].get(i), t.accelerations[k].get(i))
+                {
+                    self.log(&format!("trajectory/position/{axis}"), &Scalars::single(*p));
+                    self.log(&format!("trajectory/velocity/{axis}"), &Scalars::single(*v));
+                    self.log(&format!("trajectory/acceleration/{axis}"), &Scalars::single(*a));
+                }
+                if k == 0 || k + 1 == t.times.len() {
+                    if let (Some(v), Some(a)) = (t.v_max.get(i), t.a_max.get(i)) {
+                        self.log(&format!("trajectory/velocity/limit_{axis}"), &Scalars::single(*v));
+                        self.log(&format!("trajectory/acceleration/limit_{axis}"), &Scalars::single(*a));
+                    }
+                }
+            }
+        }
+        self.rec.disable_timeline(PATH_TIME_TIMELINE);
+    }
+}
+
 /// The timeline of a kinodynamic solution's own time (seconds along the trajectory).
 pub const PATH_TIME_TIMELINE: &str = "path_time";
 
@@ -580,6 +619,9 @@ impl<Q: State> EventSink<Q> for RrdSink {
             }
             if let Some(view) = self.tracker.shortcut(event) {
                 self.log_shortcut(event.iteration(), &view);
+            }
+            if let Event::TimedTrajectory(t) = event {
+                self.log_timed_trajectory(t);
             }
             return;
         }

@@ -28,3 +28,4 @@ mod record;
 mod reference;
 mod robots;
 mod samplers;
+mod timing;
