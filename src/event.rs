@@ -516,6 +516,33 @@ pub struct MotionChecked<Q> {
     pub obstacle: Option<u32>,
 }
 
+/// What a lazy planner did with an edge (`lazy-rrt`, `lazy-prm`): added without a collision
+/// check (`deferred`), checked once it lay on a candidate path (`valid`), or found in
+/// collision then and removed (`removed`; lazy RRT also prunes the subtree below it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum LazyStatus {
+    /// Added unchecked.
+    Deferred,
+    /// Checked late, free.
+    Valid,
+    /// Checked late, in collision: removed.
+    Removed,
+}
+
+/// An edge of a lazy planner changed status (see [`LazyStatus`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct LazyEdge {
+    /// Iteration.
+    pub iteration: u64,
+    /// One end (lazy RRT: the parent).
+    pub from: NodeId,
+    /// The other end (lazy RRT: the child).
+    pub to: NodeId,
+    /// What happened.
+    pub status: LazyStatus,
+}
+
 /// The solution smoothed and time-parameterised (`--v-max`, `--a-max`): linear segments with
 /// parabolic blends through the (shortcut) path's waypoints under per-axis velocity and
 /// acceleration limits, described exactly (waypoints, segment and half-blend durations) and
@@ -829,6 +856,8 @@ events! {
     SamplerTries(SamplerTries<Q>) = "sampler_tries";
     /// See [`TimedTrajectory`].
     TimedTrajectory(TimedTrajectory<Q>) = "timed_trajectory";
+    /// See [`LazyEdge`].
+    LazyEdge(LazyEdge) = "lazy_edge";
 }
 
 impl EventKind {

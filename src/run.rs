@@ -40,6 +40,10 @@ pub enum PlannerKind {
     Prm,
     /// Kinodynamic RRT (the car): every edge a simulated trajectory under a chosen control.
     KinoRrt,
+    /// Lazy RRT: edges deferred until a candidate path exists, then checked from the root.
+    LazyRrt,
+    /// Lazy PRM: roadmap edges unchecked; a query checks its candidate path, removes bad edges.
+    LazyPrm,
 }
 
 impl PlannerKind {
@@ -53,6 +57,8 @@ impl PlannerKind {
             PlannerKind::Astar => "astar",
             PlannerKind::Prm => "prm",
             PlannerKind::KinoRrt => "kino-rrt",
+            PlannerKind::LazyRrt => "lazy-rrt",
+            PlannerKind::LazyPrm => "lazy-prm",
         }
     }
 
@@ -66,6 +72,11 @@ impl PlannerKind {
         PlannerKind::Prm,
     ];
 
+    /// Whether the planner builds a roadmap (takes `prm_nodes`, `k`, `prm_radius`).
+    pub fn is_prm(self) -> bool {
+        matches!(self, PlannerKind::Prm | PlannerKind::LazyPrm)
+    }
+
     /// Whether the planner is RRT* or a variant of it (takes `gamma` and `propagate`).
     pub fn is_star(self) -> bool {
         matches!(self, PlannerKind::RrtStar | PlannerKind::InformedRrtStar)
@@ -73,7 +84,10 @@ impl PlannerKind {
 
     /// The planner called `name` (as in files and on the command line).
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().chain([PlannerKind::KinoRrt]).find(|k| k.name() == name)
+        Self::ALL
+            .into_iter()
+            .chain([PlannerKind::KinoRrt, PlannerKind::LazyRrt, PlannerKind::LazyPrm])
+            .find(|k| k.name() == name)
     }
 
     /// Whether the planner runs to its budget (anytime) rather than stopping at a first path.
@@ -222,13 +236,14 @@ impl RunSpec {
         if self.planner.is_star() {
             self.star_params().validate()?;
         }
-        if self.planner == PlannerKind::Prm {
+        if self.planner.is_prm() {
             crate::planner::prm::PrmParams {
                 nodes: self.prm_nodes,
                 k: self.k,
                 radius: self.prm_radius,
                 max_draws: self.params.max_iter,
                 sampler: self.params.sampler,
+                lazy: false,
             }
             .validate()?;
         }
@@ -285,7 +300,7 @@ impl RunSpec {
             if self.planner == PlannerKind::Astar {
                 o.insert("resolution".into(), self.resolution.into());
             }
-            if self.planner == PlannerKind::Prm {
+            if self.planner.is_prm() {
                 o.insert("prm_nodes".into(), self.prm_nodes.into());
                 o.insert("k".into(), self.k.into());
                 if let Some(r) = self.prm_radius {
@@ -349,7 +364,7 @@ impl RunSpec {
         if self.planner == PlannerKind::Astar {
             arg("resolution", self.resolution.to_string());
         }
-        if self.planner == PlannerKind::Prm {
+        if self.planner.is_prm() {
             arg("prm-nodes", self.prm_nodes.to_string());
             arg("k", self.k.to_string());
             if let Some(r) = self.prm_radius {
@@ -947,13 +962,15 @@ where
         PlannerKind::RrtStar | PlannerKind::InformedRrtStar => {
             crate::planner::plan_rrt_star(problem, &spec.star_params(), rng, sink)?
         }
-        PlannerKind::Prm => {
+        PlannerKind::LazyRrt => crate::planner::rrt::plan_lazy(problem, &spec.params, rng, sink)?,
+        PlannerKind::Prm | PlannerKind::LazyPrm => {
             let params = crate::planner::prm::PrmParams {
                 nodes: spec.prm_nodes,
                 k: spec.k,
                 radius: spec.prm_radius,
                 max_draws: spec.params.max_iter,
                 sampler: spec.params.sampler,
+                lazy: spec.planner == PlannerKind::LazyPrm,
             };
             crate::planner::prm::plan(problem.space, problem.checker, queries, &params, rng, sink)?
         }

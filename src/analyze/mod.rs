@@ -45,6 +45,8 @@ pub struct RecordingSummary {
     pub sampler: Option<SamplerCost>,
     /// The time-parameterised trajectory's duration and the stop-at-every-waypoint one.
     pub timed: Option<(f64, f64)>,
+    /// Lazy planners: edges deferred, checked late and free, checked late and removed.
+    pub lazy: Option<[u64; 3]>,
 }
 
 /// Metric regret over a recording (kinodynamic RRT's `metric_regret`).
@@ -74,6 +76,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
     let (mut regret_n, mut regret_sum, mut regret_max, mut regret_pos) = (0u64, 0.0f64, 0.0f64, 0u64);
     let mut sampler: Option<SamplerCost> = None;
     let mut timed = None;
+    let mut lazy: Option<[u64; 3]> = None;
     for e in events {
         if let Some(n) = by_kind.get_mut(e.kind() as usize) {
             *n += 1;
@@ -90,6 +93,10 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
             }
             Event::ShortcutFinished(s) => shortcut_length = Some(s.length),
             Event::MotionChecked(m) if !m.valid => invalid_motions += 1,
+            Event::LazyEdge(l) => {
+                let c = lazy.get_or_insert([0; 3]);
+                c[l.status as usize] += 1;
+            }
             Event::TimedTrajectory(t) => timed = Some((t.duration, t.stop_and_go_duration)),
             Event::SamplerTries(t) => {
                 let c =
@@ -141,6 +148,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         regret,
         sampler,
         timed,
+        lazy,
     }
 }
 

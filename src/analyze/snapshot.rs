@@ -275,6 +275,10 @@ impl Snapshot {
                     }
                 }
             }
+            Event::LazyEdge(l) if l.status == crate::event::LazyStatus::Removed => {
+                // A lazy roadmap edge found in collision leaves the roadmap (drawn as rejected).
+                self.roadmap.retain(|&(a, b)| !((a, b) == (l.from, l.to) || (b, a) == (l.from, l.to)));
+            }
             Event::TimedTrajectory(t) => {
                 self.timed_path = t.positions.iter().map(|q| xy(q)).collect();
                 self.timed = Some(t.clone());

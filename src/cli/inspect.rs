@@ -140,6 +140,9 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
             c.fallbacks
         );
     }
+    if let Some([deferred, valid, removed]) = s.lazy {
+        println!("  lazy edges {deferred} deferred, {} checked late: {valid} free, {removed} removed", valid + removed);
+    }
     if let Some((d, stop)) = s.timed {
         println!("  timed trajectory {d:.4} s (stopping at every waypoint: {stop:.4} s)");
     }

@@ -55,3 +55,41 @@ pub trait MotionChecker<Q> {
         true
     }
 }
+
+/// Counts the queries a planner makes of a checker (state and motion checks), passing each
+/// to `inner`: how lazy and eager planners are compared. Explanations of rejections
+/// (`first_collision`, asked only when recording) are not counted.
+#[derive(Debug)]
+pub struct CountingChecker<'a, C> {
+    /// The checker that answers.
+    pub inner: &'a C,
+    /// State checks so far.
+    pub states: std::cell::Cell<u64>,
+    /// Motion (edge) checks so far.
+    pub motions: std::cell::Cell<u64>,
+}
+
+impl<'a, C> CountingChecker<'a, C> {
+    /// Counts the queries made of `inner`.
+    pub fn new(inner: &'a C) -> Self {
+        CountingChecker { inner, states: std::cell::Cell::new(0), motions: std::cell::Cell::new(0) }
+    }
+}
+
+impl<Q, C: MotionChecker<Q>> MotionChecker<Q> for CountingChecker<'_, C> {
+    fn state_free(&self, q: &Q) -> bool {
+        self.states.set(self.states.get() + 1);
+        self.inner.state_free(q)
+    }
+    fn motion_free(&self, a: &Q, b: &Q) -> bool {
+        self.motions.set(self.motions.get() + 1);
+        self.inner.motion_free(a, b)
+    }
+    fn first_collision(&self, a: &Q, b: &Q) -> Option<Collision> {
+        self.inner.first_collision(a, b)
+    }
+    fn steered_free(&self, from: &Q, steered: &crate::space::Steered<Q>) -> bool {
+        self.motions.set(self.motions.get() + 1 + steered.via.len() as u64);
+        self.inner.steered_free(from, steered)
+    }
+}

@@ -8,7 +8,9 @@
 use super::{Outcome, ParamError, PlanResult, QueryAnswer};
 use crate::collision::MotionChecker;
 use crate::emit;
-use crate::event::{Event, NodeAdded, NodeId, OutcomeKind, QueryExpansion, QueryResult, RoadmapEdge, Sample};
+use crate::event::{
+    Event, LazyEdge, LazyStatus, NodeAdded, NodeId, OutcomeKind, QueryExpansion, QueryResult, RoadmapEdge, Sample,
+};
 use crate::nn::{KdTree, LinearScan, NearestNeighbors};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
@@ -31,6 +33,10 @@ pub struct PrmParams {
     /// Where milestones are drawn from (uniform unless a narrow-passage sampler is asked for).
     #[serde(default)]
     pub sampler: super::sampler::Sampler,
+    /// Lazy PRM: connect milestones unchecked; check only the edges of a query's candidate
+    /// path, remove those in collision and search again.
+    #[serde(default)]
+    pub lazy: bool,
 }
 
 impl PrmParams {
@@ -59,6 +65,10 @@ struct Roadmap<Q> {
     states: Vec<Q>,
     adj: Vec<Vec<(NodeId, f64)>>,
     index: Box<dyn NearestNeighbors>,
+    /// Edges are added unchecked (lazy PRM).
+    lazy: bool,
+    /// Lazy PRM: the edges checked so far and found free, as (smaller id, larger id).
+    valid: std::collections::BTreeSet<(NodeId, NodeId)>,
 }
 
 impl<Q: State> Roadmap<Q> {
@@ -100,7 +110,12 @@ impl<Q: State> Roadmap<Q> {
         self.adj.push(Vec::new());
         for (d, j) in near {
             let other = self.states[j as usize].clone();
-            if checker.motion_free(&q, &other) {
+            if self.lazy {
+                self.adj[id as usize].push((j, d));
+                self.adj[j as usize].push((id, d));
+                emit!(sink, Event::RoadmapEdge(RoadmapEdge { iteration: it, a: id, b: j, length: d }));
+                emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: id, to: j, status: LazyStatus::Deferred }));
+            } else if checker.motion_free(&q, &other) {
                 self.adj[id as usize].push((j, d));
                 self.adj[j as usize].push((id, d));
                 emit!(sink, Event::RoadmapEdge(RoadmapEdge { iteration: it, a: id, b: j, length: d }));
@@ -152,7 +167,7 @@ where
     };
     super::record_started(
         sink,
-        "prm",
+        if params.lazy { "lazy-prm" } else { "prm" },
         space.name(),
         rng,
         || {
@@ -167,7 +182,13 @@ where
         Some(axes) => Box::new(KdTree::with_axes(axes)),
         None => Box::new(LinearScan::default()),
     };
-    let mut map = Roadmap { states: Vec::new(), adj: Vec::new(), index };
+    let mut map = Roadmap {
+        states: Vec::new(),
+        adj: Vec::new(),
+        index,
+        lazy: params.lazy,
+        valid: std::collections::BTreeSet::new(),
+    };
     let mut it = 0;
     let mut placed = 0;
     let mut interrupted = false;
@@ -192,7 +213,35 @@ where
         it += 1;
         let a = map.add(space, checker, s.clone(), (params.k, params.radius), it, sink);
         let b = map.add(space, checker, g.clone(), (params.k, params.radius), it, sink);
-        let (path_ids, cost, expansions) = astar(space, &map, a, b, qi as u32, it, sink);
+        let (mut path_ids, mut cost, mut expansions) = astar(space, &map, a, b, qi as u32, it, sink);
+        // Lazy: check the candidate's unchecked edges in order; remove the first in collision
+        // and search again (each round removes an edge, so this ends).
+        while let (true, Some(ids)) = (map.lazy, &path_ids) {
+            let bad = ids.windows(2).map(|w| (w[0], w[1])).find(|&(u, v)| {
+                let key = (u.min(v), u.max(v));
+                if map.valid.contains(&key) {
+                    return false;
+                }
+                let (qa, qb) = (&map.states[u as usize], &map.states[v as usize]);
+                if checker.motion_free(qa, qb) {
+                    map.valid.insert(key);
+                    emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: u, to: v, status: LazyStatus::Valid }));
+                    false
+                } else {
+                    true
+                }
+            });
+            let Some((u, v)) = bad else { break };
+            emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: u, to: v, status: LazyStatus::Removed }));
+            let (qa, qb) = (map.states[u as usize].clone(), map.states[v as usize].clone());
+            super::record_rejection(sink, checker, it, u, &qa, &qb, 0);
+            map.adj[u as usize].retain(|&(w, _)| w != v);
+            map.adj[v as usize].retain(|&(w, _)| w != u);
+            let (p, c, e) = astar(space, &map, a, b, qi as u32, it, sink);
+            path_ids = p;
+            cost = c;
+            expansions += e;
+        }
         let path: Option<Vec<Sp::State>> =
             path_ids.map(|ids| ids.iter().map(|&k| map.states[k as usize].clone()).collect());
         emit!(

@@ -4,7 +4,10 @@
 use super::{Outcome, ParamError, PlanResult, Problem};
 use crate::collision::MotionChecker;
 use crate::emit;
-use crate::event::{Event, GoalReached, Nearest, NodeAdded, NodeId, OutcomeKind, Sample, SampleSkipped, Steer};
+use crate::event::{
+    Event, GoalReached, LazyEdge, LazyStatus, Nearest, NodeAdded, NodeId, NodesPruned, OutcomeKind, Sample,
+    SampleSkipped, Steer,
+};
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
@@ -85,11 +88,45 @@ where
     R: PlannerRng + ?Sized,
     S: EventSink<Sp::State>,
 {
+    plan_named(problem, params, false, rng, sink)
+}
+
+/// Lazy RRT: the tree grows with only its new states checked; each edge is deferred until a
+/// candidate path to the goal exists, then the path's unchecked edges are checked from the
+/// root, and the first in collision is removed with the subtree below it.
+pub fn plan_lazy<Sp, Mc, R, S>(
+    problem: &Problem<'_, Sp, Mc>,
+    params: &RrtParams,
+    rng: &mut R,
+    sink: &mut S,
+) -> Result<PlanResult<Sp::State>, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng + ?Sized,
+    S: EventSink<Sp::State>,
+{
+    plan_named(problem, params, true, rng, sink)
+}
+
+fn plan_named<Sp, Mc, R, S>(
+    problem: &Problem<'_, Sp, Mc>,
+    params: &RrtParams,
+    lazy: bool,
+    rng: &mut R,
+    sink: &mut S,
+) -> Result<PlanResult<Sp::State>, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng + ?Sized,
+    S: EventSink<Sp::State>,
+{
     params.validate()?;
     problem.validate()?;
     super::record_started(
         sink,
-        "rrt",
+        if lazy { "lazy-rrt" } else { "rrt" },
         problem.space.name(),
         rng,
         || params_json(params, problem.goal_tolerance),
@@ -97,9 +134,9 @@ where
         &problem.goal,
     );
     let result = if let (Some(axes), NnKind::KdTree) = (problem.space.axis_metrics(), params.nn) {
-        grow(problem, params, rng, sink, KdTree::with_axes(axes))
+        grow(problem, params, lazy, rng, sink, KdTree::with_axes(axes))
     } else {
-        grow(problem, params, rng, sink, LinearScan::default())
+        grow(problem, params, lazy, rng, sink, LinearScan::default())
     };
     Ok(result)
 }
@@ -113,6 +150,7 @@ struct Tree<Q> {
 fn grow<Sp, Mc, R, S, N>(
     problem: &Problem<'_, Sp, Mc>,
     params: &RrtParams,
+    lazy: bool,
     rng: &mut R,
     sink: &mut S,
     mut index: N,
@@ -126,6 +164,10 @@ where
 {
     let (space, checker, goal) = (problem.space, problem.checker, &problem.goal);
     let mut tree = Tree { states: vec![problem.start.clone()], parent: vec![None], cost: vec![0.0] };
+    // Lazy: nodes removed with a subtree whose edge was found in collision, and whether each
+    // node's edge from its parent has been checked (always, when not lazy).
+    let mut removed: Vec<bool> = vec![false];
+    let mut checked: Vec<bool> = vec![true];
     index.insert(problem.start.coords());
     super::record_root(sink, 0, &problem.start, 0);
     let clock = Instant::now();
@@ -148,8 +190,18 @@ where
             super::sampler::draw(&params.sampler, space, checker, rng, it, 0, sink)
         };
         emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
-        let dist = |id: NodeId| space.distance(&tree.states[id as usize], &sample);
-        let Some((near, d)) = index.nearest(sample.coords(), &dist) else {
+        let dist = |id: NodeId| {
+            if removed[id as usize] {
+                f64::INFINITY
+            } else {
+                space.distance(&tree.states[id as usize], &sample)
+            }
+        };
+        // Lazy: removed nodes measure infinite, which the index's own norm does not know, so
+        // every node that could beat the best is measured.
+        let found =
+            if lazy { index.nearest_bounded(sample.coords(), &dist) } else { index.nearest(sample.coords(), &dist) };
+        let Some((near, d)) = found.filter(|(_, d)| d.is_finite()) else {
             break;
         };
         emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree: 0 }));
@@ -170,7 +222,8 @@ where
                 tree: 0
             })
         );
-        if !checker.steered_free(from, &steered) {
+        let admitted = if lazy { checker.state_free(&new) } else { checker.steered_free(from, &steered) };
+        if !admitted {
             super::record_rejection(sink, checker, it, near, from, &new, 0);
             continue;
         }
@@ -180,6 +233,8 @@ where
         tree.states.push(new.clone());
         tree.parent.push(Some(near));
         tree.cost.push(new_cost);
+        removed.push(false);
+        checked.push(!lazy);
         emit!(
             sink,
             Event::NodeAdded(NodeAdded {
@@ -191,7 +246,83 @@ where
                 tree: 0
             })
         );
-        if solution.is_none() && space.distance(&new, goal) <= problem.goal_tolerance {
+        if lazy {
+            emit!(
+                sink,
+                Event::LazyEdge(LazyEdge { iteration: it, from: near, to: new_id, status: LazyStatus::Deferred })
+            );
+        }
+        if lazy && solution.is_none() && space.distance(&new, goal) <= problem.goal_tolerance {
+            // A candidate path: the goal joins unchecked, then the path's unchecked edges are
+            // checked from the root; the first in collision goes, with the subtree below it.
+            let goal_id = tree.states.len() as NodeId;
+            let goal_cost = new_cost + space.distance(&new, goal);
+            index.insert(goal.coords());
+            tree.states.push(goal.clone());
+            tree.parent.push(Some(new_id));
+            tree.cost.push(goal_cost);
+            removed.push(false);
+            checked.push(false);
+            emit!(
+                sink,
+                Event::NodeAdded(NodeAdded {
+                    iteration: it,
+                    node: goal_id,
+                    parent: Some(new_id),
+                    state: goal.clone(),
+                    cost: goal_cost,
+                    tree: 0
+                })
+            );
+            emit!(
+                sink,
+                Event::LazyEdge(LazyEdge { iteration: it, from: new_id, to: goal_id, status: LazyStatus::Deferred })
+            );
+            let mut ids = vec![goal_id];
+            while let Some(p) = tree.parent[*ids.last().unwrap_or(&0) as usize] {
+                ids.push(p);
+            }
+            ids.reverse();
+            let mut valid = true;
+            for w in ids.windows(2) {
+                let (p, c) = (w[0], w[1]);
+                if checked[c as usize] {
+                    continue;
+                }
+                let (a, b) = (&tree.states[p as usize], &tree.states[c as usize]);
+                if checker.motion_free(a, b) {
+                    checked[c as usize] = true;
+                    emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: p, to: c, status: LazyStatus::Valid }));
+                    continue;
+                }
+                emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: p, to: c, status: LazyStatus::Removed }));
+                super::record_rejection(sink, checker, it, p, a, b, 0);
+                // Children come after their parents: one pass collects the subtree.
+                let mut pruned = Vec::new();
+                for k in c as usize..tree.states.len() {
+                    let below = k == c as usize || tree.parent[k].is_some_and(|q| removed[q as usize] && q >= c);
+                    if below && !removed[k] {
+                        removed[k] = true;
+                        pruned.push(k as NodeId);
+                    }
+                }
+                emit!(sink, Event::NodesPruned(NodesPruned { iteration: it, nodes: pruned }));
+                valid = false;
+                break;
+            }
+            if valid {
+                emit!(sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
+                let path = trace_path(&tree, goal_id);
+                let length = space.path_length(&path);
+                first_seconds = clock.elapsed().as_secs_f64();
+                solution = Some((path, length, it));
+                if !params.explore {
+                    break;
+                }
+            }
+            continue;
+        }
+        if !lazy && solution.is_none() && space.distance(&new, goal) <= problem.goal_tolerance {
             if checker.motion_free(&new, goal) {
                 let goal_id = tree.states.len() as NodeId;
                 let goal_cost = new_cost + space.distance(&new, goal);
@@ -199,6 +330,8 @@ where
                 tree.states.push(goal.clone());
                 tree.parent.push(Some(new_id));
                 tree.cost.push(goal_cost);
+                removed.push(false);
+                checked.push(true);
                 emit!(
                     sink,
                     Event::NodeAdded(NodeAdded {

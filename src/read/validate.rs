@@ -193,6 +193,10 @@ impl Validator {
                 Self::tree(s.tree)?;
                 self.state("state", &s.state)?;
             }
+            Event::LazyEdge(l) => {
+                self.node("from", l.from)?;
+                self.node("to", l.to)?;
+            }
             Event::TimedTrajectory(t) => {
                 let n = t.waypoints.len();
                 if t.segment_durations.len() + 1 != n || t.half_blends.len() != n {

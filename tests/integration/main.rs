@@ -21,6 +21,7 @@ mod hostile;
 mod html;
 mod interrupt;
 mod invariants;
+mod lazy;
 mod ompl;
 mod pictures;
 mod real_maps;
