@@ -68,6 +68,21 @@ pub struct SamplerCost {
     pub fallbacks: u64,
 }
 
+impl SamplerCost {
+    /// One line: samples, tries and checks a sample, fallbacks.
+    pub fn summary(&self) -> String {
+        let n = self.samples.max(1) as f64;
+        format!(
+            "{} sampler: {} samples, {:.1} tries and {:.1} collision checks a sample, {} fell back to uniform",
+            self.sampler,
+            self.samples,
+            self.tries as f64 / n,
+            self.state_checks as f64 / n,
+            self.fallbacks
+        )
+    }
+}
+
 /// The state of a run after the events of iterations `0..=iteration`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Snapshot {

@@ -131,14 +131,7 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
     );
     println!("  rejection rate {:.1}% of {}", s.rejection_rate * 100.0, s.rejection_of);
     if let Some(c) = s.sampler.as_ref().filter(|c| c.samples > 0) {
-        println!(
-            "  {} sampler: {} samples, {:.1} tries and {:.1} collision checks a sample, {} fell back to uniform",
-            c.sampler,
-            c.samples,
-            c.tries as f64 / c.samples as f64,
-            c.state_checks as f64 / c.samples as f64,
-            c.fallbacks
-        );
+        println!("  {}", c.summary());
     }
     if let Some([deferred, valid, removed]) = s.lazy {
         println!("  lazy edges {deferred} deferred, {} checked late: {valid} free, {removed} removed", valid + removed);

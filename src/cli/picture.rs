@@ -190,14 +190,7 @@ fn caption(h: &RunHeader, snap: &Snapshot) -> String {
         String::new()
     };
     let sampler = match &snap.sampler_cost {
-        Some(c) if c.samples > 0 => format!(
-            "\n{} sampler: {} samples, {:.1} tries and {:.1} collision checks a sample, {} fell back to uniform",
-            c.sampler,
-            c.samples,
-            c.tries as f64 / c.samples as f64,
-            c.state_checks as f64 / c.samples as f64,
-            c.fallbacks
-        ),
+        Some(c) if c.samples > 0 => format!("\n{}", c.summary()),
         _ => String::new(),
     };
     format!(

@@ -255,25 +255,10 @@ where
         if lazy && solution.is_none() && space.distance(&new, goal) <= problem.goal_tolerance {
             // A candidate path: the goal joins unchecked, then the path's unchecked edges are
             // checked from the root; the first in collision goes, with the subtree below it.
-            let goal_id = tree.states.len() as NodeId;
             let goal_cost = new_cost + space.distance(&new, goal);
-            index.insert(goal.coords());
-            tree.states.push(goal.clone());
-            tree.parent.push(Some(new_id));
-            tree.cost.push(goal_cost);
+            let goal_id = add_goal(&mut tree, &mut index, goal, new_id, goal_cost, it, sink);
             removed.push(false);
             checked.push(false);
-            emit!(
-                sink,
-                Event::NodeAdded(NodeAdded {
-                    iteration: it,
-                    node: goal_id,
-                    parent: Some(new_id),
-                    state: goal.clone(),
-                    cost: goal_cost,
-                    tree: 0
-                })
-            );
             emit!(
                 sink,
                 Event::LazyEdge(LazyEdge { iteration: it, from: new_id, to: goal_id, status: LazyStatus::Deferred })
@@ -324,25 +309,10 @@ where
         }
         if !lazy && solution.is_none() && space.distance(&new, goal) <= problem.goal_tolerance {
             if checker.motion_free(&new, goal) {
-                let goal_id = tree.states.len() as NodeId;
                 let goal_cost = new_cost + space.distance(&new, goal);
-                index.insert(goal.coords());
-                tree.states.push(goal.clone());
-                tree.parent.push(Some(new_id));
-                tree.cost.push(goal_cost);
+                let goal_id = add_goal(&mut tree, &mut index, goal, new_id, goal_cost, it, sink);
                 removed.push(false);
                 checked.push(true);
-                emit!(
-                    sink,
-                    Event::NodeAdded(NodeAdded {
-                        iteration: it,
-                        node: goal_id,
-                        parent: Some(new_id),
-                        state: goal.clone(),
-                        cost: goal_cost,
-                        tree: 0
-                    })
-                );
                 emit!(sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
                 let path = trace_path(&tree, goal_id);
                 let length = space.path_length(&path);
@@ -366,6 +336,28 @@ where
     let interrupted = budget == OutcomeKind::Interrupted;
     super::record_finished(sink, iterations, nodes, &outcome, interrupted);
     PlanResult { interrupted, ..PlanResult::first_path(outcome, iterations, nodes, first, first_seconds) }
+}
+
+/// Adds the goal to the tree as a child of `parent` with `cost`, and records it.
+fn add_goal<Q: State, N: NearestNeighbors, S: EventSink<Q>>(
+    tree: &mut Tree<Q>,
+    index: &mut N,
+    goal: &Q,
+    parent: NodeId,
+    cost: f64,
+    it: u64,
+    sink: &mut S,
+) -> NodeId {
+    let node = tree.states.len() as NodeId;
+    index.insert(goal.coords());
+    tree.states.push(goal.clone());
+    tree.parent.push(Some(parent));
+    tree.cost.push(cost);
+    emit!(
+        sink,
+        Event::NodeAdded(NodeAdded { iteration: it, node, parent: Some(parent), state: goal.clone(), cost, tree: 0 })
+    );
+    node
 }
 
 fn trace_path<Q: Clone>(tree: &Tree<Q>, mut k: NodeId) -> Vec<Q> {
