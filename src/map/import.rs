@@ -62,7 +62,7 @@ pub struct ImportedGrid {
 }
 
 impl ImportedGrid {
-    /// The map text of this grid with `start` and `goal` (and `goal_tolerance` if given).
+    /// The map text of this grid with `start` and `goal` (the map's goal tolerance stays the default; `--goal-tol` sets it).
     pub fn to_map_text(&self, start: &[f64], goal: &[f64]) -> String {
         let b = self.grid.bounds();
         let list = |q: &[f64]| q.iter().map(|c| format!("{c:?}")).collect::<Vec<_>>().join(", ");
