@@ -580,6 +580,123 @@ pub struct TimedTrajectory<Q> {
     pub accelerations: Vec<Vec<f64>>,
 }
 
+/// A moving obstacle where a replanning cycle saw it: its translation from the shape as
+/// written, and its velocity (what the cycle's prediction extrapolates).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ObstaclePose {
+    /// Index of the obstacle in the map's `obstacles`.
+    pub obstacle: u32,
+    /// Translation from the shape as written.
+    pub offset: [f64; 2],
+    /// Velocity, per second.
+    pub velocity: [f64; 2],
+}
+
+/// What a replanning cycle did with the robot's path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ReplanAction {
+    /// The remaining path was still free: kept.
+    Keep,
+    /// The blocked stretch was replanned to a free waypoint after it and the rest kept (the
+    /// warm start).
+    Repair,
+    /// Planned again from the robot to the goal.
+    Replan,
+    /// LPA* updated its grid search for the changed cells; its path is followed.
+    Lpa,
+    /// No free path was found: the robot waits where it is until the next cycle.
+    Wait,
+}
+
+impl ReplanAction {
+    /// The name used in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            ReplanAction::Keep => "keep",
+            ReplanAction::Repair => "repair",
+            ReplanAction::Replan => "replan",
+            ReplanAction::Lpa => "lpa",
+            ReplanAction::Wait => "wait",
+        }
+    }
+}
+
+/// One replanning cycle of `rrtrace replan`, at `time` on the `time` timeline: the world then
+/// (every moving obstacle's pose), the stale check of the robot's remaining path against the
+/// predicted obstacles, what was done, the work it took and the path followed from here.
+/// After the first plan's `finished` (and shortcut), at its last iteration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ReplanCycle<Q> {
+    /// The first plan's last iteration.
+    pub iteration: u64,
+    /// Cycle number, from 0.
+    pub cycle: u32,
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// Where the robot is.
+    pub robot: Q,
+    /// The moving obstacles' poses.
+    pub obstacles: Vec<ObstaclePose>,
+    /// The remaining path hits an obstacle where it is predicted to be.
+    pub stale: bool,
+    /// The first blocked segment of the remaining path (0: from the robot to its next waypoint).
+    pub blocked_segment: Option<u32>,
+    /// Where that segment first touches an obstacle.
+    pub contact: Option<[f64; 2]>,
+    /// The map's obstacle it touches (where it is, or where it is predicted to be).
+    pub blocked_by: Option<u32>,
+    /// What was done.
+    pub action: ReplanAction,
+    /// The work it took: planner iterations (RRT family) or vertex expansions (LPA*).
+    pub work: u64,
+    /// LPA* only: the expansions grid A* from scratch takes for the same search.
+    pub scratch_work: Option<u64>,
+    /// The path followed from here (empty: waiting).
+    pub path: Vec<Q>,
+}
+
+/// In `rrtrace replan`'s simulation the robot touched an obstacle (the first step of each
+/// contact; `baseline`: in the run that never replans, for comparison).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct RobotCollided<Q> {
+    /// The first plan's last iteration.
+    pub iteration: u64,
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// Where the robot was.
+    pub robot: Q,
+    /// The obstacle it touched.
+    pub obstacle: u32,
+    /// In the run without replanning.
+    pub baseline: bool,
+}
+
+/// `rrtrace replan` ended: reached the goal, or ran out of simulated time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ReplanFinished {
+    /// The first plan's last iteration.
+    pub iteration: u64,
+    /// Simulated time of the last event, seconds (the end, or the baseline's last collision).
+    pub time: f64,
+    /// The robot reached the goal.
+    pub reached: bool,
+    /// When, seconds.
+    pub arrival: Option<f64>,
+    /// Cycles run.
+    pub cycles: u32,
+    /// Cycles that changed the path (repair, replan, LPA* with a new path).
+    pub replans: u32,
+    /// Contacts with obstacles while following the replanned paths.
+    pub collisions: u32,
+    /// Distance the robot travelled.
+    pub travelled: f64,
+    /// Contacts of the same robot following its first path without replanning.
+    pub baseline_collisions: u32,
+    /// When the first of those happened, seconds.
+    pub baseline_first_collision: Option<f64>,
+}
+
 /// How a narrow-passage sampler (`--sampler bridge|gaussian`) found this iteration's sample,
 /// just before its `sample`: the tries it took (the accepted one included), the collision
 /// checks they cost, and the first point of each rejected try (the first 32). Not emitted for
@@ -858,6 +975,12 @@ events! {
     TimedTrajectory(TimedTrajectory<Q>) = "timed_trajectory";
     /// See [`LazyEdge`].
     LazyEdge(LazyEdge) = "lazy_edge";
+    /// See [`ReplanCycle`].
+    ReplanCycle(ReplanCycle<Q>) = "replan_cycle";
+    /// See [`RobotCollided`].
+    RobotCollided(RobotCollided<Q>) = "robot_collided";
+    /// See [`ReplanFinished`].
+    ReplanFinished(ReplanFinished) = "replan_finished";
 }
 
 impl EventKind {
@@ -902,6 +1025,19 @@ impl<Q> Event<Q> {
             Event::ShortcutAttempt(e) => Some(e.attempt),
             Event::ShortcutFinished(e) => Some(e.tries + 1),
             Event::TimedTrajectory(e) => Some(e.step),
+            _ => None,
+        }
+    }
+}
+
+impl<Q> Event<Q> {
+    /// Position on the `time` timeline (simulated seconds), for `rrtrace replan`'s events;
+    /// `None` for the others.
+    pub fn replan_time(&self) -> Option<f64> {
+        match self {
+            Event::ReplanCycle(e) => Some(e.time),
+            Event::RobotCollided(e) => Some(e.time),
+            Event::ReplanFinished(e) => Some(e.time),
             _ => None,
         }
     }

@@ -54,6 +54,7 @@ pub mod read;
 pub mod recorder;
 pub mod recording;
 pub mod render;
+pub mod replan;
 pub mod rng;
 pub mod run;
 pub mod scenario;

@@ -144,6 +144,52 @@ pub struct RunSpec {
     pub timing: Option<Limits>,
     /// The time-parameterised trajectory's sampling interval, seconds.
     pub trajectory_dt: f64,
+    /// `rrtrace replan`: follow the path among moving obstacles and replan (`None`: plan once).
+    pub replan: Option<ReplanParams>,
+}
+
+/// How `rrtrace replan` runs (see [`crate::replan`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReplanParams {
+    /// The robot's speed along its path, map units per second.
+    pub speed: f64,
+    /// Seconds between replanning cycles.
+    pub cycle: f64,
+    /// How far ahead, seconds, the obstacles' current velocities are extrapolated for the stale
+    /// check and the new plans (0: the snapshot only).
+    pub horizon: f64,
+    /// Simulated seconds before giving up.
+    pub max_time: f64,
+    /// RRT family: replan only the blocked stretch, to a free waypoint after it, and keep the rest.
+    pub warm_start: bool,
+}
+
+impl ReplanParams {
+    /// The defaults: speed 1, a cycle of 0.5 s, a 1 s horizon, 120 s, warm start on.
+    pub const DEFAULT: ReplanParams =
+        ReplanParams { speed: 1.0, cycle: 0.5, horizon: 1.0, max_time: 120.0, warm_start: true };
+
+    /// The most cycles a run may take (`max_time / cycle`).
+    pub const MAX_CYCLES: f64 = 100_000.0;
+
+    /// Checks the parameters, naming the one at fault.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (name, v) in [("speed", self.speed), ("cycle", self.cycle), ("max_time", self.max_time)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ParamError::new(name, format!("must be a finite number > 0, got {v}")));
+            }
+        }
+        if !(self.horizon.is_finite() && self.horizon >= 0.0) {
+            return Err(ParamError::new("horizon", format!("must be a finite number >= 0, got {}", self.horizon)));
+        }
+        if self.max_time / self.cycle > Self::MAX_CYCLES {
+            return Err(ParamError::new(
+                "max_time",
+                format!("{} s at a {} s cycle is over {} cycles", self.max_time, self.cycle, Self::MAX_CYCLES),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl RunSpec {
@@ -173,6 +219,7 @@ impl RunSpec {
             regret_nodes: 16,
             timing: None,
             trajectory_dt: DEFAULT_TRAJECTORY_DT,
+            replan: None,
         }
     }
 
@@ -247,6 +294,9 @@ impl RunSpec {
             }
             .validate()?;
         }
+        if let Some(r) = &self.replan {
+            r.validate()?;
+        }
         if let Some(l) = &self.timing {
             l.for_axes(l.v_max.len().max(l.a_max.len()).max(1)).map_err(|e| ParamError::new("v_max", e.to_string()))?;
             if !(self.trajectory_dt.is_finite() && self.trajectory_dt > 0.0) {
@@ -312,6 +362,9 @@ impl RunSpec {
                 o.insert("v_max".into(), l.v_max.clone().into());
                 o.insert("a_max".into(), l.a_max.clone().into());
                 o.insert("trajectory_dt".into(), self.trajectory_dt.into());
+            }
+            if let Some(r) = &self.replan {
+                o.insert("replan".into(), serde_json::to_value(r).unwrap_or_default());
             }
             if let Some((sigma, mix)) = self.params.sampler.sigma_mix() {
                 o.insert("sampler".into(), self.params.sampler.name().into());
@@ -413,6 +466,16 @@ impl RunSpec {
         if self.params.explore {
             c.push("--explore".into());
         }
+        if let Some(r) = &self.replan {
+            c[1] = "replan".into();
+            arg_pairs(
+                &mut c,
+                &[("speed", r.speed), ("cycle", r.cycle), ("horizon", r.horizon), ("max-time", r.max_time)],
+            );
+            if !r.warm_start {
+                c.push("--no-warm-start".into());
+            }
+        }
         c
     }
 
@@ -510,6 +573,13 @@ impl RunSpec {
                 _ => None,
             },
             trajectory_dt: p.get("trajectory_dt").and_then(|v| v.as_f64()).unwrap_or(DEFAULT_TRAJECTORY_DT),
+            replan: match p.get("replan") {
+                None => None,
+                Some(r) => Some(
+                    serde_json::from_value(r.clone())
+                        .map_err(|e| ParamError::new("replan", format!("not replanning parameters: {e}")))?,
+                ),
+            },
         })
     }
 }
@@ -545,6 +615,13 @@ impl RecordedChecks {
             edge_resolution: p.get("edge_resolution").and_then(|v| v.as_f64()),
             rotation_weight: p.get("rotation_weight").and_then(|v| v.as_f64()),
         })
+    }
+}
+
+fn arg_pairs(c: &mut Vec<String>, pairs: &[(&str, f64)]) {
+    for (k, v) in pairs {
+        c.push(format!("--{k}"));
+        c.push(v.to_string());
     }
 }
 

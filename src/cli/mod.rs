@@ -11,6 +11,7 @@ mod perf;
 mod picture;
 mod plan;
 mod record;
+mod replan;
 mod scen;
 mod sweep;
 mod tradeoffs;
@@ -67,6 +68,8 @@ pub enum Command {
     Check(check::CheckArgs),
     /// Measure a recording: Voronoi bias, a region (narrow passage).
     Analyze(analyze::AnalyzeArgs),
+    /// Follow a path among moving obstacles and replan on a cycle (RRT family or LPA*).
+    Replan(replan::ReplanArgs),
     /// Run every problem of a MovingAI scenario file: success, length, ratio to optimal.
     Scen(scen::ScenArgs),
     /// Success rate against corridor width over a generated map family (narrow passages).
@@ -119,7 +122,12 @@ pub fn main_exit_code() -> ExitCode {
     };
     if matches!(
         cli.command,
-        Command::Plan(_) | Command::Bench(_) | Command::Sweep(_) | Command::Scen(_) | Command::Tradeoffs(_)
+        Command::Plan(_)
+            | Command::Replan(_)
+            | Command::Bench(_)
+            | Command::Sweep(_)
+            | Command::Scen(_)
+            | Command::Tradeoffs(_)
     ) {
         install_interrupt_handler();
     }
@@ -142,6 +150,7 @@ pub fn main_exit_code() -> ExitCode {
         },
         Command::Sweep(args) => sweep::run(&args),
         Command::Scen(args) => scen::run(&args),
+        Command::Replan(args) => replan::run(&args),
         Command::Tradeoffs(args) => tradeoffs::run(&args),
     };
     match result {

@@ -211,6 +211,7 @@ impl PlannerArgs {
                 (None, Some(_)) => return Err(InputError("--a-max: needs --v-max too".into())),
             },
             trajectory_dt: self.trajectory_dt,
+            replan: None,
         };
         spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
         Ok(spec)
@@ -343,48 +344,19 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let mut command_line = spec.command_line(&args.map.display().to_string());
     command_line.extend(args.endpoints.words());
     let header = spec.header(&scenario, command_line);
-    // Each file is written as NAME.partial and renamed once complete: a file under its own
-    // name is always a finished recording.
-    let mcap_file = args.mcap.as_deref().map(PartialFile::new).transpose()?;
-    let rrd_file = args.rrd.as_deref().map(PartialFile::new).transpose()?;
-    let mcap = match &mcap_file {
-        Some(f) => Some(
-            McapSink::create_encoded(&f.partial, &header, &map, args.mcap_encoding)
-                .context("cannot create the recording")?,
-        ),
-        None => None,
-    };
-    #[cfg(feature = "rrd")]
-    let rrd = match &rrd_file {
-        Some(f) => Some(
-            rrtrace::sink::RrdSink::create(&f.partial, &header, &map)
-                .context("cannot create the recording")?
-                .with_voronoi_every(args.rrd_voronoi_every.unwrap_or(0)),
-        ),
-        None => None,
-    };
-    #[cfg(not(feature = "rrd"))]
-    let rrd: Option<McapSink> = match &args.rrd {
-        Some(_) => {
-            return Err(
-                InputError("--rrd: this build has no .rrd support (built without the `rrd` feature)".into()).into()
-            )
-        }
-        None => None,
-    };
+    let files = Recordings::create(
+        args.mcap.as_deref(),
+        args.rrd.as_deref(),
+        &header,
+        &map,
+        args.mcap_encoding,
+        args.rrd_voronoi_every.unwrap_or(0),
+    )?;
     let mut counts = CountingSink::default();
-    let mut sink = ((mcap, rrd), &mut counts);
+    let mut sink = (files.sinks, &mut counts);
     let output = execute_in(&scenario, &spec, &mut sink)?;
-    let ((mcap, rrd), _) = sink;
-    let mcap_done = mcap.map(|s| s.finish().context("finishing the MCAP recording (what was written stays readable)"));
-    let rrd_done = rrd.map(|s| s.finish().context("finishing the .rrd recording"));
-    // Both files are finished (or fail) before either error is reported.
-    for (done, file) in [(mcap_done, &mcap_file), (rrd_done, &rrd_file)] {
-        if let (Some(done), Some(file)) = (done, file) {
-            done?;
-            file.commit()?;
-        }
-    }
+    let (sinks, _) = sink;
+    Recordings::finish(sinks, &files.files)?;
     report(args, &spec, &output, &counts)?;
     if output.result.interrupted {
         eprintln!(
@@ -394,6 +366,81 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
         return Ok(EXIT_INTERRUPTED);
     }
     Ok(if output.result.path().is_some() { EXIT_OK } else { EXIT_NO_SOLUTION })
+}
+
+#[cfg(feature = "rrd")]
+type RrdFileSink = rrtrace::sink::RrdSink;
+#[cfg(not(feature = "rrd"))]
+type RrdFileSink = McapSink;
+
+/// A run's recording files, each written as NAME.partial and renamed once complete (a file
+/// under its own name is always a finished recording), and the sinks writing them.
+pub struct Recordings {
+    /// The MCAP and `.rrd` sinks (each when asked for).
+    pub sinks: (Option<McapSink>, Option<RrdFileSink>),
+    /// Their files.
+    pub files: [Option<PartialFile>; 2],
+}
+
+impl Recordings {
+    /// Creates the files asked for.
+    pub fn create(
+        mcap: Option<&Path>,
+        rrd: Option<&Path>,
+        header: &rrtrace::recording::RunHeader,
+        map: &Map,
+        encoding: rrtrace::format::MessageEncoding,
+        voronoi_every: u64,
+    ) -> anyhow::Result<Recordings> {
+        let mcap_file = mcap.map(PartialFile::new).transpose()?;
+        let rrd_file = rrd.map(PartialFile::new).transpose()?;
+        let mcap = match &mcap_file {
+            Some(f) => Some(
+                McapSink::create_encoded(&f.partial, header, map, encoding).context("cannot create the recording")?,
+            ),
+            None => None,
+        };
+        #[cfg(feature = "rrd")]
+        let rrd = match &rrd_file {
+            Some(f) => Some(
+                rrtrace::sink::RrdSink::create(&f.partial, header, map)
+                    .context("cannot create the recording")?
+                    .with_voronoi_every(voronoi_every),
+            ),
+            None => None,
+        };
+        #[cfg(not(feature = "rrd"))]
+        let rrd: Option<McapSink> = match &rrd_file {
+            Some(_) => {
+                let _ = voronoi_every;
+                return Err(InputError(
+                    "--rrd: this build has no .rrd support (built without the `rrd` feature)".into(),
+                )
+                .into());
+            }
+            None => None,
+        };
+        Ok(Recordings { sinks: (mcap, rrd), files: [mcap_file, rrd_file] })
+    }
+
+    /// Finishes both files (both are finished, or fail, before either error is reported) and
+    /// gives them their names.
+    pub fn finish(
+        sinks: (Option<McapSink>, Option<RrdFileSink>),
+        files: &[Option<PartialFile>; 2],
+    ) -> anyhow::Result<()> {
+        let (mcap, rrd) = sinks;
+        let mcap_done =
+            mcap.map(|s| s.finish().context("finishing the MCAP recording (what was written stays readable)"));
+        let rrd_done = rrd.map(|s| s.finish().context("finishing the .rrd recording"));
+        for (done, file) in [(mcap_done, &files[0]), (rrd_done, &files[1])] {
+            if let (Some(done), Some(file)) = (done, file) {
+                done?;
+                file.commit()?;
+            }
+        }
+        Ok(())
+    }
 }
 
 fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSink) -> anyhow::Result<()> {

@@ -5,6 +5,7 @@
 
 pub mod grid;
 pub mod import;
+pub mod motion;
 mod obstacle;
 mod robot;
 
@@ -15,6 +16,7 @@ pub(crate) mod obstacle_geometry {
 }
 
 pub use grid::OccupancyGrid;
+pub use motion::{Motion, Repeat};
 pub use obstacle::{segment_hits_circle, Obstacle};
 pub use robot::{ArmSpec, CarSpec, RobotSpec, MAX_ARM_LINKS};
 
@@ -87,6 +89,9 @@ pub struct Map {
     /// Obstacles, in file order, then the grid's blocked cells as rectangles; their index is
     /// the obstacle id used in events.
     pub obstacles: Vec<Obstacle>,
+    /// The moving obstacles' motions (`motion` in `[[obstacles]]`), by obstacle index; the
+    /// shapes in `obstacles` are where they are at time 0.
+    pub motions: Vec<Motion>,
     /// The occupancy grid (`[grid]`), if the map has one; its cells are also in `obstacles`.
     pub grid: Option<OccupancyGrid>,
     /// Extra queries (`[[queries]]`), possibly empty.
@@ -395,6 +400,22 @@ impl Map {
         Ok(map)
     }
 
+    /// Whether any obstacle moves.
+    pub fn is_dynamic(&self) -> bool {
+        !self.motions.is_empty()
+    }
+
+    /// The obstacles where they are at time `t` (static ones as written).
+    pub fn obstacles_at(&self, t: f64) -> Vec<Obstacle> {
+        let mut out = self.obstacles.clone();
+        for m in &self.motions {
+            if let Some(o) = out.get_mut(m.obstacle) {
+                *o = o.translated(m.offset_at(t));
+            }
+        }
+        out
+    }
+
     /// Parses and validates map text; `origin` names it in error messages.
     pub fn parse(text: &str, origin: &str) -> Result<Map, MapError> {
         let raw: RawMap = toml::from_str(text).map_err(|e| {
@@ -420,6 +441,12 @@ impl Map {
             .iter()
             .enumerate()
             .map(|(i, o)| o.get_ref().validate(&v, &format!("obstacles[{i}]"), o.span()))
+            .collect::<Result<Vec<_>, _>>()?;
+        let motions = raw
+            .obstacles
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| o.get_ref().validate_motion(&v, &format!("obstacles[{i}]"), i).transpose())
             .collect::<Result<Vec<_>, _>>()?;
         let grid = raw.grid.as_ref().map(|g| g.get_ref().validate(&v)).transpose()?;
         if let Some(g) = &grid {
@@ -490,6 +517,7 @@ impl Map {
             goal,
             goal_tolerance,
             obstacles,
+            motions,
             grid,
             queries,
             source: text.to_string(),

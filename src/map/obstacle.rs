@@ -137,9 +137,71 @@ pub(super) struct RawObstacle {
     points: Option<Spanned<Vec<Spanned<[f64; 2]>>>>,
     a: Option<Spanned<[f64; 2]>>,
     b: Option<Spanned<[f64; 2]>>,
+    motion: Option<Spanned<Vec<Spanned<[f64; 3]>>>>,
+    repeat: Option<Spanned<String>>,
 }
 
 impl RawObstacle {
+    /// The obstacle's motion (`motion`, `repeat`), if it has one; `index` is its place in
+    /// `obstacles`.
+    pub(super) fn validate_motion(
+        &self,
+        v: &Validator<'_>,
+        field: &str,
+        index: usize,
+    ) -> Result<Option<super::motion::Motion>, MapError> {
+        use super::motion::{Motion, Repeat, MAX_KEYFRAMES};
+        let Some(raw) = &self.motion else {
+            if let Some(r) = &self.repeat {
+                return v.err(r.span(), format!("{field}.repeat"), "only an obstacle with a `motion` repeats it");
+            }
+            return Ok(None);
+        };
+        let frames = raw.get_ref();
+        if frames.len() < 2 || frames.len() > MAX_KEYFRAMES {
+            return v.err(
+                raw.span(),
+                format!("{field}.motion"),
+                format!("a motion has 2 to {MAX_KEYFRAMES} keyframes [t, dx, dy], got {}", frames.len()),
+            );
+        }
+        let mut keyframes = Vec::with_capacity(frames.len());
+        for (i, f) in frames.iter().enumerate() {
+            let k = *f.get_ref();
+            let at = format!("{field}.motion[{i}]");
+            if !k.iter().all(|c| c.is_finite() && c.abs() <= super::MAX_COORDINATE) {
+                return v.err(f.span(), at, format!("keyframe numbers must be finite, got {k:?}"));
+            }
+            if i == 0 && k != [0.0, 0.0, 0.0] {
+                return v.err(
+                    f.span(),
+                    at,
+                    format!("the first keyframe must be [0.0, 0.0, 0.0] (the shape as written is where it is at time 0), got {k:?}"),
+                );
+            }
+            if let Some(prev) = keyframes.last().map(|p: &[f64; 3]| p[0]) {
+                if k[0] <= prev {
+                    return v.err(f.span(), at, format!("keyframe times must increase: {} follows {prev}", k[0]));
+                }
+            }
+            keyframes.push(k);
+        }
+        let repeat = match &self.repeat {
+            None => Repeat::Hold,
+            Some(r) => Repeat::from_name(r.get_ref()).map_or_else(
+                || {
+                    v.err(
+                        r.span(),
+                        format!("{field}.repeat"),
+                        format!("unknown repeat {:?}; expected \"hold\", \"loop\" or \"reverse\"", r.get_ref()),
+                    )
+                },
+                Ok,
+            )?,
+        };
+        Ok(Some(Motion { obstacle: index, keyframes, repeat }))
+    }
+
     pub(super) fn validate(&self, v: &Validator<'_>, field: &str, span: Range<usize>) -> Result<Obstacle, MapError> {
         let present: [(&str, Option<Range<usize>>); 7] = [
             ("center", self.center.as_ref().map(|s| s.span())),

@@ -46,6 +46,10 @@ pub struct Validator {
     /// Grid size from `grid_built` (grid A*): cells must lie inside it.
     grid: Option<[u32; 2]>,
     cells: u64,
+    /// `rrtrace replan`: cycles read, the time reached, and whether `replan_finished` came.
+    replan_cycles: u32,
+    replan_time: f64,
+    replan_done: bool,
 }
 
 /// The state dimension of a space named in a header (`point2` → 2).
@@ -78,6 +82,9 @@ impl Validator {
             finished_path: None,
             grid: None,
             cells: 0,
+            replan_cycles: 0,
+            replan_time: 0.0,
+            replan_done: false,
         }
     }
 
@@ -169,7 +176,22 @@ impl Validator {
                 format!("{it} runs ahead of the file: only {} events read (every iteration has one)", self.events),
             ));
         }
-        if self.finished_path.is_some() && e.shortcut_step().is_none() {
+        if let Some(t) = e.replan_time() {
+            Self::finite("time", t)?;
+            if self.finished_path.is_none() {
+                return Err(bad("(kind)", format!("a {} event before finished", e.kind().name())));
+            }
+            if self.replan_done {
+                return Err(bad("(kind)", format!("a {} event after replan_finished", e.kind().name())));
+            }
+            if t < self.replan_time {
+                return Err(bad(
+                    "time",
+                    format!("{t} goes back (the previous replan event was at {})", self.replan_time),
+                ));
+            }
+            self.replan_time = t;
+        } else if self.finished_path.is_some() && e.shortcut_step().is_none() {
             return Err(bad("(kind)", format!("a {} event after finished", e.kind().name())));
         }
         self.iteration = it;
@@ -192,6 +214,46 @@ impl Validator {
             Event::Sample(s) => {
                 Self::tree(s.tree)?;
                 self.state("state", &s.state)?;
+            }
+            Event::ReplanCycle(c) => {
+                if c.cycle != self.replan_cycles {
+                    return Err(bad(
+                        "cycle",
+                        format!(
+                            "{} is out of order: cycles are numbered densely, the next is {}",
+                            c.cycle, self.replan_cycles
+                        ),
+                    ));
+                }
+                self.replan_cycles += 1;
+                self.state("robot", &c.robot)?;
+                for (k, o) in c.obstacles.iter().enumerate() {
+                    for x in o.offset.iter().chain(&o.velocity) {
+                        Self::finite(&format!("obstacles[{k}]"), *x)?;
+                    }
+                }
+                if let Some(p) = c.contact {
+                    self.point("contact", &p)?;
+                }
+                if c.blocked_segment.is_some() != c.stale {
+                    return Err(bad("blocked_segment", "is given exactly when the path is stale"));
+                }
+                // The points come from the message itself: its length bounds them.
+                self.path("path", &c.path, u64::MAX)?;
+            }
+            Event::RobotCollided(c) => self.state("robot", &c.robot)?,
+            Event::ReplanFinished(f) => {
+                if f.cycles != self.replan_cycles {
+                    return Err(bad(
+                        "cycles",
+                        format!("says {} cycles, the file has {}", f.cycles, self.replan_cycles),
+                    ));
+                }
+                Self::finite("travelled", f.travelled)?;
+                if let Some(t) = f.baseline_first_collision {
+                    Self::finite("baseline_first_collision", t)?;
+                }
+                self.replan_done = true;
             }
             Event::LazyEdge(l) => {
                 self.node("from", l.from)?;
