@@ -24,6 +24,12 @@ pub mod palette {
     pub const GOAL_TREE: [f64; 4] = [0.93, 0.55, 0.12, 1.0];
     /// The smoothed, time-parameterised path.
     pub const TIMED: [f64; 4] = [0.75, 0.1, 0.75, 1.0];
+    /// A moving obstacle where a replanning cycle saw it.
+    pub const MOVING: [f64; 4] = [0.55, 0.35, 0.15, 1.0];
+    /// The robot during replanning, and the path it follows.
+    pub const ROBOT: [f64; 4] = [0.05, 0.45, 0.85, 1.0];
+    /// A collision of the robot with an obstacle (replanning: solid; without: faded).
+    pub const COLLISION: [f64; 4] = [0.95, 0.05, 0.1, 1.0];
     /// A narrow-passage sampler's rejected try (where it started).
     pub const SAMPLER_REJECT: [f64; 4] = [0.45, 0.45, 0.5, 0.8];
     /// Paths of a PRM's extra queries.

@@ -47,6 +47,8 @@ pub struct RecordingSummary {
     pub timed: Option<(f64, f64)>,
     /// Lazy planners: edges deferred, checked late and free, checked late and removed.
     pub lazy: Option<[u64; 3]>,
+    /// `rrtrace replan`: how it ended, and the cycles that were stale.
+    pub replan: Option<(crate::event::ReplanFinished, u32)>,
 }
 
 /// Metric regret over a recording (kinodynamic RRT's `metric_regret`).
@@ -77,6 +79,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
     let mut sampler: Option<SamplerCost> = None;
     let mut timed = None;
     let mut lazy: Option<[u64; 3]> = None;
+    let (mut replan, mut stale) = (None, 0u32);
     for e in events {
         if let Some(n) = by_kind.get_mut(e.kind() as usize) {
             *n += 1;
@@ -98,6 +101,8 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
                 c[l.status as usize] += 1;
             }
             Event::TimedTrajectory(t) => timed = Some((t.duration, t.stop_and_go_duration)),
+            Event::ReplanCycle(c) => stale += u32::from(c.stale),
+            Event::ReplanFinished(f) => replan = Some(f),
             Event::SamplerTries(t) => {
                 let c =
                     sampler.get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
@@ -149,6 +154,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         sampler,
         timed,
         lazy,
+        replan: replan.map(|f| (f, stale)),
     }
 }
 

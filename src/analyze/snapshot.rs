@@ -152,6 +152,12 @@ pub struct Snapshot {
     pub timed: Option<crate::event::TimedTrajectory<Vec<f64>>>,
     /// Its positions as drawn.
     pub timed_path: Vec<[f64; 2]>,
+    /// `rrtrace replan`: every cycle so far (the world then, the stale check, the path).
+    pub replan_cycles: Vec<crate::event::ReplanCycle<Vec<f64>>>,
+    /// Where the robot collided: `(position, without replanning)`.
+    pub collisions: Vec<([f64; 2], bool)>,
+    /// How replanning ended, once recorded.
+    pub replan_end: Option<crate::event::ReplanFinished>,
 }
 
 impl Snapshot {
@@ -298,6 +304,9 @@ impl Snapshot {
                 self.timed_path = t.positions.iter().map(|q| xy(q)).collect();
                 self.timed = Some(t.clone());
             }
+            Event::ReplanCycle(c) => self.replan_cycles.push(c.clone()),
+            Event::RobotCollided(c) => self.collisions.push((xy(&c.robot), c.baseline)),
+            Event::ReplanFinished(f) => self.replan_end = Some(f.clone()),
             Event::ShortcutFinished(s) => {
                 self.shortcut = s.path.iter().map(|q| xy(q)).collect();
                 self.shortcut_length = Some(s.length);

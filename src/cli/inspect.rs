@@ -133,6 +133,13 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
     if let Some(c) = s.sampler.as_ref().filter(|c| c.samples > 0) {
         println!("  {}", c.summary());
     }
+    if let Some((f, stale)) = &s.replan {
+        let end = f.arrival.map_or("did not reach the goal".to_string(), |t| format!("reached the goal at {t:.2} s"));
+        println!(
+            "  replanning {} cycles, {stale} stale, {} new paths; {end}; collisions {} (without replanning {})",
+            f.cycles, f.replans, f.collisions, f.baseline_collisions
+        );
+    }
     if let Some([deferred, valid, removed]) = s.lazy {
         println!("  lazy edges {deferred} deferred, {} checked late: {valid} free, {removed} removed", valid + removed);
     }
@@ -302,7 +309,11 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
         let replay = scope.spawn(|| {
             let mut sink =
                 ChannelSink { tx, closed: false, stop_after: interrupted_at, last_iteration: 0, finished: false };
-            execute(&map, &spec, &mut sink).map(|_| ())
+            if spec.replan.is_some() {
+                rrtrace::replan::execute(&map, &spec, &mut sink).map(|_| ()).map_err(anyhow::Error::from)
+            } else {
+                execute(&map, &spec, &mut sink).map(|_| ()).map_err(anyhow::Error::from)
+            }
         });
         let d = diff_streams(&header, &header, reader.by_ref(), rx.iter().map(fix), 3, false);
         drop(rx);

@@ -189,10 +189,18 @@ fn caption(h: &RunHeader, snap: &Snapshot) -> String {
     } else {
         String::new()
     };
-    let sampler = match &snap.sampler_cost {
+    let mut sampler = match &snap.sampler_cost {
         Some(c) if c.samples > 0 => format!("\n{}", c.summary()),
         _ => String::new(),
     };
+    if let Some(f) = &snap.replan_end {
+        let stale = snap.replan_cycles.iter().filter(|c| c.stale).count();
+        let end = f.arrival.map_or("goal not reached".to_string(), |t| format!("at the goal at {t:.1} s"));
+        sampler.push_str(&format!(
+            "\nreplanning: {} cycles, {stale} stale, {} new paths, {end}; collisions {} (without replanning {})",
+            f.cycles, f.replans, f.collisions, f.baseline_collisions
+        ));
+    }
     format!(
         "{} on {} · {} seed {}\niteration {} · {} nodes · {} rejected{path}{sampler}",
         h.planner,

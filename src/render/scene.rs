@@ -49,6 +49,77 @@ impl Default for Layers {
     }
 }
 
+/// At most this many cycles' obstacle outlines are drawn (evenly spaced, the last included).
+const MAX_DRAWN_CYCLES: usize = 48;
+
+/// `rrtrace replan` over the first plan: the moving obstacles where the cycles saw them (faint
+/// to solid in time), each new path (thin), the robot's way (through the cycles' positions),
+/// the stale checks' contacts, and the collisions (rings: the robot that never replans).
+fn draw_replanning(
+    svg: &mut Svg,
+    snap: &Snapshot,
+    map: &Map,
+    px: &dyn Fn([f64; 2]) -> [f64; 2],
+    lw: &dyn Fn(f64) -> f64,
+) {
+    let cycles = &snap.replan_cycles;
+    let n = cycles.len();
+    let every = n.div_ceil(MAX_DRAWN_CYCLES).max(1);
+    for (k, c) in cycles.iter().enumerate() {
+        if k % every != 0 && k + 1 != n {
+            continue;
+        }
+        let mut colour = palette::MOVING;
+        colour[3] = 0.12 + 0.75 * (k + 1) as f64 / n as f64;
+        for pose in &c.obstacles {
+            let Some(o) = map.obstacles.get(pose.obstacle as usize) else { continue };
+            match o.translated(pose.offset) {
+                Obstacle::Circle { center, radius } => {
+                    let r = px([center[0] + radius, center[1]])[0] - px(center)[0];
+                    svg.circle(px(center), r, "none", &css(colour), lw(1.2));
+                }
+                Obstacle::Rect { min, max } => {
+                    svg.rect(px([min[0], max[1]]), px([max[0], min[1]]), "none", &css(colour), lw(1.2))
+                }
+                Obstacle::Polygon { points } => {
+                    let pts: Vec<[f64; 2]> = points.iter().map(|&p| px(p)).collect();
+                    svg.poly(&pts, true, "none", &css(colour), lw(1.2));
+                }
+                Obstacle::Segment { a, b } => svg.line(px(a), px(b), &css(colour), lw(1.2)),
+            }
+        }
+    }
+    let mut faint = palette::ROBOT;
+    faint[3] = 0.3;
+    for c in cycles.iter().filter(|c| c.cycle > 0 && c.action != crate::event::ReplanAction::Keep) {
+        if c.path.len() >= 2 {
+            let pts: Vec<[f64; 2]> = c.path.iter().map(|q| px([q[0], q.get(1).copied().unwrap_or(0.0)])).collect();
+            svg.poly(&pts, false, "none", &css(faint), lw(1.0));
+        }
+    }
+    let mut way: Vec<[f64; 2]> =
+        cycles.iter().map(|c| px([c.robot[0], c.robot.get(1).copied().unwrap_or(0.0)])).collect();
+    if let (Some(end), Some(last)) = (&snap.replan_end, cycles.last()) {
+        // The robot ends where its last path ends when it reached the goal.
+        if end.reached {
+            way.extend(last.path.last().map(|q| px([q[0], q.get(1).copied().unwrap_or(0.0)])));
+        }
+    }
+    svg.poly(&way, false, "none", &css(palette::ROBOT), lw(2.6));
+    for c in cycles {
+        if let Some(p) = c.contact {
+            svg.circle(px(p), lw(3.0), "none", &css(palette::REJECTED_NOW), lw(1.2));
+        }
+    }
+    for (p, baseline) in &snap.collisions {
+        if *baseline {
+            svg.circle(px(*p), lw(6.0), "none", &css(palette::COLLISION), lw(2.0));
+        } else {
+            svg.circle(px(*p), lw(5.0), &css(palette::COLLISION), "none", 0.0);
+        }
+    }
+}
+
 /// Picture size and layout.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
@@ -258,6 +329,9 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         let pts: Vec<[f64; 2]> = snap.timed_path.iter().map(|&p| px(p)).collect();
         svg.poly(&pts, false, "none", &css(palette::TIMED), lw(1.8));
     }
+    if layers.path && !snap.replan_cycles.is_empty() {
+        draw_replanning(&mut svg, snap, map, &px, &lw);
+    }
     if layers.current {
         let cur = &snap.current;
         if let (Some(n), Some(s)) = (cur.nearest.and_then(|n| snap.nodes.get(n as usize)), cur.sample) {
@@ -410,6 +484,17 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
         items.push(("shortcut", css(palette::SHORTCUT), "line"));
         if !snap.timed_path.is_empty() {
             items.push(("smoothed, timed", css(palette::TIMED), "line"));
+        }
+    }
+    if layers.path && !snap.replan_cycles.is_empty() {
+        items.push(("moving obstacle (faint: earlier)", css(palette::MOVING), "box"));
+        items.push(("robot's way, replanning", css(palette::ROBOT), "line"));
+        items.push(("stale path's contact", css(palette::REJECTED_NOW), "ring"));
+        if snap.collisions.iter().any(|c| !c.1) {
+            items.push(("collision", css(palette::COLLISION), "dot"));
+        }
+        if snap.collisions.iter().any(|c| c.1) {
+            items.push(("collision without replanning", css(palette::COLLISION), "ring"));
         }
     }
     if layers.voronoi {

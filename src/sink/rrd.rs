@@ -64,6 +64,10 @@ pub struct RrdSink {
     next_flush: u64,
     /// Whether the fresh goal-tree entities exist (from then on they are logged with the rest).
     goal_fresh_seen: bool,
+    /// The map's obstacles (moving ones are drawn where each replanning cycle saw them).
+    obstacles: Vec<Obstacle>,
+    /// Collisions logged so far (replanning, without replanning), drawn as they accumulate.
+    collisions: [Vec<[f32; 2]>; 2],
 }
 
 /// Iterations between blocking flushes (see `log_frame`).
@@ -143,6 +147,8 @@ impl RrdSink {
             bounds: map.bounds,
             next_flush: FLUSH_EVERY,
             goal_fresh_seen: false,
+            obstacles: map.obstacles.clone(),
+            collisions: [Vec::new(), Vec::new()],
         };
         sink.log_world(map, header);
         // Flush the static data on its own: the batcher orders the chunks of one entity by a
@@ -207,21 +213,10 @@ impl RrdSink {
         let mut outlines: Vec<Vec<[f32; 2]>> = Vec::new();
         let (mut disc_centers, mut disc_radii) = (Vec::new(), Vec::new());
         for o in &map.obstacles {
-            match o {
-                Obstacle::Circle { center, radius } => {
-                    outlines.push(circle_strip(*center, *radius));
-                    disc_centers.push(p32(*center));
-                    disc_radii.push(*radius as f32);
-                }
-                Obstacle::Rect { min, max } => {
-                    outlines.push(vec![p32(*min), p32([max[0], min[1]]), p32(*max), p32([min[0], max[1]]), p32(*min)])
-                }
-                Obstacle::Polygon { points } => {
-                    let mut s: Vec<[f32; 2]> = points.iter().map(|p| p32(*p)).collect();
-                    s.push(p32(points[0]));
-                    outlines.push(s);
-                }
-                Obstacle::Segment { a, b } => outlines.push(vec![p32(*a), p32(*b)]),
+            outlines.push(obstacle_strip(o));
+            if let Obstacle::Circle { center, radius } = o {
+                disc_centers.push(p32(*center));
+                disc_radii.push(*radius as f32);
             }
         }
         self.log_static(
@@ -604,6 +599,98 @@ impl RrdSink {
     }
 }
 
+/// An obstacle's outline as a line strip (closed for areas).
+fn obstacle_strip(o: &Obstacle) -> Vec<[f32; 2]> {
+    match o {
+        Obstacle::Circle { center, radius } => circle_strip(*center, *radius),
+        Obstacle::Rect { min, max } => {
+            vec![p32(*min), p32([max[0], min[1]]), p32(*max), p32([min[0], max[1]]), p32(*min)]
+        }
+        Obstacle::Polygon { points } => {
+            let mut s: Vec<[f32; 2]> = points.iter().map(|p| p32(*p)).collect();
+            s.extend(points.first().map(|p| p32(*p)));
+            s
+        }
+        Obstacle::Segment { a, b } => vec![p32(*a), p32(*b)],
+    }
+}
+
+/// The simulated time of `rrtrace replan` (seconds).
+pub const TIME_TIMELINE: &str = "time";
+
+impl RrdSink {
+    /// `rrtrace replan`'s events on the `time` timeline: the moving obstacles where the cycle
+    /// saw them, the robot, its path, the stale contact, the work per cycle, the collisions.
+    fn log_replan<Q: State>(&mut self, event: &Event<Q>) {
+        let Some(t) = event.replan_time() else { return };
+        self.rec.set_duration_secs(TIME_TIMELINE, t);
+        let xy = |q: &Q| {
+            let c = q.coords();
+            [c.first().copied().unwrap_or(0.0) as f32, c.get(1).copied().unwrap_or(0.0) as f32]
+        };
+        match event {
+            Event::ReplanCycle(c) => {
+                let strips: Vec<Vec<[f32; 2]>> = c
+                    .obstacles
+                    .iter()
+                    .filter_map(|p| {
+                        self.obstacles.get(p.obstacle as usize).map(|o| obstacle_strip(&o.translated(p.offset)))
+                    })
+                    .collect();
+                self.log(
+                    "world/replan/moving",
+                    &LineStrips2D::new(strips)
+                        .with_colors([rgba(palette::MOVING)])
+                        .with_radii([0.04])
+                        .with_draw_order(12.0),
+                );
+                self.log(
+                    "world/replan/robot",
+                    &Points2D::new([xy(&c.robot)])
+                        .with_colors([rgba(palette::ROBOT)])
+                        .with_radii([0.12])
+                        .with_draw_order(20.0),
+                );
+                let path: Vec<[f32; 2]> = c.path.iter().map(xy).collect();
+                self.log(
+                    "world/replan/path",
+                    &LineStrips2D::new([path])
+                        .with_colors([rgba(palette::ROBOT)])
+                        .with_radii([0.03])
+                        .with_draw_order(15.0),
+                );
+                let contact: Vec<[f32; 2]> = c.contact.iter().map(|p| p32(*p)).collect();
+                self.log(
+                    "world/replan/stale_contact",
+                    &Points2D::new(contact).with_colors([rgba(palette::REJECTED_NOW)]).with_radii([0.1]),
+                );
+                self.log("replan/work", &Scalars::single(c.work as f64));
+                if let Some(w) = c.scratch_work {
+                    self.log("replan/astar_from_scratch", &Scalars::single(w as f64));
+                }
+                self.log("replan/stale", &Scalars::single(f64::from(u8::from(c.stale))));
+            }
+            Event::RobotCollided(c) => {
+                let k = usize::from(c.baseline);
+                self.collisions[k].push(xy(&c.robot));
+                let mut color = palette::COLLISION;
+                if c.baseline {
+                    color[3] = 0.45;
+                }
+                let entity =
+                    if c.baseline { "world/replan/collisions_without_replanning" } else { "world/replan/collisions" };
+                let pts = self.collisions[k].clone();
+                self.log(
+                    entity,
+                    &Points2D::new(pts).with_colors([rgba(color)]).with_radii([0.18]).with_draw_order(25.0),
+                );
+            }
+            _ => {}
+        }
+        self.rec.disable_timeline(TIME_TIMELINE);
+    }
+}
+
 /// The timeline of a kinodynamic solution's own time (seconds along the trajectory).
 pub const PATH_TIME_TIMELINE: &str = "path_time";
 
@@ -613,6 +700,13 @@ impl<Q: State> EventSink<Q> for RrdSink {
         self.error.is_some()
     }
     fn record(&mut self, event: &Event<Q>) {
+        if event.replan_time().is_some() {
+            if let Some(frame) = self.tracker.finish() {
+                self.log_frame(&frame);
+            }
+            self.log_replan(event);
+            return;
+        }
         if event.shortcut_step().is_some() {
             if let Some(frame) = self.tracker.finish() {
                 self.log_frame(&frame);
