@@ -445,6 +445,8 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
             scratch_work = Some(scratch);
             costs = Some((l.cost(), scratch_cost));
             match lpa_path(l, q, goal) {
+                // Nothing expanded: the search is unchanged, and so is the way from here.
+                Some(_) if work == 0 && path.len() >= 2 && cycle > 0 => action = ReplanAction::Keep,
                 Some(p) if p[1..] == path.get(1..).unwrap_or(&[])[..] && cycle > 0 => action = ReplanAction::Keep,
                 Some(p) => {
                     path = p;
@@ -469,7 +471,7 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
             if rp.warm_start {
                 if let Some((j, _)) = blocked {
                     // The first waypoint after the blocked segment whose remainder is free.
-                    let resume = (j + 2..path.len().saturating_sub(1)).find(|&m| {
+                    let resume = (j + 1..path.len().saturating_sub(1)).find(|&m| {
                         first_blocked(body, &here_world, &space, &path[m..]).is_none()
                             && truth_free(body, &here_world, &space, path[m])
                     });

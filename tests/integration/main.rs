@@ -27,6 +27,7 @@ mod pictures;
 mod real_maps;
 mod record;
 mod reference;
+mod replan;
 mod robots;
 mod samplers;
 mod timing;
