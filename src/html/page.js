@@ -9,6 +9,8 @@ const COLORS = {
   shortcut: "#18b8d0", current: "#8e3bd6", selected: "#d6249f", motionOk: "rgba(90,100,120,0.25)",
   motionBad: "rgba(220,40,40,0.6)", roadmap: "rgba(61,133,224,0.55)", cell: "rgba(120,170,240,0.35)",
   ellipse: "rgba(142,59,214,0.8)", pruned: "rgba(150,150,150,0.5)", current_bg: "rgba(142,59,214,0.15)",
+  samplerReject: "rgba(115,115,128,0.8)", timed: "#bf1abf", moving: "140,89,38", robot: "#0d73d9",
+  collision: "#f20d1a",
 };
 
 const LAYERS = [
@@ -59,6 +61,8 @@ class Model {
     this.rejected = []; this.samples = []; this.motions = []; this.roadmap = []; this.cells = [];
     this.path = []; this.shortcut = []; this.queryPaths = []; this.ellipse = null; this.best = null;
     this.start = null; this.goal = null; this.outcome = null;
+    this.samplerRejects = []; this.lazyRemoved = []; this.timed = [];
+    this.replan = []; this.collisions = []; this.replanEnd = null;
   }
   apply(e) {
     switch (e.kind) {
@@ -99,6 +103,14 @@ class Model {
       case "query_result": if (e.found) this.queryPaths.push(xyOf(e, "path")); break;
       case "finished": this.path = xyOf(e, "path") || []; this.outcome = e.outcome; break;
       case "shortcut_finished": this.shortcut = xyOf(e, "path") || []; break;
+      case "sampler_tries":
+        for (const p of e.rejected || []) if (finitePoint(p) && p.length === 2) this.samplerRejects.push(p);
+        break;
+      case "lazy_edge": if (e.status === "removed") this.lazyRemoved.push([e.from, e.to]); break;
+      case "timed_trajectory": this.timed = (e.positions || []).filter(finitePoint); break;
+      case "replan_cycle": this.replan.push(e); break;
+      case "robot_collided": if (finitePoint(e.robot)) this.collisions.push([e.robot, e.baseline]); break;
+      case "replan_finished": this.replanEnd = e; break;
     }
   }
   // Replays to iteration k: forward from where it stands, or from the start to go back.
@@ -199,7 +211,7 @@ function start(page, meta, model) {
   }
 
   // What the last draw put on the canvas (for tests and the status line).
-  const drawn = { nodes: 0, edges: 0, rejected: 0, samples: 0, motions: 0, cells: 0, path: 0 };
+  const drawn = { nodes: 0, edges: 0, rejected: 0, samples: 0, motions: 0, cells: 0, path: 0, replan: 0, collisions: 0 };
 
   function draw() {
     const t0 = performance.now();
@@ -235,6 +247,16 @@ function start(page, meta, model) {
         ctx.moveTo(sx(m.x[from]), sy(m.y[from])); ctx.lineTo(sx(to[0]), sy(to[1])); drawn.rejected++;
       }
       ctx.stroke();
+    }
+    if (layers.rejected && m.lazyRemoved.length) {
+      // Lazy planners' edges found in collision when checked late.
+      ctx.strokeStyle = COLORS.motionBad; ctx.lineWidth = 1.5; ctx.setLineDash([4, 3]); ctx.beginPath();
+      for (const [a, b] of m.lazyRemoved) if (a < m.n && b < m.n) { ctx.moveTo(sx(m.x[a]), sy(m.y[a])); ctx.lineTo(sx(m.x[b]), sy(m.y[b])); }
+      ctx.stroke(); ctx.setLineDash([]);
+    }
+    if (layers.samples && m.samplerRejects.length) {
+      ctx.fillStyle = COLORS.samplerReject;
+      for (const p of m.samplerRejects) ctx.fillRect(sx(p[0]) - 1, sy(p[1]) - 1, 2, 2);
     }
     if (layers.samples) {
       ctx.fillStyle = COLORS.sample;
@@ -279,6 +301,8 @@ function start(page, meta, model) {
       for (const qp of m.queryPaths) { ctx.strokeStyle = COLORS.path; ctx.lineWidth = 2.5; ctx.beginPath(); polyline(qp, false); ctx.stroke(); }
       if (m.path.length >= 2) { ctx.strokeStyle = COLORS.path; ctx.lineWidth = 3.5; ctx.beginPath(); polyline(m.path, false); ctx.stroke(); drawn.path = m.path.length; }
       if (m.shortcut.length >= 2) { ctx.strokeStyle = COLORS.shortcut; ctx.lineWidth = 2.5; ctx.beginPath(); polyline(m.shortcut, false); ctx.stroke(); }
+      if (m.timed.length >= 2) { ctx.strokeStyle = COLORS.timed; ctx.lineWidth = 1.8; ctx.beginPath(); polyline(m.timed, false); ctx.stroke(); }
+      if (m.replan.length) drawReplanning(m);
     }
     if (finitePoint(startXY)) { ctx.fillStyle = COLORS.start; ctx.beginPath(); ctx.arc(sx(startXY[0]), sy(startXY[1]), 6, 0, 2 * Math.PI); ctx.fill(); }
     if (layers.current) drawCurrent();
@@ -286,6 +310,40 @@ function start(page, meta, model) {
     page.frameMs = performance.now() - t0;
     $("status").textContent = `${m.n} nodes · ${drawn.rejected} rejected` + (m.best !== null ? ` · best ${m.best.toFixed(3)}` : "") +
       (m.iteration >= m.last && m.outcome ? ` · ${m.outcome}` : "") + ` · drawn in ${page.frameMs.toFixed(1)} ms`;
+  }
+
+  // rrtrace replan: the moving obstacles where each cycle saw them (faint: earlier), the
+  // robot's way through the cycles, the stale checks' contacts and the collisions (rings: the
+  // robot that never replans).
+  function drawReplanning(m) {
+    const n = m.replan.length, every = Math.max(1, Math.ceil(n / 48));
+    ctx.lineWidth = 1.2;
+    m.replan.forEach((c, k) => {
+      if (k % every !== 0 && k + 1 !== n) return;
+      ctx.strokeStyle = `rgba(${COLORS.moving},${(0.12 + 0.75 * (k + 1) / n).toFixed(3)})`;
+      for (const pose of c.obstacles || []) {
+        const o = world.obstacles[pose.obstacle], d = pose.offset;
+        if (!o || !finitePoint(d)) continue;
+        const t = p => [p[0] + d[0], p[1] + d[1]];
+        ctx.beginPath();
+        if (o.shape === "circle") ctx.arc(sx(o.center[0] + d[0]), sy(o.center[1] + d[1]), o.radius * scale, 0, 2 * Math.PI);
+        else if (o.shape === "rect") ctx.rect(sx(o.min[0] + d[0]), sy(o.max[1] + d[1]), (o.max[0] - o.min[0]) * scale, (o.max[1] - o.min[1]) * scale);
+        else if (o.shape === "polygon") polyline(o.points.map(t), true);
+        else if (o.shape === "segment") polyline([t(o.a), t(o.b)], false);
+        ctx.stroke();
+      }
+    });
+    const way = m.replan.map(c => c.robot).filter(finitePoint);
+    const last = m.replan[n - 1];
+    if (m.replanEnd && m.replanEnd.reached && last.path && last.path.length) way.push(last.path[last.path.length - 1]);
+    ctx.strokeStyle = COLORS.robot; ctx.lineWidth = 2.6; ctx.beginPath(); polyline(way, false); ctx.stroke();
+    for (const c of m.replan) if (finitePoint(c.contact)) ring(c.contact, 3, COLORS.motionBad, 1.2);
+    for (const [p, baseline] of m.collisions) {
+      if (baseline) ring(p, 7, COLORS.collision, 2);
+      else { ctx.fillStyle = COLORS.collision; ctx.beginPath(); ctx.arc(sx(p[0]), sy(p[1]), 5, 0, 2 * Math.PI); ctx.fill(); }
+      drawn.collisions++;
+    }
+    drawn.replan = n;
   }
 
   function ring(p, r, color, width) {

@@ -97,6 +97,11 @@ for (const [index, recording] of recordings.entries()) {
       assert.equal(state.drawn.nodes, want.nodes, `nodes drawn at iteration ${k}`);
       assert.equal(state.drawn.rejected, want.rejected, `rejected edges drawn at iteration ${k}`);
       assert.equal(state.drawn.cells, want.cells, `expanded cells drawn at iteration ${k}`);
+      if (k === b) {
+        // rrtrace replan: every cycle and collision drawn at the last iteration.
+        assert.equal(state.drawn.replan, events.filter(e => e.kind === "replan_cycle").length, "replanning cycles drawn");
+        assert.equal(state.drawn.collisions, events.filter(e => e.kind === "robot_collided").length, "collisions drawn");
+      }
       const title = await page.locator("#events-title").textContent();
       assert.equal(title, `Events of iteration ${k} (${events.filter(e => e.iteration === k).length})`);
       seen[k] = { pixels: await treePixels(page), shot: await page.locator("#canvas").screenshot(), want };
