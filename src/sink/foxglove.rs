@@ -342,6 +342,59 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
     SceneUpdate { deletions: Vec::new(), entities }
 }
 
+fn timed_entity(t: u64, id: &str) -> SceneEntity {
+    let mut e = entity(0, id.into());
+    e.timestamp = Time { sec: t / 1_000_000_000, nsec: t % 1_000_000_000 };
+    e
+}
+
+/// The scene update for one replanning cycle at log time `t`: the moving obstacles where it saw
+/// them (outlines), the robot, the path it follows and the stale check's contact.
+pub fn replan_update(
+    t: u64,
+    moving: &[(Obstacle, [f64; 2])],
+    robot: [f64; 2],
+    path: &[[f64; 2]],
+    contact: Option<[f64; 2]>,
+) -> SceneUpdate {
+    let mut e = timed_entity(t, "replan");
+    for (o, d) in moving {
+        match o.translated(*d) {
+            Obstacle::Circle { center, radius } => e.cylinders.push(disc(center, radius, palette::MOVING, 0.02)),
+            Obstacle::Rect { min, max } => e.cubes.push(Cube {
+                pose: pose((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0, 0.02),
+                size: Vector3 { x: max[0] - min[0], y: max[1] - min[1], z: 0.01 },
+                color: color(palette::MOVING),
+            }),
+            Obstacle::Polygon { points } => e.lines.push(line(1, points, 0.05, palette::MOVING, 0.02)),
+            Obstacle::Segment { a, b } => e.lines.push(line(0, [a, b], 0.05, palette::MOVING, 0.02)),
+        }
+    }
+    e.spheres.push(sphere(robot, 0.25, palette::ROBOT, 0.1));
+    if path.len() >= 2 {
+        e.lines.push(line(0, path.iter().copied(), 0.05, palette::ROBOT, 0.08));
+    }
+    if let Some(c) = contact {
+        e.spheres.push(sphere(c, 0.15, palette::REJECTED_NOW, 0.09));
+    }
+    SceneUpdate { deletions: Vec::new(), entities: vec![e] }
+}
+
+/// The collisions so far (`[replanning, without replanning]`) at log time `t`.
+pub fn collisions_update(t: u64, collisions: &[Vec<[f64; 2]>; 2]) -> SceneUpdate {
+    let mut e = timed_entity(t, "replan/collisions");
+    for (k, points) in collisions.iter().enumerate() {
+        let mut c = palette::COLLISION;
+        if k == 1 {
+            c[3] = 0.45;
+        }
+        for p in points {
+            e.spheres.push(sphere(*p, 0.35, c, 0.12));
+        }
+    }
+    SceneUpdate { deletions: Vec::new(), entities: vec![e] }
+}
+
 /// The scene update for one shortcut step: the path so far and the attempted segment.
 pub fn shortcut_update(iteration: u64, v: &ShortcutView) -> SceneUpdate {
     let mut e = entity(0, "shortcut".into());

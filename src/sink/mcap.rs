@@ -60,6 +60,13 @@ pub struct McapSink {
     buffer: Vec<u8>,
     /// Messages encoded and not yet handed to the writer thread.
     batch: Vec<u8>,
+    /// The latest log time written, and (`rrtrace replan`) the time its `time` 0 is logged at.
+    last_time: u64,
+    replan_base: Option<u64>,
+    /// The map's obstacles (moving ones are drawn where each replanning cycle saw them).
+    obstacles: Vec<crate::map::Obstacle>,
+    /// Collisions drawn so far (replanning, without replanning).
+    collisions: [Vec<[f64; 2]>; 2],
 }
 
 /// Bytes of encoded messages handed to the writer thread at a time.
@@ -314,6 +321,10 @@ impl McapSink {
             error: None,
             buffer: Vec::new(),
             batch: Vec::with_capacity(BATCH + 4096),
+            last_time: 0,
+            replan_base: None,
+            obstacles: map.obstacles.clone(),
+            collisions: [Vec::new(), Vec::new()],
         };
         sink.write_message(scene_channel, 0, &foxglove::world_update(map));
         Ok(sink)
@@ -385,6 +396,32 @@ impl McapSink {
     }
 }
 
+impl McapSink {
+    /// The `/scene` update of a replanning event at log time `t`.
+    fn replan_update<Q: State>(&mut self, event: &Event<Q>, t: u64) -> Option<foxglove::SceneUpdate> {
+        let xy = |q: &Q| {
+            let c = q.coords();
+            [c.first().copied().unwrap_or(0.0), c.get(1).copied().unwrap_or(0.0)]
+        };
+        match event {
+            Event::ReplanCycle(c) => {
+                let moving: Vec<(crate::map::Obstacle, [f64; 2])> = c
+                    .obstacles
+                    .iter()
+                    .filter_map(|p| self.obstacles.get(p.obstacle as usize).map(|o| (o.clone(), p.offset)))
+                    .collect();
+                let path: Vec<[f64; 2]> = c.path.iter().map(xy).collect();
+                Some(foxglove::replan_update(t, &moving, xy(&c.robot), &path, c.contact))
+            }
+            Event::RobotCollided(c) => {
+                self.collisions[usize::from(c.baseline)].push(xy(&c.robot));
+                Some(foxglove::collisions_update(t, &self.collisions))
+            }
+            _ => None,
+        }
+    }
+}
+
 impl<Q: State> EventSink<Q> for McapSink {
     /// A write failed (disk full, file gone): the run stops rather than plan into a dead file.
     fn stop_requested(&self) -> bool {
@@ -392,24 +429,38 @@ impl<Q: State> EventSink<Q> for McapSink {
             || self.writer.as_ref().is_some_and(|w| w.failed.load(std::sync::atomic::Ordering::Relaxed))
     }
     fn record(&mut self, event: &Event<Q>) {
-        let t = match event.shortcut_step() {
-            Some(step) => {
-                if let Some(frame) = self.tracker.finish() {
-                    self.write_frame(&frame);
-                }
-                if let Some(view) = self.tracker.shortcut(event) {
-                    let update = foxglove::shortcut_update(event.iteration(), &view);
-                    self.write_message(self.scene_channel, shortcut_time_ns(event.iteration(), step), &update);
-                }
-                shortcut_time_ns(event.iteration(), step)
+        let t = if let Some(time) = event.replan_time() {
+            // Replanning's `time`, played in real time from 1 ms after the run's last message.
+            if let Some(frame) = self.tracker.finish() {
+                self.write_frame(&frame);
             }
-            None => {
-                if let Some(frame) = self.tracker.push(event) {
-                    self.write_frame(&frame);
+            let base = *self.replan_base.get_or_insert(self.last_time.saturating_add(1_000_000));
+            let t = base.saturating_add((time.max(0.0) * 1e9).min(1e18) as u64);
+            if let Some(update) = self.replan_update(event, t) {
+                self.write_message(self.scene_channel, t, &update);
+            }
+            t
+        } else {
+            match event.shortcut_step() {
+                Some(step) => {
+                    if let Some(frame) = self.tracker.finish() {
+                        self.write_frame(&frame);
+                    }
+                    if let Some(view) = self.tracker.shortcut(event) {
+                        let update = foxglove::shortcut_update(event.iteration(), &view);
+                        self.write_message(self.scene_channel, shortcut_time_ns(event.iteration(), step), &update);
+                    }
+                    shortcut_time_ns(event.iteration(), step)
                 }
-                iteration_time_ns(event.iteration())
+                None => {
+                    if let Some(frame) = self.tracker.push(event) {
+                        self.write_frame(&frame);
+                    }
+                    iteration_time_ns(event.iteration())
+                }
             }
         };
+        self.last_time = self.last_time.max(t);
         let Some(&cid) = self.channels.get(&event.kind()) else {
             return;
         };

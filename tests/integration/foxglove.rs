@@ -31,6 +31,26 @@ fn every_robots_scene_follows_the_schemas() {
     }
 }
 
+/// `rrtrace replan`'s scene (moving obstacles, robot, path, collisions on the `time` timeline,
+/// logged after the run) follows the schema too.
+#[test]
+fn the_replanning_scene_follows_the_schemas() {
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("replan.mcap");
+    let out = crate::common::rrtrace(&[
+        "replan",
+        "--map",
+        "maps/crossing.toml",
+        "--mcap",
+        mcap.to_str().unwrap(),
+        "--mcap-encoding",
+        "json",
+    ]);
+    assert!(out.status.success(), "{}", show(&out));
+    let (scene, _, events) = validate_file(&mcap, 1);
+    assert!(scene > 40 && events > 40, "{scene} {events}");
+}
+
 /// Validates every message of `path` against the schema its channel names (every `every`-th
 /// scene update); returns how many scene, stats and event messages were checked.
 fn validate_file(path: &std::path::Path, every: u32) -> (u64, u64, u64) {
@@ -78,7 +98,15 @@ fn validate_file(path: &std::path::Path, every: u32) -> (u64, u64, u64) {
                 }
                 // Log time is the iteration in milliseconds, never the wall clock.
                 // Shortcut attempts follow at 1 µs steps after the last iteration.
-                if let Some(it) = msg.get("iteration").and_then(|i| i.as_u64()) {
+                // Replanning's events follow, 1 ms after the last message, at their simulated time.
+                if let Some(time) = msg
+                    .get("time")
+                    .and_then(|t| t.as_f64())
+                    .filter(|_| topic.contains("replan") || topic.ends_with("robot_collided"))
+                {
+                    let it = msg["iteration"].as_u64().unwrap();
+                    assert!(header.log_time >= it * 1_000_000 + 1_000_000 + (time * 1e9) as u64 - 1, "{topic}");
+                } else if let Some(it) = msg.get("iteration").and_then(|i| i.as_u64()) {
                     let step = match topic.as_str() {
                         "/planner/shortcut_attempt" => msg["attempt"].as_u64().unwrap(),
                         "/planner/shortcut_finished" => msg["tries"].as_u64().unwrap() + 1,
