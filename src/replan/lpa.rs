@@ -13,16 +13,6 @@ use std::collections::BinaryHeap;
 
 type Cell = (usize, usize);
 
-/// A queue key: compared lexicographically, then by cell index (deterministic ties).
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Key(f64, f64);
-
-impl Key {
-    fn cmp(&self, o: &Key) -> Ordering {
-        self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
-    }
-}
-
 /// LPA*'s costs are integers, so that keys compare exactly: with floating-point sums, two keys
 /// equal in exact arithmetic can round apart, the queue then orders them wrongly, and the search
 /// stops with a cost that is too low (found by replaying a run's grids against A*). A straight
@@ -33,31 +23,31 @@ pub const ORTHOGONAL: u64 = 10_000_000;
 pub const DIAGONAL: u64 = 14_142_136;
 const INF: u64 = u64::MAX;
 
-/// An integer key `(min(g, rhs) + h + km, min(g, rhs))`.
+/// The octile distance in integer units.
+fn h(a: Cell, b: Cell) -> u64 {
+    let dx = a.0.abs_diff(b.0) as u64;
+    let dy = a.1.abs_diff(b.1) as u64;
+    (dx.max(dy) - dx.min(dy)) * ORTHOGONAL + dx.min(dy) * DIAGONAL
+}
+
+/// The moves from `u` (8-connected, no corner cutting) with their integer costs.
+fn moves(grid: &Grid, u: Cell) -> impl Iterator<Item = (Cell, u64)> + '_ {
+    grid.neighbours(u).map(move |(v, _)| (v, if v.0 != u.0 && v.1 != u.1 { DIAGONAL } else { ORTHOGONAL }))
+}
+
+/// An integer cost in world units.
+fn world_cost(c: u64, resolution: f64) -> f64 {
+    if c == INF {
+        f64::INFINITY
+    } else {
+        c as f64 / ORTHOGONAL as f64 * resolution
+    }
+}
+
+/// A queue key, compared lexicographically (then by cell index: deterministic ties): for LPA*
+/// `(min(g, rhs) + h + km, min(g, rhs))`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-struct IKey(u64, u64);
-
-struct IEntry {
-    key: IKey,
-    cell: usize,
-}
-
-impl PartialEq for IEntry {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == Ordering::Equal
-    }
-}
-impl Eq for IEntry {}
-impl Ord for IEntry {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.key.cmp(&self.key).then(o.cell.cmp(&self.cell))
-    }
-}
-impl PartialOrd for IEntry {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
+struct Key(u64, u64);
 
 struct Entry {
     key: Key,
@@ -71,7 +61,6 @@ impl PartialEq for Entry {
 }
 impl Eq for Entry {}
 impl Ord for Entry {
-    // A min-heap on the key, then the smaller cell index.
     fn cmp(&self, o: &Self) -> Ordering {
         o.key.cmp(&self.key).then(o.cell.cmp(&self.cell))
     }
@@ -93,8 +82,8 @@ pub struct Lpa {
     km: u64,
     g: Vec<u64>,
     rhs: Vec<u64>,
-    queued: Vec<Option<IKey>>,
-    open: BinaryHeap<IEntry>,
+    queued: Vec<Option<Key>>,
+    open: BinaryHeap<Entry>,
     /// Vertex expansions over the search's whole life.
     pub expansions: u64,
 }
@@ -130,36 +119,28 @@ impl Lpa {
         (i % self.grid.cols, i / self.grid.cols)
     }
 
-    /// The octile distance in integer units.
-    fn h(a: Cell, b: Cell) -> u64 {
-        let dx = a.0.abs_diff(b.0) as u64;
-        let dy = a.1.abs_diff(b.1) as u64;
-        (dx.max(dy) - dx.min(dy)) * ORTHOGONAL + dx.min(dy) * DIAGONAL
-    }
-
-    /// The moves from `u` with their integer costs.
     fn moves(&self, u: Cell) -> impl Iterator<Item = (Cell, u64)> + '_ {
-        self.grid.neighbours(u).map(move |(v, _)| (v, if v.0 != u.0 && v.1 != u.1 { DIAGONAL } else { ORTHOGONAL }))
+        moves(&self.grid, u)
     }
 
-    fn key(&self, u: Cell) -> IKey {
+    fn key(&self, u: Cell) -> Key {
         let i = self.index(u);
         let m = self.g[i].min(self.rhs[i]);
         if m == INF {
-            return IKey(INF, INF);
+            return Key(INF, INF);
         }
-        IKey(m.saturating_add(Self::h(self.robot, u)).saturating_add(self.km), m)
+        Key(m.saturating_add(h(self.robot, u)).saturating_add(self.km), m)
     }
 
     fn push(&mut self, u: Cell) {
         let key = self.key(u);
         let i = self.index(u);
         self.queued[i] = Some(key);
-        self.open.push(IEntry { key, cell: i });
+        self.open.push(Entry { key, cell: i });
     }
 
     /// Pops stale entries; the top live entry, if any.
-    fn top(&mut self) -> Option<(IKey, usize)> {
+    fn top(&mut self) -> Option<(Key, usize)> {
         while let Some(e) = self.open.peek() {
             if self.queued[e.cell] == Some(e.key) {
                 return Some((e.key, e.cell));
@@ -193,7 +174,7 @@ impl Lpa {
     pub fn move_robot(&mut self, p: [f64; 2]) {
         let cell = self.grid.cell_of(p);
         if cell != self.robot {
-            self.km += Self::h(self.last_robot, cell);
+            self.km += h(self.last_robot, cell);
             self.last_robot = cell;
             self.robot = cell;
         }
@@ -266,10 +247,7 @@ impl Lpa {
 
     /// The grid cost from the robot's cell to the goal's, world units (infinite: unreachable).
     pub fn cost(&self) -> f64 {
-        match self.g[self.index(self.robot)] {
-            INF => f64::INFINITY,
-            g => g as f64 / ORTHOGONAL as f64 * self.grid.resolution,
-        }
+        world_cost(self.g[self.index(self.robot)], self.grid.resolution)
     }
 
     /// The cells from the robot's to the goal's, following the cheapest `cost + g` move (ties
@@ -295,20 +273,21 @@ impl Lpa {
     }
 }
 
-/// Grid A* from scratch from `from` to `to` on `grid` (octile heuristic, no corner cutting):
-/// `(expansions, cost)`, the cost infinite when unreachable.
+/// Grid A* from scratch from `from` to `to` on `grid` (octile heuristic, no corner cutting,
+/// the same integer costs): `(expansions, cost)`, the cost in world units, infinite when
+/// unreachable.
 pub fn astar_expansions(grid: &Grid, from: [f64; 2], to: [f64; 2]) -> (u64, f64) {
     let (s, t) = (grid.cell_of(from), grid.cell_of(to));
-    let n = grid.cols * grid.rows;
     let idx = |(c, r): Cell| r * grid.cols + c;
     if grid.blocked[idx(s)] || grid.blocked[idx(t)] {
         return (0, f64::INFINITY);
     }
-    let mut g = vec![f64::INFINITY; n];
-    let mut closed = vec![false; n];
+    let mut g = vec![INF; grid.cols * grid.rows];
+    let mut closed = vec![false; g.len()];
     let mut open = BinaryHeap::new();
-    g[idx(s)] = 0.0;
-    open.push(Entry { key: Key(grid.octile(s, t), 0.0), cell: idx(s) });
+    g[idx(s)] = 0;
+    // Keys (f, INF - g): ties go to the larger g.
+    open.push(Entry { key: Key(h(s, t), INF), cell: idx(s) });
     let mut expansions = 0;
     while let Some(Entry { cell, .. }) = open.pop() {
         if closed[cell] {
@@ -318,14 +297,14 @@ pub fn astar_expansions(grid: &Grid, from: [f64; 2], to: [f64; 2]) -> (u64, f64)
         expansions += 1;
         let u = (cell % grid.cols, cell / grid.cols);
         if u == t {
-            return (expansions, g[cell]);
+            return (expansions, world_cost(g[cell], grid.resolution));
         }
-        for (v, cost) in grid.neighbours(u) {
+        for (v, cost) in moves(grid, u) {
             let j = idx(v);
             let ng = g[cell] + cost;
             if ng < g[j] {
                 g[j] = ng;
-                open.push(Entry { key: Key(ng + grid.octile(v, t), -ng), cell: j });
+                open.push(Entry { key: Key(ng + h(v, t), INF - ng), cell: j });
             }
         }
     }
