@@ -127,7 +127,7 @@ fn print_table(out: &rrtrace::replan::ReplanOutput, lpa: bool) {
             .map(|c| (c.work, c.scratch_work.unwrap_or(0)))
             .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
         println!(
-            "LPA* expanded {w} vertices in all, A* from scratch every cycle {s} ({:.2}x)",
+            "LPA* expanded {w} vertices in all, A* from scratch every cycle {s} ({:.2}x as many)",
             s as f64 / w.max(1) as f64
         );
     }
