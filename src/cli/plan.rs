@@ -315,16 +315,8 @@ pub struct PlanArgs {
     pub seed: u64,
     #[command(flatten)]
     pub planner: PlannerArgs,
-    /// Write the canonical MCAP log here.
-    #[arg(long)]
-    pub mcap: Option<PathBuf>,
-    /// Message encoding of the MCAP log: protobuf (compact; Foxglove and the mcap tools decode
-    /// it from the schemas in the file) or json (readable with a text tool).
-    #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
-    pub mcap_encoding: rrtrace::format::MessageEncoding,
-    /// Write the Rerun .rrd view here.
-    #[arg(long)]
-    pub rrd: Option<PathBuf>,
+    #[command(flatten)]
+    pub recording: RecordingArgs,
     /// Also log the Voronoi diagram of the tree into the .rrd every K iterations.
     #[arg(long, value_name = "K")]
     pub rrd_voronoi_every: Option<u64>,
@@ -344,14 +336,7 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let mut command_line = spec.command_line(&args.map.display().to_string());
     command_line.extend(args.endpoints.words());
     let header = spec.header(&scenario, command_line);
-    let files = Recordings::create(
-        args.mcap.as_deref(),
-        args.rrd.as_deref(),
-        &header,
-        &map,
-        args.mcap_encoding,
-        args.rrd_voronoi_every.unwrap_or(0),
-    )?;
+    let files = args.recording.create(&header, &map, args.rrd_voronoi_every.unwrap_or(0))?;
     let mut counts = CountingSink::default();
     let mut sink = (files.sinks, &mut counts);
     let output = execute_in(&scenario, &spec, &mut sink)?;
@@ -366,6 +351,39 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
         return Ok(EXIT_INTERRUPTED);
     }
     Ok(if output.result.path().is_some() { EXIT_OK } else { EXIT_NO_SOLUTION })
+}
+
+/// Where a run's recordings go (`plan`, `replan`).
+#[derive(Debug, Args, Clone)]
+pub struct RecordingArgs {
+    /// Write the canonical MCAP log here.
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
+    /// Message encoding of the MCAP log: protobuf (compact; Foxglove and the mcap tools decode
+    /// it from the schemas in the file) or json (readable with a text tool).
+    #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
+    pub mcap_encoding: rrtrace::format::MessageEncoding,
+    /// Write the Rerun .rrd view here.
+    #[arg(long)]
+    pub rrd: Option<PathBuf>,
+}
+
+impl RecordingArgs {
+    /// Creates the files asked for (the `.rrd` with the Voronoi layer every `voronoi_every`
+    /// iterations, 0: off).
+    pub fn create(
+        &self,
+        header: &rrtrace::recording::RunHeader,
+        map: &Map,
+        voronoi_every: u64,
+    ) -> anyhow::Result<Recordings> {
+        Recordings::create(self.mcap.as_deref(), self.rrd.as_deref(), header, map, self.mcap_encoding, voronoi_every)
+    }
+
+    /// The files asked for, as given.
+    pub fn files(&self) -> Vec<String> {
+        [&self.mcap, &self.rrd].into_iter().flatten().map(|p| p.display().to_string()).collect()
+    }
 }
 
 #[cfg(feature = "rrd")]
@@ -446,7 +464,7 @@ impl Recordings {
 fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSink) -> anyhow::Result<()> {
     let result = &out.result;
     let path = result.path();
-    let files: Vec<String> = [&args.mcap, &args.rrd].into_iter().flatten().map(|p| p.display().to_string()).collect();
+    let files = args.recording.files();
     let name = spec.planner.name();
     if args.json {
         let events: serde_json::Map<String, serde_json::Value> = EventKind::ALL

@@ -1,6 +1,6 @@
 //! `rrtrace replan`: follow a path among moving obstacles, replanning on a cycle.
 
-use super::plan::{load_map_with, scenario, EndpointArgs, PlannerArgs, Recordings};
+use super::plan::{load_map_with, scenario, EndpointArgs, PlannerArgs, RecordingArgs, Recordings};
 use super::{InputError, EXIT_NO_SOLUTION, EXIT_OK};
 use clap::Args;
 use rrtrace::run::{PlannerKind, ReplanParams};
@@ -39,15 +39,8 @@ pub struct ReplanArgs {
     /// Replan from the robot to the goal every time (no repair of the blocked stretch only).
     #[arg(long)]
     pub no_warm_start: bool,
-    /// Write the canonical MCAP log here.
-    #[arg(long)]
-    pub mcap: Option<PathBuf>,
-    /// Message encoding of the MCAP log.
-    #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
-    pub mcap_encoding: rrtrace::format::MessageEncoding,
-    /// Write the Rerun .rrd view here.
-    #[arg(long)]
-    pub rrd: Option<PathBuf>,
+    #[command(flatten)]
+    pub recording: RecordingArgs,
     /// Print one JSON object (every cycle, the collisions) instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -77,7 +70,7 @@ pub fn run(args: &ReplanArgs) -> anyhow::Result<u8> {
     command_line.extend(args.endpoints.words());
     let header = spec.header(&sc, command_line);
     drop(sc);
-    let files = Recordings::create(args.mcap.as_deref(), args.rrd.as_deref(), &header, &map, args.mcap_encoding, 0)?;
+    let files = args.recording.create(&header, &map, 0)?;
     let mut sinks = files.sinks;
     let out = rrtrace::replan::execute(&map, &spec, &mut sinks);
     Recordings::finish(sinks, &files.files)?;
@@ -86,8 +79,8 @@ pub fn run(args: &ReplanArgs) -> anyhow::Result<u8> {
         println!("{}", serde_json::to_string(&out)?);
     } else {
         print_table(&out, spec.planner == PlannerKind::Astar);
-        for f in [&args.mcap, &args.rrd].into_iter().flatten() {
-            println!("  wrote {}", f.display());
+        for f in args.recording.files() {
+            println!("  wrote {f}");
         }
     }
     Ok(if out.reached { EXIT_OK } else { EXIT_NO_SOLUTION })
