@@ -9,6 +9,8 @@ pub mod foxglove;
 mod mcap;
 #[cfg(feature = "rrd")]
 mod rrd;
+#[cfg(feature = "rrd")]
+mod rrd_columns;
 mod scene;
 
 pub use self::mcap::{McapSink, MCAP_LIBRARY, MCAP_PROFILE};

@@ -7,6 +7,7 @@
 //! time series under `stats/`, and a default blueprint (2D world + time series + run info).
 
 use super::foxglove::palette;
+use super::rrd_columns::{Clock, ColumnBuffer, ReadyChunk};
 use super::scene::{Chunk, Frame, SceneTracker, Seg, ShortcutView};
 use super::{EventSink, RecordingSink, SinkError};
 use crate::event::Event;
@@ -43,6 +44,10 @@ fn circle_strip(center: [f64; 2], r: f64) -> Vec<[f32; 2]> {
         .collect()
 }
 
+fn seg_iter(segs: &[Seg]) -> impl Iterator<Item = [[f32; 2]; 2]> + '_ {
+    segs.iter().map(|s| [p32(s[0]), p32(s[1])])
+}
+
 fn seg_strips(segs: &[Seg]) -> Vec<Vec<[f32; 2]>> {
     segs.iter().map(|s| vec![p32(s[0]), p32(s[1])]).collect()
 }
@@ -68,7 +73,14 @@ pub struct RrdSink {
     obstacles: Vec<Obstacle>,
     /// Collisions logged so far (replanning, without replanning), drawn as they accumulate.
     collisions: [Vec<[f32; 2]>; 2],
+    /// The time point rows are logged at.
+    clock: Clock,
+    /// Rows gathered per entity, sent as chunks.
+    columns: ColumnBuffer,
 }
+
+/// Rows per entity chunk (as the SDK's batcher was configured to cut them).
+const ROWS_PER_CHUNK: usize = 4096;
 
 /// Iterations between blocking flushes (see `log_frame`).
 const FLUSH_EVERY: u64 = 8192;
@@ -149,6 +161,8 @@ impl RrdSink {
             goal_fresh_seen: false,
             obstacles: map.obstacles.clone(),
             collisions: [Vec::new(), Vec::new()],
+            clock: Clock::default(),
+            columns: ColumnBuffer::new(ROWS_PER_CHUNK),
         };
         sink.log_world(map, header);
         // Flush the static data on its own: the batcher orders the chunks of one entity by a
@@ -198,8 +212,77 @@ impl RrdSink {
         self.check(r);
     }
 
+    /// Gathers a row for `entity` at the clock's time point (sent as part of a chunk, see
+    /// [`super::rrd_columns`]).
     fn log(&mut self, entity: &str, what: &dyn AsComponents) {
-        let r = self.rec.log(entity, what);
+        if let Some(chunk) = self.columns.push(entity, &self.clock, what) {
+            self.send(chunk);
+        }
+    }
+
+    /// A `LineStrips2D` row without going through the archetype: strips, one colour per strip
+    /// or one for all, radii likewise, a draw order.
+    fn log_strips<S: IntoIterator<Item = [f32; 2]>>(
+        &mut self,
+        entity: &str,
+        strips: impl IntoIterator<Item = S>,
+        colors: impl IntoIterator<Item = Color>,
+        radii: impl IntoIterator<Item = f32>,
+        draw_order: f32,
+    ) {
+        let mut row = self.columns.row(entity, &self.clock);
+        row.strips(LineStrips2D::descriptor_strips(), strips);
+        row.radii(LineStrips2D::descriptor_radii(), radii);
+        row.colors(LineStrips2D::descriptor_colors(), colors);
+        row.draw_order(LineStrips2D::descriptor_draw_order(), draw_order);
+        if let Some(chunk) = row.finish() {
+            self.send(chunk);
+        }
+    }
+
+    /// A `Points2D` row without going through the archetype (labels only when given).
+    fn log_points<'s>(
+        &mut self,
+        entity: &str,
+        points: impl IntoIterator<Item = [f32; 2]>,
+        colors: impl IntoIterator<Item = Color>,
+        radii: impl IntoIterator<Item = f32>,
+        labels: Option<&[&'s str]>,
+        draw_order: f32,
+    ) {
+        let mut row = self.columns.row(entity, &self.clock);
+        row.positions(Points2D::descriptor_positions(), points);
+        row.radii(Points2D::descriptor_radii(), radii);
+        row.colors(Points2D::descriptor_colors(), colors);
+        if let Some(labels) = labels {
+            row.texts(Points2D::descriptor_labels(), labels.iter().copied());
+        }
+        row.draw_order(Points2D::descriptor_draw_order(), draw_order);
+        if let Some(chunk) = row.finish() {
+            self.send(chunk);
+        }
+    }
+
+    /// A `Scalars` row.
+    fn log_scalars(&mut self, entity: &str, values: impl IntoIterator<Item = f64>) {
+        let mut row = self.columns.row(entity, &self.clock);
+        row.scalars(Scalars::descriptor_scalars(), values);
+        if let Some(chunk) = row.finish() {
+            self.send(chunk);
+        }
+    }
+
+    fn send(&mut self, chunk: ReadyChunk) {
+        let r = self.rec.send_columns(chunk.entity, chunk.times, chunk.components);
+        self.check(r);
+    }
+
+    /// Sends every gathered row, then waits for the file writer.
+    fn flush(&mut self) {
+        for chunk in self.columns.drain() {
+            self.send(chunk);
+        }
+        let r = self.rec.flush_blocking();
         self.check(r);
     }
 
@@ -305,19 +388,14 @@ impl RrdSink {
             (palette::GOAL_TREE, "goal_", &c.goal_segments, &c.goal_points),
         ];
         for (colour, prefix, segments, points) in parts.into_iter().rev().filter(|p| goal_tree || p.1.is_empty()) {
-            self.log(
-                &format!("{id}/{prefix}edges"),
-                &LineStrips2D::new(seg_strips(segments))
-                    .with_colors([rgba(colour)])
-                    .with_radii([0.012])
-                    .with_draw_order(20.0),
-            );
-            self.log(
+            self.log_strips(&format!("{id}/{prefix}edges"), seg_iter(segments), [rgba(colour)], [0.012], 20.0);
+            self.log_points(
                 &format!("{id}/{prefix}nodes"),
-                &Points2D::new(points.iter().map(|p| p32(*p)))
-                    .with_colors([rgba(colour)])
-                    .with_radii([0.035])
-                    .with_draw_order(21.0),
+                points.iter().map(|p| p32(*p)),
+                [rgba(colour)],
+                [0.035],
+                None,
+                21.0,
             );
         }
     }
@@ -328,10 +406,9 @@ impl RrdSink {
         // FLUSH_EVERY iterations bounds memory by what those iterations log.
         if f.iteration >= self.next_flush {
             self.next_flush = f.iteration + FLUSH_EVERY;
-            let r = self.rec.flush_blocking();
-            self.check(r);
+            self.flush();
         }
-        self.rec.set_time_sequence(ITERATION_TIMELINE, f.iteration as i64);
+        self.clock.set_sequence(ITERATION_TIMELINE, f.iteration as i64);
         for c in &f.tree {
             let has_goal_tree = !c.goal_segments.is_empty() || !c.goal_points.is_empty();
             self.log_tree_part(&format!("world/tree/chunk_{:05}", c.index), c, has_goal_tree);
@@ -342,22 +419,11 @@ impl RrdSink {
             self.log_tree_part("world/tree/fresh", c, self.goal_fresh_seen);
         }
         if let Some(c) = &f.rejected_fresh {
-            self.log(
-                "world/rejected/fresh",
-                &LineStrips2D::new(seg_strips(&c.segments))
-                    .with_colors([rgba(palette::REJECTED)])
-                    .with_radii([0.01])
-                    .with_draw_order(15.0),
-            );
+            self.log_strips("world/rejected/fresh", seg_iter(&c.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
         }
         for c in &f.rejected {
-            self.log(
-                &format!("world/rejected/chunk_{:05}", c.index),
-                &LineStrips2D::new(seg_strips(&c.segments))
-                    .with_colors([rgba(palette::REJECTED)])
-                    .with_radii([0.01])
-                    .with_draw_order(15.0),
-            );
+            let entity = format!("world/rejected/chunk_{:05}", c.index);
+            self.log_strips(&entity, seg_iter(&c.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
         }
         // The iteration's highlights: two entities, replaced every iteration (empty when unused).
         let mut points: Vec<[f32; 2]> = Vec::new();
@@ -388,24 +454,18 @@ impl RrdSink {
             radii.push(0.06);
             labels.push("contact");
         }
-        self.log(
-            "world/current/points",
-            &Points2D::new(points).with_colors(colors).with_radii(radii).with_labels(labels).with_draw_order(50.0),
-        );
-        let mut strips: Vec<Vec<[f32; 2]>> = Vec::new();
+        self.log_points("world/current/points", points, colors, radii, Some(&labels), 50.0);
+        let mut strips: Vec<Seg> = Vec::new();
         let mut colors: Vec<Color> = Vec::new();
         if let Some(s) = f.steer {
-            strips.extend(seg_strips(&[s]));
+            strips.push(s);
             colors.push(rgba(palette::SAMPLE));
         }
         for (seg, _) in &f.rejected_now {
-            strips.extend(seg_strips(&[*seg]));
+            strips.push(*seg);
             colors.push(rgba(palette::REJECTED_NOW));
         }
-        self.log(
-            "world/current/edges",
-            &LineStrips2D::new(strips).with_colors(colors).with_radii([0.022]).with_draw_order(46.0),
-        );
+        self.log_strips("world/current/edges", seg_iter(&strips), colors, [0.022], 46.0);
         if self.tracker.view().has_body() {
             let strip = |(o, closed): &(Vec<[f64; 2]>, bool)| {
                 let mut s: Vec<[f32; 2]> = o.iter().map(|p| p32(*p)).collect();
@@ -443,15 +503,12 @@ impl RrdSink {
             );
         }
         let s = f.stats;
-        self.log(
-            "stats/counts",
-            &Scalars::new([s.nodes as f64, s.rejections as f64, s.samples as f64, s.skipped as f64]),
-        );
+        self.log_scalars("stats/counts", [s.nodes as f64, s.rejections as f64, s.samples as f64, s.skipped as f64]);
         if let Some(l) = s.path_length {
-            self.log("stats/cost/path_length", &Scalars::single(l));
+            self.log_scalars("stats/cost/path_length", [l]);
         }
         if let Some(c) = s.best_cost {
-            self.log("stats/cost/best_cost", &Scalars::single(c));
+            self.log_scalars("stats/cost/best_cost", [c]);
         }
         if let Some(c) = &f.roadmap {
             self.log(
@@ -493,13 +550,7 @@ impl RrdSink {
         }
         if !f.rewired_now.is_empty() || self.rewires_seen {
             self.rewires_seen = true;
-            self.log(
-                "world/current/rewired",
-                &LineStrips2D::new(seg_strips(&f.rewired_now))
-                    .with_colors([rgba(palette::REWIRED)])
-                    .with_radii([0.025])
-                    .with_draw_order(47.0),
-            );
+            self.log_strips("world/current/rewired", seg_iter(&f.rewired_now), [rgba(palette::REWIRED)], [0.025], 47.0);
         }
         if self.voronoi_every.is_some_and(|k| f.iteration.is_multiple_of(k)) && !self.sites.is_empty() {
             self.log_voronoi();
@@ -509,8 +560,8 @@ impl RrdSink {
 
 impl RrdSink {
     fn log_shortcut(&mut self, iteration: u64, v: &ShortcutView) {
-        self.rec.set_time_sequence(ITERATION_TIMELINE, iteration as i64);
-        self.rec.set_time_sequence(SHORTCUT_TIMELINE, v.step as i64);
+        self.clock.set_sequence(ITERATION_TIMELINE, iteration as i64);
+        self.clock.set_sequence(SHORTCUT_TIMELINE, v.step as i64);
         let path: Vec<[f32; 2]> = v.path.iter().map(|p| p32(*p)).collect();
         self.log(
             "world/shortcut/path",
@@ -552,11 +603,11 @@ impl RrdSink {
     fn log_path_speed<Q: State>(&mut self, t: &crate::event::PathTrajectory<Q>) {
         for (time, q) in t.times.iter().zip(&t.states) {
             if let Some(&v) = q.coords().get(3) {
-                self.rec.set_duration_secs(PATH_TIME_TIMELINE, *time);
+                self.clock.set_duration_secs(PATH_TIME_TIMELINE, *time);
                 self.log("path/speed", &Scalars::single(v));
             }
         }
-        self.rec.disable_timeline(PATH_TIME_TIMELINE);
+        self.clock.disable(PATH_TIME_TIMELINE);
     }
 }
 
@@ -578,7 +629,7 @@ impl RrdSink {
         );
         let axes = ["x", "y"];
         for (k, time) in t.times.iter().enumerate() {
-            self.rec.set_duration_secs(PATH_TIME_TIMELINE, *time);
+            self.clock.set_duration_secs(PATH_TIME_TIMELINE, *time);
             let coords = t.positions[k].coords();
             for (i, axis) in axes.iter().enumerate() {
                 if let (Some(p), Some(v), Some(a)) = (coords.get(i), t.velocities[k].get(i), t.accelerations[k].get(i))
@@ -595,7 +646,7 @@ impl RrdSink {
                 }
             }
         }
-        self.rec.disable_timeline(PATH_TIME_TIMELINE);
+        self.clock.disable(PATH_TIME_TIMELINE);
     }
 }
 
@@ -623,7 +674,7 @@ impl RrdSink {
     /// saw them, the robot, its path, the stale contact, the work per cycle, the collisions.
     fn log_replan<Q: State>(&mut self, event: &Event<Q>) {
         let Some(t) = event.replan_time() else { return };
-        self.rec.set_duration_secs(TIME_TIMELINE, t);
+        self.clock.set_duration_secs(TIME_TIMELINE, t);
         let xy = |q: &Q| {
             let c = q.coords();
             [c.first().copied().unwrap_or(0.0) as f32, c.get(1).copied().unwrap_or(0.0) as f32]
@@ -687,7 +738,7 @@ impl RrdSink {
             }
             _ => {}
         }
-        self.rec.disable_timeline(TIME_TIMELINE);
+        self.clock.disable(TIME_TIMELINE);
     }
 }
 
@@ -750,8 +801,7 @@ impl RecordingSink for RrdSink {
         if let Some(frame) = self.tracker.finish() {
             self.log_frame(&frame);
         }
-        let r = self.rec.flush_blocking();
-        self.check(r);
+        self.flush();
         if let Some(e) = self.error.take() {
             return Err(e);
         }
