@@ -67,6 +67,7 @@ pub struct RrdSink {
     bounds: crate::map::Bounds,
     /// The iteration at which the next blocking flush happens.
     next_flush: u64,
+    next_send: u64,
     /// Whether the fresh goal-tree entities exist (from then on they are logged with the rest).
     goal_fresh_seen: bool,
     /// The map's obstacles (moving ones are drawn where each replanning cycle saw them).
@@ -84,6 +85,10 @@ const ROWS_PER_CHUNK: usize = 4096;
 
 /// Iterations between blocking flushes (see `log_frame`).
 const FLUSH_EVERY: u64 = 8192;
+
+/// Iterations between sends of the gathered rows (so the file writer works while the
+/// planner runs, rather than in bursts at each flush).
+const SEND_EVERY: u64 = 1024;
 
 impl std::fmt::Debug for RrdSink {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -158,6 +163,7 @@ impl RrdSink {
             sites: Vec::new(),
             bounds: map.bounds,
             next_flush: FLUSH_EVERY,
+            next_send: SEND_EVERY,
             goal_fresh_seen: false,
             obstacles: map.obstacles.clone(),
             collisions: [Vec::new(), Vec::new()],
@@ -401,12 +407,19 @@ impl RrdSink {
     }
 
     fn log_frame(&mut self, f: &Frame) {
-        // Backpressure: the SDK hands chunks to its file writer through an unbounded queue,
-        // which grows without limit while planning outpaces encoding. Waiting for it every
-        // FLUSH_EVERY iterations bounds memory by what those iterations log.
-        if f.iteration >= self.next_flush {
-            self.next_flush = f.iteration + FLUSH_EVERY;
-            self.flush();
+        // The gathered rows go to the SDK every SEND_EVERY iterations, and every FLUSH_EVERY
+        // the sink waits for the file writer: memory stays bounded by what those iterations
+        // log, and a killed run has its events on disk up to the last flush.
+        if f.iteration >= self.next_send {
+            self.next_send = f.iteration + SEND_EVERY;
+            if f.iteration >= self.next_flush {
+                self.next_flush = f.iteration + FLUSH_EVERY;
+                self.flush();
+            } else {
+                for chunk in self.columns.drain() {
+                    self.send(chunk);
+                }
+            }
         }
         self.clock.set_sequence(ITERATION_TIMELINE, f.iteration as i64);
         for c in &f.tree {

@@ -9,9 +9,9 @@
 //! same order), so a viewer shows exactly what the row-by-row logging showed, and
 //! [`crate::read::rrd_content`] of the file is unchanged.
 
-use rerun::external::arrow::array::{Array, ArrayRef, ListArray};
-use rerun::external::arrow::buffer::{NullBuffer, OffsetBuffer};
-use rerun::external::arrow::datatypes::Field;
+use rerun::external::arrow::array::{Array, ArrayRef, FixedSizeListArray, Float32Array, ListArray, StringArray};
+use rerun::external::arrow::buffer::{Buffer, NullBuffer, OffsetBuffer};
+use rerun::external::arrow::datatypes::{DataType, Field};
 use rerun::log::TimeColumn;
 use rerun::{AsComponents, Color, ComponentDescriptor, SerializedComponentColumn};
 use std::collections::HashMap;
@@ -83,7 +83,8 @@ enum Values {
     Radii(Vec<f32>),
     DrawOrders(Vec<f32>),
     Scalars(Vec<f64>),
-    Texts(Vec<String>),
+    /// Every text, one after another, and each one's length in bytes.
+    Texts(String, Vec<usize>),
 }
 
 impl Values {
@@ -92,31 +93,33 @@ impl Values {
     }
 
     fn into_array(self) -> Option<ArrayRef> {
-        use rerun::components::{DrawOrder, LineStrip2D, Position2D, Radius, Scalar, Text};
+        use rerun::components::{DrawOrder, Position2D, Radius, Scalar};
         use rerun::Loggable;
         let array = match self {
             Values::Arrays(arrays) => {
                 let refs: Vec<&dyn Array> = arrays.iter().map(|a| a.as_ref()).collect();
                 return rerun::external::arrow::compute::concat(&refs).ok();
             }
-            Values::Positions(p) => Position2D::to_arrow(p.into_iter().map(Position2D::from)),
+            Values::Positions(p) => return Some(vec2_array(p)),
             Values::Strips(points, lengths) => {
-                let mut rest = points.as_slice();
-                let strips: Vec<LineStrip2D> = lengths
-                    .iter()
-                    .map(|&n| {
-                        let (strip, tail) = rest.split_at(n.min(rest.len()));
-                        rest = tail;
-                        LineStrip2D::from_iter(strip.iter().copied())
-                    })
-                    .collect();
-                LineStrip2D::to_arrow(strips)
+                // `LineStrip2D`'s layout (a list of `Vec2D`), built from the flat points
+                // rather than one `Vec` per strip.
+                let field = Arc::new(Field::new("item", Position2D::arrow_datatype(), false));
+                let offsets = OffsetBuffer::from_lengths(lengths);
+                return ListArray::try_new(field, offsets, vec2_array(points), None)
+                    .ok()
+                    .map(|a| Arc::new(a) as ArrayRef);
             }
             Values::Colors(c) => Color::to_arrow(c),
             Values::Radii(r) => Radius::to_arrow(r.into_iter().map(Radius::from)),
             Values::DrawOrders(d) => DrawOrder::to_arrow(d.into_iter().map(DrawOrder::from)),
             Values::Scalars(v) => Scalar::to_arrow(v.into_iter().map(Scalar::from)),
-            Values::Texts(t) => Text::to_arrow(t.into_iter().map(Text::from)),
+            Values::Texts(text, lengths) => {
+                let offsets = OffsetBuffer::from_lengths(lengths);
+                return StringArray::try_new(offsets, Buffer::from(text.into_bytes()), None)
+                    .ok()
+                    .map(|a| Arc::new(a) as ArrayRef);
+            }
         };
         array.ok()
     }
@@ -146,7 +149,8 @@ pub struct ReadyChunk {
 #[derive(Debug)]
 pub struct ColumnBuffer {
     entities: Vec<EntityRows>,
-    index: HashMap<String, usize>,
+    /// Slots by entity path (one per set of timelines the entity was logged on).
+    index: HashMap<String, Vec<usize>>,
     /// Rows per chunk.
     max_rows: usize,
 }
@@ -182,14 +186,13 @@ impl ColumnBuffer {
     /// Starts a row for `entity` at the clock's time point, whose components are added with
     /// the writer's methods (plain values, serialised once per chunk).
     pub fn row<'a>(&'a mut self, entity: &str, clock: &Clock) -> RowWriter<'a> {
-        let mut key = String::with_capacity(entity.len() + 16);
-        key.push_str(entity);
-        for (name, _, _) in &clock.cells {
-            key.push('\u{0}');
-            key.push_str(name);
-        }
-        let slot = match self.index.get(&key) {
-            Some(&i) => i,
+        let same_timelines = |e: &EntityRows| {
+            e.timelines.len() == clock.cells.len() && e.timelines.iter().zip(&clock.cells).all(|(a, b)| a.0 == b.0)
+        };
+        let found =
+            self.index.get(entity).and_then(|slots| slots.iter().copied().find(|&i| same_timelines(&self.entities[i])));
+        let slot = match found {
+            Some(i) => i,
             None => {
                 let i = self.entities.len();
                 self.entities.push(EntityRows {
@@ -199,7 +202,7 @@ impl ColumnBuffer {
                     components: Vec::new(),
                     rows: 0,
                 });
-                self.index.insert(key, i);
+                self.index.entry(entity.to_string()).or_default().push(i);
                 i
             }
         };
@@ -237,9 +240,14 @@ pub struct RowWriter<'a> {
 }
 
 impl RowWriter<'_> {
-    /// The values of `descriptor` (created, with no value in earlier rows, when new), with
-    /// this row's count still to be pushed by the caller.
-    fn component(&mut self, descriptor: ComponentDescriptor, new: impl FnOnce() -> Values) -> &mut Values {
+    /// A component logged both ways (a bug in the sink): the row keeps no value for it.
+    fn mismatch(&mut self) {
+        debug_assert!(false, "an .rrd component was logged both as arrays and as plain values");
+    }
+
+    /// Adds this row's instances of `descriptor` with `fill` (which returns their count);
+    /// the component is created, with no value in earlier rows, when new.
+    fn add(&mut self, descriptor: ComponentDescriptor, new: fn() -> Values, fill: impl FnOnce(&mut Values) -> usize) {
         let row = self.rows.rows;
         let k = match self.rows.components.iter().position(|c| c.descriptor == descriptor) {
             Some(k) => k,
@@ -249,33 +257,13 @@ impl RowWriter<'_> {
             }
         };
         let c = &mut self.rows.components[k];
-        // A component given twice in one row keeps the last (as a logged archetype would).
-        if c.lengths.len() > row {
-            c.lengths.truncate(row);
-        }
-        &mut c.values
-    }
-
-    fn count(&mut self, descriptor: &ComponentDescriptor, n: usize) {
-        if let Some(c) = self.rows.components.iter_mut().find(|c| c.descriptor == *descriptor) {
-            c.lengths.push(Some(n));
-        }
-    }
-
-    /// A component logged both ways (a bug in the sink): the row keeps no value for it.
-    fn mismatch(&mut self) {
-        debug_assert!(false, "an .rrd component was logged both as arrays and as plain values");
-    }
-
-    fn add(&mut self, descriptor: ComponentDescriptor, new: fn() -> Values, fill: impl FnOnce(&mut Values) -> usize) {
-        let values = self.component(descriptor.clone(), new);
-        let probe = new();
-        if !values.same_kind(&probe) {
+        if !c.values.same_kind(&new()) || c.lengths.len() > row {
+            // Logged both ways, or twice in one row: a bug in the sink.
             self.mismatch();
             return;
         }
-        let n = fill(values);
-        self.count(&descriptor, n);
+        let n = fill(&mut c.values);
+        c.lengths.push(Some(n));
     }
 
     /// Positions (`Points2D`, `Boxes2D` centres).
@@ -364,9 +352,16 @@ impl RowWriter<'_> {
     pub fn texts<'s>(&mut self, descriptor: ComponentDescriptor, texts: impl IntoIterator<Item = &'s str>) {
         self.add(
             descriptor,
-            || Values::Texts(Vec::new()),
+            || Values::Texts(String::new(), Vec::new()),
             |v| match v {
-                Values::Texts(all) => extend_count(all, texts.into_iter().map(str::to_string)),
+                Values::Texts(all, lengths) => {
+                    let before = lengths.len();
+                    for t in texts {
+                        all.push_str(t);
+                        lengths.push(t.len());
+                    }
+                    lengths.len() - before
+                }
                 _ => 0,
             },
         );
@@ -383,6 +378,13 @@ impl RowWriter<'_> {
         }
         (rows.rows >= self.max_rows).then(|| take(rows))
     }
+}
+
+/// `Vec2D`'s layout (two `f32` in a fixed-size list), without a value per point.
+fn vec2_array(points: Vec<[f32; 2]>) -> ArrayRef {
+    let flat: Vec<f32> = points.into_iter().flatten().collect();
+    let field = Arc::new(Field::new("item", DataType::Float32, false));
+    Arc::new(FixedSizeListArray::new(field, 2, Arc::new(Float32Array::from(flat)), None))
 }
 
 fn extend_count<T>(all: &mut Vec<T>, items: impl IntoIterator<Item = T>) -> usize {
