@@ -247,13 +247,13 @@ impl RrdSink {
     }
 
     /// A `Points2D` row without going through the archetype (labels only when given).
-    fn log_points<'s>(
+    fn log_points(
         &mut self,
         entity: &str,
         points: impl IntoIterator<Item = [f32; 2]>,
         colors: impl IntoIterator<Item = Color>,
         radii: impl IntoIterator<Item = f32>,
-        labels: Option<&[&'s str]>,
+        labels: Option<&[&str]>,
         draw_order: f32,
     ) {
         let mut row = self.columns.row(entity, &self.clock);

@@ -451,7 +451,7 @@ mod tests {
         assert_eq!(a.times.len(), 1);
         assert_eq!(a.times[0].times_raw(), &[1, 2]);
         let positions = a.components.iter().find(|c| c.descriptor.component.as_str().ends_with("positions")).unwrap();
-        assert_eq!(positions.list_array.value_lengths().values(), &[2, 1]);
+        assert_eq!((positions.list_array.value_length(0), positions.list_array.value_length(1)), (2, 1));
         let radii = a.components.iter().find(|c| c.descriptor.component.as_str().ends_with("radii")).unwrap();
         assert!(!radii.list_array.is_valid(0) && radii.list_array.is_valid(1));
         let s = &chunks[1];
