@@ -10,6 +10,8 @@ mod mcap;
 #[cfg(feature = "rrd")]
 mod rrd;
 #[cfg(feature = "rrd")]
+mod rrd_blocks;
+#[cfg(feature = "rrd")]
 mod rrd_columns;
 mod scene;
 

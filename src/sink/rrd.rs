@@ -7,6 +7,7 @@
 //! time series under `stats/`, and a default blueprint (2D world + time series + run info).
 
 use super::foxglove::palette;
+use super::rrd_blocks::Blocks;
 use super::rrd_columns::{Clock, ColumnBuffer, ReadyChunk};
 use super::scene::{Chunk, Frame, SceneTracker, Seg, ShortcutView};
 use super::{EventSink, RecordingSink, SinkError};
@@ -76,6 +77,12 @@ pub struct RrdSink {
     collisions: [Vec<[f32; 2]>; 2],
     /// The time point rows are logged at.
     clock: Clock,
+    /// The tree's chunk entities, grouped into blocks (see [`super::rrd_blocks`]).
+    tree_blocks: Blocks,
+    /// The rejected edges' chunk entities, likewise.
+    rejected_blocks: Blocks,
+    /// Whether a goal-tree chunk was drawn (from then on every tree entity has goal parts).
+    goal_tree_seen: bool,
     /// Rows gathered per entity, sent as chunks.
     columns: ColumnBuffer,
 }
@@ -88,7 +95,7 @@ const FLUSH_EVERY: u64 = 8192;
 
 /// Iterations between sends of the gathered rows (so the file writer works while the
 /// planner runs, rather than in bursts at each flush).
-const SEND_EVERY: u64 = 1024;
+const SEND_EVERY: u64 = 4096;
 
 impl std::fmt::Debug for RrdSink {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -168,6 +175,9 @@ impl RrdSink {
             obstacles: map.obstacles.clone(),
             collisions: [Vec::new(), Vec::new()],
             clock: Clock::default(),
+            tree_blocks: Blocks::new("world/tree"),
+            rejected_blocks: Blocks::new("world/rejected"),
+            goal_tree_seen: false,
             columns: ColumnBuffer::new(ROWS_PER_CHUNK),
         };
         sink.log_world(map, header);
@@ -422,9 +432,13 @@ impl RrdSink {
             }
         }
         self.clock.set_sequence(ITERATION_TIMELINE, f.iteration as i64);
+        let mut draws = Vec::new();
         for c in &f.tree {
-            let has_goal_tree = !c.goal_segments.is_empty() || !c.goal_points.is_empty();
-            self.log_tree_part(&format!("world/tree/chunk_{:05}", c.index), c, has_goal_tree);
+            self.tree_blocks.update(c, &mut draws);
+        }
+        for d in draws.drain(..) {
+            self.goal_tree_seen |= !d.chunk.goal_segments.is_empty() || !d.chunk.goal_points.is_empty();
+            self.log_tree_part(&d.entity, &d.chunk, self.goal_tree_seen);
         }
         if let Some(c) = &f.fresh {
             // The tree's newest edges, not yet in their chunk's entity (cleared when empty).
@@ -435,8 +449,10 @@ impl RrdSink {
             self.log_strips("world/rejected/fresh", seg_iter(&c.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
         }
         for c in &f.rejected {
-            let entity = format!("world/rejected/chunk_{:05}", c.index);
-            self.log_strips(&entity, seg_iter(&c.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
+            self.rejected_blocks.update(c, &mut draws);
+        }
+        for d in draws {
+            self.log_strips(&d.entity, seg_iter(&d.chunk.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
         }
         // The iteration's highlights: two entities, replaced every iteration (empty when unused).
         let mut points: Vec<[f32; 2]> = Vec::new();
