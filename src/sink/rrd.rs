@@ -2,7 +2,7 @@
 //!
 //! Application id `rrtrace`, a recording id derived from the run's inputs, one `iteration`
 //! timeline (the wall-clock `log_time` is disabled), the world logged static, the tree in
-//! chunk entities (`world/tree/chunk_NNNNN`, never one entity per node), the current
+//! chunk entities (slots and blocks, see [`super::rrd_blocks`]; never one entity per node), the current
 //! iteration's sample / nearest / steer / rejected edge under `world/current`, the path,
 //! time series under `stats/`, and a default blueprint (2D world + time series + run info).
 
