@@ -233,6 +233,21 @@ impl ColumnBuffer {
     }
 }
 
+/// Writer methods for the components kept as one plain `Vec` of values.
+macro_rules! plain_values {
+    ($($(#[$doc:meta])* $name:ident($item:ty) => $variant:ident;)*) => {
+        $(
+            $(#[$doc])*
+            pub fn $name(&mut self, descriptor: ComponentDescriptor, values: impl IntoIterator<Item = $item>) {
+                self.add(descriptor, || Values::$variant(Vec::new()), |v| match v {
+                    Values::$variant(all) => extend_count(all, values),
+                    _ => 0,
+                });
+            }
+        )*
+    };
+}
+
 /// Adds one row's components to an entity's rows; [`RowWriter::finish`] ends the row.
 pub struct RowWriter<'a> {
     rows: &'a mut EntityRows,
@@ -266,18 +281,6 @@ impl RowWriter<'_> {
         c.lengths.push(Some(n));
     }
 
-    /// Positions (`Points2D`, `Boxes2D` centres).
-    pub fn positions(&mut self, descriptor: ComponentDescriptor, points: impl IntoIterator<Item = [f32; 2]>) {
-        self.add(
-            descriptor,
-            || Values::Positions(Vec::new()),
-            |v| match v {
-                Values::Positions(all) => extend_count(all, points),
-                _ => 0,
-            },
-        );
-    }
-
     /// Line strips, each an iterator of points.
     pub fn strips<S: IntoIterator<Item = [f32; 2]>>(
         &mut self,
@@ -300,52 +303,22 @@ impl RowWriter<'_> {
         );
     }
 
-    /// Colours.
-    pub fn colors(&mut self, descriptor: ComponentDescriptor, colors: impl IntoIterator<Item = Color>) {
-        self.add(
-            descriptor,
-            || Values::Colors(Vec::new()),
-            |v| match v {
-                Values::Colors(all) => extend_count(all, colors),
-                _ => 0,
-            },
-        );
-    }
-
-    /// Radii.
-    pub fn radii(&mut self, descriptor: ComponentDescriptor, radii: impl IntoIterator<Item = f32>) {
-        self.add(
-            descriptor,
-            || Values::Radii(Vec::new()),
-            |v| match v {
-                Values::Radii(all) => extend_count(all, radii),
-                _ => 0,
-            },
-        );
+    plain_values! {
+        /// Positions (`Points2D`, `Boxes2D` centres).
+        positions([f32; 2]) => Positions;
+        /// Colours.
+        colors(Color) => Colors;
+        /// Radii.
+        radii(f32) => Radii;
+        /// Draw orders (one a row).
+        draw_orders(f32) => DrawOrders;
+        /// Scalars (`Scalars`).
+        scalars(f64) => Scalars;
     }
 
     /// The draw order (one value).
     pub fn draw_order(&mut self, descriptor: ComponentDescriptor, order: f32) {
-        self.add(
-            descriptor,
-            || Values::DrawOrders(Vec::new()),
-            |v| match v {
-                Values::DrawOrders(all) => extend_count(all, [order]),
-                _ => 0,
-            },
-        );
-    }
-
-    /// Scalars (`Scalars`).
-    pub fn scalars(&mut self, descriptor: ComponentDescriptor, values: impl IntoIterator<Item = f64>) {
-        self.add(
-            descriptor,
-            || Values::Scalars(Vec::new()),
-            |v| match v {
-                Values::Scalars(all) => extend_count(all, values),
-                _ => 0,
-            },
-        );
+        self.draw_orders(descriptor, [order]);
     }
 
     /// Texts (labels).
