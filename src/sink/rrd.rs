@@ -433,8 +433,9 @@ impl RrdSink {
         }
         self.clock.set_sequence(ITERATION_TIMELINE, f.iteration as i64);
         let mut draws = Vec::new();
+        let tracker = &self.tracker;
         for c in &f.tree {
-            self.tree_blocks.update(c, &mut draws);
+            self.tree_blocks.update(c, &mut draws, &|k| tracker.build_chunk(k));
         }
         for d in draws.drain(..) {
             self.goal_tree_seen |= !d.chunk.goal_segments.is_empty() || !d.chunk.goal_points.is_empty();
@@ -449,7 +450,8 @@ impl RrdSink {
             self.log_strips("world/rejected/fresh", seg_iter(&c.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
         }
         for c in &f.rejected {
-            self.rejected_blocks.update(c, &mut draws);
+            // Rejected edges are only ever appended: a finished block never changes.
+            self.rejected_blocks.update(c, &mut draws, &|_| Chunk::default());
         }
         for d in draws {
             self.log_strips(&d.entity, seg_iter(&d.chunk.segments), [rgba(palette::REJECTED)], [0.01], 15.0);

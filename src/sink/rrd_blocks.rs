@@ -11,8 +11,9 @@
 //! - when the next block starts, the finished block is sent once as `PREFIX/block_NNNN` (all
 //!   its edges) and the slots are cleared, at the same iteration;
 //! - a chunk of a finished block that changes later (RRT*'s rewiring, pruning) splits its
-//!   block back into chunk entities `PREFIX/chunk_NNNNN` (the block entity is cleared), so a
-//!   rewire re-sends 64 edges, not a block's 4,096.
+//!   block back into chunk entities `PREFIX/chunk_NNNNN` (the block entity is cleared; the
+//!   other chunks are rebuilt by the caller, from the scene tracker), so a rewire re-sends 64
+//!   edges, not a block's 4,096. Only the filling block's chunks are kept here.
 //!
 //! At every iteration the slots, blocks, split chunks and `fresh` together are the whole tree.
 
@@ -34,7 +35,8 @@ pub struct Draw {
 #[derive(Debug)]
 pub struct Blocks {
     prefix: &'static str,
-    /// Latest contents of every chunk, by index (memory: the tree's own size).
+    /// Latest contents of the filling block's chunks, by index (earlier ones are emptied
+    /// when their block is sent; a split rebuilds them).
     chunks: Vec<Chunk>,
     /// The block that is filling.
     filling: usize,
@@ -48,8 +50,9 @@ impl Blocks {
         Blocks { prefix, chunks: Vec::new(), filling: 0, split: Vec::new() }
     }
 
-    /// What to draw for a chunk that changed, appended to `out`.
-    pub fn update(&mut self, c: &Chunk, out: &mut Vec<Draw>) {
+    /// What to draw for a chunk that changed, appended to `out`; `rebuild` gives a chunk of
+    /// a finished block as it stands (to split the block).
+    pub fn update(&mut self, c: &Chunk, out: &mut Vec<Draw>, rebuild: &dyn Fn(usize) -> Chunk) {
         let block = c.index / BLOCK_CHUNKS;
         while self.filling < block {
             self.finish_block(out);
@@ -57,8 +60,8 @@ impl Blocks {
         if self.chunks.len() <= c.index {
             self.chunks.resize_with(c.index + 1, Chunk::default);
         }
-        self.chunks[c.index] = c.clone();
         if block == self.filling {
+            self.chunks[c.index] = c.clone();
             out.push(Draw { entity: self.slot_name(c.index % BLOCK_CHUNKS), chunk: c.clone() });
         } else if self.split[block] {
             out.push(Draw { entity: self.chunk_name(c.index), chunk: c.clone() });
@@ -66,9 +69,8 @@ impl Blocks {
             self.split[block] = true;
             out.push(Draw { entity: self.block_name(block), chunk: Chunk::default() });
             for k in block * BLOCK_CHUNKS..(block + 1) * BLOCK_CHUNKS {
-                if let Some(chunk) = self.chunks.get(k) {
-                    out.push(Draw { entity: self.chunk_name(k), chunk: chunk.clone() });
-                }
+                let chunk = if k == c.index { c.clone() } else { rebuild(k) };
+                out.push(Draw { entity: self.chunk_name(k), chunk });
             }
         }
     }
@@ -78,19 +80,19 @@ impl Blocks {
         let block = self.filling;
         let mut merged = Chunk { index: block, ..Chunk::default() };
         let end = ((block + 1) * BLOCK_CHUNKS).min(self.chunks.len());
-        for c in self.chunks.get(block * BLOCK_CHUNKS..end).unwrap_or_default() {
+        let mut used = [false; BLOCK_CHUNKS];
+        let filled = self.chunks.get_mut(block * BLOCK_CHUNKS..end).unwrap_or_default();
+        for (slot, c) in filled.iter_mut().enumerate() {
+            used[slot] = c.index == block * BLOCK_CHUNKS + slot;
+            let c = std::mem::take(c);
             merged.segments.extend_from_slice(&c.segments);
             merged.points.extend_from_slice(&c.points);
             merged.goal_segments.extend_from_slice(&c.goal_segments);
             merged.goal_points.extend_from_slice(&c.goal_points);
         }
         out.push(Draw { entity: self.block_name(block), chunk: merged });
-        for slot in 0..BLOCK_CHUNKS {
-            let used =
-                self.chunks.get(block * BLOCK_CHUNKS + slot).is_some_and(|c| c.index == block * BLOCK_CHUNKS + slot);
-            if used {
-                out.push(Draw { entity: self.slot_name(slot), chunk: Chunk::default() });
-            }
+        for slot in (0..BLOCK_CHUNKS).filter(|&slot| used[slot]) {
+            out.push(Draw { entity: self.slot_name(slot), chunk: Chunk::default() });
         }
         self.split.push(false);
         self.filling += 1;
@@ -145,7 +147,8 @@ mod tests {
                 let c = chunk(index, edges);
                 truth.insert(index, c.clone());
                 let mut out = Vec::new();
-                blocks.update(&c, &mut out);
+                let rebuild = |k: usize| truth.get(&k).cloned().unwrap_or_default();
+                blocks.update(&c, &mut out, &rebuild);
                 let want = apply(
                     &mut BTreeMap::new(),
                     truth.values().map(|c| Draw { entity: c.index.to_string(), chunk: c.clone() }).collect(),
@@ -160,7 +163,8 @@ mod tests {
         rewired.segments[0] = [[9.0, 9.0], [9.5, 9.5]];
         truth.insert(3, rewired.clone());
         let mut out = Vec::new();
-        blocks.update(&rewired, &mut out);
+        let rebuild = |k: usize| truth.get(&k).cloned().unwrap_or_default();
+        blocks.update(&rewired, &mut out, &rebuild);
         assert_eq!(out.len(), 1 + BLOCK_CHUNKS);
         let want = apply(
             &mut BTreeMap::new(),
@@ -169,7 +173,7 @@ mod tests {
         assert_eq!(apply(&mut state, out), want);
         // A second change in the split block re-sends only its chunk.
         let mut out = Vec::new();
-        blocks.update(&chunk(5, 64), &mut out);
+        blocks.update(&chunk(5, 64), &mut out, &|_| Chunk::default());
         assert_eq!(out.len(), 1);
         assert_eq!(out[0].entity, "world/tree/chunk_00005");
     }

@@ -469,7 +469,7 @@ impl SceneTracker {
     }
 
     /// Chunk `index` as it stands: its nodes in id order, each with the edge from its parent.
-    fn build_chunk(&self, index: usize) -> Chunk {
+    pub(crate) fn build_chunk(&self, index: usize) -> Chunk {
         self.build_range(index, index * TREE_CHUNK, (index + 1) * TREE_CHUNK)
     }
 
