@@ -2,8 +2,8 @@
 //!
 //! Application id `rrtrace`, a recording id derived from the run's inputs, one `iteration`
 //! timeline (the wall-clock `log_time` is disabled), the world logged static, the tree in
-//! chunk entities (slots and blocks, see [`super::rrd_blocks`]; never one entity per node), the current
-//! iteration's sample / nearest / steer / rejected edge under `world/current`, the path,
+//! chunk entities (slots and blocks, see [`super::rrd_blocks`]; never one entity per node),
+//! the current iteration's sample / nearest / steer / rejected edge under `world/current`, the path,
 //! time series under `stats/`, and a default blueprint (2D world + time series + run info).
 
 use super::foxglove::palette;
@@ -68,6 +68,7 @@ pub struct RrdSink {
     bounds: crate::map::Bounds,
     /// The iteration at which the next blocking flush happens.
     next_flush: u64,
+    /// The iteration at which the gathered rows are next sent.
     next_send: u64,
     /// Whether the fresh goal-tree entities exist (from then on they are logged with the rest).
     goal_fresh_seen: bool,
