@@ -23,7 +23,10 @@ fn is_start_tree(t: &TreeId) -> bool {
 /// 3: messages may be protobuf (each channel's `message_encoding` says which; the default), so
 /// a reader of version 2, which decodes JSON only, refuses the file by its version instead of
 /// failing on its first message. The events themselves are those of version 2.
-pub const FORMAT_VERSION: u32 = 3;
+/// 4: events are batched by default: one `/planner/events` message (`rrtrace.Events`) per
+/// log time, holding that iteration's events in order (see [`EventKind::batch_field`]);
+/// the per-kind topics of version 3 are an option. The events themselves are unchanged.
+pub const FORMAT_VERSION: u32 = 4;
 
 /// The oldest format version this build reads (1: point robots only, no `space_info`).
 pub const MIN_FORMAT_VERSION: u32 = 1;
@@ -1015,6 +1018,139 @@ pub fn payload_descriptor(kind: EventKind) -> Result<Vec<u8>, crate::proto::Prot
     let shape = payload_shape(kind)?;
     let name = kind.schema_name();
     crate::proto::schema::file_descriptor_set(name.trim_start_matches("rrtrace."), &shape)
+}
+
+impl EventKind {
+    /// The kind's field number in the batch message's `oneof` (`rrtrace.Events.Event`): its
+    /// position in [`EventKind::ALL`], from 1. Kinds are only ever appended to that list, so
+    /// a number keeps its meaning across versions.
+    pub fn batch_field(self) -> u32 {
+        EventKind::ALL.iter().position(|&k| k == self).map_or(0, |i| i as u32 + 1)
+    }
+
+    /// The kind whose batch field number is `n`.
+    pub fn from_batch_field(n: u32) -> Option<EventKind> {
+        EventKind::ALL.get((n as usize).checked_sub(1)?).copied()
+    }
+}
+
+/// Schema name of the batch message (topic [`crate::format::EVENTS_TOPIC`]).
+pub const BATCH_SCHEMA_NAME: &str = "rrtrace.Events";
+
+/// The serialized `FileDescriptorSet` of the batch message: `rrtrace.Events { repeated Event
+/// events = 1; }`, each `Event` a `oneof` of every kind's payload message (by
+/// [`EventKind::batch_field`]).
+pub fn batch_descriptor() -> Result<Vec<u8>, crate::proto::ProtoError> {
+    let members = EventKind::ALL
+        .iter()
+        .map(|&k| {
+            let name = k.schema_name().trim_start_matches("rrtrace.").to_string();
+            payload_shape(k).map(|shape| (k.name(), name, shape))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    crate::proto::schema::batch_descriptor_set("Events", "Event", "events", &members)
+}
+
+/// The JSON schema of a batch message: `{"events": [{"<kind>": payload}, ...]}`, each element
+/// an object with exactly one key, the kind's name, holding its payload.
+pub fn batch_schema() -> serde_json::Value {
+    use serde_json::{json, Map, Value};
+    let mut defs = Map::new();
+    let mut choices = Vec::new();
+    for &kind in EventKind::ALL {
+        let mut schema = payload_schema(kind);
+        if let Some(obj) = schema.as_object_mut() {
+            obj.remove("$schema");
+            if let Some(Value::Object(d)) = obj.remove("$defs") {
+                for (name, def) in d {
+                    defs.entry(name).or_insert(def);
+                }
+            }
+        }
+        choices.push(json!({
+            "type": "object",
+            "properties": { kind.name(): schema },
+            "required": [kind.name()],
+            "additionalProperties": false,
+        }));
+    }
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": BATCH_SCHEMA_NAME,
+        "type": "object",
+        "properties": { "events": { "type": "array", "items": { "oneOf": choices } } },
+        "required": ["events"],
+        "$defs": defs,
+    })
+}
+
+impl<Q: Serialize> Event<Q> {
+    /// Appends the event as one element of a protobuf batch message (field 1 of
+    /// `rrtrace.Events`, holding the payload in its kind's `oneof` field).
+    pub fn write_batched_proto(&self, out: &mut Vec<u8>) -> Result<(), crate::proto::ProtoError> {
+        use crate::proto::wire::{close_len, put_tag, LEN};
+        put_tag(out, 1, LEN);
+        let element = out.len();
+        put_tag(out, self.kind().batch_field(), LEN);
+        let payload = out.len();
+        self.write_payload_proto(out)?;
+        close_len(out, payload);
+        close_len(out, element);
+        Ok(())
+    }
+
+    /// Appends the event as one element of a JSON batch message: `{"<kind>":payload}`.
+    pub fn write_batched_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
+        out.extend_from_slice(b"{\"");
+        out.extend_from_slice(self.kind().name().as_bytes());
+        out.extend_from_slice(b"\":");
+        self.write_payload_json(out)?;
+        out.push(b'}');
+        Ok(())
+    }
+}
+
+impl Event<Vec<f64>> {
+    /// Decodes one element of a protobuf batch message (an `rrtrace.Events.Event`).
+    pub fn from_batched_proto(element: &[u8]) -> Result<Self, crate::proto::ProtoError> {
+        use crate::proto::wire::{Reader, Value};
+        use crate::proto::ProtoError;
+        let mut r = Reader::new(element);
+        let mut event = None;
+        while let Some((n, value)) = r.field()? {
+            let Value::Len(payload) = value else {
+                return Err(ProtoError::Shape(format!("an event's field {n} is not a payload message")));
+            };
+            let kind = EventKind::from_batch_field(n)
+                .ok_or_else(|| ProtoError::Shape(format!("field {n} names no event kind this version knows")))?;
+            // As protobuf does with a `oneof`: the last member present wins.
+            event = Some(Event::from_payload_proto(kind, payload)?);
+        }
+        event.ok_or_else(|| ProtoError::Shape("an event with no payload".into()))
+    }
+
+    /// Decodes a JSON batch message into its events, in order.
+    pub fn from_batch_json(data: &[u8]) -> Result<Vec<Self>, String> {
+        #[derive(Deserialize)]
+        struct Batch {
+            events: Vec<serde_json::Map<String, serde_json::Value>>,
+        }
+        let batch: Batch = serde_json::from_slice(data).map_err(|e| e.to_string())?;
+        let mut out = Vec::with_capacity(batch.events.len());
+        for (i, element) in batch.events.into_iter().enumerate() {
+            let mut entries = element.into_iter();
+            let (Some((name, payload)), None) = (entries.next(), entries.next()) else {
+                return Err(format!("events[{i}]: expected one key, the event kind"));
+            };
+            let kind = EventKind::ALL
+                .iter()
+                .copied()
+                .find(|k| k.name() == name)
+                .ok_or_else(|| format!("events[{i}]: unknown event kind `{name}`"))?;
+            out.push(Event::deserialize_payload(kind, payload).map_err(|e| format!("events[{i}].{name}: {e}"))?);
+        }
+        Ok(out)
+    }
 }
 
 impl<Q> Event<Q> {

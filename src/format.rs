@@ -7,6 +7,8 @@ pub const MCAP_LIBRARY: &str = concat!("rrtrace ", env!("CARGO_PKG_VERSION"));
 pub const MCAP_PROFILE: &str = "";
 /// Topic of the numeric stats messages.
 pub const STATS_TOPIC: &str = "/planner/stats";
+/// Topic of the batched planner events (one message per log time; see [`McapLayout`]).
+pub const EVENTS_TOPIC: &str = "/planner/events";
 /// Topic of the Foxglove scene.
 pub const SCENE_TOPIC: &str = "/scene";
 /// Name of the metadata record holding the run header.
@@ -113,4 +115,61 @@ impl std::str::FromStr for MessageEncoding {
             .find(|e| e.name() == s)
             .ok_or_else(|| format!("unknown message encoding `{s}` (expected protobuf or json)"))
     }
+}
+
+/// How an MCAP file lays out the planner's events.
+///
+/// Batched is the default: one `/planner/events` message per log time (an iteration, a
+/// shortcut step, a replanning cycle) holds that step's events in order, so a 10^6-iteration
+/// run writes 10^6 event messages rather than 4*10^6, and each message's index entry (16
+/// bytes, uncompressed) and record header are paid once per iteration. Per-kind writes one
+/// topic per event kind (`/planner/<kind>`), as format 3 did: more bytes, but Foxglove's Plot
+/// and Raw Messages panels address each kind's fields by topic. Readers accept both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub enum McapLayout {
+    /// One `/planner/events` message (`rrtrace.Events`) per log time.
+    #[default]
+    Batched,
+    /// One message per event on `/planner/<kind>`.
+    PerKind,
+}
+
+impl McapLayout {
+    /// Every layout, default first.
+    pub const ALL: [McapLayout; 2] = [McapLayout::Batched, McapLayout::PerKind];
+
+    /// The name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            McapLayout::Batched => "batched",
+            McapLayout::PerKind => "per-kind",
+        }
+    }
+}
+
+impl std::fmt::Display for McapLayout {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for McapLayout {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        McapLayout::ALL
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or_else(|| format!("unknown MCAP layout `{s}` (expected batched or per-kind)"))
+    }
+}
+
+/// Scene frames an MCAP file holds at most by default: `/scene` and the stats are written
+/// every `ceil(max_iter / SCENE_FRAMES)` iterations (every iteration for runs of up to this
+/// many), each frame carrying what changed since the last. See [`default_scene_every`].
+pub const SCENE_FRAMES: u64 = 10_000;
+
+/// The default scene interval for a run whose parameters are `params` (its `max_iter`; 1
+/// when it has none, as for a stream recorded from another planner).
+pub fn default_scene_every(params: &serde_json::Value) -> u64 {
+    params.get("max_iter").and_then(serde_json::Value::as_u64).map_or(1, |n| n.div_ceil(SCENE_FRAMES).max(1))
 }

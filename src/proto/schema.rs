@@ -453,6 +453,68 @@ pub fn file_descriptor_set(name: &str, shape: &Shape) -> Result<Vec<u8>, ProtoEr
     Ok(out)
 }
 
+/// The serialized `FileDescriptorSet` of a batch message `rrtrace.<batch>`:
+/// `repeated <batch>.<element> <list> = 1`, where the nested `<element>` is a `oneof` of
+/// `members` (field name, message name, shape), numbered from 1 in order, named `event`. Each member's
+/// message is declared at the package's top level, named as in its own descriptor set.
+pub fn batch_descriptor_set(
+    batch: &str,
+    element: &str,
+    list: &str,
+    members: &[(&str, String, Shape)],
+) -> Result<Vec<u8>, ProtoError> {
+    let mut out = Vec::new();
+    let values = members.iter().any(|(_, _, s)| uses_values(s));
+    if values {
+        let shape =
+            Shape::Message { name: VALUES, fields: vec![("values", Shape::Repeated(Box::new(Shape::Double)))] };
+        write_file(&mut out, VALUES, &shape)?;
+    }
+    let scope = format!(".{PACKAGE}");
+    put_message(&mut out, 1, |f| {
+        put_str(f, 1, &format!("{PACKAGE}/{batch}.proto"));
+        put_str(f, 2, PACKAGE);
+        if values {
+            put_str(f, 3, &format!("{PACKAGE}/{VALUES}.proto"));
+        }
+        for (_, name, shape) in members {
+            put_message(f, 4, |m| write_message(m, &scope, name, shape))?;
+        }
+        put_message(f, 4, |m| {
+            put_str(m, 1, batch);
+            put_message(m, 2, |o| {
+                put_str(o, 1, list);
+                put_uint(o, 3, 1);
+                put_uint(o, 4, LABEL_REPEATED);
+                put_uint(o, 5, TYPE_MESSAGE);
+                put_str(o, 6, &format!("{scope}.{batch}.{element}"));
+                Ok(())
+            })?;
+            put_message(m, 3, |e| {
+                put_str(e, 1, element);
+                for (k, (field, name, _)) in members.iter().enumerate() {
+                    put_message(e, 2, |o| {
+                        put_str(o, 1, field);
+                        put_uint(o, 3, k as u64 + 1);
+                        put_uint(o, 4, LABEL_OPTIONAL);
+                        put_uint(o, 5, TYPE_MESSAGE);
+                        put_str(o, 6, &format!("{scope}.{name}"));
+                        put_uint(o, 9, 0);
+                        Ok(())
+                    })?;
+                }
+                put_message(e, 8, |d| {
+                    put_str(d, 1, "event");
+                    Ok(())
+                })
+            })
+        })?;
+        put_str(f, 12, "proto3");
+        Ok(())
+    })?;
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

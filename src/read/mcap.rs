@@ -9,7 +9,7 @@
 use super::validate::Validator;
 use super::ReadError;
 use crate::event::{Event, EventKind, FORMAT_VERSION, MIN_FORMAT_VERSION};
-use crate::format::METADATA_NAME;
+use crate::format::{EVENTS_TOPIC, METADATA_NAME};
 use crate::recording::RunHeader;
 use mcap::records::{MessageHeader, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
@@ -152,6 +152,26 @@ pub struct McapEvents {
     /// The MCAP reader has reached the end of the file.
     reader_done: bool,
     chunks: ChunkCounts,
+    /// The batch message being read, if any (its data is `message`).
+    batch: Option<Batch>,
+}
+
+/// A batch message being read out one event at a time.
+#[derive(Debug)]
+struct Batch {
+    topic: String,
+    sequence: u32,
+    log_time: u64,
+    /// Events of the batch returned so far.
+    index: usize,
+    /// Protobuf: where the next element starts in the message. JSON: the decoded events left.
+    rest: BatchRest,
+}
+
+#[derive(Debug)]
+enum BatchRest {
+    Protobuf(usize),
+    Json(std::collections::VecDeque<Event<Vec<f64>>>),
 }
 
 /// How many chunks a reader inflated and how many it skipped as holding only derived topics.
@@ -220,12 +240,22 @@ impl std::fmt::Debug for McapEvents {
     }
 }
 
+/// What a channel's messages hold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Role {
+    /// One event of this kind each (format 3, and the per-kind layout).
+    Kind(EventKind),
+    /// A batch of events (`/planner/events`).
+    Batch,
+    /// Derived data (`/scene`, the stats) or a topic rrtrace does not know: skipped.
+    Derived,
+}
+
 /// What the reader knows of a channel, worked out once from its record.
 #[derive(Debug, Clone)]
 struct ChannelInfo {
     topic: String,
-    /// The event kind its messages are (`None`: a derived topic such as `/scene`, skipped).
-    kind: Option<EventKind>,
+    role: Role,
     /// Its message encoding.
     encoding: Encoding,
 }
@@ -242,7 +272,11 @@ impl ChannelInfo {
     fn of(c: &mcap::records::Channel) -> Self {
         ChannelInfo {
             topic: c.topic.to_string(),
-            kind: EventKind::from_topic(&c.topic),
+            role: if c.topic == EVENTS_TOPIC {
+                Role::Batch
+            } else {
+                EventKind::from_topic(&c.topic).map_or(Role::Derived, Role::Kind)
+            },
             encoding: match c.message_encoding.as_str() {
                 "protobuf" => Encoding::Protobuf,
                 "json" => Encoding::Json,
@@ -300,6 +334,7 @@ impl McapEvents {
             after: None,
             reader_done: false,
             chunks: ChunkCounts::default(),
+            batch: None,
         };
         loop {
             match me.step()? {
@@ -513,7 +548,7 @@ impl McapEvents {
     ) -> Result<Parsed<'a>, Refusal> {
         if opcode == 0x05 && data.len() >= MESSAGE_HEADER {
             let channel_id = u16::from_le_bytes([data[0], data[1]]);
-            if topics.get(&channel_id).is_some_and(|c| c.kind.is_none()) {
+            if topics.get(&channel_id).is_some_and(|c| c.role == Role::Derived) {
                 return Ok(Parsed::Skip);
             }
             let u64_at = |i: usize| {
@@ -588,7 +623,7 @@ impl McapEvents {
             return Ok(());
         };
         let derived_only = !held.channels.is_empty()
-            && held.channels.iter().all(|c| self.topics.get(c).is_some_and(|info| info.kind.is_none()));
+            && held.channels.iter().all(|c| self.topics.get(c).is_some_and(|info| info.role == Role::Derived));
         if derived_only && !force {
             self.chunks.skipped += 1;
             return Ok(());
@@ -641,8 +676,64 @@ impl McapEvents {
         Ok(())
     }
 
+    /// The next event of the batch being read, checked; `None` once it is used up.
+    fn next_batched(&mut self) -> Result<Option<Event<Vec<f64>>>, ReadError> {
+        let Some(batch) = &mut self.batch else {
+            return Ok(None);
+        };
+        let decoded = match &mut batch.rest {
+            BatchRest::Json(events) => events.pop_front().map(Ok),
+            BatchRest::Protobuf(at) => {
+                let mut r = crate::proto::wire::Reader::new(self.message.get(*at..).unwrap_or_default());
+                let mut found = None;
+                loop {
+                    match r.field() {
+                        Ok(Some((1, crate::proto::wire::Value::Len(element)))) => {
+                            found = Some(Event::from_batched_proto(element).map_err(|e| e.to_string()));
+                            break;
+                        }
+                        // Other fields: unknown to this version, skipped as protobuf does.
+                        Ok(Some(_)) => {}
+                        Ok(None) => break,
+                        Err(e) => {
+                            found = Some(Err(e.to_string()));
+                            break;
+                        }
+                    }
+                }
+                *at = self.message.len() - r.rest().len();
+                found
+            }
+        };
+        let Some(decoded) = decoded else {
+            self.batch = None;
+            return Ok(None);
+        };
+        let index = batch.index;
+        batch.index += 1;
+        let ev = decoded.map_err(|message| ReadError::Decode {
+            path: self.path.clone(),
+            topic: batch.topic.clone(),
+            sequence: batch.sequence,
+            message: format!("event {index} of the batch: {message}"),
+        })?;
+        self.validator.check(&ev).map_err(|v| ReadError::Invalid {
+            path: self.path.clone(),
+            topic: batch.topic.clone(),
+            sequence: batch.sequence,
+            log_time: batch.log_time,
+            field: v.field,
+            message: v.message,
+        })?;
+        self.events += 1;
+        Ok(Some(ev))
+    }
+
     fn next_event(&mut self) -> Result<Option<Event<Vec<f64>>>, ReadError> {
         loop {
+            if let Some(ev) = self.next_batched()? {
+                return Ok(Some(ev));
+            }
             match self.step()? {
                 Step::End => return Ok(None),
                 Step::Record(Record::Channel(c)) => {
@@ -650,11 +741,36 @@ impl McapEvents {
                 }
                 Step::Message(mh) => {
                     let data = &self.message;
-                    let Some(ChannelInfo { topic, kind: Some(kind), encoding }) = self.topics.get(&mh.channel_id)
-                    else {
+                    let Some(ChannelInfo { topic, role, encoding }) = self.topics.get(&mh.channel_id) else {
                         continue;
                     };
-                    let kind = *kind;
+                    let kind = match *role {
+                        Role::Kind(kind) => kind,
+                        Role::Derived => continue,
+                        Role::Batch => {
+                            let rest = match encoding {
+                                Encoding::Protobuf => Ok(BatchRest::Protobuf(0)),
+                                Encoding::Json => Event::from_batch_json(data).map(|v| BatchRest::Json(v.into())),
+                                Encoding::Other(other) => {
+                                    Err(format!("message encoding `{other}` (rrtrace reads protobuf and json)"))
+                                }
+                            };
+                            let rest = rest.map_err(|message| ReadError::Decode {
+                                path: self.path.clone(),
+                                topic: topic.clone(),
+                                sequence: mh.sequence,
+                                message,
+                            })?;
+                            self.batch = Some(Batch {
+                                topic: topic.clone(),
+                                sequence: mh.sequence,
+                                log_time: mh.log_time,
+                                index: 0,
+                                rest,
+                            });
+                            continue;
+                        }
+                    };
                     let decoded = match encoding {
                         Encoding::Protobuf => Event::from_payload_proto(kind, data).map_err(|e| e.to_string()),
                         Encoding::Json => Event::from_payload_json(kind, data).map_err(|e| e.to_string()),

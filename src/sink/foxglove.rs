@@ -291,7 +291,7 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
         }
     }
     entities.push(current);
-    if let Some(c) = &f.roadmap {
+    for c in &f.roadmap {
         let mut e = entity(it, format!("roadmap/chunk_{:05}", c.index));
         e.lines.push(segments(&c.segments, 0.015, palette::TREE, 0.01));
         entities.push(e);
@@ -301,7 +301,7 @@ pub fn frame_update(f: &Frame) -> SceneUpdate {
         e.lines.push(line(0, path.iter().copied(), 0.05, palette::QUERY, 0.06));
         entities.push(e);
     }
-    if let Some(c) = &f.expanded {
+    for c in &f.expanded {
         let mut e = entity(it, format!("expanded/chunk_{:05}", c.index));
         for p in &c.points {
             e.cubes.push(Cube {

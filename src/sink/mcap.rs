@@ -1,9 +1,10 @@
 //! The MCAP sink: the canonical, deterministic log.
 //!
-//! One topic per event kind (`/planner/<kind>`), `/scene` (`foxglove.SceneUpdate`) for
-//! Foxglove's 3D panel and `/planner/stats` for its Plot panel. Messages are protobuf with
-//! `FileDescriptorSet` schemas (the default) or JSON with JSON schemas
-//! ([`MessageEncoding`]). Log time is derived from the iteration (1 ms each), never the wall clock. The
+//! The planner's events on `/planner/events`, one message per log time (or, as an option, one
+//! topic per event kind: [`McapLayout`]), `/scene` (`foxglove.SceneUpdate`) for Foxglove's 3D
+//! panel and `/planner/stats` for its Plot panel, drawn every [`McapOptions::scene_every`]
+//! iterations. Messages are protobuf with `FileDescriptorSet` schemas (the default) or JSON
+//! with JSON schemas ([`MessageEncoding`]). Log time is derived from the iteration (1 ms each), never the wall clock. The
 //! run's inputs are embedded as metadata `rrtrace` and attachments `map.toml` and
 //! `run.json`. Library string, chunk size and compression are pinned, so the same inputs
 //! give the same bytes.
@@ -11,9 +12,12 @@
 use super::foxglove::{self, iteration_time_ns, shortcut_time_ns, SCENE_UPDATE_SCHEMA, SCENE_UPDATE_SCHEMA_NAME};
 use super::scene::{Frame, SceneTracker};
 use super::{EventSink, RecordingSink, SinkError};
-use crate::event::{payload_descriptor, payload_schema, Event, EventKind, FORMAT_VERSION};
-pub use crate::format::MessageEncoding;
-pub use crate::format::{MCAP_LIBRARY, MCAP_PROFILE, METADATA_NAME, SCENE_TOPIC, STATS_TOPIC};
+use crate::event::{
+    batch_descriptor, batch_schema, payload_descriptor, payload_schema, Event, EventKind, BATCH_SCHEMA_NAME,
+    FORMAT_VERSION,
+};
+pub use crate::format::{McapLayout, MessageEncoding};
+pub use crate::format::{EVENTS_TOPIC, MCAP_LIBRARY, MCAP_PROFILE, METADATA_NAME, SCENE_TOPIC, STATS_TOPIC};
 use crate::map::Map;
 use crate::recording::{RunHeader, VERSION};
 use crate::space::State;
@@ -37,6 +41,19 @@ const SCENE_UPDATE_DESCRIPTOR: &[u8] = include_bytes!("schemas/foxglove.SceneUpd
 
 const STATS_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"rrtrace.Stats","type":"object","properties":{"iteration":{"type":"integer"},"nodes":{"type":"integer"},"samples":{"type":"integer"},"rejections":{"type":"integer"},"skipped":{"type":"integer"},"path_length":{"type":["number","null"]}},"required":["iteration","nodes","samples","rejections","skipped"]}"#;
 
+/// How an MCAP file is written: the defaults are what `rrtrace plan --mcap` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct McapOptions {
+    /// Message encoding (protobuf by default).
+    pub encoding: MessageEncoding,
+    /// Events batched per log time (the default) or one topic per kind.
+    pub layout: McapLayout,
+    /// Draw `/scene` and the stats every this many iterations (each frame holds what changed
+    /// since the last; the last iteration, shortcut steps and replanning are always drawn).
+    /// `None`: [`crate::format::default_scene_every`] of the run's parameters.
+    pub scene_every: Option<u64>,
+}
+
 /// Streams events to an `.mcap` file.
 ///
 /// The planner's thread encodes each message into a batch; a writer thread owns the MCAP
@@ -48,7 +65,16 @@ const STATS_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/
 pub struct McapSink {
     path: String,
     writer: Option<WriterThread>,
+    /// Per-kind layout: each kind's channel.
     channels: BTreeMap<EventKind, u16>,
+    /// Batched layout: the events channel, the batch being built (a whole message once
+    /// closed), its log time (its latest event's), what it groups by (see
+    /// [`McapSink::batch_key`]) and whether it holds an event.
+    events_channel: Option<u16>,
+    pending: Vec<u8>,
+    pending_time: u64,
+    pending_key: BatchKey,
+    pending_open: bool,
     scene_channel: u16,
     stats_channel: u16,
     /// Last sequence number per channel id.
@@ -67,6 +93,15 @@ pub struct McapSink {
     obstacles: Vec<crate::map::Obstacle>,
     /// Collisions drawn so far (replanning, without replanning).
     collisions: [Vec<[f64; 2]>; 2],
+}
+
+/// What groups events into one batch message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BatchKey {
+    /// The planner's iterations drawn by one scene frame (`iteration.div_ceil(scene_every)`).
+    Frame(u64),
+    /// A log time of its own (shortcut steps, replanning).
+    Time(u64),
 }
 
 /// Bytes of encoded messages handed to the writer thread at a time.
@@ -236,6 +271,19 @@ impl McapSink {
         map: &Map,
         encoding: MessageEncoding,
     ) -> Result<Self, SinkError> {
+        Self::create_with(path, header, map, McapOptions { encoding, ..McapOptions::default() })
+    }
+
+    /// As [`McapSink::create`], written as `options` say.
+    pub fn create_with(
+        path: impl AsRef<Path>,
+        header: &RunHeader,
+        map: &Map,
+        options: McapOptions,
+    ) -> Result<Self, SinkError> {
+        let (encoding, layout) = (options.encoding, options.layout);
+        let scene_every =
+            options.scene_every.unwrap_or_else(|| crate::format::default_scene_every(&header.params)).max(1);
         let path_str = path.as_ref().display().to_string();
         let mcap_err = |e: mcap::McapError| SinkError::Mcap { path: path_str.clone(), message: error_text(&e) };
         let file = File::create(path.as_ref()).map_err(|error| SinkError::Io { path: path_str.clone(), error })?;
@@ -254,7 +302,17 @@ impl McapSink {
             path: path_str.clone(),
             message: format!("cannot describe the messages: {e}"),
         };
-        for &kind in EventKind::ALL {
+        let mut events_channel = None;
+        if layout == McapLayout::Batched {
+            let schema = match encoding {
+                MessageEncoding::Json => serde_json::to_vec(&batch_schema()).unwrap_or_default(),
+                MessageEncoding::Protobuf => batch_descriptor().map_err(schema_error)?,
+            };
+            let sid = w.add_schema(BATCH_SCHEMA_NAME, schema_encoding, &schema).map_err(mcap_err)?;
+            events_channel = Some(w.add_channel(sid, EVENTS_TOPIC, message_encoding, &no_meta).map_err(mcap_err)?);
+        }
+        let kinds = if layout == McapLayout::PerKind { EventKind::ALL } else { &[] };
+        for &kind in kinds {
             let schema = match encoding {
                 MessageEncoding::Json => serde_json::to_vec(&payload_schema(kind)).unwrap_or_default(),
                 MessageEncoding::Protobuf => payload_descriptor(kind).map_err(schema_error)?,
@@ -291,6 +349,8 @@ impl McapSink {
         meta.insert("map_hash".to_string(), header.map_hash.clone());
         meta.insert("command_line".to_string(), serde_json::to_string(&header.command_line).unwrap_or_default());
         meta.insert("header".to_string(), header_json.clone());
+        meta.insert("event_layout".to_string(), layout.name().to_string());
+        meta.insert("scene_every".to_string(), scene_every.to_string());
         w.write_metadata(&Metadata { name: METADATA_NAME.to_string(), metadata: meta }).map_err(mcap_err)?;
         w.attach(&Attachment {
             log_time: 0,
@@ -313,10 +373,15 @@ impl McapSink {
             path: path_str,
             writer: Some(writer),
             channels,
+            events_channel,
+            pending: Vec::new(),
+            pending_time: 0,
+            pending_key: BatchKey::Time(0),
+            pending_open: false,
             scene_channel,
             stats_channel,
             sequence: Vec::new(),
-            tracker: SceneTracker::with_view(crate::scenario::View::new(&map.robot)),
+            tracker: SceneTracker::with_view(crate::scenario::View::new(&map.robot)).frame_every(scene_every),
             encoding,
             error: None,
             buffer: Vec::new(),
@@ -387,6 +452,60 @@ impl McapSink {
             // The thread is gone (it ended on an error): `finish` reports it.
             writer.failed.store(true, std::sync::atomic::Ordering::Relaxed);
         }
+    }
+
+    /// What an event's batch is: the planner's iterations are grouped as the scene draws them
+    /// (the `scene_every` iterations up to a frame: one message per frame), shortcut steps
+    /// and replanning cycles by their own log time.
+    fn batch_key<Q>(&self, event: &Event<Q>, t: u64) -> BatchKey {
+        if event.shortcut_step().is_some() || event.replan_time().is_some() {
+            BatchKey::Time(t)
+        } else {
+            BatchKey::Frame(self.tracker.frame_group(event.iteration()))
+        }
+    }
+
+    /// Adds `event` (at log time `t`) to the batch, writing out the batch before it if that
+    /// is another group of events.
+    fn batch_event<Q: State>(&mut self, event: &Event<Q>, t: u64) {
+        let key = self.batch_key(event, t);
+        if self.pending_open && key != self.pending_key {
+            self.flush_events();
+        }
+        let json = self.encoding == MessageEncoding::Json;
+        self.pending_time = t;
+        if !self.pending_open {
+            self.pending.clear();
+            self.pending_key = key;
+            self.pending_open = true;
+            if json {
+                self.pending.extend_from_slice(b"{\"events\":[");
+            }
+        } else if json {
+            self.pending.push(b',');
+        }
+        let encoded = if json {
+            event.write_batched_json(&mut self.pending).map_err(|e| e.to_string())
+        } else {
+            event.write_batched_proto(&mut self.pending).map_err(|e| e.to_string())
+        };
+        if let Err(e) = encoded {
+            self.fail_encoding(e);
+        }
+    }
+
+    /// Writes out the batch being built, if any.
+    fn flush_events(&mut self) {
+        let Some(channel) = self.events_channel.filter(|_| self.pending_open) else {
+            return;
+        };
+        self.pending_open = false;
+        if self.encoding == MessageEncoding::Json {
+            self.pending.extend_from_slice(b"]}");
+        }
+        let data = std::mem::take(&mut self.pending);
+        self.write_at(channel, self.pending_time, &data);
+        self.pending = data;
     }
 
     fn write_frame(&mut self, frame: &Frame) {
@@ -461,6 +580,10 @@ impl<Q: State> EventSink<Q> for McapSink {
             }
         };
         self.last_time = self.last_time.max(t);
+        if self.events_channel.is_some() {
+            self.batch_event(event, t);
+            return;
+        }
         let Some(&cid) = self.channels.get(&event.kind()) else {
             return;
         };
@@ -483,6 +606,7 @@ impl RecordingSink for McapSink {
         if let Some(frame) = self.tracker.finish() {
             self.write_frame(&frame);
         }
+        self.flush_events();
         if !self.batch.is_empty() && self.error.is_none() {
             self.send_batch();
         }
@@ -512,6 +636,7 @@ impl Drop for McapSink {
     /// Dropped without [`RecordingSink::finish`] (the run failed): what was queued is still
     /// written and the file closed, so it stays readable.
     fn drop(&mut self) {
+        self.flush_events();
         if !self.batch.is_empty() {
             self.send_batch();
         }

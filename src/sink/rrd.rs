@@ -542,7 +542,7 @@ impl RrdSink {
         if let Some(c) = s.best_cost {
             self.log_scalars("stats/cost/best_cost", [c]);
         }
-        if let Some(c) = &f.roadmap {
+        for c in &f.roadmap {
             self.log(
                 &format!("world/roadmap/chunk_{:05}", c.index),
                 &LineStrips2D::new(seg_strips(&c.segments))
@@ -560,7 +560,7 @@ impl RrdSink {
                     .with_draw_order(58.0),
             );
         }
-        if let Some(c) = &f.expanded {
+        for c in &f.expanded {
             self.log(
                 &format!("world/expanded/chunk_{:05}", c.index),
                 &rerun::Boxes2D::from_centers_and_sizes(

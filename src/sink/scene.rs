@@ -83,12 +83,12 @@ pub struct Frame {
     pub rejected_now: Vec<(Seg, Option<[f64; 2]>)>,
     /// Edges created by rewiring this iteration (RRT*).
     pub rewired_now: Vec<Seg>,
-    /// The roadmap-edge chunk that grew (PRM).
-    pub roadmap: Option<Chunk>,
+    /// The roadmap-edge chunks that grew (PRM), each with its full contents.
+    pub roadmap: Vec<Chunk>,
     /// Query paths answered this iteration (PRM): (query index, path).
     pub query_paths: Vec<(u32, Vec<[f64; 2]>)>,
-    /// The chunk of expanded cells that grew (grid A*).
-    pub expanded: Option<CellChunk>,
+    /// The chunks of expanded cells that grew (grid A*), each with its full contents.
+    pub expanded: Vec<CellChunk>,
     /// The informed set's outline, when it changed this iteration (Informed RRT*).
     pub ellipse: Option<Vec<[f64; 2]>>,
     /// The final path (in the last frame, when solved).
@@ -129,6 +129,15 @@ pub struct ShortcutView {
     pub length: f64,
 }
 
+/// Puts `chunk` in `list`, replacing the entry with the same index (kept in first-seen order).
+fn put_chunk<C: Clone>(list: &mut Vec<C>, chunk: &C, index: impl Fn(&C) -> usize) {
+    let i = index(chunk);
+    match list.iter_mut().find(|c| index(c) == i) {
+        Some(slot) => slot.clone_from(chunk),
+        None => list.push(chunk.clone()),
+    }
+}
+
 /// Turns the event stream into frames.
 #[derive(Debug, Default)]
 pub struct SceneTracker {
@@ -165,6 +174,8 @@ pub struct SceneTracker {
     pending_curve: Option<(NodeId, Vec<[f64; 2]>)>,
     /// The solution's trajectory states (kinodynamic planners), once recorded.
     trajectory: Option<Vec<Vec<f64>>>,
+    /// A frame is drawn every this many iterations (0 and 1: every iteration).
+    frame_every: u64,
 }
 
 /// Interior points a simulated edge keeps when drawn (the rest are thinned out).
@@ -184,6 +195,21 @@ impl SceneTracker {
         SceneTracker { view, ..Self::default() }
     }
 
+    /// Draws a frame every `k` iterations instead of every one: a frame then holds everything
+    /// that changed since the last (chunks, paths, counters), with the highlights (sample,
+    /// nearest, steer, this iteration's rejections and rewires, the robot) of its own last
+    /// iteration. Iteration `i` is drawn by the frame of group `i.div_ceil(k)`, so the frames
+    /// fall on multiples of `k` (and on the last iteration).
+    pub fn frame_every(mut self, k: u64) -> Self {
+        self.frame_every = k.max(1);
+        self
+    }
+
+    /// The group of frames iteration `it` belongs to (see [`SceneTracker::frame_every`]).
+    pub fn frame_group(&self, it: u64) -> u64 {
+        it.div_ceil(self.frame_every.max(1))
+    }
+
     /// The view configurations are drawn through.
     pub fn view(&self) -> &View {
         &self.view
@@ -196,7 +222,14 @@ impl SceneTracker {
     /// Feeds one event. Returns the previous iteration's frame when `event` starts a new one.
     pub fn push<Q: State>(&mut self, event: &Event<Q>) -> Option<Frame> {
         let it = event.iteration();
-        let done = if self.started && it != self.frame.iteration { Some(self.take_frame(it)) } else { None };
+        let mut done = None;
+        if self.started && it != self.frame.iteration {
+            if self.frame_group(it) != self.frame_group(self.frame.iteration) {
+                done = Some(self.take_frame(it));
+            } else {
+                self.next_iteration_in_frame(it);
+            }
+        }
         if !self.started {
             self.started = true;
             self.frame.iteration = it;
@@ -242,6 +275,20 @@ impl SceneTracker {
         self.started = false;
         let it = self.frame.iteration;
         Some(self.take_frame(it))
+    }
+
+    /// Moves on to iteration `it` within the same frame: the highlights start afresh.
+    fn next_iteration_in_frame(&mut self, it: u64) {
+        let f = &mut self.frame;
+        f.iteration = it;
+        f.stats.iteration = it;
+        f.sample = None;
+        f.nearest = None;
+        f.sampler_rejects.clear();
+        f.steer = None;
+        f.rejected_now.clear();
+        f.rewired_now.clear();
+        f.robot_now.clear();
     }
 
     fn take_frame(&mut self, next_iteration: u64) -> Frame {
@@ -395,7 +442,7 @@ impl SceneTracker {
                     }
                     self.roadmap_chunk.segments.push(seg);
                     self.roadmap_total += 1;
-                    f.roadmap = Some(self.roadmap_chunk.clone());
+                    put_chunk(&mut f.roadmap, &self.roadmap_chunk, |c| c.index);
                 }
             }
             Event::QueryResult(e) => {
@@ -403,7 +450,7 @@ impl SceneTracker {
                 if e.query == 0 {
                     f.stats.path_length = e.cost;
                 }
-                f.query_paths.push((e.query, path));
+                put_chunk(&mut f.query_paths, &(e.query, path), |q| q.0 as usize);
             }
             Event::CellExpanded(e) => {
                 let index = self.cells_total / CELL_CHUNK;
@@ -412,7 +459,7 @@ impl SceneTracker {
                 }
                 self.cells.points.push(e.at);
                 self.cells_total += 1;
-                f.expanded = Some(self.cells.clone());
+                put_chunk(&mut f.expanded, &self.cells, |c| c.index);
             }
             Event::NodesPruned(e) => {
                 for &k in &e.nodes {
