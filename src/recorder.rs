@@ -37,7 +37,7 @@ use crate::format::MessageEncoding;
 use crate::map::Map;
 use crate::read::validate::{Validator, Violation};
 use crate::recording::RunHeader;
-use crate::sink::{EventSink, McapSink, RecordingSink, SinkError};
+use crate::sink::{EventSink, McapOptions, McapSink, RecordingSink, SinkError};
 use crate::space::State;
 use std::path::{Path, PathBuf};
 
@@ -102,7 +102,7 @@ pub struct RecorderBuilder<'m> {
     header: RunHeader,
     map: &'m Map,
     mcap: Option<PathBuf>,
-    encoding: MessageEncoding,
+    options: McapOptions,
     rrd: Option<PathBuf>,
     validate: bool,
 }
@@ -116,7 +116,13 @@ impl RecorderBuilder<'_> {
 
     /// The MCAP message encoding (protobuf by default).
     pub fn mcap_encoding(mut self, encoding: MessageEncoding) -> Self {
-        self.encoding = encoding;
+        self.options.encoding = encoding;
+        self
+    }
+
+    /// How the MCAP log is written (encoding, event layout, scene interval).
+    pub fn mcap_options(mut self, options: McapOptions) -> Self {
+        self.options = options;
         self
     }
 
@@ -138,7 +144,7 @@ impl RecorderBuilder<'_> {
     /// Creates the files and writes their headers and the static world.
     pub fn create(self) -> Result<Recorder, RecordError> {
         let mcap = match &self.mcap {
-            Some(path) => Some(McapSink::create_encoded(path, &self.header, self.map, self.encoding)?),
+            Some(path) => Some(McapSink::create_with(path, &self.header, self.map, self.options)?),
             None => None,
         };
         #[cfg(feature = "rrd")]
@@ -184,7 +190,7 @@ impl Recorder {
     /// A recorder of the run `header` describes, on `map` (the world drawn and embedded).
     /// Make the header with [`RunHeader::new`].
     pub fn builder(header: RunHeader, map: &Map) -> RecorderBuilder<'_> {
-        RecorderBuilder { header, map, mcap: None, encoding: MessageEncoding::default(), rrd: None, validate: true }
+        RecorderBuilder { header, map, mcap: None, options: McapOptions::default(), rrd: None, validate: true }
     }
 
     /// The header the files carry.

@@ -363,6 +363,14 @@ pub struct RecordingArgs {
     /// it from the schemas in the file) or json (readable with a text tool).
     #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
     pub mcap_encoding: rrtrace::format::MessageEncoding,
+    /// How the MCAP log lays out events: batched (one `/planner/events` message per scene
+    /// frame) or per-kind (one `/planner/<kind>` topic per event kind, as format 3 did).
+    #[arg(long, value_name = "LAYOUT", default_value_t = rrtrace::format::McapLayout::Batched)]
+    pub mcap_layout: rrtrace::format::McapLayout,
+    /// Draw the MCAP log's `/scene` and stats every N iterations (default: every
+    /// ceil(max_iter / 10000), so at most about 10^4 frames).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub scene_every: Option<u64>,
     /// Write the Rerun .rrd view here.
     #[arg(long)]
     pub rrd: Option<PathBuf>,
@@ -377,7 +385,16 @@ impl RecordingArgs {
         map: &Map,
         voronoi_every: u64,
     ) -> anyhow::Result<Recordings> {
-        Recordings::create(self.mcap.as_deref(), self.rrd.as_deref(), header, map, self.mcap_encoding, voronoi_every)
+        Recordings::create(self.mcap.as_deref(), self.rrd.as_deref(), header, map, self.mcap_options(), voronoi_every)
+    }
+
+    /// The MCAP options these flags ask for.
+    pub fn mcap_options(&self) -> rrtrace::sink::McapOptions {
+        rrtrace::sink::McapOptions {
+            encoding: self.mcap_encoding,
+            layout: self.mcap_layout,
+            scene_every: self.scene_every,
+        }
     }
 
     /// The files asked for, as given.
@@ -407,15 +424,15 @@ impl Recordings {
         rrd: Option<&Path>,
         header: &rrtrace::recording::RunHeader,
         map: &Map,
-        encoding: rrtrace::format::MessageEncoding,
+        options: rrtrace::sink::McapOptions,
         voronoi_every: u64,
     ) -> anyhow::Result<Recordings> {
         let mcap_file = mcap.map(PartialFile::new).transpose()?;
         let rrd_file = rrd.map(PartialFile::new).transpose()?;
         let mcap = match &mcap_file {
-            Some(f) => Some(
-                McapSink::create_encoded(&f.partial, header, map, encoding).context("cannot create the recording")?,
-            ),
+            Some(f) => {
+                Some(McapSink::create_with(&f.partial, header, map, options).context("cannot create the recording")?)
+            }
             None => None,
         };
         #[cfg(feature = "rrd")]

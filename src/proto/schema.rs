@@ -466,8 +466,7 @@ pub fn batch_descriptor_set(
     let mut out = Vec::new();
     let values = members.iter().any(|(_, _, s)| uses_values(s));
     if values {
-        let shape =
-            Shape::Message { name: VALUES, fields: vec![("values", Shape::Repeated(Box::new(Shape::Double)))] };
+        let shape = Shape::Message { name: VALUES, fields: vec![("values", Shape::Repeated(Box::new(Shape::Double)))] };
         write_file(&mut out, VALUES, &shape)?;
     }
     let scope = format!(".{PACKAGE}");

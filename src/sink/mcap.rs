@@ -31,8 +31,9 @@ use std::path::Path;
 
 /// Uncompressed chunk size target (per lane: see [`Lanes`]).
 const CHUNK_SIZE: u64 = 256 * 1024;
-/// zstd level (pinned).
-const ZSTD_LEVEL: u32 = 3;
+/// zstd level (pinned). Level 1: the writer thread's compression is what bounds a recorded
+/// run on two cores; level 3 saved 2-4% of the bytes for 10-25% more time.
+const ZSTD_LEVEL: u32 = 1;
 
 /// Foxglove's `foxglove.SceneUpdate` as a serialized `FileDescriptorSet` (with its
 /// dependencies), vendored from PyPI's `foxglove-schemas-protobuf` 0.4.0 (see
@@ -56,12 +57,13 @@ pub struct McapOptions {
 
 /// Streams events to an `.mcap` file.
 ///
-/// The planner's thread encodes each message into a batch; a writer thread owns the MCAP
-/// writer and does the chunking, zstd compression, CRCs and indexes, so on a machine with
-/// two cores recording overlaps planning. The writer sees the messages in the order they
-/// were recorded, so the bytes are the same as writing them inline. At most
-/// `BATCHES_IN_FLIGHT` batches of `BATCH` bytes wait for it: memory stays bounded and a
-/// slow disk slows the planner down instead of filling memory.
+/// The planner's thread encodes the event messages into a batch and works out the scene's
+/// frames; a writer thread encodes the frames ([`SceneWriter`]) and owns the MCAP writer
+/// (chunking, zstd compression, CRCs and indexes), so on a machine with two cores recording
+/// overlaps planning. The writer gets the messages and frames in the order they were made and
+/// is the only one to write, so the bytes are the same as writing inline. At most `BATCHES_IN_FLIGHT`
+/// batches of `BATCH` bytes wait for it: memory stays bounded and a slow disk slows the
+/// planner down instead of filling memory.
 pub struct McapSink {
     path: String,
     writer: Option<WriterThread>,
@@ -75,24 +77,137 @@ pub struct McapSink {
     pending_time: u64,
     pending_key: BatchKey,
     pending_open: bool,
-    scene_channel: u16,
-    stats_channel: u16,
-    /// Last sequence number per channel id.
-    sequence: Vec<u32>,
+    /// Works out the scene's frames (encoded by the writer thread).
     tracker: SceneTracker,
-    encoding: MessageEncoding,
-    error: Option<SinkError>,
-    /// Reused serialisation buffer.
-    buffer: Vec<u8>,
-    /// Messages encoded and not yet handed to the writer thread.
-    batch: Vec<u8>,
-    /// The latest log time written, and (`rrtrace replan`) the time its `time` 0 is logged at.
-    last_time: u64,
-    replan_base: Option<u64>,
     /// The map's obstacles (moving ones are drawn where each replanning cycle saw them).
     obstacles: Vec<crate::map::Obstacle>,
     /// Collisions drawn so far (replanning, without replanning).
     collisions: [Vec<[f64; 2]>; 2],
+    /// Segments (and updates) in the batch's frames, a measure of their memory.
+    scene_load: usize,
+    /// Groups iterations as the scene's frames do (see [`SceneTracker::frame_group`]).
+    scene_every: u64,
+    /// Last sequence number per channel id.
+    sequence: Vec<u32>,
+    encoding: MessageEncoding,
+    error: Option<SinkError>,
+    /// Reused serialisation buffer.
+    buffer: Vec<u8>,
+    /// Messages encoded (and frames made) not yet handed to the writer thread.
+    batch: Work,
+    clock: LogClock,
+}
+
+/// Log times: an iteration at 1 ms each, shortcut steps 1 µs apart after the planner's last
+/// iteration, replanning's `time` in real time from 1 ms after the latest message before it.
+#[derive(Debug, Default)]
+struct LogClock {
+    /// The latest log time so far.
+    last_time: u64,
+    /// The log time of replanning's `time` 0, once it started.
+    replan_base: Option<u64>,
+}
+
+impl LogClock {
+    /// The log time of `event` (the next in the stream).
+    fn time_of<Q>(&mut self, event: &Event<Q>) -> u64 {
+        let t = if let Some(time) = event.replan_time() {
+            let base = *self.replan_base.get_or_insert(self.last_time.saturating_add(1_000_000));
+            base.saturating_add((time.max(0.0) * 1e9).min(1e18) as u64)
+        } else if let Some(step) = event.shortcut_step() {
+            shortcut_time_ns(event.iteration(), step)
+        } else {
+            iteration_time_ns(event.iteration())
+        };
+        self.last_time = self.last_time.max(t);
+        t
+    }
+}
+
+/// What the planner's thread hands the writer thread at a time: event messages (in the layout
+/// [`next_queued`] reads) and, between them, the scene's frames and updates, each written
+/// after the messages before its byte offset.
+#[derive(Default)]
+struct Work {
+    messages: Vec<u8>,
+    scene: Vec<(usize, SceneWork)>,
+}
+
+impl Work {
+    fn is_empty(&self) -> bool {
+        self.messages.is_empty() && self.scene.is_empty()
+    }
+}
+
+/// A piece of the scene for the writer thread to encode.
+enum SceneWork {
+    /// A frame, with its stats.
+    Frame(Box<Frame>),
+    /// Another `/scene` update (the world, a shortcut step, replanning) at a log time.
+    Update(u64, foxglove::SceneUpdate),
+}
+
+/// The writer thread's half of the sink: encodes `/scene` and the stats.
+struct SceneWriter {
+    encoding: MessageEncoding,
+    /// `/scene` and `/planner/stats` channel ids, and their last sequence numbers.
+    channels: [u16; 2],
+    sequence: [u32; 2],
+    /// Reused serialisation buffer.
+    buffer: Vec<u8>,
+}
+
+impl SceneWriter {
+    fn write_frame(&mut self, frame: &Frame, lanes: &mut Lanes) -> Result<(), String> {
+        let t = iteration_time_ns(frame.iteration);
+        self.write(0, t, &foxglove::frame_update(frame), lanes)?;
+        self.write(1, t, &frame.stats, lanes)
+    }
+
+    /// Encodes `message` in the file's encoding and queues it on channel `which` (0: the
+    /// scene, 1: the stats) at log time `t`.
+    fn write<T: serde::Serialize>(
+        &mut self,
+        which: usize,
+        t: u64,
+        message: &T,
+        lanes: &mut Lanes,
+    ) -> Result<(), String> {
+        self.buffer.clear();
+        match self.encoding {
+            MessageEncoding::Json => serde_json::to_writer(&mut self.buffer, message).map_err(|e| e.to_string()),
+            MessageEncoding::Protobuf => crate::proto::encode(message, &mut self.buffer).map_err(|e| e.to_string()),
+        }
+        .map_err(|e| format!("cannot encode a message: {e}"))?;
+        self.sequence[which] += 1;
+        let header = MessageHeader {
+            channel_id: self.channels[which],
+            sequence: self.sequence[which],
+            log_time: t,
+            publish_time: t,
+        };
+        lanes.push(&header, &self.buffer)
+    }
+
+    /// Writes a batch of work to the lanes, in order.
+    fn write_work(&mut self, work: &Work, lanes: &mut Lanes) -> Result<(), String> {
+        let mut done = 0;
+        let mut scene = work.scene.iter().peekable();
+        loop {
+            let until = scene.peek().map_or(work.messages.len(), |(at, _)| *at);
+            let mut rest = work.messages.get(done..until).unwrap_or_default();
+            while let Some((header, data, tail)) = next_queued(rest) {
+                lanes.push(&header, data)?;
+                rest = tail;
+            }
+            done = until;
+            match scene.next() {
+                Some((_, SceneWork::Frame(frame))) => self.write_frame(frame, lanes)?,
+                Some((_, SceneWork::Update(t, update))) => self.write(0, *t, update, lanes)?,
+                None => return Ok(()),
+            }
+        }
+    }
 }
 
 /// What groups events into one batch message.
@@ -114,18 +229,20 @@ const RECORD_HEAD: usize = 2 + 4 + 8 + 4;
 
 /// The writer thread and the channels to it.
 struct WriterThread {
-    batches: std::sync::mpsc::SyncSender<Vec<u8>>,
+    batches: std::sync::mpsc::SyncSender<Work>,
     /// Emptied batches coming back for reuse.
-    spare: std::sync::mpsc::Receiver<Vec<u8>>,
+    spare: std::sync::mpsc::Receiver<Work>,
     /// Set once a write failed: the run should stop.
     failed: std::sync::Arc<std::sync::atomic::AtomicBool>,
     handle: std::thread::JoinHandle<Result<(), SinkError>>,
 }
 
 impl WriterThread {
-    fn spawn(w: Writer<BufWriter<File>>, derived: [u16; 2], path: String) -> Result<Self, SinkError> {
-        let (batches, inbox) = std::sync::mpsc::sync_channel::<Vec<u8>>(BATCHES_IN_FLIGHT);
-        let (give_back, spare) = std::sync::mpsc::sync_channel::<Vec<u8>>(BATCHES_IN_FLIGHT + 1);
+    /// Starts the thread, which writes what it is sent through `scene` to `w`.
+    fn spawn(w: Writer<BufWriter<File>>, mut scene: SceneWriter, path: String) -> Result<Self, SinkError> {
+        let derived = scene.channels;
+        let (batches, inbox) = std::sync::mpsc::sync_channel::<Work>(BATCHES_IN_FLIGHT);
+        let (give_back, spare) = std::sync::mpsc::sync_channel::<Work>(BATCHES_IN_FLIGHT + 1);
         let failed = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
         let flag = failed.clone();
         let thread_path = path.clone();
@@ -137,16 +254,17 @@ impl WriterThread {
                     flag.store(true, std::sync::atomic::Ordering::Relaxed);
                     SinkError::Mcap { path: path.clone(), message }
                 };
-                let mut error = None;
                 let mut lanes = Lanes::new(w, derived);
-                for mut batch in inbox {
+                let mut error = None;
+                for mut work in inbox {
                     if error.is_none() {
-                        if let Err(e) = lanes.write_batch(&batch) {
+                        if let Err(e) = scene.write_work(&work, &mut lanes) {
                             error = Some(fail(e));
                         }
                     }
-                    batch.clear();
-                    let _ = give_back.try_send(batch);
+                    work.messages.clear();
+                    work.scene.clear();
+                    let _ = give_back.try_send(work);
                 }
                 if let Some(e) = error {
                     return Err(e);
@@ -159,6 +277,15 @@ impl WriterThread {
             .map_err(|error| SinkError::Io { path, error })?;
         Ok(WriterThread { batches, spare, failed, handle })
     }
+}
+
+/// Appends a message in the queued layout [`next_queued`] reads.
+fn put_queued(out: &mut Vec<u8>, channel_id: u16, sequence: u32, log_time: u64, data: &[u8]) {
+    out.extend_from_slice(&channel_id.to_le_bytes());
+    out.extend_from_slice(&sequence.to_le_bytes());
+    out.extend_from_slice(&log_time.to_le_bytes());
+    out.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    out.extend_from_slice(data);
 }
 
 /// The first queued message of `batch` (the layout `McapSink::write_at` writes): its header,
@@ -200,24 +327,19 @@ impl Lanes {
         Lanes { w, derived, queued: [(Vec::new(), 0), (Vec::new(), 0)] }
     }
 
-    /// Sorts a batch's messages into the lanes, writing out each lane that fills a chunk.
-    fn write_batch(&mut self, mut batch: &[u8]) -> Result<(), String> {
-        while let Some((header, data, rest)) = next_queued(batch) {
-            let record = &batch[..batch.len() - rest.len()];
-            let lane = usize::from(self.derived.contains(&header.channel_id));
-            let (queue, size) = &mut self.queued[lane];
-            queue.extend_from_slice(record);
-            *size += MESSAGE_RECORD_OVERHEAD + data.len();
-            if *size >= CHUNK_SIZE as usize {
-                // The events go out with every derived chunk too, so a killed run loses no
-                // more iterations of events than of scene (the events alone fill a chunk
-                // several times slower).
-                self.write_lane(0)?;
-                if lane == 1 {
-                    self.write_lane(1)?;
-                }
+    /// Queues a message in its lane, writing out the lane if it fills a chunk.
+    fn push(&mut self, header: &MessageHeader, data: &[u8]) -> Result<(), String> {
+        let lane = usize::from(self.derived.contains(&header.channel_id));
+        let (queue, size) = &mut self.queued[lane];
+        put_queued(queue, header.channel_id, header.sequence, header.log_time, data);
+        *size += MESSAGE_RECORD_OVERHEAD + data.len();
+        if *size >= CHUNK_SIZE as usize {
+            // The events go out with every derived chunk too, so a killed run loses no
+            // more iterations of events than of scene.
+            self.write_lane(0)?;
+            if lane == 1 {
+                self.write_lane(1)?;
             }
-            batch = rest;
         }
         Ok(())
     }
@@ -368,7 +490,9 @@ impl McapSink {
             data: Cow::Borrowed(header_json.as_bytes()),
         })
         .map_err(mcap_err)?;
-        let writer = WriterThread::spawn(w, [scene_channel, stats_channel], path_str.clone())?;
+        let scene =
+            SceneWriter { encoding, channels: [scene_channel, stats_channel], sequence: [0, 0], buffer: Vec::new() };
+        let writer = WriterThread::spawn(w, scene, path_str.clone())?;
         let mut sink = McapSink {
             path: path_str,
             writer: Some(writer),
@@ -378,36 +502,20 @@ impl McapSink {
             pending_time: 0,
             pending_key: BatchKey::Time(0),
             pending_open: false,
-            scene_channel,
-            stats_channel,
-            sequence: Vec::new(),
             tracker: SceneTracker::with_view(crate::scenario::View::new(&map.robot)).frame_every(scene_every),
+            obstacles: map.obstacles.clone(),
+            collisions: [Vec::new(), Vec::new()],
+            scene_load: 0,
+            scene_every,
+            sequence: Vec::new(),
             encoding,
             error: None,
             buffer: Vec::new(),
-            batch: Vec::with_capacity(BATCH + 4096),
-            last_time: 0,
-            replan_base: None,
-            obstacles: map.obstacles.clone(),
-            collisions: [Vec::new(), Vec::new()],
+            batch: Work { messages: Vec::with_capacity(BATCH + 4096), scene: Vec::new() },
+            clock: LogClock::default(),
         };
-        sink.write_message(scene_channel, 0, &foxglove::world_update(map));
+        sink.send(SceneWork::Update(0, foxglove::world_update(map)));
         Ok(sink)
-    }
-
-    /// Encodes `message` in the file's encoding and writes it at log time `t`.
-    fn write_message<T: serde::Serialize>(&mut self, channel_id: u16, t: u64, message: &T) {
-        let mut buf = std::mem::take(&mut self.buffer);
-        buf.clear();
-        let encoded = match self.encoding {
-            MessageEncoding::Json => serde_json::to_writer(&mut buf, message).map_err(|e| e.to_string()),
-            MessageEncoding::Protobuf => crate::proto::encode(message, &mut buf).map_err(|e| e.to_string()),
-        };
-        match encoded {
-            Ok(()) => self.write_at(channel_id, t, &buf),
-            Err(e) => self.fail_encoding(e),
-        }
-        self.buffer = buf;
     }
 
     fn fail_encoding(&mut self, e: String) {
@@ -427,16 +535,12 @@ impl McapSink {
             self.sequence.resize(id + 1, 0);
         }
         self.sequence[id] += 1;
-        let Ok(len) = u32::try_from(data.len()) else {
+        if u32::try_from(data.len()).is_err() {
             self.fail_encoding(format!("a message of {} bytes", data.len()));
             return;
-        };
-        self.batch.extend_from_slice(&channel_id.to_le_bytes());
-        self.batch.extend_from_slice(&self.sequence[id].to_le_bytes());
-        self.batch.extend_from_slice(&t.to_le_bytes());
-        self.batch.extend_from_slice(&len.to_le_bytes());
-        self.batch.extend_from_slice(data);
-        if self.batch.len() >= BATCH {
+        }
+        put_queued(&mut self.batch.messages, channel_id, self.sequence[id], t, data);
+        if self.batch.messages.len() >= BATCH {
             self.send_batch();
         }
     }
@@ -446,8 +550,12 @@ impl McapSink {
         let Some(writer) = &self.writer else {
             return;
         };
-        let next = writer.spare.try_recv().unwrap_or_else(|_| Vec::with_capacity(BATCH + 4096));
+        let next = writer
+            .spare
+            .try_recv()
+            .unwrap_or_else(|_| Work { messages: Vec::with_capacity(BATCH + 4096), scene: Vec::new() });
         let full = std::mem::replace(&mut self.batch, next);
+        self.scene_load = 0;
         if writer.batches.send(full).is_err() {
             // The thread is gone (it ended on an error): `finish` reports it.
             writer.failed.store(true, std::sync::atomic::Ordering::Relaxed);
@@ -461,7 +569,7 @@ impl McapSink {
         if event.shortcut_step().is_some() || event.replan_time().is_some() {
             BatchKey::Time(t)
         } else {
-            BatchKey::Frame(self.tracker.frame_group(event.iteration()))
+            BatchKey::Frame(event.iteration().div_ceil(self.scene_every))
         }
     }
 
@@ -508,14 +616,27 @@ impl McapSink {
         self.pending = data;
     }
 
-    fn write_frame(&mut self, frame: &Frame) {
-        let t = iteration_time_ns(frame.iteration);
-        self.write_message(self.scene_channel, t, &foxglove::frame_update(frame));
-        self.write_message(self.stats_channel, t, &frame.stats);
+    /// Queues a frame or a scene update for the writer thread, after the messages queued
+    /// before it. The batch goes out once its frames hold about as many segments as [`BATCH`]
+    /// bytes of messages would, so memory stays bounded either way.
+    fn send(&mut self, work: SceneWork) {
+        if self.error.is_some() || self.writer.is_none() {
+            return;
+        }
+        self.scene_load += match &work {
+            SceneWork::Frame(f) => 1 + f.tree.iter().chain(&f.rejected).map(|c| c.segments.len()).sum::<usize>(),
+            SceneWork::Update(..) => 1,
+        };
+        self.batch.scene.push((self.batch.messages.len(), work));
+        if self.scene_load * 64 >= BATCH {
+            self.send_batch();
+        }
     }
-}
 
-impl McapSink {
+    fn send_frame(&mut self, frame: Frame) {
+        self.send(SceneWork::Frame(Box::new(frame)));
+    }
+
     /// The `/scene` update of a replanning event at log time `t`.
     fn replan_update<Q: State>(&mut self, event: &Event<Q>, t: u64) -> Option<foxglove::SceneUpdate> {
         let xy = |q: &Q| {
@@ -548,38 +669,24 @@ impl<Q: State> EventSink<Q> for McapSink {
             || self.writer.as_ref().is_some_and(|w| w.failed.load(std::sync::atomic::Ordering::Relaxed))
     }
     fn record(&mut self, event: &Event<Q>) {
-        let t = if let Some(time) = event.replan_time() {
-            // Replanning's `time`, played in real time from 1 ms after the run's last message.
+        let t = self.clock.time_of(event);
+        if event.replan_time().is_some() {
             if let Some(frame) = self.tracker.finish() {
-                self.write_frame(&frame);
+                self.send_frame(frame);
             }
-            let base = *self.replan_base.get_or_insert(self.last_time.saturating_add(1_000_000));
-            let t = base.saturating_add((time.max(0.0) * 1e9).min(1e18) as u64);
             if let Some(update) = self.replan_update(event, t) {
-                self.write_message(self.scene_channel, t, &update);
+                self.send(SceneWork::Update(t, update));
             }
-            t
-        } else {
-            match event.shortcut_step() {
-                Some(step) => {
-                    if let Some(frame) = self.tracker.finish() {
-                        self.write_frame(&frame);
-                    }
-                    if let Some(view) = self.tracker.shortcut(event) {
-                        let update = foxglove::shortcut_update(event.iteration(), &view);
-                        self.write_message(self.scene_channel, shortcut_time_ns(event.iteration(), step), &update);
-                    }
-                    shortcut_time_ns(event.iteration(), step)
-                }
-                None => {
-                    if let Some(frame) = self.tracker.push(event) {
-                        self.write_frame(&frame);
-                    }
-                    iteration_time_ns(event.iteration())
-                }
+        } else if event.shortcut_step().is_some() {
+            if let Some(frame) = self.tracker.finish() {
+                self.send_frame(frame);
             }
-        };
-        self.last_time = self.last_time.max(t);
+            if let Some(view) = self.tracker.shortcut(event) {
+                self.send(SceneWork::Update(t, foxglove::shortcut_update(event.iteration(), &view)));
+            }
+        } else if let Some(frame) = self.tracker.push(event) {
+            self.send_frame(frame);
+        }
         if self.events_channel.is_some() {
             self.batch_event(event, t);
             return;
@@ -604,7 +711,7 @@ impl<Q: State> EventSink<Q> for McapSink {
 impl RecordingSink for McapSink {
     fn finish(mut self) -> Result<(), SinkError> {
         if let Some(frame) = self.tracker.finish() {
-            self.write_frame(&frame);
+            self.send_frame(frame);
         }
         self.flush_events();
         if !self.batch.is_empty() && self.error.is_none() {

@@ -15,11 +15,11 @@ mod rrd_blocks;
 mod rrd_columns;
 mod scene;
 
-pub use self::mcap::{McapSink, MCAP_LIBRARY, MCAP_PROFILE};
+pub use self::mcap::{McapOptions, McapSink, MCAP_LIBRARY, MCAP_PROFILE};
 
 /// Topic and record names of rrtrace MCAP files (shared with the reader).
 pub mod mcap_names {
-    pub use super::mcap::{METADATA_NAME, SCENE_TOPIC, STATS_TOPIC};
+    pub use super::mcap::{EVENTS_TOPIC, METADATA_NAME, SCENE_TOPIC, STATS_TOPIC};
 }
 #[cfg(feature = "rrd")]
 pub use self::rrd::RrdSink;

@@ -79,10 +79,10 @@ fn crafted(base: &[u8]) -> Vec<(&'static str, Vec<u8>)> {
         }),
     ));
     out.push((
-        "format_version_4.mcap",
+        "format_version_5.mcap",
         edit(&mut |item| {
             if let Item::Metadata { name: "rrtrace", entries } = item {
-                entries.insert("format_version".into(), "4".into());
+                entries.insert("format_version".into(), "5".into());
             }
             true
         }),
@@ -136,7 +136,7 @@ fn crafted(base: &[u8]) -> Vec<(&'static str, Vec<u8>)> {
 }
 
 /// The base recording, made fresh (MCAP bytes are a function of the inputs), with JSON
-/// messages so that the cases can edit single fields.
+/// messages, one topic per event kind, so that the cases can edit single fields.
 fn base_recording() -> Vec<u8> {
     base_recording_encoded("json")
 }
@@ -155,6 +155,8 @@ fn base_recording_encoded(encoding: &str) -> Vec<u8> {
         "30",
         "--mcap-encoding",
         encoding,
+        "--mcap-layout",
+        "per-kind",
         "--mcap",
         p.to_str().unwrap(),
     ]);

@@ -103,7 +103,13 @@ fn derived_chunks_are_skipped_and_every_event_is_still_read() {
     let mut independent = Vec::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        if let Some(kind) = EventKind::from_topic(&m.channel.topic) {
+        if m.channel.topic == rrtrace::format::EVENTS_TOPIC {
+            let mut r = rrtrace::proto::wire::Reader::new(&m.data);
+            while let Some((n, value)) = r.field().unwrap() {
+                let (1, rrtrace::proto::wire::Value::Len(element)) = (n, value) else { panic!("field {n}") };
+                independent.push(Event::from_batched_proto(element).unwrap());
+            }
+        } else if let Some(kind) = EventKind::from_topic(&m.channel.topic) {
             independent.push(Event::from_payload_proto(kind, &m.data).unwrap());
         }
     }

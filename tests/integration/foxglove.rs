@@ -92,27 +92,43 @@ fn validate_file(path: &std::path::Path, every: u32) -> (u64, u64, u64) {
                     }
                     if topic == "/planner/stats" {
                         checked_stats += 1;
-                    } else {
-                        event_msgs += 1;
                     }
                 }
-                // Log time is the iteration in milliseconds, never the wall clock.
-                // Shortcut attempts follow at 1 µs steps after the last iteration.
-                // Replanning's events follow, 1 ms after the last message, at their simulated time.
-                if let Some(time) = msg
-                    .get("time")
-                    .and_then(|t| t.as_f64())
-                    .filter(|_| topic.contains("replan") || topic.ends_with("robot_collided"))
-                {
-                    let it = msg["iteration"].as_u64().unwrap();
-                    assert!(header.log_time >= it * 1_000_000 + 1_000_000 + (time * 1e9) as u64 - 1, "{topic}");
-                } else if let Some(it) = msg.get("iteration").and_then(|i| i.as_u64()) {
-                    let step = match topic.as_str() {
-                        "/planner/shortcut_attempt" => msg["attempt"].as_u64().unwrap(),
-                        "/planner/shortcut_finished" => msg["tries"].as_u64().unwrap() + 1,
-                        _ => 0,
-                    };
-                    assert_eq!(header.log_time, it * 1_000_000 + step * 1_000, "{topic}");
+                // A batch holds events; a message of the per-kind layout is one.
+                let events: Vec<(String, &serde_json::Value)> = match topic.strip_prefix("/planner/") {
+                    Some("events") => msg["events"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|e| {
+                            let (kind, payload) = e.as_object().unwrap().iter().next().unwrap();
+                            (kind.clone(), payload)
+                        })
+                        .collect(),
+                    Some("stats") | None => Vec::new(),
+                    Some(kind) => vec![(kind.to_string(), &msg)],
+                };
+                event_msgs += events.len() as u64;
+                // Log time is the iteration in milliseconds, never the wall clock (a batch is
+                // logged at its last event's). Shortcut attempts follow at 1 µs steps after the
+                // last iteration. Replanning's events follow, 1 ms after the last message, at
+                // their simulated time.
+                if let Some((kind, ev)) = events.last() {
+                    let it = ev["iteration"].as_u64().unwrap();
+                    if let Some(time) = ev
+                        .get("time")
+                        .and_then(|t| t.as_f64())
+                        .filter(|_| kind.contains("replan") || kind == "robot_collided")
+                    {
+                        assert!(header.log_time >= it * 1_000_000 + 1_000_000 + (time * 1e9) as u64 - 1, "{kind}");
+                    } else {
+                        let step = match kind.as_str() {
+                            "shortcut_attempt" => ev["attempt"].as_u64().unwrap(),
+                            "shortcut_finished" => ev["tries"].as_u64().unwrap() + 1,
+                            _ => 0,
+                        };
+                        assert_eq!(header.log_time, it * 1_000_000 + step * 1_000, "{kind}");
+                    }
                 }
             }
             _ => {}
