@@ -1195,3 +1195,106 @@ impl<Q: Serialize> Event<Q> {
         Event::from_payload_json(self.kind(), &self.payload_json()?)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_events() -> Vec<Event<Vec<f64>>> {
+        vec![
+            Event::Sample(Sample { iteration: 7, state: vec![1.5, -0.25], goal_biased: false, tree: 1 }),
+            Event::Nearest(Nearest { iteration: 7, node: 3, distance: 0.1 + 0.2, tree: 0 }),
+            Event::NodeAdded(NodeAdded {
+                iteration: 7,
+                node: 4,
+                parent: Some(3),
+                state: vec![f64::MIN_POSITIVE, 1e300],
+                cost: 0.0,
+                tree: 0,
+            }),
+            Event::Finished(Finished {
+                iteration: 7,
+                outcome: OutcomeKind::IterationBudget,
+                nodes: 5,
+                path: vec![],
+                path_length: None,
+            }),
+        ]
+    }
+
+    /// The oneof's field numbers are the kinds' positions, pinned: files depend on them.
+    #[test]
+    fn batch_field_numbers_are_the_kinds_positions() {
+        assert_eq!(EventKind::RunStarted.batch_field(), 1);
+        assert_eq!(EventKind::Sample.batch_field(), 2);
+        assert_eq!(EventKind::NodeAdded.batch_field(), 7);
+        assert_eq!(EventKind::ReplanFinished.batch_field(), EventKind::ALL.len() as u32);
+        for &k in EventKind::ALL {
+            assert_eq!(EventKind::from_batch_field(k.batch_field()), Some(k));
+        }
+        assert_eq!(EventKind::from_batch_field(0), None);
+        assert_eq!(EventKind::from_batch_field(EventKind::ALL.len() as u32 + 1), None);
+    }
+
+    #[test]
+    fn batches_round_trip_in_both_encodings() {
+        let events = sample_events();
+        let mut proto = Vec::new();
+        let mut json = b"{\"events\":[".to_vec();
+        for (i, e) in events.iter().enumerate() {
+            e.write_batched_proto(&mut proto).unwrap();
+            if i > 0 {
+                json.push(b',');
+            }
+            e.write_batched_json(&mut json).unwrap();
+        }
+        json.extend_from_slice(b"]}");
+        let mut r = crate::proto::wire::Reader::new(&proto);
+        let mut back = Vec::new();
+        while let Some((n, v)) = r.field().unwrap() {
+            let (1, crate::proto::wire::Value::Len(element)) = (n, v) else { panic!("field {n}") };
+            back.push(Event::from_batched_proto(element).unwrap());
+        }
+        assert_eq!(back, events);
+        assert_eq!(Event::from_batch_json(&json).unwrap(), events);
+    }
+
+    #[test]
+    fn malformed_batch_elements_are_errors() {
+        // Field 99 names no kind; field 2 (`sample`) as a varint is no payload; nothing at all.
+        for bad in [&[0xfa, 0x06, 0x00][..], &[0x10, 0x01], &[]] {
+            assert!(Event::from_batched_proto(bad).is_err(), "{bad:?}");
+        }
+        for bad in
+            [&br#"{"events":[{}]}"#[..], br#"{"events":[{"sample":{},"nearest":{}}]}"#, br#"{"events":[{"nope":{}}]}"#]
+        {
+            assert!(Event::from_batch_json(bad).is_err(), "{}", String::from_utf8_lossy(bad));
+        }
+    }
+
+    /// The batch's JSON schema merges every kind's definitions without a clash, and the batch's
+    /// descriptor set names every kind's message.
+    #[test]
+    fn the_batch_schemas_describe_every_kind() {
+        let mut defs = serde_json::Map::new();
+        for &kind in EventKind::ALL {
+            if let Some(serde_json::Value::Object(d)) = payload_schema(kind).get("$defs") {
+                for (name, def) in d {
+                    let seen = defs.entry(name.clone()).or_insert_with(|| def.clone());
+                    assert_eq!(seen, def, "two kinds define `{name}` differently");
+                }
+            }
+        }
+        let schema = batch_schema();
+        assert_eq!(
+            schema["properties"]["events"]["items"]["oneOf"].as_array().map(Vec::len),
+            Some(EventKind::ALL.len())
+        );
+        let fds = batch_descriptor().unwrap();
+        for &kind in EventKind::ALL {
+            let name = kind.schema_name();
+            let short = name.trim_start_matches("rrtrace.");
+            assert!(fds.windows(short.len()).any(|w| w == short.as_bytes()), "{name}");
+        }
+    }
+}

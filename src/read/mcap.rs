@@ -722,7 +722,7 @@ impl McapEvents {
             topic: batch.topic.clone(),
             sequence: batch.sequence,
             log_time: batch.log_time,
-            field: v.field,
+            field: format!("events[{index}].{}.{}", ev.kind().name(), v.field),
             message: v.message,
         })?;
         self.events += 1;

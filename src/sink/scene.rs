@@ -565,13 +565,32 @@ mod tests {
     /// at most a chunk plus the fresh edges, not the whole filling chunk each time.
     #[test]
     fn chunks_plus_fresh_always_show_the_whole_tree() {
-        let mut t = SceneTracker::new();
+        let (frames, mean) = show_whole_tree(1);
+        assert_eq!(frames, 1000);
+        assert!(mean < 20.0, "edges sent per frame: {mean}");
+    }
+
+    /// The same with a frame every 7 iterations: the frames fall on the multiples of 7 (and
+    /// the last iteration), and each still shows the whole tree.
+    #[test]
+    fn frames_every_k_iterations_still_show_the_whole_tree() {
+        let (frames, _) = show_whole_tree(7);
+        // Iteration 0, then one frame for each group of 7 iterations up to 999.
+        assert_eq!(frames, 1 + 999usize.div_ceil(7));
+    }
+
+    /// Feeds 1000 iterations of nodes and rejections to a tracker drawing every `k`
+    /// iterations, checking every frame; returns the frames and the mean edges sent per frame.
+    fn show_whole_tree(k: u64) -> (usize, f64) {
+        let mut t = SceneTracker::new().frame_every(k);
+        let mut iterations = Vec::new();
         let (mut tree, mut rejected): (BTreeMap<usize, Vec<Seg>>, BTreeMap<usize, Vec<Seg>>) = Default::default();
         let (mut fresh, mut rejected_fresh): (Vec<Seg>, Vec<Seg>) = Default::default();
         let (mut want, mut want_rejected): (Vec<Seg>, Vec<Seg>) = Default::default();
         let mut pts: Vec<[f64; 2]> = Vec::new();
         let mut sent_per_frame = Vec::new();
         let mut check = |f: Frame, want: &[Seg], want_rejected: &[Seg]| {
+            iterations.push(f.iteration);
             let mut sent = 0;
             for c in f.tree {
                 sent += c.segments.len();
@@ -638,7 +657,8 @@ mod tests {
         if let Some(f) = t.finish() {
             check(f, &want, &want_rejected);
         }
+        assert!(iterations.iter().all(|&i| i % k == 0 || i == 999), "frames at {iterations:?}");
         let mean = sent_per_frame.iter().sum::<usize>() as f64 / sent_per_frame.len() as f64;
-        assert!(mean < 20.0, "edges sent per frame: {mean}");
+        (sent_per_frame.len(), mean)
     }
 }

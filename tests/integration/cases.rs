@@ -117,6 +117,24 @@ fn crafted(base: &[u8]) -> Vec<(&'static str, Vec<u8>)> {
         })
         .unwrap(),
     ));
+    // The default layout: a node id out of order inside a batch of events.
+    let batched = base_recording_laid_out("json", "batched");
+    out.push((
+        "batch_node_id_4e9.mcap",
+        rewrite_mcap(&batched, RewriteOptions::default(), &mut |item: Item<'_>| {
+            if let Item::Message { topic: "/planner/events", data, .. } = item {
+                let mut j: serde_json::Value = serde_json::from_slice(data).unwrap();
+                for e in j["events"].as_array_mut().unwrap() {
+                    if e.get("node_added").is_some_and(|n| n["node"] == 6) {
+                        e["node_added"]["node"] = 4_000_000_000u32.into();
+                    }
+                }
+                *data = serde_json::to_vec(&j).unwrap();
+            }
+            true
+        })
+        .unwrap(),
+    ));
     out.push(("truncated.mcap", base[..base.len() / 2].to_vec()));
     let mut flipped = base.to_vec();
     let mid = flipped.len() / 4;
@@ -141,8 +159,13 @@ fn base_recording() -> Vec<u8> {
     base_recording_encoded("json")
 }
 
-/// The base recording with messages in `encoding`.
+/// The base recording with messages in `encoding`, one topic per kind.
 fn base_recording_encoded(encoding: &str) -> Vec<u8> {
+    base_recording_laid_out(encoding, "per-kind")
+}
+
+/// The base recording with messages in `encoding`, events laid out as `layout` says.
+fn base_recording_laid_out(encoding: &str, layout: &str) -> Vec<u8> {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("base.mcap");
     let out = rrtrace(&[
@@ -156,7 +179,7 @@ fn base_recording_encoded(encoding: &str) -> Vec<u8> {
         "--mcap-encoding",
         encoding,
         "--mcap-layout",
-        "per-kind",
+        layout,
         "--mcap",
         p.to_str().unwrap(),
     ]);

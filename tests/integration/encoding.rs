@@ -135,3 +135,107 @@ fn derived_chunks_are_skipped_and_every_event_is_still_read() {
         assert!(chunks.inflated > 0, "compress {compress}: {chunks:?}");
     }
 }
+
+/// Topic name -> message count of an MCAP file (by the mcap crate's own reader).
+fn topic_counts(path: &std::path::Path) -> std::collections::BTreeMap<String, usize> {
+    let bytes = std::fs::read(path).unwrap();
+    let mut counts = std::collections::BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        *counts.entry(m.unwrap().channel.topic.clone()).or_insert(0) += 1;
+    }
+    counts
+}
+
+/// The batched layout (the default) and the per-kind one hold the same events, in both
+/// encodings, for planners with shortcutting, a goal tree and rewiring; the batched file has
+/// one event message per scene frame (here: per iteration), the per-kind one per event.
+#[test]
+fn batched_and_per_kind_layouts_hold_the_same_events() {
+    let dir = tempfile::tempdir().unwrap();
+    for planner in ["rrt", "rrt-connect", "rrt-star"] {
+        for enc in ["protobuf", "json"] {
+            let mut read = Vec::new();
+            for layout in ["batched", "per-kind"] {
+                let path = dir.path().join(format!("{planner}-{enc}-{layout}.mcap"));
+                let out = rrtrace(&[
+                    "plan",
+                    "--map",
+                    "maps/tutorial.toml",
+                    "--planner",
+                    planner,
+                    "--seed",
+                    "2",
+                    "--max-iter",
+                    "800",
+                    "--mcap-encoding",
+                    enc,
+                    "--mcap-layout",
+                    layout,
+                    "--mcap",
+                    path.to_str().unwrap(),
+                ]);
+                assert!(matches!(out.status.code(), Some(0 | 3)), "{}", show(&out));
+                let counts = topic_counts(&path);
+                let events = read_mcap(&path).unwrap().events;
+                if layout == "batched" {
+                    let last = events.iter().map(|e| e.iteration()).max().unwrap();
+                    let shortcut = events.iter().filter(|e| e.shortcut_step().is_some()).count();
+                    // One message per iteration (0 too) and one per shortcut step.
+                    assert_eq!(counts["/planner/events"] as u64, last + 1 + shortcut as u64, "{counts:?}");
+                    assert!(!counts
+                        .keys()
+                        .any(|t| t.starts_with("/planner/") && t != "/planner/events" && t != "/planner/stats"));
+                } else {
+                    assert!(!counts.contains_key("/planner/events"));
+                    assert_eq!(
+                        counts
+                            .iter()
+                            .filter(|(t, _)| t.as_str() != "/planner/stats" && t.starts_with("/planner/"))
+                            .map(|(_, n)| n)
+                            .sum::<usize>(),
+                        events.len()
+                    );
+                }
+                read.push(events);
+            }
+            assert!(read[0] == read[1], "{planner} {enc}: the layouts hold different events");
+        }
+    }
+}
+
+/// `--scene-every K` draws a frame every K iterations (and the last); the events are the
+/// same, batched per frame. By default a 3*10^4-iteration run is drawn every 3 iterations.
+#[test]
+fn the_scene_is_drawn_every_k_iterations() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, iters: &str, extra: &[&str]| {
+        let path = dir.path().join(name);
+        let mut args = vec!["plan", "--map", "maps/tutorial.toml", "--explore", "--max-iter", iters];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--mcap", path.to_str().unwrap()]);
+        let out = rrtrace(&args);
+        assert!(matches!(out.status.code(), Some(0 | 3)), "{}", show(&out));
+        path
+    };
+    let every = run("every.mcap", "3000", &["--scene-every", "1"]);
+    let tenth = run("tenth.mcap", "3000", &["--scene-every", "10"]);
+    let (a, b) = (topic_counts(&every), topic_counts(&tenth));
+    // Iteration 0, then 3000 iterations; the shortcut steps are drawn either way.
+    assert_eq!(a["/planner/stats"], 3001);
+    assert_eq!(b["/planner/stats"], 301);
+    assert_eq!(a["/scene"] - a["/planner/stats"], b["/scene"] - b["/planner/stats"]);
+    assert_eq!(b["/planner/events"], 301 + (a["/planner/events"] - 3001));
+    assert!(read_mcap(&every).unwrap().events == read_mcap(&tenth).unwrap().events);
+    let long = run("long.mcap", "30000", &[]);
+    assert_eq!(topic_counts(&long)["/planner/stats"], 1 + 10_000);
+    // The metadata says how the file was drawn.
+    let bytes = std::fs::read(&long).unwrap();
+    let meta = mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .find_map(|r| match r.unwrap() {
+            mcap::records::Record::Metadata(m) if m.name == "rrtrace" => Some(m.metadata),
+            _ => None,
+        })
+        .unwrap();
+    assert_eq!((meta["scene_every"].as_str(), meta["event_layout"].as_str()), ("3", "batched"));
+}
