@@ -149,7 +149,9 @@ impl RecorderBuilder<'_> {
         };
         #[cfg(feature = "rrd")]
         let rrd = match &self.rrd {
-            Some(path) => Some(crate::sink::RrdSink::create(path, &self.header, self.map)?),
+            Some(path) => Some(
+                crate::sink::RrdSink::create(path, &self.header, self.map)?.with_scene_every(self.options.scene_every),
+            ),
             None => None,
         };
         #[cfg(not(feature = "rrd"))]

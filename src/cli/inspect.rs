@@ -357,8 +357,8 @@ pub struct ConvertArgs {
     /// frame) or per-kind (one `/planner/<kind>` topic per event kind, as format 3 did).
     #[arg(long, value_name = "LAYOUT", default_value_t = rrtrace::format::McapLayout::Batched)]
     pub mcap_layout: rrtrace::format::McapLayout,
-    /// Draw the MCAP log's `/scene` and stats every N iterations (default: every
-    /// ceil(max_iter / 10000), so at most about 10^4 frames).
+    /// Draw the views (the MCAP log's `/scene` and stats, the .rrd) every N iterations
+    /// (default: every ceil(max_iter / 10000), so at most about 10^4 frames).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub scene_every: Option<u64>,
     /// Write the header and events as JSON Lines here (`-`: standard output), the stream
@@ -408,6 +408,7 @@ pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
         Some(path) => Some(
             rrtrace::sink::RrdSink::create(path, &header, &map)
                 .context("cannot create the recording")?
+                .with_scene_every(args.scene_every)
                 .with_voronoi_every(args.voronoi_every.unwrap_or(0)),
         ),
         None => None,

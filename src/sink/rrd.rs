@@ -164,7 +164,8 @@ impl RrdSink {
         let mut sink = RrdSink {
             path: path_str,
             rec,
-            tracker: SceneTracker::with_view(crate::scenario::View::new(&map.robot)),
+            tracker: SceneTracker::with_view(crate::scenario::View::new(&map.robot))
+                .frame_every(crate::format::default_scene_every(&header.params)),
             error: None,
             voronoi_every: None,
             rewires_seen: false,
@@ -191,6 +192,17 @@ impl RrdSink {
             return Err(e);
         }
         Ok(sink)
+    }
+
+    /// Draws the view every `k` iterations instead of the default
+    /// ([`crate::format::default_scene_every`] of the run's parameters: every iteration up to
+    /// 10^4 iterations, about 10^4 frames beyond); `None` keeps the default. Each frame holds
+    /// what changed since the last (see [`SceneTracker::frame_every`]).
+    pub fn with_scene_every(mut self, k: Option<u64>) -> Self {
+        if let Some(k) = k {
+            self.tracker.set_frame_every(k);
+        }
+        self
     }
 
     /// Also logs `world/voronoi`, the Voronoi diagram of the tree's nodes clipped to the bounds,

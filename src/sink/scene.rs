@@ -201,8 +201,13 @@ impl SceneTracker {
     /// iteration. Iteration `i` is drawn by the frame of group `i.div_ceil(k)`, so the frames
     /// fall on multiples of `k` (and on the last iteration).
     pub fn frame_every(mut self, k: u64) -> Self {
-        self.frame_every = k.max(1);
+        self.set_frame_every(k);
         self
+    }
+
+    /// As [`SceneTracker::frame_every`], in place (before the first event).
+    pub fn set_frame_every(&mut self, k: u64) {
+        self.frame_every = k.max(1);
     }
 
     /// The group of frames iteration `it` belongs to (see [`SceneTracker::frame_every`]).

@@ -239,3 +239,35 @@ fn the_scene_is_drawn_every_k_iterations() {
         .unwrap();
     assert_eq!((meta["scene_every"].as_str(), meta["event_layout"].as_str()), ("3", "batched"));
 }
+
+/// The `.rrd` view follows the same interval: with `--scene-every 10` the `iteration`
+/// timeline holds only multiples of 10 (and the last iteration).
+#[test]
+fn the_rrd_view_is_drawn_every_k_iterations_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tenth.rrd");
+    let out = rrtrace(&[
+        "plan",
+        "--map",
+        "maps/tutorial.toml",
+        "--explore",
+        "--max-iter",
+        "2000",
+        "--scene-every",
+        "10",
+        "--rrd",
+        path.to_str().unwrap(),
+    ]);
+    assert!(matches!(out.status.code(), Some(0 | 3)), "{}", show(&out));
+    let rows = rrtrace::read::rrd_content(&path).unwrap();
+    let mut iterations = std::collections::BTreeSet::new();
+    for row in &rows {
+        for word in row.split_whitespace() {
+            if let Some(v) = word.strip_prefix("iteration=") {
+                iterations.insert(v.parse::<i64>().unwrap());
+            }
+        }
+    }
+    assert!(iterations.len() > 100, "{} iterations drawn", iterations.len());
+    assert!(iterations.iter().all(|i| i % 10 == 0 || *i == 2000), "{iterations:?}");
+}
