@@ -1,6 +1,6 @@
 //! `rrtrace inspect`, `rrtrace diff`, `rrtrace verify`: questions answered from recordings.
 
-use super::plan::load_map_text;
+use super::plan::{load_map_text, McapFormatArgs};
 use super::{EXIT_FAILURE, EXIT_OK};
 use clap::Args;
 use rrtrace::analyze::{diff_streams, event_line, iteration_events, node_life, same_event, summarise_stream, Diff};
@@ -350,17 +350,9 @@ pub struct ConvertArgs {
     /// with `--mcap-encoding`): e.g. a JSON copy of a protobuf recording, or the reverse.
     #[arg(long)]
     pub mcap: Option<PathBuf>,
-    /// Message encoding of the `--mcap` copy.
-    #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
-    pub mcap_encoding: rrtrace::format::MessageEncoding,
-    /// How the MCAP log lays out events: batched (one `/planner/events` message per scene
-    /// frame) or per-kind (one `/planner/<kind>` topic per event kind, as format 3 did).
-    #[arg(long, value_name = "LAYOUT", default_value_t = rrtrace::format::McapLayout::Batched)]
-    pub mcap_layout: rrtrace::format::McapLayout,
-    /// Draw the views (the MCAP log's `/scene` and stats, the .rrd) every N iterations
-    /// (default: every ceil(max_iter / 10000), so at most about 10^4 frames).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    pub scene_every: Option<u64>,
+    /// How the `--mcap` copy is written.
+    #[command(flatten)]
+    pub format: McapFormatArgs,
     /// Write the header and events as JSON Lines here (`-`: standard output), the stream
     /// `rrtrace record` reads (docs/format.md).
     #[arg(long, value_name = "FILE|-")]
@@ -368,17 +360,6 @@ pub struct ConvertArgs {
     /// Also log the Voronoi diagram of the tree every K iterations (`--rrd`).
     #[arg(long, value_name = "K")]
     pub voronoi_every: Option<u64>,
-}
-
-impl ConvertArgs {
-    /// The MCAP options these flags ask for.
-    pub fn mcap_options(&self) -> rrtrace::sink::McapOptions {
-        rrtrace::sink::McapOptions {
-            encoding: self.mcap_encoding,
-            layout: self.mcap_layout,
-            scene_every: self.scene_every,
-        }
-    }
 }
 
 /// Runs `convert`: the .rrd view (and/or an MCAP copy) of any MCAP recording, from its events
@@ -399,7 +380,8 @@ pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
         rrtrace::map::Map::parse(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
     let mut mcap = match &args.mcap {
         Some(path) => Some(
-            McapSink::create_with(path, &header, &map, args.mcap_options()).context("cannot create the MCAP copy")?,
+            McapSink::create_with(path, &header, &map, args.format.mcap_options())
+                .context("cannot create the MCAP copy")?,
         ),
         None => None,
     };
@@ -408,7 +390,7 @@ pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
         Some(path) => Some(
             rrtrace::sink::RrdSink::create(path, &header, &map)
                 .context("cannot create the recording")?
-                .with_scene_every(args.scene_every)
+                .with_scene_every(args.format.scene_every)
                 .with_voronoi_every(args.voronoi_every.unwrap_or(0)),
         ),
         None => None,

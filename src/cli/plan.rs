@@ -353,12 +353,9 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     Ok(if output.result.path().is_some() { EXIT_OK } else { EXIT_NO_SOLUTION })
 }
 
-/// Where a run's recordings go (`plan`, `replan`).
+/// How an MCAP log is written (`plan`, `replan`, `convert`, `record`).
 #[derive(Debug, Args, Clone)]
-pub struct RecordingArgs {
-    /// Write the canonical MCAP log here.
-    #[arg(long)]
-    pub mcap: Option<PathBuf>,
+pub struct McapFormatArgs {
     /// Message encoding of the MCAP log: protobuf (compact; Foxglove and the mcap tools decode
     /// it from the schemas in the file) or json (readable with a text tool).
     #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
@@ -371,6 +368,27 @@ pub struct RecordingArgs {
     /// (default: every ceil(max_iter / 10000), so at most about 10^4 frames).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub scene_every: Option<u64>,
+}
+
+impl McapFormatArgs {
+    /// The MCAP options these flags ask for.
+    pub fn mcap_options(&self) -> rrtrace::sink::McapOptions {
+        rrtrace::sink::McapOptions {
+            encoding: self.mcap_encoding,
+            layout: self.mcap_layout,
+            scene_every: self.scene_every,
+        }
+    }
+}
+
+/// Where a run's recordings go (`plan`, `replan`).
+#[derive(Debug, Args, Clone)]
+pub struct RecordingArgs {
+    /// Write the canonical MCAP log here.
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
+    #[command(flatten)]
+    pub format: McapFormatArgs,
     /// Write the Rerun .rrd view here.
     #[arg(long)]
     pub rrd: Option<PathBuf>,
@@ -385,16 +403,14 @@ impl RecordingArgs {
         map: &Map,
         voronoi_every: u64,
     ) -> anyhow::Result<Recordings> {
-        Recordings::create(self.mcap.as_deref(), self.rrd.as_deref(), header, map, self.mcap_options(), voronoi_every)
-    }
-
-    /// The MCAP options these flags ask for.
-    pub fn mcap_options(&self) -> rrtrace::sink::McapOptions {
-        rrtrace::sink::McapOptions {
-            encoding: self.mcap_encoding,
-            layout: self.mcap_layout,
-            scene_every: self.scene_every,
-        }
+        Recordings::create(
+            self.mcap.as_deref(),
+            self.rrd.as_deref(),
+            header,
+            map,
+            self.format.mcap_options(),
+            voronoi_every,
+        )
     }
 
     /// The files asked for, as given.

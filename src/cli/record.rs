@@ -2,6 +2,7 @@
 //! validated recordings.
 
 use super::output::PartialFile;
+use super::plan::McapFormatArgs;
 use super::{InputError, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
@@ -27,28 +28,8 @@ pub struct RecordArgs {
     /// Write the Rerun view here.
     #[arg(long)]
     pub rrd: Option<PathBuf>,
-    /// Message encoding of the MCAP log.
-    #[arg(long, value_name = "ENCODING", default_value_t = rrtrace::format::MessageEncoding::Protobuf)]
-    pub mcap_encoding: rrtrace::format::MessageEncoding,
-    /// How the MCAP log lays out events: batched (one `/planner/events` message per scene
-    /// frame) or per-kind (one `/planner/<kind>` topic per event kind, as format 3 did).
-    #[arg(long, value_name = "LAYOUT", default_value_t = rrtrace::format::McapLayout::Batched)]
-    pub mcap_layout: rrtrace::format::McapLayout,
-    /// Draw the views (the MCAP log's `/scene` and stats, the .rrd) every N iterations
-    /// (default: every ceil(max_iter / 10000), so at most about 10^4 frames).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    pub scene_every: Option<u64>,
-}
-
-impl RecordArgs {
-    /// The MCAP options these flags ask for.
-    pub fn mcap_options(&self) -> rrtrace::sink::McapOptions {
-        rrtrace::sink::McapOptions {
-            encoding: self.mcap_encoding,
-            layout: self.mcap_layout,
-            scene_every: self.scene_every,
-        }
-    }
+    #[command(flatten)]
+    pub format: McapFormatArgs,
 }
 
 /// Runs `record`.
@@ -67,7 +48,7 @@ fn record(input: impl BufRead, name: &str, args: &RecordArgs) -> anyhow::Result<
     let mcap = args.mcap.as_deref().map(PartialFile::new).transpose()?;
     let rrd = args.rrd.as_deref().map(PartialFile::new).transpose()?;
     let mut builder = Recorder::builder(events.header().clone(), events.embedded_map())
-        .mcap_options(args.mcap_options())
+        .mcap_options(args.format.mcap_options())
         .validate(false); // `events` has checked every event already
     if let Some(f) = &mcap {
         builder = builder.mcap(&f.partial);
