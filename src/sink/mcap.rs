@@ -85,8 +85,6 @@ pub struct McapSink {
     collisions: [Vec<[f64; 2]>; 2],
     /// Segments (and updates) in the batch's frames, a measure of their memory.
     scene_load: usize,
-    /// Groups iterations as the scene's frames do (see [`SceneTracker::frame_group`]).
-    scene_every: u64,
     /// Last sequence number per channel id.
     sequence: Vec<u32>,
     encoding: MessageEncoding,
@@ -506,7 +504,6 @@ impl McapSink {
             obstacles: map.obstacles.clone(),
             collisions: [Vec::new(), Vec::new()],
             scene_load: 0,
-            scene_every,
             sequence: Vec::new(),
             encoding,
             error: None,
@@ -569,7 +566,7 @@ impl McapSink {
         if event.shortcut_step().is_some() || event.replan_time().is_some() {
             BatchKey::Time(t)
         } else {
-            BatchKey::Frame(event.iteration().div_ceil(self.scene_every))
+            BatchKey::Frame(self.tracker.frame_group(event.iteration()))
         }
     }
 
