@@ -1231,6 +1231,8 @@ mod tests {
         assert_eq!(EventKind::ReplanFinished.batch_field(), EventKind::ALL.len() as u32);
         for &k in EventKind::ALL {
             assert_eq!(EventKind::from_batch_field(k.batch_field()), Some(k));
+            // `CountingSink` indexes by discriminant: it must be the position in ALL.
+            assert_eq!(k as usize + 1, k.batch_field() as usize);
         }
         assert_eq!(EventKind::from_batch_field(0), None);
         assert_eq!(EventKind::from_batch_field(EventKind::ALL.len() as u32 + 1), None);

@@ -501,10 +501,8 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
     let files = args.recording.files();
     let name = spec.planner.name();
     if args.json {
-        let events: serde_json::Map<String, serde_json::Value> = EventKind::ALL
-            .iter()
-            .map(|k| (k.name().to_string(), serde_json::json!(counts.0.get(k).copied().unwrap_or(0))))
-            .collect();
+        let events: serde_json::Map<String, serde_json::Value> =
+            EventKind::ALL.iter().map(|k| (k.name().to_string(), serde_json::json!(counts.get(*k)))).collect();
         let json = serde_json::json!({
             "planner": name,
             "map": args.map.display().to_string(),
@@ -577,7 +575,7 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
         let answer = q.cost.map_or("no path".to_string(), |c| format!("cost {c:.2}"));
         println!("  query {i}: {:?} -> {:?}: {answer}", q.start, q.goal);
     }
-    let rejected = counts.0.get(&EventKind::EdgeRejected).copied().unwrap_or(0);
+    let rejected = counts.get(EventKind::EdgeRejected);
     println!(
         "  seed {} ({}), {rejected} edges rejected, planning {:.3} s",
         spec.seed,

@@ -60,6 +60,9 @@ pub struct KdTree {
     dim: usize,
     axes: Vec<AxisMetric>,
     any_wraps: bool,
+    /// The weights of a metric of two non-wrapping axes (the plane), which has its own
+    /// branch-free, unrolled scans.
+    plane: Option<[f64; 2]>,
     len: usize,
     root: u32,
     nodes: Vec<Node>,
@@ -105,6 +108,42 @@ fn bound_sq(axes: &[AxisMetric], any_wraps: bool, a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
+/// The squared weighted distance from `q` to the plane box `b` (minima, then maxima),
+/// without branches: which side of a box the query falls is a coin toss.
+#[inline]
+fn plane_box_sq(w: [f64; 2], q: [f64; 2], b: &[f64]) -> f64 {
+    let Ok(&[lo0, lo1, hi0, hi1]) = <&[f64; 4]>::try_from(b) else {
+        return 0.0;
+    };
+    let gap = |x: f64, lo: f64, hi: f64| {
+        let (below, above) = (lo - x, x - hi);
+        let g = if below > above { below } else { above };
+        if g > 0.0 {
+            g
+        } else {
+            0.0
+        }
+    };
+    let (g0, g1) = (gap(q[0], lo0, hi0) * w[0], gap(q[1], lo1, hi1) * w[1]);
+    g0 * g0 + g1 * g1
+}
+
+/// The two smallest of `bound` over a leaf's points (`dim` coordinates each), and where the
+/// smallest is; without branches, as which point is nearer is a coin toss. Inlined, so a
+/// constant `dim` unrolls the loop.
+#[inline(always)]
+fn two_smallest(coords: &[f64], dim: usize, bound: impl Fn(&[f64]) -> f64) -> (f64, f64, usize) {
+    let (mut first, mut second, mut at) = (f64::INFINITY, f64::INFINITY, 0);
+    for (j, c) in coords.chunks_exact(dim).enumerate() {
+        let f = bound(c);
+        let (lower, upper) = if f < first { (f, first) } else { (first, f) };
+        at = if f < first { j } else { at };
+        first = lower;
+        second = if upper < second { upper } else { second };
+    }
+    (first, second, at)
+}
+
 /// Whether a squared distance `x` is within the rounding slack of the squared distance
 /// `limit` (so a point there may still tie or beat it under the caller's own distance).
 #[inline]
@@ -145,6 +184,10 @@ impl KdTree {
         KdTree {
             dim: axes.len(),
             any_wraps: axes.iter().any(|m| m.wraps),
+            plane: match axes.as_slice() {
+                [a, b] if !a.wraps && !b.wraps => Some([a.weight, b.weight]),
+                _ => None,
+            },
             axes,
             len: 0,
             root: NONE,
@@ -215,6 +258,9 @@ impl KdTree {
     /// A lower bound on the squared metric distance from `q` to anything in node `n`'s box.
     #[inline]
     fn box_dist_sq(&self, n: u32, q: &[f64]) -> f64 {
+        if let (Some(w), &[x, y, ..]) = (self.plane, q) {
+            return plane_box_sq(w, [x, y], &self.boxes[n as usize * 4..n as usize * 4 + 4]);
+        }
         let d = self.dim;
         let b = &self.boxes[n as usize * 2 * d..(n as usize + 1) * 2 * d];
         let (lo, hi) = b.split_at(d);
@@ -572,16 +618,32 @@ impl NearestNeighbors for KdTree {
         // rounding slack of the best; then the caller's distance decides among those.
         let best_sq = Cell::new(f64::INFINITY);
         let mut ties = Ties::default();
-        let (axes, wraps, dim) = (&self.axes, self.any_wraps, self.dim);
+        let (axes, wraps, dim, plane) = (&self.axes, self.any_wraps, self.dim, self.plane);
         self.search(query, &|| best_sq.get(), &mut |base, coords| {
-            for (j, c) in coords.chunks_exact(dim).enumerate() {
-                let f = bound_sq(axes, wraps, query, c);
-                if f < best_sq.get() {
-                    best_sq.set(f);
+            // The leaf's two nearest first; each point again only when the two are within
+            // rounding of each other (one candidate per leaf is the rule).
+            let (first, second, at) = match (plane, query) {
+                (Some(w), &[x, y, ..]) => two_smallest(coords, 2, |c| {
+                    // bound_sq's plane, unrolled.
+                    let (g0, g1) = ((x - c[0]) * w[0], (y - c[1]) * w[1]);
+                    g0 * g0 + g1 * g1
+                }),
+                _ => two_smallest(coords, dim, |c| bound_sq(axes, wraps, query, c)),
+            };
+            if !within_slack(first, best_sq.get()) {
+                return;
+            }
+            let best = first.min(best_sq.get());
+            best_sq.set(best);
+            if within_slack(second, best) {
+                for (j, c) in coords.chunks_exact(dim).enumerate() {
+                    let f = bound_sq(axes, wraps, query, c);
+                    if within_slack(f, best) {
+                        ties.push((base + j) as u32, f);
+                    }
                 }
-                if within_slack(f, best_sq.get()) {
-                    ties.push((base + j) as u32, f);
-                }
+            } else {
+                ties.push((base + at) as u32, first);
             }
         });
         let limit = best_sq.get();

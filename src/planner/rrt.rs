@@ -191,7 +191,8 @@ where
         };
         emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
         let dist = |id: NodeId| {
-            if removed[id as usize] {
+            // Only lazy RRT removes nodes (and reading the flags costs a cache miss a query).
+            if lazy && removed[id as usize] {
                 f64::INFINITY
             } else {
                 space.distance(&tree.states[id as usize], &sample)

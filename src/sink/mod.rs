@@ -130,13 +130,36 @@ impl<Q: crate::space::State> EventSink<Q> for RecordedSink {
     }
 }
 
-/// Counts events per kind.
-#[derive(Debug, Clone, Default)]
-pub struct CountingSink(pub BTreeMap<EventKind, u64>);
+/// Counts events per kind (an array indexed by kind: an unrecorded run counts every event).
+#[derive(Debug, Clone)]
+pub struct CountingSink([u64; EventKind::ALL.len()]);
+
+impl Default for CountingSink {
+    fn default() -> Self {
+        CountingSink([0; EventKind::ALL.len()])
+    }
+}
+
+impl CountingSink {
+    /// How many events of `kind` were recorded.
+    pub fn get(&self, kind: EventKind) -> u64 {
+        self.0[kind as usize]
+    }
+
+    /// Every kind with its count, in [`EventKind::ALL`]'s order (zeros included).
+    pub fn counts(&self) -> impl Iterator<Item = (EventKind, u64)> + '_ {
+        EventKind::ALL.iter().map(|&k| (k, self.get(k)))
+    }
+
+    /// The counts of the kinds that occurred.
+    pub fn to_map(&self) -> BTreeMap<EventKind, u64> {
+        self.counts().filter(|&(_, n)| n > 0).collect()
+    }
+}
 
 impl<Q> EventSink<Q> for CountingSink {
     fn record(&mut self, event: &Event<Q>) {
-        *self.0.entry(event.kind()).or_default() += 1;
+        self.0[event.kind() as usize] += 1;
     }
 }
 
