@@ -1088,11 +1088,11 @@ impl<Q: Serialize> Event<Q> {
     /// Appends the event as one element of a protobuf batch message (field 1 of
     /// `rrtrace.Events`, holding the payload in its kind's `oneof` field).
     pub fn write_batched_proto(&self, out: &mut Vec<u8>) -> Result<(), crate::proto::ProtoError> {
-        use crate::proto::wire::{close_len, put_tag, LEN};
+        use crate::proto::wire::{close_len, open_len, put_tag, LEN};
         put_tag(out, 1, LEN);
-        let element = out.len();
+        let element = open_len(out);
         put_tag(out, self.kind().batch_field(), LEN);
-        let payload = out.len();
+        let payload = open_len(out);
         self.write_payload_proto(out)?;
         close_len(out, payload);
         close_len(out, element);

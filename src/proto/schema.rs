@@ -2,7 +2,7 @@
 //! writes the `google.protobuf.FileDescriptorSet` that MCAP's `protobuf` message encoding
 //! stores as a channel's schema (so Foxglove and the `mcap` tools decode without our code).
 
-use super::wire::{close_len, put_tag, put_varint, LEN, VARINT};
+use super::wire::{close_len, open_len, put_tag, put_varint, LEN, VARINT};
 use super::{ProtoError, JSON_TEXT};
 use serde::de::{self, DeserializeSeed, IntoDeserializer, Visitor};
 use serde::forward_to_deserialize_any;
@@ -279,7 +279,7 @@ fn put_message(
     body: impl FnOnce(&mut Vec<u8>) -> Result<(), ProtoError>,
 ) -> Result<(), ProtoError> {
     put_tag(out, field, LEN);
-    let start = out.len();
+    let start = open_len(out);
     body(out)?;
     close_len(out, start);
     Ok(())

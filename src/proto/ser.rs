@@ -1,6 +1,6 @@
 //! Writes a `serde::Serialize` struct as a protobuf message, by the rule in the module docs.
 
-use super::wire::{close_len, put_tag, put_varint, FIXED64, LEN, VARINT};
+use super::wire::{close_len, open_len, put_tag, put_varint, FIXED64, LEN, VARINT};
 use super::{ProtoError, JSON_TEXT};
 use serde::ser::{self, Impossible, Serialize};
 
@@ -241,7 +241,7 @@ impl<'a> ser::Serializer for FieldSer<'a> {
     }
     fn serialize_struct(self, _: &'static str, _: usize) -> Result<MessageSer<'a>, ProtoError> {
         put_tag(self.out, self.field, LEN);
-        let start = self.out.len();
+        let start = open_len(self.out);
         Ok(MessageSer { out: self.out, field: 0, start: Some(start) })
     }
 }
@@ -262,7 +262,7 @@ impl<'a> SeqSer<'a> {
     fn new(out: &'a mut Vec<u8>, field: u32, wrapped: bool) -> Self {
         if wrapped {
             put_tag(out, field, LEN);
-            let wrap = Some(out.len());
+            let wrap = Some(open_len(out));
             SeqSer { out, field: 1, packed: None, wrap }
         } else {
             SeqSer { out, field, packed: None, wrap: None }
@@ -312,7 +312,7 @@ impl<'a> ElemSer<'a> {
     fn scalar(self) -> Result<&'a mut Vec<u8>, ProtoError> {
         if self.packed.is_none() {
             put_tag(self.out, self.field, LEN);
-            *self.packed = Some(self.out.len());
+            *self.packed = Some(open_len(self.out));
         }
         Ok(self.out)
     }
@@ -325,7 +325,7 @@ impl<'a> ElemSer<'a> {
             return Err(unsupported("a sequence mixing scalars and messages"));
         }
         put_tag(self.out, self.field, LEN);
-        Ok(self.out.len())
+        Ok(open_len(self.out))
     }
 }
 

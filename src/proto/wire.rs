@@ -34,16 +34,30 @@ pub fn put_tag(out: &mut Vec<u8>, field: u32, wire: u8) {
     put_varint(out, (u64::from(field) << 3) | u64::from(wire));
 }
 
-/// Turns the bytes written since `start` into a length-delimited value: inserts their length
-/// before them (the tag is already written before `start`).
+/// Starts a length-delimited value (its tag already written): reserves the one byte of
+/// length that most values need, and returns where the value's bytes start, for
+/// [`close_len`].
+#[inline]
+pub fn open_len(out: &mut Vec<u8>) -> usize {
+    out.push(0);
+    out.len()
+}
+
+/// Ends the value opened by [`open_len`] at `start`: writes the length of the bytes since
+/// into the reserved byte, moving them along only when the length needs a longer varint
+/// (128 bytes or more), so small messages are written without a copy.
 #[inline]
 pub fn close_len(out: &mut Vec<u8>, start: usize) {
     let len = out.len() - start;
+    if len < 0x80 {
+        out[start - 1] = len as u8;
+        return;
+    }
     let n = varint_len(len as u64);
-    out.resize(out.len() + n, 0);
-    out.copy_within(start..start + len, start + n);
+    out.resize(out.len() + n - 1, 0);
+    out.copy_within(start..start + len, start + n - 1);
     let mut v = len as u64;
-    for slot in &mut out[start..start + n] {
+    for slot in &mut out[start - 1..start - 1 + n] {
         *slot = (v as u8 & 0x7f) | if v >= 0x80 { 0x80 } else { 0 };
         v >>= 7;
     }
@@ -175,7 +189,7 @@ mod tests {
         for len in [0usize, 5, 127, 128, 20_000] {
             let mut out = vec![9u8];
             put_tag(&mut out, 3, LEN);
-            let start = out.len();
+            let start = open_len(&mut out);
             out.extend(std::iter::repeat_n(7u8, len));
             close_len(&mut out, start);
             let mut r = Reader::new(&out[1..]);
