@@ -61,6 +61,10 @@ pub struct RrdSink {
     error: Option<SinkError>,
     /// Log the Voronoi diagram of the tree every K iterations (off when `None`).
     voronoi_every: Option<u64>,
+    /// The iteration from which the next Voronoi layer is due (the first frame at or after
+    /// each multiple of `voronoi_every`: with frames every few iterations, a multiple of
+    /// one need not be a multiple of the other).
+    voronoi_due: u64,
     /// Whether a rewire has been drawn (from then on the rewire entity is logged every frame).
     rewires_seen: bool,
     /// Node positions, kept only when the Voronoi layer is on.
@@ -168,6 +172,7 @@ impl RrdSink {
                 .frame_every(crate::format::default_scene_every(&header.params)),
             error: None,
             voronoi_every: None,
+            voronoi_due: 0,
             rewires_seen: false,
             sites: Vec::new(),
             bounds: map.bounds,
@@ -210,6 +215,7 @@ impl RrdSink {
     /// position in memory (16 bytes a node) while on; `k = 0` turns it off.
     pub fn with_voronoi_every(mut self, k: u64) -> Self {
         self.voronoi_every = (k > 0).then_some(k);
+        self.voronoi_due = 0;
         self
     }
 
@@ -596,8 +602,9 @@ impl RrdSink {
             self.rewires_seen = true;
             self.log_strips("world/current/rewired", seg_iter(&f.rewired_now), [rgba(palette::REWIRED)], [0.025], 47.0);
         }
-        if self.voronoi_every.is_some_and(|k| f.iteration.is_multiple_of(k)) && !self.sites.is_empty() {
+        if let Some(k) = self.voronoi_every.filter(|_| f.iteration >= self.voronoi_due && !self.sites.is_empty()) {
             self.log_voronoi();
+            self.voronoi_due = (f.iteration / k + 1) * k;
         }
     }
 }

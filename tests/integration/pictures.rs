@@ -200,6 +200,27 @@ fn the_rrd_can_carry_the_voronoi_layer_every_k_iterations() {
     // Iterations 0, 25, ..., 150 of a 170-iteration run.
     assert_eq!(voronoi.len(), 7, "{voronoi:#?}");
     assert!(voronoi.iter().any(|r| r.contains("iteration=150")), "{voronoi:#?}");
+
+    // Drawn every 7 iterations, the layer comes with the first frame at or after each
+    // multiple of 25 (not only on common multiples, which 170 iterations hardly reach).
+    let thin = dir.path().join("thin.rrd");
+    let out = rrtrace(&[
+        "convert",
+        "recordings/tutorial.mcap",
+        "--rrd",
+        thin.to_str().unwrap(),
+        "--voronoi-every",
+        "25",
+        "--scene-every",
+        "7",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let rows = rrtrace::read::rrd_content(&thin).unwrap();
+    let at: Vec<&String> = rows.iter().filter(|r| r.starts_with("/world/voronoi ")).collect();
+    assert_eq!(at.len(), 7, "{at:#?}");
+    for it in [0, 28, 56, 77, 105, 126, 154] {
+        assert!(at.iter().any(|r| r.contains(&format!("iteration={it} "))), "iteration {it}: {at:#?}");
+    }
 }
 
 #[test]
