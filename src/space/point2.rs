@@ -24,9 +24,32 @@ pub fn polyline_length(path: &[[f64; 2]]) -> f64 {
 }
 
 /// Error-free product: `x * y == hi + lo` exactly.
+///
+/// `lo` is `fma(x, y, -x*y)`, as CPython computes it. Without `-C target-feature=+fma` Rust's
+/// `mul_add` is a call into the runtime (a third of `vector_norm`'s time in an RRT run), so
+/// where both factors lie within `2^±480` the same `lo` comes from Dekker's product of
+/// Veltkamp halves instead: there neither splitting overflows nor any partial product
+/// underflows, so both ways give the exact rounding error of `x * y`, the same number.
+#[inline]
 fn dl_mul(x: f64, y: f64) -> (f64, f64) {
     let z = x * y;
-    (z, x.mul_add(y, -z))
+    const LOW: f64 = f64::from_bits((1023 - 480) << 52); // 2^-480
+    const HIGH: f64 = f64::from_bits((1023 + 480) << 52); // 2^480
+    let in_range = |v: f64| (LOW..=HIGH).contains(&v.abs());
+    if !(in_range(x) && in_range(y)) {
+        return (z, x.mul_add(y, -z));
+    }
+    let (xh, xl) = veltkamp_split(x);
+    let (yh, yl) = veltkamp_split(y);
+    (z, ((xh * yh - z) + xh * yl + xl * yh) + xl * yl)
+}
+
+/// `x` as `hi + lo` exactly, each with at most 26 significant bits (Veltkamp's split).
+#[inline]
+fn veltkamp_split(x: f64) -> (f64, f64) {
+    let c = 134217729.0 * x; // 2^27 + 1
+    let hi = c - (c - x);
+    (hi, x - hi)
 }
 
 /// Error-free sum for `|a| >= |b|`.
@@ -229,6 +252,30 @@ mod tests {
         // Values printed by CPython 3.11: math.dist((0.5, 0.5), (9.5, 9.5)) and others.
         assert_eq!(python_dist(&[0.5, 0.5], &[9.5, 9.5]), 12.727922061357855);
         assert_eq!(python_dist(&[0.1, 0.2], &[0.3, 0.7]), 0.5385164807134504);
+    }
+
+    #[test]
+    fn dekker_product_equals_fma() {
+        // Factors across the fast path's range, at its edges, and outside it (where
+        // `dl_mul` falls back to `mul_add`): the error term must be fma's, bit for bit.
+        let mut rng = crate::rng::ChaChaSource::new(11);
+        use crate::rng::PlannerRng;
+        let mut checked = 0;
+        for i in 0..200_000 {
+            let e = (rng.uniform(-500.0, 500.0)) as i32;
+            let m = rng.uniform(0.5, 1.0) * if i % 3 == 0 { -1.0 } else { 1.0 };
+            let x = m * ldexp1(e);
+            let y = if i % 2 == 0 { x } else { rng.uniform(-1.0, 1.0) * ldexp1(-(i % 600)) };
+            let (z, lo) = dl_mul(x, y);
+            assert_eq!(z.to_bits(), (x * y).to_bits());
+            assert_eq!(lo.to_bits(), x.mul_add(y, -z).to_bits(), "{x:e} * {y:e}");
+            checked += 1;
+        }
+        for &x in &[0.0, -0.0, 1.0, 0.5, 0.9999999999999999, ldexp1(-480), ldexp1(480), ldexp1(-481)] {
+            let (z, lo) = dl_mul(x, x);
+            assert_eq!(lo.to_bits(), x.mul_add(x, -z).to_bits(), "{x:e}");
+        }
+        assert_eq!(checked, 200_000);
     }
 
     #[test]
