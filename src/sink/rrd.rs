@@ -70,8 +70,6 @@ pub struct RrdSink {
     /// Node positions, kept only when the Voronoi layer is on.
     sites: Vec<[f64; 2]>,
     bounds: crate::map::Bounds,
-    /// The iteration at which the next blocking flush happens.
-    next_flush: u64,
     /// The iteration at which the gathered rows are next sent.
     next_send: u64,
     /// Whether the fresh goal-tree entities exist (from then on they are logged with the rest).
@@ -95,12 +93,18 @@ pub struct RrdSink {
 /// Rows per entity chunk (as the SDK's batcher was configured to cut them).
 const ROWS_PER_CHUNK: usize = 4096;
 
-/// Iterations between blocking flushes (see `log_frame`).
-const FLUSH_EVERY: u64 = 8192;
-
-/// Iterations between sends of the gathered rows (so the file writer works while the
-/// planner runs, rather than in bursts at each flush).
-const SEND_EVERY: u64 = 4096;
+/// Iterations between sends of the gathered rows. Each send first waits for the file writer
+/// to finish the one before (which it has had these iterations to write), so the writer
+/// works while the planner runs, memory holds at most two windows of rows, and a killed run
+/// has its scene on disk up to the window before last.
+///
+/// Long windows matter: each entity's rows in a window become one chunk, and the file
+/// writer's cost is mostly per chunk (arrow IPC schema, compression frame, footer entry).
+/// The tree's slot entities are reused once per block of 4,096 edges (about 5,800 RRT
+/// iterations), so 4,096-iteration windows gave a chunk per slot per block: 7,554 chunks
+/// averaging 13 rows at 2*10^5 iterations, against 2,692 with 16,384-iteration windows (the
+/// run took 0.55 s instead of 0.95 s).
+const SEND_EVERY: u64 = 32_768;
 
 impl std::fmt::Debug for RrdSink {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -176,7 +180,6 @@ impl RrdSink {
             rewires_seen: false,
             sites: Vec::new(),
             bounds: map.bounds,
-            next_flush: FLUSH_EVERY,
             next_send: SEND_EVERY,
             goal_fresh_seen: false,
             obstacles: map.obstacles.clone(),
@@ -436,18 +439,14 @@ impl RrdSink {
     }
 
     fn log_frame(&mut self, f: &Frame) {
-        // The gathered rows go to the SDK every SEND_EVERY iterations, and every FLUSH_EVERY
-        // the sink waits for the file writer: memory stays bounded by what those iterations
-        // log, and a killed run has its events on disk up to the last flush.
+        // The gathered rows go to the SDK every SEND_EVERY iterations, after the file writer
+        // has written the window before: memory stays bounded by what two windows log.
         if f.iteration >= self.next_send {
             self.next_send = f.iteration + SEND_EVERY;
-            if f.iteration >= self.next_flush {
-                self.next_flush = f.iteration + FLUSH_EVERY;
-                self.flush();
-            } else {
-                for chunk in self.columns.drain() {
-                    self.send(chunk);
-                }
+            let r = self.rec.flush_blocking();
+            self.check(r);
+            for chunk in self.columns.drain() {
+                self.send(chunk);
             }
         }
         self.clock.set_sequence(ITERATION_TIMELINE, f.iteration as i64);
