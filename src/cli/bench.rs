@@ -72,6 +72,11 @@ pub struct BenchArgs {
     /// Sinks for `--perf`.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "none,mcap,mcap-json,rrd,both")]
     pub perf_sinks: Vec<super::perf::PerfSink>,
+    /// Runs per cell for `--perf`, taken in turns (every sink once, then again): each cell
+    /// reports its fastest run and the ratios compare fastest runs, so a busy machine's
+    /// slow moments do not land on one sink.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub perf_repeat: u32,
 }
 
 /// Parses `A..B`, `A..=B` or `a,b,c`.
@@ -121,7 +126,13 @@ fn fmt_med(v: f64) -> String {
 pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
     if args.perf {
         load_map(&args.map)?;
-        return super::perf::run(&args.map, &args.perf_sizes, &args.perf_sinks, args.format == Format::Json);
+        return super::perf::run(
+            &args.map,
+            &args.perf_sizes,
+            &args.perf_sinks,
+            args.perf_repeat,
+            args.format == Format::Json,
+        );
     }
     if let Some(p) = &args.plot {
         let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();

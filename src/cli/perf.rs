@@ -1,7 +1,8 @@
-//! `rrtrace bench --perf`: the scale table. Each cell is one `rrtrace plan --explore` run in
-//! a child process of this same binary (so peak memory is that run's alone): no sink, the
-//! MCAP sink, the `.rrd` sink, at each size. Printed: nodes per second, the time ratio to
-//! the unrecorded run, bytes per event and peak resident memory.
+//! `rrtrace bench --perf`: the scale table. Each run is one `rrtrace plan --explore` in a
+//! child process of this same binary (so peak memory is that run's alone): no sink, the
+//! MCAP sink, the `.rrd` sink, at each size. Each cell is run `--perf-repeat` times, the
+//! sinks taking turns, and reports its fastest run. Printed: nodes per second, the time
+//! ratio to the unrecorded run, bytes per event and peak resident memory.
 
 use super::InputError;
 use anyhow::Context;
@@ -39,27 +40,77 @@ impl PerfSink {
     }
 }
 
-/// One measured run.
+/// One cell of the table: a sink at a size, its fastest of `runs`.
 #[derive(Debug, serde::Serialize)]
 struct Cell {
     iterations: u64,
     sink: PerfSink,
     nodes: u64,
     events: u64,
-    /// Wall time of the child process: planning, recording and finishing the file.
+    /// Wall time of the fastest child process: planning, recording and finishing the file.
     wall_s: f64,
-    /// The planner's own clock (recording included, file finishing not).
+    /// Every run's wall time, in the order they ran.
+    runs_s: Vec<f64>,
+    /// The fastest run's own planner clock (recording included, file finishing not).
     planning_s: f64,
     nodes_per_s: f64,
-    /// `wall_s` over the unrecorded run's at the same size.
+    /// `wall_s` over the unrecorded cell's at the same size.
     ratio_to_unrecorded: Option<f64>,
     file_bytes: Option<u64>,
     bytes_per_event: Option<f64>,
+    /// The largest peak resident memory of the runs.
     peak_rss_mb: Option<f64>,
 }
 
-/// Runs the table for `map` at each size in `sizes` with each of `sinks`; prints it (or JSON).
-pub fn run(map: &Path, sizes: &[u64], sinks: &[PerfSink], json: bool) -> anyhow::Result<u8> {
+/// One child run's measurements.
+struct Run {
+    wall_s: f64,
+    planning_s: f64,
+    nodes: u64,
+    events: u64,
+    file_bytes: Option<u64>,
+    peak_rss_mb: Option<f64>,
+}
+
+/// Runs `plan --explore` for `n` iterations recording to `sink` in a child process.
+fn run_once(exe: &Path, dir: &Path, map: &Path, n: u64, sink: PerfSink) -> anyhow::Result<Run> {
+    let (mcap, rrd) = (dir.join(format!("perf_{n}.mcap")), dir.join(format!("perf_{n}.rrd")));
+    let mut cmd = Command::new(exe);
+    cmd.args(["plan", "--explore", "--json", "--seed", "0", "--max-iter", &n.to_string(), "--map"]).arg(map);
+    if matches!(sink, PerfSink::Mcap | PerfSink::McapJson | PerfSink::Both) {
+        cmd.arg("--mcap").arg(&mcap);
+    }
+    if sink == PerfSink::McapJson {
+        cmd.args(["--mcap-encoding", "json"]);
+    }
+    if matches!(sink, PerfSink::Rrd | PerfSink::Both) {
+        cmd.arg("--rrd").arg(&rrd);
+    }
+    let t0 = Instant::now();
+    let out = cmd.output().with_context(|| format!("running {}", exe.display()))?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    if !out.status.success() && out.status.code() != Some(3) {
+        anyhow::bail!("plan --max-iter {n} ({sink:?}) failed: {}", String::from_utf8_lossy(&out.stderr).trim());
+    }
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).context("reading plan --json output")?;
+    // Bytes of every file the run wrote.
+    let file_bytes =
+        [&mcap, &rrd].into_iter().filter_map(|f| std::fs::metadata(f).ok().map(|m| m.len())).reduce(|a, b| a + b);
+    let _ = std::fs::remove_file(&mcap);
+    let _ = std::fs::remove_file(&rrd);
+    Ok(Run {
+        wall_s,
+        planning_s: v["planning_s"].as_f64().unwrap_or(f64::NAN),
+        nodes: v["nodes"].as_u64().unwrap_or(0),
+        events: v["events"].as_object().map_or(0, |m| m.values().filter_map(|x| x.as_u64()).sum()),
+        file_bytes,
+        peak_rss_mb: v["peak_rss_bytes"].as_u64().map(|b| b as f64 / 1e6),
+    })
+}
+
+/// Runs the table for `map` at each size in `sizes` with each of `sinks`, `repeat` runs per
+/// cell in turns; prints it (or JSON).
+pub fn run(map: &Path, sizes: &[u64], sinks: &[PerfSink], repeat: u32, json: bool) -> anyhow::Result<u8> {
     if sizes.is_empty() || sizes.contains(&0) {
         return Err(InputError("--perf-sizes: give one or more iteration counts > 0".into()).into());
     }
@@ -73,52 +124,34 @@ pub fn run(map: &Path, sizes: &[u64], sinks: &[PerfSink], json: bool) -> anyhow:
         );
     }
     for &n in sizes {
-        let mut unrecorded: Option<f64> = None;
-        for &sink in sinks {
-            let (mcap, rrd) = (dir.join(format!("perf_{n}.mcap")), dir.join(format!("perf_{n}.rrd")));
-            let mut cmd = Command::new(&exe);
-            cmd.args(["plan", "--explore", "--json", "--seed", "0", "--max-iter", &n.to_string(), "--map"]).arg(map);
-            if matches!(sink, PerfSink::Mcap | PerfSink::McapJson | PerfSink::Both) {
-                cmd.arg("--mcap").arg(&mcap);
+        // Per sink: its runs so far.
+        let mut runs: Vec<Vec<Run>> = sinks.iter().map(|_| Vec::new()).collect();
+        for _ in 0..repeat.max(1) {
+            for (&sink, done) in sinks.iter().zip(runs.iter_mut()) {
+                done.push(run_once(&exe, &dir, map, n, sink)?);
             }
-            if sink == PerfSink::McapJson {
-                cmd.args(["--mcap-encoding", "json"]);
-            }
-            if matches!(sink, PerfSink::Rrd | PerfSink::Both) {
-                cmd.arg("--rrd").arg(&rrd);
-            }
-            let t0 = Instant::now();
-            let out = cmd.output().with_context(|| format!("running {}", exe.display()))?;
-            let wall_s = t0.elapsed().as_secs_f64();
-            if !out.status.success() && out.status.code() != Some(3) {
-                anyhow::bail!("plan --max-iter {n} ({sink:?}) failed: {}", String::from_utf8_lossy(&out.stderr).trim());
-            }
-            let v: serde_json::Value = serde_json::from_slice(&out.stdout).context("reading plan --json output")?;
-            let events: u64 = v["events"].as_object().map_or(0, |m| m.values().filter_map(|x| x.as_u64()).sum());
-            let nodes = v["nodes"].as_u64().unwrap_or(0);
-            // Bytes of every file the run wrote.
-            let file_bytes = [&mcap, &rrd]
-                .into_iter()
-                .filter_map(|f| std::fs::metadata(f).ok().map(|m| m.len()))
-                .reduce(|a, b| a + b);
-            if sink == PerfSink::None {
-                unrecorded = Some(wall_s);
-            }
+        }
+        let fastest = |r: &[Run]| r.iter().map(|x| x.wall_s).fold(f64::INFINITY, f64::min);
+        let unrecorded = sinks.iter().position(|&s| s == PerfSink::None).map(|i| fastest(&runs[i]));
+        for (&sink, done) in sinks.iter().zip(&runs) {
+            let wall_s = fastest(done);
+            let Some(best) = done.iter().find(|r| r.wall_s == wall_s) else {
+                continue;
+            };
             let cell = Cell {
                 iterations: n,
                 sink,
-                nodes,
-                events,
+                nodes: best.nodes,
+                events: best.events,
                 wall_s,
-                planning_s: v["planning_s"].as_f64().unwrap_or(f64::NAN),
-                nodes_per_s: nodes as f64 / wall_s,
+                runs_s: done.iter().map(|r| r.wall_s).collect(),
+                planning_s: best.planning_s,
+                nodes_per_s: best.nodes as f64 / wall_s,
                 ratio_to_unrecorded: unrecorded.map(|u| wall_s / u),
-                file_bytes,
-                bytes_per_event: file_bytes.map(|b| b as f64 / events.max(1) as f64),
-                peak_rss_mb: v["peak_rss_bytes"].as_u64().map(|b| b as f64 / 1e6),
+                file_bytes: best.file_bytes,
+                bytes_per_event: best.file_bytes.map(|b| b as f64 / best.events.max(1) as f64),
+                peak_rss_mb: done.iter().filter_map(|r| r.peak_rss_mb).reduce(f64::max),
             };
-            let _ = std::fs::remove_file(&mcap);
-            let _ = std::fs::remove_file(&rrd);
             if !json {
                 let opt = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |x| format!("{x:.p$}"));
                 println!(

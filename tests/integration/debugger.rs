@@ -265,6 +265,8 @@ fn bench_perf_measures_every_sink_at_every_size() {
         "2000,4000",
         "--perf-sinks",
         "none,mcap,mcap-json",
+        "--perf-repeat",
+        "2",
         "--format",
         "json",
     ]);
@@ -279,6 +281,12 @@ fn bench_perf_measures_every_sink_at_every_size() {
             (Some("none"), Some("mcap"), Some("mcap-json"))
         );
         assert_eq!(mcap["events"], json["events"]);
+        // Two runs per cell; the cell is the fastest.
+        for cell in triple {
+            let runs: Vec<f64> = cell["runs_s"].as_array().unwrap().iter().map(|r| r.as_f64().unwrap()).collect();
+            assert_eq!(runs.len(), 2, "{cell}");
+            assert_eq!(cell["wall_s"].as_f64(), runs.iter().copied().reduce(f64::min), "{cell}");
+        }
         assert!(mcap["file_bytes"].as_u64() < json["file_bytes"].as_u64(), "protobuf is the smaller encoding");
         // The same run either way: the sink does not change what the planner does.
         assert_eq!(none["nodes"], mcap["nodes"]);
@@ -302,5 +310,7 @@ fn bench_perf_measures_every_sink_at_every_size() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.lines().next().unwrap().contains("nodes/s") && text.lines().count() == 2, "{text}");
     let bad = rrtrace(&["bench", "--perf", "--map", "maps/tutorial.toml", "--perf-sizes", "0"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", show(&bad));
+    let bad = rrtrace(&["bench", "--perf", "--map", "maps/tutorial.toml", "--perf-repeat", "0"]);
     assert_eq!(bad.status.code(), Some(2), "{}", show(&bad));
 }
