@@ -20,19 +20,20 @@ use std::f64::consts::PI;
 /// Relative slack when pruning by a lower bound, so rounding never prunes a subtree that
 /// holds an equally near node (ties must resolve to the smallest id, as the scan does).
 const PRUNE_SLACK: f64 = 1e-9;
-/// Points a leaf holds before it splits.
+/// Points a leaf holds before it splits, in the plane (see [`KdTree::bucket`]) and in
+/// other spaces.
+const PLANE_BUCKET: usize = 128;
 const BUCKET: usize = 32;
 /// A child holding more than this fraction of its parent's points makes the parent a
 /// scapegoat: its subtree is rebuilt balanced.
 const ALPHA: f64 = 0.72;
-/// Subtrees smaller than this are never rebuilt (a few buckets are cheap to search anyway).
-const MIN_REBUILD: usize = 4 * BUCKET;
+/// Subtrees of fewer than this many buckets are never rebuilt (a few buckets are cheap to
+/// search anyway).
+const MIN_REBUILD_BUCKETS: usize = 4;
 
 const NONE: u32 = u32::MAX;
 /// `Node::axis` of a leaf.
 const LEAF: u32 = u32::MAX;
-/// Slots per leaf: a leaf splits when it holds one more than `BUCKET`.
-const CAP: usize = BUCKET + 1;
 
 /// A split or a leaf, in 24 bytes (a third of a cache line: the search is bound by loads).
 ///
@@ -63,6 +64,14 @@ pub struct KdTree {
     /// The weights of a metric of two non-wrapping axes (the plane), which has its own
     /// branch-free, unrolled scans.
     plane: Option<[f64; 2]>,
+    /// Points a leaf holds before it splits. A query's cost on a large tree is mostly the
+    /// chain of node loads from the root (each a cache miss once the nodes outgrow L2), and
+    /// the plane's leaf scan is branch-free and cheap, so the plane has large leaves:
+    /// RRT at 10^6 iterations ran 13 % faster with 128 than with 32 (2*10^4: within 3 %);
+    /// SE(2) with 128 ran 5 % slower, so other spaces keep 32.
+    bucket: usize,
+    /// Slots per leaf (`bucket + 1`: a leaf splits when it holds one more than `bucket`).
+    cap: usize,
     len: usize,
     root: u32,
     nodes: Vec<Node>,
@@ -70,7 +79,7 @@ pub struct KdTree {
     /// The search skips a leaf whose box is out of reach (its cell may reach far into empty
     /// space, such as an obstacle, where the box of its points does not).
     boxes: Vec<f64>,
-    /// Leaf slots: `CAP` ids and `CAP * dim` coordinates each.
+    /// Leaf slots: `cap` ids and `cap * dim` coordinates each.
     leaf_ids: Vec<u32>,
     leaf_coords: Vec<f64>,
     free_nodes: Vec<u32>,
@@ -181,13 +190,17 @@ impl KdTree {
         if axes.is_empty() {
             axes.push(AxisMetric { weight: 1.0, wraps: false });
         }
+        let plane = match axes.as_slice() {
+            [a, b] if !a.wraps && !b.wraps => Some([a.weight, b.weight]),
+            _ => None,
+        };
+        let bucket = if plane.is_some() { PLANE_BUCKET } else { BUCKET };
         KdTree {
             dim: axes.len(),
             any_wraps: axes.iter().any(|m| m.wraps),
-            plane: match axes.as_slice() {
-                [a, b] if !a.wraps && !b.wraps => Some([a.weight, b.weight]),
-                _ => None,
-            },
+            plane,
+            bucket,
+            cap: bucket + 1,
             axes,
             len: 0,
             root: NONE,
@@ -290,9 +303,9 @@ impl KdTree {
         if let Some(s) = self.free_slots.pop() {
             s
         } else {
-            let s = self.leaf_ids.len() / CAP;
-            self.leaf_ids.resize(self.leaf_ids.len() + CAP, NONE);
-            self.leaf_coords.resize(self.leaf_coords.len() + CAP * self.dim, 0.0);
+            let s = self.leaf_ids.len() / self.cap;
+            self.leaf_ids.resize(self.leaf_ids.len() + self.cap, NONE);
+            self.leaf_coords.resize(self.leaf_coords.len() + self.cap * self.dim, 0.0);
             s as u32
         }
     }
@@ -302,7 +315,8 @@ impl KdTree {
     #[inline]
     fn leaf(&self, node: &Node) -> (usize, &[f64]) {
         let (slot, n) = (node.a as usize, node.count as usize);
-        (slot * CAP, &self.leaf_coords[slot * CAP * self.dim..(slot * CAP + n) * self.dim])
+        let cap = self.cap;
+        (slot * cap, &self.leaf_coords[slot * cap * self.dim..(slot * cap + n) * self.dim])
     }
 
     /// Lower bounds on the weighted axis gap from `q` to the left (`<= split`) and right
@@ -331,7 +345,7 @@ impl KdTree {
             let node = self.nodes[m as usize];
             if node.axis == LEAF {
                 let (slot, k, dim) = (node.a as usize, node.count as usize, self.dim);
-                for j in slot * CAP..slot * CAP + k {
+                for j in slot * self.cap..slot * self.cap + k {
                     let c = &self.leaf_coords[j * dim..(j + 1) * dim];
                     if !c[0].is_nan() {
                         self.scratch_ids.push(self.leaf_ids[j]);
@@ -365,13 +379,13 @@ impl KdTree {
 
     /// Builds a balanced subtree into node `slot` over the points `order` indexes in
     /// (`ids`, `coords`): median splits on the axis of widest weighted spread, halves of
-    /// equal size. Recursion depth is `log2(points / BUCKET)`.
+    /// equal size. Recursion depth is `log2(points / bucket)`.
     fn build(&mut self, slot: u32, order: &mut [u32], ids: &[u32], coords: &[f64]) {
         let dim = self.dim;
         let at = |i: u32, axis: usize| coords[i as usize * dim + axis];
-        if order.len() <= BUCKET {
+        if order.len() <= self.bucket {
             let leaf = self.new_slot();
-            let base = leaf as usize * CAP;
+            let base = leaf as usize * self.cap;
             for (k, &i) in order.iter().enumerate() {
                 self.leaf_ids[base + k] = ids[i as usize];
                 self.leaf_coords[(base + k) * dim..(base + k + 1) * dim]
@@ -486,7 +500,7 @@ impl KdTree {
             let node = t.nodes[n as usize];
             if node.axis == LEAF {
                 assert!(slots.insert(node.a), "leaf slot {} used twice", node.a);
-                assert!(node.count as usize <= BUCKET, "leaf of {} points", node.count);
+                assert!(node.count as usize <= t.bucket, "leaf of {} points", node.count);
                 let (base, coords) = t.leaf(&node);
                 for (j, c) in coords.chunks_exact(t.dim).enumerate() {
                     let id = t.leaf_ids[base + j];
@@ -525,7 +539,7 @@ impl KdTree {
 
     /// The deepest a leaf may sit before the path to it is searched for a scapegoat.
     fn depth_limit(&self) -> usize {
-        let leaves = (self.len / BUCKET).max(1) as f64;
+        let leaves = (self.len / self.bucket).max(1) as f64;
         (leaves.ln() / (1.0 / ALPHA).ln()).ceil() as usize + 2
     }
 }
@@ -555,15 +569,17 @@ impl NearestNeighbors for KdTree {
         let leaf = &mut self.nodes[cur as usize];
         let (slot, k) = (leaf.a as usize, leaf.count as usize);
         leaf.count += 1;
-        self.leaf_ids[slot * CAP + k] = id;
-        self.leaf_coords[(slot * CAP + k) * dim..(slot * CAP + k + 1) * dim].copy_from_slice(&coords[..dim]);
+        let at = slot * self.cap + k;
+        self.leaf_ids[at] = id;
+        self.leaf_coords[at * dim..(at + 1) * dim].copy_from_slice(&coords[..dim]);
         if path.len() > self.depth_limit() {
             // Too deep: the lowest ancestor with a lopsided split is rebuilt balanced (the
             // scapegoat; one exists on any path this deep).
             let count = |n: u32| self.nodes[n as usize].count as f64;
+            let min_rebuild = MIN_REBUILD_BUCKETS * self.bucket;
             let scapegoat = path.iter().rev().copied().find(|&n| {
                 let node = self.nodes[n as usize];
-                node.count as usize >= MIN_REBUILD && count(node.a).max(count(node.b)) > ALPHA * node.count as f64
+                node.count as usize >= min_rebuild && count(node.a).max(count(node.b)) > ALPHA * node.count as f64
             });
             if let Some(n) = scapegoat {
                 // The subtree holds the new point's leaf, which the rebuild re-buckets (and
@@ -574,7 +590,7 @@ impl NearestNeighbors for KdTree {
                 return;
             }
         }
-        if k + 1 > BUCKET {
+        if k + 1 > self.bucket {
             let dropped = self.rebuild(cur);
             self.uncount(&path, dropped);
         }
@@ -596,7 +612,7 @@ impl NearestNeighbors for KdTree {
             let node = self.nodes[n as usize];
             if node.axis == LEAF {
                 let (slot, k, dim) = (node.a as usize, node.count as usize, self.dim);
-                if let Some(j) = (slot * CAP..slot * CAP + k).find(|&j| self.leaf_ids[j] == id) {
+                if let Some(j) = (slot * self.cap..slot * self.cap + k).find(|&j| self.leaf_ids[j] == id) {
                     self.leaf_ids[j] = NONE;
                     self.leaf_coords[j * dim..(j + 1) * dim].fill(f64::NAN);
                     return;

@@ -192,7 +192,7 @@ mod tests {
         assert_eq!(kd.nearest(&q, &dist), lin.nearest(&q, &dist));
         assert_eq!(kd.within(&q, 0.25, &dist), lin.within(&q, 0.25, &dist));
         assert_eq!(kd.k_nearest(&q, 7, &dist), lin.k_nearest(&q, 7, &dist));
-        // Balanced despite the order: 40,000 points in buckets of 32 need about 11 levels.
+        // Balanced despite the order: 40,000 points in the plane's buckets of 128 need about 9 levels.
         assert!(kd.depth() <= 24, "depth {}", kd.depth());
         kd.check_structure();
     }
