@@ -70,8 +70,6 @@ pub struct KdTree {
     /// RRT at 10^6 iterations ran 13 % faster with 128 than with 32 (2*10^4: within 3 %);
     /// SE(2) with 128 ran 5 % slower, so other spaces keep 32.
     bucket: usize,
-    /// Slots per leaf (`bucket + 1`: a leaf splits when it holds one more than `bucket`).
-    cap: usize,
     len: usize,
     root: u32,
     nodes: Vec<Node>,
@@ -79,7 +77,7 @@ pub struct KdTree {
     /// The search skips a leaf whose box is out of reach (its cell may reach far into empty
     /// space, such as an obstacle, where the box of its points does not).
     boxes: Vec<f64>,
-    /// Leaf slots: `cap` ids and `cap * dim` coordinates each.
+    /// Leaf slots: [`cap`](Self::cap) ids and `cap * dim` coordinates each.
     leaf_ids: Vec<u32>,
     leaf_coords: Vec<f64>,
     free_nodes: Vec<u32>,
@@ -200,7 +198,6 @@ impl KdTree {
             any_wraps: axes.iter().any(|m| m.wraps),
             plane,
             bucket,
-            cap: bucket + 1,
             axes,
             len: 0,
             root: NONE,
@@ -233,6 +230,12 @@ impl KdTree {
             }
         }
         deepest
+    }
+
+    /// Slots per leaf: a leaf splits when it holds one more than `bucket`.
+    #[inline]
+    fn cap(&self) -> usize {
+        self.bucket + 1
     }
 
     fn new_node(&mut self, node: Node) -> u32 {
@@ -303,9 +306,9 @@ impl KdTree {
         if let Some(s) = self.free_slots.pop() {
             s
         } else {
-            let s = self.leaf_ids.len() / self.cap;
-            self.leaf_ids.resize(self.leaf_ids.len() + self.cap, NONE);
-            self.leaf_coords.resize(self.leaf_coords.len() + self.cap * self.dim, 0.0);
+            let s = self.leaf_ids.len() / self.cap();
+            self.leaf_ids.resize(self.leaf_ids.len() + self.cap(), NONE);
+            self.leaf_coords.resize(self.leaf_coords.len() + self.cap() * self.dim, 0.0);
             s as u32
         }
     }
@@ -315,7 +318,7 @@ impl KdTree {
     #[inline]
     fn leaf(&self, node: &Node) -> (usize, &[f64]) {
         let (slot, n) = (node.a as usize, node.count as usize);
-        let cap = self.cap;
+        let cap = self.cap();
         (slot * cap, &self.leaf_coords[slot * cap * self.dim..(slot * cap + n) * self.dim])
     }
 
@@ -345,7 +348,7 @@ impl KdTree {
             let node = self.nodes[m as usize];
             if node.axis == LEAF {
                 let (slot, k, dim) = (node.a as usize, node.count as usize, self.dim);
-                for j in slot * self.cap..slot * self.cap + k {
+                for j in slot * self.cap()..slot * self.cap() + k {
                     let c = &self.leaf_coords[j * dim..(j + 1) * dim];
                     if !c[0].is_nan() {
                         self.scratch_ids.push(self.leaf_ids[j]);
@@ -385,7 +388,7 @@ impl KdTree {
         let at = |i: u32, axis: usize| coords[i as usize * dim + axis];
         if order.len() <= self.bucket {
             let leaf = self.new_slot();
-            let base = leaf as usize * self.cap;
+            let base = leaf as usize * self.cap();
             for (k, &i) in order.iter().enumerate() {
                 self.leaf_ids[base + k] = ids[i as usize];
                 self.leaf_coords[(base + k) * dim..(base + k + 1) * dim]
@@ -569,7 +572,7 @@ impl NearestNeighbors for KdTree {
         let leaf = &mut self.nodes[cur as usize];
         let (slot, k) = (leaf.a as usize, leaf.count as usize);
         leaf.count += 1;
-        let at = slot * self.cap + k;
+        let at = slot * self.cap() + k;
         self.leaf_ids[at] = id;
         self.leaf_coords[at * dim..(at + 1) * dim].copy_from_slice(&coords[..dim]);
         if path.len() > self.depth_limit() {
@@ -612,7 +615,7 @@ impl NearestNeighbors for KdTree {
             let node = self.nodes[n as usize];
             if node.axis == LEAF {
                 let (slot, k, dim) = (node.a as usize, node.count as usize, self.dim);
-                if let Some(j) = (slot * self.cap..slot * self.cap + k).find(|&j| self.leaf_ids[j] == id) {
+                if let Some(j) = (slot * self.cap()..slot * self.cap() + k).find(|&j| self.leaf_ids[j] == id) {
                     self.leaf_ids[j] = NONE;
                     self.leaf_coords[j * dim..(j + 1) * dim].fill(f64::NAN);
                     return;
