@@ -32,28 +32,50 @@ const ALPHA: f64 = 0.72;
 const MIN_REBUILD_BUCKETS: usize = 4;
 
 const NONE: u32 = u32::MAX;
-/// `Node::axis` of a leaf.
-const LEAF: u32 = u32::MAX;
+/// The bit of [`Node::meta`] that marks a leaf.
+const LEAF_BIT: u32 = 1 << 31;
 
-/// A split or a leaf, in 24 bytes (a third of a cache line: the search is bound by loads).
+/// A split or a leaf, in 16 bytes: the search is bound by the chain of node loads from
+/// the root, so nodes are small and a split's two children sit side by side in one
+/// [`Pair`] (one cache line brings both, the far side the search may backtrack into
+/// included).
 ///
-/// A split at `value` on `axis` keeps points with `coord <= value` on the left and
-/// `coord >= value` on the right (closed on both sides, so a median split always halves, even
-/// through equal coordinates). A leaf (`axis == LEAF`) holds `count` points in slot `a`.
+/// A split at `value` on axis `meta` keeps points with `coord <= value` in child `link`
+/// and points with `coord >= value` in child `link + 1` (closed on both sides, so a
+/// median split always halves, even through equal coordinates). A leaf (`meta` has
+/// [`LEAF_BIT`]) holds `meta & !LEAF_BIT` points in leaf slot `link`.
 #[derive(Debug, Clone, Copy)]
 struct Node {
     value: f64,
-    a: u32,
-    b: u32,
-    count: u32,
-    axis: u32,
+    link: u32,
+    meta: u32,
 }
 
 impl Node {
     fn leaf(slot: u32, count: u32) -> Node {
-        Node { value: 0.0, a: slot, b: NONE, count, axis: LEAF }
+        Node { value: 0.0, link: slot, meta: LEAF_BIT | count }
+    }
+    #[inline]
+    fn is_leaf(&self) -> bool {
+        self.meta & LEAF_BIT != 0
+    }
+    /// Points in a leaf.
+    #[inline]
+    fn count(&self) -> u32 {
+        self.meta & !LEAF_BIT
+    }
+    /// A split's children: points `<= value`, then points `>= value`.
+    #[inline]
+    fn children(&self) -> (u32, u32) {
+        (self.link, self.link + 1)
     }
 }
+
+/// Two sibling nodes, aligned so that they never straddle a cache line. Node `n` is
+/// `pairs[n / 2][n % 2]`; the root is node 0 (its sibling, node 1, is unused).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(32))]
+struct Pair([Node; 2]);
 
 /// A balanced, insert-only k-d tree; ids are `0..len` in insertion order.
 #[derive(Debug, Clone)]
@@ -71,16 +93,20 @@ pub struct KdTree {
     /// SE(2) with 128 ran 5 % slower, so other spaces keep 32.
     bucket: usize,
     len: usize,
-    root: u32,
-    nodes: Vec<Node>,
-    /// Per leaf node, the tight bounding box of its points: `dim` minima, then `dim` maxima.
+    /// Whether node 0, the root, exists (the tree holds a point).
+    rooted: bool,
+    pairs: Vec<Pair>,
+    /// Per split node, the points under it (by node; leaves count their own in `meta`).
+    sizes: Vec<u32>,
+    /// Per leaf slot, the tight bounding box of its points: `dim` minima, then `dim` maxima.
     /// The search skips a leaf whose box is out of reach (its cell may reach far into empty
     /// space, such as an obstacle, where the box of its points does not).
     boxes: Vec<f64>,
     /// Leaf slots: [`cap`](Self::cap) ids and `cap * dim` coordinates each.
     leaf_ids: Vec<u32>,
     leaf_coords: Vec<f64>,
-    free_nodes: Vec<u32>,
+    /// Freed pairs, by their first node.
+    free_pairs: Vec<u32>,
     free_slots: Vec<u32>,
     /// Scratch for inserts and rebuilds (kept to avoid reallocating).
     path: Vec<u32>,
@@ -133,6 +159,55 @@ fn plane_box_sq(w: [f64; 2], q: [f64; 2], b: &[f64]) -> f64 {
     };
     let (g0, g1) = (gap(q[0], lo0, hi0) * w[0], gap(q[1], lo1, hi1) * w[1]);
     g0 * g0 + g1 * g1
+}
+
+/// The squared weighted distance from `q` to a plane point `c` (`bound_sq`'s plane).
+#[inline(always)]
+fn plane_sq(w: [f64; 2], q: [f64; 2], c: &[f64]) -> f64 {
+    let (g0, g1) = ((q[0] - c[0]) * w[0], (q[1] - c[1]) * w[1]);
+    g0 * g0 + g1 * g1
+}
+
+/// The two smallest [`plane_sq`] over a leaf's plane points, and where the smallest is
+/// (NaN, a removed point, never counts). Four lanes, each with its own two smallest, so
+/// the scan is bound by throughput rather than by one chain of compares, and without
+/// branches (which point is nearer is a coin toss): most leaves a query reaches hold
+/// nothing nearer than the best so far, and this scan is all they cost.
+#[inline]
+fn plane_two_smallest(w: [f64; 2], q: [f64; 2], coords: &[f64]) -> (f64, f64, usize) {
+    const LANES: usize = 4;
+    let (mut first, mut second, mut at) = ([f64::INFINITY; LANES], [f64::INFINITY; LANES], [0usize; LANES]);
+    let mut lane = |k: usize, f: f64, j: usize| {
+        let nearer = f < first[k];
+        let upper = if nearer { first[k] } else { f };
+        at[k] = if nearer { j } else { at[k] };
+        first[k] = if nearer { f } else { first[k] };
+        second[k] = if upper < second[k] { upper } else { second[k] };
+    };
+    let groups = coords.chunks_exact(2 * LANES);
+    let rest = groups.remainder();
+    let done = coords.len() / 2 - rest.len() / 2;
+    for (g, c) in groups.enumerate() {
+        for k in 0..LANES {
+            lane(k, plane_sq(w, q, &c[2 * k..2 * k + 2]), g * LANES + k);
+        }
+    }
+    for (j, c) in rest.chunks_exact(2).enumerate() {
+        lane(j, plane_sq(w, q, c), done + j);
+    }
+    let mut best = 0;
+    for k in 1..LANES {
+        if first[k] < first[best] {
+            best = k;
+        }
+    }
+    let mut runner_up = second[best];
+    for (k, &f) in first.iter().enumerate() {
+        if k != best {
+            runner_up = runner_up.min(f);
+        }
+    }
+    (first[best], runner_up, at[best])
 }
 
 /// The two smallest of `bound` over a leaf's points (`dim` coordinates each), and where the
@@ -200,12 +275,13 @@ impl KdTree {
             bucket,
             axes,
             len: 0,
-            root: NONE,
-            nodes: Vec::new(),
+            rooted: false,
+            pairs: Vec::new(),
+            sizes: Vec::new(),
             boxes: Vec::new(),
             leaf_ids: Vec::new(),
             leaf_coords: Vec::new(),
-            free_nodes: Vec::new(),
+            free_pairs: Vec::new(),
             free_slots: Vec::new(),
             path: Vec::new(),
             scratch_ids: Vec::new(),
@@ -215,18 +291,19 @@ impl KdTree {
 
     /// The depth of the deepest leaf (0 for a single leaf); `O(log n)` by construction.
     pub fn depth(&self) -> usize {
-        if self.root == NONE {
+        if !self.rooted {
             return 0;
         }
         let mut deepest = 0;
-        let mut stack = vec![(self.root, 0usize)];
+        let mut stack = vec![(0u32, 0usize)];
         while let Some((n, d)) = stack.pop() {
-            let node = self.nodes[n as usize];
-            if node.axis == LEAF {
+            let node = self.node(n);
+            if node.is_leaf() {
                 deepest = deepest.max(d);
             } else {
-                stack.push((node.a, d + 1));
-                stack.push((node.b, d + 1));
+                let (l, r) = node.children();
+                stack.push((l, d + 1));
+                stack.push((r, d + 1));
             }
         }
         deepest
@@ -238,32 +315,53 @@ impl KdTree {
         self.bucket + 1
     }
 
-    fn new_node(&mut self, node: Node) -> u32 {
-        let n = if let Some(n) = self.free_nodes.pop() {
-            self.nodes[n as usize] = node;
-            n
-        } else {
-            self.nodes.push(node);
-            self.boxes.resize(self.nodes.len() * 2 * self.dim, 0.0);
-            (self.nodes.len() - 1) as u32
-        };
-        self.reset_box(n);
-        n
+    #[inline]
+    fn node(&self, n: u32) -> Node {
+        self.pairs[(n / 2) as usize].0[(n % 2) as usize]
     }
 
-    /// Makes node `n`'s box empty.
-    fn reset_box(&mut self, n: u32) {
+    #[inline]
+    fn node_mut(&mut self, n: u32) -> &mut Node {
+        &mut self.pairs[(n / 2) as usize].0[(n % 2) as usize]
+    }
+
+    /// Points under node `n`.
+    #[inline]
+    fn size(&self, n: u32) -> u32 {
+        let node = self.node(n);
+        if node.is_leaf() {
+            node.count()
+        } else {
+            self.sizes[n as usize]
+        }
+    }
+
+    /// Two fresh sibling nodes (empty leaves without a slot); returns the first.
+    fn new_pair(&mut self) -> u32 {
+        let empty = Node::leaf(NONE, 0);
+        if let Some(n) = self.free_pairs.pop() {
+            self.pairs[(n / 2) as usize] = Pair([empty; 2]);
+            n
+        } else {
+            self.pairs.push(Pair([empty; 2]));
+            self.sizes.resize(self.pairs.len() * 2, 0);
+            (self.pairs.len() as u32 - 1) * 2
+        }
+    }
+
+    /// Makes leaf slot `s`'s box empty.
+    fn reset_box(&mut self, s: u32) {
         let d = self.dim;
-        let b = &mut self.boxes[n as usize * 2 * d..(n as usize + 1) * 2 * d];
+        let b = &mut self.boxes[s as usize * 2 * d..(s as usize + 1) * 2 * d];
         b[..d].fill(f64::INFINITY);
         b[d..].fill(f64::NEG_INFINITY);
     }
 
-    /// Grows node `n`'s box to hold `p`.
+    /// Grows leaf slot `s`'s box to hold `p`.
     #[inline]
-    fn grow_box(&mut self, n: u32, p: &[f64]) {
+    fn grow_box(&mut self, s: u32, p: &[f64]) {
         let d = self.dim;
-        let b = &mut self.boxes[n as usize * 2 * d..(n as usize + 1) * 2 * d];
+        let b = &mut self.boxes[s as usize * 2 * d..(s as usize + 1) * 2 * d];
         let (lo, hi) = b.split_at_mut(d);
         for i in 0..d {
             lo[i] = lo[i].min(p[i]);
@@ -271,14 +369,15 @@ impl KdTree {
         }
     }
 
-    /// A lower bound on the squared metric distance from `q` to anything in node `n`'s box.
+    /// A lower bound on the squared metric distance from `q` to anything in leaf slot `s`'s
+    /// box.
     #[inline]
-    fn box_dist_sq(&self, n: u32, q: &[f64]) -> f64 {
+    fn box_dist_sq(&self, s: u32, q: &[f64]) -> f64 {
         if let (Some(w), &[x, y, ..]) = (self.plane, q) {
-            return plane_box_sq(w, [x, y], &self.boxes[n as usize * 4..n as usize * 4 + 4]);
+            return plane_box_sq(w, [x, y], &self.boxes[s as usize * 4..s as usize * 4 + 4]);
         }
         let d = self.dim;
-        let b = &self.boxes[n as usize * 2 * d..(n as usize + 1) * 2 * d];
+        let b = &self.boxes[s as usize * 2 * d..(s as usize + 1) * 2 * d];
         let (lo, hi) = b.split_at(d);
         let mut s = 0.0;
         for i in 0..d {
@@ -309,6 +408,7 @@ impl KdTree {
             let s = self.leaf_ids.len() / self.cap();
             self.leaf_ids.resize(self.leaf_ids.len() + self.cap(), NONE);
             self.leaf_coords.resize(self.leaf_coords.len() + self.cap() * self.dim, 0.0);
+            self.boxes.resize((s + 1) * 2 * self.dim, 0.0);
             s as u32
         }
     }
@@ -317,7 +417,7 @@ impl KdTree {
     /// coordinates (NaN for removed points, which no comparison accepts).
     #[inline]
     fn leaf(&self, node: &Node) -> (usize, &[f64]) {
-        let (slot, n) = (node.a as usize, node.count as usize);
+        let (slot, n) = (node.link as usize, node.count() as usize);
         let cap = self.cap();
         (slot * cap, &self.leaf_coords[slot * cap * self.dim..(slot * cap + n) * self.dim])
     }
@@ -345,9 +445,9 @@ impl KdTree {
         self.scratch_coords.clear();
         let mut stack = vec![n];
         while let Some(m) = stack.pop() {
-            let node = self.nodes[m as usize];
-            if node.axis == LEAF {
-                let (slot, k, dim) = (node.a as usize, node.count as usize, self.dim);
+            let node = self.node(m);
+            if node.is_leaf() {
+                let (slot, k, dim) = (node.link as usize, node.count() as usize, self.dim);
                 for j in slot * self.cap()..slot * self.cap() + k {
                     let c = &self.leaf_coords[j * dim..(j + 1) * dim];
                     if !c[0].is_nan() {
@@ -355,13 +455,14 @@ impl KdTree {
                         self.scratch_coords.extend_from_slice(c);
                     }
                 }
-                self.free_slots.push(node.a);
+                if node.link != NONE {
+                    self.free_slots.push(node.link);
+                }
             } else {
-                stack.push(node.a);
-                stack.push(node.b);
-            }
-            if m != n {
-                self.free_nodes.push(m);
+                let (l, r) = node.children();
+                stack.push(l);
+                stack.push(r);
+                self.free_pairs.push(l);
             }
         }
     }
@@ -369,7 +470,7 @@ impl KdTree {
     /// Rebuilds the subtree at slot `n` balanced, from its own live points (removed ones are
     /// dropped); returns how many points it dropped, for the ancestors' counts.
     fn rebuild(&mut self, n: u32) -> u32 {
-        let before = self.nodes[n as usize].count;
+        let before = self.size(n);
         self.drain_subtree(n);
         let ids = std::mem::take(&mut self.scratch_ids);
         let coords = std::mem::take(&mut self.scratch_coords);
@@ -377,13 +478,13 @@ impl KdTree {
         self.build(n, &mut order, &ids, &coords);
         self.scratch_ids = ids;
         self.scratch_coords = coords;
-        before - self.nodes[n as usize].count
+        before - self.size(n)
     }
 
-    /// Builds a balanced subtree into node `slot` over the points `order` indexes in
+    /// Builds a balanced subtree into node `n` over the points `order` indexes in
     /// (`ids`, `coords`): median splits on the axis of widest weighted spread, halves of
     /// equal size. Recursion depth is `log2(points / bucket)`.
-    fn build(&mut self, slot: u32, order: &mut [u32], ids: &[u32], coords: &[f64]) {
+    fn build(&mut self, n: u32, order: &mut [u32], ids: &[u32], coords: &[f64]) {
         let dim = self.dim;
         let at = |i: u32, axis: usize| coords[i as usize * dim + axis];
         if order.len() <= self.bucket {
@@ -394,10 +495,10 @@ impl KdTree {
                 self.leaf_coords[(base + k) * dim..(base + k + 1) * dim]
                     .copy_from_slice(&coords[i as usize * dim..(i as usize + 1) * dim]);
             }
-            self.nodes[slot as usize] = Node::leaf(leaf, order.len() as u32);
-            self.reset_box(slot);
+            *self.node_mut(n) = Node::leaf(leaf, order.len() as u32);
+            self.reset_box(leaf);
             for &i in order.iter() {
-                self.grow_box(slot, &coords[i as usize * dim..(i as usize + 1) * dim]);
+                self.grow_box(leaf, &coords[i as usize * dim..(i as usize + 1) * dim]);
             }
             return;
         }
@@ -421,13 +522,13 @@ impl KdTree {
         order.select_nth_unstable_by(mid, |&x, &y| at(x, axis).total_cmp(&at(y, axis)));
         // Everything before `mid` is <= the median, everything from it on is >= it.
         let value = at(order[mid], axis);
-        let count = order.len() as u32;
+        let size = order.len() as u32;
         let (lo, hi) = order.split_at_mut(mid);
-        let left = self.new_node(Node::leaf(NONE, 0));
-        let right = self.new_node(Node::leaf(NONE, 0));
-        self.nodes[slot as usize] = Node { value, a: left, b: right, count, axis: axis as u32 };
+        let left = self.new_pair();
+        *self.node_mut(n) = Node { value, link: left, meta: axis as u32 };
+        self.sizes[n as usize] = size;
         self.build(left, lo, ids, coords);
-        self.build(right, hi, ids, coords);
+        self.build(left + 1, hi, ids, coords);
     }
 
     /// Visits, near side first, every leaf whose cell may hold a point with squared lower
@@ -442,19 +543,20 @@ impl KdTree {
         reach: &R,
         leaf: &mut L,
     ) {
-        let node = self.nodes[n as usize];
-        if node.axis == LEAF {
+        let node = self.node(n);
+        if node.is_leaf() {
             // The box of the leaf's points is tighter than its cell (which may reach far into
             // empty space, such as an obstacle).
-            if within_slack(self.box_dist_sq(n, q), reach()) {
+            if within_slack(self.box_dist_sq(node.link, q), reach()) {
                 let (base, coords) = self.leaf(&node);
                 leaf(base, coords);
             }
             return;
         }
-        let axis = node.axis as usize;
+        let axis = node.meta as usize;
         let (gl, gr) = self.side_gaps(q[axis], axis, node.value);
-        let (near, far, far_gap) = if q[axis] < node.value { (node.a, node.b, gr) } else { (node.b, node.a, gl) };
+        let (l, r) = node.children();
+        let (near, far, far_gap) = if q[axis] < node.value { (l, r, gr) } else { (r, l, gl) };
         self.visit(near, q, offsets, rd, reach, leaf);
         let old = offsets[axis];
         let new = far_gap.max(old);
@@ -468,7 +570,7 @@ impl KdTree {
 
     /// Runs `visit` from the root.
     fn search<R: Fn() -> f64, L: FnMut(usize, &[f64])>(&self, q: &[f64], reach: &R, leaf: &mut L) {
-        if self.root == NONE {
+        if !self.rooted {
             return;
         }
         let mut small = [0.0f64; 64];
@@ -479,52 +581,55 @@ impl KdTree {
             big.resize(self.dim, 0.0);
             &mut big
         };
-        self.visit(self.root, q, offsets, 0.0, reach, leaf);
+        self.visit(0, q, offsets, 0.0, reach, leaf);
     }
 
     /// Checks the tree's structure (tests): every live point in exactly one leaf, counts and
-    /// boxes that hold their subtrees, no live node or leaf slot on a free list.
+    /// boxes that hold their subtrees, no live pair or leaf slot on a free list.
     #[cfg(test)]
     pub(crate) fn check_structure(&self) {
         use std::collections::HashSet;
-        if self.root == NONE {
+        if !self.rooted {
             return;
         }
-        let (mut seen, mut nodes, mut slots) = (HashSet::new(), HashSet::new(), HashSet::new());
-        // (node, points under it by the walk)
+        let (mut seen, mut pairs, mut slots) = (HashSet::new(), HashSet::new(), HashSet::new());
+        // Points under node `n`, by the walk.
         fn walk(
             t: &KdTree,
             n: u32,
             seen: &mut HashSet<u32>,
-            nodes: &mut HashSet<u32>,
+            pairs: &mut HashSet<u32>,
             slots: &mut HashSet<u32>,
         ) -> usize {
-            assert!(nodes.insert(n), "node {n} reached twice");
-            let node = t.nodes[n as usize];
-            if node.axis == LEAF {
-                assert!(slots.insert(node.a), "leaf slot {} used twice", node.a);
-                assert!(node.count as usize <= t.bucket, "leaf of {} points", node.count);
+            let node = t.node(n);
+            if node.is_leaf() {
+                assert!(slots.insert(node.link), "leaf slot {} used twice", node.link);
+                assert!(node.count() as usize <= t.bucket, "leaf of {} points", node.count());
                 let (base, coords) = t.leaf(&node);
+                let s = node.link as usize;
+                let b = &t.boxes[s * 2 * t.dim..(s + 1) * 2 * t.dim];
                 for (j, c) in coords.chunks_exact(t.dim).enumerate() {
                     let id = t.leaf_ids[base + j];
                     if id != NONE {
                         assert!(seen.insert(id), "point {id} in two leaves");
-                        let b = &t.boxes[n as usize * 2 * t.dim..(n as usize + 1) * 2 * t.dim];
                         for i in 0..t.dim {
                             assert!(b[i] <= c[i] && c[i] <= b[t.dim + i], "point {id} outside its leaf box");
                         }
                     }
                 }
-                return node.count as usize;
+                return node.count() as usize;
             }
-            let under = walk(t, node.a, seen, nodes, slots) + walk(t, node.b, seen, nodes, slots);
-            assert_eq!(under, node.count as usize, "count of node {n}");
+            let (l, r) = node.children();
+            assert!(l % 2 == 0 && pairs.insert(l), "pair {l} reached twice (or misaligned)");
+            let under = walk(t, l, seen, pairs, slots) + walk(t, r, seen, pairs, slots);
+            assert_eq!(under, t.sizes[n as usize] as usize, "count of node {n}");
             under
         }
-        let total = walk(self, self.root, &mut seen, &mut nodes, &mut slots);
+        let total = walk(self, 0, &mut seen, &mut pairs, &mut slots);
         assert!(total <= self.len);
-        for n in &self.free_nodes {
-            assert!(!nodes.contains(n), "live node {n} on the free list");
+        assert!(!pairs.contains(&0), "the root's pair is a child pair");
+        for n in &self.free_pairs {
+            assert!(!pairs.contains(n), "live pair {n} on the free list");
         }
         for s in &self.free_slots {
             assert!(!slots.contains(s), "live leaf slot {s} on the free list");
@@ -535,7 +640,7 @@ impl KdTree {
     fn uncount(&mut self, ancestors: &[u32], dropped: u32) {
         if dropped > 0 {
             for &a in ancestors {
-                self.nodes[a as usize].count -= dropped;
+                self.sizes[a as usize] -= dropped;
             }
         }
     }
@@ -552,37 +657,40 @@ impl NearestNeighbors for KdTree {
         let id = self.len as u32;
         self.len += 1;
         let dim = self.dim;
-        if self.root == NONE {
+        if !self.rooted {
+            let root = self.new_pair();
             let slot = self.new_slot();
-            self.root = self.new_node(Node::leaf(slot, 0));
+            *self.node_mut(root) = Node::leaf(slot, 0);
+            self.reset_box(slot);
+            self.rooted = true;
         }
         let mut path = std::mem::take(&mut self.path);
         path.clear();
-        let mut cur = self.root;
+        let mut cur = 0;
         loop {
-            let node = &mut self.nodes[cur as usize];
-            if node.axis == LEAF {
+            let node = self.node(cur);
+            if node.is_leaf() {
                 break;
             }
             path.push(cur);
-            node.count += 1;
-            cur = if coords[node.axis as usize] < node.value { node.a } else { node.b };
+            self.sizes[cur as usize] += 1;
+            let (l, r) = node.children();
+            cur = if coords[node.meta as usize] < node.value { l } else { r };
         }
-        self.grow_box(cur, coords);
-        let leaf = &mut self.nodes[cur as usize];
-        let (slot, k) = (leaf.a as usize, leaf.count as usize);
-        leaf.count += 1;
-        let at = slot * self.cap() + k;
+        let leaf = self.node_mut(cur);
+        let (slot, k) = (leaf.link, leaf.count() as usize);
+        leaf.meta += 1;
+        self.grow_box(slot, coords);
+        let at = slot as usize * self.cap() + k;
         self.leaf_ids[at] = id;
         self.leaf_coords[at * dim..(at + 1) * dim].copy_from_slice(&coords[..dim]);
         if path.len() > self.depth_limit() {
             // Too deep: the lowest ancestor with a lopsided split is rebuilt balanced (the
             // scapegoat; one exists on any path this deep).
-            let count = |n: u32| self.nodes[n as usize].count as f64;
             let min_rebuild = MIN_REBUILD_BUCKETS * self.bucket;
             let scapegoat = path.iter().rev().copied().find(|&n| {
-                let node = self.nodes[n as usize];
-                node.count as usize >= min_rebuild && count(node.a).max(count(node.b)) > ALPHA * node.count as f64
+                let (size, (l, r)) = (self.size(n), self.node(n).children());
+                size as usize >= min_rebuild && self.size(l).max(self.size(r)) as f64 > ALPHA * size as f64
             });
             if let Some(n) = scapegoat {
                 // The subtree holds the new point's leaf, which the rebuild re-buckets (and
@@ -607,14 +715,14 @@ impl NearestNeighbors for KdTree {
     fn remove(&mut self, id: u32, coords: &[f64]) {
         // Down every branch whose closed cell holds `coords` (a point equal to a split value
         // may sit on either side).
-        let mut stack = vec![self.root];
+        if !self.rooted {
+            return;
+        }
+        let mut stack = vec![0u32];
         while let Some(n) = stack.pop() {
-            if n == NONE {
-                continue;
-            }
-            let node = self.nodes[n as usize];
-            if node.axis == LEAF {
-                let (slot, k, dim) = (node.a as usize, node.count as usize, self.dim);
+            let node = self.node(n);
+            if node.is_leaf() {
+                let (slot, k, dim) = (node.link as usize, node.count() as usize, self.dim);
                 if let Some(j) = (slot * self.cap()..slot * self.cap() + k).find(|&j| self.leaf_ids[j] == id) {
                     self.leaf_ids[j] = NONE;
                     self.leaf_coords[j * dim..(j + 1) * dim].fill(f64::NAN);
@@ -622,12 +730,12 @@ impl NearestNeighbors for KdTree {
                 }
                 continue;
             }
-            let c = coords[node.axis as usize];
+            let (c, (l, r)) = (coords[node.meta as usize], node.children());
             if c <= node.value {
-                stack.push(node.a);
+                stack.push(l);
             }
             if c >= node.value {
-                stack.push(node.b);
+                stack.push(r);
             }
         }
     }
@@ -642,11 +750,7 @@ impl NearestNeighbors for KdTree {
             // The leaf's two nearest first; each point again only when the two are within
             // rounding of each other (one candidate per leaf is the rule).
             let (first, second, at) = match (plane, query) {
-                (Some(w), &[x, y, ..]) => two_smallest(coords, 2, |c| {
-                    // bound_sq's plane, unrolled.
-                    let (g0, g1) = ((x - c[0]) * w[0], (y - c[1]) * w[1]);
-                    g0 * g0 + g1 * g1
-                }),
+                (Some(w), &[x, y, ..]) => plane_two_smallest(w, [x, y], coords),
                 _ => two_smallest(coords, dim, |c| bound_sq(axes, wraps, query, c)),
             };
             if !within_slack(first, best_sq.get()) {
@@ -658,20 +762,21 @@ impl NearestNeighbors for KdTree {
                 for (j, c) in coords.chunks_exact(dim).enumerate() {
                     let f = bound_sq(axes, wraps, query, c);
                     if within_slack(f, best) {
-                        ties.push((base + j) as u32, f);
+                        ties.push(self.leaf_ids[base + j], f);
                     }
                 }
             } else {
-                ties.push((base + at) as u32, first);
+                // The id is read now, not after the search: the load (often a cache miss)
+                // overlaps with the rest of the search instead of adding to it.
+                ties.push(self.leaf_ids[base + at], first);
             }
         });
         let limit = best_sq.get();
         let mut best: Option<(u32, f64)> = None;
-        for (at, f) in ties.iter() {
+        for (id, f) in ties.iter() {
             if !within_slack(f, limit) {
                 continue;
             }
-            let id = self.leaf_ids[at as usize];
             let d = dist(id);
             if best.is_none_or(|(bid, bd)| d < bd || (d == bd && id < bid)) {
                 best = Some((id, d));
@@ -779,8 +884,7 @@ impl NearestNeighbors for KdTree {
     }
 }
 
-/// Points tied (within rounding) for nearest, by position in `leaf_ids`: a few on the
-/// stack, more on the heap.
+/// Points tied (within rounding) for nearest, by id: a few on the stack, more on the heap.
 #[derive(Default)]
 struct Ties {
     n: usize,

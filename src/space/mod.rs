@@ -12,7 +12,7 @@ mod se2;
 
 pub use car::{reeds_shepp_length, CarControl, CarMetric, CarSpace};
 pub use joints::JointSpace;
-pub use point2::{polyline_length, python_dist, Ellipse, Point2Space};
+pub use point2::{polyline_length, python_dist, python_dist2, Ellipse, Point2Space};
 pub use se2::Se2Space;
 
 use crate::rng::PlannerRng;

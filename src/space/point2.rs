@@ -61,6 +61,31 @@ fn dl_fast_sum(a: f64, b: f64) -> (f64, f64) {
 /// Euclidean distance computed exactly as CPython's `math.dist` (its `vector_norm`,
 /// correctly rounded in practice), so planners match Python prototypes bit for bit.
 pub fn python_dist(a: &[f64], b: &[f64]) -> f64 {
+    if let (Ok(a), Ok(b)) = (<&[f64; 2]>::try_from(a), <&[f64; 2]>::try_from(b)) {
+        return python_dist2(a, b);
+    }
+    python_dist_any(a, b)
+}
+
+/// [`python_dist`] in the plane, the point robot's metric (called about twice an RRT
+/// iteration): the same operations in the same order, on two fixed coordinates, so the
+/// compiler unrolls them.
+#[inline]
+pub fn python_dist2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+    let (d0, d1) = ((a[0] - b[0]).abs(), (a[1] - b[1]).abs());
+    // As the general loop: the largest by `>` from 0 (a NaN never counts).
+    let mut max = 0.0f64;
+    if d0 > max {
+        max = d0;
+    }
+    if d1 > max {
+        max = d1;
+    }
+    vector_norm(&mut [d0, d1], max, d0.is_nan() || d1.is_nan())
+}
+
+/// [`python_dist`] in any dimension.
+fn python_dist_any(a: &[f64], b: &[f64]) -> f64 {
     let mut diffs = [0.0f64; 8];
     let n = a.len().min(b.len());
     if n > diffs.len() {
@@ -80,6 +105,7 @@ pub fn python_dist(a: &[f64], b: &[f64]) -> f64 {
     vector_norm(&mut diffs[..n], max, found_nan)
 }
 
+#[inline]
 fn vector_norm(vec: &mut [f64], max: f64, found_nan: bool) -> f64 {
     if max.is_infinite() {
         return max;
@@ -191,7 +217,7 @@ impl StateSpace for Point2Space {
     }
 
     fn distance(&self, a: &[f64; 2], b: &[f64; 2]) -> f64 {
-        python_dist(a, b)
+        python_dist2(a, b)
     }
 
     fn interpolate(&self, a: &[f64; 2], b: &[f64; 2], t: f64) -> [f64; 2] {
@@ -241,6 +267,29 @@ impl StateSpace for Point2Space {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plane_distance_equals_the_general_loop() {
+        use crate::rng::{ChaChaSource, PlannerRng};
+        let mut rng = ChaChaSource::new(11);
+        let special = [0.0, -0.0, 1e-310, -5e-324, 1e-300, 1e300, 1.7e308, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+        let mut pairs: Vec<([f64; 2], [f64; 2])> = Vec::new();
+        for &x in &special {
+            for &y in &special {
+                pairs.push(([x, y], [0.0, 0.0]));
+                pairs.push(([x, 1.0], [0.5, y]));
+            }
+        }
+        for _ in 0..100_000 {
+            let e = rng.uniform(-40.0, 40.0);
+            let p = |r: &mut ChaChaSource| r.uniform(-10.0, 10.0) * 10f64.powf(e);
+            pairs.push(([p(&mut rng), p(&mut rng)], [p(&mut rng), p(&mut rng)]));
+        }
+        for (a, b) in pairs {
+            let (fast, general) = (python_dist2(&a, &b), python_dist_any(&a, &b));
+            assert!(fast.to_bits() == general.to_bits() || (fast.is_nan() && general.is_nan()), "{a:?} {b:?}");
+        }
+    }
 
     #[test]
     fn python_dist_matches_simple_cases() {
