@@ -74,6 +74,13 @@ pub(crate) fn budget_stop<Q, S: crate::sink::EventSink<Q> + ?Sized>(
     None
 }
 
+/// Whether two states have the same coordinates bit for bit (so the same state, and the
+/// same distance to anything: a distance measured to one serves for the other).
+pub(crate) fn same_state<Q: crate::space::State>(a: &Q, b: &Q) -> bool {
+    let (a, b) = (a.coords(), b.coords());
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// A planning query: a space, a collision checker, start, goal and goal tolerance.
 #[derive(Debug)]
 pub struct Problem<'a, Sp: StateSpace, Mc> {

@@ -141,10 +141,37 @@ where
     Ok(result)
 }
 
+/// The tree, one record a node: the nearest node's state, read for the distance to the
+/// sample, brings its cost along in the same cache line (one miss an iteration, not two).
 struct Tree<Q> {
-    states: Vec<Q>,
-    parent: Vec<Option<NodeId>>,
-    cost: Vec<f64>,
+    nodes: Vec<TreeNode<Q>>,
+}
+
+struct TreeNode<Q> {
+    state: Q,
+    cost: f64,
+    parent: Option<NodeId>,
+}
+
+impl<Q> Tree<Q> {
+    fn new(root: Q) -> Self {
+        Tree { nodes: vec![TreeNode { state: root, cost: 0.0, parent: None }] }
+    }
+    fn push(&mut self, state: Q, parent: NodeId, cost: f64) {
+        self.nodes.push(TreeNode { state, cost, parent: Some(parent) });
+    }
+    fn len(&self) -> usize {
+        self.nodes.len()
+    }
+    fn state(&self, k: NodeId) -> &Q {
+        &self.nodes[k as usize].state
+    }
+    fn cost(&self, k: NodeId) -> f64 {
+        self.nodes[k as usize].cost
+    }
+    fn parent(&self, k: NodeId) -> Option<NodeId> {
+        self.nodes[k as usize].parent
+    }
 }
 
 fn grow<Sp, Mc, R, S, N>(
@@ -163,7 +190,7 @@ where
     N: NearestNeighbors,
 {
     let (space, checker, goal) = (problem.space, problem.checker, &problem.goal);
-    let mut tree = Tree { states: vec![problem.start.clone()], parent: vec![None], cost: vec![0.0] };
+    let mut tree = Tree::new(problem.start.clone());
     // Lazy: nodes removed with a subtree whose edge was found in collision, and whether each
     // node's edge from its parent has been checked (always, when not lazy).
     let mut removed: Vec<bool> = vec![false];
@@ -195,7 +222,7 @@ where
             if lazy && removed[id as usize] {
                 f64::INFINITY
             } else {
-                space.distance(&tree.states[id as usize], &sample)
+                space.distance(tree.state(id), &sample)
             }
         };
         // Lazy: removed nodes measure infinite, which the index's own norm does not know, so
@@ -210,7 +237,7 @@ where
             emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near, tree: 0 }));
             continue;
         }
-        let from = &tree.states[near as usize];
+        let from = tree.state(near);
         let steered = space.steer(from, &sample, d, params.step);
         let new = steered.state.clone();
         emit!(
@@ -228,12 +255,12 @@ where
             super::record_rejection(sink, checker, it, near, from, &new, 0);
             continue;
         }
-        let new_id = tree.states.len() as NodeId;
-        let new_cost = tree.cost[near as usize] + space.distance(from, &new);
+        let new_id = tree.len() as NodeId;
+        // An untruncated step lands on the sample itself as a rule, whose distance is `d`.
+        let edge = if super::same_state(&new, &sample) { d } else { space.distance(from, &new) };
+        let new_cost = tree.cost(near) + edge;
         index.insert(new.coords());
-        tree.states.push(new.clone());
-        tree.parent.push(Some(near));
-        tree.cost.push(new_cost);
+        tree.push(new.clone(), near, new_cost);
         removed.push(false);
         checked.push(!lazy);
         emit!(
@@ -265,7 +292,7 @@ where
                 Event::LazyEdge(LazyEdge { iteration: it, from: new_id, to: goal_id, status: LazyStatus::Deferred })
             );
             let mut ids = vec![goal_id];
-            while let Some(p) = tree.parent[*ids.last().unwrap_or(&0) as usize] {
+            while let Some(p) = tree.parent(*ids.last().unwrap_or(&0)) {
                 ids.push(p);
             }
             ids.reverse();
@@ -275,7 +302,7 @@ where
                 if checked[c as usize] {
                     continue;
                 }
-                let (a, b) = (&tree.states[p as usize], &tree.states[c as usize]);
+                let (a, b) = (tree.state(p), tree.state(c));
                 if checker.motion_free(a, b) {
                     checked[c as usize] = true;
                     emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: p, to: c, status: LazyStatus::Valid }));
@@ -285,8 +312,9 @@ where
                 super::record_rejection(sink, checker, it, p, a, b, 0);
                 // Children come after their parents: one pass collects the subtree.
                 let mut pruned = Vec::new();
-                for k in c as usize..tree.states.len() {
-                    let below = k == c as usize || tree.parent[k].is_some_and(|q| removed[q as usize] && q >= c);
+                for k in c as usize..tree.len() {
+                    let below =
+                        k == c as usize || tree.parent(k as NodeId).is_some_and(|q| removed[q as usize] && q >= c);
                     if below && !removed[k] {
                         removed[k] = true;
                         pruned.push(k as NodeId);
@@ -329,7 +357,7 @@ where
             }
         }
     }
-    let nodes = tree.states.len() as u64;
+    let nodes = tree.len() as u64;
     let (outcome, first) = match solution {
         Some((path, length, at)) => (Outcome::Solved { path, length }, Some(at)),
         None => (Outcome::NoSolution { budget }, None),
@@ -349,11 +377,9 @@ fn add_goal<Q: State, N: NearestNeighbors, S: EventSink<Q>>(
     it: u64,
     sink: &mut S,
 ) -> NodeId {
-    let node = tree.states.len() as NodeId;
+    let node = tree.len() as NodeId;
     index.insert(goal.coords());
-    tree.states.push(goal.clone());
-    tree.parent.push(Some(parent));
-    tree.cost.push(cost);
+    tree.push(goal.clone(), parent, cost);
     emit!(
         sink,
         Event::NodeAdded(NodeAdded { iteration: it, node, parent: Some(parent), state: goal.clone(), cost, tree: 0 })
@@ -362,9 +388,9 @@ fn add_goal<Q: State, N: NearestNeighbors, S: EventSink<Q>>(
 }
 
 fn trace_path<Q: Clone>(tree: &Tree<Q>, mut k: NodeId) -> Vec<Q> {
-    let mut path = vec![tree.states[k as usize].clone()];
-    while let Some(p) = tree.parent[k as usize] {
-        path.push(tree.states[p as usize].clone());
+    let mut path = vec![tree.state(k).clone()];
+    while let Some(p) = tree.parent(k) {
+        path.push(tree.state(p).clone());
         k = p;
     }
     path.reverse();

@@ -105,7 +105,7 @@ fn python_dist_any(a: &[f64], b: &[f64]) -> f64 {
     vector_norm(&mut diffs[..n], max, found_nan)
 }
 
-#[inline]
+#[inline(always)]
 fn vector_norm(vec: &mut [f64], max: f64, found_nan: bool) -> f64 {
     if max.is_infinite() {
         return max;
