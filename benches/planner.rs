@@ -5,7 +5,8 @@
 //! - `rrt_nn`: the same run with the linear scan and the k-d tree.
 //! - `scale`: unrecorded RRT with `--explore` at 2*10^4 and 2*10^5 iterations next to the
 //!   bare k-d loop (kiddo's `KdTree`: uniform sample, nearest, steer by 0.5, insert; no
-//!   collision checks), the limit of the data structure; also at 10^6 iterations.
+//!   collision checks), the limit of the data structure; also at 10^6 iterations. The same
+//!   bare loop on rrtrace's own tree tells the tree's cost from the planner's.
 //! - `family`: every planner on the tutorial map (3,000-iteration budget; RRT and RRT-Connect
 //!   stop at their first path) with no sink, a counting sink and the MCAP sink.
 //!
@@ -139,6 +140,34 @@ fn bare_kiddo_loop(iterations: u64) -> usize {
     pts.len()
 }
 
+/// The same bare loop on rrtrace's own k-d tree (answers under the tree's exactness rules,
+/// ties to the smallest id), to tell the data structure's cost from the planner's.
+fn bare_rrtrace_loop(iterations: u64) -> usize {
+    use rrtrace::nn::{KdTree, NearestNeighbors};
+    let mut rng = ChaChaSource::new(0);
+    let (goal, step) = ([9.5, 9.5], 0.5);
+    let mut pts: Vec<[f64; 2]> = vec![[0.5, 0.5]];
+    let mut kd = KdTree::new(2);
+    kd.insert(&pts[0]);
+    for _ in 0..iterations {
+        let s = if rng.random() < 0.05 { goal } else { [rng.uniform(0.0, 10.0), rng.uniform(0.0, 10.0)] };
+        let dist = |id: u32| {
+            let p = pts[id as usize];
+            ((p[0] - s[0]) * (p[0] - s[0]) + (p[1] - s[1]) * (p[1] - s[1])).sqrt()
+        };
+        let (near, d) = kd.nearest(&s, &dist).unwrap();
+        if d == 0.0 {
+            continue;
+        }
+        let from = pts[near as usize];
+        let t = (step / d).min(1.0);
+        let new = [from[0] + t * (s[0] - from[0]), from[1] + t * (s[1] - from[1])];
+        kd.insert(&new);
+        pts.push(new);
+    }
+    pts.len()
+}
+
 fn scale(c: &mut Criterion) {
     let map = tutorial();
     let scenario = Scenario::certified(&map).unwrap();
@@ -150,6 +179,9 @@ fn scale(c: &mut Criterion) {
         g.bench_function(format!("rrt_unrecorded/{iterations}"), |b| b.iter(|| black_box(run(&scenario, &p, &mut ()))));
         g.bench_function(format!("bare_kiddo_loop/{iterations}"), |b| {
             b.iter(|| black_box(bare_kiddo_loop(iterations)))
+        });
+        g.bench_function(format!("bare_rrtrace_loop/{iterations}"), |b| {
+            b.iter(|| black_box(bare_rrtrace_loop(iterations)))
         });
     }
     g.finish();

@@ -173,12 +173,13 @@ fn plane_sq(w: [f64; 2], q: [f64; 2], c: &[f64]) -> f64 {
 /// (NaN, a removed point, never counts). Four lanes, each with its own two smallest, so
 /// the scan is bound by throughput rather than by one chain of compares, and without
 /// branches (which point is nearer is a coin toss): most leaves a query reaches hold
-/// nothing nearer than the best so far, and this scan is all they cost.
+/// nothing nearer than the best so far, and this scan is all they cost. Positions are kept
+/// as `f64` so that the whole lane update is one kind of vector operation.
 #[inline]
 fn plane_two_smallest(w: [f64; 2], q: [f64; 2], coords: &[f64]) -> (f64, f64, usize) {
     const LANES: usize = 4;
-    let (mut first, mut second, mut at) = ([f64::INFINITY; LANES], [f64::INFINITY; LANES], [0usize; LANES]);
-    let mut lane = |k: usize, f: f64, j: usize| {
+    let (mut first, mut second, mut at) = ([f64::INFINITY; LANES], [f64::INFINITY; LANES], [0.0f64; LANES]);
+    let mut lane = |k: usize, f: f64, j: f64| {
         let nearer = f < first[k];
         let upper = if nearer { first[k] } else { f };
         at[k] = if nearer { j } else { at[k] };
@@ -188,13 +189,17 @@ fn plane_two_smallest(w: [f64; 2], q: [f64; 2], coords: &[f64]) -> (f64, f64, us
     let groups = coords.chunks_exact(2 * LANES);
     let rest = groups.remainder();
     let done = coords.len() / 2 - rest.len() / 2;
-    for (g, c) in groups.enumerate() {
+    let mut base = [0.0, 1.0, 2.0, 3.0];
+    for c in groups {
         for k in 0..LANES {
-            lane(k, plane_sq(w, q, &c[2 * k..2 * k + 2]), g * LANES + k);
+            lane(k, plane_sq(w, q, &c[2 * k..2 * k + 2]), base[k]);
+        }
+        for b in base.iter_mut() {
+            *b += LANES as f64;
         }
     }
-    for (j, c) in rest.chunks_exact(2).enumerate() {
-        lane(j, plane_sq(w, q, c), done + j);
+    for (k, c) in rest.chunks_exact(2).enumerate() {
+        lane(k, plane_sq(w, q, c), (done + k) as f64);
     }
     let mut best = 0;
     for k in 1..LANES {
@@ -208,7 +213,7 @@ fn plane_two_smallest(w: [f64; 2], q: [f64; 2], coords: &[f64]) -> (f64, f64, us
             runner_up = runner_up.min(f);
         }
     }
-    (first[best], runner_up, at[best])
+    (first[best], runner_up, at[best] as usize)
 }
 
 /// The two smallest of `bound` over a leaf's points (`dim` coordinates each), and where the
