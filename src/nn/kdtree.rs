@@ -8,8 +8,7 @@
 //! searches with its own copy of the coordinates (cache-local, no call per point), keeps every
 //! point within a relative slack of `1e-9` of the best (far wider than rounding), and lets the
 //! caller's own distance decide among those, ties to the smallest id: answers are the linear
-//! scan's to the bit, with a call or two of the caller's distance per query (made as soon as a
-//! leaf holds a new best, so that its memory load overlaps with the rest of the search).
+//! scan's to the bit, with about one call of the caller's distance per query.
 
 use super::NearestNeighbors;
 use crate::space::AxisMetric;
@@ -768,24 +767,22 @@ impl NearestNeighbors for KdTree {
                 for (j, c) in coords.chunks_exact(dim).enumerate() {
                     let f = bound_sq(axes, wraps, query, c);
                     if within_slack(f, best) {
-                        let id = self.leaf_ids[base + j];
-                        ties.push(id, f, dist(id));
+                        ties.push(self.leaf_ids[base + j], f);
                     }
                 }
             } else {
-                // The id, and the caller's distance (which reads the caller's node), now
-                // rather than after the search: their loads (often cache misses) overlap with
-                // the rest of the search instead of adding to it.
-                let id = self.leaf_ids[base + at];
-                ties.push(id, first, dist(id));
+                // The id is read now, not after the search: its load (often a cache miss)
+                // overlaps with the rest of the search instead of adding to it.
+                ties.push(self.leaf_ids[base + at], first);
             }
         });
         let limit = best_sq.get();
         let mut best: Option<(u32, f64)> = None;
-        for (id, f, d) in ties.iter() {
+        for (id, f) in ties.iter() {
             if !within_slack(f, limit) {
                 continue;
             }
+            let d = dist(id);
             if best.is_none_or(|(bid, bd)| d < bd || (d == bd && id < bid)) {
                 best = Some((id, d));
             }
@@ -892,26 +889,26 @@ impl NearestNeighbors for KdTree {
     }
 }
 
-/// Points tied (within rounding) for nearest, by id, with the tree's squared distance and
-/// the caller's distance: a few on the stack, more on the heap.
+/// Points tied (within rounding) for nearest, by id, with the tree's squared distance: a
+/// few on the stack, more on the heap.
 #[derive(Default)]
 struct Ties {
     n: usize,
-    small: [(u32, f64, f64); 8],
-    more: Vec<(u32, f64, f64)>,
+    small: [(u32, f64); 8],
+    more: Vec<(u32, f64)>,
 }
 
 impl Ties {
-    /// Adds node `id` at the tree's squared distance `f` and the caller's distance `d`.
-    fn push(&mut self, id: u32, f: f64, d: f64) {
+    /// Adds node `id` at the tree's squared distance `f`.
+    fn push(&mut self, id: u32, f: f64) {
         if self.n < self.small.len() {
-            self.small[self.n] = (id, f, d);
+            self.small[self.n] = (id, f);
         } else {
-            self.more.push((id, f, d));
+            self.more.push((id, f));
         }
         self.n += 1;
     }
-    fn iter(&self) -> impl Iterator<Item = (u32, f64, f64)> + '_ {
+    fn iter(&self) -> impl Iterator<Item = (u32, f64)> + '_ {
         self.small[..self.n.min(self.small.len())].iter().chain(&self.more).copied()
     }
 }
