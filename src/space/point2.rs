@@ -67,7 +67,7 @@ pub fn python_dist(a: &[f64], b: &[f64]) -> f64 {
     python_dist_any(a, b)
 }
 
-/// [`python_dist`] in the plane, the point robot's metric (called about twice an RRT
+/// [`python_dist`] in the plane, the point robot's metric (called once or twice an RRT
 /// iteration): the same operations in the same order, on two fixed coordinates, so the
 /// compiler unrolls them.
 #[inline]
