@@ -18,6 +18,11 @@ enum Part {
     Concave { points: Vec<[f64; 2]>, boundary: Polyline },
 }
 
+/// The axis-aligned box with corners `a` and `b` (in any order).
+fn corner_aabb(a: [f64; 2], b: [f64; 2]) -> Aabb {
+    Aabb::new(Vector::new(a[0].min(b[0]), a[1].min(b[1])), Vector::new(a[0].max(b[0]), a[1].max(b[1])))
+}
+
 fn v(p: [f64; 2]) -> Vector {
     Vector::new(p[0], p[1])
 }
@@ -84,10 +89,9 @@ impl ObstacleWorld {
         self.parts.is_empty()
     }
 
-    fn candidates(&self, a: [f64; 2], b: [f64; 2]) -> impl Iterator<Item = usize> + '_ {
-        let aabb = Aabb::new(Vector::new(a[0].min(b[0]), a[1].min(b[1])), Vector::new(a[0].max(b[0]), a[1].max(b[1])));
-        let hits: Vec<u32> = self.bvh.intersect_aabb(&aabb).collect();
-        hits.into_iter().map(|i| i as usize)
+    /// The obstacle parts whose boxes touch `aabb`.
+    fn candidates<'s>(&'s self, aabb: &'s Aabb) -> impl Iterator<Item = usize> + 's {
+        self.bvh.intersect_aabb(aabb).map(|i| i as usize)
     }
 
     fn part_hits(&self, part: &Part, a: [f64; 2], b: [f64; 2]) -> bool {
@@ -200,7 +204,7 @@ impl ObstacleWorld {
 
     /// Whether segment `a`-`b` touches any obstacle.
     pub fn segment_free(&self, a: [f64; 2], b: [f64; 2]) -> bool {
-        self.candidates(a, b).all(|i| !self.part_hits(&self.parts[i], a, b))
+        self.candidates(&corner_aabb(a, b)).all(|i| !self.part_hits(&self.parts[i], a, b))
     }
 
     /// Whether the closed axis-aligned rectangle `min`-`max` touches no obstacle (grid
@@ -210,7 +214,7 @@ impl ObstacleWorld {
         let centre = [(min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0];
         let cell = Cuboid::new(half);
         let cell_pose = Pose::from_translation(v(centre));
-        self.candidates(min, max).all(|i| match &self.parts[i] {
+        self.candidates(&corner_aabb(min, max)).all(|i| match &self.parts[i] {
             Part::Circle { center, radius, .. } => {
                 let q = [center[0].clamp(min[0], max[0]), center[1].clamp(min[1], max[1])];
                 let (dx, dy) = (q[0] - center[0], q[1] - center[1]);
@@ -236,7 +240,8 @@ impl ObstacleWorld {
     /// The obstacle `a`-`b` enters first (lowest id on ties), with the entry point.
     pub fn segment_first_hit(&self, a: [f64; 2], b: [f64; 2]) -> Option<Collision> {
         let mut best: Option<(f64, usize, Option<[f64; 2]>)> = None;
-        let mut ids: Vec<usize> = self.candidates(a, b).filter(|&i| self.part_hits(&self.parts[i], a, b)).collect();
+        let aabb = corner_aabb(a, b);
+        let mut ids: Vec<usize> = self.candidates(&aabb).filter(|&i| self.part_hits(&self.parts[i], a, b)).collect();
         ids.sort_unstable();
         for i in ids {
             let t = self.entry_time(&self.parts[i], a, b);

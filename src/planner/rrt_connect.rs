@@ -230,7 +230,9 @@ where
         super::record_rejection(sink, checker, it, near, &origin, &new, tree);
         return Step::Trapped(near);
     }
-    let cost = f.cost[near as usize] + space.distance(&origin, &new);
+    // A full step is the target itself, whose distance from `origin` is `d`.
+    let edge = if arrived { d } else { space.distance(&origin, &new) };
+    let cost = f.cost[near as usize] + edge;
     let id = f.add(tree, new.clone(), Some(near), cost);
     emit!(sink, Event::NodeAdded(NodeAdded { iteration: it, node: id, parent: Some(near), state: new, cost, tree }));
     Step::Added(id, arrived)

@@ -234,7 +234,9 @@ where
         });
         emit!(sink, Event::NearSet(NearSet { iteration: it, radius: r, nodes: near.clone() }));
         // Choose parent: the cheapest collision-free one, first on ties.
-        let mut c_best = t.cost[i as usize] + space.distance(&from, &new);
+        // An untruncated step lands on the sample itself as a rule, whose distance is `d`.
+        let edge = if super::same_state(&new, &sample) { d } else { space.distance(&from, &new) };
+        let mut c_best = t.cost[i as usize] + edge;
         let mut p_best = i;
         for &k in near.iter().filter(|&&k| k != i) {
             let q = &t.states[k as usize];

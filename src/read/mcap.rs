@@ -64,10 +64,22 @@ impl Default for ChunkGuard {
     }
 }
 
+/// Why [`ChunkGuard`] stopped the read.
+#[derive(Debug)]
+enum GuardStop {
+    /// A chunk whose header still holds the writer's placeholders (all ones): the mcap
+    /// writer streams a chunk after a placeholder header and fills the header in when the
+    /// chunk is complete, in more than one write, so a run killed in between leaves a real
+    /// length and a placeholder size. The file ends there, as if truncated.
+    Unfinished,
+    /// A chunk that claims too much decompressed data.
+    Refused(String),
+}
+
 impl ChunkGuard {
     const MAGIC: u64 = 8;
 
-    fn feed(&mut self, bytes: &[u8]) -> Result<(), String> {
+    fn feed(&mut self, bytes: &[u8]) -> Result<(), GuardStop> {
         let mut i = 0;
         while i < bytes.len() {
             if self.pos < Self::MAGIC {
@@ -105,11 +117,14 @@ impl ChunkGuard {
             if self.head[0] == 0x06 && self.head_len == self.head.len() {
                 let len = self.next_record - self.record_start - 9;
                 let uncompressed = u64::from_le_bytes(self.head[25..33].try_into().unwrap_or([0; 8]));
+                if uncompressed == u64::MAX {
+                    return Err(GuardStop::Unfinished);
+                }
                 if uncompressed > SMALL_CHUNK.max(len.saturating_mul(MAX_CHUNK_RATIO)) {
-                    return Err(format!(
+                    return Err(GuardStop::Refused(format!(
                         "the chunk at byte {} claims {uncompressed} bytes decompressed from {len} (more than {MAX_CHUNK_RATIO} times its size)",
                         self.record_start
-                    ));
+                    )));
                 }
             }
         }
@@ -256,16 +271,15 @@ enum Role {
 struct ChannelInfo {
     topic: String,
     role: Role,
-    /// Its message encoding.
-    encoding: Encoding,
+    /// Its message encoding, or the name of one rrtrace does not read.
+    encoding: Result<Encoding, String>,
 }
 
-/// A channel's message encoding, as far as rrtrace reads it.
-#[derive(Debug, Clone)]
+/// A message encoding rrtrace reads.
+#[derive(Debug, Clone, Copy)]
 enum Encoding {
     Protobuf,
     Json,
-    Other(String),
 }
 
 impl ChannelInfo {
@@ -278,9 +292,9 @@ impl ChannelInfo {
                 EventKind::from_topic(&c.topic).map_or(Role::Derived, Role::Kind)
             },
             encoding: match c.message_encoding.as_str() {
-                "protobuf" => Encoding::Protobuf,
-                "json" => Encoding::Json,
-                other => Encoding::Other(other.to_string()),
+                "protobuf" => Ok(Encoding::Protobuf),
+                "json" => Ok(Encoding::Json),
+                other => Err(other.to_string()),
             },
         }
     }
@@ -411,18 +425,28 @@ impl McapEvents {
         if truncated && self.offset == 0 {
             return self.refuse(0, "the file is empty: not an MCAP recording".into());
         }
-        let message = if unfinished_chunk {
-            "the last chunk was never completed (its length is still the writer's placeholder)".to_string()
-        } else {
-            e.to_string()
-        };
+        if unfinished_chunk {
+            return self.unfinished_chunk();
+        }
         ReadError::Corrupt {
             path: self.path.clone(),
             records: self.records,
             offset: self.offset,
             events: self.events,
             truncated,
-            message,
+            message: e.to_string(),
+        }
+    }
+
+    /// A file that ends in a chunk the writer never completed: truncated.
+    fn unfinished_chunk(&self) -> ReadError {
+        ReadError::Corrupt {
+            path: self.path.clone(),
+            records: self.records,
+            offset: self.offset,
+            events: self.events,
+            truncated: true,
+            message: "the last chunk was never completed (its header still holds the writer's placeholders)".into(),
         }
     }
 
@@ -497,8 +521,10 @@ impl McapEvents {
                             Err(error) => return Err(ReadError::Io { path: self.path.clone(), error }),
                         }
                     };
-                    if let Err(message) = self.guard.feed(&buf[..got]) {
-                        return Err(self.refuse(got as u64, message));
+                    match self.guard.feed(&buf[..got]) {
+                        Ok(()) => {}
+                        Err(GuardStop::Refused(message)) => return Err(self.refuse(got as u64, message)),
+                        Err(GuardStop::Unfinished) => return Err(self.unfinished_chunk()),
                     }
                     self.reader.notify_read(got);
                     self.offset += got as u64;
@@ -744,46 +770,45 @@ impl McapEvents {
                     let Some(ChannelInfo { topic, role, encoding }) = self.topics.get(&mh.channel_id) else {
                         continue;
                     };
-                    let kind = match *role {
-                        Role::Kind(kind) => kind,
-                        Role::Derived => continue,
-                        Role::Batch => {
-                            let rest = match encoding {
-                                Encoding::Protobuf => Ok(BatchRest::Protobuf(0)),
-                                Encoding::Json => Event::from_batch_json(data).map(|v| BatchRest::Json(v.into())),
-                                Encoding::Other(other) => {
-                                    Err(format!("message encoding `{other}` (rrtrace reads protobuf and json)"))
-                                }
-                            };
-                            let rest = rest.map_err(|message| ReadError::Decode {
-                                path: self.path.clone(),
-                                topic: topic.clone(),
-                                sequence: mh.sequence,
-                                message,
-                            })?;
-                            self.batch = Some(Batch {
-                                topic: topic.clone(),
-                                sequence: mh.sequence,
-                                log_time: mh.log_time,
-                                index: 0,
-                                rest,
-                            });
-                            continue;
-                        }
-                    };
-                    let decoded = match encoding {
-                        Encoding::Protobuf => Event::from_payload_proto(kind, data).map_err(|e| e.to_string()),
-                        Encoding::Json => Event::from_payload_json(kind, data).map_err(|e| e.to_string()),
-                        Encoding::Other(other) => {
-                            Err(format!("message encoding `{other}` (rrtrace reads protobuf and json)"))
-                        }
-                    };
-                    let ev = decoded.map_err(|message| ReadError::Decode {
+                    let decode_error = |message: String| ReadError::Decode {
                         path: self.path.clone(),
                         topic: topic.clone(),
                         sequence: mh.sequence,
                         message,
-                    })?;
+                    };
+                    let kind = match *role {
+                        Role::Kind(kind) => Some(kind),
+                        Role::Derived => continue,
+                        Role::Batch => None,
+                    };
+                    let encoding = match encoding {
+                        Ok(encoding) => *encoding,
+                        Err(other) => {
+                            return Err(decode_error(format!(
+                                "message encoding `{other}` (rrtrace reads protobuf and json)"
+                            )))
+                        }
+                    };
+                    let Some(kind) = kind else {
+                        let rest = match encoding {
+                            Encoding::Protobuf => Ok(BatchRest::Protobuf(0)),
+                            Encoding::Json => Event::from_batch_json(data).map(|v| BatchRest::Json(v.into())),
+                        };
+                        let rest = rest.map_err(decode_error)?;
+                        self.batch = Some(Batch {
+                            topic: topic.clone(),
+                            sequence: mh.sequence,
+                            log_time: mh.log_time,
+                            index: 0,
+                            rest,
+                        });
+                        continue;
+                    };
+                    let decoded = match encoding {
+                        Encoding::Protobuf => Event::from_payload_proto(kind, data).map_err(|e| e.to_string()),
+                        Encoding::Json => Event::from_payload_json(kind, data).map_err(|e| e.to_string()),
+                    };
+                    let ev = decoded.map_err(decode_error)?;
                     self.validator.check(&ev).map_err(|v| ReadError::Invalid {
                         path: self.path.clone(),
                         topic: topic.clone(),
