@@ -573,10 +573,50 @@ impl KdTree {
         }
     }
 
+    /// [`visit`](Self::visit) for the plane (weights `w`, query `q`): the same cells in the
+    /// same order, with the two axis offsets in registers and no wrap-around.
+    #[allow(clippy::too_many_arguments)]
+    fn visit_plane<R: Fn() -> f64, L: FnMut(usize, &[f64])>(
+        &self,
+        n: u32,
+        w: [f64; 2],
+        q: [f64; 2],
+        mut offsets: [f64; 2],
+        rd: f64,
+        reach: &R,
+        leaf: &mut L,
+    ) {
+        let node = self.node(n);
+        if node.is_leaf() {
+            let s = node.link as usize * 4;
+            if within_slack(plane_box_sq(w, q, &self.boxes[s..s + 4]), reach()) {
+                let (base, coords) = self.leaf(&node);
+                leaf(base, coords);
+            }
+            return;
+        }
+        let axis = node.meta as usize & 1;
+        let (l, r) = node.children();
+        let (near, far) = if q[axis] < node.value { (l, r) } else { (r, l) };
+        self.visit_plane(near, w, q, offsets, rd, reach, leaf);
+        // The gap to the far side (`side_gaps`: a NaN query's gap is 0).
+        let far_gap = (q[axis] - node.value).abs().max(0.0) * w[axis];
+        let old = offsets[axis];
+        let new = far_gap.max(old);
+        let rd_far = rd - old * old + new * new;
+        if within_slack(rd_far, reach()) {
+            offsets[axis] = new;
+            self.visit_plane(far, w, q, offsets, rd_far, reach, leaf);
+        }
+    }
+
     /// Runs `visit` from the root.
     fn search<R: Fn() -> f64, L: FnMut(usize, &[f64])>(&self, q: &[f64], reach: &R, leaf: &mut L) {
         if !self.rooted {
             return;
+        }
+        if let (Some(w), &[x, y, ..]) = (self.plane, q) {
+            return self.visit_plane(0, w, [x, y], [0.0; 2], 0.0, reach, leaf);
         }
         let mut small = [0.0f64; 64];
         let mut big = Vec::new();
