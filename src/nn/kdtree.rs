@@ -162,9 +162,10 @@ fn plane_box_sq(w: [f64; 2], q: [f64; 2], b: &[f64]) -> f64 {
 }
 
 /// The squared weighted distance from `q` to a plane point `c` (`bound_sq`'s plane).
+/// With `UNIT` the weights are 1 and not multiplied by (the same value: `x * 1.0 == x`).
 #[inline(always)]
-fn plane_sq(w: [f64; 2], q: [f64; 2], c: &[f64]) -> f64 {
-    let (g0, g1) = ((q[0] - c[0]) * w[0], (q[1] - c[1]) * w[1]);
+fn plane_sq<const UNIT: bool>(w: [f64; 2], q: [f64; 2], c: &[f64]) -> f64 {
+    let (g0, g1) = if UNIT { (q[0] - c[0], q[1] - c[1]) } else { ((q[0] - c[0]) * w[0], (q[1] - c[1]) * w[1]) };
     g0 * g0 + g1 * g1
 }
 
@@ -175,7 +176,7 @@ fn plane_sq(w: [f64; 2], q: [f64; 2], c: &[f64]) -> f64 {
 /// nothing nearer than the best so far, and this scan is all they cost. Positions are kept
 /// as `f64` so that the whole lane update is one kind of vector operation.
 #[inline]
-fn plane_two_smallest(w: [f64; 2], q: [f64; 2], coords: &[f64]) -> (f64, f64, usize) {
+fn plane_two_smallest<const UNIT: bool>(w: [f64; 2], q: [f64; 2], coords: &[f64]) -> (f64, f64, usize) {
     const LANES: usize = 4;
     let (mut first, mut second, mut at) = ([f64::INFINITY; LANES], [f64::INFINITY; LANES], [0.0f64; LANES]);
     let mut lane = |k: usize, f: f64, j: f64| {
@@ -191,14 +192,14 @@ fn plane_two_smallest(w: [f64; 2], q: [f64; 2], coords: &[f64]) -> (f64, f64, us
     let mut base = [0.0, 1.0, 2.0, 3.0];
     for c in groups {
         for k in 0..LANES {
-            lane(k, plane_sq(w, q, &c[2 * k..2 * k + 2]), base[k]);
+            lane(k, plane_sq::<UNIT>(w, q, &c[2 * k..2 * k + 2]), base[k]);
         }
         for b in base.iter_mut() {
             *b += LANES as f64;
         }
     }
     for (k, c) in rest.chunks_exact(2).enumerate() {
-        lane(k, plane_sq(w, q, c), (done + k) as f64);
+        lane(k, plane_sq::<UNIT>(w, q, c), (done + k) as f64);
     }
     let mut best = 0;
     for k in 1..LANES {
@@ -791,11 +792,14 @@ impl NearestNeighbors for KdTree {
         let best_sq = Cell::new(f64::INFINITY);
         let mut ties = Ties::default();
         let (axes, wraps, dim, plane) = (&self.axes, self.any_wraps, self.dim, self.plane);
+        let unit = plane == Some([1.0, 1.0]);
         self.search(query, &|| best_sq.get(), &mut |base, coords| {
             // The leaf's two nearest first; each point again only when the two are within
             // rounding of each other (one candidate per leaf is the rule).
             let (first, second, at) = match (plane, query) {
-                (Some(w), &[x, y, ..]) => plane_two_smallest(w, [x, y], coords),
+                // The point robot's weights are 1: a scan without the multiplications.
+                (Some(w), &[x, y, ..]) if unit => plane_two_smallest::<true>(w, [x, y], coords),
+                (Some(w), &[x, y, ..]) => plane_two_smallest::<false>(w, [x, y], coords),
                 _ => two_smallest(coords, dim, |c| bound_sq(axes, wraps, query, c)),
             };
             if !within_slack(first, best_sq.get()) {
