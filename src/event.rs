@@ -1099,6 +1099,25 @@ impl<Q: Serialize> Event<Q> {
         Ok(())
     }
 
+    /// [`write_batched_proto`](Self::write_batched_proto), the same bytes, with the kinds a
+    /// run emits most encoded by hand ([`crate::proto::hot`]) where the states allow.
+    pub fn write_batched_proto_fast(&self, out: &mut Vec<u8>) -> Result<(), crate::proto::ProtoError>
+    where
+        Q: crate::space::State,
+    {
+        use crate::proto::wire::{close_len, open_len, put_tag, LEN};
+        put_tag(out, 1, LEN);
+        let element = open_len(out);
+        put_tag(out, self.kind().batch_field(), LEN);
+        let payload = open_len(out);
+        if !crate::proto::hot::write_payload(self, out) {
+            self.write_payload_proto(out)?;
+        }
+        close_len(out, payload);
+        close_len(out, element);
+        Ok(())
+    }
+
     /// Appends the event as one element of a JSON batch message: `{"<kind>":payload}`.
     pub fn write_batched_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
         out.extend_from_slice(b"{\"");

@@ -592,7 +592,7 @@ impl McapSink {
         let encoded = if json {
             event.write_batched_json(&mut self.pending).map_err(|e| e.to_string())
         } else {
-            event.write_batched_proto(&mut self.pending).map_err(|e| e.to_string())
+            event.write_batched_proto_fast(&mut self.pending).map_err(|e| e.to_string())
         };
         if let Err(e) = encoded {
             self.fail_encoding(e);

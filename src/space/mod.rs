@@ -25,9 +25,14 @@ pub trait State: Clone + Debug + PartialEq + Serialize + DeserializeOwned + Send
     fn coords(&self) -> &[f64];
     /// The configuration with these numbers; `None` if there are not the right number of them.
     fn from_coords(c: &[f64]) -> Option<Self>;
+    /// Whether `Serialize` writes exactly [`coords`](State::coords) as a sequence of `f64`
+    /// (as arrays and `Vec<f64>` do): the MCAP sink then encodes the hot events without
+    /// serde (the same bytes). `false`, the safe answer, for any other type.
+    const SERIALIZES_AS_COORDS: bool = false;
 }
 
 impl State for [f64; 2] {
+    const SERIALIZES_AS_COORDS: bool = true;
     fn coords(&self) -> &[f64] {
         self
     }
@@ -37,6 +42,7 @@ impl State for [f64; 2] {
 }
 
 impl State for [f64; 3] {
+    const SERIALIZES_AS_COORDS: bool = true;
     fn coords(&self) -> &[f64] {
         self
     }
@@ -46,6 +52,7 @@ impl State for [f64; 3] {
 }
 
 impl State for Vec<f64> {
+    const SERIALIZES_AS_COORDS: bool = true;
     fn coords(&self) -> &[f64] {
         self
     }
