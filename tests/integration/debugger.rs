@@ -138,26 +138,24 @@ fn a_truncated_recording_is_reported_clearly_and_read_in_part() {
     // writer's placeholder (all ones), followed by some of its bytes. Truncated, not corrupt.
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let at = summary.chunk_indexes[summary.chunk_indexes.len() / 2].chunk_start_offset as usize;
+    let reads_as_killed = |killed: &[u8]| {
+        std::fs::write(&cut, killed).unwrap();
+        let (part, err) = rrtrace::read::read_mcap_partial(&cut).unwrap();
+        let err = err.expect("a killed file reports a problem").to_string();
+        assert!(err.contains("truncated MCAP") && err.contains("never completed"), "{err}");
+        assert_eq!(part.events[..], whole.events[..part.events.len()]);
+        assert!(part.events.len() > 1000, "{}", part.events.len());
+    };
     let mut killed = bytes[..at + 1].to_vec();
     killed.extend_from_slice(&u64::MAX.to_le_bytes());
     killed.extend_from_slice(&bytes[at + 9..at + 5000]);
-    std::fs::write(&cut, &killed).unwrap();
-    let (part, err) = rrtrace::read::read_mcap_partial(&cut).unwrap();
-    let err = err.expect("a killed file reports a problem").to_string();
-    assert!(err.contains("truncated MCAP") && err.contains("never completed"), "{err}");
-    assert_eq!(part.events[..], whole.events[..part.events.len()]);
-    assert!(part.events.len() > 1000, "{}", part.events.len());
+    reads_as_killed(&killed);
     // Killed while the writer was filling in the finished chunk's header (more than one
     // write): the length is real, the sizes and CRC still placeholders. Truncated too.
     let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
     let mut killed = bytes[..at + 9 + len].to_vec();
     killed[at + 25..at + 37].fill(0xff);
-    std::fs::write(&cut, &killed).unwrap();
-    let (part, err) = rrtrace::read::read_mcap_partial(&cut).unwrap();
-    let err = err.expect("a killed file reports a problem").to_string();
-    assert!(err.contains("truncated MCAP") && err.contains("never completed"), "{err}");
-    assert_eq!(part.events[..], whole.events[..part.events.len()]);
-    assert!(part.events.len() > 1000, "{}", part.events.len());
+    reads_as_killed(&killed);
     // Cut inside the header: not even the inputs can be read.
     std::fs::write(&cut, &bytes[..200]).unwrap();
     let out = rrtrace(&["inspect", cut.to_str().unwrap()]);
