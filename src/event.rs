@@ -1088,13 +1088,22 @@ impl<Q: Serialize> Event<Q> {
     /// Appends the event as one element of a protobuf batch message (field 1 of
     /// `rrtrace.Events`, holding the payload in its kind's `oneof` field).
     pub fn write_batched_proto(&self, out: &mut Vec<u8>) -> Result<(), crate::proto::ProtoError> {
+        self.write_batched_with(out, |out| self.write_payload_proto(out))
+    }
+
+    /// A batch element around the payload `payload` writes.
+    fn write_batched_with(
+        &self,
+        out: &mut Vec<u8>,
+        payload: impl FnOnce(&mut Vec<u8>) -> Result<(), crate::proto::ProtoError>,
+    ) -> Result<(), crate::proto::ProtoError> {
         use crate::proto::wire::{close_len, open_len, put_tag, LEN};
         put_tag(out, 1, LEN);
         let element = open_len(out);
         put_tag(out, self.kind().batch_field(), LEN);
-        let payload = open_len(out);
-        self.write_payload_proto(out)?;
-        close_len(out, payload);
+        let start = open_len(out);
+        payload(out)?;
+        close_len(out, start);
         close_len(out, element);
         Ok(())
     }
@@ -1105,17 +1114,13 @@ impl<Q: Serialize> Event<Q> {
     where
         Q: crate::space::State,
     {
-        use crate::proto::wire::{close_len, open_len, put_tag, LEN};
-        put_tag(out, 1, LEN);
-        let element = open_len(out);
-        put_tag(out, self.kind().batch_field(), LEN);
-        let payload = open_len(out);
-        if !crate::proto::hot::write_payload(self, out) {
-            self.write_payload_proto(out)?;
-        }
-        close_len(out, payload);
-        close_len(out, element);
-        Ok(())
+        self.write_batched_with(out, |out| {
+            if crate::proto::hot::write_payload(self, out) {
+                Ok(())
+            } else {
+                self.write_payload_proto(out)
+            }
+        })
     }
 
     /// Appends the event as one element of a JSON batch message: `{"<kind>":payload}`.
