@@ -136,6 +136,11 @@ macro_rules! varints {
 impl<'a> ser::Serializer for TopSer<'a> {
     type Ok = ();
     type Error = ProtoError;
+    /// A binary format: types that write themselves differently for one (such as a
+    /// hand-encoded message, as bytes) may.
+    fn is_human_readable(&self) -> bool {
+        false
+    }
     type SerializeSeq = Impossible<(), ProtoError>;
     type SerializeTuple = Impossible<(), ProtoError>;
     type SerializeStruct = MessageSer<'a>;
@@ -193,6 +198,11 @@ impl FieldSer<'_> {
 impl<'a> ser::Serializer for FieldSer<'a> {
     type Ok = ();
     type Error = ProtoError;
+    /// A binary format: types that write themselves differently for one (such as a
+    /// hand-encoded message, as bytes) may.
+    fn is_human_readable(&self) -> bool {
+        false
+    }
     type SerializeSeq = SeqSer<'a>;
     type SerializeTuple = SeqSer<'a>;
     type SerializeStruct = MessageSer<'a>;
@@ -332,21 +342,31 @@ impl<'a> ElemSer<'a> {
 impl<'a> ser::Serializer for ElemSer<'a> {
     type Ok = ();
     type Error = ProtoError;
+    /// A binary format: types that write themselves differently for one (such as a
+    /// hand-encoded message, as bytes) may.
+    fn is_human_readable(&self) -> bool {
+        false
+    }
     type SerializeSeq = SeqSer<'a>;
     type SerializeTuple = SeqSer<'a>;
     type SerializeStruct = MessageSer<'a>;
     no_compounds!();
     reject! {
-        serialize_none(); serialize_unit(); serialize_unit_struct(&'static str); serialize_bytes(&[u8]);
+        serialize_none(); serialize_unit(); serialize_unit_struct(&'static str);
     }
     varints!();
     fn serialize_f64(self, v: f64) -> Result<(), ProtoError> {
         self.scalar()?.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
-    fn serialize_str(mut self, v: &str) -> Result<(), ProtoError> {
+    fn serialize_str(self, v: &str) -> Result<(), ProtoError> {
+        self.serialize_bytes(v.as_bytes())
+    }
+    /// One length-delimited element: repeated `bytes`, or an embedded message that a type
+    /// encoded itself (the same on the wire).
+    fn serialize_bytes(mut self, v: &[u8]) -> Result<(), ProtoError> {
         let start = self.message_start()?;
-        self.out.extend_from_slice(v.as_bytes());
+        self.out.extend_from_slice(v);
         close_len(self.out, start);
         Ok(())
     }

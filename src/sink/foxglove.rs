@@ -111,9 +111,13 @@ struct Cylinder {
 }
 
 /// `LinePrimitive`; `type` 0 strip, 1 loop, 2 list.
-#[derive(Debug, Serialize)]
+///
+/// Most of a recording's scene is lines (the tree's chunks, each up to 128 points), so in
+/// protobuf a line is written by hand ([`Line::encode_proto`]: the bytes the serde encoder
+/// writes for [`LineFields`], tested), not field by field through serde.
+#[derive(Debug)]
 struct Line {
-    #[serde(rename = "type")]
+    /// `type`.
     kind: u8,
     pose: Pose,
     thickness: f64,
@@ -122,6 +126,113 @@ struct Line {
     color: Color,
     colors: Vec<()>,
     indices: Vec<()>,
+}
+
+/// [`Line`]'s fields as serde writes them (JSON, and the reference for the protobuf bytes).
+#[derive(Serialize)]
+struct LineFields<'a> {
+    #[serde(rename = "type")]
+    kind: u8,
+    pose: &'a Pose,
+    thickness: f64,
+    scale_invariant: bool,
+    points: &'a [Vector3],
+    color: &'a Color,
+    colors: &'a [()],
+    indices: &'a [()],
+}
+
+impl Line {
+    fn fields(&self) -> LineFields<'_> {
+        LineFields {
+            kind: self.kind,
+            pose: &self.pose,
+            thickness: self.thickness,
+            scale_invariant: self.scale_invariant,
+            points: &self.points,
+            color: &self.color,
+            colors: &self.colors,
+            indices: &self.indices,
+        }
+    }
+
+    /// Appends the `LinePrimitive` message's bytes (without its own tag and length): fields
+    /// in order, zeros left out, nested messages always written, as `proto::encode` does.
+    fn encode_proto(&self, out: &mut Vec<u8>) {
+        use crate::proto::wire::{close_len, open_len, put_tag, put_varint, FIXED64, LEN, VARINT};
+        fn double(out: &mut Vec<u8>, field: u32, v: f64) {
+            if v.to_bits() != 0 {
+                put_tag(out, field, FIXED64);
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        fn varint(out: &mut Vec<u8>, field: u32, v: u64) {
+            if v != 0 {
+                put_tag(out, field, VARINT);
+                put_varint(out, v);
+            }
+        }
+        fn message(out: &mut Vec<u8>, field: u32, body: impl FnOnce(&mut Vec<u8>)) {
+            put_tag(out, field, LEN);
+            let start = open_len(out);
+            body(out);
+            close_len(out, start);
+        }
+        /// A `Vector3` field (`field` < 16: a one-byte tag): at most 29 bytes, assembled
+        /// without branches (a zero's field is written, then written over).
+        fn vector3(out: &mut Vec<u8>, field: u32, v: &Vector3) {
+            debug_assert!(field < 16);
+            let mut buf = [0u8; 29];
+            buf[0] = (field as u8) << 3 | LEN;
+            let mut k = 2;
+            for (tag, x) in [(1 << 3 | FIXED64, v.x), (2 << 3 | FIXED64, v.y), (3 << 3 | FIXED64, v.z)] {
+                buf[k] = tag;
+                buf[k + 1..k + 9].copy_from_slice(&x.to_le_bytes());
+                k += if x.to_bits() != 0 { 9 } else { 0 };
+            }
+            buf[1] = (k - 2) as u8;
+            out.extend_from_slice(&buf[..k]);
+        }
+        varint(out, 1, u64::from(self.kind));
+        message(out, 2, |out| {
+            vector3(out, 1, &self.pose.position);
+            let q = &self.pose.orientation;
+            message(out, 2, |out| {
+                double(out, 1, q.x);
+                double(out, 2, q.y);
+                double(out, 3, q.z);
+                double(out, 4, q.w);
+            });
+        });
+        double(out, 3, self.thickness);
+        varint(out, 4, u64::from(self.scale_invariant));
+        out.reserve(self.points.len() * 29);
+        for p in &self.points {
+            vector3(out, 5, p);
+        }
+        let c = &self.color;
+        message(out, 6, |out| {
+            double(out, 1, c.r);
+            double(out, 2, c.g);
+            double(out, 3, c.b);
+            double(out, 4, c.a);
+        });
+        // `colors` and `indices` are always empty: nothing on the wire.
+        debug_assert!(self.colors.is_empty() && self.indices.is_empty());
+    }
+}
+
+impl Serialize for Line {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        if s.is_human_readable() {
+            return self.fields().serialize(s);
+        }
+        // rrtrace's protobuf encoder writes bytes as one length-delimited value: on the wire,
+        // the embedded message these bytes are.
+        let mut body = Vec::new();
+        self.encode_proto(&mut body);
+        s.serialize_bytes(&body)
+    }
 }
 
 fn color(c: [f64; 4]) -> Color {
@@ -410,4 +521,65 @@ pub fn shortcut_update(iteration: u64, v: &ShortcutView) -> SceneUpdate {
         e.lines.push(segments(&[seg], 0.035, c, 0.075));
     }
     SceneUpdate { deletions: Vec::new(), entities: vec![e] }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{ChaChaSource, PlannerRng};
+
+    fn below(rng: &mut ChaChaSource, n: u64) -> u64 {
+        ((rng.random() * n as f64) as u64).min(n - 1)
+    }
+
+    /// An `f64` from a mix of ordinary values and the encoding's edge cases.
+    fn value(rng: &mut ChaChaSource) -> f64 {
+        match below(rng, 8) {
+            0 => 0.0,
+            1 => -0.0,
+            2 => f64::NAN,
+            3 => f64::NEG_INFINITY,
+            4 => f64::MIN_POSITIVE / 4.0,
+            _ => rng.uniform(-1e3, 1e3),
+        }
+    }
+
+    fn random_line(rng: &mut ChaChaSource) -> Line {
+        let n = match below(rng, 4) {
+            0 => below(rng, 3),
+            _ => below(rng, 200),
+        } as usize;
+        let v3 = |rng: &mut ChaChaSource| Vector3 { x: value(rng), y: value(rng), z: value(rng) };
+        let mut l = line(below(rng, 3) as u8, [], value(rng), [value(rng), value(rng), value(rng), value(rng)], 0.0);
+        l.pose.position = v3(rng);
+        l.pose.orientation = Quaternion { x: value(rng), y: value(rng), z: value(rng), w: value(rng) };
+        l.scale_invariant = below(rng, 2) == 0;
+        l.points = (0..n).map(|_| v3(rng)).collect();
+        l
+    }
+
+    #[test]
+    fn hand_encoded_lines_are_the_serde_encoders_bytes() {
+        #[derive(Serialize)]
+        struct Reference<'a> {
+            line: LineFields<'a>,
+            lines: Vec<LineFields<'a>>,
+        }
+        #[derive(Serialize)]
+        struct Fast<'a> {
+            line: &'a Line,
+            lines: &'a [Line],
+        }
+        let mut rng = ChaChaSource::new(7);
+        for _ in 0..300 {
+            let lines: Vec<Line> = (0..below(&mut rng, 4) + 1).map(|_| random_line(&mut rng)).collect();
+            let reference = Reference { line: lines[0].fields(), lines: lines.iter().map(Line::fields).collect() };
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            crate::proto::encode(&reference, &mut want).unwrap();
+            crate::proto::encode(&Fast { line: &lines[0], lines: &lines }, &mut got).unwrap();
+            assert_eq!(got, want, "{lines:?}");
+            // JSON is serde's, as before.
+            assert_eq!(serde_json::to_string(&lines[0]).unwrap(), serde_json::to_string(&lines[0].fields()).unwrap());
+        }
+    }
 }
