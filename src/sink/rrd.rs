@@ -106,6 +106,14 @@ const ROWS_PER_CHUNK: usize = 4096;
 /// run took 0.55 s instead of 0.95 s).
 const SEND_EVERY: u64 = 32_768;
 
+/// Component instances (points, colours, radii...) gathered before the rows go to the SDK
+/// early, whatever [`SEND_EVERY`] says: about 64 MB of line points, a cap on a window's
+/// memory whatever the planner logs. No run we make reaches it: RRT's windows hold at most
+/// about 340,000 instances (10^6 iterations), RRT*'s (whose rewires re-send whole chunks)
+/// and Informed RRT*'s about 4.5 million (2*10^5 and 10^5 iterations). A cap at 2 million made RRT*'s `.rrd` 37 % larger at 2*10^5
+/// iterations (more, smaller chunks) for 8 % less peak memory, so it sits above them.
+const SEND_AT_INSTANCES: usize = 1 << 23;
+
 impl std::fmt::Debug for RrdSink {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "RrdSink {{ path: {:?} }}", self.path)
@@ -439,9 +447,10 @@ impl RrdSink {
     }
 
     fn log_frame(&mut self, f: &Frame) {
-        // The gathered rows go to the SDK every SEND_EVERY iterations, after the file writer
-        // has written the window before: memory stays bounded by what two windows log.
-        if f.iteration >= self.next_send {
+        // The gathered rows go to the SDK every SEND_EVERY iterations (or sooner once
+        // SEND_AT_INSTANCES are waiting), after the file writer has written the window
+        // before: memory stays bounded by what two windows log.
+        if f.iteration >= self.next_send || self.columns.buffered() >= SEND_AT_INSTANCES {
             self.next_send = f.iteration + SEND_EVERY;
             let r = self.rec.flush_blocking();
             self.check(r);

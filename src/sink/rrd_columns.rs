@@ -133,6 +133,8 @@ struct EntityRows {
     times: Vec<Vec<i64>>,
     components: Vec<ComponentRows>,
     rows: usize,
+    /// Component instances in these rows (a strip's points counted one by one).
+    instances: usize,
 }
 
 /// A chunk ready for `send_columns`.
@@ -153,12 +155,14 @@ pub struct ColumnBuffer {
     index: HashMap<String, Vec<usize>>,
     /// Rows per chunk.
     max_rows: usize,
+    /// Component instances waiting, over every entity (see [`buffered`](Self::buffered)).
+    buffered: usize,
 }
 
 impl ColumnBuffer {
     /// A buffer that cuts an entity's chunk every `max_rows` rows.
     pub fn new(max_rows: usize) -> Self {
-        ColumnBuffer { entities: Vec::new(), index: HashMap::new(), max_rows: max_rows.max(1) }
+        ColumnBuffer { entities: Vec::new(), index: HashMap::new(), max_rows: max_rows.max(1), buffered: 0 }
     }
 
     /// Adds a row for `entity` at the clock's time point; returns the entity's chunk when it
@@ -201,6 +205,7 @@ impl ColumnBuffer {
                     times: vec![Vec::new(); clock.cells.len()],
                     components: Vec::new(),
                     rows: 0,
+                    instances: 0,
                 });
                 self.index.entry(entity.to_string()).or_default().push(i);
                 i
@@ -210,13 +215,20 @@ impl ColumnBuffer {
         for (times, cell) in rows.times.iter_mut().zip(&clock.cells) {
             times.push(cell.2);
         }
-        RowWriter { rows, max_rows: self.max_rows }
+        RowWriter { rows, max_rows: self.max_rows, buffered: &mut self.buffered }
+    }
+
+    /// Component instances waiting to be drained (points, colours, radii..., a strip's
+    /// points one by one): what the buffer's memory grows with.
+    pub fn buffered(&self) -> usize {
+        self.buffered
     }
 
     /// Every entity's gathered rows as chunks, in the order the entities were first logged;
     /// the buffer is empty afterwards.
     pub fn drain(&mut self) -> Vec<ReadyChunk> {
         self.index.clear();
+        self.buffered = 0;
         let mut out = Vec::new();
         for mut rows in self.entities.drain(..) {
             if rows.rows > 0 {
@@ -252,6 +264,7 @@ macro_rules! plain_values {
 pub struct RowWriter<'a> {
     rows: &'a mut EntityRows,
     max_rows: usize,
+    buffered: &'a mut usize,
 }
 
 impl RowWriter<'_> {
@@ -279,6 +292,13 @@ impl RowWriter<'_> {
         }
         let n = fill(&mut c.values);
         c.lengths.push(Some(n));
+        self.count(n);
+    }
+
+    /// Counts `n` more instances in the entity's rows and the buffer.
+    fn count(&mut self, n: usize) {
+        self.rows.instances += n;
+        *self.buffered += n;
     }
 
     /// Line strips, each an iterator of points.
@@ -287,20 +307,23 @@ impl RowWriter<'_> {
         descriptor: ComponentDescriptor,
         strips: impl IntoIterator<Item = S>,
     ) {
+        let mut all_points = 0;
         self.add(
             descriptor,
             || Values::Strips(Vec::new(), Vec::new()),
             |v| match v {
                 Values::Strips(points, lengths) => {
-                    let before = lengths.len();
+                    let before = (lengths.len(), points.len());
                     for strip in strips {
                         lengths.push(extend_count(points, strip));
                     }
-                    lengths.len() - before
+                    all_points = points.len() - before.1;
+                    lengths.len() - before.0
                 }
                 _ => 0,
             },
         );
+        self.count(all_points);
     }
 
     plain_values! {
@@ -349,7 +372,11 @@ impl RowWriter<'_> {
                 c.lengths.push(None);
             }
         }
-        (rows.rows >= self.max_rows).then(|| take(rows))
+        if rows.rows < self.max_rows {
+            return None;
+        }
+        *self.buffered -= std::mem::take(&mut rows.instances);
+        Some(take(rows))
     }
 }
 
@@ -431,6 +458,30 @@ mod tests {
         assert_eq!(s.times.len(), 2);
         let time = s.times.iter().find(|t| t.timeline().name().as_str() == "time").unwrap();
         assert_eq!(time.times_raw(), &[1_500_000_000]);
+    }
+
+    #[test]
+    fn the_buffer_counts_what_waits_in_it() {
+        use rerun::LineStrips2D;
+        let mut buf = ColumnBuffer::new(2);
+        let mut clock = Clock::default();
+        clock.set_sequence("iteration", 0);
+        let mut row = buf.row("a", &clock);
+        row.strips(LineStrips2D::descriptor_strips(), [vec![[0.0, 0.0], [1.0, 1.0]], vec![[2.0, 2.0]; 3]]);
+        row.radii(LineStrips2D::descriptor_radii(), [0.5]);
+        assert!(row.finish().is_none());
+        // Two strips (one instance each) and their five points, and one radius.
+        assert_eq!(buf.buffered(), 2 + 5 + 1);
+        assert!(buf.push("b", &clock, &Scalars::single(1.0)).is_none());
+        let waiting = buf.buffered();
+        assert!(waiting > 8);
+        // A full entity leaves the buffer with its chunk.
+        let mut row = buf.row("a", &clock);
+        row.radii(LineStrips2D::descriptor_radii(), [0.5, 0.25]);
+        assert!(row.finish().is_some());
+        assert_eq!(buf.buffered(), waiting - 8);
+        buf.drain();
+        assert_eq!(buf.buffered(), 0);
     }
 
     #[test]
