@@ -107,28 +107,13 @@ mod tests {
     use super::*;
     use crate::rng::{ChaChaSource, PlannerRng};
 
-    /// A draw in `0..n`.
-    fn below(rng: &mut ChaChaSource, n: u64) -> u64 {
-        ((rng.random() * n as f64) as u64).min(n - 1)
-    }
-
-    /// An `f64` from a mix of ordinary values and the edge cases of the encoding.
-    fn value(rng: &mut ChaChaSource) -> f64 {
-        match below(rng, 8) {
-            0 => 0.0,
-            1 => -0.0,
-            2 => f64::NAN,
-            3 => f64::INFINITY,
-            4 => f64::MIN_POSITIVE / 4.0,
-            _ => rng.uniform(-1e6, 1e6),
-        }
-    }
+    use crate::proto::test_values::edge_f64 as value;
 
     /// An integer from a mix of zero, one-byte, large and all-ones values.
     fn int_value(rng: &mut ChaChaSource) -> u64 {
-        match below(rng, 4) {
+        match rng.below(4) {
             0 => 0,
-            1 => 1 + below(rng, 127),
+            1 => 1 + rng.below(127),
             2 => u64::MAX,
             _ => (rng.random() * 2f64.powi(53)) as u64,
         }
@@ -137,9 +122,9 @@ mod tests {
     fn events<Q: State>(rng: &mut ChaChaSource, state: impl Fn(&mut ChaChaSource) -> Q) -> Vec<Event<Q>> {
         let mut out = Vec::new();
         for _ in 0..2000 {
-            let (it, node, t) = (int_value(rng), int_value(rng) as u32, below(rng, 3) as TreeId);
-            let opt = |rng: &mut ChaChaSource| (below(rng, 2) == 0).then(|| int_value(rng) as u32);
-            let flag = |rng: &mut ChaChaSource| below(rng, 2) == 0;
+            let (it, node, t) = (int_value(rng), int_value(rng) as u32, rng.below(3) as TreeId);
+            let opt = |rng: &mut ChaChaSource| (rng.below(2) == 0).then(|| int_value(rng) as u32);
+            let flag = |rng: &mut ChaChaSource| rng.below(2) == 0;
             out.push(Event::Sample(Sample { iteration: it, state: state(rng), goal_biased: flag(rng), tree: t }));
             out.push(Event::Nearest(Nearest { iteration: it, node, distance: value(rng), tree: t }));
             out.push(Event::Steer(Steer {
@@ -183,7 +168,7 @@ mod tests {
         let mut rng = ChaChaSource::new(11);
         same_bytes(&events(&mut rng, |r| [value(r), value(r)]));
         same_bytes(&events(&mut rng, |r| [value(r), value(r), value(r)]));
-        same_bytes(&events(&mut rng, |r| (0..below(r, 20)).map(|_| value(r)).collect::<Vec<f64>>()));
+        same_bytes(&events(&mut rng, |r| (0..r.below(20)).map(|_| value(r)).collect::<Vec<f64>>()));
     }
 
     #[test]

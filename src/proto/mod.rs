@@ -258,3 +258,23 @@ mod tests {
         assert!(err.to_string().contains("state"), "{err}");
     }
 }
+
+/// Values for the encoders' tests.
+#[cfg(test)]
+pub(crate) mod test_values {
+    use crate::rng::{ChaChaSource, PlannerRng};
+
+    /// An `f64` from a mix of ordinary values and the encoding's edge cases: zeros of both
+    /// signs (only `+0.0` is left off the wire), NaN, both infinities, a subnormal.
+    pub fn edge_f64(rng: &mut ChaChaSource) -> f64 {
+        match rng.below(9) {
+            0 => 0.0,
+            1 => -0.0,
+            2 => f64::NAN,
+            3 => f64::INFINITY,
+            4 => f64::NEG_INFINITY,
+            5 => f64::MIN_POSITIVE / 4.0,
+            _ => rng.uniform(-1e6, 1e6),
+        }
+    }
+}

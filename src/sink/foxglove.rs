@@ -528,32 +528,18 @@ mod tests {
     use super::*;
     use crate::rng::{ChaChaSource, PlannerRng};
 
-    fn below(rng: &mut ChaChaSource, n: u64) -> u64 {
-        ((rng.random() * n as f64) as u64).min(n - 1)
-    }
-
-    /// An `f64` from a mix of ordinary values and the encoding's edge cases.
-    fn value(rng: &mut ChaChaSource) -> f64 {
-        match below(rng, 8) {
-            0 => 0.0,
-            1 => -0.0,
-            2 => f64::NAN,
-            3 => f64::NEG_INFINITY,
-            4 => f64::MIN_POSITIVE / 4.0,
-            _ => rng.uniform(-1e3, 1e3),
-        }
-    }
+    use crate::proto::test_values::edge_f64 as value;
 
     fn random_line(rng: &mut ChaChaSource) -> Line {
-        let n = match below(rng, 4) {
-            0 => below(rng, 3),
-            _ => below(rng, 200),
+        let n = match rng.below(4) {
+            0 => rng.below(3),
+            _ => rng.below(200),
         } as usize;
         let v3 = |rng: &mut ChaChaSource| Vector3 { x: value(rng), y: value(rng), z: value(rng) };
-        let mut l = line(below(rng, 3) as u8, [], value(rng), [value(rng), value(rng), value(rng), value(rng)], 0.0);
+        let mut l = line(rng.below(3) as u8, [], value(rng), [value(rng), value(rng), value(rng), value(rng)], 0.0);
         l.pose.position = v3(rng);
         l.pose.orientation = Quaternion { x: value(rng), y: value(rng), z: value(rng), w: value(rng) };
-        l.scale_invariant = below(rng, 2) == 0;
+        l.scale_invariant = rng.below(2) == 0;
         l.points = (0..n).map(|_| v3(rng)).collect();
         l
     }
@@ -572,7 +558,7 @@ mod tests {
         }
         let mut rng = ChaChaSource::new(7);
         for _ in 0..300 {
-            let lines: Vec<Line> = (0..below(&mut rng, 4) + 1).map(|_| random_line(&mut rng)).collect();
+            let lines: Vec<Line> = (0..rng.below(4) + 1).map(|_| random_line(&mut rng)).collect();
             let reference = Reference { line: lines[0].fields(), lines: lines.iter().map(Line::fields).collect() };
             let (mut want, mut got) = (Vec::new(), Vec::new());
             crate::proto::encode(&reference, &mut want).unwrap();
