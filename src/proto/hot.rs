@@ -4,27 +4,9 @@
 //! recording cost. Only for states whose serde form is their coordinates
 //! ([`State::SERIALIZES_AS_COORDS`]); the tests compare both encoders.
 
-use super::wire::{close_len, open_len, put_tag, put_varint, FIXED64, LEN, VARINT};
+use super::wire::{put_double_field as double, put_int_field as int, put_message_field, put_tag, put_varint, LEN};
 use crate::event::{EdgeRejected, Event, Nearest, NodeAdded, Sample, Steer, TreeId};
 use crate::space::State;
-
-/// An integer field: written unless 0 (`present`: an `Option` that is `Some`, always written).
-#[inline]
-fn int(out: &mut Vec<u8>, field: u32, v: u64, present: bool) {
-    if v != 0 || present {
-        put_tag(out, field, VARINT);
-        put_varint(out, v);
-    }
-}
-
-/// A `double` field: written unless its bits are all zero (so `-0.0` and NaN are written).
-#[inline]
-fn double(out: &mut Vec<u8>, field: u32, v: f64) {
-    if v.to_bits() != 0 {
-        put_tag(out, field, FIXED64);
-        out.extend_from_slice(&v.to_le_bytes());
-    }
-}
 
 /// Packed `double`s: nothing for none.
 #[inline]
@@ -90,10 +72,7 @@ pub(crate) fn write_payload<Q: State>(event: &Event<Q>, out: &mut Vec<u8>) -> bo
             }
             if let Some(c) = contact {
                 // An optional sequence is wrapped in an `rrtrace.Values` message.
-                put_tag(out, 5, LEN);
-                let wrap = open_len(out);
-                doubles(out, 1, c);
-                close_len(out, wrap);
+                put_message_field(out, 5, |out| doubles(out, 1, c));
             }
             tree(out, 6, *t);
         }

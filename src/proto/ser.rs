@@ -51,8 +51,15 @@ macro_rules! reject {
     };
 }
 
+/// The `Serializer` methods every encoder here shares: a binary format, and errors for the
+/// shapes rrtrace's mapping has no encoding of.
 macro_rules! no_compounds {
     () => {
+        /// A binary format: types that write themselves differently for one (such as a
+        /// hand-encoded message, as bytes) may.
+        fn is_human_readable(&self) -> bool {
+            false
+        }
         type SerializeTupleStruct = Impossible<(), ProtoError>;
         type SerializeTupleVariant = Impossible<(), ProtoError>;
         type SerializeMap = Impossible<(), ProtoError>;
@@ -136,11 +143,6 @@ macro_rules! varints {
 impl<'a> ser::Serializer for TopSer<'a> {
     type Ok = ();
     type Error = ProtoError;
-    /// A binary format: types that write themselves differently for one (such as a
-    /// hand-encoded message, as bytes) may.
-    fn is_human_readable(&self) -> bool {
-        false
-    }
     type SerializeSeq = Impossible<(), ProtoError>;
     type SerializeTuple = Impossible<(), ProtoError>;
     type SerializeStruct = MessageSer<'a>;
@@ -198,11 +200,6 @@ impl FieldSer<'_> {
 impl<'a> ser::Serializer for FieldSer<'a> {
     type Ok = ();
     type Error = ProtoError;
-    /// A binary format: types that write themselves differently for one (such as a
-    /// hand-encoded message, as bytes) may.
-    fn is_human_readable(&self) -> bool {
-        false
-    }
     type SerializeSeq = SeqSer<'a>;
     type SerializeTuple = SeqSer<'a>;
     type SerializeStruct = MessageSer<'a>;
@@ -342,11 +339,6 @@ impl<'a> ElemSer<'a> {
 impl<'a> ser::Serializer for ElemSer<'a> {
     type Ok = ();
     type Error = ProtoError;
-    /// A binary format: types that write themselves differently for one (such as a
-    /// hand-encoded message, as bytes) may.
-    fn is_human_readable(&self) -> bool {
-        false
-    }
     type SerializeSeq = SeqSer<'a>;
     type SerializeTuple = SeqSer<'a>;
     type SerializeStruct = MessageSer<'a>;

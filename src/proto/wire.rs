@@ -63,6 +63,36 @@ pub fn close_len(out: &mut Vec<u8>, start: usize) {
     }
 }
 
+/// An integer field as [`super::encode`] writes it: left out when 0, unless `present` (an
+/// `Option` that is `Some`).
+#[inline]
+pub fn put_int_field(out: &mut Vec<u8>, field: u32, v: u64, present: bool) {
+    if v != 0 || present {
+        put_tag(out, field, VARINT);
+        put_varint(out, v);
+    }
+}
+
+/// A `double` field as [`super::encode`] writes it: left out when its bits are all zero
+/// (so `-0.0` and NaN are written).
+#[inline]
+pub fn put_double_field(out: &mut Vec<u8>, field: u32, v: f64) {
+    if v.to_bits() != 0 {
+        put_tag(out, field, FIXED64);
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
+/// A nested message field as [`super::encode`] writes it: always, even when empty; `body`
+/// appends the message's fields.
+#[inline]
+pub fn put_message_field(out: &mut Vec<u8>, field: u32, body: impl FnOnce(&mut Vec<u8>)) {
+    put_tag(out, field, LEN);
+    let start = open_len(out);
+    body(out);
+    close_len(out, start);
+}
+
 /// One field value as found on the wire.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Value<'a> {

@@ -159,25 +159,10 @@ impl Line {
     /// Appends the `LinePrimitive` message's bytes (without its own tag and length): fields
     /// in order, zeros left out, nested messages always written, as `proto::encode` does.
     fn encode_proto(&self, out: &mut Vec<u8>) {
-        use crate::proto::wire::{close_len, open_len, put_tag, put_varint, FIXED64, LEN, VARINT};
-        fn double(out: &mut Vec<u8>, field: u32, v: f64) {
-            if v.to_bits() != 0 {
-                put_tag(out, field, FIXED64);
-                out.extend_from_slice(&v.to_le_bytes());
-            }
-        }
-        fn varint(out: &mut Vec<u8>, field: u32, v: u64) {
-            if v != 0 {
-                put_tag(out, field, VARINT);
-                put_varint(out, v);
-            }
-        }
-        fn message(out: &mut Vec<u8>, field: u32, body: impl FnOnce(&mut Vec<u8>)) {
-            put_tag(out, field, LEN);
-            let start = open_len(out);
-            body(out);
-            close_len(out, start);
-        }
+        use crate::proto::wire::{
+            put_double_field as double, put_int_field, put_message_field as message, FIXED64, LEN,
+        };
+        let varint = |out: &mut Vec<u8>, field: u32, v: u64| put_int_field(out, field, v, false);
         /// A `Vector3` field (`field` < 16: a one-byte tag): at most 29 bytes, assembled
         /// without branches (a zero's field is written, then written over).
         fn vector3(out: &mut Vec<u8>, field: u32, v: &Vector3) {
