@@ -110,8 +110,9 @@ const SEND_EVERY: u64 = 32_768;
 /// early, whatever [`SEND_EVERY`] says: about 64 MB of line points, a cap on a window's
 /// memory whatever the planner logs. No run we make reaches it: RRT's windows hold at most
 /// about 340,000 instances (10^6 iterations), RRT*'s (whose rewires re-send whole chunks)
-/// and Informed RRT*'s about 4.5 million (2*10^5 and 10^5 iterations). A cap at 2 million made RRT*'s `.rrd` 37 % larger at 2*10^5
-/// iterations (more, smaller chunks) for 8 % less peak memory, so it sits above them.
+/// and Informed RRT*'s about 4.5 million (2*10^5 and 10^5 iterations). A cap at 2 million
+/// made RRT*'s `.rrd` 37 % larger at 2*10^5 iterations (more, smaller chunks) for 8 % less
+/// peak memory, so it sits above them.
 const SEND_AT_INSTANCES: usize = 1 << 23;
 
 impl std::fmt::Debug for RrdSink {
