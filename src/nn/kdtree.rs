@@ -102,9 +102,14 @@ pub struct KdTree {
     /// The search skips a leaf whose box is out of reach (its cell may reach far into empty
     /// space, such as an obstacle, where the box of its points does not).
     boxes: Vec<f64>,
-    /// Leaf slots: [`cap`](Self::cap) ids and `cap * dim` coordinates each.
+    /// Leaf slots: [`cap`](Self::cap) ids and `cap * dim` coordinates each, a point's
+    /// coordinates side by side, except in the plane, where a slot holds its `cap` first
+    /// coordinates and then its `cap` second ones (so that its scan loads vectors).
     leaf_ids: Vec<u32>,
     leaf_coords: Vec<f64>,
+    /// Per leaf slot, in the plane: whether every point in it is [`moderate`] and none is
+    /// removed, so its scan may use [`plane_tagged_two_smallest`].
+    plain: Vec<bool>,
     /// Freed pairs, by their first node.
     free_pairs: Vec<u32>,
     free_slots: Vec<u32>,
@@ -161,75 +166,141 @@ fn plane_box_sq(w: [f64; 2], q: [f64; 2], b: &[f64]) -> f64 {
     g0 * g0 + g1 * g1
 }
 
-/// The squared weighted distance from `q` to a plane point `c` (`bound_sq`'s plane).
-/// With `UNIT` the weights are 1 and not multiplied by (the same value: `x * 1.0 == x`).
-#[inline(always)]
-fn plane_sq<const UNIT: bool>(w: [f64; 2], q: [f64; 2], c: &[f64]) -> f64 {
-    let (g0, g1) = if UNIT { (q[0] - c[0], q[1] - c[1]) } else { ((q[0] - c[0]) * w[0], (q[1] - c[1]) * w[1]) };
-    g0 * g0 + g1 * g1
-}
+/// Coordinates (and queries) of at most this magnitude, with plane weights of at most
+/// [`MODERATE_WEIGHT`], keep every squared plane distance finite (at most 8e300), which
+/// the tagged scan needs.
+const MODERATE: f64 = 1e100;
+const MODERATE_WEIGHT: f64 = 1e50;
 
-/// The two smallest [`plane_sq`] over a leaf's plane points, and where the smallest is
-/// (NaN, a removed point, never counts). Four lanes, each with its own two smallest, so
-/// the scan is bound by throughput rather than by one chain of compares, and without
-/// branches (which point is nearer is a coin toss): most leaves a query reaches hold
-/// nothing nearer than the best so far, and this scan is all they cost. Positions are kept
-/// as `f64` so that the whole lane update is one kind of vector operation.
+/// Whether every coordinate is finite and at most [`MODERATE`] in magnitude.
 #[inline]
-fn plane_two_smallest<const UNIT: bool>(w: [f64; 2], q: [f64; 2], coords: &[f64]) -> (f64, f64, usize) {
-    const LANES: usize = 4;
-    let (mut first, mut second, mut at) = ([f64::INFINITY; LANES], [f64::INFINITY; LANES], [0.0f64; LANES]);
-    let mut lane = |k: usize, f: f64, j: f64| {
-        let nearer = f < first[k];
-        let upper = if nearer { first[k] } else { f };
-        at[k] = if nearer { j } else { at[k] };
-        first[k] = if nearer { f } else { first[k] };
-        second[k] = if upper < second[k] { upper } else { second[k] };
-    };
-    let groups = coords.chunks_exact(2 * LANES);
-    let rest = groups.remainder();
-    let done = coords.len() / 2 - rest.len() / 2;
-    let mut base = [0.0, 1.0, 2.0, 3.0];
-    for c in groups {
-        for k in 0..LANES {
-            lane(k, plane_sq::<UNIT>(w, q, &c[2 * k..2 * k + 2]), base[k]);
-        }
-        for b in base.iter_mut() {
-            *b += LANES as f64;
-        }
-    }
-    for (k, c) in rest.chunks_exact(2).enumerate() {
-        lane(k, plane_sq::<UNIT>(w, q, c), (done + k) as f64);
-    }
-    let mut best = 0;
-    for k in 1..LANES {
-        if first[k] < first[best] {
-            best = k;
-        }
-    }
-    let mut runner_up = second[best];
-    for (k, &f) in first.iter().enumerate() {
-        if k != best {
-            runner_up = runner_up.min(f);
-        }
-    }
-    (first[best], runner_up, at[best] as usize)
+fn moderate(c: &[f64]) -> bool {
+    c.iter().all(|v| v.abs() <= MODERATE)
 }
 
-/// The two smallest of `bound` over a leaf's points (`dim` coordinates each), and where the
-/// smallest is; without branches, as which point is nearer is a coin toss. Inlined, so a
-/// constant `dim` unrolls the loop.
+/// The low mantissa bits of a squared distance that [`plane_tagged_two_smallest`] replaces
+/// with the point's place in its leaf (a leaf holds at most 256 points).
+const TAG_BITS: u64 = 0xFF;
+const _: () = assert!(PLANE_BUCKET < TAG_BITS as usize);
+
+/// [`within_slack`] for tagged values: a tag moves a value by at most 255 units in the
+/// last place (relative 2^-44, or 255 * 2^-1074 near zero), so doubling the slack keeps
+/// every point the exact test keeps.
+#[inline]
+fn within_tagged_slack(x: f64, limit: f64) -> bool {
+    x <= limit * (1.0 + 2.0 * PRUNE_SLACK) + 2.0 * f64::MIN_POSITIVE
+}
+
+/// The two smallest squared plane distances from `q` over a leaf's axis-major
+/// coordinates, each value tagged with its point's place in the leaf (the low
+/// [`TAG_BITS`] of its mantissa), so that the smallest names its point and no two are
+/// equal. Every value must be finite: the leaf is plain and the query and weights
+/// moderate. Two vector lanes of two, without branches (which point is nearer is a coin
+/// toss); min and max only, which no NaN reaches here, so every platform's vector min
+/// gives the same answer.
+#[inline]
+fn plane_tagged_two_smallest<const UNIT: bool>(w: [f64; 2], q: [f64; 2], xs: &[f64], ys: &[f64]) -> (f64, f64) {
+    use wide::{f64x2, u64x2};
+    let n = xs.len().min(ys.len());
+    let (xs, ys) = (&xs[..n], &ys[..n]);
+    let tag = |f: f64, j: usize| f64::from_bits((f.to_bits() & !TAG_BITS) | j as u64);
+    let sq = |x: f64, y: f64| {
+        let (g0, g1) = if UNIT { (q[0] - x, q[1] - y) } else { ((q[0] - x) * w[0], (q[1] - y) * w[1]) };
+        g0 * g0 + g1 * g1
+    };
+    let inf = f64x2::splat(f64::INFINITY);
+    let (mut lo0, mut lo1, mut hi0, mut hi1) = (inf, inf, inf, inf);
+    let keep: u64x2 = u64x2::splat(!TAG_BITS);
+    let (mut j0, mut j1) = (u64x2::new([0, 1]), u64x2::new([2, 3]));
+    let step = u64x2::splat(4);
+    let (qx, qy, wx, wy) = (f64x2::splat(q[0]), f64x2::splat(q[1]), f64x2::splat(w[0]), f64x2::splat(w[1]));
+    let (gx, gy) = (xs.chunks_exact(4), ys.chunks_exact(4));
+    let (rx, ry) = (gx.remainder(), gy.remainder());
+    for (cx, cy) in gx.zip(gy) {
+        let (mut a, mut b) = (qx - f64x2::new([cx[0], cx[1]]), qy - f64x2::new([cy[0], cy[1]]));
+        let (mut c, mut d) = (qx - f64x2::new([cx[2], cx[3]]), qy - f64x2::new([cy[2], cy[3]]));
+        if !UNIT {
+            (a, b, c, d) = (a * wx, b * wy, c * wx, d * wy);
+        }
+        let f0 = f64x2::from_bits(((a * a + b * b).to_bits() & keep) | j0);
+        let f1 = f64x2::from_bits(((c * c + d * d).to_bits() & keep) | j1);
+        hi0 = lo0.fast_max(f0).fast_min(hi0);
+        hi1 = lo1.fast_max(f1).fast_min(hi1);
+        lo0 = f0.fast_min(lo0);
+        lo1 = f1.fast_min(lo1);
+        j0 += step;
+        j1 += step;
+    }
+    let (mut lo, mut hi) = (f64::INFINITY, f64::INFINITY);
+    let mut add = |f: f64| {
+        let (l, h) = if f < lo { (f, lo) } else { (lo, f) };
+        lo = l;
+        hi = if h < hi { h } else { hi };
+    };
+    for (l, h) in [lo0, lo1].iter().zip([hi0, hi1]) {
+        for (l, h) in l.to_array().into_iter().zip(h.to_array()) {
+            add(l);
+            add(h);
+        }
+    }
+    let done = n - rx.len();
+    for (k, (&x, &y)) in rx.iter().zip(ry).enumerate() {
+        add(tag(sq(x, y), done + k));
+    }
+    (lo, hi)
+}
+
+/// The two smallest of `bound` over a leaf's points, and where the smallest is; without
+/// branches, as which point is nearer is a coin toss. Inlined, so a constant `dim` unrolls
+/// the loop.
 #[inline(always)]
-fn two_smallest(coords: &[f64], dim: usize, bound: impl Fn(&[f64]) -> f64) -> (f64, f64, usize) {
+fn two_smallest(points: &LeafPoints<'_>, bound: impl Fn(&[f64]) -> f64) -> (f64, f64, usize) {
     let (mut first, mut second, mut at) = (f64::INFINITY, f64::INFINITY, 0);
-    for (j, c) in coords.chunks_exact(dim).enumerate() {
+    points.for_each(|j, c| {
         let f = bound(c);
         let (lower, upper) = if f < first { (f, first) } else { (first, f) };
         at = if f < first { j } else { at };
         first = lower;
         second = if upper < second { upper } else { second };
-    }
+    });
     (first, second, at)
+}
+
+/// A leaf's points as a search hands them over.
+#[derive(Debug, Clone, Copy)]
+struct LeafPoints<'a> {
+    /// Where the leaf's ids start in `leaf_ids` (point `j` is at `base + j`).
+    base: usize,
+    layout: Layout<'a>,
+}
+
+/// How a leaf's coordinates lie.
+#[derive(Debug, Clone, Copy)]
+enum Layout<'a> {
+    /// `dim` coordinates a point, side by side.
+    Interleaved { coords: &'a [f64], dim: usize },
+    /// The plane: every first coordinate, then every second one; `plain` as
+    /// [`KdTree::plain`].
+    Plane { xs: &'a [f64], ys: &'a [f64], plain: bool },
+}
+
+impl LeafPoints<'_> {
+    /// Calls `f` with each point's place in the leaf and its coordinates.
+    #[inline(always)]
+    fn for_each(&self, mut f: impl FnMut(usize, &[f64])) {
+        match self.layout {
+            Layout::Interleaved { coords, dim } => {
+                for (j, c) in coords.chunks_exact(dim).enumerate() {
+                    f(j, c);
+                }
+            }
+            Layout::Plane { xs, ys, .. } => {
+                for (j, (&x, &y)) in xs.iter().zip(ys).enumerate() {
+                    f(j, &[x, y]);
+                }
+            }
+        }
+    }
 }
 
 /// Whether a squared distance `x` is within the rounding slack of the squared distance
@@ -287,6 +358,7 @@ impl KdTree {
             boxes: Vec::new(),
             leaf_ids: Vec::new(),
             leaf_coords: Vec::new(),
+            plain: Vec::new(),
             free_pairs: Vec::new(),
             free_slots: Vec::new(),
             path: Vec::new(),
@@ -407,25 +479,61 @@ impl KdTree {
         s
     }
 
+    /// A free leaf slot (its points are to be written).
     fn new_slot(&mut self) -> u32 {
-        if let Some(s) = self.free_slots.pop() {
+        let s = if let Some(s) = self.free_slots.pop() {
             s
         } else {
             let s = self.leaf_ids.len() / self.cap();
             self.leaf_ids.resize(self.leaf_ids.len() + self.cap(), NONE);
             self.leaf_coords.resize(self.leaf_coords.len() + self.cap() * self.dim, 0.0);
             self.boxes.resize((s + 1) * 2 * self.dim, 0.0);
+            self.plain.push(true);
             s as u32
+        };
+        self.plain[s as usize] = true;
+        s
+    }
+
+    /// Where coordinate `axis` of point `j` of leaf slot `slot` sits in `leaf_coords`.
+    #[inline]
+    fn coord_index(&self, slot: usize, j: usize, axis: usize) -> usize {
+        let (cap, dim) = (self.cap(), self.dim);
+        if self.plane.is_some() {
+            slot * cap * dim + axis * cap + j
+        } else {
+            (slot * cap + j) * dim + axis
         }
     }
 
-    /// Where a leaf's points start in `leaf_ids` (point `j` is at `base + j`), and their
-    /// coordinates (NaN for removed points, which no comparison accepts).
+    /// Writes `c` as point `j` of leaf slot `slot`.
     #[inline]
-    fn leaf(&self, node: &Node) -> (usize, &[f64]) {
+    fn write_point(&mut self, slot: u32, j: usize, c: &[f64]) {
+        let (slot, cap, dim) = (slot as usize, self.cap(), self.dim);
+        if let (Some(_), &[x, y, ..]) = (self.plane, c) {
+            let b = slot * cap * 2;
+            self.leaf_coords[b + j] = x;
+            self.leaf_coords[b + cap + j] = y;
+            if !moderate(&[x, y]) {
+                self.plain[slot] = false;
+            }
+        } else {
+            self.leaf_coords[(slot * cap + j) * dim..(slot * cap + j + 1) * dim].copy_from_slice(&c[..dim]);
+        }
+    }
+
+    /// A leaf's points (NaN coordinates for removed points, which no comparison accepts).
+    #[inline]
+    fn leaf(&self, node: &Node) -> LeafPoints<'_> {
         let (slot, n) = (node.link as usize, node.count() as usize);
-        let cap = self.cap();
-        (slot * cap, &self.leaf_coords[slot * cap * self.dim..(slot * cap + n) * self.dim])
+        let (cap, dim) = (self.cap(), self.dim);
+        let block = &self.leaf_coords[slot * cap * dim..(slot + 1) * cap * dim];
+        let layout = if self.plane.is_some() {
+            Layout::Plane { xs: &block[..n], ys: &block[cap..cap + n], plain: self.plain[slot] }
+        } else {
+            Layout::Interleaved { coords: &block[..n * dim], dim }
+        };
+        LeafPoints { base: slot * cap, layout }
     }
 
     /// Lower bounds on the weighted axis gap from `q` to the left (`<= split`) and right
@@ -453,12 +561,23 @@ impl KdTree {
         while let Some(m) = stack.pop() {
             let node = self.node(m);
             if node.is_leaf() {
-                let (slot, k, dim) = (node.link as usize, node.count() as usize, self.dim);
-                for j in slot * self.cap()..slot * self.cap() + k {
-                    let c = &self.leaf_coords[j * dim..(j + 1) * dim];
-                    if !c[0].is_nan() {
-                        self.scratch_ids.push(self.leaf_ids[j]);
-                        self.scratch_coords.extend_from_slice(c);
+                let (slot, k, cap) = (node.link as usize, node.count() as usize, self.cap());
+                let ids = &self.leaf_ids[slot * cap..slot * cap + k];
+                let block = &self.leaf_coords[slot * cap * self.dim..(slot + 1) * cap * self.dim];
+                if self.plane.is_some() {
+                    for (j, &id) in ids.iter().enumerate() {
+                        let (x, y) = (block[j], block[cap + j]);
+                        if !x.is_nan() {
+                            self.scratch_ids.push(id);
+                            self.scratch_coords.extend_from_slice(&[x, y]);
+                        }
+                    }
+                } else {
+                    for (&id, c) in ids.iter().zip(block.chunks_exact(self.dim)) {
+                        if !c[0].is_nan() {
+                            self.scratch_ids.push(id);
+                            self.scratch_coords.extend_from_slice(c);
+                        }
                     }
                 }
                 if node.link != NONE {
@@ -498,8 +617,7 @@ impl KdTree {
             let base = leaf as usize * self.cap();
             for (k, &i) in order.iter().enumerate() {
                 self.leaf_ids[base + k] = ids[i as usize];
-                self.leaf_coords[(base + k) * dim..(base + k + 1) * dim]
-                    .copy_from_slice(&coords[i as usize * dim..(i as usize + 1) * dim]);
+                self.write_point(leaf, k, &coords[i as usize * dim..(i as usize + 1) * dim]);
             }
             *self.node_mut(n) = Node::leaf(leaf, order.len() as u32);
             self.reset_box(leaf);
@@ -540,7 +658,7 @@ impl KdTree {
     /// Visits, near side first, every leaf whose cell may hold a point with squared lower
     /// bound within `reach()` (re-read as the search tightens it); `leaf` gets what
     /// [`leaf`](Self::leaf) returns.
-    fn visit<R: Fn() -> f64, L: FnMut(usize, &[f64])>(
+    fn visit<R: Fn() -> f64, L: FnMut(LeafPoints<'_>)>(
         &self,
         n: u32,
         q: &[f64],
@@ -554,8 +672,7 @@ impl KdTree {
             // The box of the leaf's points is tighter than its cell (which may reach far into
             // empty space, such as an obstacle).
             if within_slack(self.box_dist_sq(node.link, q), reach()) {
-                let (base, coords) = self.leaf(&node);
-                leaf(base, coords);
+                leaf(self.leaf(&node));
             }
             return;
         }
@@ -577,7 +694,7 @@ impl KdTree {
     /// [`visit`](Self::visit) for the plane (weights `w`, query `q`): the same cells in the
     /// same order, with the two axis offsets in registers and no wrap-around.
     #[allow(clippy::too_many_arguments)]
-    fn visit_plane<R: Fn() -> f64, L: FnMut(usize, &[f64])>(
+    fn visit_plane<R: Fn() -> f64, L: FnMut(LeafPoints<'_>)>(
         &self,
         n: u32,
         w: [f64; 2],
@@ -591,8 +708,7 @@ impl KdTree {
         if node.is_leaf() {
             let s = node.link as usize * 4;
             if within_slack(plane_box_sq(w, q, &self.boxes[s..s + 4]), reach()) {
-                let (base, coords) = self.leaf(&node);
-                leaf(base, coords);
+                leaf(self.leaf(&node));
             }
             return;
         }
@@ -612,7 +728,7 @@ impl KdTree {
     }
 
     /// Runs `visit` from the root.
-    fn search<R: Fn() -> f64, L: FnMut(usize, &[f64])>(&self, q: &[f64], reach: &R, leaf: &mut L) {
+    fn search<R: Fn() -> f64, L: FnMut(LeafPoints<'_>)>(&self, q: &[f64], reach: &R, leaf: &mut L) {
         if !self.rooted {
             return;
         }
@@ -651,17 +767,22 @@ impl KdTree {
             if node.is_leaf() {
                 assert!(slots.insert(node.link), "leaf slot {} used twice", node.link);
                 assert!(node.count() as usize <= t.bucket, "leaf of {} points", node.count());
-                let (base, coords) = t.leaf(&node);
+                let points = t.leaf(&node);
                 let s = node.link as usize;
                 let b = &t.boxes[s * 2 * t.dim..(s + 1) * 2 * t.dim];
-                for (j, c) in coords.chunks_exact(t.dim).enumerate() {
-                    let id = t.leaf_ids[base + j];
+                let mut all_moderate = true;
+                points.for_each(|j, c| {
+                    let id = t.leaf_ids[points.base + j];
+                    all_moderate &= id != NONE && moderate(c);
                     if id != NONE {
                         assert!(seen.insert(id), "point {id} in two leaves");
                         for i in 0..t.dim {
                             assert!(b[i] <= c[i] && c[i] <= b[t.dim + i], "point {id} outside its leaf box");
                         }
                     }
+                });
+                if let Layout::Plane { plain: true, .. } = points.layout {
+                    assert!(all_moderate, "leaf slot {s} marked plain holds a removed or immoderate point");
                 }
                 return node.count() as usize;
             }
@@ -729,7 +850,7 @@ impl NearestNeighbors for KdTree {
         self.grow_box(slot, coords);
         let at = slot as usize * self.cap() + k;
         self.leaf_ids[at] = id;
-        self.leaf_coords[at * dim..(at + 1) * dim].copy_from_slice(&coords[..dim]);
+        self.write_point(slot, k, &coords[..dim]);
         if path.len() > self.depth_limit() {
             // Too deep: the lowest ancestor with a lopsided split is rebuilt balanced (the
             // scapegoat; one exists on any path this deep).
@@ -768,10 +889,14 @@ impl NearestNeighbors for KdTree {
         while let Some(n) = stack.pop() {
             let node = self.node(n);
             if node.is_leaf() {
-                let (slot, k, dim) = (node.link as usize, node.count() as usize, self.dim);
-                if let Some(j) = (slot * self.cap()..slot * self.cap() + k).find(|&j| self.leaf_ids[j] == id) {
-                    self.leaf_ids[j] = NONE;
-                    self.leaf_coords[j * dim..(j + 1) * dim].fill(f64::NAN);
+                let (slot, k, base) = (node.link as usize, node.count() as usize, node.link as usize * self.cap());
+                if let Some(j) = (0..k).find(|&j| self.leaf_ids[base + j] == id) {
+                    self.leaf_ids[base + j] = NONE;
+                    for axis in 0..self.dim {
+                        let i = self.coord_index(slot, j, axis);
+                        self.leaf_coords[i] = f64::NAN;
+                    }
+                    self.plain[slot] = false;
                     return;
                 }
                 continue;
@@ -791,33 +916,60 @@ impl NearestNeighbors for KdTree {
         // rounding slack of the best; then the caller's distance decides among those.
         let best_sq = Cell::new(f64::INFINITY);
         let mut ties = Ties::default();
-        let (axes, wraps, dim, plane) = (&self.axes, self.any_wraps, self.dim, self.plane);
+        let (axes, wraps, plane) = (&self.axes, self.any_wraps, self.plane);
         let unit = plane == Some([1.0, 1.0]);
-        self.search(query, &|| best_sq.get(), &mut |base, coords| {
+        // The plane's tagged scan needs finite, moderate values throughout (see `plain`).
+        let tagged = match (plane, query) {
+            (Some(w), &[x, y, ..]) if moderate(&[x, y]) && w.iter().all(|v| v.abs() <= MODERATE_WEIGHT) => {
+                Some((w, [x, y]))
+            }
+            _ => None,
+        };
+        self.search(query, &|| best_sq.get(), &mut |points| {
+            if let (Some((w, q)), Layout::Plane { xs, ys, plain: true }) = (tagged, points.layout) {
+                // The leaf's two smallest, tagged with where the smallest is; when no other
+                // point comes within the slack of the smallest, it is the leaf's one
+                // candidate, measured exactly; otherwise the exact scan below decides.
+                let (first, second) = if unit {
+                    plane_tagged_two_smallest::<true>(w, q, xs, ys)
+                } else {
+                    plane_tagged_two_smallest::<false>(w, q, xs, ys)
+                };
+                if !within_tagged_slack(first, best_sq.get()) {
+                    return;
+                }
+                if !within_tagged_slack(second, first) {
+                    let at = (first.to_bits() & TAG_BITS) as usize;
+                    let (Some(&x), Some(&y)) = (xs.get(at), ys.get(at)) else {
+                        return;
+                    };
+                    let f = bound_sq(axes, false, &[q[0], q[1]], &[x, y]);
+                    if within_slack(f, best_sq.get()) {
+                        best_sq.set(f.min(best_sq.get()));
+                        // The id is read now, not after the search: its load (often a cache
+                        // miss) overlaps with the rest of the search instead of adding to it.
+                        ties.push(self.leaf_ids[points.base + at], f);
+                    }
+                    return;
+                }
+            }
             // The leaf's two nearest first; each point again only when the two are within
             // rounding of each other (one candidate per leaf is the rule).
-            let (first, second, at) = match (plane, query) {
-                // The point robot's weights are 1: a scan without the multiplications.
-                (Some(w), &[x, y, ..]) if unit => plane_two_smallest::<true>(w, [x, y], coords),
-                (Some(w), &[x, y, ..]) => plane_two_smallest::<false>(w, [x, y], coords),
-                _ => two_smallest(coords, dim, |c| bound_sq(axes, wraps, query, c)),
-            };
+            let (first, second, at) = two_smallest(&points, |c| bound_sq(axes, wraps, query, c));
             if !within_slack(first, best_sq.get()) {
                 return;
             }
             let best = first.min(best_sq.get());
             best_sq.set(best);
             if within_slack(second, best) {
-                for (j, c) in coords.chunks_exact(dim).enumerate() {
+                points.for_each(|j, c| {
                     let f = bound_sq(axes, wraps, query, c);
                     if within_slack(f, best) {
-                        ties.push(self.leaf_ids[base + j], f);
+                        ties.push(self.leaf_ids[points.base + j], f);
                     }
-                }
+                });
             } else {
-                // The id is read now, not after the search: its load (often a cache miss)
-                // overlaps with the rest of the search instead of adding to it.
-                ties.push(self.leaf_ids[base + at], first);
+                ties.push(self.leaf_ids[points.base + at], first);
             }
         });
         let limit = best_sq.get();
@@ -839,37 +991,37 @@ impl NearestNeighbors for KdTree {
         // the bound is measured by the caller's distance.
         let best: Cell<Option<(u32, f64)>> = Cell::new(None);
         let best_sq = Cell::new(f64::INFINITY);
-        let (axes, wraps, dim) = (&self.axes, self.any_wraps, self.dim);
-        self.search(query, &|| best_sq.get(), &mut |base, coords| {
-            for (j, c) in coords.chunks_exact(dim).enumerate() {
+        let (axes, wraps) = (&self.axes, self.any_wraps);
+        self.search(query, &|| best_sq.get(), &mut |points| {
+            points.for_each(|j, c| {
                 if !within_slack(bound_sq(axes, wraps, query, c), best_sq.get()) {
-                    continue;
+                    return;
                 }
-                let id = self.leaf_ids[base + j];
+                let id = self.leaf_ids[points.base + j];
                 let d = dist(id);
                 if best.get().is_none_or(|(bid, bd)| d < bd || (d == bd && id < bid)) {
                     best.set(Some((id, d)));
                     best_sq.set(d * d);
                 }
-            }
+            });
         });
         best.get()
     }
 
     fn within(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
         let mut out = Vec::new();
-        let (axes, wraps, dim) = (&self.axes, self.any_wraps, self.dim);
+        let (axes, wraps) = (&self.axes, self.any_wraps);
         let r_sq = radius * radius;
         let leaf_ids = &self.leaf_ids;
-        self.search(query, &|| r_sq, &mut |base, coords| {
-            for (j, c) in coords.chunks_exact(dim).enumerate() {
+        self.search(query, &|| r_sq, &mut |points| {
+            points.for_each(|j, c| {
                 if within_slack(bound_sq(axes, wraps, query, c), r_sq) {
-                    let id = leaf_ids[base + j];
+                    let id = leaf_ids[points.base + j];
                     if dist(id) <= radius {
                         out.push(id);
                     }
                 }
-            }
+            });
         });
         out.sort_unstable();
         out
@@ -891,15 +1043,15 @@ impl NearestNeighbors for KdTree {
             }
         };
         let mut fringe: Vec<Cand> = Vec::new();
-        let (axes, wraps, dim) = (&self.axes, self.any_wraps, self.dim);
+        let (axes, wraps) = (&self.axes, self.any_wraps);
         let leaf_ids = &self.leaf_ids;
-        self.search(query, &kth, &mut |base, coords| {
-            for (j, p) in coords.chunks_exact(dim).enumerate() {
+        self.search(query, &kth, &mut |points| {
+            points.for_each(|j, p| {
                 let d = bound_sq(axes, wraps, query, p);
                 if d.is_nan() || !within_slack(d, kth()) {
-                    continue;
+                    return;
                 }
-                let c = Cand { d, id: leaf_ids[base + j] };
+                let c = Cand { d, id: leaf_ids[points.base + j] };
                 let mut h = heap.borrow_mut();
                 let out = if h.len() < k {
                     h.push(c);
@@ -917,7 +1069,7 @@ impl NearestNeighbors for KdTree {
                         fringe.push(o);
                     }
                 }
-            }
+            });
         });
         let limit = kth();
         let mut all: Vec<(f64, u32)> = heap
@@ -954,5 +1106,68 @@ impl Ties {
     }
     fn iter(&self) -> impl Iterator<Item = (u32, f64)> + '_ {
         self.small[..self.n.min(self.small.len())].iter().chain(&self.more).copied()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{ChaChaSource, PlannerRng};
+
+    /// What the plane's search relies on from the tagged scan, on random leaves with exact
+    /// ties, zero and subnormal distances and moderate extremes: the smallest tagged value
+    /// names a point of exactly smallest distance unless the runner-up is within the
+    /// tagged slack, every point within the exact slack of the smallest makes the
+    /// runner-up so, and the tagged smallest passes every limit the exact smallest passes.
+    #[test]
+    fn the_tagged_scan_names_the_smallest_and_flags_every_near_tie() {
+        let mut rng = ChaChaSource::new(5);
+        let pick = |rng: &mut ChaChaSource| -> f64 {
+            match rng.below(6) {
+                0 => 1e-160 * rng.below(3) as f64,
+                1 => rng.below(4) as f64 * 0.5,
+                2 => MODERATE * rng.uniform(-1.0, 1.0),
+                _ => rng.uniform(-3.0, 3.0),
+            }
+        };
+        for case in 0..20_000 {
+            let n = rng.below(PLANE_BUCKET as u64 + 2) as usize;
+            let w = if case % 2 == 0 { [1.0, 1.0] } else { [rng.uniform(0.0, 3.0), MODERATE_WEIGHT * rng.random()] };
+            let q = [pick(&mut rng), pick(&mut rng)];
+            let (xs, ys): (Vec<f64>, Vec<f64>) = (0..n).map(|_| (pick(&mut rng), pick(&mut rng))).unzip();
+            let exact: Vec<f64> = xs
+                .iter()
+                .zip(&ys)
+                .map(|(&x, &y)| {
+                    let (a, b) = ((q[0] - x) * w[0], (q[1] - y) * w[1]);
+                    a * a + b * b
+                })
+                .collect();
+            let (first, second) = if w == [1.0, 1.0] {
+                plane_tagged_two_smallest::<true>(w, q, &xs, &ys)
+            } else {
+                plane_tagged_two_smallest::<false>(w, q, &xs, &ys)
+            };
+            if n == 0 {
+                assert_eq!((first, second), (f64::INFINITY, f64::INFINITY));
+                continue;
+            }
+            assert!(exact.iter().all(|f| f.is_finite()), "case {case}: a moderate leaf gave an infinite distance");
+            let min = exact.iter().copied().fold(f64::INFINITY, f64::min);
+            let at = (first.to_bits() & TAG_BITS) as usize;
+            assert!(at < n, "case {case}: tag {at} of {n} points");
+            let tie = within_tagged_slack(second, first);
+            assert!(tie || exact[at] == min, "case {case}: {at} is not the smallest and no tie is flagged");
+            for (j, &f) in exact.iter().enumerate() {
+                if j != at && within_slack(f, exact[at]) {
+                    assert!(tie, "case {case}: point {j} within the slack of {at}, not flagged");
+                }
+            }
+            for limit in [min, min * (1.0 - 1e-10), min * 0.5, 0.0, f64::INFINITY] {
+                if within_slack(min, limit) {
+                    assert!(within_tagged_slack(first, limit), "case {case}: limit {limit}");
+                }
+            }
+        }
     }
 }

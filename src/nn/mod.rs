@@ -275,4 +275,48 @@ mod tests {
         assert_eq!(kd.within(&q, 0.0, &dist), lin.within(&q, 0.0, &dist));
         assert_eq!(kd.k_nearest(&q, 1200, &dist), lin.k_nearest(&q, 1200, &dist));
     }
+
+    /// The plane's tagged scan is for moderate values: points beyond its range (huge,
+    /// infinite), squared distances down in the subnormals, exact ties and immoderate
+    /// queries still give the linear scan's answers, weighted or not.
+    #[test]
+    fn kd_tree_equals_linear_scan_at_extreme_plane_coordinates() {
+        let mut rng = ChaChaSource::new(11);
+        for weights in [[1.0, 1.0], [2.0, 0.5]] {
+            let axes: Vec<crate::space::AxisMetric> =
+                weights.iter().map(|&weight| crate::space::AxisMetric { weight, wraps: false }).collect();
+            let (mut kd, mut lin) = (KdTree::with_axes(axes), LinearScan::default());
+            let mut pts: Vec<[f64; 2]> = Vec::new();
+            let pick = |rng: &mut ChaChaSource| -> f64 {
+                match rng.below(8) {
+                    0 => 1e-160 * rng.below(4) as f64,
+                    1 => rng.below(3) as f64,
+                    2 => 1e120 * (rng.uniform(-1.0, 1.0)),
+                    3 if rng.below(50) == 0 => f64::INFINITY,
+                    4 => 1e100,
+                    _ => rng.uniform(-5.0, 5.0),
+                }
+            };
+            for i in 0..3000 {
+                let p = [pick(&mut rng), pick(&mut rng)];
+                pts.push(p);
+                kd.insert(&p);
+                lin.insert(&p);
+                // (A NaN query is left out: the scan answers its first node at distance
+                // NaN, the tree nothing; planners never ask one.)
+                let q = match i % 5 {
+                    0 => [f64::INFINITY, 1.0],
+                    1 => [1e200, -3.0],
+                    _ => [pick(&mut rng), pick(&mut rng)],
+                };
+                let dist = |id: u32| {
+                    let c = pts[id as usize];
+                    let (a, b) = ((q[0] - c[0]) * weights[0], (q[1] - c[1]) * weights[1]);
+                    (a * a + b * b).sqrt()
+                };
+                assert_eq!(lin.nearest(&q, &dist), kd.nearest(&q, &dist), "weights {weights:?} query {i} {q:?}");
+            }
+            kd.check_structure();
+        }
+    }
 }
