@@ -115,6 +115,9 @@ pub struct KdTree {
     free_slots: Vec<u32>,
     /// Scratch for inserts and rebuilds (kept to avoid reallocating).
     path: Vec<u32>,
+    /// [`depth_limit`](Self::depth_limit) and the `len / bucket` it was computed for (it
+    /// changes only when that does, so a logarithm every `bucket` inserts, not every one).
+    depth_limit_at: (usize, usize),
     scratch_ids: Vec<u32>,
     scratch_coords: Vec<f64>,
 }
@@ -362,6 +365,7 @@ impl KdTree {
             free_pairs: Vec::new(),
             free_slots: Vec::new(),
             path: Vec::new(),
+            depth_limit_at: (usize::MAX, 0),
             scratch_ids: Vec::new(),
             scratch_coords: Vec::new(),
         }
@@ -813,9 +817,13 @@ impl KdTree {
     }
 
     /// The deepest a leaf may sit before the path to it is searched for a scapegoat.
-    fn depth_limit(&self) -> usize {
-        let leaves = (self.len / self.bucket).max(1) as f64;
-        (leaves.ln() / (1.0 / ALPHA).ln()).ceil() as usize + 2
+    fn depth_limit(&mut self) -> usize {
+        let full = self.len / self.bucket;
+        if self.depth_limit_at.0 != full {
+            let leaves = full.max(1) as f64;
+            self.depth_limit_at = (full, (leaves.ln() / (1.0 / ALPHA).ln()).ceil() as usize + 2);
+        }
+        self.depth_limit_at.1
     }
 }
 
