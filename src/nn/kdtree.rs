@@ -107,8 +107,9 @@ pub struct KdTree {
     /// coordinates and then its `cap` second ones (so that its scan loads vectors).
     leaf_ids: Vec<u32>,
     leaf_coords: Vec<f64>,
-    /// Per leaf slot, in the plane: whether every point in it is [`moderate`] and none is
-    /// removed, so its scan may use [`plane_tagged_two_smallest`].
+    /// Per leaf slot, in the plane: whether every point written to it was [`moderate`], so
+    /// its scan may use [`plane_tagged_two_smallest`] (a removal moves the leaf's last
+    /// point into the gap, so leaves hold no removed points).
     plain: Vec<bool>,
     /// Freed pairs, by their first node.
     free_pairs: Vec<u32>,
@@ -526,7 +527,7 @@ impl KdTree {
         }
     }
 
-    /// A leaf's points (NaN coordinates for removed points, which no comparison accepts).
+    /// A leaf's points.
     #[inline]
     fn leaf(&self, node: &Node) -> LeafPoints<'_> {
         let (slot, n) = (node.link as usize, node.count() as usize);
@@ -596,8 +597,9 @@ impl KdTree {
         }
     }
 
-    /// Rebuilds the subtree at slot `n` balanced, from its own live points (removed ones are
-    /// dropped); returns how many points it dropped, for the ancestors' counts.
+    /// Rebuilds the subtree at slot `n` balanced, from its points (those with a NaN first
+    /// coordinate, which no query's bound accepts, are dropped); returns how many points it
+    /// dropped, for the ancestors' counts.
     fn rebuild(&mut self, n: u32) -> u32 {
         let before = self.size(n);
         self.drain_subtree(n);
@@ -788,6 +790,9 @@ impl KdTree {
                 if let Layout::Plane { plain: true, .. } = points.layout {
                     assert!(all_moderate, "leaf slot {s} marked plain holds a removed or immoderate point");
                 }
+                if let Some(j) = (0..node.count() as usize).find(|&j| t.leaf_ids[points.base + j] == NONE) {
+                    panic!("leaf slot {s} holds a removed point at {j}");
+                }
                 return node.count() as usize;
             }
             let (l, r) = node.children();
@@ -807,13 +812,46 @@ impl KdTree {
         }
     }
 
-    /// Takes `dropped` removed points off the counts of the split nodes `ancestors`.
+    /// Takes `dropped` dropped points off the counts of the split nodes `ancestors`.
     fn uncount(&mut self, ancestors: &[u32], dropped: u32) {
         if dropped > 0 {
             for &a in ancestors {
                 self.sizes[a as usize] -= dropped;
             }
         }
+    }
+
+    /// Removes point `id` (at `coords`) from the subtree at `n`, down every branch whose
+    /// closed cell holds `coords` (a point equal to a split value may sit on either side):
+    /// its leaf's last point takes its place, so leaves hold only live points (and a plain
+    /// leaf stays plain), and the counts on the way back up lose it. Recursion depth is the
+    /// tree's depth. Returns whether it was found.
+    fn remove_under(&mut self, n: u32, id: u32, coords: &[f64]) -> bool {
+        let node = self.node(n);
+        if node.is_leaf() {
+            let (slot, k, base) = (node.link as usize, node.count() as usize, node.link as usize * self.cap());
+            let Some(j) = (0..k).find(|&j| self.leaf_ids[base + j] == id) else {
+                return false;
+            };
+            let last = k - 1;
+            self.leaf_ids[base + j] = self.leaf_ids[base + last];
+            self.leaf_ids[base + last] = NONE;
+            for axis in 0..self.dim {
+                let (to, from) = (self.coord_index(slot, j, axis), self.coord_index(slot, last, axis));
+                self.leaf_coords[to] = self.leaf_coords[from];
+            }
+            self.node_mut(n).meta -= 1;
+            return true;
+        }
+        let (Some(&c), (l, r)) = (coords.get(node.meta as usize), node.children()) else {
+            return false;
+        };
+        let found = (c <= node.value && self.remove_under(l, id, coords))
+            || (c >= node.value && self.remove_under(r, id, coords));
+        if found {
+            self.sizes[n as usize] -= 1;
+        }
+        found
     }
 
     /// The deepest a leaf may sit before the path to it is searched for a scapegoat.
@@ -888,34 +926,8 @@ impl NearestNeighbors for KdTree {
     }
 
     fn remove(&mut self, id: u32, coords: &[f64]) {
-        // Down every branch whose closed cell holds `coords` (a point equal to a split value
-        // may sit on either side).
-        if !self.rooted {
-            return;
-        }
-        let mut stack = vec![0u32];
-        while let Some(n) = stack.pop() {
-            let node = self.node(n);
-            if node.is_leaf() {
-                let (slot, k, base) = (node.link as usize, node.count() as usize, node.link as usize * self.cap());
-                if let Some(j) = (0..k).find(|&j| self.leaf_ids[base + j] == id) {
-                    self.leaf_ids[base + j] = NONE;
-                    for axis in 0..self.dim {
-                        let i = self.coord_index(slot, j, axis);
-                        self.leaf_coords[i] = f64::NAN;
-                    }
-                    self.plain[slot] = false;
-                    return;
-                }
-                continue;
-            }
-            let (c, (l, r)) = (coords[node.meta as usize], node.children());
-            if c <= node.value {
-                stack.push(l);
-            }
-            if c >= node.value {
-                stack.push(r);
-            }
+        if self.rooted {
+            self.remove_under(0, id, coords);
         }
     }
 
