@@ -10,7 +10,7 @@
 //! caller's own distance decide among those, ties to the smallest id: answers are the linear
 //! scan's to the bit, with about one call of the caller's distance per query.
 
-use super::NearestNeighbors;
+use super::{linear, NearestNeighbors};
 use crate::space::AxisMetric;
 use std::cell::{Cell, RefCell};
 use std::cmp::Ordering;
@@ -93,6 +93,14 @@ pub struct KdTree {
     /// SE(2) with 128 ran 5 % slower, so other spaces keep 32.
     bucket: usize,
     len: usize,
+    /// Live points with a coordinate that is not finite. While there is one, or for a query
+    /// that is not finite, a distance may be NaN, which the linear scan ranks by its own
+    /// rules (a first node at NaN is its answer): the tree then answers by the scan itself.
+    non_finite: usize,
+    /// Live points with a coordinate that is not [`moderate`] (those of `non_finite`
+    /// included): while there is one, the plane's search takes the general walk, whose
+    /// bounds survive overflowing squares.
+    immoderate: usize,
     /// Whether node 0, the root, exists (the tree holds a point).
     rooted: bool,
     pairs: Vec<Pair>,
@@ -175,6 +183,12 @@ fn plane_box_sq(w: [f64; 2], q: [f64; 2], b: &[f64]) -> f64 {
 /// the tagged scan needs.
 const MODERATE: f64 = 1e100;
 const MODERATE_WEIGHT: f64 = 1e50;
+
+/// Whether every coordinate is finite.
+#[inline]
+fn finite(c: &[f64]) -> bool {
+    c.iter().all(|v| v.is_finite())
+}
 
 /// Whether every coordinate is finite and at most [`MODERATE`] in magnitude.
 #[inline]
@@ -356,6 +370,8 @@ impl KdTree {
             bucket,
             axes,
             len: 0,
+            non_finite: 0,
+            immoderate: 0,
             rooted: false,
             pairs: Vec::new(),
             sizes: Vec::new(),
@@ -370,6 +386,41 @@ impl KdTree {
             scratch_ids: Vec::new(),
             scratch_coords: Vec::new(),
         }
+    }
+
+    /// Live points with a coordinate that is not finite (tests).
+    #[cfg(test)]
+    pub(crate) fn non_finite_points(&self) -> usize {
+        self.non_finite
+    }
+
+    /// Whether a query must be answered by the linear scan's own rules (see
+    /// [`non_finite`](Self::non_finite)).
+    #[inline]
+    fn needs_scan(&self, query: &[f64]) -> bool {
+        self.non_finite > 0 || !finite(query)
+    }
+
+    /// Every live id, in increasing order (`O(n log n)`: for [`needs_scan`](Self::needs_scan)).
+    fn live_ids(&self) -> Vec<u32> {
+        let mut ids = Vec::with_capacity(self.len);
+        if self.rooted {
+            let mut stack = vec![0u32];
+            while let Some(n) = stack.pop() {
+                let node = self.node(n);
+                if node.is_leaf() {
+                    if node.link != NONE {
+                        let points = self.leaf(&node);
+                        points.for_each(|j, _| ids.push(self.leaf_ids[points.base + j]));
+                    }
+                } else {
+                    let (l, r) = node.children();
+                    stack.extend([l, r]);
+                }
+            }
+        }
+        ids.sort_unstable();
+        ids
     }
 
     /// The depth of the deepest leaf (0 for a single leaf); `O(log n)` by construction.
@@ -560,32 +611,19 @@ impl KdTree {
     /// Moves every point under `n` into the scratch arrays and frees the subtree's nodes
     /// (except `n` itself) and leaf slots.
     fn drain_subtree(&mut self, n: u32) {
-        self.scratch_ids.clear();
-        self.scratch_coords.clear();
+        let (mut ids, mut coords) = (std::mem::take(&mut self.scratch_ids), std::mem::take(&mut self.scratch_coords));
+        ids.clear();
+        coords.clear();
         let mut stack = vec![n];
         while let Some(m) = stack.pop() {
             let node = self.node(m);
             if node.is_leaf() {
-                let (slot, k, cap) = (node.link as usize, node.count() as usize, self.cap());
-                let ids = &self.leaf_ids[slot * cap..slot * cap + k];
-                let block = &self.leaf_coords[slot * cap * self.dim..(slot + 1) * cap * self.dim];
-                if self.plane.is_some() {
-                    for (j, &id) in ids.iter().enumerate() {
-                        let (x, y) = (block[j], block[cap + j]);
-                        if !x.is_nan() {
-                            self.scratch_ids.push(id);
-                            self.scratch_coords.extend_from_slice(&[x, y]);
-                        }
-                    }
-                } else {
-                    for (&id, c) in ids.iter().zip(block.chunks_exact(self.dim)) {
-                        if !c[0].is_nan() {
-                            self.scratch_ids.push(id);
-                            self.scratch_coords.extend_from_slice(c);
-                        }
-                    }
-                }
                 if node.link != NONE {
+                    let points = self.leaf(&node);
+                    points.for_each(|j, c| {
+                        ids.push(self.leaf_ids[points.base + j]);
+                        coords.extend_from_slice(c);
+                    });
                     self.free_slots.push(node.link);
                 }
             } else {
@@ -595,13 +633,11 @@ impl KdTree {
                 self.free_pairs.push(l);
             }
         }
+        (self.scratch_ids, self.scratch_coords) = (ids, coords);
     }
 
-    /// Rebuilds the subtree at slot `n` balanced, from its points (those with a NaN first
-    /// coordinate, which no query's bound accepts, are dropped); returns how many points it
-    /// dropped, for the ancestors' counts.
-    fn rebuild(&mut self, n: u32) -> u32 {
-        let before = self.size(n);
+    /// Rebuilds the subtree at slot `n` balanced, from its points.
+    fn rebuild(&mut self, n: u32) {
         self.drain_subtree(n);
         let ids = std::mem::take(&mut self.scratch_ids);
         let coords = std::mem::take(&mut self.scratch_coords);
@@ -609,7 +645,6 @@ impl KdTree {
         self.build(n, &mut order, &ids, &coords);
         self.scratch_ids = ids;
         self.scratch_coords = coords;
-        before - self.size(n)
     }
 
     /// Builds a balanced subtree into node `n` over the points `order` indexes in
@@ -689,7 +724,9 @@ impl KdTree {
         self.visit(near, q, offsets, rd, reach, leaf);
         let old = offsets[axis];
         let new = far_gap.max(old);
-        let rd_far = rd - old * old + new * new;
+        // Never below `rd`, the bound of the cell that holds the far side: once squares
+        // overflow, `inf - inf` would be NaN and prune a cell that may hold the answer.
+        let rd_far = (rd - old * old + new * new).max(rd);
         if within_slack(rd_far, reach()) {
             offsets[axis] = new;
             self.visit(far, q, offsets, rd_far, reach, leaf);
@@ -726,6 +763,7 @@ impl KdTree {
         let far_gap = (q[axis] - node.value).abs().max(0.0) * w[axis];
         let old = offsets[axis];
         let new = far_gap.max(old);
+        // (No overflow: `search` takes this way only for moderate values.)
         let rd_far = rd - old * old + new * new;
         if within_slack(rd_far, reach()) {
             offsets[axis] = new;
@@ -738,8 +776,12 @@ impl KdTree {
         if !self.rooted {
             return;
         }
+        // The plane's own walk when no square can overflow (moderate points, query and
+        // weights: every squared bound below 8e300).
         if let (Some(w), &[x, y, ..]) = (self.plane, q) {
-            return self.visit_plane(0, w, [x, y], [0.0; 2], 0.0, reach, leaf);
+            if self.immoderate == 0 && moderate(&[x, y]) && w[0].abs().max(w[1].abs()) <= MODERATE_WEIGHT {
+                return self.visit_plane(0, w, [x, y], [0.0; 2], 0.0, reach, leaf);
+            }
         }
         let mut small = [0.0f64; 64];
         let mut big = Vec::new();
@@ -782,7 +824,8 @@ impl KdTree {
                     all_moderate &= id != NONE && moderate(c);
                     if id != NONE {
                         assert!(seen.insert(id), "point {id} in two leaves");
-                        for i in 0..t.dim {
+                        // (A NaN coordinate is in no box: no bound accepts it.)
+                        for i in (0..t.dim).filter(|&i| !c[i].is_nan()) {
                             assert!(b[i] <= c[i] && c[i] <= b[t.dim + i], "point {id} outside its leaf box");
                         }
                     }
@@ -812,15 +855,6 @@ impl KdTree {
         }
     }
 
-    /// Takes `dropped` dropped points off the counts of the split nodes `ancestors`.
-    fn uncount(&mut self, ancestors: &[u32], dropped: u32) {
-        if dropped > 0 {
-            for &a in ancestors {
-                self.sizes[a as usize] -= dropped;
-            }
-        }
-    }
-
     /// Removes point `id` (at `coords`) from the subtree at `n`, down every branch whose
     /// closed cell holds `coords` (a point equal to a split value may sit on either side):
     /// its leaf's last point takes its place, so leaves hold only live points (and a plain
@@ -846,8 +880,11 @@ impl KdTree {
         let (Some(&c), (l, r)) = (coords.get(node.meta as usize), node.children()) else {
             return false;
         };
-        let found = (c <= node.value && self.remove_under(l, id, coords))
-            || (c >= node.value && self.remove_under(r, id, coords));
+        // Both sides when a comparison is NaN's (a NaN point, or a NaN split value, which a
+        // rebuild over NaN points may choose): either may hold the point.
+        let side = c.partial_cmp(&node.value);
+        let found = (side != Some(Ordering::Greater) && self.remove_under(l, id, coords))
+            || (side != Some(Ordering::Less) && self.remove_under(r, id, coords));
         if found {
             self.sizes[n as usize] -= 1;
         }
@@ -869,6 +906,10 @@ impl NearestNeighbors for KdTree {
     fn insert(&mut self, coords: &[f64]) {
         let id = self.len as u32;
         self.len += 1;
+        if !moderate(coords) {
+            self.immoderate += 1;
+            self.non_finite += usize::from(!finite(coords));
+        }
         let dim = self.dim;
         if !self.rooted {
             let root = self.new_pair();
@@ -908,15 +949,13 @@ impl NearestNeighbors for KdTree {
             if let Some(n) = scapegoat {
                 // The subtree holds the new point's leaf, which the rebuild re-buckets (and
                 // whose node slot it may free): nothing is left to split.
-                let dropped = self.rebuild(n);
-                self.uncount(&path[..path.iter().position(|&p| p == n).unwrap_or(0)], dropped);
+                self.rebuild(n);
                 self.path = path;
                 return;
             }
         }
         if k + 1 > self.bucket {
-            let dropped = self.rebuild(cur);
-            self.uncount(&path, dropped);
+            self.rebuild(cur);
         }
         self.path = path;
     }
@@ -926,12 +965,16 @@ impl NearestNeighbors for KdTree {
     }
 
     fn remove(&mut self, id: u32, coords: &[f64]) {
-        if self.rooted {
-            self.remove_under(0, id, coords);
+        if self.rooted && self.remove_under(0, id, coords) && !moderate(coords) {
+            self.immoderate -= 1;
+            self.non_finite -= usize::from(!finite(coords));
         }
     }
 
     fn nearest(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
+        if self.needs_scan(query) {
+            return linear::scan_nearest(self.live_ids().into_iter(), dist);
+        }
         // By the tree's own (cache-local) squared distance, keeping every point within the
         // rounding slack of the best; then the caller's distance decides among those.
         let best_sq = Cell::new(f64::INFINITY);
@@ -1007,6 +1050,9 @@ impl NearestNeighbors for KdTree {
     }
 
     fn nearest_bounded(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
+        if self.needs_scan(query) {
+            return linear::scan_nearest(self.live_ids().into_iter(), dist);
+        }
         // Prune by the bound against the best true distance so far; every point that survives
         // the bound is measured by the caller's distance.
         let best: Cell<Option<(u32, f64)>> = Cell::new(None);
@@ -1029,6 +1075,9 @@ impl NearestNeighbors for KdTree {
     }
 
     fn within(&self, query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
+        if self.needs_scan(query) {
+            return linear::scan_within(self.live_ids().into_iter(), radius, dist);
+        }
         let mut out = Vec::new();
         let (axes, wraps) = (&self.axes, self.any_wraps);
         let r_sq = radius * radius;
@@ -1048,6 +1097,9 @@ impl NearestNeighbors for KdTree {
     }
 
     fn k_nearest(&self, query: &[f64], k: usize, dist: &dyn Fn(u32) -> f64) -> Vec<(f64, u32)> {
+        if self.needs_scan(query) {
+            return linear::scan_k_nearest(self.live_ids().into_iter(), k, dist);
+        }
         if k == 0 {
             return Vec::new();
         }

@@ -31,29 +31,45 @@ impl NearestNeighbors for LinearScan {
         self.len
     }
     fn nearest(&self, _query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
-        let mut best: Option<(u32, f64)> = None;
-        for id in self.live() {
-            let d = dist(id);
-            if best.is_none_or(|(_, bd)| d < bd) {
-                best = Some((id, d));
-            }
-        }
-        best
+        scan_nearest(self.live(), dist)
     }
     fn nearest_bounded(&self, query: &[f64], dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
         self.nearest(query, dist)
     }
     fn within(&self, _query: &[f64], radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
-        self.live().filter(|&id| dist(id) <= radius).collect()
+        scan_within(self.live(), radius, dist)
     }
     fn k_nearest(&self, _query: &[f64], k: usize, dist: &dyn Fn(u32) -> f64) -> Vec<(f64, u32)> {
-        let mut all: Vec<(f64, u32)> = self.live().map(|id| (dist(id), id)).collect();
-        let order = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-        if k < all.len() {
-            all.select_nth_unstable_by(k, order);
-            all.truncate(k);
-        }
-        all.sort_by(order);
-        all
+        scan_k_nearest(self.live(), k, dist)
     }
+}
+
+/// The scan's nearest over `ids` (increasing): the first minimum, so a first node at
+/// distance NaN stays the answer (no distance is less than NaN) and later NaNs never win.
+pub(super) fn scan_nearest(ids: impl Iterator<Item = u32>, dist: &dyn Fn(u32) -> f64) -> Option<(u32, f64)> {
+    let mut best: Option<(u32, f64)> = None;
+    for id in ids {
+        let d = dist(id);
+        if best.is_none_or(|(_, bd)| d < bd) {
+            best = Some((id, d));
+        }
+    }
+    best
+}
+
+/// The scan's ball query over `ids` (increasing), in id order.
+pub(super) fn scan_within(ids: impl Iterator<Item = u32>, radius: f64, dist: &dyn Fn(u32) -> f64) -> Vec<u32> {
+    ids.filter(|&id| dist(id) <= radius).collect()
+}
+
+/// The scan's `k` smallest `(dist, id)` over `ids`, ordered by `f64::total_cmp` and then id.
+pub(super) fn scan_k_nearest(ids: impl Iterator<Item = u32>, k: usize, dist: &dyn Fn(u32) -> f64) -> Vec<(f64, u32)> {
+    let mut all: Vec<(f64, u32)> = ids.map(|id| (dist(id), id)).collect();
+    let order = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    if k < all.len() {
+        all.select_nth_unstable_by(k, order);
+        all.truncate(k);
+    }
+    all.sort_by(order);
+    all
 }

@@ -276,8 +276,8 @@ mod tests {
         assert_eq!(kd.k_nearest(&q, 1200, &dist), lin.k_nearest(&q, 1200, &dist));
     }
 
-    /// The plane's tagged scan is for moderate values: points beyond its range (huge,
-    /// infinite), squared distances down in the subnormals, exact ties and immoderate
+    /// The plane's tagged scan is for moderate values: points beyond its range (up to
+    /// 1e300, where squares overflow), squared distances down in the subnormals, exact ties and immoderate
     /// queries still give the linear scan's answers, weighted or not.
     #[test]
     fn kd_tree_equals_linear_scan_at_extreme_plane_coordinates() {
@@ -292,7 +292,7 @@ mod tests {
                     0 => 1e-160 * rng.below(4) as f64,
                     1 => rng.below(3) as f64,
                     2 => 1e120 * (rng.uniform(-1.0, 1.0)),
-                    3 if rng.below(50) == 0 => f64::INFINITY,
+                    3 => 1e300 * (rng.uniform(-1.0, 1.0)),
                     4 => 1e100,
                     _ => rng.uniform(-5.0, 5.0),
                 }
@@ -302,10 +302,9 @@ mod tests {
                 pts.push(p);
                 kd.insert(&p);
                 lin.insert(&p);
-                // (A NaN query is left out: the scan answers its first node at distance
-                // NaN, the tree nothing; planners never ask one.)
+                // (Infinite and NaN values: the next test.)
                 let q = match i % 5 {
-                    0 => [f64::INFINITY, 1.0],
+                    0 => [1e300, 1.0],
                     1 => [1e200, -3.0],
                     _ => [pick(&mut rng), pick(&mut rng)],
                 };
@@ -317,6 +316,75 @@ mod tests {
                 assert_eq!(lin.nearest(&q, &dist), kd.nearest(&q, &dist), "weights {weights:?} query {i} {q:?}");
             }
             kd.check_structure();
+        }
+    }
+
+    /// Infinite and NaN coordinates, in points or queries, make NaN distances, which the
+    /// scan ranks by its own rules (a first node at NaN is its answer, later NaNs never
+    /// win, `total_cmp` orders them in `k_nearest`): the tree gives the same answers, also
+    /// after removals, and its own again once the last such point is removed.
+    #[test]
+    fn kd_tree_answers_as_the_scan_with_nan_and_infinity() {
+        let mut rng = ChaChaSource::new(12);
+        let pick = |rng: &mut ChaChaSource| -> f64 {
+            match rng.below(40) {
+                0 => f64::NAN,
+                1 => -f64::NAN,
+                2 => f64::INFINITY,
+                3 => f64::NEG_INFINITY,
+                _ => rng.uniform(-5.0, 5.0),
+            }
+        };
+        let (mut kd, mut lin) = (KdTree::new(2), LinearScan::default());
+        let mut pts: Vec<[f64; 2]> = Vec::new();
+        let mut removed = vec![false; 2000];
+        for i in 0..2000 {
+            // The first node is at NaN half the time the scan is asked.
+            let p = if i == 0 { [f64::NAN, 0.0] } else { [pick(&mut rng), pick(&mut rng)] };
+            pts.push(p);
+            kd.insert(&p);
+            lin.insert(&p);
+            if i % 7 == 3 {
+                let id = rng.below(i as u64 + 1) as usize;
+                if !removed[id] {
+                    removed[id] = true;
+                    kd.remove(id as u32, &pts[id]);
+                    lin.remove(id as u32, &pts[id]);
+                }
+            }
+            let q = match i % 4 {
+                0 => [f64::NAN, 1.0],
+                1 => [f64::INFINITY, pick(&mut rng)],
+                _ => [pick(&mut rng), pick(&mut rng)],
+            };
+            let dist = |id: u32| python_dist(&pts[id as usize], &q);
+            let what = format!("query {i} {q:?}");
+            assert_eq!(kd.nearest(&q, &dist).map(|(id, _)| id), lin.nearest(&q, &dist).map(|(id, _)| id), "{what}");
+            assert_eq!(
+                kd.nearest_bounded(&q, &dist).map(|(id, _)| id),
+                lin.nearest_bounded(&q, &dist).map(|(id, _)| id),
+                "{what}"
+            );
+            assert_eq!(kd.within(&q, 3.0, &dist), lin.within(&q, 3.0, &dist), "{what}");
+            let ids = |v: Vec<(f64, u32)>| v.into_iter().map(|(_, id)| id).collect::<Vec<_>>();
+            assert_eq!(ids(kd.k_nearest(&q, 9, &dist)), ids(lin.k_nearest(&q, 9, &dist)), "{what}");
+        }
+        kd.check_structure();
+        // Every non-finite point removed: the tree's own search again, the same answers.
+        for (id, p) in pts.iter().enumerate() {
+            if !removed[id] && !p.iter().all(|v| v.is_finite()) {
+                removed[id] = true;
+                kd.remove(id as u32, p);
+                lin.remove(id as u32, p);
+            }
+        }
+        assert_eq!(kd.non_finite_points(), 0);
+        kd.check_structure();
+        for _ in 0..500 {
+            let q = [rng.uniform(-6.0, 6.0), rng.uniform(-6.0, 6.0)];
+            let dist = |id: u32| python_dist(&pts[id as usize], &q);
+            assert_eq!(kd.nearest(&q, &dist), lin.nearest(&q, &dist));
+            assert_eq!(kd.k_nearest(&q, 9, &dist), lin.k_nearest(&q, 9, &dist));
         }
     }
 }
