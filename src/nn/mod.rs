@@ -276,17 +276,20 @@ mod tests {
         assert_eq!(kd.k_nearest(&q, 1200, &dist), lin.k_nearest(&q, 1200, &dist));
     }
 
-    /// The plane's tagged scan is for moderate values: points beyond its range (up to
-    /// 1e300, where squares overflow), squared distances down in the subnormals, exact ties and immoderate
-    /// queries still give the linear scan's answers, weighted or not.
+    /// The plane's tagged scan and walk are for moderate values: points beyond their range
+    /// (up to 1e300, where squares overflow and the far-side bound must not turn NaN),
+    /// squared distances down in the subnormals, exact ties and immoderate queries still
+    /// give the linear scan's answers, weighted or not, in the plane and in three axes.
     #[test]
-    fn kd_tree_equals_linear_scan_at_extreme_plane_coordinates() {
+    fn kd_tree_equals_linear_scan_at_extreme_coordinates() {
         let mut rng = ChaChaSource::new(11);
-        for weights in [[1.0, 1.0], [2.0, 0.5]] {
+        // The plane (its own walk and scans), weighted or not, and three axes (the general
+        // walk).
+        for weights in [vec![1.0, 1.0], vec![2.0, 0.5], vec![1.0, 1.0, 1.0], vec![0.5, 3.0, 1.0]] {
             let axes: Vec<crate::space::AxisMetric> =
                 weights.iter().map(|&weight| crate::space::AxisMetric { weight, wraps: false }).collect();
             let (mut kd, mut lin) = (KdTree::with_axes(axes), LinearScan::default());
-            let mut pts: Vec<[f64; 2]> = Vec::new();
+            let mut pts: Vec<Vec<f64>> = Vec::new();
             let pick = |rng: &mut ChaChaSource| -> f64 {
                 match rng.below(8) {
                     0 => 1e-160 * rng.below(4) as f64,
@@ -297,23 +300,30 @@ mod tests {
                     _ => rng.uniform(-5.0, 5.0),
                 }
             };
+            let dim = weights.len();
             for i in 0..3000 {
-                let p = [pick(&mut rng), pick(&mut rng)];
-                pts.push(p);
+                let p: Vec<f64> = (0..dim).map(|_| pick(&mut rng)).collect();
+                pts.push(p.clone());
                 kd.insert(&p);
                 lin.insert(&p);
                 // (Infinite and NaN values: the next test.)
-                let q = match i % 5 {
-                    0 => [1e300, 1.0],
-                    1 => [1e200, -3.0],
-                    _ => [pick(&mut rng), pick(&mut rng)],
-                };
+                let mut q: Vec<f64> = (0..dim).map(|_| pick(&mut rng)).collect();
+                match i % 5 {
+                    0 => q[0] = 1e300,
+                    1 => q[0] = 1e200,
+                    _ => {}
+                }
                 let dist = |id: u32| {
-                    let c = pts[id as usize];
-                    let (a, b) = ((q[0] - c[0]) * weights[0], (q[1] - c[1]) * weights[1]);
-                    (a * a + b * b).sqrt()
+                    let c = &pts[id as usize];
+                    let s: f64 = (0..dim).map(|k| ((q[k] - c[k]) * weights[k]).powi(2)).sum();
+                    s.sqrt()
                 };
-                assert_eq!(lin.nearest(&q, &dist), kd.nearest(&q, &dist), "weights {weights:?} query {i} {q:?}");
+                let what = format!("weights {weights:?} query {i} {q:?}");
+                assert_eq!(lin.nearest(&q, &dist), kd.nearest(&q, &dist), "{what}");
+                if i % 10 == 0 {
+                    assert_eq!(lin.k_nearest(&q, 7, &dist), kd.k_nearest(&q, 7, &dist), "{what}");
+                    assert_eq!(lin.within(&q, 1e150, &dist), kd.within(&q, 1e150, &dist), "{what}");
+                }
             }
             kd.check_structure();
         }
