@@ -291,6 +291,7 @@ impl RunSpec {
                 max_draws: self.params.max_iter,
                 sampler: self.params.sampler,
                 lazy: false,
+                time_limit: self.params.time_limit,
             }
             .validate()?;
         }
@@ -879,6 +880,7 @@ fn grid_astar<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S)
         resolution: spec.resolution,
         max_expansions: spec.params.max_iter,
         robot_radius,
+        time_limit: spec.params.time_limit,
     };
     let (start, goal) = ([map.start[0], map.start[1]], [map.goal[0], map.goal[1]]);
     let started = Instant::now();
@@ -1048,6 +1050,7 @@ where
                 max_draws: spec.params.max_iter,
                 sampler: spec.params.sampler,
                 lazy: spec.planner == PlannerKind::LazyPrm,
+                time_limit: spec.params.time_limit,
             };
             crate::planner::prm::plan(problem.space, problem.checker, queries, &params, rng, sink)?
         }

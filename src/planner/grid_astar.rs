@@ -23,6 +23,9 @@ pub struct GridParams {
     /// The robot's radius: a cell is blocked if an obstacle comes within it (0: a point robot).
     #[serde(default)]
     pub robot_radius: f64,
+    /// Wall-clock budget, seconds, checked before each expansion.
+    #[serde(default)]
+    pub time_limit: Option<f64>,
 }
 
 impl GridParams {
@@ -39,10 +42,7 @@ impl GridParams {
                 format!("{} gives {cells:.0} cells; at most 20 million", self.resolution),
             ));
         }
-        if self.max_expansions == 0 {
-            return Err(ParamError::new("max_iter", "must be at least 1"));
-        }
-        Ok(())
+        super::validate_budget(0.0, self.max_expansions, self.time_limit)
     }
 }
 
@@ -207,6 +207,11 @@ pub fn plan<S: EventSink<[f64; 2]>>(
 ) -> Result<PlanResult<[f64; 2]>, ParamError> {
     params.validate(bounds)?;
     let clock = Instant::now();
+    let deadline = super::deadline(params.time_limit);
+    let mut recorded = serde_json::json!({"resolution": params.resolution, "max_iter": params.max_expansions});
+    if let (Some(t), Some(o)) = (params.time_limit, recorded.as_object_mut()) {
+        o.insert("time_limit".into(), t.into());
+    }
     emit!(
         sink,
         Event::RunStarted(RunStarted {
@@ -215,7 +220,7 @@ pub fn plan<S: EventSink<[f64; 2]>>(
             space: "point2".into(),
             rng: "none".into(),
             seed,
-            params: serde_json::json!({"resolution": params.resolution, "max_iter": params.max_expansions}),
+            params: recorded,
             start,
             goal,
         })
@@ -242,7 +247,8 @@ pub fn plan<S: EventSink<[f64; 2]>>(
     let mut seq = 0u64;
     let mut expansions = 0u64;
     let mut found = false;
-    let mut interrupted = false;
+    // Why the search stopped early (an interrupt, the time budget), if it did.
+    let mut stopped: Option<OutcomeKind> = None;
     if grid.free(s.0 as isize, s.1 as isize) && grid.free(t.0 as isize, t.1 as isize) {
         g[idx(s)] = 0.0;
         open.push(Open { f: grid.octile(s, t), g: 0.0, seq, cell: idx(s) });
@@ -254,8 +260,8 @@ pub fn plan<S: EventSink<[f64; 2]>>(
         if expansions >= params.max_expansions {
             break;
         }
-        if super::should_stop(sink) {
-            interrupted = true;
+        if let Some(why) = super::budget_stop(sink, deadline) {
+            stopped = Some(why);
             break;
         }
         closed[cell] = true;
@@ -306,11 +312,10 @@ pub fn plan<S: EventSink<[f64; 2]>>(
         path.dedup();
         let length = crate::space::polyline_length(&path);
         Outcome::Solved { path, length }
-    } else if interrupted {
-        Outcome::NoSolution { budget: OutcomeKind::Interrupted }
     } else {
-        Outcome::NoSolution { budget: OutcomeKind::IterationBudget }
+        Outcome::NoSolution { budget: stopped.unwrap_or(OutcomeKind::IterationBudget) }
     };
+    let interrupted = stopped == Some(OutcomeKind::Interrupted);
     // The grid length (cell to cell), what A* minimised.
     let (best_cost, first) = match &outcome {
         Outcome::Solved { .. } => (Some(g[idx(t)]), Some(expansions)),

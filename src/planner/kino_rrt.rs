@@ -27,7 +27,7 @@ use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{CarControl, CarSpace, StateSpace};
 use serde::{Deserialize, Serialize};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Which controls a steer tries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -184,7 +184,7 @@ where
     index.insert(&start);
     super::record_root(sink, 0, &start, 0);
     let clock = Instant::now();
-    let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
+    let deadline = super::deadline(params.time_limit);
     let (mut iterations, mut budget, mut reached) = (0u64, OutcomeKind::IterationBudget, None);
     let mut first_seconds = 0.0;
     if space.in_goal_region(&start, &goal, goal_tolerance) {

@@ -58,6 +58,12 @@ pub(crate) fn validate_budget(goal_bias: f64, max_iter: u64, time_limit: Option<
     Ok(())
 }
 
+/// The wall-clock instant a run started now with `time_limit` seconds must stop at (`None`:
+/// no time budget). Every planner takes its deadline from here, at the start of its loop.
+pub(crate) fn deadline(time_limit: Option<f64>) -> Option<std::time::Instant> {
+    time_limit.map(|t| std::time::Instant::now() + std::time::Duration::from_secs_f64(t))
+}
+
 /// Why the run must stop before its next iteration, if it must: an interrupt or the sink
 /// ([`should_stop`]), or the wall-clock `deadline`. Checked once per iteration.
 #[inline(always)]

@@ -37,6 +37,10 @@ pub struct PrmParams {
     /// path, remove those in collision and search again.
     #[serde(default)]
     pub lazy: bool,
+    /// Wall-clock budget for the whole run, seconds: the build and every query's search stop
+    /// at it (a query not answered by then has no path).
+    #[serde(default)]
+    pub time_limit: Option<f64>,
 }
 
 impl PrmParams {
@@ -53,10 +57,7 @@ impl PrmParams {
                 return Err(ParamError::new("prm_radius", format!("must be a finite number > 0, got {r}")));
             }
         }
-        if self.max_draws == 0 {
-            return Err(ParamError::new("max_iter", "must be at least 1"));
-        }
-        Ok(())
+        super::validate_budget(0.0, self.max_draws, self.time_limit)
     }
 }
 
@@ -171,13 +172,18 @@ where
         space.name(),
         rng,
         || {
-            serde_json::json!({"prm_nodes": params.nodes, "k": params.k, "radius": params.radius, "max_iter": params.max_draws,
-                "queries": queries.len()})
+            let mut p = serde_json::json!({"prm_nodes": params.nodes, "k": params.k, "radius": params.radius,
+                "max_iter": params.max_draws, "queries": queries.len()});
+            if let (Some(t), Some(o)) = (params.time_limit, p.as_object_mut()) {
+                o.insert("time_limit".into(), t.into());
+            }
+            p
         },
         &start,
         &goal,
     );
     let clock = Instant::now();
+    let deadline = super::deadline(params.time_limit);
     let index: Box<dyn NearestNeighbors> = match space.axis_metrics() {
         Some(axes) => Box::new(KdTree::with_axes(axes)),
         None => Box::new(LinearScan::default()),
@@ -191,10 +197,11 @@ where
     };
     let mut it = 0;
     let mut placed = 0;
-    let mut interrupted = false;
+    // Why the run stopped early (an interrupt, the time budget), if it did.
+    let mut stopped: Option<OutcomeKind> = None;
     while placed < params.nodes && it < params.max_draws {
-        if super::should_stop(sink) {
-            interrupted = true;
+        if let Some(why) = super::budget_stop(sink, deadline) {
+            stopped = Some(why);
             break;
         }
         it += 1;
@@ -207,16 +214,17 @@ where
     }
     let mut answers = Vec::new();
     for (qi, (s, g)) in queries.iter().enumerate() {
-        if interrupted {
-            break; // the roadmap is unfinished: its queries are not answered
+        if stopped.is_some() {
+            break; // stopped while building, or out of time: later queries are not answered
         }
         it += 1;
         let a = map.add(space, checker, s.clone(), (params.k, params.radius), it, sink);
         let b = map.add(space, checker, g.clone(), (params.k, params.radius), it, sink);
-        let (mut path_ids, mut cost, mut expansions) = astar(space, &map, a, b, qi as u32, it, sink);
+        let search = Search { query: qi as u32, iteration: it, deadline };
+        let (mut path_ids, mut cost, mut expansions) = astar(space, &map, a, b, &search, sink, &mut stopped);
         // Lazy: check the candidate's unchecked edges in order; remove the first in collision
         // and search again (each round removes an edge, so this ends).
-        while let (true, Some(ids)) = (map.lazy, &path_ids) {
+        while let (true, Some(ids), None) = (map.lazy, &path_ids, stopped) {
             let bad = ids.windows(2).map(|w| (w[0], w[1])).find(|&(u, v)| {
                 let key = (u.min(v), u.max(v));
                 if map.valid.contains(&key) {
@@ -237,7 +245,7 @@ where
             super::record_rejection(sink, checker, it, u, &qa, &qb, 0);
             map.adj[u as usize].retain(|&(w, _)| w != v);
             map.adj[v as usize].retain(|&(w, _)| w != u);
-            let (p, c, e) = astar(space, &map, a, b, qi as u32, it, sink);
+            let (p, c, e) = astar(space, &map, a, b, &search, sink, &mut stopped);
             path_ids = p;
             cost = c;
             expansions += e;
@@ -262,9 +270,9 @@ where
     let first = answers.first();
     let outcome = match first.and_then(|a| a.path.as_ref().zip(a.cost)) {
         Some((p, _)) => Outcome::Solved { path: p.clone(), length: space.path_length(p) },
-        None if interrupted => Outcome::NoSolution { budget: OutcomeKind::Interrupted },
-        None => Outcome::NoSolution { budget: OutcomeKind::IterationBudget },
+        None => Outcome::NoSolution { budget: stopped.unwrap_or(OutcomeKind::IterationBudget) },
     };
+    let interrupted = stopped == Some(OutcomeKind::Interrupted);
     let nodes = map.states.len() as u64;
     super::record_finished(sink, it, nodes, &outcome, interrupted);
     let best_cost = first.and_then(|a| a.cost);
@@ -282,16 +290,24 @@ where
     })
 }
 
+/// One query's search: which query, at which iteration, and the run's deadline.
+struct Search {
+    query: u32,
+    iteration: u64,
+    deadline: Option<Instant>,
+}
+
 /// A* from `a` to `b` on the roadmap, straight-line heuristic. Returns the node path, its
-/// cost and the expansions.
+/// cost and the expansions; stops early (no path) when the run's budget says so, setting
+/// `stopped` to why.
 fn astar<Sp, S>(
     space: &Sp,
     map: &Roadmap<Sp::State>,
     a: NodeId,
     b: NodeId,
-    query: u32,
-    it: u64,
+    search: &Search,
     sink: &mut S,
+    stopped: &mut Option<OutcomeKind>,
 ) -> (Option<Vec<NodeId>>, Option<f64>, u32)
 where
     Sp: StateSpace,
@@ -306,9 +322,14 @@ where
     g[a as usize] = 0.0;
     open.push(Open { f: h(a), seq: 0, node: a, g: 0.0 });
     let (mut seq, mut expansions) = (0u64, 0u32);
+    let (query, it) = (search.query, search.iteration);
     while let Some(Open { node: u, g: gu, .. }) = open.pop() {
         if closed[u as usize] || gu > g[u as usize] {
             continue;
+        }
+        if let Some(why) = super::budget_stop(sink, search.deadline) {
+            *stopped = Some(why);
+            return (None, None, expansions);
         }
         closed[u as usize] = true;
         expansions += 1;

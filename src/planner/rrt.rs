@@ -13,7 +13,7 @@ use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{State, StateSpace};
 use serde::{Deserialize, Serialize};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// RRT parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -199,7 +199,7 @@ where
     super::record_root(sink, 0, &problem.start, 0);
     let clock = Instant::now();
     let mut first_seconds = 0.0;
-    let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
+    let deadline = super::deadline(params.time_limit);
     let mut solution: Option<(Vec<Sp::State>, f64, u64)> = None;
     let mut iterations = 0u64;
     let mut budget = OutcomeKind::IterationBudget;

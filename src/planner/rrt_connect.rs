@@ -17,7 +17,7 @@ use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{State, StateSpace};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Both trees: states, parents and costs by global id; one nearest-neighbour index per tree.
 struct Forest<Q, N> {
@@ -113,7 +113,7 @@ where
     }
     let clock = Instant::now();
     let mut first_seconds = 0.0;
-    let deadline = params.time_limit.map(|t| Instant::now() + Duration::from_secs_f64(t));
+    let deadline = super::deadline(params.time_limit);
     let mut active: TreeId = 0;
     let mut iterations = 0;
     let mut budget = OutcomeKind::IterationBudget;

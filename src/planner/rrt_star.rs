@@ -20,7 +20,7 @@ use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{State, StateSpace};
 use serde::{Deserialize, Serialize};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// How the near-set radius counts nodes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -180,7 +180,7 @@ where
     let clock = Instant::now();
     let mut first_seconds = None;
     let mut improvements = Vec::new();
-    let deadline = p.time_limit.map(|s| Instant::now() + Duration::from_secs_f64(s));
+    let deadline = super::deadline(p.time_limit);
     let mut budget = OutcomeKind::IterationBudget;
     let mut iterations = 0;
     let mut stack: Vec<NodeId> = Vec::new();

@@ -37,6 +37,7 @@ fn run<C: MotionChecker<[f64; 2]>>(
                 max_draws: 20_000,
                 sampler: Default::default(),
                 lazy: planner == "lazy-prm",
+                time_limit: None,
             };
             rrtrace::planner::prm::plan(space, &checker, &[(start, goal)], &p, &mut rng, &mut ())
                 .unwrap()
@@ -97,7 +98,7 @@ fn lazy_planners_check_fewer_edges_for_valid_paths() {
             ));
         }
     }
-    crate::cases::check_readme_section("lazy-table", &table);
+    crate::cases::check_reference_section("lazy-table", &table);
 }
 
 #[test]
