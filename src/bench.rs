@@ -9,15 +9,12 @@ use crate::run::{execute_in, RunSpec};
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// A parameter that `--set` can vary.
-pub const GRID_KEYS: [&str; 7] =
-    ["step", "goal_bias", "goal_tol", "max_iter", "shortcut", "rotation_weight", "edge_resolution"];
-
 /// One configuration of a grid: a base spec with some parameters set.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Config {
-    /// `key=value` pairs that differ from the base, in grid order (empty: the base itself).
-    pub label: Vec<(String, f64)>,
+    /// `key=value` of each grid axis that varies (more than one value), in grid order; empty
+    /// when nothing varies.
+    pub label: Vec<(String, String)>,
     /// The spec (its seed is replaced per run).
     #[serde(skip)]
     pub spec: RunSpec,
@@ -27,63 +24,101 @@ pub struct Config {
 }
 
 impl Config {
-    /// `goal_bias=0.05 step=0.5`, or `default`; prefixed by the planner (`rrt-star
-    /// goal_bias=0.05`) when `with_planner`.
+    /// `goal_bias=0.05 step=0.5`; the planner's name when nothing varies; prefixed by the
+    /// planner (`rrt-star goal_bias=0.05`) when `with_planner`. A `planner` axis shows as the
+    /// planner's name alone (`rrt-star goal_bias=0.05`).
     pub fn name(&self) -> String {
-        let params = self.label.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ");
+        let params = self
+            .label
+            .iter()
+            .map(|(k, v)| if k == "planner" { v.clone() } else { format!("{k}={v}") })
+            .collect::<Vec<_>>()
+            .join(" ");
         match (self.with_planner, params.is_empty()) {
-            (true, true) => self.spec.planner.name().to_string(),
+            (_, true) => self.spec.planner.name().to_string(),
             (true, false) => format!("{} {params}", self.spec.planner.name()),
-            (false, true) => "default".into(),
             (false, false) => params,
         }
     }
-}
 
-/// Sets one grid parameter on a spec.
-pub fn set_param(spec: &mut RunSpec, key: &str, value: f64) -> Result<(), ParamError> {
-    let whole = |v: f64| -> Result<u64, ParamError> {
-        if v >= 0.0 && v.fract() == 0.0 && v <= u32::MAX as f64 {
-            Ok(v as u64)
-        } else {
-            Err(ParamError::new(key, format!("must be a whole number, got {v}")))
-        }
-    };
-    match key {
-        "step" => spec.params.step = value,
-        "goal_bias" => spec.params.goal_bias = value,
-        "goal_tol" => spec.goal_tol = value,
-        "max_iter" => spec.params.max_iter = whole(value)?,
-        "shortcut" => spec.shortcut = whole(value)? as u32,
-        "rotation_weight" => spec.rotation_weight = Some(value),
-        "edge_resolution" => {
-            spec.edge_resolution = Some(value);
-            spec.edge_check = crate::scenario::EdgeCheck::Discrete;
-        }
-        other => {
-            return Err(ParamError::new(other, format!("not a grid parameter; use one of {}", GRID_KEYS.join(", "))))
-        }
+    /// The value this configuration gives grid axis `key` (as written on the command line).
+    pub fn value(&self, key: &str) -> Option<&str> {
+        self.label.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
     }
-    spec.validate()
 }
 
-/// The cartesian product of `grid` (key, values) over `base`, first key varying slowest.
-pub fn expand_grid(base: &RunSpec, grid: &[(String, Vec<f64>)]) -> Result<Vec<Config>, ParamError> {
-    let mut configs = vec![Config { label: Vec::new(), spec: base.clone(), with_planner: false }];
-    for (key, values) in grid {
-        let mut next = Vec::new();
-        for c in &configs {
-            for &v in values {
-                let mut spec = c.spec.clone();
-                set_param(&mut spec, key, v)?;
-                let mut label = c.label.clone();
-                label.push((key.clone(), v));
-                next.push(Config { label, spec, with_planner: false });
+/// One axis of a parameter grid: a parameter's name (a `plan` flag's kebab-case as
+/// snake_case: `goal_bias`, `edge_check`, `sampler`) and the values it takes, as written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GridAxis {
+    /// The parameter.
+    pub key: String,
+    /// Its values, in order.
+    pub values: Vec<String>,
+}
+
+/// A grid cell that is not run, and why: its parameters are invalid together (a resolution
+/// beside the certified check), or they have no effect (the same run as an earlier cell).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SkippedCell {
+    /// Every axis's value in this cell, `key=value`.
+    pub cell: String,
+    /// Why it is skipped.
+    pub reason: String,
+}
+
+/// A parameter grid, expanded: the configurations to run and the cells left out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// The configurations, in grid order (first axis varying slowest).
+    pub configs: Vec<Config>,
+    /// The cells not run.
+    pub skipped: Vec<SkippedCell>,
+}
+
+/// The cartesian product of `axes` (first axis varying slowest). `build` turns one cell's
+/// `(key, value)` pairs into its run, or says why the cell cannot run; a cell whose run
+/// records the same planner, random source and parameters as an earlier cell's is skipped as
+/// having no effect. Labels name the axes with more than one value.
+pub fn expand_grid(axes: &[GridAxis], mut build: impl FnMut(&[(String, String)]) -> Result<RunSpec, String>) -> Grid {
+    let mut cells: Vec<Vec<(String, String)>> = vec![Vec::new()];
+    for axis in axes {
+        cells = cells
+            .iter()
+            .flat_map(|cell| {
+                axis.values.iter().map(move |v| {
+                    let mut next = cell.clone();
+                    next.push((axis.key.clone(), v.clone()));
+                    next
+                })
+            })
+            .collect();
+    }
+    let varies = |key: &str| axes.iter().any(|a| a.key == key && a.values.len() > 1);
+    let mut grid = Grid { configs: Vec::new(), skipped: Vec::new() };
+    let mut seen: Vec<(RunSpec, String)> = Vec::new();
+    for cell in cells {
+        let text = cell.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ");
+        let spec = match build(&cell) {
+            Ok(spec) => spec,
+            Err(reason) => {
+                grid.skipped.push(SkippedCell { cell: text, reason });
+                continue;
             }
+        };
+        let same = |(other, _): &&(RunSpec, String)| {
+            other.planner == spec.planner && other.rng == spec.rng && other.params_json() == spec.params_json()
+        };
+        if let Some((_, earlier)) = seen.iter().find(same) {
+            let reason = format!("no effect: the same run as {earlier}");
+            grid.skipped.push(SkippedCell { cell: text, reason });
+            continue;
         }
-        configs = next;
+        seen.push((spec.clone(), text));
+        let label = cell.into_iter().filter(|(k, _)| varies(k)).collect();
+        grid.configs.push(Config { label, spec, with_planner: false });
     }
-    Ok(configs)
+    grid
 }
 
 /// One run's figures.
@@ -273,6 +308,60 @@ pub fn run_grid(
         .collect()
 }
 
+/// One column of `bench --runs-out`: its name and how a run's row fills it. The header and
+/// every row come from [`RUN_COLUMNS`], so they cannot disagree.
+pub type RunColumn = (&'static str, fn(&RunRow) -> String);
+
+fn opt<T: ToString>(v: Option<T>) -> String {
+    v.map_or_else(String::new, |v| v.to_string())
+}
+
+/// The per-run columns after `config`, `seed` and the grid's axes.
+pub const RUN_COLUMNS: &[RunColumn] = &[
+    ("solved", |r| r.solved.to_string()),
+    ("iterations", |r| r.iterations.to_string()),
+    ("nodes", |r| r.nodes.to_string()),
+    ("path_length", |r| opt(r.path_length)),
+    ("shortcut_length", |r| opt(r.shortcut_length)),
+    ("seconds", |r| r.seconds.to_string()),
+    ("first_iteration", |r| opt(r.first_iteration)),
+    ("first_seconds", |r| opt(r.first_seconds)),
+    ("best_cost", |r| opt(r.best_cost)),
+];
+
+/// A CSV field: quoted when it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The `bench --runs-out` CSV: `config,planner,seed`, one column per grid axis but the planner
+/// (the value the run's configuration gives it), then [`RUN_COLUMNS`]; one line per run.
+pub fn runs_csv(configs: &[Config], axes: &[GridAxis], rows: &[RunRow]) -> String {
+    // The planner has its own column.
+    let axes: Vec<&GridAxis> = axes.iter().filter(|a| a.key != "planner").collect();
+    let mut header = vec!["config", "planner", "seed"];
+    header.extend(axes.iter().map(|a| a.key.as_str()));
+    header.extend(RUN_COLUMNS.iter().map(|(name, _)| *name));
+    let mut out = header.join(",");
+    out.push('\n');
+    for r in rows {
+        let c = &configs[r.config];
+        let mut line = vec![csv_field(&c.name()), c.spec.planner.name().to_string(), r.seed.to_string()];
+        // An axis with one value is not in the label: every configuration has that value.
+        line.extend(
+            axes.iter().map(|a| csv_field(c.value(&a.key).or(a.values.first().map(|v| v.as_str())).unwrap_or(""))),
+        );
+        line.extend(RUN_COLUMNS.iter().map(|(_, cell)| cell(r)));
+        out.push_str(&line.join(","));
+        out.push('\n');
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -284,13 +373,35 @@ mod tests {
         assert_eq!(median(&[]), None);
     }
 
+    /// A cell builder as the CLI's, on numbers only: `goal_bias` and `step` set on the tutorial's run.
+    fn numeric_cells(map: &Map) -> impl FnMut(&[(String, String)]) -> Result<RunSpec, String> + '_ {
+        |cell| {
+            let mut spec = RunSpec::defaults(map);
+            for (k, v) in cell {
+                let v: f64 = v.parse().map_err(|_| format!("{v} is not a number"))?;
+                match k.as_str() {
+                    "goal_bias" => spec.params.goal_bias = v,
+                    "step" => spec.params.step = v,
+                    "gamma" => spec.gamma = v,
+                    other => return Err(format!("unknown {other}")),
+                }
+            }
+            spec.validate().map_err(|e| e.to_string())?;
+            Ok(spec)
+        }
+    }
+
+    fn axis(key: &str, values: &[&str]) -> GridAxis {
+        GridAxis { key: key.into(), values: values.iter().map(|v| v.to_string()).collect() }
+    }
+
     #[test]
     fn grid_and_threads_do_not_change_results() {
         let map = Map::parse(include_str!("../maps/tutorial.toml"), "tutorial.toml").unwrap();
-        let base = RunSpec::defaults(&map);
-        let configs =
-            expand_grid(&base, &[("goal_bias".into(), vec![0.0, 0.2]), ("step".into(), vec![0.5, 1.0])]).unwrap();
+        let grid = expand_grid(&[axis("goal_bias", &["0", "0.2"]), axis("step", &["0.5", "1"])], numeric_cells(&map));
+        let configs = grid.configs;
         assert_eq!(configs.len(), 4);
+        assert!(grid.skipped.is_empty());
         assert_eq!(configs[1].name(), "goal_bias=0 step=1");
         let seeds: Vec<u64> = (0..6).collect();
         let strip = |rows: Vec<RunRow>| {
@@ -300,8 +411,36 @@ mod tests {
         let two = strip(run_grid(&map, &configs, &seeds, 3, &|| {}).unwrap());
         assert_eq!(one, two);
         assert_eq!(one.len(), 24);
-        assert!(set_param(&mut base.clone(), "goal_bias", 2.0).is_err());
-        assert!(set_param(&mut base.clone(), "max_iter", 1.5).is_err());
-        assert!(set_param(&mut base.clone(), "colour", 1.0).is_err());
+    }
+
+    #[test]
+    fn invalid_and_ineffective_cells_are_skipped_and_listed() {
+        let map = Map::parse(include_str!("../maps/tutorial.toml"), "tutorial.toml").unwrap();
+        // goal_bias 2 is invalid; gamma does nothing for plain RRT; step does not vary.
+        let axes = [axis("goal_bias", &["0.05", "2"]), axis("gamma", &["4", "6"]), axis("step", &["0.5"])];
+        let grid = expand_grid(&axes, numeric_cells(&map));
+        assert_eq!(grid.configs.len(), 1);
+        // Only the axes that vary are named.
+        assert_eq!(grid.configs[0].name(), "goal_bias=0.05 gamma=4");
+        let skipped: Vec<(&str, &str)> = grid.skipped.iter().map(|s| (s.cell.as_str(), s.reason.as_str())).collect();
+        assert_eq!(skipped.len(), 3);
+        assert_eq!(skipped[0].0, "goal_bias=0.05 gamma=6 step=0.5");
+        assert!(skipped[0].1.contains("no effect: the same run as goal_bias=0.05 gamma=4 step=0.5"), "{skipped:?}");
+        assert!(skipped[1].1.contains("goal_bias"), "{skipped:?}");
+    }
+
+    #[test]
+    fn the_runs_csv_header_and_rows_have_the_same_columns() {
+        let map = Map::parse(include_str!("../maps/tutorial.toml"), "tutorial.toml").unwrap();
+        let axes = [axis("goal_bias", &["0", "0.2"]), axis("step", &["0.5"])];
+        let grid = expand_grid(&axes, numeric_cells(&map));
+        let rows = run_grid(&map, &grid.configs, &[0, 1], 2, &|| {}).unwrap();
+        let csv = runs_csv(&grid.configs, &axes, &rows);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 5);
+        let width = lines[0].split(',').count();
+        assert_eq!(width, 3 + axes.len() + RUN_COLUMNS.len());
+        assert!(lines.iter().all(|l| l.split(',').count() == width), "{csv}");
+        assert!(lines[1].starts_with("goal_bias=0,rrt,0,0,0.5,"), "{csv}");
     }
 }

@@ -160,6 +160,16 @@ impl<'m> Scenario<'m> {
         edge_resolution: Option<f64>,
         rotation_weight: Option<f64>,
     ) -> Result<Self, ScenarioError> {
+        if let (Some(r), EdgeCheck::Certified | EdgeCheck::Derived) = (edge_resolution, edge_check) {
+            return Err(ParamError::new(
+                "edge_resolution",
+                format!(
+                    "{r} has no effect with `--edge-check {}` (a resolution is for `--edge-check discrete`)",
+                    edge_check.name()
+                ),
+            )
+            .into());
+        }
         let mode = match edge_check {
             EdgeCheck::Certified => EdgeMode::Certified,
             EdgeCheck::Discrete => match edge_resolution {

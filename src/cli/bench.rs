@@ -4,8 +4,9 @@ use super::plan::{load_map, PlannerArgs};
 use super::InputError;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use rrtrace::bench::{expand_grid, run_grid, summarise, RunRow, Summary, GRID_KEYS};
+use rrtrace::bench::{expand_grid, run_grid, runs_csv, summarise, GridAxis, RunRow, Summary};
 use rrtrace::render::{box_plot, write_picture, BoxSeries};
+use rrtrace::run::RunSpec;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
@@ -32,8 +33,11 @@ pub struct BenchArgs {
     /// Seeds: `A..B` (B excluded), `A..=B`, or a comma list `1,5,9`.
     #[arg(long, default_value = "0..20")]
     pub seeds: String,
-    /// Vary a parameter: `KEY=V1,V2,...` (keys: step, goal_bias, goal_tol, max_iter, shortcut);
-    /// repeat for a grid (the cartesian product).
+    /// Vary a parameter: `KEY=V1,V2,...`, where KEY is any planner flag of `plan` in
+    /// snake_case (`step`, `goal_bias`, `sampler`, `edge_check`, `nn`, `gamma`, `prm_nodes`,
+    /// ...; a switch such as `explore` takes `true,false`) and each value is what the flag
+    /// takes; repeat for a grid (the cartesian product). Cells that are invalid, or that
+    /// change nothing (gamma beside plain RRT), are skipped and listed.
     #[arg(long = "set", value_name = "KEY=VALUES")]
     pub sets: Vec<String>,
     #[command(flatten)]
@@ -96,18 +100,73 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>, InputError> {
     Ok(seeds)
 }
 
-fn parse_set(s: &str) -> Result<(String, Vec<f64>), InputError> {
+/// `KEY=V1,V2,...` as a grid axis; the key must name a flag of [`PlannerArgs`].
+fn parse_set(s: &str) -> Result<GridAxis, InputError> {
     let (key, values) =
         s.split_once('=').ok_or_else(|| InputError(format!("--set: expected KEY=V1,V2,..., got {s:?}")))?;
     let key = key.trim().replace('-', "_");
-    if !GRID_KEYS.contains(&key.as_str()) {
-        return Err(InputError(format!("--set: unknown parameter {key:?}; use one of {}", GRID_KEYS.join(", "))));
+    let keys = grid_keys();
+    if !keys.contains(&key) {
+        return Err(InputError(format!("--set: unknown parameter {key:?}; use one of {}", keys.join(", "))));
     }
-    let values = values
-        .split(',')
-        .map(|v| v.trim().parse::<f64>().map_err(|_| InputError(format!("--set {key}: {v:?} is not a number"))))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok((key, values))
+    let values: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
+    if values.iter().any(|v| v.is_empty()) {
+        return Err(InputError(format!("--set {key}: an empty value in {s:?}")));
+    }
+    Ok(GridAxis { key, values })
+}
+
+/// The planner flags as clap defines them, with no defaults: parsing a cell's flags alone
+/// yields exactly the values the cell sets.
+fn planner_flags() -> clap::Command {
+    PlannerArgs::augment_args_for_update(clap::Command::new("--set"))
+        .no_binary_name(true)
+        .mut_args(|a| a.default_value(None))
+}
+
+/// Every grid key: each planner flag's long name in snake_case.
+fn grid_keys() -> Vec<String> {
+    planner_flags().get_arguments().filter_map(|a| a.get_long()).map(|l| l.replace('-', "_")).collect()
+}
+
+/// The run of one grid cell: the bench's planner options with the cell's values applied as
+/// their flags (the same parsing and checks as `plan`'s), or why the cell cannot run.
+fn cell_spec(base: &PlannerArgs, cell: &[(String, String)], map: &rrtrace::map::Map) -> Result<RunSpec, String> {
+    use clap::FromArgMatches;
+    let flags = planner_flags();
+    let mut argv: Vec<String> = Vec::new();
+    let mut switches_off: Vec<String> = Vec::new();
+    for (key, value) in cell {
+        let long = key.replace('_', "-");
+        let takes_value = flags
+            .get_arguments()
+            .find(|a| a.get_long() == Some(long.as_str()))
+            .is_some_and(|a| a.get_action().takes_values());
+        match (takes_value, value.as_str()) {
+            (true, _) => argv.extend([format!("--{long}"), value.clone()]),
+            (false, "true") => argv.push(format!("--{long}")),
+            (false, "false") => switches_off.push(key.clone()),
+            (false, other) => return Err(format!("{key}: a switch takes true or false, got {other:?}")),
+        }
+    }
+    let mut matches = flags.try_get_matches_from(&argv).map_err(|e| {
+        let text = e.render().to_string();
+        text.lines().next().unwrap_or("").trim_start_matches("error: ").to_string()
+    })?;
+    // A switch gets an implicit `false` from clap; unless the cell sets it, the base's stands.
+    let ids: Vec<String> = matches.ids().map(|id| id.as_str().to_string()).collect();
+    for id in ids {
+        let on_command_line = matches.value_source(&id) == Some(clap::parser::ValueSource::CommandLine);
+        if !on_command_line && !switches_off.iter().any(|k| *k == id) {
+            let _ = matches.try_remove_one::<bool>(&id);
+        }
+    }
+    let mut args = base.clone();
+    args.update_from_arg_matches_mut(&mut matches).map_err(|e| e.to_string())?;
+    let spec = args.spec(map, 0).map_err(|e| e.0)?;
+    let scenario = spec.scenario(map).map_err(|e| e.to_string())?;
+    rrtrace::run::check_supported(&scenario, &spec).map_err(|e| e.to_string())?;
+    Ok(spec)
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -142,23 +201,25 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
     }
     let map = load_map(&args.map)?;
     let seeds = parse_seeds(&args.seeds)?;
-    let grid = args.sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
-    let base = args.planner.spec(&map, 0)?;
-    let mut configs = expand_grid(&base, &grid).map_err(|e| InputError(format!("--set {}: {}", e.name, e.message)))?;
+    let mut axes = args.sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
     if !args.planners.is_empty() {
-        configs = args
-            .planners
-            .iter()
-            .flat_map(|&planner| {
-                configs.iter().map(move |c| {
-                    let mut c = c.clone();
-                    c.spec.planner = planner;
-                    c.with_planner = true;
-                    c
-                })
-            })
-            .collect();
+        // `--planners` is the grid's first axis: each planner's cells are built (and checked
+        // against the map's robot) with it.
+        axes.retain(|a| a.key != "planner");
+        let values = args.planners.iter().map(|p| p.name().to_string()).collect();
+        axes.insert(0, GridAxis { key: "planner".into(), values });
     }
+    let base = args.planner.spec(&map, 0)?;
+    let grid = expand_grid(&axes, |cell| cell_spec(&args.planner, cell, &map));
+    for s in &grid.skipped {
+        eprintln!("skipped {}: {}", s.cell, s.reason);
+    }
+    if grid.configs.is_empty() {
+        return Err(
+            InputError(format!("--set: every cell of the grid was skipped ({} cells)", grid.skipped.len())).into()
+        );
+    }
+    let configs = grid.configs;
     if let Some(t) = args.target_cost {
         if !(t.is_finite() && t > 0.0) {
             return Err(InputError(format!("--target-cost: must be a finite number > 0, got {t}")).into());
@@ -221,7 +282,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
         write_picture(&rrtrace::render::line_plot(&title, "iteration", "best cost", &series, None), path)?;
     }
     if let Some(path) = &args.runs_out {
-        write_runs(path, &configs, &rows).with_context(|| format!("writing {}", path.display()))?;
+        std::fs::write(path, runs_csv(&configs, &axes, &rows))
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     if let Some(path) = &args.plot {
         let series: Vec<BoxSeries> = configs
@@ -321,33 +383,5 @@ fn print_summary(
             )?;
         }
     }
-    Ok(())
-}
-
-fn write_runs(path: &std::path::Path, configs: &[rrtrace::bench::Config], rows: &[RunRow]) -> anyhow::Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(f, "config,seed,{},solved,iterations,nodes,path_length,shortcut_length,seconds", GRID_KEYS.join(","))?;
-    for r in rows {
-        let c = &configs[r.config];
-        let p = &c.spec;
-        writeln!(
-            f,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            c.name(),
-            r.seed,
-            p.params.step,
-            p.params.goal_bias,
-            p.goal_tol,
-            p.params.max_iter,
-            p.shortcut,
-            r.solved,
-            r.iterations,
-            r.nodes,
-            r.path_length.map_or(String::new(), |v| v.to_string()),
-            r.shortcut_length.map_or(String::new(), |v| v.to_string()),
-            r.seconds
-        )?;
-    }
-    f.flush()?;
     Ok(())
 }

@@ -170,7 +170,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
             spec.params.goal_bias = args.goal_bias;
             spec.shortcut = 0;
             spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
-            configs.push(Config { label: vec![("width".into(), width)], spec, with_planner: true });
+            configs.push(Config { label: vec![("width".into(), width.to_string())], spec, with_planner: true });
         }
         let runs = run_grid(&map, &configs, &seeds, threads, &|| {})?;
         if rrtrace::interrupt::requested() {

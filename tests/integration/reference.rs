@@ -207,7 +207,7 @@ fn bench_writes_runs_and_plots() {
     }
     let rows = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(rows.lines().count(), 21, "header + 2 configs x 10 seeds");
-    assert!(rows.lines().next().unwrap().starts_with("config,seed,step,goal_bias"));
+    assert!(rows.lines().next().unwrap().starts_with("config,planner,seed,goal_bias,solved"));
     let png = std::fs::read(&png).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     assert!(std::fs::read_to_string(&svg).unwrap().contains("goal_bias=0.2"));

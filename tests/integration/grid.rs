@@ -1,0 +1,136 @@
+//! `bench --set` grids over any planner flag (strings and enums too), skipped cells, labels
+//! naming what varies, and `--runs-out` rows as wide as their header for every planner.
+
+use crate::common::{rrtrace, show};
+
+fn csv_lines(path: &std::path::Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path).unwrap().lines().map(|l| l.split(',').map(String::from).collect()).collect()
+}
+
+#[test]
+fn a_grid_over_a_sampler_and_an_edge_check_runs_each_valid_cell_and_lists_the_others() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("runs.csv");
+    let csv_arg = csv.display().to_string();
+    let out = rrtrace(&[
+        "bench",
+        "--map",
+        "maps/corridor.toml",
+        "--seeds",
+        "0..3",
+        "--set",
+        "sampler=uniform,bridge",
+        "--set",
+        "edge_check=certified,discrete",
+        "--set",
+        "edge_resolution=0.25",
+        "--runs-out",
+        &csv_arg,
+        "--format",
+        "csv",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // A resolution beside the certified check is skipped (for each sampler) and listed.
+    let skipped: Vec<&str> = stderr.lines().filter(|l| l.starts_with("skipped ")).collect();
+    assert_eq!(skipped.len(), 2, "{}", show(&out));
+    assert!(skipped[0].contains("sampler=uniform edge_check=certified edge_resolution=0.25"), "{}", show(&out));
+    assert!(skipped[0].contains("has no effect with `--edge-check certified`"), "{}", show(&out));
+    // The summary: two configurations, labelled by the axes that vary (not the fixed one).
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let configs: Vec<&str> = stdout.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(configs, ["sampler=uniform edge_check=discrete", "sampler=bridge edge_check=discrete"], "{stdout}");
+    let lines = csv_lines(&csv);
+    assert_eq!(
+        lines[0],
+        [
+            "config",
+            "planner",
+            "seed",
+            "sampler",
+            "edge_check",
+            "edge_resolution",
+            "solved",
+            "iterations",
+            "nodes",
+            "path_length",
+            "shortcut_length",
+            "seconds",
+            "first_iteration",
+            "first_seconds",
+            "best_cost"
+        ]
+    );
+    assert_eq!(lines.len(), 1 + 2 * 3);
+    assert!(lines.iter().all(|l| l.len() == lines[0].len()), "{lines:?}");
+    assert_eq!(lines[4][..6], ["sampler=bridge edge_check=discrete", "rrt", "0", "bridge", "discrete", "0.25"]);
+}
+
+#[test]
+fn runs_out_rows_are_as_wide_as_the_header_for_every_planner() {
+    let dir = tempfile::tempdir().unwrap();
+    for (map, planners) in [
+        ("maps/tutorial.toml", "rrt,rrt-connect,rrt-star,informed-rrt-star,astar,prm,lazy-rrt,lazy-prm"),
+        ("maps/car_parking.toml", "kino-rrt"),
+    ] {
+        let csv = dir.path().join("runs.csv");
+        let csv_arg = csv.display().to_string();
+        let out = rrtrace(&[
+            "bench",
+            "--map",
+            map,
+            "--seeds",
+            "0..2",
+            "--planners",
+            planners,
+            "--max-iter",
+            "300",
+            "--prm-nodes",
+            "100",
+            "--set",
+            "goal_bias=0.05,0.2",
+            "--runs-out",
+            &csv_arg,
+        ]);
+        assert!(matches!(out.status.code(), Some(0)), "{}", show(&out));
+        let lines = csv_lines(&csv);
+        let count = planners.split(',').count();
+        assert_eq!(lines.len(), 1 + count * 2 * 2, "{map}: {lines:?}");
+        assert!(lines.iter().all(|l| l.len() == lines[0].len()), "{map}: {lines:?}");
+        // The planner names the configuration when several are compared.
+        for planner in planners.split(',') {
+            let name = if count > 1 { format!("{planner} goal_bias=0.2") } else { "goal_bias=0.2".to_string() };
+            assert!(lines.iter().any(|l| l[1] == planner && l[0] == name), "{planner}: {lines:?}");
+        }
+    }
+}
+
+#[test]
+fn a_grid_value_plan_refuses_is_refused_with_plans_message_and_a_switch_takes_true_or_false() {
+    let out = rrtrace(&["bench", "--map", "maps/tutorial.toml", "--seeds", "0..1", "--set", "sampler=sobol"]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(text.contains("skipped sampler=sobol: invalid value 'sobol' for '--sampler"), "{}", show(&out));
+    assert!(text.contains("every cell of the grid was skipped"), "{}", show(&out));
+    let out = rrtrace(&[
+        "bench",
+        "--map",
+        "maps/tutorial.toml",
+        "--seeds",
+        "0..2",
+        "--max-iter",
+        "400",
+        "--set",
+        "explore=false,true",
+        "--format",
+        "csv",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let rows: Vec<Vec<&str>> = stdout.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows[0][0], "explore=false");
+    assert_eq!(rows[1][0], "explore=true");
+    // Exploring runs the whole budget.
+    assert_eq!(rows[1][3], "400", "{stdout}");
+    assert_ne!(rows[0][3], "400", "{stdout}");
+}
