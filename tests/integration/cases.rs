@@ -1,9 +1,9 @@
 //! The bad-input matrix: one case file per row under `tests/cases/` (in the style of trycmd),
-//! each naming the command, the exit code and what the message must say. The README's table is
+//! each naming the command, the exit code and what the message must say. The reference's table is
 //! generated from the cases as they run; re-bless it (and the crafted recordings under
 //! `tests/cases/inputs/`) with `RRTRACE_BLESS=1 cargo test --release --test integration cases`.
 
-use crate::common::{root, rrtrace, show};
+use crate::common::{blessing, root, rrtrace, show};
 use rrtrace::read::rewrite::{rewrite_mcap, Item, RewriteOptions};
 use std::path::Path;
 
@@ -18,10 +18,6 @@ struct Case {
     status: i32,
     /// Strings the combined stderr (and stdout) must contain.
     says: Vec<String>,
-}
-
-fn blessing() -> bool {
-    std::env::var("RRTRACE_BLESS").is_ok_and(|v| v == "1")
 }
 
 /// Sets a JSON field of a message payload.
@@ -260,13 +256,13 @@ fn bad_input_matrix() {
         ));
     }
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
-    check_readme_section("bad-input-matrix", &table);
+    check_reference_section("bad-input-matrix", &table);
 }
 
-/// Checks that README's section between `<!-- NAME:start -->` and `<!-- NAME:end -->` is
-/// `text` (with `RRTRACE_BLESS=1`, writes it there).
-pub fn check_readme_section(name: &str, text: &str) {
-    check_section(&root().join("README.md"), name, text)
+/// Checks that docs/reference.md's section between `<!-- NAME:start -->` and
+/// `<!-- NAME:end -->` is `text` (with `RRTRACE_BLESS=1`, writes it there).
+pub fn check_reference_section(name: &str, text: &str) {
+    check_section(&root().join("docs/reference.md"), name, text)
 }
 
 /// Checks that the section of `path` between `<!-- NAME:start -->` and `<!-- NAME:end -->` is

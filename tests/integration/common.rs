@@ -9,6 +9,12 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// Whether this run re-blesses golden files: `RRTRACE_BLESS=1` and no other value (so
+/// `RRTRACE_BLESS=0` or an empty value compares, as a reader of the command expects).
+pub fn blessing() -> bool {
+    std::env::var("RRTRACE_BLESS").is_ok_and(|v| v == "1")
+}
+
 /// Runs the `rrtrace` binary with `args` from the crate root.
 pub fn rrtrace(args: &[&str]) -> Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_rrtrace"))

@@ -1,36 +1,60 @@
 //! Golden recordings under `recordings/`: re-running each must give identical MCAP bytes
-//! and equal decoded .rrd content. `RRTRACE_BLESS=1` rewrites them.
+//! and equal decoded .rrd content. `RRTRACE_BLESS=1` (that value alone) rewrites them; each
+//! golden is its own test (`cargo test --release --test integration golden_`).
 
-use crate::common::{first_divergence, plan_into, root, show};
+use crate::common::{blessing, first_divergence, plan_into, root, show};
 use rrtrace::read::{read_mcap, rrd_content};
 
-/// (golden name, map, extra args) — the same arguments the README uses.
-const GOLDEN: &[(&str, &str, &[&str])] = &[
-    ("tutorial", "maps/tutorial.toml", &["--seed", "0"]),
-    ("corridor", "maps/corridor.toml", &["--seed", "0"]),
-    ("tutorial_rrt_connect", "maps/tutorial.toml", &["--planner", "rrt-connect", "--seed", "0"]),
-    ("tutorial_rrt_star", "maps/tutorial.toml", &["--planner", "rrt-star", "--seed", "0", "--max-iter", "400"]),
-    (
-        "tutorial_informed_rrt_star",
-        "maps/tutorial.toml",
-        &["--planner", "informed-rrt-star", "--seed", "0", "--max-iter", "400"],
-    ),
-    ("tutorial_prm", "maps/tutorial_queries.toml", &["--planner", "prm", "--seed", "0", "--prm-nodes", "200"]),
-    ("tutorial_astar", "maps/tutorial.toml", &["--planner", "astar", "--resolution", "0.2"]),
+/// One test per golden recording, so one failure hides none of the others:
+/// `golden!(test_name, "recording name", "map", [extra args])` with the reference's arguments.
+macro_rules! golden {
+    ($($test:ident: $name:literal, $map:literal, [$($arg:literal),*];)*) => {
+        $(
+            #[test]
+            fn $test() {
+                check($name, $map, &[$($arg),*]);
+            }
+        )*
+        /// Every golden recording's name, for the test that each committed file has its test.
+        const GOLDEN_NAMES: &[&str] = &[$($name),*];
+    };
+}
+
+golden! {
+    golden_tutorial: "tutorial", "maps/tutorial.toml", ["--seed", "0"];
+    golden_corridor: "corridor", "maps/corridor.toml", ["--seed", "0"];
+    golden_tutorial_rrt_connect: "tutorial_rrt_connect", "maps/tutorial.toml", ["--planner", "rrt-connect", "--seed", "0"];
+    golden_tutorial_rrt_star: "tutorial_rrt_star", "maps/tutorial.toml",
+        ["--planner", "rrt-star", "--seed", "0", "--max-iter", "400"];
+    golden_tutorial_informed_rrt_star: "tutorial_informed_rrt_star", "maps/tutorial.toml",
+        ["--planner", "informed-rrt-star", "--seed", "0", "--max-iter", "400"];
+    golden_tutorial_prm: "tutorial_prm", "maps/tutorial_queries.toml", ["--planner", "prm", "--seed", "0", "--prm-nodes", "200"];
+    golden_tutorial_astar: "tutorial_astar", "maps/tutorial.toml", ["--planner", "astar", "--resolution", "0.2"];
     // One per robot: a disk (and the same map tunnelling with a coarse discrete check), an
     // SE(2) bar, a seven-joint arm.
-    ("thin_wall_disk", "maps/thin_wall.toml", &["--seed", "0"]),
-    (
-        "thin_wall_tunnels",
-        "maps/thin_wall.toml",
-        &["--seed", "0", "--step", "2", "--edge-check", "discrete", "--edge-resolution", "1"],
-    ),
-    ("se2_doorway_rrt_connect", "maps/se2_doorway.toml", &["--planner", "rrt-connect", "--seed", "0"]),
-    ("arm7_rrt", "maps/arm7.toml", &["--planner", "rrt", "--seed", "1"]),
-    ("arm7_rrt_connect", "maps/arm7.toml", &["--planner", "rrt-connect", "--seed", "0"]),
+    golden_thin_wall_disk: "thin_wall_disk", "maps/thin_wall.toml", ["--seed", "0"];
+    golden_thin_wall_tunnels: "thin_wall_tunnels", "maps/thin_wall.toml",
+        ["--seed", "0", "--step", "2", "--edge-check", "discrete", "--edge-resolution", "1"];
+    golden_se2_doorway_rrt_connect: "se2_doorway_rrt_connect", "maps/se2_doorway.toml", ["--planner", "rrt-connect", "--seed", "0"];
+    golden_arm7_rrt: "arm7_rrt", "maps/arm7.toml", ["--planner", "rrt", "--seed", "1"];
+    golden_arm7_rrt_connect: "arm7_rrt_connect", "maps/arm7.toml", ["--planner", "rrt-connect", "--seed", "0"];
     // The car: kinodynamic RRT, edges simulated trajectories.
-    ("car_parking_kino", "maps/car_parking.toml", &["--planner", "kino-rrt", "--metric", "weighted", "--seed", "1"]),
-];
+    golden_car_parking_kino: "car_parking_kino", "maps/car_parking.toml", ["--planner", "kino-rrt", "--metric", "weighted", "--seed", "1"];
+}
+
+/// Every committed recording under `recordings/` is some golden test's (none left unchecked).
+#[test]
+fn every_committed_recording_has_a_golden_test() {
+    let mut files: Vec<String> = std::fs::read_dir(root().join("recordings"))
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|f| f.ends_with(".mcap") || f.ends_with(".rrd"))
+        .collect();
+    files.sort();
+    let mut named: Vec<String> = GOLDEN_NAMES.iter().flat_map(|n| [format!("{n}.mcap"), format!("{n}.rrd")]).collect();
+    named.sort();
+    assert_eq!(files, named);
+}
 
 fn check(name: &str, map: &str, extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
@@ -38,7 +62,7 @@ fn check(name: &str, map: &str, extra: &[&str]) {
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
     let golden_mcap = root().join("recordings").join(format!("{name}.mcap"));
     let golden_rrd = root().join("recordings").join(format!("{name}.rrd"));
-    if std::env::var_os("RRTRACE_BLESS").is_some() {
+    if blessing() {
         std::fs::copy(&mcap, &golden_mcap).unwrap();
         std::fs::copy(&rrd, &golden_rrd).unwrap();
         eprintln!("blessed {} and {}", golden_mcap.display(), golden_rrd.display());
@@ -72,13 +96,6 @@ fn check(name: &str, map: &str, extra: &[&str]) {
             want.get(i),
             got.get(i)
         );
-    }
-}
-
-#[test]
-fn golden_recordings_reproduce() {
-    for (name, map, extra) in GOLDEN {
-        check(name, map, extra);
     }
 }
 
