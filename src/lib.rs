@@ -33,6 +33,16 @@
 //! assert_eq!(out.result.path().unwrap()[0].len(), 7);
 //! ```
 
+/// The README's Rust snippets, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
+
+/// The reference's Rust snippets (docs/reference.md), compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../docs/reference.md")]
+pub struct ReferenceDoctests;
+
 pub mod analyze;
 pub mod angle;
 pub mod bench;

@@ -301,7 +301,7 @@ pub fn scenario<'m>(map: &'m Map, spec: &RunSpec) -> anyhow::Result<Scenario<'m>
 /// Arguments of `rrtrace plan`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  rrtrace plan --map maps/tutorial.toml --seed 0 --mcap recordings/tutorial.mcap --rrd recordings/tutorial.rrd\n  rrtrace plan --map maps/tutorial.toml --rng python --seed 17 --json\n  rrtrace plan --map maps/corridor.toml --max-iter 20000 --explore --json"
+    after_help = "Examples:\n  rrtrace plan --map maps/tutorial.toml --seed 0 --mcap out/tutorial.mcap --rrd out/tutorial.rrd\n  rrtrace plan --map maps/tutorial.toml --rng python --seed 17 --json\n  rrtrace plan --map maps/corridor.toml --max-iter 20000 --explore --json"
 )]
 pub struct PlanArgs {
     /// Map file: rrtrace TOML, a ROS map_server `.yaml` or a MovingAI `.map` (these two need

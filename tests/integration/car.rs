@@ -1,6 +1,6 @@
 //! The car and kinodynamic RRT: paths that re-simulate from their recorded controls, respect
 //! every limit and stay free by a check that shares no code with the planner's, a recording
-//! that `verify` replays and `diff` tells apart by metric, and the README's metric table.
+//! that `verify` replays and `diff` tells apart by metric, and the reference's metric table.
 
 use crate::common::{plan_into, root, rrtrace, show};
 use rrtrace::event::{Event, MetricRegret, PathTrajectory};
@@ -207,7 +207,7 @@ fn geometric_planners_refuse_the_car_and_kino_rrt_refuses_other_robots() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("plans for a car"), "{}", show(&out));
 }
 
-/// The README's nearest-neighbour table: how many metric evaluations a query costs under each
+/// The reference's nearest-neighbour table: how many metric evaluations a query costs under each
 /// car metric with the bounded k-d search, against the linear scan's one per node (counted,
 /// not timed), on 10,000 uniform states of `car_parking`'s space.
 #[test]
@@ -249,7 +249,7 @@ fn car_nearest_neighbour_evaluations() {
         ));
     }
     eprintln!("{table}");
-    crate::cases::check_readme_section("car-nn-table", &table);
+    crate::cases::check_reference_section("car-nn-table", &table);
 }
 
 /// Collects metric regret and ignores every other event.
@@ -276,7 +276,7 @@ fn median(v: &mut [f64]) -> Option<f64> {
     Some(if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 })
 }
 
-/// The README's table: kinodynamic RRT on both car maps, 20 seeds per metric, 10,000
+/// The reference's table: kinodynamic RRT on both car maps, 20 seeds per metric, 10,000
 /// iterations, 8 random controls of 1 s; success, median iterations and path duration of the
 /// solved runs, and metric regret over every iteration of every run. Slow (a few minutes):
 /// run by CI and to re-bless (`RRTRACE_BLESS=1 cargo test --release --test integration -- --ignored car_metric`).
@@ -332,5 +332,5 @@ fn car_metric_table_over_20_seeds() {
         }
     }
     eprintln!("{table}");
-    crate::cases::check_readme_section("car-metric-table", &table);
+    crate::cases::check_reference_section("car-metric-table", &table);
 }

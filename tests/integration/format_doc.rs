@@ -94,3 +94,27 @@ fn the_document_names_every_channel_metadata_key_and_attachment_a_recording_hold
     assert!(missing.is_empty(), "docs/format.md does not name: {missing:?}");
     assert!(doc.contains(&format!("version {}", rrtrace::event::FORMAT_VERSION)), "names the current format version");
 }
+
+/// The version the document describes, in its opening and its metadata table, is the one the
+/// code writes (and the JSON Lines header's limit is that version too).
+#[test]
+fn the_document_describes_the_format_version_the_code_writes() {
+    let doc = std::fs::read_to_string(root().join("docs/format.md")).unwrap();
+    let v = rrtrace::event::FORMAT_VERSION;
+    assert!(
+        doc.contains(&format!("describes event format **version {v}**")),
+        "docs/format.md's opening names another version"
+    );
+    assert!(
+        doc.contains(&format!("the event format version (version {v} today)")),
+        "the metadata table names another version"
+    );
+    assert!(doc.contains(&format!("must be\n  at most {v};")), "the JSON Lines header's limit names another version");
+    // Every "version N" the document names is one the code reads.
+    for (i, _) in doc.match_indices("version ") {
+        let digits: String = doc[i + 8..].chars().take_while(|c| c.is_ascii_digit()).collect();
+        if let Ok(n) = digits.parse::<u32>() {
+            assert!(n <= v, "docs/format.md names version {n}, newer than the code's {v}");
+        }
+    }
+}

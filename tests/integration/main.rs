@@ -7,6 +7,7 @@
 #![allow(clippy::unwrap_used)]
 
 mod bad_input;
+mod budgets;
 mod car;
 mod cases;
 mod common;
@@ -17,6 +18,7 @@ mod format_doc;
 mod foxglove;
 mod fuzz_corpus;
 mod golden;
+mod grid;
 mod hostile;
 mod html;
 mod interrupt;

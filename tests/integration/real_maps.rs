@@ -141,12 +141,12 @@ fn scen_grid_astar_lengths_equal_the_optimal_ones() {
         }
     }
     assert!(rrt_solved >= rows.len() / 2, "RRT solved {rrt_solved} of {}", rows.len());
-    // The README quotes the table's summary lines.
+    // The reference quotes the table's summary lines.
     let out = rrtrace(&["scen", "maps/real/maze.map.scen", "--max-iter", "20000"]);
     let text = String::from_utf8(out.stdout).unwrap();
     let summary: Vec<&str> = text.lines().filter(|l| l.contains(": solved ")).collect();
     assert_eq!(summary.len(), 2, "{text}");
-    crate::cases::check_readme_section("scen-summary", &format!("```\n{}\n```\n", summary.join("\n")));
+    crate::cases::check_reference_section("scen-summary", &format!("```text\n{}\n```\n", summary.join("\n")));
 }
 
 /// A 10^6-cell MovingAI map: grid A* on its cells matches a Dijkstra over the same text, and

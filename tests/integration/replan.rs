@@ -3,7 +3,7 @@
 //! every kept or new path is free of the obstacles where they are at that cycle (checked here
 //! with our own world per cycle); LPA*'s grid costs equal A*'s from scratch every cycle; the
 //! recording reads back, validates, verifies and has its `.rrd` rows on the `time` timeline;
-//! the README's tables are this run's.
+//! the reference's tables are this run's.
 
 use crate::common::{arg, rrtrace, show};
 use rrtrace::collision::{EdgeMode, MotionChecker, ObstacleWorld, PointRobot, RobotChecker};
@@ -120,7 +120,7 @@ fn bad_motions_name_the_keyframe() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("point and disk"), "{}", show(&out));
 }
 
-/// The README's replanning tables: every cycle of the LPA* run, and a summary of the planners.
+/// The reference's replanning tables: every cycle of the LPA* run, and a summary of the planners.
 #[test]
 fn readme_replanning_tables_are_this_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -145,7 +145,7 @@ fn readme_replanning_tables_are_this_run() {
             ));
         }
     }
-    crate::cases::check_readme_section("replan-cycles", &table);
+    crate::cases::check_reference_section("replan-cycles", &table);
     let mut summary = String::from(
         "| planner | reached at (s) | cycles | stale | new paths | planner work | A* from scratch | collisions | without replanning |\n\
          | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
@@ -174,5 +174,5 @@ fn readme_replanning_tables_are_this_run() {
         ));
     }
     let _ = lpa;
-    crate::cases::check_readme_section("replan-summary", &summary);
+    crate::cases::check_reference_section("replan-summary", &summary);
 }

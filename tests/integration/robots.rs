@@ -28,7 +28,7 @@ const CHECKS: &[(&str, EdgeCheck, Option<f64>)] = &[
 /// The tutorial's thin-wall regression test: RRT with a step of 2 on `maps/thin_wall.toml`
 /// (a disc of radius 0.1, a zero-thickness wall), 100 seeds per edge check; every accepted
 /// edge re-checked with the certified checker. Coarse discrete checks tunnel; the derived
-/// resolution and the certified check never do. The table is the README's (re-bless with
+/// resolution and the certified check never do. The table is the reference's (re-bless with
 /// `RRTRACE_BLESS=1`).
 #[test]
 fn thin_wall_tunnelling_over_100_seeds() {
@@ -71,7 +71,7 @@ fn thin_wall_tunnelling_over_100_seeds() {
     for r in &results[4..] {
         assert_eq!((r.1, r.2, r.3), (0, 0, 0), "{}: no accepted edge passes through the wall", r.0);
     }
-    crate::cases::check_readme_section("tunnelling-table", &table);
+    crate::cases::check_reference_section("tunnelling-table", &table);
 }
 
 /// An SE(2) bar 1.6 long must turn to pass a doorway 1.0 tall: RRT-Connect and RRT* solve it,
@@ -188,7 +188,7 @@ fn every_command_runs_on_every_robot() {
 /// The tutorial's "a bad weighting makes the tree extend from the wrong nodes": RRT on the
 /// SE(2) doorway, 100 seeds per rotation weight (the same runs as `rrtrace bench --map
 /// maps/se2_doorway.toml --seeds 0..100 --max-iter 3000 --set rotation_weight=...`). The
-/// README's table is this one (re-bless with `RRTRACE_BLESS=1`).
+/// docs/reference.md's table is this one (re-bless with `RRTRACE_BLESS=1`).
 #[test]
 fn rotation_weight_decides_success_on_the_doorway() {
     let m = map("se2_doorway");
@@ -218,7 +218,7 @@ fn rotation_weight_decides_success_on_the_doorway() {
     }
     eprintln!("{table}");
     assert!(solved_by[2] > solved_by[0] && solved_by[2] > solved_by[4], "{solved_by:?}");
-    crate::cases::check_readme_section("rotation-weight", &table);
+    crate::cases::check_reference_section("rotation-weight", &table);
 }
 
 /// The configuration-space picture of a two-link arm (and of an SE(2) slice) renders; other

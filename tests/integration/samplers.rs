@@ -50,7 +50,7 @@ fn a_bad_sampler_parameter_is_refused() {
     }
 }
 
-/// The README's sweep table: success against corridor width for RRT and PRM with each
+/// The reference's sweep table: success against corridor width for RRT and PRM with each
 /// sampler (20 seeds, 1500 iterations; PRM 500 milestones), re-measured here.
 #[test]
 fn sampler_sweep_table() {
@@ -98,5 +98,5 @@ fn sampler_sweep_table() {
         let (bridge, _) = rate(0.07, p, "bridge");
         assert!(bridge > uniform, "{p}: bridge {bridge} against uniform {uniform} at width 0.07");
     }
-    crate::cases::check_readme_section("sampler-sweep", &table);
+    crate::cases::check_reference_section("sampler-sweep", &table);
 }
