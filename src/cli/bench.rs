@@ -157,7 +157,7 @@ fn cell_spec(base: &PlannerArgs, cell: &[(String, String)], map: &rrtrace::map::
     let ids: Vec<String> = matches.ids().map(|id| id.as_str().to_string()).collect();
     for id in ids {
         let on_command_line = matches.value_source(&id) == Some(clap::parser::ValueSource::CommandLine);
-        if !on_command_line && !switches_off.iter().any(|k| *k == id) {
+        if !on_command_line && !switches_off.contains(&id) {
             let _ = matches.try_remove_one::<bool>(&id);
         }
     }

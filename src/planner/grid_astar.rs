@@ -70,10 +70,31 @@ impl Grid {
     /// Rasterises `world` for a disc of `radius`: a cell is blocked if any obstacle comes within
     /// `radius` of it (touching counts), so a disc centred anywhere in a free cell is free.
     pub fn inflated(world: &ObstacleWorld, bounds: &Bounds, resolution: f64, radius: f64) -> Self {
+        Self::inflated_while(world, bounds, resolution, radius, &mut || true).unwrap_or_else(|| Grid {
+            origin: bounds.min,
+            resolution,
+            cols: 0,
+            rows: 0,
+            blocked: Vec::new(),
+        })
+    }
+
+    /// [`Grid::inflated`], asking `go_on` before each row: `None` once it says stop (a fine
+    /// grid takes seconds to rasterise, and the run's time budget covers it).
+    fn inflated_while(
+        world: &ObstacleWorld,
+        bounds: &Bounds,
+        resolution: f64,
+        radius: f64,
+        go_on: &mut dyn FnMut() -> bool,
+    ) -> Option<Self> {
         let cols = (((bounds.max[0] - bounds.min[0]) / resolution).ceil() as usize).max(1);
         let rows = (((bounds.max[1] - bounds.min[1]) / resolution).ceil() as usize).max(1);
         let mut blocked = vec![false; cols * rows];
         for r in 0..rows {
+            if !go_on() {
+                return None;
+            }
             for c in 0..cols {
                 let min = [bounds.min[0] + c as f64 * resolution, bounds.min[1] + r as f64 * resolution];
                 let max = [min[0] + resolution, min[1] + resolution];
@@ -81,7 +102,7 @@ impl Grid {
                     !world.rect_free(min, max) || (radius > 0.0 && !world.rect_clear_by(min, max, radius));
             }
         }
-        Grid { origin: bounds.min, resolution, cols, rows, blocked }
+        Some(Grid { origin: bounds.min, resolution, cols, rows, blocked })
     }
 
     /// The grid A* plans on: `occupancy`'s own cells when it is aligned with this grid (same
@@ -95,6 +116,24 @@ impl Grid {
         radius: f64,
         occupancy: Option<&crate::map::OccupancyGrid>,
     ) -> Self {
+        Self::for_map_while(world, bounds, resolution, radius, occupancy, &mut || true).unwrap_or_else(|| Grid {
+            origin: bounds.min,
+            resolution,
+            cols: 0,
+            rows: 0,
+            blocked: Vec::new(),
+        })
+    }
+
+    /// [`Grid::for_map`], asking `go_on` before each row it rasterises: `None` once it says stop.
+    fn for_map_while(
+        world: &ObstacleWorld,
+        bounds: &Bounds,
+        resolution: f64,
+        radius: f64,
+        occupancy: Option<&crate::map::OccupancyGrid>,
+        go_on: &mut dyn FnMut() -> bool,
+    ) -> Option<Self> {
         let mut grid = Grid { origin: bounds.min, resolution, cols: 0, rows: 0, blocked: Vec::new() };
         grid.cols = (((bounds.max[0] - bounds.min[0]) / resolution).ceil() as usize).max(1);
         grid.rows = (((bounds.max[1] - bounds.min[1]) / resolution).ceil() as usize).max(1);
@@ -107,6 +146,9 @@ impl Grid {
                 grid.blocked = o.blocked.clone();
                 if radius > 0.0 {
                     for r in 0..grid.rows {
+                        if !go_on() {
+                            return None;
+                        }
                         for c in 0..grid.cols {
                             let min = [grid.origin[0] + c as f64 * resolution, grid.origin[1] + r as f64 * resolution];
                             let max = [min[0] + resolution, min[1] + resolution];
@@ -115,9 +157,9 @@ impl Grid {
                         }
                     }
                 }
-                grid
+                Some(grid)
             }
-            _ => Self::inflated(world, bounds, resolution, radius),
+            _ => Self::inflated_while(world, bounds, resolution, radius, go_on),
         }
     }
 
@@ -225,7 +267,19 @@ pub fn plan<S: EventSink<[f64; 2]>>(
             goal,
         })
     );
-    let grid = Grid::for_map(world, bounds, params.resolution, params.robot_radius, occupancy);
+    // The time budget covers rasterising: a fine grid takes seconds before the first expansion.
+    let mut stopped: Option<OutcomeKind> = None;
+    let mut go_on = || {
+        stopped = super::budget_stop(&*sink, deadline);
+        stopped.is_none()
+    };
+    let Some(grid) = Grid::for_map_while(world, bounds, params.resolution, params.robot_radius, occupancy, &mut go_on)
+    else {
+        let outcome = Outcome::NoSolution { budget: stopped.unwrap_or(OutcomeKind::TimeBudget) };
+        let interrupted = stopped == Some(OutcomeKind::Interrupted);
+        super::record_finished(sink, 0, 0, &outcome, interrupted);
+        return Ok(PlanResult::first_path(outcome, 0, 0, None, 0.0).interrupted_if(interrupted));
+    };
     let (s, t) = (grid.cell_of(start), grid.cell_of(goal));
     emit!(
         sink,
@@ -247,8 +301,6 @@ pub fn plan<S: EventSink<[f64; 2]>>(
     let mut seq = 0u64;
     let mut expansions = 0u64;
     let mut found = false;
-    // Why the search stopped early (an interrupt, the time budget), if it did.
-    let mut stopped: Option<OutcomeKind> = None;
     if grid.free(s.0 as isize, s.1 as isize) && grid.free(t.0 as isize, t.1 as isize) {
         g[idx(s)] = 0.0;
         open.push(Open { f: grid.octile(s, t), g: 0.0, seq, cell: idx(s) });

@@ -329,6 +329,12 @@ pub(crate) fn record_root<Q: Clone, S: crate::sink::EventSink<Q>>(
 }
 
 impl<Q> PlanResult<Q> {
+    /// The same result, marked interrupted when `interrupted`.
+    pub fn interrupted_if(mut self, interrupted: bool) -> Self {
+        self.interrupted = interrupted;
+        self
+    }
+
     /// The path, if solved.
     pub fn path(&self) -> Option<&[Q]> {
         match &self.outcome {

@@ -53,7 +53,7 @@ max = [20.0, 13.5]
 const LIMIT: f64 = 0.3;
 const SLACK: Duration = Duration::from_secs(1);
 
-fn stops_at_the_time_limit(planner: &str, map: &str, extra: &[&str]) {
+fn stops_at_the_time_limit(planner: &str, map: &str, extra: &[&str]) -> rrtrace::event::Finished<Vec<f64>> {
     let dir = tempfile::tempdir().unwrap();
     let map = if map == "walled_car" {
         let path = dir.path().join("walled_car.toml");
@@ -83,6 +83,7 @@ fn stops_at_the_time_limit(planner: &str, map: &str, extra: &[&str]) {
     };
     assert_eq!(f.outcome, OutcomeKind::TimeBudget, "{planner}: {}", show(&out));
     assert_eq!(recording.header.params["time_limit"].as_f64(), Some(LIMIT), "{planner}: the header's time_limit");
+    f.clone()
 }
 
 #[test]
@@ -121,9 +122,18 @@ fn lazy_prm_stops_at_the_time_limit() {
 }
 
 #[test]
-fn grid_astar_stops_at_the_time_limit() {
-    // 4000 x 4000 cells: the search alone would take far longer than the limit.
-    stops_at_the_time_limit("astar", "maps/walled_goal.toml", &["--resolution", "0.0025"]);
+fn grid_astar_stops_at_the_time_limit_while_searching() {
+    // 1000 x 1000 cells, rasterised in a fraction of the limit; searching every reachable
+    // cell takes seconds.
+    let f = stops_at_the_time_limit("astar", "maps/walled_goal.toml", &["--resolution", "0.01"]);
+    assert!(f.iteration > 0, "the search had begun");
+}
+
+#[test]
+fn grid_astar_stops_at_the_time_limit_while_rasterising() {
+    // 4000 x 4000 cells: rasterising alone takes about a second.
+    let f = stops_at_the_time_limit("astar", "maps/walled_goal.toml", &["--resolution", "0.0025"]);
+    assert_eq!(f.iteration, 0, "stopped before the first expansion");
 }
 
 #[test]
