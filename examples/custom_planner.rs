@@ -15,7 +15,7 @@ use rrtrace::event::{
     EdgeRejected, Event, Finished, GoalReached, Nearest, NodeAdded, OutcomeKind, RunStarted, Sample, Steer,
 };
 use rrtrace::map::Map;
-use rrtrace::recorder::Recorder;
+use rrtrace::recorder::{Recorder, RecorderRrd};
 use rrtrace::recording::RunHeader;
 use rrtrace::rng::{ChaChaSource, PlannerRng};
 use rrtrace::space::{Point2Space, StateSpace};

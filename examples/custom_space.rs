@@ -14,7 +14,7 @@
 use rrtrace::collision::{Collision, MotionChecker, ObstacleWorld, PointRobot};
 use rrtrace::map::{Bounds, Map};
 use rrtrace::planner::{plan_rrt, PlanResult, Problem, RrtParams};
-use rrtrace::recorder::Recorder;
+use rrtrace::recorder::{Recorder, RecorderRrd};
 use rrtrace::recording::RunHeader;
 use rrtrace::rng::{ChaChaSource, PlannerRng};
 use rrtrace::sink::EventSink;

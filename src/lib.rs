@@ -43,33 +43,39 @@ pub struct ReadmeDoctests;
 #[doc = include_str!("../docs/reference.md")]
 pub struct ReferenceDoctests;
 
-pub mod analyze;
-pub mod angle;
-pub mod bench;
-pub mod collision;
-pub mod event;
-pub mod format;
+// The layers, each a crate of this workspace (see ARCHITECTURE.md): the data model and
+// recorder (`rrtrace-core`), the planners and robots (`rrtrace-plan`), the `.rrd` view
+// (`rrtrace-rrd`), the analyses and pictures (`rrtrace-views`). Their modules appear here
+// under one path, so `rrtrace::event` is the core's event module.
+pub use rrtrace_core::{
+    angle, emit, event, format, geometry, interrupt, jsonl, map, nn, proto, recording, rng, space, view,
+};
+pub use rrtrace_plan::{bench, collision, planner, postprocess, replan, run, scenario, with_problem};
+pub use rrtrace_views::{analyze, html, render};
+
 #[doc(hidden)]
 pub mod fuzz_targets;
-pub mod geometry;
-pub mod html;
-pub mod interrupt;
-pub mod jsonl;
-pub mod map;
-pub mod nn;
-pub mod planner;
-pub mod postprocess;
-pub mod proto;
-pub mod read;
-pub mod recorder;
-pub mod recording;
-pub mod render;
-pub mod replan;
-pub mod rng;
-pub mod run;
-pub mod scenario;
-pub mod sink;
-pub mod space;
+
+/// Event sinks: the core's (MCAP, in-memory, fan-out) and, with the `rrd` feature, the `.rrd` view.
+pub mod sink {
+    pub use rrtrace_core::sink::*;
+    #[cfg(feature = "rrd")]
+    pub use rrtrace_rrd::sink::{RrdSink, PATH_TIME_TIMELINE};
+}
+
+/// Readers: MCAP and its validator, and, with the `rrd` feature, the `.rrd` decoder.
+pub mod read {
+    pub use rrtrace_core::read::*;
+    #[cfg(feature = "rrd")]
+    pub use rrtrace_rrd::read::rrd_content;
+}
+
+/// The recorder for planners outside this crate, and, with the `rrd` feature, its `.rrd` view.
+pub mod recorder {
+    pub use rrtrace_core::recorder::*;
+    #[cfg(feature = "rrd")]
+    pub use rrtrace_rrd::RecorderRrd;
+}
 
 /// The names most programs need.
 pub mod prelude {
@@ -82,4 +88,6 @@ pub mod prelude {
     pub use crate::rng::{ChaChaSource, PlannerRng, PythonRandom, RngKind};
     pub use crate::sink::{CountingSink, EventSink, McapSink, RecordingSink, VecSink};
     pub use crate::space::{Point2Space, State, StateSpace};
+    #[cfg(feature = "rrd")]
+    pub use rrtrace_rrd::RecorderRrd;
 }

@@ -54,7 +54,13 @@ fn record(input: impl BufRead, name: &str, args: &RecordArgs) -> anyhow::Result<
         builder = builder.mcap(&f.partial);
     }
     if let Some(f) = &rrd {
-        builder = builder.rrd(&f.partial);
+        #[cfg(feature = "rrd")]
+        {
+            use rrtrace::recorder::RecorderRrd;
+            builder = builder.rrd(&f.partial);
+        }
+        #[cfg(not(feature = "rrd"))]
+        return Err(rrtrace::recorder::RecordError::NoRrd(f.partial.display().to_string()).into());
     }
     let mut recorder = builder.create().context("cannot create the recordings")?;
     let mut bad_line = None;

@@ -65,7 +65,7 @@ fn a_hostile_recording_cannot_put_markup_into_its_page() {
     let out = rrtrace(&["html", &arg(&mcap), "--out", &arg(&page_path)]);
     assert!(out.status.success(), "{}", show(&out));
     let page = std::fs::read_to_string(&page_path).unwrap();
-    let template_scripts = include_str!("../../src/html/page.html").matches("</script>").count();
+    let template_scripts = include_str!("../../crates/rrtrace-views/src/html/page.html").matches("</script>").count();
     assert_eq!(page.matches("</script>").count(), template_scripts, "a script element was closed early");
     assert_eq!(page.matches("<script").count(), template_scripts);
     assert!(!page.contains("<!-- </script>") && !page.contains("<img"));

@@ -1,0 +1,446 @@
+//! Running one configuration over many seeds, and a parameter grid over configurations.
+//!
+//! Runs are independent and are collected by index, so results do not depend on how many
+//! threads run them (only the measured times do).
+
+use crate::map::Map;
+use crate::planner::ParamError;
+use crate::run::{execute_in, RunSpec};
+use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// One configuration of a grid: a base spec with some parameters set.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Config {
+    /// `key=value` of each grid axis that varies (more than one value), in grid order; empty
+    /// when nothing varies.
+    pub label: Vec<(String, String)>,
+    /// The spec (its seed is replaced per run).
+    #[serde(skip)]
+    pub spec: RunSpec,
+    /// Whether the name shows the planner (when a bench compares planners).
+    #[serde(skip)]
+    pub with_planner: bool,
+}
+
+impl Config {
+    /// `goal_bias=0.05 step=0.5`; the planner's name when nothing varies; prefixed by the
+    /// planner (`rrt-star goal_bias=0.05`) when `with_planner`. A `planner` axis shows as the
+    /// planner's name alone (`rrt-star goal_bias=0.05`).
+    pub fn name(&self) -> String {
+        let params = self
+            .label
+            .iter()
+            .map(|(k, v)| if k == "planner" { v.clone() } else { format!("{k}={v}") })
+            .collect::<Vec<_>>()
+            .join(" ");
+        match (self.with_planner, params.is_empty()) {
+            (_, true) => self.spec.planner.name().to_string(),
+            (true, false) => format!("{} {params}", self.spec.planner.name()),
+            (false, false) => params,
+        }
+    }
+
+    /// The value this configuration gives grid axis `key` (as written on the command line).
+    pub fn value(&self, key: &str) -> Option<&str> {
+        self.label.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+    }
+}
+
+/// One axis of a parameter grid: a parameter's name (a `plan` flag's kebab-case as
+/// snake_case: `goal_bias`, `edge_check`, `sampler`) and the values it takes, as written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GridAxis {
+    /// The parameter.
+    pub key: String,
+    /// Its values, in order.
+    pub values: Vec<String>,
+}
+
+/// A grid cell that is not run, and why: its parameters are invalid together (a resolution
+/// beside the certified check), or they have no effect (the same run as an earlier cell).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SkippedCell {
+    /// Every axis's value in this cell, `key=value`.
+    pub cell: String,
+    /// Why it is skipped.
+    pub reason: String,
+}
+
+/// A parameter grid, expanded: the configurations to run and the cells left out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// The configurations, in grid order (first axis varying slowest).
+    pub configs: Vec<Config>,
+    /// The cells not run.
+    pub skipped: Vec<SkippedCell>,
+}
+
+/// The cartesian product of `axes` (first axis varying slowest). `build` turns one cell's
+/// `(key, value)` pairs into its run, or says why the cell cannot run; a cell whose run
+/// records the same planner, random source and parameters as an earlier cell's is skipped as
+/// having no effect. Labels name the axes with more than one value.
+pub fn expand_grid(axes: &[GridAxis], mut build: impl FnMut(&[(String, String)]) -> Result<RunSpec, String>) -> Grid {
+    let mut cells: Vec<Vec<(String, String)>> = vec![Vec::new()];
+    for axis in axes {
+        cells = cells
+            .iter()
+            .flat_map(|cell| {
+                axis.values.iter().map(move |v| {
+                    let mut next = cell.clone();
+                    next.push((axis.key.clone(), v.clone()));
+                    next
+                })
+            })
+            .collect();
+    }
+    let varies = |key: &str| axes.iter().any(|a| a.key == key && a.values.len() > 1);
+    let mut grid = Grid { configs: Vec::new(), skipped: Vec::new() };
+    let mut seen: Vec<(RunSpec, String)> = Vec::new();
+    for cell in cells {
+        let text = cell.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ");
+        let spec = match build(&cell) {
+            Ok(spec) => spec,
+            Err(reason) => {
+                grid.skipped.push(SkippedCell { cell: text, reason });
+                continue;
+            }
+        };
+        let same = |(other, _): &&(RunSpec, String)| {
+            other.planner == spec.planner && other.rng == spec.rng && other.params_json() == spec.params_json()
+        };
+        if let Some((_, earlier)) = seen.iter().find(same) {
+            let reason = format!("no effect: the same run as {earlier}");
+            grid.skipped.push(SkippedCell { cell: text, reason });
+            continue;
+        }
+        seen.push((spec.clone(), text));
+        let label = cell.into_iter().filter(|(k, _)| varies(k)).collect();
+        grid.configs.push(Config { label, spec, with_planner: false });
+    }
+    grid
+}
+
+/// One run's figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunRow {
+    /// Index of the configuration.
+    pub config: usize,
+    /// The seed.
+    pub seed: u64,
+    /// Whether a path was found.
+    pub solved: bool,
+    /// Iterations used (the budget when unsolved).
+    pub iterations: u64,
+    /// Nodes in the tree.
+    pub nodes: u64,
+    /// Raw path length.
+    pub path_length: Option<f64>,
+    /// Shortcut path length.
+    pub shortcut_length: Option<f64>,
+    /// Planning wall-clock time, seconds (machine-dependent).
+    pub seconds: f64,
+    /// Iteration of the first path.
+    pub first_iteration: Option<u64>,
+    /// Seconds to the first path (machine-dependent).
+    pub first_seconds: Option<f64>,
+    /// The planner's final solution cost (RRT*: best cost at the budget).
+    pub best_cost: Option<f64>,
+    /// Every improvement of the solution: (iteration, cost).
+    #[serde(skip)]
+    pub improvements: Vec<(u64, f64)>,
+}
+
+impl RunRow {
+    /// The best cost reached by iteration `it` (`None` before the first solution).
+    pub fn cost_at(&self, it: u64) -> Option<f64> {
+        self.improvements.iter().take_while(|(i, _)| *i <= it).last().map(|x| x.1)
+    }
+
+    /// The first iteration at which the best cost is at most `target`.
+    pub fn reaches(&self, target: f64) -> Option<u64> {
+        self.improvements.iter().find(|(_, c)| *c <= target).map(|x| x.0)
+    }
+}
+
+/// Summary of one configuration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Configuration name (`goal_bias=0.05`).
+    pub config: String,
+    /// Runs.
+    pub runs: usize,
+    /// Solved runs / runs.
+    pub success_rate: f64,
+    /// Median iterations over all runs (unsolved runs count at the budget).
+    pub iterations_median: f64,
+    /// Fewest iterations.
+    pub iterations_min: u64,
+    /// Most iterations.
+    pub iterations_max: u64,
+    /// Median nodes.
+    pub nodes_median: f64,
+    /// Median raw path length over solved runs.
+    pub path_length_median: Option<f64>,
+    /// Median shortcut length over solved runs.
+    pub shortcut_length_median: Option<f64>,
+    /// Median planning time, seconds.
+    pub seconds_median: f64,
+    /// Median iterations to the first path, over solved runs.
+    pub first_iteration_median: Option<f64>,
+    /// Median seconds to the first path, over solved runs.
+    pub first_seconds_median: Option<f64>,
+    /// Median final solution cost over solved runs (RRT*: best cost at the budget).
+    pub best_cost_median: Option<f64>,
+}
+
+/// The median as Python's `statistics.median` (mean of the two middle values when even).
+pub fn median(values: &[f64]) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 })
+}
+
+/// Summarises the rows of configuration `index`.
+pub fn summarise(config: &Config, index: usize, rows: &[RunRow]) -> Summary {
+    let rows: Vec<&RunRow> = rows.iter().filter(|r| r.config == index).collect();
+    let its: Vec<f64> = rows.iter().map(|r| r.iterations as f64).collect();
+    let solved: Vec<&&RunRow> = rows.iter().filter(|r| r.solved).collect();
+    let lengths: Vec<f64> = solved.iter().filter_map(|r| r.path_length).collect();
+    let shortcut: Vec<f64> = solved.iter().filter_map(|r| r.shortcut_length).collect();
+    Summary {
+        config: config.name(),
+        runs: rows.len(),
+        success_rate: if rows.is_empty() { 0.0 } else { solved.len() as f64 / rows.len() as f64 },
+        iterations_median: median(&its).unwrap_or(0.0),
+        iterations_min: rows.iter().map(|r| r.iterations).min().unwrap_or(0),
+        iterations_max: rows.iter().map(|r| r.iterations).max().unwrap_or(0),
+        nodes_median: median(&rows.iter().map(|r| r.nodes as f64).collect::<Vec<_>>()).unwrap_or(0.0),
+        path_length_median: median(&lengths),
+        shortcut_length_median: median(&shortcut),
+        seconds_median: median(&rows.iter().map(|r| r.seconds).collect::<Vec<_>>()).unwrap_or(0.0),
+        first_iteration_median: median(
+            &solved.iter().filter_map(|r| r.first_iteration.map(|i| i as f64)).collect::<Vec<_>>(),
+        ),
+        first_seconds_median: median(&solved.iter().filter_map(|r| r.first_seconds).collect::<Vec<_>>()),
+        best_cost_median: median(&solved.iter().filter_map(|r| r.best_cost).collect::<Vec<_>>()),
+    }
+}
+
+/// Runs every configuration over every seed on `threads` threads; rows come back ordered by
+/// (configuration, seed) whatever the thread count. `progress` is called after each run.
+/// After an [interrupt](crate::interrupt) no new run starts, and the runs in progress are left
+/// out: the rows are the completed runs.
+pub fn run_grid(
+    map: &Map,
+    configs: &[Config],
+    seeds: &[u64],
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<RunRow>, ParamError> {
+    // One scenario per configuration (its edge check and metric may differ), shared by its runs.
+    let scenarios =
+        configs.iter().map(|c| c.spec.scenario(map)).collect::<Result<Vec<_>, _>>().map_err(|e| match e {
+            crate::scenario::ScenarioError::Param(p) => p,
+            crate::scenario::ScenarioError::Map(m) => ParamError::new("map", m.to_string()),
+        })?;
+    let jobs: Vec<(usize, u64)> = (0..configs.len()).flat_map(|c| seeds.iter().map(move |&s| (c, s))).collect();
+    let next = AtomicUsize::new(0);
+    let mut slots: Vec<Option<Result<RunRow, ParamError>>> = vec![None; jobs.len()];
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads.max(1))
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        if crate::interrupt::requested() {
+                            break; // interrupted: no new runs; the completed ones are kept
+                        }
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(&(c, seed)) = jobs.get(k) else { break };
+                        let mut spec = configs[c].spec.clone();
+                        spec.seed = seed;
+                        let row = execute_in(&scenarios[c], &spec, &mut ()).map(|out| RunRow {
+                            config: c,
+                            seed,
+                            solved: out.result.path().is_some(),
+                            iterations: out.result.iterations,
+                            nodes: out.result.nodes,
+                            path_length: out.path_length(),
+                            shortcut_length: out.shortcut_length(),
+                            seconds: out.planning_seconds,
+                            first_iteration: out.result.first_solution_iteration,
+                            first_seconds: out.result.first_solution_seconds,
+                            best_cost: out.result.best_cost,
+                            improvements: out.result.improvements.clone(),
+                        });
+                        if crate::interrupt::requested() {
+                            break; // this run was cut short: left out of the results
+                        }
+                        done.push((k, row));
+                        progress();
+                    }
+                    done
+                })
+            })
+            .collect();
+        for w in workers {
+            if let Ok(done) = w.join() {
+                for (k, row) in done {
+                    slots[k] = Some(row);
+                }
+            }
+        }
+    });
+    // After an interrupt the runs not completed are missing, and only those.
+    let interrupted = crate::interrupt::requested();
+    slots
+        .into_iter()
+        .filter_map(|s| match s {
+            Some(row) => Some(row),
+            None if interrupted => None,
+            None => Some(Err(ParamError::new("bench", "a worker thread panicked"))),
+        })
+        .collect()
+}
+
+/// One column of `bench --runs-out`: its name and how a run's row fills it. The header and
+/// every row come from [`RUN_COLUMNS`], so they cannot disagree.
+pub type RunColumn = (&'static str, fn(&RunRow) -> String);
+
+fn opt<T: ToString>(v: Option<T>) -> String {
+    v.map_or_else(String::new, |v| v.to_string())
+}
+
+/// The per-run columns after `config`, `seed` and the grid's axes.
+pub const RUN_COLUMNS: &[RunColumn] = &[
+    ("solved", |r| r.solved.to_string()),
+    ("iterations", |r| r.iterations.to_string()),
+    ("nodes", |r| r.nodes.to_string()),
+    ("path_length", |r| opt(r.path_length)),
+    ("shortcut_length", |r| opt(r.shortcut_length)),
+    ("seconds", |r| r.seconds.to_string()),
+    ("first_iteration", |r| opt(r.first_iteration)),
+    ("first_seconds", |r| opt(r.first_seconds)),
+    ("best_cost", |r| opt(r.best_cost)),
+];
+
+/// A CSV field: quoted when it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The `bench --runs-out` CSV: `config,planner,seed`, one column per grid axis but the planner
+/// (the value the run's configuration gives it), then [`RUN_COLUMNS`]; one line per run.
+pub fn runs_csv(configs: &[Config], axes: &[GridAxis], rows: &[RunRow]) -> String {
+    // The planner has its own column.
+    let axes: Vec<&GridAxis> = axes.iter().filter(|a| a.key != "planner").collect();
+    let mut header = vec!["config", "planner", "seed"];
+    header.extend(axes.iter().map(|a| a.key.as_str()));
+    header.extend(RUN_COLUMNS.iter().map(|(name, _)| *name));
+    let mut out = header.join(",");
+    out.push('\n');
+    for r in rows {
+        let c = &configs[r.config];
+        let mut line = vec![csv_field(&c.name()), c.spec.planner.name().to_string(), r.seed.to_string()];
+        // An axis with one value is not in the label: every configuration has that value.
+        line.extend(
+            axes.iter().map(|a| csv_field(c.value(&a.key).or(a.values.first().map(|v| v.as_str())).unwrap_or(""))),
+        );
+        line.extend(RUN_COLUMNS.iter().map(|(_, cell)| cell(r)));
+        out.push_str(&line.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_is_pythons() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), Some(2.5));
+        assert_eq!(median(&[]), None);
+    }
+
+    /// A cell builder as the CLI's, on numbers only: `goal_bias` and `step` set on the tutorial's run.
+    fn numeric_cells(map: &Map) -> impl FnMut(&[(String, String)]) -> Result<RunSpec, String> + '_ {
+        |cell| {
+            let mut spec = RunSpec::defaults(map);
+            for (k, v) in cell {
+                let v: f64 = v.parse().map_err(|_| format!("{v} is not a number"))?;
+                match k.as_str() {
+                    "goal_bias" => spec.params.goal_bias = v,
+                    "step" => spec.params.step = v,
+                    "gamma" => spec.gamma = v,
+                    other => return Err(format!("unknown {other}")),
+                }
+            }
+            spec.validate().map_err(|e| e.to_string())?;
+            Ok(spec)
+        }
+    }
+
+    fn axis(key: &str, values: &[&str]) -> GridAxis {
+        GridAxis { key: key.into(), values: values.iter().map(|v| v.to_string()).collect() }
+    }
+
+    #[test]
+    fn grid_and_threads_do_not_change_results() {
+        let map = Map::parse(include_str!("../../../maps/tutorial.toml"), "tutorial.toml").unwrap();
+        let grid = expand_grid(&[axis("goal_bias", &["0", "0.2"]), axis("step", &["0.5", "1"])], numeric_cells(&map));
+        let configs = grid.configs;
+        assert_eq!(configs.len(), 4);
+        assert!(grid.skipped.is_empty());
+        assert_eq!(configs[1].name(), "goal_bias=0 step=1");
+        let seeds: Vec<u64> = (0..6).collect();
+        let strip = |rows: Vec<RunRow>| {
+            rows.into_iter().map(|r| RunRow { seconds: 0.0, first_seconds: None, ..r }).collect::<Vec<_>>()
+        };
+        let one = strip(run_grid(&map, &configs, &seeds, 1, &|| {}).unwrap());
+        let two = strip(run_grid(&map, &configs, &seeds, 3, &|| {}).unwrap());
+        assert_eq!(one, two);
+        assert_eq!(one.len(), 24);
+    }
+
+    #[test]
+    fn invalid_and_ineffective_cells_are_skipped_and_listed() {
+        let map = Map::parse(include_str!("../../../maps/tutorial.toml"), "tutorial.toml").unwrap();
+        // goal_bias 2 is invalid; gamma does nothing for plain RRT; step does not vary.
+        let axes = [axis("goal_bias", &["0.05", "2"]), axis("gamma", &["4", "6"]), axis("step", &["0.5"])];
+        let grid = expand_grid(&axes, numeric_cells(&map));
+        assert_eq!(grid.configs.len(), 1);
+        // Only the axes that vary are named.
+        assert_eq!(grid.configs[0].name(), "goal_bias=0.05 gamma=4");
+        let skipped: Vec<(&str, &str)> = grid.skipped.iter().map(|s| (s.cell.as_str(), s.reason.as_str())).collect();
+        assert_eq!(skipped.len(), 3);
+        assert_eq!(skipped[0].0, "goal_bias=0.05 gamma=6 step=0.5");
+        assert!(skipped[0].1.contains("no effect: the same run as goal_bias=0.05 gamma=4 step=0.5"), "{skipped:?}");
+        assert!(skipped[1].1.contains("goal_bias"), "{skipped:?}");
+    }
+
+    #[test]
+    fn the_runs_csv_header_and_rows_have_the_same_columns() {
+        let map = Map::parse(include_str!("../../../maps/tutorial.toml"), "tutorial.toml").unwrap();
+        let axes = [axis("goal_bias", &["0", "0.2"]), axis("step", &["0.5"])];
+        let grid = expand_grid(&axes, numeric_cells(&map));
+        let rows = run_grid(&map, &grid.configs, &[0, 1], 2, &|| {}).unwrap();
+        let csv = runs_csv(&grid.configs, &axes, &rows);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 5);
+        let width = lines[0].split(',').count();
+        assert_eq!(width, 3 + axes.len() + RUN_COLUMNS.len());
+        assert!(lines.iter().all(|l| l.split(',').count() == width), "{csv}");
+        assert!(lines[1].starts_with("goal_bias=0,rrt,0,0,0.5,"), "{csv}");
+    }
+}

@@ -1,0 +1,1086 @@
+//! One complete run on a map: planner, then shortcutting, with every input in one value.
+//!
+//! [`RunSpec`] is what a recording's header describes; [`execute`] runs it against any sink.
+//! `plan`, `bench` and (later) `verify` all go through here, so they cannot disagree.
+
+use crate::collision::MotionChecker;
+use crate::map::{Map, RobotSpec};
+use crate::nn::NnKind;
+use crate::planner::kino_rrt::{ControlSet, KinoRrtParams};
+use crate::planner::sampler::Sampler;
+use crate::postprocess::timing::Limits;
+
+/// The time-parameterised trajectory's default sampling interval, seconds.
+pub const DEFAULT_TRAJECTORY_DT: f64 = 0.01;
+use crate::planner::{plan_rrt, ParamError, PlanResult, Problem, RrtParams};
+use crate::postprocess::{shortcut, shortcut_seed_for};
+use crate::recording::{fnv1a_hex, RunHeader, VERSION};
+use crate::rng::{ChaChaSource, PlannerRng, PythonRandom, RngKind};
+use crate::scenario::{EdgeCheck, Scenario};
+use crate::sink::EventSink;
+use crate::space::{CarMetric, CarSpace, State, StateSpace};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Planners that can be run on a map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
+pub enum PlannerKind {
+    /// Single-tree RRT, as in the tutorial.
+    Rrt,
+    /// Bidirectional RRT-Connect.
+    RrtConnect,
+    /// RRT* (choose-parent, rewire, propagate), anytime to the budget.
+    RrtStar,
+    /// Informed RRT*: RRT* sampling the ellipse of improving states once solved, with pruning.
+    InformedRrtStar,
+    /// Grid A* (8-connected, octile heuristic) on the map rasterised at `resolution`.
+    Astar,
+    /// PRM, multi-query: a roadmap of `prm_nodes` milestones (k nearest), A* per query.
+    Prm,
+    /// Kinodynamic RRT (the car): every edge a simulated trajectory under a chosen control.
+    KinoRrt,
+    /// Lazy RRT: edges deferred until a candidate path exists, then checked from the root.
+    LazyRrt,
+    /// Lazy PRM: roadmap edges unchecked; a query checks its candidate path, removes bad edges.
+    LazyPrm,
+}
+
+impl PlannerKind {
+    /// Name used in files and output.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Rrt => "rrt",
+            PlannerKind::RrtConnect => "rrt-connect",
+            PlannerKind::RrtStar => "rrt-star",
+            PlannerKind::InformedRrtStar => "informed-rrt-star",
+            PlannerKind::Astar => "astar",
+            PlannerKind::Prm => "prm",
+            PlannerKind::KinoRrt => "kino-rrt",
+            PlannerKind::LazyRrt => "lazy-rrt",
+            PlannerKind::LazyPrm => "lazy-prm",
+        }
+    }
+
+    /// Every geometric planner (kinodynamic RRT, for the car alone, is not among them).
+    pub const ALL: [PlannerKind; 6] = [
+        PlannerKind::Rrt,
+        PlannerKind::RrtConnect,
+        PlannerKind::RrtStar,
+        PlannerKind::InformedRrtStar,
+        PlannerKind::Astar,
+        PlannerKind::Prm,
+    ];
+
+    /// Whether the planner builds a roadmap (takes `prm_nodes`, `k`, `prm_radius`).
+    pub fn is_prm(self) -> bool {
+        matches!(self, PlannerKind::Prm | PlannerKind::LazyPrm)
+    }
+
+    /// Whether the planner is RRT* or a variant of it (takes `gamma` and `propagate`).
+    pub fn is_star(self) -> bool {
+        matches!(self, PlannerKind::RrtStar | PlannerKind::InformedRrtStar)
+    }
+
+    /// The planner called `name` (as in files and on the command line).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .chain([PlannerKind::KinoRrt, PlannerKind::LazyRrt, PlannerKind::LazyPrm])
+            .find(|k| k.name() == name)
+    }
+
+    /// Whether the planner runs to its budget (anytime) rather than stopping at a first path.
+    pub fn is_anytime(self) -> bool {
+        self.is_star()
+    }
+}
+
+/// Every input of a run besides the map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// The planner.
+    pub planner: PlannerKind,
+    /// The random source.
+    pub rng: RngKind,
+    /// The seed.
+    pub seed: u64,
+    /// Planner parameters.
+    pub params: RrtParams,
+    /// Goal tolerance (the map's unless overridden).
+    pub goal_tol: f64,
+    /// Shortcut attempts (0: none).
+    pub shortcut: u32,
+    /// Shortcut seed (resolved: see [`RunSpec::resolved_shortcut_seed`]).
+    pub shortcut_seed: Option<u64>,
+    /// RRT* near-set constant.
+    pub gamma: f64,
+    /// RRT* cost propagation after a rewire.
+    pub propagate: bool,
+    /// Grid A* cell size.
+    pub resolution: f64,
+    /// PRM milestones.
+    pub prm_nodes: u64,
+    /// PRM neighbours per milestone.
+    pub k: u32,
+    /// PRM connection radius (instead of `k`).
+    pub prm_radius: Option<f64>,
+    /// How edges are checked.
+    pub edge_check: EdgeCheck,
+    /// The discrete check's resolution (space metric).
+    pub edge_resolution: Option<f64>,
+    /// SE(2) metric: workspace length per radian (default: the footprint's radius; the car's
+    /// weighted metric: its turning radius).
+    pub rotation_weight: Option<f64>,
+    /// The car's metric (default: Reeds-Shepp if it reverses, else Dubins).
+    pub metric: Option<CarMetric>,
+    /// Kinodynamic RRT: how long each candidate control is simulated, seconds.
+    pub duration: f64,
+    /// Kinodynamic RRT: the candidate controls of a steer.
+    pub controls: ControlSet,
+    /// Kinodynamic RRT: nodes metric regret compares with (0: none).
+    pub regret_nodes: u32,
+    /// Smoothing with time parameterisation of the solution under these limits (`None`: off).
+    pub timing: Option<Limits>,
+    /// The time-parameterised trajectory's sampling interval, seconds.
+    pub trajectory_dt: f64,
+    /// `rrtrace replan`: follow the path among moving obstacles and replan (`None`: plan once).
+    pub replan: Option<ReplanParams>,
+}
+
+/// How `rrtrace replan` runs (see [`crate::replan`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReplanParams {
+    /// The robot's speed along its path, map units per second.
+    pub speed: f64,
+    /// Seconds between replanning cycles.
+    pub cycle: f64,
+    /// How far ahead, seconds, the obstacles' current velocities are extrapolated for the stale
+    /// check and the new plans (0: the snapshot only).
+    pub horizon: f64,
+    /// Simulated seconds before giving up.
+    pub max_time: f64,
+    /// RRT family: replan only the blocked stretch, to a free waypoint after it, and keep the rest.
+    pub warm_start: bool,
+}
+
+impl ReplanParams {
+    /// The defaults: speed 1, a cycle of 0.5 s, a 1 s horizon, 120 s, warm start on.
+    pub const DEFAULT: ReplanParams =
+        ReplanParams { speed: 1.0, cycle: 0.5, horizon: 1.0, max_time: 120.0, warm_start: true };
+
+    /// The most cycles a run may take (`max_time / cycle`).
+    pub const MAX_CYCLES: f64 = 100_000.0;
+
+    /// Checks the parameters, naming the one at fault.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (name, v) in [("speed", self.speed), ("cycle", self.cycle), ("max_time", self.max_time)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ParamError::new(name, format!("must be a finite number > 0, got {v}")));
+            }
+        }
+        if !(self.horizon.is_finite() && self.horizon >= 0.0) {
+            return Err(ParamError::new("horizon", format!("must be a finite number >= 0, got {}", self.horizon)));
+        }
+        if self.max_time / self.cycle > Self::MAX_CYCLES {
+            return Err(ParamError::new(
+                "max_time",
+                format!("{} s at a {} s cycle is over {} cycles", self.max_time, self.cycle, Self::MAX_CYCLES),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl RunSpec {
+    /// The tutorial's defaults on `map`: RRT, step 0.5, goal bias 0.05, 5000 iterations,
+    /// 200 shortcut attempts.
+    pub fn defaults(map: &Map) -> Self {
+        RunSpec {
+            planner: PlannerKind::Rrt,
+            rng: RngKind::Chacha,
+            seed: 0,
+            params: RrtParams::default(),
+            goal_tol: map.goal_tolerance,
+            shortcut: 200,
+            shortcut_seed: None,
+            gamma: 6.0,
+            propagate: true,
+            resolution: 0.1,
+            prm_nodes: 500,
+            k: 10,
+            prm_radius: None,
+            edge_check: EdgeCheck::Certified,
+            edge_resolution: None,
+            rotation_weight: None,
+            metric: None,
+            duration: 1.0,
+            controls: ControlSet::Random(8),
+            regret_nodes: 16,
+            timing: None,
+            trajectory_dt: DEFAULT_TRAJECTORY_DT,
+            replan: None,
+        }
+    }
+
+    /// Shortcut attempts this run makes: none for kinodynamic RRT (a straight shortcut is not
+    /// a trajectory the car can drive).
+    pub fn effective_shortcut(&self) -> u32 {
+        if self.planner == PlannerKind::KinoRrt {
+            0
+        } else {
+            self.shortcut
+        }
+    }
+
+    /// The kinodynamic RRT parameters of this run.
+    pub fn kino_params(&self) -> KinoRrtParams {
+        KinoRrtParams {
+            goal_bias: self.params.goal_bias,
+            max_iter: self.params.max_iter,
+            time_limit: self.params.time_limit,
+            nn: self.params.nn,
+            duration: self.duration,
+            controls: self.controls,
+            regret_nodes: self.regret_nodes,
+            sampler: self.params.sampler,
+        }
+    }
+
+    /// The scenario this run plans in: `map`'s robot with this run's edge check and metric.
+    pub fn scenario<'m>(&self, map: &'m Map) -> Result<Scenario<'m>, crate::scenario::ScenarioError> {
+        Ok(Scenario::new(map, self.edge_check, self.edge_resolution, self.rotation_weight)?
+            .with_car_metric(self.metric))
+    }
+
+    /// The RRT* parameters of this run (the radius form follows the random source: the
+    /// tutorial's `n + 1` form in python mode).
+    pub fn star_params(&self) -> crate::planner::RrtStarParams {
+        crate::planner::RrtStarParams {
+            base: self.params.clone(),
+            gamma: self.gamma,
+            propagate: self.propagate,
+            radius_form: match self.rng {
+                RngKind::Python => crate::planner::rrt_star::RadiusForm::Tutorial,
+                RngKind::Chacha => crate::planner::rrt_star::RadiusForm::Standard,
+            },
+            informed: self.planner == PlannerKind::InformedRrtStar,
+        }
+    }
+
+    /// The shortcut seed: as given, else 0 in python mode (the tutorial's `shortcut(path,
+    /// seed=0)`), else derived from the run seed.
+    pub fn resolved_shortcut_seed(&self) -> u64 {
+        self.shortcut_seed.unwrap_or(match self.rng {
+            RngKind::Python => 0,
+            RngKind::Chacha => shortcut_seed_for(self.seed),
+        })
+    }
+
+    /// Checks the parameters; errors name the parameter.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.params.validate()?;
+        if self.planner.is_star() {
+            self.star_params().validate()?;
+        }
+        if self.planner.is_prm() {
+            crate::planner::prm::PrmParams {
+                nodes: self.prm_nodes,
+                k: self.k,
+                radius: self.prm_radius,
+                max_draws: self.params.max_iter,
+                sampler: self.params.sampler,
+                lazy: false,
+                time_limit: self.params.time_limit,
+            }
+            .validate()?;
+        }
+        if let Some(r) = &self.replan {
+            r.validate()?;
+        }
+        if let Some(l) = &self.timing {
+            l.for_axes(l.v_max.len().max(l.a_max.len()).max(1)).map_err(|e| ParamError::new("v_max", e.to_string()))?;
+            if !(self.trajectory_dt.is_finite() && self.trajectory_dt > 0.0) {
+                return Err(ParamError::new(
+                    "trajectory_dt",
+                    format!("must be a finite number > 0, got {}", self.trajectory_dt),
+                ));
+            }
+        }
+        if self.planner == PlannerKind::Astar && !(self.resolution.is_finite() && self.resolution > 0.0) {
+            return Err(ParamError::new("resolution", format!("must be a finite number > 0, got {}", self.resolution)));
+        }
+        if !(self.goal_tol.is_finite() && self.goal_tol > 0.0) {
+            return Err(ParamError::new("goal_tol", format!("must be a finite number > 0, got {}", self.goal_tol)));
+        }
+        if self.planner == PlannerKind::KinoRrt {
+            if !(self.duration.is_finite() && self.duration > 0.0) {
+                return Err(ParamError::new(
+                    "duration",
+                    format!("must be a finite number of seconds > 0, got {}", self.duration),
+                ));
+            }
+            if let ControlSet::Random(k) = self.controls {
+                let most = crate::planner::kino_rrt::MAX_CONTROLS;
+                if !(1..=most).contains(&k) {
+                    return Err(ParamError::new("controls", format!("must be in 1..={most}, got {k}")));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The parameters as recorded (`params` of the header and of `run_started`).
+    pub fn params_json(&self) -> serde_json::Value {
+        let mut v = serde_json::json!({
+            "step": self.params.step,
+            "goal_bias": self.params.goal_bias,
+            "goal_tol": self.goal_tol,
+            "max_iter": self.params.max_iter,
+            "time_limit": self.params.time_limit,
+            "explore": self.params.explore,
+            "nn": self.params.nn,
+            "shortcut": self.effective_shortcut(),
+            "shortcut_seed": self.resolved_shortcut_seed(),
+        });
+        if let Some(o) = v.as_object_mut() {
+            if self.planner.is_star() {
+                o.insert("gamma".into(), self.gamma.into());
+                o.insert("propagate".into(), self.propagate.into());
+            }
+            if self.planner == PlannerKind::Astar {
+                o.insert("resolution".into(), self.resolution.into());
+            }
+            if self.planner.is_prm() {
+                o.insert("prm_nodes".into(), self.prm_nodes.into());
+                o.insert("k".into(), self.k.into());
+                if let Some(r) = self.prm_radius {
+                    o.insert("prm_radius".into(), r.into());
+                }
+            }
+            // Recorded only when not the default, so point-robot recordings keep their bytes.
+            if let Some(l) = &self.timing {
+                o.insert("v_max".into(), l.v_max.clone().into());
+                o.insert("a_max".into(), l.a_max.clone().into());
+                o.insert("trajectory_dt".into(), self.trajectory_dt.into());
+            }
+            if let Some(r) = &self.replan {
+                o.insert("replan".into(), serde_json::to_value(r).unwrap_or_default());
+            }
+            if let Some((sigma, mix)) = self.params.sampler.sigma_mix() {
+                o.insert("sampler".into(), self.params.sampler.name().into());
+                o.insert("sampler_sigma".into(), sigma.into());
+                o.insert("sampler_mix".into(), mix.into());
+            }
+            if self.edge_check != EdgeCheck::Certified {
+                o.insert("edge_check".into(), self.edge_check.name().into());
+            }
+            if let Some(r) = self.edge_resolution {
+                o.insert("edge_resolution".into(), r.into());
+            }
+            if let Some(w) = self.rotation_weight {
+                o.insert("rotation_weight".into(), w.into());
+            }
+            if self.planner == PlannerKind::KinoRrt {
+                if let Some(m) = self.metric {
+                    o.insert("metric".into(), m.name().into());
+                }
+                o.insert("duration".into(), self.duration.into());
+                o.insert("controls".into(), serde_json::to_value(self.controls).unwrap_or_default());
+                o.insert("regret_nodes".into(), self.regret_nodes.into());
+            }
+        }
+        v
+    }
+
+    /// The canonical command that reproduces this run (`map` as the user gave it). Recorded
+    /// instead of the raw argv, so output paths and display flags (`--json`) never change a
+    /// recording's bytes.
+    pub fn command_line(&self, map: &str) -> Vec<String> {
+        let mut c: Vec<String> =
+            ["rrtrace", "plan", "--map", map, "--planner", self.planner.name()].map(String::from).to_vec();
+        let mut arg = |k: &str, v: String| {
+            c.push(format!("--{k}"));
+            c.push(v);
+        };
+        arg("seed", self.seed.to_string());
+        arg("rng", self.rng.name().to_string());
+        arg("step", self.params.step.to_string());
+        arg("goal-bias", self.params.goal_bias.to_string());
+        arg("goal-tol", self.goal_tol.to_string());
+        arg("max-iter", self.params.max_iter.to_string());
+        if let Some(t) = self.params.time_limit {
+            arg("time-limit", t.to_string());
+        }
+        arg("nn", if self.params.nn == NnKind::Linear { "linear" } else { "kd-tree" }.to_string());
+        arg("shortcut", self.effective_shortcut().to_string());
+        arg("shortcut-seed", self.resolved_shortcut_seed().to_string());
+        if self.planner == PlannerKind::Astar {
+            arg("resolution", self.resolution.to_string());
+        }
+        if self.planner.is_prm() {
+            arg("prm-nodes", self.prm_nodes.to_string());
+            arg("k", self.k.to_string());
+            if let Some(r) = self.prm_radius {
+                arg("prm-radius", r.to_string());
+            }
+        }
+        if self.planner.is_star() {
+            arg("gamma", self.gamma.to_string());
+            if !self.propagate {
+                c.push("--no-propagate".into());
+            }
+        }
+        if let Some(l) = &self.timing {
+            let list = |v: &[f64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
+            c.extend(["--v-max".into(), list(&l.v_max), "--a-max".into(), list(&l.a_max)]);
+            c.extend(["--trajectory-dt".into(), self.trajectory_dt.to_string()]);
+        }
+        if let Some((sigma, mix)) = self.params.sampler.sigma_mix() {
+            c.extend(["--sampler".into(), self.params.sampler.name().to_string()]);
+            c.extend(["--sampler-sigma".into(), sigma.to_string()]);
+            c.extend(["--sampler-mix".into(), mix.to_string()]);
+        }
+        if self.edge_check != EdgeCheck::Certified {
+            c.push("--edge-check".into());
+            c.push(self.edge_check.name().to_string());
+        }
+        if let Some(r) = self.edge_resolution {
+            c.push("--edge-resolution".into());
+            c.push(r.to_string());
+        }
+        if let Some(w) = self.rotation_weight {
+            c.push("--rotation-weight".into());
+            c.push(w.to_string());
+        }
+        if self.planner == PlannerKind::KinoRrt {
+            if let Some(m) = self.metric {
+                c.extend(["--metric".into(), m.name().to_string()]);
+            }
+            c.extend(["--duration".into(), self.duration.to_string()]);
+            match self.controls {
+                ControlSet::Random(k) => c.extend(["--controls".into(), k.to_string()]),
+                ControlSet::Fixed => c.extend(["--control-set".into(), "fixed".to_string()]),
+            }
+            c.extend(["--regret-nodes".into(), self.regret_nodes.to_string()]);
+        }
+        if self.params.explore {
+            c.push("--explore".into());
+        }
+        if let Some(r) = &self.replan {
+            c[1] = "replan".into();
+            arg_pairs(
+                &mut c,
+                &[("speed", r.speed), ("cycle", r.cycle), ("horizon", r.horizon), ("max-time", r.max_time)],
+            );
+            if !r.warm_start {
+                c.push("--no-warm-start".into());
+            }
+        }
+        c
+    }
+
+    /// The header a recording of this run carries.
+    pub fn header(&self, scenario: &Scenario<'_>, command_line: Vec<String>) -> RunHeader {
+        let map = scenario.map;
+        let info = scenario.info();
+        RunHeader {
+            rrtrace_version: VERSION.to_string(),
+            format_version: crate::event::FORMAT_VERSION,
+            planner: self.planner.name().to_string(),
+            space: info.name.clone(),
+            space_info: Some(info),
+            rng: self.rng.name().to_string(),
+            seed: self.seed,
+            params: self.params_json(),
+            map_name: map.name.clone(),
+            map_hash: fnv1a_hex(map.source.as_bytes()),
+            map_source: map.source.clone(),
+            command_line,
+        }
+    }
+
+    /// Rebuilds a spec from a recording's header (for `verify`).
+    pub fn from_header(h: &RunHeader) -> Result<Self, ParamError> {
+        let p = &h.params;
+        let f =
+            |k: &str| p.get(k).and_then(|v| v.as_f64()).ok_or_else(|| ParamError::new(k, "missing from the recording"));
+        let u =
+            |k: &str| p.get(k).and_then(|v| v.as_u64()).ok_or_else(|| ParamError::new(k, "missing from the recording"));
+        let Some(planner) = PlannerKind::from_name(&h.planner) else {
+            return Err(ParamError::new("planner", format!("unknown planner {:?}", h.planner)));
+        };
+        let rng = match h.rng.as_str() {
+            "chacha" => RngKind::Chacha,
+            "python" => RngKind::Python,
+            other => return Err(ParamError::new("rng", format!("unknown random source {other:?}"))),
+        };
+        let nn: NnKind = serde_json::from_value(p.get("nn").cloned().unwrap_or_default()).unwrap_or_default();
+        Ok(RunSpec {
+            planner,
+            rng,
+            seed: h.seed,
+            params: RrtParams {
+                step: f("step")?,
+                goal_bias: f("goal_bias")?,
+                max_iter: u("max_iter")?,
+                time_limit: p.get("time_limit").and_then(|v| v.as_f64()),
+                explore: p.get("explore").and_then(|v| v.as_bool()).unwrap_or(false),
+                nn,
+                sampler: match p.get("sampler").and_then(|v| v.as_str()) {
+                    None => Sampler::Uniform,
+                    Some(name) => Sampler::from_name(name, f("sampler_sigma")?, f("sampler_mix")?)
+                        .ok_or_else(|| ParamError::new("sampler", format!("unknown sampler {name:?}")))?,
+                },
+            },
+            goal_tol: f("goal_tol")?,
+            shortcut: u("shortcut")? as u32,
+            shortcut_seed: Some(u("shortcut_seed")?),
+            gamma: p.get("gamma").and_then(|v| v.as_f64()).unwrap_or(6.0),
+            propagate: p.get("propagate").and_then(|v| v.as_bool()).unwrap_or(true),
+            resolution: p.get("resolution").and_then(|v| v.as_f64()).unwrap_or(0.1),
+            prm_nodes: p.get("prm_nodes").and_then(|v| v.as_u64()).unwrap_or(500),
+            k: p.get("k").and_then(|v| v.as_u64()).unwrap_or(10) as u32,
+            prm_radius: p.get("prm_radius").and_then(|v| v.as_f64()),
+            edge_check: match p.get("edge_check").and_then(|v| v.as_str()) {
+                None | Some("certified") => EdgeCheck::Certified,
+                Some("discrete") => EdgeCheck::Discrete,
+                Some("derived") => EdgeCheck::Derived,
+                Some(other) => return Err(ParamError::new("edge_check", format!("unknown edge check {other:?}"))),
+            },
+            edge_resolution: p.get("edge_resolution").and_then(|v| v.as_f64()),
+            rotation_weight: p.get("rotation_weight").and_then(|v| v.as_f64()),
+            metric: match p.get("metric").and_then(|v| v.as_str()) {
+                None => None,
+                Some(name) => Some(
+                    CarMetric::from_name(name)
+                        .ok_or_else(|| ParamError::new("metric", format!("unknown metric {name:?}")))?,
+                ),
+            },
+            duration: p.get("duration").and_then(|v| v.as_f64()).unwrap_or(1.0),
+            controls: match p.get("controls") {
+                None => ControlSet::Random(8),
+                Some(c) => serde_json::from_value(c.clone())
+                    .map_err(|e| ParamError::new("controls", format!("not a control set: {e}")))?,
+            },
+            regret_nodes: p.get("regret_nodes").and_then(|v| v.as_u64()).unwrap_or(16).min(u64::from(u32::MAX)) as u32,
+            timing: match (p.get("v_max"), p.get("a_max")) {
+                (Some(v), Some(a)) => Some(Limits {
+                    v_max: serde_json::from_value(v.clone())
+                        .map_err(|e| ParamError::new("v_max", format!("not a list of numbers: {e}")))?,
+                    a_max: serde_json::from_value(a.clone())
+                        .map_err(|e| ParamError::new("a_max", format!("not a list of numbers: {e}")))?,
+                }),
+                _ => None,
+            },
+            trajectory_dt: p.get("trajectory_dt").and_then(|v| v.as_f64()).unwrap_or(DEFAULT_TRAJECTORY_DT),
+            replan: match p.get("replan") {
+                None => None,
+                Some(r) => Some(
+                    serde_json::from_value(r.clone())
+                        .map_err(|e| ParamError::new("replan", format!("not replanning parameters: {e}")))?,
+                ),
+            },
+        })
+    }
+}
+
+/// How a recording's edges were checked, read from its header: what the views and
+/// `analyze edges` need, for any recording, including one of a planner rrtrace did not write.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedChecks {
+    /// The edge check our planner used; `None` for a planner we did not write (its edges
+    /// were checked by its own code, so views re-check them).
+    pub edge_check: Option<EdgeCheck>,
+    /// The fixed resolution of a discrete check, when one was given.
+    pub edge_resolution: Option<f64>,
+    /// The SE(2) rotation weight, when one was given.
+    pub rotation_weight: Option<f64>,
+}
+
+impl RecordedChecks {
+    /// Reads them from `h` (recordings older than the `edge_check` parameter were certified).
+    pub fn of(h: &RunHeader) -> Result<Self, ParamError> {
+        let p = &h.params;
+        let ours = PlannerKind::from_name(&h.planner).is_some() && h.rng != "external";
+        let edge_check = match p.get("edge_check").and_then(|v| v.as_str()) {
+            None if ours => Some(EdgeCheck::Certified),
+            None => None,
+            Some("certified") => Some(EdgeCheck::Certified),
+            Some("discrete") => Some(EdgeCheck::Discrete),
+            Some("derived") => Some(EdgeCheck::Derived),
+            Some(other) => return Err(ParamError::new("edge_check", format!("unknown edge check {other:?}"))),
+        };
+        Ok(RecordedChecks {
+            edge_check,
+            edge_resolution: p.get("edge_resolution").and_then(|v| v.as_f64()),
+            rotation_weight: p.get("rotation_weight").and_then(|v| v.as_f64()),
+        })
+    }
+}
+
+fn arg_pairs(c: &mut Vec<String>, pairs: &[(&str, f64)]) {
+    for (k, v) in pairs {
+        c.push(format!("--{k}"));
+        c.push(v.to_string());
+    }
+}
+
+/// What a run produced, in recorded form (configurations as numbers).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutput {
+    /// The planner's result.
+    pub result: PlanResult<Vec<f64>>,
+    /// The shortcut path (when solved and shortcutting is on).
+    pub shortcut_path: Option<Vec<Vec<f64>>>,
+    /// Length of the planner's path under the space's metric.
+    pub path_length: Option<f64>,
+    /// Length of the shortcut path under the space's metric.
+    pub shortcut_length: Option<f64>,
+    /// Wall-clock planning time in seconds (planner only, not shortcutting or I/O).
+    pub planning_seconds: f64,
+    /// The smoothed, time-parameterised solution (`--v-max`, `--a-max`).
+    pub trajectory: Option<crate::postprocess::timing::Blended>,
+}
+
+impl RunOutput {
+    /// Raw path length.
+    pub fn path_length(&self) -> Option<f64> {
+        self.path_length
+    }
+    /// Shortcut path length.
+    pub fn shortcut_length(&self) -> Option<f64> {
+        self.shortcut_length
+    }
+}
+
+pub use crate::space::polyline_length;
+
+/// Every sink a run can record into: one that takes the states of every robot's space.
+pub trait RunSink: EventSink<[f64; 2]> + EventSink<[f64; 3]> + EventSink<[f64; 4]> + EventSink<Vec<f64>> {}
+impl<T: EventSink<[f64; 2]> + EventSink<[f64; 3]> + EventSink<[f64; 4]> + EventSink<Vec<f64>> + ?Sized> RunSink for T {}
+
+/// Why a run could not start.
+pub type RunError = crate::scenario::ScenarioError;
+
+/// Runs `spec` on `map`, recording into `sink`: builds the scenario (robot, edge check), then
+/// runs the planner and shortcutting in it.
+pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, RunError> {
+    spec.validate()?;
+    let scenario = spec.scenario(map)?;
+    Ok(execute_in(&scenario, spec, sink)?)
+}
+
+/// Runs `spec` in an already built scenario.
+pub fn execute_in<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, ParamError> {
+    spec.validate()?;
+    let map = scenario.map;
+    if spec.planner == PlannerKind::Astar {
+        let mut out = grid_astar(scenario, spec, sink)?;
+        time_parameterise(scenario, spec, &mut out, sink)?;
+        return Ok(out);
+    }
+    if spec.planner == PlannerKind::KinoRrt {
+        return kino_rrt(scenario, spec, sink);
+    }
+    check_supported(scenario, spec)?;
+    let mut out = crate::with_problem!(scenario, |space, checker| run_in(&space, &checker, map, spec, sink))?;
+    time_parameterise(scenario, spec, &mut out, sink)?;
+    Ok(out)
+}
+
+/// The most samples a time-parameterised trajectory records (its `dt` grows to stay within).
+pub const MAX_TRAJECTORY_SAMPLES: usize = 100_000;
+
+/// Smooths and time-parameterises the solution (`spec.timing`): the shortcut path, else the
+/// planner's, with each blend's triangle checked exactly against the obstacles (for a disk,
+/// kept farther than its radius from them). Records a `timed_trajectory` event.
+fn time_parameterise<S: RunSink>(
+    scenario: &Scenario<'_>,
+    spec: &RunSpec,
+    out: &mut RunOutput,
+    sink: &mut S,
+) -> Result<(), ParamError> {
+    use crate::postprocess::timing;
+    let Some(limits) = &spec.timing else { return Ok(()) };
+    let Some(path) = out.shortcut_path.clone().or_else(|| out.result.path().map(|p| p.to_vec())) else {
+        return Ok(());
+    };
+    let limits = limits.for_axes(2).map_err(|e| ParamError::new("v_max", e.to_string()))?;
+    let radius = match &scenario.map.robot {
+        RobotSpec::Disk { radius } => *radius,
+        _ => 0.0,
+    };
+    let world = &scenario.world;
+    let blend_free = |t: &[Vec<f64>; 3]| {
+        let (ab, ac) = ([t[1][0] - t[0][0], t[1][1] - t[0][1]], [t[2][0] - t[0][0], t[2][1] - t[0][1]]);
+        let cross = ab[0] * ac[1] - ab[1] * ac[0];
+        if cross.abs() <= 1e-12 * ab[0].hypot(ab[1]) * ac[0].hypot(ac[1]) {
+            return true; // a straight continuation: the blend lies on the path itself
+        }
+        let p = |q: &Vec<f64>| parry2d_f64::math::Vector::new(q[0], q[1]);
+        let tri = parry2d_f64::shape::Triangle::new(p(&t[0]), p(&t[1]), p(&t[2]));
+        let pose = parry2d_f64::math::Pose::IDENTITY;
+        let corner = [t[1][0], t[1][1]];
+        if radius > 0.0 {
+            world.shape_clearance(&tri, &pose, corner, 2.0 * radius + 1.0).0 > radius
+        } else {
+            world.shape_free(&tri, &pose, corner)
+        }
+    };
+    let blended =
+        timing::parameterise(&path, &limits, blend_free).map_err(|e| ParamError::new("v_max", e.to_string()))?;
+    let duration = blended.duration();
+    let dt = spec.trajectory_dt.max(duration / MAX_TRAJECTORY_SAMPLES as f64);
+    let (times, points) = timing::sample(&blended, dt);
+    let xy = |q: &[f64]| [q[0], q[1]];
+    let event: crate::event::Event<[f64; 2]> = crate::event::Event::TimedTrajectory(crate::event::TimedTrajectory {
+        iteration: out.result.iterations,
+        step: spec.effective_shortcut() + 2,
+        v_max: limits.v_max.clone(),
+        a_max: limits.a_max.clone(),
+        waypoints: blended.waypoints.iter().map(|q| xy(q)).collect(),
+        segment_durations: blended.segment_durations.clone(),
+        half_blends: blended.half_blends.clone(),
+        duration,
+        stop_and_go_duration: blended.stop_and_go,
+        dt,
+        times,
+        positions: points.iter().map(|p| xy(&p.position)).collect(),
+        velocities: points.iter().map(|p| p.velocity.clone()).collect(),
+        accelerations: points.iter().map(|p| p.acceleration.clone()).collect(),
+    });
+    if crate::planner::recording_on::<[f64; 2], S>(sink) {
+        EventSink::<[f64; 2]>::record(sink, &event);
+    }
+    out.trajectory = Some(blended);
+    Ok(())
+}
+
+/// Runs `spec` with a concrete space and checker: the map's configurations become states.
+fn run_in<Sp, Mc, S>(space: &Sp, checker: &Mc, map: &Map, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    S: EventSink<Sp::State>,
+{
+    let state = |c: &[f64], field: &str| {
+        State::from_coords(c).ok_or_else(|| ParamError::new(field, format!("needs {} numbers", space.dimension())))
+    };
+    let problem = Problem {
+        space,
+        checker,
+        start: state(&map.start, "start")?,
+        goal: state(&map.goal, "goal")?,
+        goal_tolerance: spec.goal_tol,
+    };
+    let mut queries = vec![(problem.start.clone(), problem.goal.clone())];
+    for (i, q) in map.queries.iter().enumerate() {
+        queries
+            .push((state(&q.start, &format!("queries[{i}].start"))?, state(&q.goal, &format!("queries[{i}].goal"))?));
+    }
+    match spec.rng {
+        RngKind::Chacha => finish(
+            &problem,
+            spec,
+            &mut ChaChaSource::new(spec.seed),
+            ChaChaSource::new(spec.resolved_shortcut_seed()),
+            &queries,
+            sink,
+        ),
+        RngKind::Python => finish(
+            &problem,
+            spec,
+            &mut PythonRandom::new(spec.seed),
+            PythonRandom::new(spec.resolved_shortcut_seed()),
+            &queries,
+            sink,
+        ),
+    }
+}
+
+/// The number of cells a grid over every coordinate of `scenario`'s space would need at
+/// `resolution` (angles over (-pi, pi], positions over the bounds).
+pub fn grid_cells(scenario: &Scenario<'_>, resolution: f64) -> f64 {
+    let b = scenario.map.bounds;
+    let per_angle = (std::f64::consts::TAU / resolution).ceil();
+    let area = ((b.max[0] - b.min[0]) / resolution).ceil() * ((b.max[1] - b.min[1]) / resolution).ceil();
+    match &scenario.map.robot {
+        RobotSpec::Point | RobotSpec::Disk { .. } => area,
+        RobotSpec::Polygon { .. } => area * per_angle,
+        RobotSpec::Arm(arm) => (0..arm.links.len())
+            .map(|i| arm.limit(i).map_or(per_angle, |[lo, hi]| ((hi - lo) / resolution).ceil()))
+            .product(),
+        RobotSpec::Car(car) => area * per_angle * ((car.v_max - car.v_min) / resolution).ceil(),
+    }
+}
+
+/// Checks that `spec`'s planner can plan for `scenario`'s robot: grid A* only for point and
+/// disk robots (for others the error names the number of cells a grid would need).
+pub fn check_supported(scenario: &Scenario<'_>, spec: &RunSpec) -> Result<(), ParamError> {
+    let car = matches!(scenario.map.robot, RobotSpec::Car(_));
+    if car && spec.planner != PlannerKind::KinoRrt {
+        return Err(ParamError::new(
+            "planner",
+            format!(
+                "{} joins states by straight lines, which a car cannot drive (it cannot move sideways); \
+                 the car plans with `--planner kino-rrt`, whose edges are simulated trajectories",
+                spec.planner.name()
+            ),
+        ));
+    }
+    if spec.timing.is_some() && !matches!(scenario.map.robot, RobotSpec::Point | RobotSpec::Disk { .. }) {
+        return Err(ParamError::new(
+            "v_max",
+            format!(
+                "smoothing with time parameterisation is for point and disk robots (a blend is certified by its \
+                 workspace triangle); this map's robot is a {}",
+                scenario.map.robot.kind()
+            ),
+        ));
+    }
+    if !car && spec.planner == PlannerKind::KinoRrt {
+        return Err(ParamError::new(
+            "planner",
+            format!(
+                "kino-rrt plans for a car (`[robot] kind = \"car\"`); this map's robot is a {}",
+                scenario.map.robot.kind()
+            ),
+        ));
+    }
+    if spec.planner != PlannerKind::Astar || matches!(scenario.map.robot, RobotSpec::Point | RobotSpec::Disk { .. }) {
+        return Ok(());
+    }
+    let info = scenario.info();
+    let cells = grid_cells(scenario, spec.resolution);
+    let per = (std::f64::consts::TAU / spec.resolution).ceil();
+    Err(ParamError::new(
+        "planner",
+        format!(
+            "grid A* plans for point and disk robots only: a grid over the {} robot's {} coordinates ({}) at \
+             resolution {} would need {cells:.3e} cells ({per} per angle; at 100 cells per coordinate, {:.0e}); \
+             use a sampling planner",
+            scenario.map.robot.kind(),
+            info.dimension,
+            info.coordinates.join(", "),
+            spec.resolution,
+            100f64.powi(info.dimension as i32)
+        ),
+    ))
+}
+
+fn grid_astar<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, ParamError> {
+    check_supported(scenario, spec)?;
+    let map = scenario.map;
+    let robot_radius = match &map.robot {
+        RobotSpec::Disk { radius } => *radius,
+        _ => 0.0,
+    };
+    let params = crate::planner::grid_astar::GridParams {
+        resolution: spec.resolution,
+        max_expansions: spec.params.max_iter,
+        robot_radius,
+        time_limit: spec.params.time_limit,
+    };
+    let (start, goal) = ([map.start[0], map.start[1]], [map.goal[0], map.goal[1]]);
+    let started = Instant::now();
+    let result = crate::planner::grid_astar::plan(
+        &scenario.world,
+        map.grid.as_ref(),
+        &map.bounds,
+        start,
+        goal,
+        &params,
+        spec.seed,
+        sink,
+    )?;
+    let planning_seconds = started.elapsed().as_secs_f64();
+    let path_length = result.path().map(polyline_length);
+    // The grid path is shortcut like any other, with the robot's own checker.
+    let space = crate::space::Point2Space::new(map.bounds);
+    let world = &scenario.world;
+    let shortcut_path = match result.path() {
+        Some(path) if spec.shortcut > 0 => Some(if robot_radius > 0.0 {
+            let body = crate::collision::DiskRobot { world, radius: robot_radius };
+            let checker = crate::collision::RobotChecker { space: &space, body, mode: scenario.mode };
+            shortcut_seeded(&space, &checker, path, spec, result.iterations, sink)
+        } else {
+            let body = crate::collision::PointRobot { world };
+            let checker = crate::collision::RobotChecker { space: &space, body, mode: scenario.mode };
+            shortcut_seeded(&space, &checker, path, spec, result.iterations, sink)
+        }),
+        _ => None,
+    };
+    let shortcut_length = shortcut_path.as_deref().map(polyline_length);
+    Ok(RunOutput {
+        result: to_recorded(result),
+        shortcut_path: shortcut_path.map(|p| p.iter().map(|q| q.to_vec()).collect()),
+        path_length,
+        shortcut_length,
+        planning_seconds,
+        trajectory: None,
+    })
+}
+
+/// Kinodynamic RRT on the map's car, with the run's random stream.
+fn kino_rrt<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, ParamError> {
+    check_supported(scenario, spec)?;
+    let map = scenario.map;
+    let RobotSpec::Car(car) = &map.robot else {
+        return Err(ParamError::new("planner", "kino-rrt plans for a car"));
+    };
+    let metric = scenario.car_metric.unwrap_or_else(|| CarMetric::cost_to_go_for(car));
+    let space = CarSpace::new(map.bounds, car.clone(), metric, Some(scenario.rotation_weight));
+    let body = crate::collision::PolygonRobot::new(&scenario.world, &car.footprint())
+        .ok_or_else(|| ParamError::new("robot", "the car's rectangle has no hull"))?;
+    let checker =
+        crate::collision::RobotChecker { space: &space, body: crate::collision::CarBody { body }, mode: scenario.mode };
+    let state = |c: &[f64], field: &str| -> Result<[f64; 4], ParamError> {
+        c.try_into().map_err(|_| ParamError::new(field, "needs 4 numbers [x, y, theta, v]"))
+    };
+    let (start, goal) = (state(&map.start, "start")?, state(&map.goal, "goal")?);
+    let params = spec.kino_params();
+    let started = Instant::now();
+    // The random stream behind a trait object: a draw costs little next to a simulation.
+    let mut rng: Box<dyn PlannerRng> = match spec.rng {
+        RngKind::Chacha => Box::new(ChaChaSource::new(spec.seed)),
+        RngKind::Python => Box::new(PythonRandom::new(spec.seed)),
+    };
+    let result = crate::planner::kino_rrt::plan(
+        &space,
+        &checker,
+        start,
+        goal,
+        spec.goal_tol,
+        &params,
+        spec.params_json(),
+        rng.as_mut(),
+        sink,
+    )?;
+    let planning_seconds = started.elapsed().as_secs_f64();
+    let path_length = result.outcome.length();
+    Ok(RunOutput {
+        result: to_recorded(result),
+        shortcut_path: None,
+        path_length,
+        shortcut_length: None,
+        planning_seconds,
+        trajectory: None,
+    })
+}
+
+/// Shortcutting with the run's own shortcut random stream.
+fn shortcut_seeded<Sp, Mc, S>(
+    space: &Sp,
+    checker: &Mc,
+    path: &[Sp::State],
+    spec: &RunSpec,
+    iteration: u64,
+    sink: &mut S,
+) -> Vec<Sp::State>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    S: EventSink<Sp::State>,
+{
+    let seed = spec.resolved_shortcut_seed();
+    match spec.rng {
+        RngKind::Chacha => shortcut(space, checker, path, spec.shortcut, &mut ChaChaSource::new(seed), iteration, sink),
+        RngKind::Python => shortcut(space, checker, path, spec.shortcut, &mut PythonRandom::new(seed), iteration, sink),
+    }
+}
+
+/// A result with its states as numbers.
+fn to_recorded<Q: State>(r: PlanResult<Q>) -> PlanResult<Vec<f64>> {
+    let v = |q: &Q| q.coords().to_vec();
+    PlanResult {
+        outcome: match r.outcome {
+            crate::planner::Outcome::Solved { path, length } => {
+                crate::planner::Outcome::Solved { path: path.iter().map(v).collect(), length }
+            }
+            crate::planner::Outcome::NoSolution { budget } => crate::planner::Outcome::NoSolution { budget },
+        },
+        iterations: r.iterations,
+        nodes: r.nodes,
+        first_solution_iteration: r.first_solution_iteration,
+        best_cost: r.best_cost,
+        first_solution_seconds: r.first_solution_seconds,
+        improvements: r.improvements,
+        queries: r
+            .queries
+            .into_iter()
+            .map(|q| crate::planner::QueryAnswer {
+                start: v(&q.start),
+                goal: v(&q.goal),
+                path: q.path.map(|p| p.iter().map(v).collect()),
+                cost: q.cost,
+            })
+            .collect(),
+        interrupted: r.interrupted,
+    }
+}
+
+fn finish<Sp, Mc, R, S>(
+    problem: &Problem<'_, Sp, Mc>,
+    spec: &RunSpec,
+    rng: &mut R,
+    mut shortcut_rng: R,
+    queries: &[(Sp::State, Sp::State)],
+    sink: &mut S,
+) -> Result<RunOutput, ParamError>
+where
+    Sp: StateSpace,
+    Mc: MotionChecker<Sp::State>,
+    R: PlannerRng,
+    S: EventSink<Sp::State>,
+{
+    let started = Instant::now();
+    let result = match spec.planner {
+        PlannerKind::Rrt => plan_rrt(problem, &spec.params, rng, sink)?,
+        PlannerKind::RrtConnect => crate::planner::plan_rrt_connect(problem, &spec.params, rng, sink)?,
+        PlannerKind::RrtStar | PlannerKind::InformedRrtStar => {
+            crate::planner::plan_rrt_star(problem, &spec.star_params(), rng, sink)?
+        }
+        PlannerKind::LazyRrt => crate::planner::rrt::plan_lazy(problem, &spec.params, rng, sink)?,
+        PlannerKind::Prm | PlannerKind::LazyPrm => {
+            let params = crate::planner::prm::PrmParams {
+                nodes: spec.prm_nodes,
+                k: spec.k,
+                radius: spec.prm_radius,
+                max_draws: spec.params.max_iter,
+                sampler: spec.params.sampler,
+                lazy: spec.planner == PlannerKind::LazyPrm,
+                time_limit: spec.params.time_limit,
+            };
+            crate::planner::prm::plan(problem.space, problem.checker, queries, &params, rng, sink)?
+        }
+        PlannerKind::Astar | PlannerKind::KinoRrt => {
+            return Err(ParamError::new("planner", "grid A* and kino-rrt run outside the sampling planners' dispatch"));
+        }
+    };
+    let planning_seconds = started.elapsed().as_secs_f64();
+    let shortcut_path = match result.path() {
+        Some(path) if spec.shortcut > 0 => Some(shortcut(
+            problem.space,
+            problem.checker,
+            path,
+            spec.shortcut,
+            &mut shortcut_rng,
+            result.iterations,
+            sink,
+        )),
+        _ => None,
+    };
+    let path_length = result.path().map(|p| problem.space.path_length(p));
+    let shortcut_length = shortcut_path.as_deref().map(|p| problem.space.path_length(p));
+    let v = |p: Vec<Sp::State>| p.iter().map(|q| q.coords().to_vec()).collect::<Vec<_>>();
+    Ok(RunOutput {
+        result: to_recorded(result),
+        shortcut_path: shortcut_path.map(v),
+        path_length,
+        shortcut_length,
+        planning_seconds,
+        trajectory: None,
+    })
+}
