@@ -7,8 +7,6 @@
 //! increase, and after the last keyframe the obstacle holds still (`repeat = "hold"`, the
 //! default), starts over (`"loop"`) or goes back along its keyframes (`"reverse"`, to and fro).
 
-use super::obstacle::Obstacle;
-
 /// The most keyframes one motion may have.
 pub const MAX_KEYFRAMES: usize = 10_000;
 
@@ -122,19 +120,6 @@ impl Motion {
     }
 }
 
-impl Obstacle {
-    /// The same shape translated by `d`.
-    pub fn translated(&self, d: [f64; 2]) -> Obstacle {
-        let m = |p: &[f64; 2]| [p[0] + d[0], p[1] + d[1]];
-        match self {
-            Obstacle::Circle { center, radius } => Obstacle::Circle { center: m(center), radius: *radius },
-            Obstacle::Rect { min, max } => Obstacle::Rect { min: m(min), max: m(max) },
-            Obstacle::Polygon { points } => Obstacle::Polygon { points: points.iter().map(m).collect() },
-            Obstacle::Segment { a, b } => Obstacle::Segment { a: m(a), b: m(b) },
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,11 +144,5 @@ mod tests {
         assert_eq!(r.velocity_at(5.0), [0.0, -1.0]);
         assert_eq!(r.offset_at(8.0), [0.0, 0.0]);
         assert_eq!(m.max_speed(), 2.0);
-    }
-
-    #[test]
-    fn translation_moves_every_point() {
-        let o = Obstacle::Rect { min: [0.0, 0.0], max: [1.0, 1.0] }.translated([2.0, 3.0]);
-        assert_eq!(o, Obstacle::Rect { min: [2.0, 3.0], max: [3.0, 4.0] });
     }
 }

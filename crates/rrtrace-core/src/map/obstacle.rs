@@ -125,6 +125,19 @@ impl Obstacle {
     }
 }
 
+impl Obstacle {
+    /// The same shape translated by `d` (a moving obstacle at one of its offsets).
+    pub fn translated(&self, d: [f64; 2]) -> Obstacle {
+        let m = |p: &[f64; 2]| [p[0] + d[0], p[1] + d[1]];
+        match self {
+            Obstacle::Circle { center, radius } => Obstacle::Circle { center: m(center), radius: *radius },
+            Obstacle::Rect { min, max } => Obstacle::Rect { min: m(min), max: m(max) },
+            Obstacle::Polygon { points } => Obstacle::Polygon { points: points.iter().map(m).collect() },
+            Obstacle::Segment { a, b } => Obstacle::Segment { a: m(a), b: m(b) },
+        }
+    }
+}
+
 /// An obstacle table as written; every field optional so errors can say which one is missing.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -376,6 +389,14 @@ fn segments_meet(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
 
 #[cfg(test)]
 mod tests {
+    use super::Obstacle;
+
+    #[test]
+    fn translation_moves_every_point() {
+        let o = Obstacle::Rect { min: [0.0, 0.0], max: [1.0, 1.0] }.translated([2.0, 3.0]);
+        assert_eq!(o, Obstacle::Rect { min: [2.0, 3.0], max: [3.0, 4.0] });
+    }
+
     use super::self_intersection;
 
     #[test]

@@ -24,7 +24,6 @@
 //! declared in the schema's order), and the scene's descriptor set is Foxglove's, vendored.
 
 mod de;
-pub(crate) mod hot;
 pub mod schema;
 mod ser;
 pub mod wire;

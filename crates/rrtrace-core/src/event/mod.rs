@@ -7,6 +7,9 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+/// Hand-written protobuf payloads for the hot kinds (byte for byte the derived encoder's).
+mod hot;
+
 /// Node id: the index of a node in its tree, in insertion order (the start is 0).
 pub type NodeId = u32;
 
@@ -1109,18 +1112,21 @@ impl<Q: Serialize> Event<Q> {
     }
 
     /// [`write_batched_proto`](Self::write_batched_proto), the same bytes, with the kinds a
-    /// run emits most encoded by hand ([`crate::proto::hot`]) where the states allow.
+    /// run emits most encoded by hand (the `hot` module) where the states allow.
     pub fn write_batched_proto_fast(&self, out: &mut Vec<u8>) -> Result<(), crate::proto::ProtoError>
     where
         Q: crate::space::State,
     {
-        self.write_batched_with(out, |out| {
-            if crate::proto::hot::write_payload(self, out) {
-                Ok(())
-            } else {
-                self.write_payload_proto(out)
-            }
-        })
+        self.write_batched_with(
+            out,
+            |out| {
+                if hot::write_payload(self, out) {
+                    Ok(())
+                } else {
+                    self.write_payload_proto(out)
+                }
+            },
+        )
     }
 
     /// Appends the event as one element of a JSON batch message: `{"<kind>":payload}`.

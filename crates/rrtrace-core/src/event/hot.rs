@@ -1,11 +1,13 @@
 //! Hand-written protobuf payloads for the kinds a run emits most (sample, nearest, steer,
-//! node added, rejected edge): byte for byte what the derived encoder ([`super::encode`])
+//! node added, rejected edge): byte for byte what the derived encoder ([`crate::proto::encode`])
 //! writes, without serde's dispatch, which was the largest part of the planner thread's
 //! recording cost. Only for states whose serde form is their coordinates
 //! ([`State::SERIALIZES_AS_COORDS`]); the tests compare both encoders.
 
-use super::wire::{put_double_field as double, put_int_field as int, put_message_field, put_tag, put_varint, LEN};
 use crate::event::{EdgeRejected, Event, Nearest, NodeAdded, Sample, Steer, TreeId};
+use crate::proto::wire::{
+    put_double_field as double, put_int_field as int, put_message_field, put_tag, put_varint, LEN,
+};
 use crate::space::State;
 
 /// Packed `double`s: nothing for none.
