@@ -1,8 +1,8 @@
 """Writes foxglove.SceneUpdate's FileDescriptorSet (with every file it depends on, dependencies
-first), as vendored in src/sink/schemas/foxglove.SceneUpdate.fds.
+first), as vendored in crates/rrtrace-core/src/sink/schemas/foxglove.SceneUpdate.fds.
 
     python3 -m venv /tmp/pb && /tmp/pb/bin/pip install foxglove-schemas-protobuf==0.4.0 protobuf==7.37.0
-    /tmp/pb/bin/python .ci/foxglove_descriptor.py src/sink/schemas/foxglove.SceneUpdate.fds
+    /tmp/pb/bin/python .ci/foxglove_descriptor.py crates/rrtrace-core/src/sink/schemas/foxglove.SceneUpdate.fds
 
 CI runs it into a temporary file and compares the bytes with the vendored copy.
 """

@@ -3,7 +3,7 @@ for 300 random pose pairs (the first 100 close together), turning radius 2.
 
 Regenerate (needs `pip install ompl==2.0.1`):
     python integrations/ompl/car_metric_reference.py > tests/golden/car/ompl_car_metrics.json
-src/space/car.rs checks `reeds_shepp_length` and the Dubins metric against the file.
+crates/rrtrace-core/src/space/car.rs checks `reeds_shepp_length` and the Dubins metric against the file.
 """
 import json, random, math
 from ompl import base as ob
