@@ -3,15 +3,16 @@
 //! runs start → cell centres → goal; its length is in world units. The planner's
 //! `best_cost` is the grid length A* minimised (centre to centre).
 
-use super::{Outcome, ParamError, PlanResult};
+use super::executor::{execute, Answer, Budget, Cx, NoRandomness, RunHeader, Step, StepPlanner};
+use super::{ParamError, PlanResult};
 use crate::collision::ObstacleWorld;
 use crate::emit;
-use crate::event::{CellExpanded, Event, GridBuilt, OutcomeKind, RunStarted};
+use crate::event::{CellExpanded, Event, GridBuilt, OutcomeKind};
 use crate::map::Bounds;
+use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-use std::time::Instant;
 
 /// Grid A* parameters.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -248,142 +249,171 @@ pub fn plan<S: EventSink<[f64; 2]>>(
     sink: &mut S,
 ) -> Result<PlanResult<[f64; 2]>, ParamError> {
     params.validate(bounds)?;
-    let clock = Instant::now();
-    let deadline = super::deadline(params.time_limit);
-    let mut recorded = serde_json::json!({"resolution": params.resolution, "max_iter": params.max_expansions});
-    if let (Some(t), Some(o)) = (params.time_limit, recorded.as_object_mut()) {
-        o.insert("time_limit".into(), t.into());
-    }
-    emit!(
-        sink,
-        Event::RunStarted(RunStarted {
-            iteration: 0,
-            planner: "astar".into(),
-            space: "point2".into(),
-            rng: "none".into(),
-            seed,
-            params: recorded,
-            start,
-            goal,
-        })
-    );
-    // The time budget covers rasterising: a fine grid takes seconds before the first expansion.
-    let mut stopped: Option<OutcomeKind> = None;
-    let mut go_on = || {
-        stopped = super::budget_stop(&*sink, deadline);
-        stopped.is_none()
+    let header = RunHeader {
+        planner: "astar",
+        space: "point2",
+        params: || {
+            let mut recorded = serde_json::json!({"resolution": params.resolution, "max_iter": params.max_expansions});
+            if let (Some(t), Some(o)) = (params.time_limit, recorded.as_object_mut()) {
+                o.insert("time_limit".into(), t.into());
+            }
+            recorded
+        },
+        start: &start,
+        goal: &goal,
     };
-    let Some(grid) = Grid::for_map_while(world, bounds, params.resolution, params.robot_radius, occupancy, &mut go_on)
-    else {
-        let outcome = Outcome::NoSolution { budget: stopped.unwrap_or(OutcomeKind::TimeBudget) };
-        let interrupted = stopped == Some(OutcomeKind::Interrupted);
-        super::record_finished(sink, 0, 0, &outcome, interrupted);
-        return Ok(PlanResult::first_path(outcome, 0, 0, None, 0.0).interrupted_if(interrupted));
-    };
-    let (s, t) = (grid.cell_of(start), grid.cell_of(goal));
-    emit!(
-        sink,
-        Event::GridBuilt(GridBuilt {
-            iteration: 0,
-            resolution: params.resolution,
-            cols: grid.cols as u32,
-            rows: grid.rows as u32,
-            blocked: grid.blocked.iter().filter(|b| **b).count() as u64,
-            start_cell: [s.0 as u32, s.1 as u32],
-            goal_cell: [t.0 as u32, t.1 as u32],
-        })
-    );
-    let idx = |c: (usize, usize)| c.1 * grid.cols + c.0;
-    let mut g = vec![f64::INFINITY; grid.cols * grid.rows];
-    let mut came: Vec<u32> = vec![u32::MAX; grid.cols * grid.rows];
-    let mut closed = vec![false; grid.cols * grid.rows];
-    let mut open = BinaryHeap::new();
-    let mut seq = 0u64;
-    let mut expansions = 0u64;
-    let mut found = false;
-    if grid.free(s.0 as isize, s.1 as isize) && grid.free(t.0 as isize, t.1 as isize) {
-        g[idx(s)] = 0.0;
-        open.push(Open { f: grid.octile(s, t), g: 0.0, seq, cell: idx(s) });
+    let budget = Budget { max_iter: params.max_expansions, time_limit: params.time_limit, stop_at_first: true };
+    let search = Search { world, occupancy, bounds, start, goal, params, grid: None, found: false };
+    Ok(execute(search, header, budget, &mut NoRandomness(seed), sink))
+}
+
+/// Grid A*'s state between expansions.
+struct Search<'p> {
+    world: &'p ObstacleWorld,
+    occupancy: Option<&'p crate::map::OccupancyGrid>,
+    bounds: &'p Bounds,
+    start: [f64; 2],
+    goal: [f64; 2],
+    params: &'p GridParams,
+    /// The grid and the search on it, once rasterised.
+    grid: Option<GridSearch>,
+    found: bool,
+}
+
+/// A* on the rasterised grid: g-values, back pointers, the closed set and the open heap.
+struct GridSearch {
+    grid: Grid,
+    goal: (usize, usize),
+    g: Vec<f64>,
+    came: Vec<u32>,
+    closed: Vec<bool>,
+    open: BinaryHeap<Open>,
+    seq: u64,
+}
+
+impl GridSearch {
+    fn idx(&self, c: (usize, usize)) -> usize {
+        c.1 * self.grid.cols + c.0
     }
-    while let Some(Open { g: gu, cell, .. }) = open.pop() {
-        if closed[cell] || gu > g[cell] {
-            continue;
+}
+
+impl StepPlanner<[f64; 2]> for Search<'_> {
+    fn begin<R: PlannerRng + ?Sized, S: EventSink<[f64; 2]>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        let params = self.params;
+        // The time budget covers rasterising: a fine grid takes seconds before the first expansion.
+        let mut stopped: Option<OutcomeKind> = None;
+        let mut go_on = || {
+            stopped = cx.budget_stop();
+            stopped.is_none()
+        };
+        let Some(grid) = Grid::for_map_while(
+            self.world,
+            self.bounds,
+            params.resolution,
+            params.robot_radius,
+            self.occupancy,
+            &mut go_on,
+        ) else {
+            return Step::Stopped(stopped.unwrap_or(OutcomeKind::TimeBudget));
+        };
+        let (s, t) = (grid.cell_of(self.start), grid.cell_of(self.goal));
+        emit!(
+            cx.sink,
+            Event::GridBuilt(GridBuilt {
+                iteration: 0,
+                resolution: params.resolution,
+                cols: grid.cols as u32,
+                rows: grid.rows as u32,
+                blocked: grid.blocked.iter().filter(|b| **b).count() as u64,
+                start_cell: [s.0 as u32, s.1 as u32],
+                goal_cell: [t.0 as u32, t.1 as u32],
+            })
+        );
+        let cells = grid.cols * grid.rows;
+        let ends_free = grid.free(s.0 as isize, s.1 as isize) && grid.free(t.0 as isize, t.1 as isize);
+        let mut search = GridSearch {
+            grid,
+            goal: t,
+            g: vec![f64::INFINITY; cells],
+            came: vec![u32::MAX; cells],
+            closed: vec![false; cells],
+            open: BinaryHeap::new(),
+            seq: 0,
+        };
+        if ends_free {
+            let k = search.idx(s);
+            search.g[k] = 0.0;
+            search.open.push(Open { f: search.grid.octile(s, t), g: 0.0, seq: 0, cell: k });
         }
-        if expansions >= params.max_expansions {
-            break;
-        }
-        if let Some(why) = super::budget_stop(sink, deadline) {
-            stopped = Some(why);
-            break;
-        }
-        closed[cell] = true;
-        expansions += 1;
+        self.grid = Some(search);
+        Step::Continue
+    }
+
+    fn step<R: PlannerRng + ?Sized, S: EventSink<[f64; 2]>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        let Some(gs) = &mut self.grid else { return Step::NothingLeft };
+        let (cell, gu) = loop {
+            let Some(Open { g: gu, cell, .. }) = gs.open.pop() else { return Step::NothingLeft };
+            if !(gs.closed[cell] || gu > gs.g[cell]) {
+                break (cell, gu);
+            }
+        };
+        gs.closed[cell] = true;
+        let (grid, t) = (&gs.grid, gs.goal);
         let u = (cell % grid.cols, cell / grid.cols);
-        if u == t {
-            found = true;
-        } else {
+        let found = u == t;
+        if !found {
             for (v, w) in grid.neighbours(u) {
-                let k = idx(v);
+                let k = v.1 * grid.cols + v.0;
                 let gv = gu + w;
-                if !closed[k] && gv < g[k] {
-                    g[k] = gv;
-                    came[k] = cell as u32;
-                    seq += 1;
-                    open.push(Open { f: gv + grid.octile(v, t), g: gv, seq, cell: k });
+                if !gs.closed[k] && gv < gs.g[k] {
+                    gs.g[k] = gv;
+                    gs.came[k] = cell as u32;
+                    gs.seq += 1;
+                    gs.open.push(Open { f: gv + grid.octile(v, t), g: gv, seq: gs.seq, cell: k });
                 }
             }
         }
         emit!(
-            sink,
+            cx.sink,
             Event::CellExpanded(CellExpanded {
-                iteration: expansions,
+                iteration: cx.iteration(),
                 cell: [u.0 as u32, u.1 as u32],
                 at: grid.centre(u),
                 g: gu,
                 f: gu + grid.octile(u, t),
-                open: open.len() as u32,
+                open: gs.open.len() as u32,
             })
         );
-        if found {
-            break;
+        if !found {
+            return Step::Continue;
         }
+        self.found = true;
+        // The grid length (cell to cell), what A* minimised.
+        cx.solved(gu);
+        Step::Done
     }
-    let outcome = if found {
-        let mut cells = vec![idx(t)];
+
+    fn finish<R: PlannerRng + ?Sized, S: EventSink<[f64; 2]>>(self, cx: &mut Cx<'_, R, S>) -> Answer<[f64; 2]> {
+        // Grid A*'s nodes are its expansions.
+        let nodes = cx.iteration();
+        let Some(gs) = self.grid.filter(|_| self.found) else {
+            return Answer { path: None, nodes, queries: Vec::new() };
+        };
+        let grid = &gs.grid;
+        let mut cells = vec![gs.idx(gs.goal)];
         while let Some(&k) = cells.last() {
-            if came[k] == u32::MAX {
+            if gs.came[k] == u32::MAX {
                 break;
             }
-            cells.push(came[k] as usize);
+            cells.push(gs.came[k] as usize);
         }
         cells.reverse();
         // Start, the cell centres, goal: the end pieces lie inside free cells.
-        let mut path = vec![start];
+        let mut path = vec![self.start];
         path.extend(cells.iter().map(|&k| grid.centre((k % grid.cols, k / grid.cols))));
-        path.push(goal);
+        path.push(self.goal);
         path.dedup();
         let length = crate::space::polyline_length(&path);
-        Outcome::Solved { path, length }
-    } else {
-        Outcome::NoSolution { budget: stopped.unwrap_or(OutcomeKind::IterationBudget) }
-    };
-    let interrupted = stopped == Some(OutcomeKind::Interrupted);
-    // The grid length (cell to cell), what A* minimised.
-    let (best_cost, first) = match &outcome {
-        Outcome::Solved { .. } => (Some(g[idx(t)]), Some(expansions)),
-        Outcome::NoSolution { .. } => (None, None),
-    };
-    super::record_finished(sink, expansions, expansions, &outcome, interrupted);
-    let seconds = clock.elapsed().as_secs_f64();
-    Ok(PlanResult {
-        outcome,
-        iterations: expansions,
-        nodes: expansions,
-        first_solution_iteration: first,
-        best_cost,
-        first_solution_seconds: first.map(|_| seconds),
-        improvements: first.iter().copied().zip(best_cost).collect(),
-        queries: Vec::new(),
-        interrupted,
-    })
+        Answer { path: Some((path, length)), nodes, queries: Vec::new() }
+    }
 }

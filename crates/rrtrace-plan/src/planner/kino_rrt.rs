@@ -15,19 +15,19 @@
 //! have got than the one the metric chose, the number behind "a poor metric makes the tree
 //! extend from nodes that cannot reach the sample".
 
-use super::{Outcome, ParamError, PlanResult};
+use super::executor::{execute, Answer, Budget, Cx, RunHeader, Step, StepPlanner};
+use super::{ParamError, PlanResult};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{
-    ControlsSampled, EdgeRejected, Event, GoalReached, MetricRegret, Nearest, NodeAdded, NodeId, OutcomeKind,
-    PathTrajectory, Sample, SampleSkipped, Steer, TrajectorySimulated,
+    ControlsSampled, EdgeRejected, Event, GoalReached, MetricRegret, Nearest, NodeAdded, NodeId, PathTrajectory,
+    Sample, SampleSkipped, Steer, TrajectorySimulated,
 };
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{CarControl, CarSpace, StateSpace};
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
 
 /// Which controls a steer tries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -123,14 +123,190 @@ where
     if !(goal_tolerance.is_finite() && goal_tolerance > 0.0) {
         return Err(ParamError::new("goal_tol", format!("must be a finite number > 0, got {goal_tolerance}")));
     }
-    super::record_started(sink, "kino-rrt", space.name(), rng, || params_json, &start, &goal);
-    let result = match (space.axis_metrics(), params.nn) {
+    let header =
+        RunHeader { planner: "kino-rrt", space: space.name(), params: || params_json, start: &start, goal: &goal };
+    let budget = Budget { max_iter: params.max_iter, time_limit: params.time_limit, stop_at_first: true };
+    let problem = KinoProblem { space, checker, start, goal, goal_tolerance };
+    Ok(match (space.axis_metrics(), params.nn) {
         (Some(axes), NnKind::KdTree) => {
-            grow(space, checker, start, goal, goal_tolerance, params, rng, sink, KdTree::with_axes(axes))
+            execute(Kino::new(problem, params, KdTree::with_axes(axes)), header, budget, rng, sink)
         }
-        _ => grow(space, checker, start, goal, goal_tolerance, params, rng, sink, LinearScan::default()),
-    };
-    Ok(result)
+        _ => execute(Kino::new(problem, params, LinearScan::default()), header, budget, rng, sink),
+    })
+}
+
+/// The car's planning query.
+struct KinoProblem<'p, Mc> {
+    space: &'p CarSpace,
+    checker: &'p Mc,
+    start: [f64; 4],
+    goal: [f64; 4],
+    goal_tolerance: f64,
+}
+
+/// Kinodynamic RRT's state between iterations.
+struct Kino<'p, Mc, N> {
+    problem: KinoProblem<'p, Mc>,
+    params: &'p KinoRrtParams,
+    tree: Tree,
+    index: N,
+    /// The node that entered the goal region.
+    reached: Option<NodeId>,
+}
+
+impl<'p, Mc: MotionChecker<[f64; 4]>, N: NearestNeighbors> Kino<'p, Mc, N> {
+    fn new(problem: KinoProblem<'p, Mc>, params: &'p KinoRrtParams, mut index: N) -> Self {
+        let start = problem.start;
+        let tree = Tree { states: vec![start], parent: vec![None], cost: vec![0.0], edge: vec![([0.0; 2], 0.0)] };
+        index.insert(&start);
+        Kino { problem, params, tree, index, reached: None }
+    }
+
+    /// Records what a steer from `near` towards `sample` tried and chose, and the
+    /// trajectory it simulated (`failure`: where it first fails).
+    #[allow(clippy::too_many_arguments)]
+    fn record_steer<S: EventSink<[f64; 4]>>(
+        &self,
+        it: u64,
+        near: NodeId,
+        sample: &[f64; 4],
+        candidates: (&[CarControl], &[[f64; 4]], &[f64], usize),
+        (states, duration): (&[[f64; 4]], f64),
+        failure: Option<(u32, Option<u32>)>,
+        sink: &mut S,
+    ) {
+        if !super::recording_on(sink) {
+            return;
+        }
+        let (space, params) = (self.problem.space, self.params);
+        let (controls, ends, scores, chosen) = candidates;
+        let end = *states.last().unwrap_or(&self.tree.states[near as usize]);
+        sink.record(&Event::ControlsSampled(ControlsSampled {
+            iteration: it,
+            from: near,
+            duration: params.duration,
+            controls: controls.to_vec(),
+            ends: ends.to_vec(),
+            scores: scores.to_vec(),
+            chosen: chosen as u32,
+        }));
+        sink.record(&Event::Steer(Steer { iteration: it, from: near, state: end, truncated: false, tree: 0 }));
+        if params.regret_nodes > 0 {
+            sink.record(&Event::MetricRegret(regret(it, space, &self.tree, near, ends, controls, sample, params)));
+        }
+        sink.record(&Event::TrajectorySimulated(TrajectorySimulated {
+            iteration: it,
+            from: near,
+            control: controls[chosen],
+            duration,
+            dt: space.car.dt,
+            states: states.to_vec(),
+            valid: failure.is_none(),
+            first_collision: failure.map(|f| f.0),
+            obstacle: failure.and_then(|f| f.1),
+        }));
+        if let Some((at, obstacle)) = failure {
+            let hit = states[at as usize];
+            sink.record(&Event::EdgeRejected(EdgeRejected {
+                iteration: it,
+                from: near,
+                to: end,
+                obstacle,
+                contact: Some([hit[0], hit[1]]),
+                tree: 0,
+            }));
+        }
+    }
+}
+
+impl<Mc: MotionChecker<[f64; 4]>, N: NearestNeighbors> StepPlanner<[f64; 4]> for Kino<'_, Mc, N> {
+    fn begin<R: PlannerRng + ?Sized, S: EventSink<[f64; 4]>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        let p = &self.problem;
+        super::record_root(cx.sink, 0, &p.start, 0);
+        if p.space.in_goal_region(&p.start, &p.goal, p.goal_tolerance) {
+            self.reached = Some(0);
+            cx.solved(0.0);
+            return Step::Done;
+        }
+        Step::Continue
+    }
+
+    fn step<R: PlannerRng + ?Sized, S: EventSink<[f64; 4]>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        let (p, params, it) = (&self.problem, self.params, cx.iteration());
+        let (space, checker, goal) = (p.space, p.checker, p.goal);
+        let goal_biased = cx.rng.random() < params.goal_bias;
+        let sample = if goal_biased {
+            goal
+        } else {
+            super::sampler::draw(&params.sampler, space, checker, cx.rng, it, 0, cx.sink)
+        };
+        emit!(cx.sink, Event::Sample(Sample { iteration: it, state: sample, goal_biased, tree: 0 }));
+        let tree = &self.tree;
+        let dist = |id: NodeId| space.distance(&tree.states[id as usize], &sample);
+        let Some((near, d)) = self.index.nearest_bounded(&sample, &dist) else { return Step::Done };
+        emit!(cx.sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree: 0 }));
+        if d == 0.0 {
+            emit!(cx.sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near, tree: 0 }));
+            return Step::Continue;
+        }
+        let from = tree.states[near as usize];
+        let controls = candidates(space, params.controls, cx.rng);
+        let trajectories: Vec<Vec<[f64; 4]>> =
+            controls.iter().map(|&c| space.simulate(&from, c, params.duration)).collect();
+        let ends: Vec<[f64; 4]> = trajectories.iter().map(|t| *t.last().unwrap_or(&from)).collect();
+        let scores: Vec<f64> = ends.iter().map(|e| space.distance(e, &sample)).collect();
+        let chosen = (0..scores.len()).fold(0, |best, i| if scores[i] < scores[best] { i } else { best });
+        let control = controls[chosen];
+        let mut states = Vec::with_capacity(trajectories[chosen].len() + 1);
+        states.push(from);
+        states.extend_from_slice(&trajectories[chosen]);
+        // A trajectory that enters the goal region stops there.
+        let entered = states.iter().skip(1).position(|s| space.in_goal_region(s, &goal, p.goal_tolerance));
+        let mut duration = params.duration;
+        if let Some(k) = entered {
+            states.truncate(k + 2);
+            duration = space.time_of(k + 1, params.duration);
+        }
+        let end = *states.last().unwrap_or(&from);
+        let failure = first_failure(space, checker, &states);
+        let tried = (&controls[..], &ends[..], &scores[..], chosen);
+        self.record_steer(it, near, &sample, tried, (&states, duration), failure, cx.sink);
+        if failure.is_some() {
+            return Step::Continue;
+        }
+        let id = self.tree.states.len() as NodeId;
+        let cost = self.tree.cost[near as usize] + duration;
+        self.index.insert(&end);
+        let tree = &mut self.tree;
+        tree.states.push(end);
+        tree.parent.push(Some(near));
+        tree.cost.push(cost);
+        tree.edge.push((control, duration));
+        emit!(
+            cx.sink,
+            Event::NodeAdded(NodeAdded { iteration: it, node: id, parent: Some(near), state: end, cost, tree: 0 })
+        );
+        if entered.is_none() {
+            return Step::Continue;
+        }
+        emit!(cx.sink, Event::GoalReached(GoalReached { iteration: it, node: id, cost }));
+        self.reached = Some(id);
+        cx.solved(cost);
+        Step::Done
+    }
+
+    fn finish<R: PlannerRng + ?Sized, S: EventSink<[f64; 4]>>(self, cx: &mut Cx<'_, R, S>) -> Answer<[f64; 4]> {
+        let (tree, space) = (&self.tree, self.problem.space);
+        let path = self.reached.map(|id| {
+            let chain = chain_to(tree, id);
+            if super::recording_on(cx.sink) {
+                cx.sink.record(&Event::PathTrajectory(path_trajectory(space, tree, &chain, cx.iteration())));
+            }
+            let path: Vec<[f64; 4]> = chain.iter().map(|&k| tree.states[k as usize]).collect();
+            (path, tree.cost[id as usize])
+        });
+        Answer { path, nodes: tree.states.len() as u64, queries: Vec::new() }
+    }
 }
 
 /// The candidate controls of one steer (drawing from `rng` for a random set).
@@ -160,150 +336,6 @@ fn first_failure<Mc: MotionChecker<[f64; 4]>>(
         }
     }
     None
-}
-
-#[allow(clippy::too_many_arguments)]
-fn grow<Mc, R, S, N>(
-    space: &CarSpace,
-    checker: &Mc,
-    start: [f64; 4],
-    goal: [f64; 4],
-    goal_tolerance: f64,
-    params: &KinoRrtParams,
-    rng: &mut R,
-    sink: &mut S,
-    mut index: N,
-) -> PlanResult<[f64; 4]>
-where
-    Mc: MotionChecker<[f64; 4]>,
-    R: PlannerRng + ?Sized,
-    S: EventSink<[f64; 4]>,
-    N: NearestNeighbors,
-{
-    let mut tree = Tree { states: vec![start], parent: vec![None], cost: vec![0.0], edge: vec![([0.0; 2], 0.0)] };
-    index.insert(&start);
-    super::record_root(sink, 0, &start, 0);
-    let clock = Instant::now();
-    let deadline = super::deadline(params.time_limit);
-    let (mut iterations, mut budget, mut reached) = (0u64, OutcomeKind::IterationBudget, None);
-    let mut first_seconds = 0.0;
-    if space.in_goal_region(&start, &goal, goal_tolerance) {
-        reached = Some((0, 0));
-    }
-    for it in 1..=params.max_iter {
-        if reached.is_some() {
-            break;
-        }
-        if let Some(stop) = super::budget_stop(sink, deadline) {
-            budget = stop;
-            break;
-        }
-        iterations = it;
-        let goal_biased = rng.random() < params.goal_bias;
-        let sample =
-            if goal_biased { goal } else { super::sampler::draw(&params.sampler, space, checker, rng, it, 0, sink) };
-        emit!(sink, Event::Sample(Sample { iteration: it, state: sample, goal_biased, tree: 0 }));
-        let dist = |id: NodeId| space.distance(&tree.states[id as usize], &sample);
-        let Some((near, d)) = index.nearest_bounded(&sample, &dist) else { break };
-        emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree: 0 }));
-        if d == 0.0 {
-            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near, tree: 0 }));
-            continue;
-        }
-        let from = tree.states[near as usize];
-        let controls = candidates(space, params.controls, rng);
-        let trajectories: Vec<Vec<[f64; 4]>> =
-            controls.iter().map(|&c| space.simulate(&from, c, params.duration)).collect();
-        let ends: Vec<[f64; 4]> = trajectories.iter().map(|t| *t.last().unwrap_or(&from)).collect();
-        let scores: Vec<f64> = ends.iter().map(|e| space.distance(e, &sample)).collect();
-        let chosen = (0..scores.len()).fold(0, |best, i| if scores[i] < scores[best] { i } else { best });
-        let control = controls[chosen];
-        let mut states = Vec::with_capacity(trajectories[chosen].len() + 1);
-        states.push(from);
-        states.extend_from_slice(&trajectories[chosen]);
-        // A trajectory that enters the goal region stops there.
-        let entered = states.iter().skip(1).position(|s| space.in_goal_region(s, &goal, goal_tolerance));
-        let mut duration = params.duration;
-        if let Some(k) = entered {
-            states.truncate(k + 2);
-            duration = space.time_of(k + 1, params.duration);
-        }
-        let end = *states.last().unwrap_or(&from);
-        if super::recording_on(sink) {
-            sink.record(&Event::ControlsSampled(ControlsSampled {
-                iteration: it,
-                from: near,
-                duration: params.duration,
-                controls: controls.clone(),
-                ends: ends.clone(),
-                scores: scores.clone(),
-                chosen: chosen as u32,
-            }));
-            sink.record(&Event::Steer(Steer { iteration: it, from: near, state: end, truncated: false, tree: 0 }));
-        }
-        let failure = first_failure(space, checker, &states);
-        if super::recording_on(sink) {
-            if params.regret_nodes > 0 {
-                sink.record(&Event::MetricRegret(regret(it, space, &tree, near, &ends, &controls, &sample, params)));
-            }
-            sink.record(&Event::TrajectorySimulated(TrajectorySimulated {
-                iteration: it,
-                from: near,
-                control,
-                duration,
-                dt: space.car.dt,
-                states: states.clone(),
-                valid: failure.is_none(),
-                first_collision: failure.map(|f| f.0),
-                obstacle: failure.and_then(|f| f.1),
-            }));
-        }
-        if let Some((at, obstacle)) = failure {
-            if super::recording_on(sink) {
-                let hit = states[at as usize];
-                sink.record(&Event::EdgeRejected(EdgeRejected {
-                    iteration: it,
-                    from: near,
-                    to: end,
-                    obstacle,
-                    contact: Some([hit[0], hit[1]]),
-                    tree: 0,
-                }));
-            }
-            continue;
-        }
-        let id = tree.states.len() as NodeId;
-        let cost = tree.cost[near as usize] + duration;
-        index.insert(&end);
-        tree.states.push(end);
-        tree.parent.push(Some(near));
-        tree.cost.push(cost);
-        tree.edge.push((control, duration));
-        emit!(
-            sink,
-            Event::NodeAdded(NodeAdded { iteration: it, node: id, parent: Some(near), state: end, cost, tree: 0 })
-        );
-        if entered.is_some() {
-            emit!(sink, Event::GoalReached(GoalReached { iteration: it, node: id, cost }));
-            first_seconds = clock.elapsed().as_secs_f64();
-            reached = Some((id, it));
-        }
-    }
-    let nodes = tree.states.len() as u64;
-    let (outcome, first) = match reached {
-        Some((id, at)) => {
-            let chain = chain_to(&tree, id);
-            if super::recording_on(sink) {
-                sink.record(&Event::PathTrajectory(path_trajectory(space, &tree, &chain, iterations)));
-            }
-            let path: Vec<[f64; 4]> = chain.iter().map(|&k| tree.states[k as usize]).collect();
-            (Outcome::Solved { path, length: tree.cost[id as usize] }, Some(at))
-        }
-        None => (Outcome::NoSolution { budget }, None),
-    };
-    let interrupted = budget == OutcomeKind::Interrupted;
-    super::record_finished(sink, iterations, nodes, &outcome, interrupted);
-    PlanResult { interrupted, ..PlanResult::first_path(outcome, iterations, nodes, first, first_seconds) }
 }
 
 /// Node ids from the root to `k`.

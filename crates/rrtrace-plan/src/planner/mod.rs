@@ -1,6 +1,9 @@
 //! Planners. Each is a pure function of its problem, parameters and random source,
-//! generic over an [`EventSink`](crate::sink::EventSink) that sees every step.
+//! generic over an [`EventSink`](crate::sink::EventSink) that sees every step, and each is a
+//! step function run by the one [`executor`], which owns budgets, timing and the run's first
+//! and last events.
 
+pub mod executor;
 pub mod grid_astar;
 pub mod kino_rrt;
 pub mod prm;
@@ -19,13 +22,6 @@ use crate::space::StateSpace;
 
 pub use rrtrace_core::sink::recording_on;
 
-/// Whether the run must stop now: an interrupt was requested ([`crate::interrupt`]) or the
-/// sink asks to stop. Checked once per iteration.
-#[inline(always)]
-pub(crate) fn should_stop<Q, S: crate::sink::EventSink<Q> + ?Sized>(sink: &S) -> bool {
-    crate::interrupt::requested() || sink.stop_requested()
-}
-
 /// Checks the budget parameters every sampling planner shares; the error names the one at fault.
 pub(crate) fn validate_budget(goal_bias: f64, max_iter: u64, time_limit: Option<f64>) -> Result<(), ParamError> {
     if !(0.0..=1.0).contains(&goal_bias) {
@@ -40,28 +36,6 @@ pub(crate) fn validate_budget(goal_bias: f64, max_iter: u64, time_limit: Option<
         }
     }
     Ok(())
-}
-
-/// The wall-clock instant a run started now with `time_limit` seconds must stop at (`None`:
-/// no time budget). Every planner takes its deadline from here, at the start of its loop.
-pub(crate) fn deadline(time_limit: Option<f64>) -> Option<std::time::Instant> {
-    time_limit.map(|t| std::time::Instant::now() + std::time::Duration::from_secs_f64(t))
-}
-
-/// Why the run must stop before its next iteration, if it must: an interrupt or the sink
-/// ([`should_stop`]), or the wall-clock `deadline`. Checked once per iteration.
-#[inline(always)]
-pub(crate) fn budget_stop<Q, S: crate::sink::EventSink<Q> + ?Sized>(
-    sink: &S,
-    deadline: Option<std::time::Instant>,
-) -> Option<OutcomeKind> {
-    if should_stop(sink) {
-        return Some(OutcomeKind::Interrupted);
-    }
-    if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
-        return Some(OutcomeKind::TimeBudget);
-    }
-    None
 }
 
 /// Whether two states have the same coordinates bit for bit (so the same state, and the
@@ -265,30 +239,6 @@ pub(crate) fn record_rejection<Q: Clone, Mc: MotionChecker<Q>, S: crate::sink::E
             obstacle: hit.and_then(|h| h.obstacle),
             contact: hit.and_then(|h| h.contact),
             tree,
-        }));
-    }
-}
-
-/// Records `run_started` for `planner` with its recorded parameters.
-pub(crate) fn record_started<Q: Clone, S: crate::sink::EventSink<Q>, R: crate::rng::PlannerRng + ?Sized>(
-    sink: &mut S,
-    planner: &str,
-    space: &str,
-    rng: &R,
-    params: impl FnOnce() -> serde_json::Value,
-    start: &Q,
-    goal: &Q,
-) {
-    if recording_on(sink) {
-        sink.record(&crate::event::Event::RunStarted(crate::event::RunStarted {
-            iteration: 0,
-            planner: planner.into(),
-            space: space.into(),
-            rng: rng.name().into(),
-            seed: rng.seed(),
-            params: params(),
-            start: start.clone(),
-            goal: goal.clone(),
         }));
     }
 }

@@ -5,7 +5,8 @@
 //! Iterations: one per draw while building (a draw inside an obstacle adds nothing), then
 //! one per query. A query's start and goal join the roadmap as nodes connected the same way.
 
-use super::{Outcome, ParamError, PlanResult, QueryAnswer};
+use super::executor::{execute, Answer, Budget, Cx, RunHeader, Step, StepPlanner};
+use super::{ParamError, PlanResult, QueryAnswer};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{
@@ -17,7 +18,6 @@ use crate::sink::EventSink;
 use crate::space::{State, StateSpace};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-use std::time::Instant;
 
 /// PRM parameters.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -163,15 +163,13 @@ where
     S: EventSink<Sp::State>,
 {
     params.validate()?;
-    let Some((start, goal)) = queries.first().cloned() else {
+    let Some((start, goal)) = queries.first() else {
         return Err(ParamError::new("queries", "PRM needs at least one query"));
     };
-    super::record_started(
-        sink,
-        if params.lazy { "lazy-prm" } else { "prm" },
-        space.name(),
-        rng,
-        || {
+    let header = RunHeader {
+        planner: if params.lazy { "lazy-prm" } else { "prm" },
+        space: space.name(),
+        params: || {
             let mut p = serde_json::json!({"prm_nodes": params.nodes, "k": params.k, "radius": params.radius,
                 "max_iter": params.max_draws, "queries": queries.len()});
             if let (Some(t), Some(o)) = (params.time_limit, p.as_object_mut()) {
@@ -179,49 +177,48 @@ where
             }
             p
         },
-        &start,
-        &goal,
-    );
-    let clock = Instant::now();
-    let deadline = super::deadline(params.time_limit);
+        start,
+        goal,
+    };
+    // The draws, then one iteration a query.
+    let max_iter = params.max_draws.saturating_add(queries.len() as u64);
+    let budget = Budget { max_iter, time_limit: params.time_limit, stop_at_first: false };
     let index: Box<dyn NearestNeighbors> = match space.axis_metrics() {
         Some(axes) => Box::new(KdTree::with_axes(axes)),
         None => Box::new(LinearScan::default()),
     };
-    let mut map = Roadmap {
-        states: Vec::new(),
-        adj: Vec::new(),
-        index,
-        lazy: params.lazy,
-        valid: std::collections::BTreeSet::new(),
-    };
-    let mut it = 0;
-    let mut placed = 0;
-    // Why the run stopped early (an interrupt, the time budget), if it did.
-    let mut stopped: Option<OutcomeKind> = None;
-    while placed < params.nodes && it < params.max_draws {
-        if let Some(why) = super::budget_stop(sink, deadline) {
-            stopped = Some(why);
-            break;
-        }
-        it += 1;
-        let q = super::sampler::draw(&params.sampler, space, checker, rng, it, 0, sink);
-        emit!(sink, Event::Sample(Sample { iteration: it, state: q.clone(), goal_biased: false, tree: 0 }));
-        if checker.state_free(&q) {
-            map.add(space, checker, q, (params.k, params.radius), it, sink);
-            placed += 1;
-        }
-    }
-    let mut answers = Vec::new();
-    for (qi, (s, g)) in queries.iter().enumerate() {
-        if stopped.is_some() {
-            break; // stopped while building, or out of time: later queries are not answered
-        }
-        it += 1;
-        let a = map.add(space, checker, s.clone(), (params.k, params.radius), it, sink);
-        let b = map.add(space, checker, g.clone(), (params.k, params.radius), it, sink);
-        let search = Search { query: qi as u32, iteration: it, deadline };
-        let (mut path_ids, mut cost, mut expansions) = astar(space, &map, a, b, &search, sink, &mut stopped);
+    let map = Roadmap { states: Vec::new(), adj: Vec::new(), index, lazy: params.lazy, valid: Default::default() };
+    let prm = Prm { space, checker, queries, params, map, draws: 0, placed: 0, answers: Vec::new() };
+    Ok(execute(prm, header, budget, rng, sink))
+}
+
+/// PRM's state between iterations.
+struct Prm<'p, Sp: StateSpace, Mc> {
+    space: &'p Sp,
+    checker: &'p Mc,
+    queries: &'p [(Sp::State, Sp::State)],
+    params: &'p PrmParams,
+    map: Roadmap<Sp::State>,
+    /// Draws so far.
+    draws: u64,
+    /// Milestones placed so far.
+    placed: u64,
+    /// The queries answered so far, in order.
+    answers: Vec<QueryAnswer<Sp::State>>,
+}
+
+impl<Sp: StateSpace, Mc: MotionChecker<Sp::State>> Prm<'_, Sp, Mc> {
+    /// Answers the next query on the roadmap; `Err` with why when the budget stopped its search.
+    fn query<R: ?Sized, S: EventSink<Sp::State>>(&mut self, cx: &mut Cx<'_, R, S>) -> Result<(), OutcomeKind> {
+        let (space, checker, params, it) = (self.space, self.checker, self.params, cx.iteration());
+        let qi = self.answers.len();
+        let (s, g) = &self.queries[qi];
+        let map = &mut self.map;
+        let a = map.add(space, checker, s.clone(), (params.k, params.radius), it, cx.sink);
+        let b = map.add(space, checker, g.clone(), (params.k, params.radius), it, cx.sink);
+        let search = Search { query: qi as u32, from: a, to: b };
+        let mut stopped = None;
+        let (mut path_ids, mut cost, mut expansions) = astar(space, map, &search, cx, &mut stopped);
         // Lazy: check the candidate's unchecked edges in order; remove the first in collision
         // and search again (each round removes an edge, so this ends).
         while let (true, Some(ids), None) = (map.lazy, &path_ids, stopped) {
@@ -233,19 +230,22 @@ where
                 let (qa, qb) = (&map.states[u as usize], &map.states[v as usize]);
                 if checker.motion_free(qa, qb) {
                     map.valid.insert(key);
-                    emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: u, to: v, status: LazyStatus::Valid }));
+                    emit!(
+                        cx.sink,
+                        Event::LazyEdge(LazyEdge { iteration: it, from: u, to: v, status: LazyStatus::Valid })
+                    );
                     false
                 } else {
                     true
                 }
             });
             let Some((u, v)) = bad else { break };
-            emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: u, to: v, status: LazyStatus::Removed }));
+            emit!(cx.sink, Event::LazyEdge(LazyEdge { iteration: it, from: u, to: v, status: LazyStatus::Removed }));
             let (qa, qb) = (map.states[u as usize].clone(), map.states[v as usize].clone());
-            super::record_rejection(sink, checker, it, u, &qa, &qb, 0);
+            super::record_rejection(cx.sink, checker, it, u, &qa, &qb, 0);
             map.adj[u as usize].retain(|&(w, _)| w != v);
             map.adj[v as usize].retain(|&(w, _)| w != u);
-            let (p, c, e) = astar(space, &map, a, b, &search, sink, &mut stopped);
+            let (p, c, e) = astar(space, map, &search, cx, &mut stopped);
             path_ids = p;
             cost = c;
             expansions += e;
@@ -253,7 +253,7 @@ where
         let path: Option<Vec<Sp::State>> =
             path_ids.map(|ids| ids.iter().map(|&k| map.states[k as usize].clone()).collect());
         emit!(
-            sink,
+            cx.sink,
             Event::QueryResult(QueryResult {
                 iteration: it,
                 query: qi as u32,
@@ -265,54 +265,70 @@ where
                 expansions,
             })
         );
-        answers.push(QueryAnswer { start: s.clone(), goal: g.clone(), path, cost });
+        if let (0, Some(c)) = (qi, cost) {
+            cx.solved(c);
+        }
+        self.answers.push(QueryAnswer { start: s.clone(), goal: g.clone(), path, cost });
+        stopped.map_or(Ok(()), Err)
     }
-    let first = answers.first();
-    let outcome = match first.and_then(|a| a.path.as_ref().zip(a.cost)) {
-        Some((p, _)) => Outcome::Solved { path: p.clone(), length: space.path_length(p) },
-        None => Outcome::NoSolution { budget: stopped.unwrap_or(OutcomeKind::IterationBudget) },
-    };
-    let interrupted = stopped == Some(OutcomeKind::Interrupted);
-    let nodes = map.states.len() as u64;
-    super::record_finished(sink, it, nodes, &outcome, interrupted);
-    let best_cost = first.and_then(|a| a.cost);
-    let solved_at = best_cost.map(|_| it);
-    Ok(PlanResult {
-        outcome,
-        iterations: it,
-        nodes,
-        first_solution_iteration: solved_at,
-        best_cost,
-        first_solution_seconds: solved_at.map(|_| clock.elapsed().as_secs_f64()),
-        improvements: solved_at.iter().copied().zip(best_cost).collect(),
-        queries: answers,
-        interrupted,
-    })
 }
 
-/// One query's search: which query, at which iteration, and the run's deadline.
+impl<Sp: StateSpace, Mc: MotionChecker<Sp::State>> StepPlanner<Sp::State> for Prm<'_, Sp, Mc> {
+    fn begin<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(&mut self, _cx: &mut Cx<'_, R, S>) -> Step {
+        Step::Continue
+    }
+
+    fn step<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        let (space, checker, params, it) = (self.space, self.checker, self.params, cx.iteration());
+        if self.placed < params.nodes && self.draws < params.max_draws {
+            self.draws += 1;
+            let q = super::sampler::draw(&params.sampler, space, checker, cx.rng, it, 0, cx.sink);
+            emit!(cx.sink, Event::Sample(Sample { iteration: it, state: q.clone(), goal_biased: false, tree: 0 }));
+            if checker.state_free(&q) {
+                self.map.add(space, checker, q, (params.k, params.radius), it, cx.sink);
+                self.placed += 1;
+            }
+            return Step::Continue;
+        }
+        match self.query(cx) {
+            Err(why) => Step::Stopped(why),
+            Ok(()) if self.answers.len() == self.queries.len() => Step::Done,
+            Ok(()) => Step::Continue,
+        }
+    }
+
+    fn finish<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(self, _cx: &mut Cx<'_, R, S>) -> Answer<Sp::State> {
+        let path = self.answers.first().and_then(|a| a.path.clone()).map(|p| {
+            let length = self.space.path_length(&p);
+            (p, length)
+        });
+        Answer { path, nodes: self.map.states.len() as u64, queries: self.answers }
+    }
+}
+
+/// One query's search: which query, from and to which roadmap nodes.
 struct Search {
     query: u32,
-    iteration: u64,
-    deadline: Option<Instant>,
+    from: NodeId,
+    to: NodeId,
 }
 
-/// A* from `a` to `b` on the roadmap, straight-line heuristic. Returns the node path, its
-/// cost and the expansions; stops early (no path) when the run's budget says so, setting
-/// `stopped` to why.
-fn astar<Sp, S>(
+/// A* from `search.from` to `search.to` on the roadmap, straight-line heuristic. Returns the
+/// node path, its cost and the expansions; stops early (no path) when the run's budget says
+/// so, setting `stopped` to why.
+fn astar<Sp, R, S>(
     space: &Sp,
     map: &Roadmap<Sp::State>,
-    a: NodeId,
-    b: NodeId,
     search: &Search,
-    sink: &mut S,
+    cx: &mut Cx<'_, R, S>,
     stopped: &mut Option<OutcomeKind>,
 ) -> (Option<Vec<NodeId>>, Option<f64>, u32)
 where
     Sp: StateSpace,
+    R: ?Sized,
     S: EventSink<Sp::State>,
 {
+    let (a, b) = (search.from, search.to);
     let n = map.states.len();
     let h = |k: NodeId| space.distance(&map.states[k as usize], &map.states[b as usize]);
     let mut g = vec![f64::INFINITY; n];
@@ -322,18 +338,18 @@ where
     g[a as usize] = 0.0;
     open.push(Open { f: h(a), seq: 0, node: a, g: 0.0 });
     let (mut seq, mut expansions) = (0u64, 0u32);
-    let (query, it) = (search.query, search.iteration);
+    let (query, it) = (search.query, cx.iteration());
     while let Some(Open { node: u, g: gu, .. }) = open.pop() {
         if closed[u as usize] || gu > g[u as usize] {
             continue;
         }
-        if let Some(why) = super::budget_stop(sink, search.deadline) {
+        if let Some(why) = cx.budget_stop() {
             *stopped = Some(why);
             return (None, None, expansions);
         }
         closed[u as usize] = true;
         expansions += 1;
-        emit!(sink, Event::QueryExpansion(QueryExpansion { iteration: it, query, node: u, g: gu, f: gu + h(u) }));
+        emit!(cx.sink, Event::QueryExpansion(QueryExpansion { iteration: it, query, node: u, g: gu, f: gu + h(u) }));
         if u == b {
             let mut path = vec![b];
             while let Some(&k) = path.last() {

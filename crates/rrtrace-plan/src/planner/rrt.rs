@@ -1,19 +1,18 @@
 //! RRT (LaValle 1998) exactly as the tutorial's `rrt`: sample with goal bias, nearest,
 //! steer by at most `step`, check the edge, add, test the goal ("within tolerance and visible").
 
-use super::{Outcome, ParamError, PlanResult, Problem};
+use super::executor::{execute, Answer, Budget, Cx, RunHeader, Step, StepPlanner};
+use super::{ParamError, PlanResult, Problem};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{
-    Event, GoalReached, LazyEdge, LazyStatus, Nearest, NodeAdded, NodeId, NodesPruned, OutcomeKind, Sample,
-    SampleSkipped, Steer,
+    Event, GoalReached, LazyEdge, LazyStatus, Nearest, NodeAdded, NodeId, NodesPruned, Sample, SampleSkipped, Steer,
 };
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{State, StateSpace};
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
 
 /// RRT parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -124,21 +123,19 @@ where
 {
     params.validate()?;
     problem.validate()?;
-    super::record_started(
-        sink,
-        if lazy { "lazy-rrt" } else { "rrt" },
-        problem.space.name(),
-        rng,
-        || params_json(params, problem.goal_tolerance),
-        &problem.start,
-        &problem.goal,
-    );
-    let result = if let (Some(axes), NnKind::KdTree) = (problem.space.axis_metrics(), params.nn) {
-        grow(problem, params, lazy, rng, sink, KdTree::with_axes(axes))
-    } else {
-        grow(problem, params, lazy, rng, sink, LinearScan::default())
+    let header = RunHeader {
+        planner: if lazy { "lazy-rrt" } else { "rrt" },
+        space: problem.space.name(),
+        params: || params_json(params, problem.goal_tolerance),
+        start: &problem.start,
+        goal: &problem.goal,
     };
-    Ok(result)
+    let budget = Budget { max_iter: params.max_iter, time_limit: params.time_limit, stop_at_first: !params.explore };
+    Ok(if let (Some(axes), NnKind::KdTree) = (problem.space.axis_metrics(), params.nn) {
+        execute(Rrt::new(problem, params, lazy, KdTree::with_axes(axes)), header, budget, rng, sink)
+    } else {
+        execute(Rrt::new(problem, params, lazy, LinearScan::default()), header, budget, rng, sink)
+    })
 }
 
 /// The tree, one record a node: the nearest node's state, read for the distance to the
@@ -174,49 +171,138 @@ impl<Q> Tree<Q> {
     }
 }
 
-fn grow<Sp, Mc, R, S, N>(
-    problem: &Problem<'_, Sp, Mc>,
-    params: &RrtParams,
+/// RRT's (and lazy RRT's) state between iterations.
+struct Rrt<'p, Sp: StateSpace, Mc, N> {
+    problem: &'p Problem<'p, Sp, Mc>,
+    params: &'p RrtParams,
     lazy: bool,
-    rng: &mut R,
-    sink: &mut S,
-    mut index: N,
-) -> PlanResult<Sp::State>
-where
-    Sp: StateSpace,
-    Mc: MotionChecker<Sp::State>,
-    R: PlannerRng + ?Sized,
-    S: EventSink<Sp::State>,
-    N: NearestNeighbors,
-{
-    let (space, checker, goal) = (problem.space, problem.checker, &problem.goal);
-    let mut tree = Tree::new(problem.start.clone());
-    // Lazy: nodes removed with a subtree whose edge was found in collision, and whether each
-    // node's edge from its parent has been checked (always, when not lazy).
-    let mut removed: Vec<bool> = vec![false];
-    let mut checked: Vec<bool> = vec![true];
-    index.insert(problem.start.coords());
-    super::record_root(sink, 0, &problem.start, 0);
-    let clock = Instant::now();
-    let mut first_seconds = 0.0;
-    let deadline = super::deadline(params.time_limit);
-    let mut solution: Option<(Vec<Sp::State>, f64, u64)> = None;
-    let mut iterations = 0u64;
-    let mut budget = OutcomeKind::IterationBudget;
-    for it in 1..=params.max_iter {
-        if let Some(stop) = super::budget_stop(sink, deadline) {
-            budget = stop;
-            break;
+    tree: Tree<Sp::State>,
+    index: N,
+    /// Lazy: nodes removed with a subtree whose edge was found in collision.
+    removed: Vec<bool>,
+    /// Whether each node's edge from its parent has been checked (always, when not lazy).
+    checked: Vec<bool>,
+    /// The path found and its length.
+    solution: Option<(Vec<Sp::State>, f64)>,
+}
+
+impl<'p, Sp: StateSpace, Mc: MotionChecker<Sp::State>, N: NearestNeighbors> Rrt<'p, Sp, Mc, N> {
+    fn new(problem: &'p Problem<'p, Sp, Mc>, params: &'p RrtParams, lazy: bool, mut index: N) -> Self {
+        index.insert(problem.start.coords());
+        Rrt {
+            problem,
+            params,
+            lazy,
+            tree: Tree::new(problem.start.clone()),
+            index,
+            removed: vec![false],
+            checked: vec![true],
+            solution: None,
         }
-        iterations = it;
+    }
+
+    /// Adds the goal to the tree as a child of `parent` with `cost`, and records it.
+    fn add_goal<S: EventSink<Sp::State>>(&mut self, parent: NodeId, cost: f64, it: u64, sink: &mut S) -> NodeId {
+        let goal = &self.problem.goal;
+        let node = self.tree.len() as NodeId;
+        self.index.insert(goal.coords());
+        self.tree.push(goal.clone(), parent, cost);
+        self.removed.push(false);
+        emit!(
+            sink,
+            Event::NodeAdded(NodeAdded {
+                iteration: it,
+                node,
+                parent: Some(parent),
+                state: goal.clone(),
+                cost,
+                tree: 0
+            })
+        );
+        node
+    }
+
+    /// The tree's path to `goal_id` is the solution.
+    fn solved<R: ?Sized, S>(&mut self, goal_id: NodeId, cx: &mut Cx<'_, R, S>) {
+        let path = trace_path(&self.tree, goal_id);
+        let length = self.problem.space.path_length(&path);
+        self.solution = Some((path, length));
+        cx.solved(length);
+    }
+
+    /// Lazy: a candidate path through `new_id` (of cost `new_cost`, near the goal): the goal
+    /// joins unchecked, then the path's unchecked edges are checked from the root; the first in
+    /// collision goes, with the subtree below it.
+    fn lazy_candidate<R: ?Sized, S: EventSink<Sp::State>>(
+        &mut self,
+        new_id: NodeId,
+        new_cost: f64,
+        cx: &mut Cx<'_, R, S>,
+    ) {
+        let (space, checker, goal) = (self.problem.space, self.problem.checker, &self.problem.goal);
+        let it = cx.iteration();
+        let goal_cost = new_cost + space.distance(self.tree.state(new_id), goal);
+        let goal_id = self.add_goal(new_id, goal_cost, it, cx.sink);
+        self.checked.push(false);
+        emit!(
+            cx.sink,
+            Event::LazyEdge(LazyEdge { iteration: it, from: new_id, to: goal_id, status: LazyStatus::Deferred })
+        );
+        let mut ids = vec![goal_id];
+        while let Some(p) = self.tree.parent(*ids.last().unwrap_or(&0)) {
+            ids.push(p);
+        }
+        ids.reverse();
+        for w in ids.windows(2) {
+            let (p, c) = (w[0], w[1]);
+            if self.checked[c as usize] {
+                continue;
+            }
+            let (a, b) = (self.tree.state(p), self.tree.state(c));
+            if checker.motion_free(a, b) {
+                self.checked[c as usize] = true;
+                emit!(cx.sink, Event::LazyEdge(LazyEdge { iteration: it, from: p, to: c, status: LazyStatus::Valid }));
+                continue;
+            }
+            emit!(cx.sink, Event::LazyEdge(LazyEdge { iteration: it, from: p, to: c, status: LazyStatus::Removed }));
+            super::record_rejection(cx.sink, checker, it, p, a, b, 0);
+            // Children come after their parents: one pass collects the subtree.
+            let mut pruned = Vec::new();
+            for k in c as usize..self.tree.len() {
+                let below = k == c as usize
+                    || self.tree.parent(k as NodeId).is_some_and(|q| self.removed[q as usize] && q >= c);
+                if below && !self.removed[k] {
+                    self.removed[k] = true;
+                    pruned.push(k as NodeId);
+                }
+            }
+            emit!(cx.sink, Event::NodesPruned(NodesPruned { iteration: it, nodes: pruned }));
+            return;
+        }
+        emit!(cx.sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
+        self.solved(goal_id, cx);
+    }
+}
+
+impl<Sp: StateSpace, Mc: MotionChecker<Sp::State>, N: NearestNeighbors> StepPlanner<Sp::State> for Rrt<'_, Sp, Mc, N> {
+    fn begin<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        super::record_root(cx.sink, 0, &self.problem.start, 0);
+        Step::Continue
+    }
+
+    #[inline]
+    fn step<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        let (space, checker, goal) = (self.problem.space, self.problem.checker, &self.problem.goal);
+        let (params, lazy, it) = (self.params, self.lazy, cx.iteration());
         // The tutorial draws random() for the bias test even when the bias is 0.
-        let goal_biased = rng.random() < params.goal_bias;
+        let goal_biased = cx.rng.random() < params.goal_bias;
         let sample = if goal_biased {
             goal.clone()
         } else {
-            super::sampler::draw(&params.sampler, space, checker, rng, it, 0, sink)
+            super::sampler::draw(&params.sampler, space, checker, cx.rng, it, 0, cx.sink)
         };
-        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
+        emit!(cx.sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
+        let (tree, removed) = (&self.tree, &self.removed);
         let dist = |id: NodeId| {
             // Only lazy RRT removes nodes (and reading the flags costs a cache miss a query).
             if lazy && removed[id as usize] {
@@ -227,21 +313,24 @@ where
         };
         // Lazy: removed nodes measure infinite, which the index's own norm does not know, so
         // every node that could beat the best is measured.
-        let found =
-            if lazy { index.nearest_bounded(sample.coords(), &dist) } else { index.nearest(sample.coords(), &dist) };
-        let Some((near, d)) = found.filter(|(_, d)| d.is_finite()) else {
-            break;
+        let found = if lazy {
+            self.index.nearest_bounded(sample.coords(), &dist)
+        } else {
+            self.index.nearest(sample.coords(), &dist)
         };
-        emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree: 0 }));
+        let Some((near, d)) = found.filter(|(_, d)| d.is_finite()) else {
+            return Step::Done;
+        };
+        emit!(cx.sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree: 0 }));
         if d == 0.0 {
-            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near, tree: 0 }));
-            continue;
+            emit!(cx.sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: near, tree: 0 }));
+            return Step::Continue;
         }
-        let from = tree.state(near);
+        let from = self.tree.state(near);
         let steered = space.steer(from, &sample, d, params.step);
         let new = steered.state.clone();
         emit!(
-            sink,
+            cx.sink,
             Event::Steer(Steer {
                 iteration: it,
                 from: near,
@@ -252,19 +341,19 @@ where
         );
         let admitted = if lazy { checker.state_free(&new) } else { checker.steered_free(from, &steered) };
         if !admitted {
-            super::record_rejection(sink, checker, it, near, from, &new, 0);
-            continue;
+            super::record_rejection(cx.sink, checker, it, near, from, &new, 0);
+            return Step::Continue;
         }
-        let new_id = tree.len() as NodeId;
+        let new_id = self.tree.len() as NodeId;
         // An untruncated step lands on the sample itself as a rule, whose distance is `d`.
         let edge = if super::same_state(&new, &sample) { d } else { space.distance(from, &new) };
-        let new_cost = tree.cost(near) + edge;
-        index.insert(new.coords());
-        tree.push(new.clone(), near, new_cost);
-        removed.push(false);
-        checked.push(!lazy);
+        let new_cost = self.tree.cost(near) + edge;
+        self.index.insert(new.coords());
+        self.tree.push(new.clone(), near, new_cost);
+        self.removed.push(false);
+        self.checked.push(!lazy);
         emit!(
-            sink,
+            cx.sink,
             Event::NodeAdded(NodeAdded {
                 iteration: it,
                 node: new_id,
@@ -276,115 +365,30 @@ where
         );
         if lazy {
             emit!(
-                sink,
+                cx.sink,
                 Event::LazyEdge(LazyEdge { iteration: it, from: near, to: new_id, status: LazyStatus::Deferred })
             );
         }
-        if lazy && solution.is_none() && space.distance(&new, goal) <= problem.goal_tolerance {
-            // A candidate path: the goal joins unchecked, then the path's unchecked edges are
-            // checked from the root; the first in collision goes, with the subtree below it.
+        if self.solution.is_some() || space.distance(&new, goal) > self.problem.goal_tolerance {
+            return Step::Continue;
+        }
+        if lazy {
+            self.lazy_candidate(new_id, new_cost, cx);
+        } else if checker.motion_free(&new, goal) {
             let goal_cost = new_cost + space.distance(&new, goal);
-            let goal_id = add_goal(&mut tree, &mut index, goal, new_id, goal_cost, it, sink);
-            removed.push(false);
-            checked.push(false);
-            emit!(
-                sink,
-                Event::LazyEdge(LazyEdge { iteration: it, from: new_id, to: goal_id, status: LazyStatus::Deferred })
-            );
-            let mut ids = vec![goal_id];
-            while let Some(p) = tree.parent(*ids.last().unwrap_or(&0)) {
-                ids.push(p);
-            }
-            ids.reverse();
-            let mut valid = true;
-            for w in ids.windows(2) {
-                let (p, c) = (w[0], w[1]);
-                if checked[c as usize] {
-                    continue;
-                }
-                let (a, b) = (tree.state(p), tree.state(c));
-                if checker.motion_free(a, b) {
-                    checked[c as usize] = true;
-                    emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: p, to: c, status: LazyStatus::Valid }));
-                    continue;
-                }
-                emit!(sink, Event::LazyEdge(LazyEdge { iteration: it, from: p, to: c, status: LazyStatus::Removed }));
-                super::record_rejection(sink, checker, it, p, a, b, 0);
-                // Children come after their parents: one pass collects the subtree.
-                let mut pruned = Vec::new();
-                for k in c as usize..tree.len() {
-                    let below =
-                        k == c as usize || tree.parent(k as NodeId).is_some_and(|q| removed[q as usize] && q >= c);
-                    if below && !removed[k] {
-                        removed[k] = true;
-                        pruned.push(k as NodeId);
-                    }
-                }
-                emit!(sink, Event::NodesPruned(NodesPruned { iteration: it, nodes: pruned }));
-                valid = false;
-                break;
-            }
-            if valid {
-                emit!(sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
-                let path = trace_path(&tree, goal_id);
-                let length = space.path_length(&path);
-                first_seconds = clock.elapsed().as_secs_f64();
-                solution = Some((path, length, it));
-                if !params.explore {
-                    break;
-                }
-            }
-            continue;
+            let goal_id = self.add_goal(new_id, goal_cost, it, cx.sink);
+            self.checked.push(true);
+            emit!(cx.sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
+            self.solved(goal_id, cx);
+        } else {
+            super::record_rejection(cx.sink, checker, it, new_id, &new, goal, 0);
         }
-        if !lazy && solution.is_none() && space.distance(&new, goal) <= problem.goal_tolerance {
-            if checker.motion_free(&new, goal) {
-                let goal_cost = new_cost + space.distance(&new, goal);
-                let goal_id = add_goal(&mut tree, &mut index, goal, new_id, goal_cost, it, sink);
-                removed.push(false);
-                checked.push(true);
-                emit!(sink, Event::GoalReached(GoalReached { iteration: it, node: goal_id, cost: goal_cost }));
-                let path = trace_path(&tree, goal_id);
-                let length = space.path_length(&path);
-                if solution.is_none() {
-                    first_seconds = clock.elapsed().as_secs_f64();
-                }
-                solution = Some((path, length, it));
-                if !params.explore {
-                    break;
-                }
-            } else {
-                super::record_rejection(sink, checker, it, new_id, &new, goal, 0);
-            }
-        }
+        Step::Continue
     }
-    let nodes = tree.len() as u64;
-    let (outcome, first) = match solution {
-        Some((path, length, at)) => (Outcome::Solved { path, length }, Some(at)),
-        None => (Outcome::NoSolution { budget }, None),
-    };
-    let interrupted = budget == OutcomeKind::Interrupted;
-    super::record_finished(sink, iterations, nodes, &outcome, interrupted);
-    PlanResult { interrupted, ..PlanResult::first_path(outcome, iterations, nodes, first, first_seconds) }
-}
 
-/// Adds the goal to the tree as a child of `parent` with `cost`, and records it.
-fn add_goal<Q: State, N: NearestNeighbors, S: EventSink<Q>>(
-    tree: &mut Tree<Q>,
-    index: &mut N,
-    goal: &Q,
-    parent: NodeId,
-    cost: f64,
-    it: u64,
-    sink: &mut S,
-) -> NodeId {
-    let node = tree.len() as NodeId;
-    index.insert(goal.coords());
-    tree.push(goal.clone(), parent, cost);
-    emit!(
-        sink,
-        Event::NodeAdded(NodeAdded { iteration: it, node, parent: Some(parent), state: goal.clone(), cost, tree: 0 })
-    );
-    node
+    fn finish<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(self, _cx: &mut Cx<'_, R, S>) -> Answer<Sp::State> {
+        Answer { path: self.solution, nodes: self.tree.len() as u64, queries: Vec::new() }
+    }
 }
 
 fn trace_path<Q: Clone>(tree: &Tree<Q>, mut k: NodeId) -> Vec<Q> {

@@ -6,18 +6,18 @@
 //! tree. A goal-biased sample is the other tree's root. Goal tolerance is not used: the trees
 //! join exactly.
 
-use super::{Outcome, ParamError, PlanResult, Problem, RrtParams};
+use super::executor::{execute, Answer, Budget, Cx, RunHeader, Step, StepPlanner};
+use super::{ParamError, PlanResult, Problem, RrtParams};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{
-    ConnectAttempt, ConnectOutcome, Event, Nearest, NodeAdded, NodeId, OutcomeKind, Sample, SampleSkipped, Steer,
-    TreeId, TreesJoined, TreesSwapped,
+    ConnectAttempt, ConnectOutcome, Event, Nearest, NodeAdded, NodeId, Sample, SampleSkipped, Steer, TreeId,
+    TreesJoined, TreesSwapped,
 };
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{State, StateSpace};
-use std::time::Instant;
 
 /// Both trees: states, parents and costs by global id; one nearest-neighbour index per tree.
 struct Forest<Q, N> {
@@ -51,7 +51,7 @@ impl<Q: State, N: NearestNeighbors> Forest<Q, N> {
 }
 
 /// Result of one EXTEND step.
-enum Step {
+enum Extend {
     /// A node was added; `true` if it is the target itself.
     Added(NodeId, bool),
     /// The target coincides with the nearest node.
@@ -75,75 +75,78 @@ where
 {
     params.validate()?;
     problem.validate()?;
-    super::record_started(
-        sink,
-        "rrt-connect",
-        problem.space.name(),
-        rng,
-        || super::rrt::params_json(params, problem.goal_tolerance),
-        &problem.start,
-        &problem.goal,
-    );
+    let header = RunHeader {
+        planner: "rrt-connect",
+        space: problem.space.name(),
+        params: || super::rrt::params_json(params, problem.goal_tolerance),
+        start: &problem.start,
+        goal: &problem.goal,
+    };
+    let budget = Budget { max_iter: params.max_iter, time_limit: params.time_limit, stop_at_first: true };
     Ok(if let (Some(axes), NnKind::KdTree) = (problem.space.axis_metrics(), params.nn) {
-        grow(problem, params, rng, sink, [KdTree::with_axes(axes.clone()), KdTree::with_axes(axes)])
+        let index = [KdTree::with_axes(axes.clone()), KdTree::with_axes(axes)];
+        execute(Connect::new(problem, params, index), header, budget, rng, sink)
     } else {
-        grow(problem, params, rng, sink, [LinearScan::default(), LinearScan::default()])
+        execute(
+            Connect::new(problem, params, [LinearScan::default(), LinearScan::default()]),
+            header,
+            budget,
+            rng,
+            sink,
+        )
     })
 }
 
-fn grow<Sp, Mc, R, S, N>(
-    problem: &Problem<'_, Sp, Mc>,
-    params: &RrtParams,
-    rng: &mut R,
-    sink: &mut S,
-    index: [N; 2],
-) -> PlanResult<Sp::State>
-where
-    Sp: StateSpace,
-    Mc: MotionChecker<Sp::State>,
-    R: PlannerRng + ?Sized,
-    S: EventSink<Sp::State>,
-    N: NearestNeighbors,
-{
-    let space = problem.space;
-    let mut f = Forest { states: Vec::new(), parent: Vec::new(), cost: Vec::new(), members: [vec![], vec![]], index };
-    for (tree, root) in [(0u8, &problem.start), (1u8, &problem.goal)] {
-        let id = f.add(tree, root.clone(), None, 0.0);
-        super::record_root(sink, id, root, tree);
+/// RRT-Connect's state between iterations.
+struct Connect<'p, Sp: StateSpace, Mc, N> {
+    problem: &'p Problem<'p, Sp, Mc>,
+    params: &'p RrtParams,
+    forest: Forest<Sp::State, N>,
+    /// The tree that extends this iteration.
+    active: TreeId,
+    solution: Option<(Vec<Sp::State>, f64)>,
+}
+
+impl<'p, Sp: StateSpace, Mc: MotionChecker<Sp::State>, N: NearestNeighbors> Connect<'p, Sp, Mc, N> {
+    fn new(problem: &'p Problem<'p, Sp, Mc>, params: &'p RrtParams, index: [N; 2]) -> Self {
+        let mut forest =
+            Forest { states: Vec::new(), parent: Vec::new(), cost: Vec::new(), members: [vec![], vec![]], index };
+        forest.add(0, problem.start.clone(), None, 0.0);
+        forest.add(1, problem.goal.clone(), None, 0.0);
+        Connect { problem, params, forest, active: 0, solution: None }
     }
-    let clock = Instant::now();
-    let mut first_seconds = 0.0;
-    let deadline = super::deadline(params.time_limit);
-    let mut active: TreeId = 0;
-    let mut iterations = 0;
-    let mut budget = OutcomeKind::IterationBudget;
-    let mut solution = None;
-    for it in 1..=params.max_iter {
-        if let Some(stop) = super::budget_stop(sink, deadline) {
-            budget = stop;
-            break;
-        }
-        iterations = it;
-        let goal_biased = rng.random() < params.goal_bias;
-        let other = 1 - active;
+}
+
+impl<Sp: StateSpace, Mc: MotionChecker<Sp::State>, N: NearestNeighbors> StepPlanner<Sp::State>
+    for Connect<'_, Sp, Mc, N>
+{
+    fn begin<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        super::record_root(cx.sink, 0, &self.problem.start, 0);
+        super::record_root(cx.sink, 1, &self.problem.goal, 1);
+        Step::Continue
+    }
+
+    fn step<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        let (problem, params, f, it) = (self.problem, self.params, &mut self.forest, cx.iteration());
+        let (active, other) = (self.active, 1 - self.active);
+        let goal_biased = cx.rng.random() < params.goal_bias;
         let sample = if goal_biased {
             f.states[other as usize].clone()
         } else {
-            super::sampler::draw(&params.sampler, space, problem.checker, rng, it, active, sink)
+            super::sampler::draw(&params.sampler, problem.space, problem.checker, cx.rng, it, active, cx.sink)
         };
-        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: active }));
-        let step = extend(problem, params, &mut f, active, &sample, None, it, sink);
-        let new = match step {
-            Step::Added(id, _) => Some(id),
-            Step::AtTarget(node) => {
-                emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node, tree: active }));
+        emit!(cx.sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: active }));
+        let new = match extend(problem, params, f, active, &sample, None, it, cx.sink) {
+            Extend::Added(id, _) => Some(id),
+            Extend::AtTarget(node) => {
+                emit!(cx.sink, Event::SampleSkipped(SampleSkipped { iteration: it, node, tree: active }));
                 None
             }
-            Step::Trapped(_) => None,
+            Extend::Trapped(_) => None,
         };
         if let Some(new) = new {
             let target = f.states[new as usize].clone();
-            if let Some((a, b)) = connect(problem, params, &mut f, other, &target, it, sink) {
+            if let Some((a, b)) = connect(problem, params, f, other, &target, it, cx.sink) {
                 // a: node of `other` next to `new`; orient as (start tree node, goal tree node).
                 let (s_node, g_node) = if active == 0 { (new, a) } else { (a, new) };
                 let mut path = f.branch(s_node);
@@ -153,9 +156,9 @@ where
                     path.pop();
                 }
                 path.extend(f.branch(g_node));
-                let length = space.path_length(&path);
+                let length = problem.space.path_length(&path);
                 emit!(
-                    sink,
+                    cx.sink,
                     Event::TreesJoined(TreesJoined {
                         iteration: it,
                         start_node: s_node,
@@ -163,22 +166,19 @@ where
                         cost: length
                     })
                 );
-                first_seconds = clock.elapsed().as_secs_f64();
-                solution = Some((path, length, it));
-                break;
+                self.solution = Some((path, length));
+                cx.solved(length);
+                return Step::Done;
             }
         }
-        active = other;
-        emit!(sink, Event::TreesSwapped(TreesSwapped { iteration: it, active }));
+        self.active = other;
+        emit!(cx.sink, Event::TreesSwapped(TreesSwapped { iteration: it, active: other }));
+        Step::Continue
     }
-    let nodes = f.states.len() as u64;
-    let (outcome, first) = match solution {
-        Some((path, length, at)) => (Outcome::Solved { path, length }, Some(at)),
-        None => (Outcome::NoSolution { budget }, None),
-    };
-    let interrupted = budget == OutcomeKind::Interrupted;
-    super::record_finished(sink, iterations, nodes, &outcome, interrupted);
-    PlanResult { interrupted, ..PlanResult::first_path(outcome, iterations, nodes, first, first_seconds) }
+
+    fn finish<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(self, _cx: &mut Cx<'_, R, S>) -> Answer<Sp::State> {
+        Answer { path: self.solution, nodes: self.forest.states.len() as u64, queries: Vec::new() }
+    }
 }
 
 /// EXTEND: one step of `tree` towards `target`, from its nearest node (or from `from` when
@@ -193,7 +193,7 @@ fn extend<Sp, Mc, S, N>(
     from: Option<NodeId>,
     it: u64,
     sink: &mut S,
-) -> Step
+) -> Extend
 where
     Sp: StateSpace,
     Mc: MotionChecker<Sp::State>,
@@ -208,7 +208,7 @@ where
             let states = &f.states;
             let dist = |k: u32| space.distance(&states[members[k as usize] as usize], target);
             let Some((k, d)) = f.index[tree as usize].nearest(target.coords(), &dist) else {
-                return Step::Trapped(0);
+                return Extend::Trapped(0);
             };
             let near = members[k as usize];
             emit!(sink, Event::Nearest(Nearest { iteration: it, node: near, distance: d, tree }));
@@ -216,7 +216,7 @@ where
         }
     };
     if d == 0.0 {
-        return Step::AtTarget(near);
+        return Extend::AtTarget(near);
     }
     let origin = f.states[near as usize].clone();
     let mut steered = space.steer(&origin, target, d, params.step);
@@ -228,14 +228,14 @@ where
     emit!(sink, Event::Steer(Steer { iteration: it, from: near, state: new.clone(), truncated: !arrived, tree }));
     if !checker.steered_free(&origin, &steered) {
         super::record_rejection(sink, checker, it, near, &origin, &new, tree);
-        return Step::Trapped(near);
+        return Extend::Trapped(near);
     }
     // A full step is the target itself, whose distance from `origin` is `d`.
     let edge = if arrived { d } else { space.distance(&origin, &new) };
     let cost = f.cost[near as usize] + edge;
     let id = f.add(tree, new.clone(), Some(near), cost);
     emit!(sink, Event::NodeAdded(NodeAdded { iteration: it, node: id, parent: Some(near), state: new, cost, tree }));
-    Step::Added(id, arrived)
+    Extend::Added(id, arrived)
 }
 
 /// CONNECT: `tree` steps greedily towards `target` (the other tree's new node) until
@@ -261,15 +261,15 @@ where
     let mut last: Option<NodeId> = None;
     let (outcome, joined) = loop {
         match extend(problem, params, f, tree, target, last, it, sink) {
-            Step::Added(id, reached) => {
+            Extend::Added(id, reached) => {
                 steps += 1;
                 last = Some(id);
                 if reached {
                     break (ConnectOutcome::Reached, Some((id, true)));
                 }
             }
-            Step::AtTarget(id) => break (ConnectOutcome::Reached, Some((id, true))),
-            Step::Trapped(id) => {
+            Extend::AtTarget(id) => break (ConnectOutcome::Reached, Some((id, true))),
+            Extend::Trapped(id) => {
                 last = last.or(Some(id));
                 break (if steps == 0 { ConnectOutcome::Trapped } else { ConnectOutcome::Advanced }, None);
             }

@@ -8,19 +8,19 @@
 //! `best`). `propagate: false` reproduces the bug the tutorial warns about: descendants keep
 //! stale costs.
 
-use super::{Outcome, ParamError, PlanResult, Problem, RrtParams};
+use super::executor::{execute, Answer, Budget, Cx, RunHeader, Step, StepPlanner};
+use super::{ParamError, PlanResult, Problem, RrtParams};
 use crate::collision::MotionChecker;
 use crate::emit;
 use crate::event::{
     BestCost, CandidateOutcome, CostsPropagated, EllipseChanged, Event, NearSet, Nearest, NodeAdded, NodeId,
-    NodesPruned, OutcomeKind, ParentCandidate, Rewired, Sample, SampleSkipped, Steer,
+    NodesPruned, ParentCandidate, Rewired, Sample, SampleSkipped, Steer,
 };
 use crate::nn::{KdTree, LinearScan, NearestNeighbors, NnKind};
 use crate::rng::PlannerRng;
 use crate::sink::EventSink;
 use crate::space::{State, StateSpace};
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
 
 /// How the near-set radius counts nodes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -124,125 +124,90 @@ where
 {
     params.validate()?;
     problem.validate()?;
-    super::record_started(
-        sink,
-        if params.informed { "informed-rrt-star" } else { "rrt-star" },
-        problem.space.name(),
-        rng,
-        || params.to_json(problem.goal_tolerance),
-        &problem.start,
-        &problem.goal,
-    );
+    let header = RunHeader {
+        planner: if params.informed { "informed-rrt-star" } else { "rrt-star" },
+        space: problem.space.name(),
+        params: || params.to_json(problem.goal_tolerance),
+        start: &problem.start,
+        goal: &problem.goal,
+    };
+    let budget = Budget { max_iter: params.base.max_iter, time_limit: params.base.time_limit, stop_at_first: false };
     Ok(if let (Some(axes), NnKind::KdTree) = (problem.space.axis_metrics(), params.base.nn) {
-        grow(problem, params, rng, sink, KdTree::with_axes(axes))
+        execute(Star::new(problem, params, KdTree::with_axes(axes)), header, budget, rng, sink)
     } else {
-        grow(problem, params, rng, sink, LinearScan::default())
+        execute(Star::new(problem, params, LinearScan::default()), header, budget, rng, sink)
     })
 }
 
-fn grow<Sp, Mc, R, S, N>(
-    problem: &Problem<'_, Sp, Mc>,
-    params: &RrtStarParams,
-    rng: &mut R,
-    sink: &mut S,
-    mut index: N,
-) -> PlanResult<Sp::State>
-where
-    Sp: StateSpace,
-    Mc: MotionChecker<Sp::State>,
-    R: PlannerRng + ?Sized,
-    S: EventSink<Sp::State>,
-    N: NearestNeighbors,
-{
-    let (space, checker, goal) = (problem.space, problem.checker, &problem.goal);
-    let p = &params.base;
-    let mut t = StarTree {
-        states: vec![problem.start.clone()],
-        parent: vec![None],
-        cost: vec![0.0],
-        kids: vec![vec![]],
-        pruned: vec![false],
-    };
-    index.insert(problem.start.coords());
-    super::record_root(sink, 0, &problem.start, 0);
-    // Goal candidates: nodes within the goal tolerance that see the goal (positions never change).
-    let sees_goal = |q: &Sp::State| space.distance(q, goal) <= problem.goal_tolerance && checker.motion_free(q, goal);
-    let mut is_candidate: Vec<bool> = vec![false];
-    if sees_goal(&problem.start) {
-        is_candidate[0] = true;
+/// RRT*'s (and Informed RRT*'s) state between iterations.
+struct Star<'p, Sp: StateSpace, Mc, N> {
+    problem: &'p Problem<'p, Sp, Mc>,
+    params: &'p RrtStarParams,
+    t: StarTree<Sp::State>,
+    index: N,
+    /// Goal candidates: nodes within the goal tolerance that see the goal (positions never change).
+    is_candidate: Vec<bool>,
+    /// Nodes whose cost dropped (or that joined) this iteration. Costs only ever drop, so the
+    /// best solution can only change through one of them: checking these instead of every
+    /// candidate keeps the step independent of how many nodes crowd the goal region.
+    touched: Vec<NodeId>,
+    /// The best solution: its cost and the candidate it ends at.
+    best: Option<(f64, NodeId)>,
+    /// Scratch for propagation.
+    stack: Vec<NodeId>,
+    updated: Vec<(NodeId, f64)>,
+}
+
+impl<'p, Sp: StateSpace, Mc: MotionChecker<Sp::State>, N: NearestNeighbors> Star<'p, Sp, Mc, N> {
+    fn new(problem: &'p Problem<'p, Sp, Mc>, params: &'p RrtStarParams, mut index: N) -> Self {
+        index.insert(problem.start.coords());
+        let t = StarTree {
+            states: vec![problem.start.clone()],
+            parent: vec![None],
+            cost: vec![0.0],
+            kids: vec![vec![]],
+            pruned: vec![false],
+        };
+        let mut star = Star {
+            problem,
+            params,
+            t,
+            index,
+            is_candidate: vec![false],
+            touched: Vec::new(),
+            best: None,
+            stack: Vec::new(),
+            updated: Vec::new(),
+        };
+        if star.sees_goal(&problem.start) {
+            star.is_candidate[0] = true;
+            star.touched.push(0);
+        }
+        star
     }
-    // Nodes whose cost dropped (or that joined) this iteration. Costs only ever drop, so the
-    // best solution can only change through one of them: checking these instead of every
-    // candidate keeps the step independent of how many nodes crowd the goal region.
-    let mut touched: Vec<NodeId> = if is_candidate[0] { vec![0] } else { Vec::new() };
-    let mut best: Option<(f64, NodeId)> = None;
-    let mut first = None;
-    let clock = Instant::now();
-    let mut first_seconds = None;
-    let mut improvements = Vec::new();
-    let deadline = super::deadline(p.time_limit);
-    let mut budget = OutcomeKind::IterationBudget;
-    let mut iterations = 0;
-    let mut stack: Vec<NodeId> = Vec::new();
-    let mut updated: Vec<(NodeId, f64)> = Vec::new();
-    for it in 1..=p.max_iter {
-        if let Some(stop) = super::budget_stop(sink, deadline) {
-            budget = stop;
-            break;
-        }
-        iterations = it;
-        let goal_biased = rng.random() < p.goal_bias;
-        let sample = match best {
-            _ if goal_biased => goal.clone(),
-            Some((c, _)) if params.informed => space.sample_informed(rng, &problem.start, goal, c),
-            _ => super::sampler::draw(&p.sampler, space, problem.checker, rng, it, 0, sink),
-        };
-        emit!(sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
-        let dist = |id: NodeId| {
-            if t.pruned[id as usize] {
-                f64::INFINITY
-            } else {
-                space.distance(&t.states[id as usize], &sample)
-            }
-        };
-        let Some((i, d)) = index.nearest(sample.coords(), &dist) else { break };
-        emit!(sink, Event::Nearest(Nearest { iteration: it, node: i, distance: d, tree: 0 }));
-        if d == 0.0 {
-            emit!(sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: i, tree: 0 }));
-            continue;
-        }
-        let from = t.states[i as usize].clone();
-        let steered = space.steer(&from, &sample, d, p.step);
-        let new = steered.state.clone();
-        emit!(
-            sink,
-            Event::Steer(Steer { iteration: it, from: i, state: new.clone(), truncated: steered.truncated, tree: 0 })
-        );
-        if !checker.steered_free(&from, &steered) {
-            super::record_rejection(sink, checker, it, i, &from, &new, 0);
-            continue;
-        }
-        // Near set, in id order (the tutorial's list comprehension).
-        let n = t.states.len();
-        let r = params.radius(n, space.dimension());
-        let near = index.within(new.coords(), r, &|k: NodeId| {
-            if t.pruned[k as usize] {
-                f64::INFINITY
-            } else {
-                space.distance(&t.states[k as usize], &new)
-            }
-        });
-        emit!(sink, Event::NearSet(NearSet { iteration: it, radius: r, nodes: near.clone() }));
-        // Choose parent: the cheapest collision-free one, first on ties.
-        // An untruncated step lands on the sample itself as a rule, whose distance is `d`.
-        let edge = if super::same_state(&new, &sample) { d } else { space.distance(&from, &new) };
-        let mut c_best = t.cost[i as usize] + edge;
-        let mut p_best = i;
+
+    fn sees_goal(&self, q: &Sp::State) -> bool {
+        let (space, goal) = (self.problem.space, &self.problem.goal);
+        space.distance(q, goal) <= self.problem.goal_tolerance && self.problem.checker.motion_free(q, goal)
+    }
+
+    /// Choose parent: the cheapest collision-free one in `near` (id order, first on ties),
+    /// starting from nearest node `i` at `c_init`.
+    fn choose_parent<S: EventSink<Sp::State>>(
+        &self,
+        near: &[NodeId],
+        (i, c_init): (NodeId, f64),
+        new: &Sp::State,
+        it: u64,
+        sink: &mut S,
+    ) -> (NodeId, f64) {
+        let (space, checker) = (self.problem.space, self.problem.checker);
+        let (mut p_best, mut c_best) = (i, c_init);
         for &k in near.iter().filter(|&&k| k != i) {
-            let q = &t.states[k as usize];
-            let c = t.cost[k as usize] + space.distance(q, &new);
+            let q = &self.t.states[k as usize];
+            let c = self.t.cost[k as usize] + space.distance(q, new);
             let outcome = if c < c_best {
-                if checker.motion_free(q, &new) {
+                if checker.motion_free(q, new) {
                     c_best = c;
                     p_best = k;
                     CandidateOutcome::Accepted
@@ -254,30 +219,19 @@ where
             };
             emit!(sink, Event::ParentCandidate(ParentCandidate { iteration: it, candidate: k, cost: c, outcome }));
         }
-        let id = n as NodeId;
-        index.insert(new.coords());
-        t.states.push(new.clone());
-        t.parent.push(Some(p_best));
-        t.cost.push(c_best);
-        t.kids.push(Vec::new());
-        t.pruned.push(false);
-        t.kids[p_best as usize].push(id);
-        emit!(
-            sink,
-            Event::NodeAdded(NodeAdded {
-                iteration: it,
-                node: id,
-                parent: Some(p_best),
-                state: new.clone(),
-                cost: c_best,
-                tree: 0
-            })
-        );
-        // Rewire the near set through the new node.
-        for &k in &near {
-            let q = t.states[k as usize].clone();
-            let c = c_best + space.distance(&new, &q);
-            if !(c < t.cost[k as usize] && checker.motion_free(&new, &q)) {
+        (p_best, c_best)
+    }
+
+    /// Rewires the near set through the new node `id` (at `new`, cost `c_new`), propagating
+    /// each cost change to the rewired node's descendants.
+    fn rewire<S: EventSink<Sp::State>>(&mut self, near: &[NodeId], id: NodeId, c_new: f64, it: u64, sink: &mut S) {
+        let (space, checker) = (self.problem.space, self.problem.checker);
+        let t = &mut self.t;
+        for &k in near {
+            let q = &t.states[k as usize];
+            let new = &t.states[id as usize];
+            let c = c_new + space.distance(new, q);
+            if !(c < t.cost[k as usize] && checker.motion_free(new, q)) {
                 continue;
             }
             let Some(old_parent) = t.parent[k as usize] else { continue };
@@ -286,19 +240,19 @@ where
             let old_cost = t.cost[k as usize];
             t.parent[k as usize] = Some(id);
             t.cost[k as usize] = c;
-            touched.push(k);
-            updated.clear();
-            if params.propagate {
-                stack.clear();
-                stack.push(k);
-                while let Some(u) = stack.pop() {
+            self.touched.push(k);
+            self.updated.clear();
+            if self.params.propagate {
+                self.stack.clear();
+                self.stack.push(k);
+                while let Some(u) = self.stack.pop() {
                     for j in 0..t.kids[u as usize].len() {
                         let v = t.kids[u as usize][j];
                         let cv = t.cost[u as usize] + space.distance(&t.states[u as usize], &t.states[v as usize]);
                         t.cost[v as usize] = cv;
-                        updated.push((v, cv));
-                        touched.push(v);
-                        stack.push(v);
+                        self.updated.push((v, cv));
+                        self.touched.push(v);
+                        self.stack.push(v);
                     }
                 }
             }
@@ -311,26 +265,27 @@ where
                     new_parent: id,
                     old_cost,
                     new_cost: c,
-                    propagated: updated.len() as u32,
+                    propagated: self.updated.len() as u32,
                 })
             );
-            if !updated.is_empty() && super::recording_on(sink) {
+            if !self.updated.is_empty() && super::recording_on(sink) {
                 sink.record(&Event::CostsPropagated(CostsPropagated {
                     iteration: it,
                     root: k,
-                    nodes: updated.iter().map(|u| u.0).collect(),
-                    costs: updated.iter().map(|u| u.1).collect(),
+                    nodes: self.updated.iter().map(|u| u.0).collect(),
+                    costs: self.updated.iter().map(|u| u.1).collect(),
                 }));
             }
         }
-        is_candidate.push(false);
-        if sees_goal(&new) {
-            is_candidate[id as usize] = true;
-            touched.push(id);
-        }
-        // The best solution as it stands (costs may have dropped through rewiring): the
-        // cheapest touched candidate, the smallest id on ties.
-        let now = touched
+    }
+
+    /// The best solution as it stands (costs may have dropped through rewiring): the cheapest
+    /// touched candidate, the smallest id on ties; noted when it improves.
+    fn update_best<R: ?Sized, S: EventSink<Sp::State>>(&mut self, cx: &mut Cx<'_, R, S>) {
+        let (space, goal, it) = (self.problem.space, &self.problem.goal, cx.iteration());
+        let (t, is_candidate) = (&self.t, &self.is_candidate);
+        let now = self
+            .touched
             .drain(..)
             .filter(|&k| is_candidate[k as usize] && !t.pruned[k as usize])
             .map(|k| (t.cost[k as usize] + space.distance(&t.states[k as usize], goal), k))
@@ -338,46 +293,119 @@ where
                 Some(a) if a.0 < x.0 || (a.0 == x.0 && a.1 <= x.1) => Some(a),
                 _ => Some(x),
             });
-        if let Some((c, k)) = now {
-            if best.is_none_or(|b| c < b.0) {
-                best = Some((c, k));
-                first.get_or_insert(it);
-                first_seconds.get_or_insert_with(|| clock.elapsed().as_secs_f64());
-                improvements.push((it, c));
-                emit!(sink, Event::BestCost(BestCost { iteration: it, node: k, cost: c }));
-                if params.informed {
-                    informed_update(problem, &mut t, &mut index, c, it, sink);
-                }
-            }
+        let Some((c, k)) = now else { return };
+        if self.best.is_some_and(|b| c >= b.0) {
+            return;
+        }
+        self.best = Some((c, k));
+        cx.solved(c);
+        emit!(cx.sink, Event::BestCost(BestCost { iteration: it, node: k, cost: c }));
+        if self.params.informed {
+            informed_update(self.problem, &mut self.t, &mut self.index, c, it, cx.sink);
         }
     }
-    let nodes = t.states.len() as u64;
-    let outcome = match best {
-        Some((_, k)) => {
+}
+
+impl<Sp: StateSpace, Mc: MotionChecker<Sp::State>, N: NearestNeighbors> StepPlanner<Sp::State> for Star<'_, Sp, Mc, N> {
+    fn begin<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        super::record_root(cx.sink, 0, &self.problem.start, 0);
+        Step::Continue
+    }
+
+    #[inline]
+    fn step<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+        let (problem, params, it) = (self.problem, self.params, cx.iteration());
+        let (space, checker, goal, p) = (problem.space, problem.checker, &problem.goal, &params.base);
+        let goal_biased = cx.rng.random() < p.goal_bias;
+        let sample = match self.best {
+            _ if goal_biased => goal.clone(),
+            Some((c, _)) if params.informed => space.sample_informed(cx.rng, &problem.start, goal, c),
+            _ => super::sampler::draw(&p.sampler, space, checker, cx.rng, it, 0, cx.sink),
+        };
+        emit!(cx.sink, Event::Sample(Sample { iteration: it, state: sample.clone(), goal_biased, tree: 0 }));
+        let t = &self.t;
+        let dist = |id: NodeId| {
+            if t.pruned[id as usize] {
+                f64::INFINITY
+            } else {
+                space.distance(&t.states[id as usize], &sample)
+            }
+        };
+        let Some((i, d)) = self.index.nearest(sample.coords(), &dist) else { return Step::Done };
+        emit!(cx.sink, Event::Nearest(Nearest { iteration: it, node: i, distance: d, tree: 0 }));
+        if d == 0.0 {
+            emit!(cx.sink, Event::SampleSkipped(SampleSkipped { iteration: it, node: i, tree: 0 }));
+            return Step::Continue;
+        }
+        let from = &t.states[i as usize];
+        let steered = space.steer(from, &sample, d, p.step);
+        let new = steered.state.clone();
+        emit!(
+            cx.sink,
+            Event::Steer(Steer { iteration: it, from: i, state: new.clone(), truncated: steered.truncated, tree: 0 })
+        );
+        if !checker.steered_free(from, &steered) {
+            super::record_rejection(cx.sink, checker, it, i, from, &new, 0);
+            return Step::Continue;
+        }
+        // Near set, in id order (the tutorial's list comprehension).
+        let n = t.states.len();
+        let r = params.radius(n, space.dimension());
+        let near = self.index.within(new.coords(), r, &|k: NodeId| {
+            if t.pruned[k as usize] {
+                f64::INFINITY
+            } else {
+                space.distance(&t.states[k as usize], &new)
+            }
+        });
+        emit!(cx.sink, Event::NearSet(NearSet { iteration: it, radius: r, nodes: near.clone() }));
+        // An untruncated step lands on the sample itself as a rule, whose distance is `d`.
+        let edge = if super::same_state(&new, &sample) { d } else { space.distance(from, &new) };
+        let (p_best, c_best) = self.choose_parent(&near, (i, t.cost[i as usize] + edge), &new, it, cx.sink);
+        let id = n as NodeId;
+        self.index.insert(new.coords());
+        let t = &mut self.t;
+        t.states.push(new.clone());
+        t.parent.push(Some(p_best));
+        t.cost.push(c_best);
+        t.kids.push(Vec::new());
+        t.pruned.push(false);
+        t.kids[p_best as usize].push(id);
+        emit!(
+            cx.sink,
+            Event::NodeAdded(NodeAdded {
+                iteration: it,
+                node: id,
+                parent: Some(p_best),
+                state: new.clone(),
+                cost: c_best,
+                tree: 0
+            })
+        );
+        self.rewire(&near, id, c_best, it, cx.sink);
+        self.is_candidate.push(false);
+        if self.sees_goal(&new) {
+            self.is_candidate[id as usize] = true;
+            self.touched.push(id);
+        }
+        self.update_best(cx);
+        Step::Continue
+    }
+
+    fn finish<R: PlannerRng + ?Sized, S: EventSink<Sp::State>>(self, _cx: &mut Cx<'_, R, S>) -> Answer<Sp::State> {
+        let (space, goal) = (self.problem.space, &self.problem.goal);
+        let path = self.best.map(|(_, k)| {
             let mut path = vec![goal.clone()];
             let mut cur = Some(k);
             while let Some(u) = cur {
-                path.push(t.states[u as usize].clone());
-                cur = t.parent[u as usize];
+                path.push(self.t.states[u as usize].clone());
+                cur = self.t.parent[u as usize];
             }
             path.reverse();
             let length = space.path_length(&path);
-            Outcome::Solved { path, length }
-        }
-        None => Outcome::NoSolution { budget },
-    };
-    let interrupted = budget == OutcomeKind::Interrupted;
-    super::record_finished(sink, iterations, nodes, &outcome, interrupted);
-    PlanResult {
-        interrupted,
-        outcome,
-        iterations,
-        nodes,
-        first_solution_iteration: first,
-        best_cost: best.map(|b| b.0),
-        first_solution_seconds: first_seconds,
-        improvements,
-        queries: Vec::new(),
+            (path, length)
+        });
+        Answer { path, nodes: self.t.states.len() as u64, queries: Vec::new() }
     }
 }
 
