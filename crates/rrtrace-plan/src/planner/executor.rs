@@ -250,3 +250,117 @@ impl PlannerRng for NoRandomness {
         0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::event::Finished;
+
+    /// A planner that solves at iteration `solve_at` (cost = the iteration) and then goes on
+    /// or ends as `then` says at iteration `end_at`.
+    struct Scripted {
+        solve_at: Option<u64>,
+        end_at: Option<(u64, Step)>,
+        begin: Step,
+        steps: u64,
+    }
+
+    impl StepPlanner<[f64; 2]> for Scripted {
+        fn begin<R: PlannerRng + ?Sized, S: EventSink<[f64; 2]>>(&mut self, _cx: &mut Cx<'_, R, S>) -> Step {
+            self.begin
+        }
+        fn step<R: PlannerRng + ?Sized, S: EventSink<[f64; 2]>>(&mut self, cx: &mut Cx<'_, R, S>) -> Step {
+            self.steps += 1;
+            let it = cx.iteration();
+            assert_eq!(it, self.steps, "iterations count from 1, one a step");
+            if self.solve_at.is_some_and(|s| it >= s) {
+                cx.solved(it as f64);
+            }
+            match self.end_at {
+                Some((at, how)) if at == it => how,
+                _ => Step::Continue,
+            }
+        }
+        fn finish<R: PlannerRng + ?Sized, S: EventSink<[f64; 2]>>(self, cx: &mut Cx<'_, R, S>) -> Answer<[f64; 2]> {
+            let path = self.solve_at.filter(|&s| s <= cx.iteration()).map(|_| (vec![[0.0; 2], [1.0; 2]], 2f64.sqrt()));
+            Answer { path, nodes: self.steps, queries: Vec::new() }
+        }
+    }
+
+    fn run(p: Scripted, budget: Budget) -> (PlanResult<[f64; 2]>, Vec<Event<[f64; 2]>>) {
+        let mut events = crate::sink::VecSink::default();
+        let header = RunHeader {
+            planner: "scripted",
+            space: "point2",
+            params: || serde_json::json!({}),
+            start: &[0.0; 2],
+            goal: &[1.0; 2],
+        };
+        let r = execute(p, header, budget, &mut NoRandomness(7), &mut events);
+        (r, events.0)
+    }
+
+    fn scripted(solve_at: Option<u64>, end_at: Option<(u64, Step)>) -> Scripted {
+        Scripted { solve_at, end_at, begin: Step::Continue, steps: 0 }
+    }
+
+    fn finished(events: &[Event<[f64; 2]>]) -> &Finished<[f64; 2]> {
+        match events.last() {
+            Some(Event::Finished(f)) => f,
+            other => panic!("the last event is not finished: {other:?}"),
+        }
+    }
+
+    const BUDGET: Budget = Budget { max_iter: 10, time_limit: None, stop_at_first: true };
+
+    #[test]
+    fn the_run_starts_and_finishes_with_the_executors_events() {
+        let (r, events) = run(scripted(None, None), BUDGET);
+        assert!(
+            matches!(&events[0], Event::RunStarted(s) if s.planner == "scripted" && s.rng == "none" && s.seed == 7)
+        );
+        assert_eq!(events.len(), 2);
+        assert_eq!((r.iterations, r.outcome_kind()), (10, OutcomeKind::IterationBudget));
+        assert_eq!((finished(&events).iteration, finished(&events).nodes), (10, 10));
+    }
+
+    #[test]
+    fn a_run_stops_at_its_first_solution_or_runs_on_when_anytime() {
+        let (r, _) = run(scripted(Some(4), None), BUDGET);
+        assert_eq!((r.iterations, r.first_solution_iteration, r.best_cost), (4, Some(4), Some(4.0)));
+        let (r, _) = run(scripted(Some(4), None), Budget { stop_at_first: false, ..BUDGET });
+        assert_eq!((r.iterations, r.first_solution_iteration, r.best_cost), (10, Some(4), Some(10.0)));
+        assert_eq!(r.improvements.len(), 7);
+        assert_eq!(r.outcome_kind(), OutcomeKind::Solved);
+    }
+
+    #[test]
+    fn how_a_step_ends_the_run_decides_what_counts() {
+        let (r, _) = run(scripted(None, Some((3, Step::Done))), BUDGET);
+        assert_eq!((r.iterations, r.outcome_kind()), (3, OutcomeKind::IterationBudget));
+        let (r, _) = run(scripted(None, Some((3, Step::NothingLeft))), BUDGET);
+        assert_eq!(r.iterations, 2, "an iteration with nothing to do does not count");
+        let (r, events) = run(scripted(None, Some((3, Step::Stopped(OutcomeKind::TimeBudget)))), BUDGET);
+        assert_eq!((r.iterations, r.outcome_kind()), (3, OutcomeKind::TimeBudget));
+        assert_eq!(finished(&events).outcome, OutcomeKind::TimeBudget);
+        let (r, _) = run(scripted(None, Some((3, Step::Stopped(OutcomeKind::Interrupted)))), BUDGET);
+        assert!(r.interrupted);
+    }
+
+    #[test]
+    fn a_run_can_end_before_its_first_iteration() {
+        let p = Scripted { begin: Step::Stopped(OutcomeKind::TimeBudget), ..scripted(None, None) };
+        let (r, events) = run(p, BUDGET);
+        assert_eq!((r.iterations, r.nodes, r.outcome_kind()), (0, 0, OutcomeKind::TimeBudget));
+        assert_eq!(finished(&events).iteration, 0);
+    }
+
+    #[test]
+    fn the_time_budget_is_checked_before_every_iteration() {
+        let p = scripted(None, None);
+        let budget = Budget { max_iter: u64::MAX, time_limit: Some(0.05), stop_at_first: true };
+        let (r, _) = run(p, budget);
+        assert_eq!(r.outcome_kind(), OutcomeKind::TimeBudget);
+        assert!(r.iterations > 0);
+    }
+}
