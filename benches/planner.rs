@@ -35,7 +35,9 @@ fn tutorial() -> Map {
 /// The tutorial run with `--explore` to 20,000 iterations, no shortcutting.
 fn spec(map: &Map, nn: NnKind) -> RunSpec {
     let mut spec = RunSpec::defaults(map);
-    spec.params = RrtParams { max_iter: ITERATIONS, explore: true, nn, ..RrtParams::default() };
+    spec.max_iter = ITERATIONS;
+    spec.nn = nn;
+    spec.set("explore", "true").expect("RRT explores");
     spec.shortcut = 0;
     spec
 }
@@ -81,8 +83,8 @@ fn family(c: &mut Criterion) {
     let mut g = c.benchmark_group("family");
     g.sample_size(10).measurement_time(Duration::from_secs(5)).warm_up_time(Duration::from_secs(1));
     for planner in rrtrace::run::PlannerKind::ALL {
-        let mut p = RunSpec { planner, shortcut: 0, ..RunSpec::defaults(&map) };
-        p.params.max_iter = if planner == rrtrace::run::PlannerKind::Astar { 1_000_000 } else { 3000 };
+        let mut p = RunSpec { shortcut: 0, ..RunSpec::for_planner(&map, planner) };
+        p.max_iter = if planner == rrtrace::run::PlannerKind::Astar { 1_000_000 } else { 3000 };
         let header = p.header(&scenario, Vec::new());
         let name = planner.name();
         g.bench_function(format!("{name}/none"), |b| b.iter(|| black_box(run(&scenario, &p, &mut ()))));
@@ -175,7 +177,7 @@ fn scale(c: &mut Criterion) {
     g.sample_size(10).measurement_time(Duration::from_secs(15)).warm_up_time(Duration::from_secs(1));
     for iterations in [20_000u64, 200_000, 1_000_000] {
         let mut p = spec(&map, NnKind::KdTree);
-        p.params.max_iter = iterations;
+        p.max_iter = iterations;
         g.bench_function(format!("rrt_unrecorded/{iterations}"), |b| b.iter(|| black_box(run(&scenario, &p, &mut ()))));
         g.bench_function(format!("bare_kiddo_loop/{iterations}"), |b| {
             b.iter(|| black_box(bare_kiddo_loop(iterations)))

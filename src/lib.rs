@@ -22,13 +22,13 @@
 //! let star = plan_rrt_star(&problem, &params, &mut ChaChaSource::new(0), &mut ()).unwrap();
 //! assert!(star.improvements.windows(2).all(|w| w[1].1 < w[0].1));
 //! // A whole run as the CLI does it, with any planner (here PRM), into no sink.
-//! let spec = rrtrace::run::RunSpec { planner: rrtrace::run::PlannerKind::Prm, ..rrtrace::run::RunSpec::defaults(&map) };
+//! let spec = rrtrace::run::RunSpec::for_planner(&map, rrtrace::run::PlannerKind::Prm);
 //! assert!(rrtrace::run::execute(&map, &spec, &mut ()).unwrap().result.path().is_some());
 //!
 //! // Any robot through the same pipeline: the map names it, the scenario builds its space
 //! // and certified checker (here a seven-joint arm).
 //! let arm = Map::parse(include_str!("../maps/arm7.toml"), "arm7.toml").unwrap();
-//! let spec = rrtrace::run::RunSpec { planner: rrtrace::run::PlannerKind::RrtConnect, ..rrtrace::run::RunSpec::defaults(&arm) };
+//! let spec = rrtrace::run::RunSpec::for_planner(&arm, rrtrace::run::PlannerKind::RrtConnect);
 //! let out = rrtrace::run::execute(&arm, &spec, &mut ()).unwrap();
 //! assert_eq!(out.result.path().unwrap()[0].len(), 7);
 //! ```

@@ -259,7 +259,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
         }
     }
     if let Some(path) = &args.cost_curve {
-        let budget = configs.iter().map(|c| c.spec.params.max_iter).max().unwrap_or(1);
+        let budget = configs.iter().map(|c| c.spec.max_iter).max().unwrap_or(1);
         let checkpoints: Vec<u64> = (1..=60).map(|k| (budget * k / 60).max(1)).collect();
         let series: Vec<rrtrace::render::LineSeries> = configs
             .iter()
@@ -295,7 +295,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
             })
             .collect();
         let planners = if args.planners.is_empty() {
-            base.planner.name().to_string()
+            base.kind().name().to_string()
         } else {
             args.planners.iter().map(|p| p.name()).collect::<Vec<_>>().join(" vs ")
         };

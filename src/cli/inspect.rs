@@ -256,7 +256,10 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     let header = reader.header().clone();
     let map = load_map_text(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
     let mut spec = RunSpec::from_header(&header)?;
-    let timed = spec.params.time_limit.is_some();
+    let timed = spec.time_limit.is_some();
+    // Before format 5, `run_started` carried the planner's own parameter list, not the spec:
+    // the replay is compared against the parameters the recording carries.
+    let legacy = header.format_version < 5;
     // First pass: how the recorded run ended. A wall-clock budget stops at a machine-dependent
     // iteration, and an interrupted run where the signal came: both are replayed to the
     // recorded last iteration (a time budget without the clock), and the outcome is taken
@@ -266,7 +269,7 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     let mut first = McapEvents::open(&args.recording)?;
     for e in first.by_ref() {
         match e {
-            Event::RunStarted(r) if timed => recorded_params = Some(r.params),
+            Event::RunStarted(r) if timed || legacy => recorded_params = Some(r.params),
             Event::Finished(f) => recorded_end = Some((f.iteration, f.outcome)),
             _ => {}
         }
@@ -279,9 +282,9 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
         _ => None,
     };
     if timed {
-        spec.params.time_limit = None;
+        spec.time_limit = None;
         if let Some((it, _)) = recorded_end {
-            spec.params.max_iter = it.max(1);
+            spec.max_iter = it.max(1);
         }
         println!("(wall-clock budget: replayed to the recorded last iteration without the clock)");
     }
@@ -290,16 +293,14 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     }
     let recorded_outcome = recorded_end.map(|(_, o)| o);
     let fix = move |mut e: Event<Vec<f64>>| {
-        if timed {
-            match &mut e {
-                Event::RunStarted(r) => {
-                    if let Some(p) = &recorded_params {
-                        r.params = p.clone();
-                    }
+        match &mut e {
+            Event::RunStarted(r) if timed || legacy => {
+                if let Some(p) = &recorded_params {
+                    r.params = p.clone();
                 }
-                Event::Finished(f) => f.outcome = recorded_outcome.unwrap_or(OutcomeKind::TimeBudget),
-                _ => {}
             }
+            Event::Finished(f) if timed => f.outcome = recorded_outcome.unwrap_or(OutcomeKind::TimeBudget),
+            _ => {}
         }
         e
     };

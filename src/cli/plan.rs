@@ -7,7 +7,6 @@ use clap::Args;
 use rrtrace::event::EventKind;
 use rrtrace::map::{Endpoints, Map};
 use rrtrace::nn::NnKind;
-use rrtrace::planner::RrtParams;
 use rrtrace::rng::RngKind;
 use rrtrace::run::{execute_in, PlannerKind, RunOutput, RunSpec};
 use rrtrace::scenario::{EdgeCheck, Scenario};
@@ -43,8 +42,11 @@ pub struct PlannerArgs {
     #[arg(long)]
     pub time_limit: Option<f64>,
     /// Keep growing the tree until the budget even after the goal is reached.
-    #[arg(long)]
+    #[arg(long, overrides_with = "no_explore")]
     pub explore: bool,
+    /// Stop at the first solution (the default; as recorded command lines write it).
+    #[arg(long, hide = true)]
+    pub no_explore: bool,
     /// Where samples come from: `uniform`, or for narrow passages `bridge` (two points in
     /// collision a Gaussian distance apart, their free midpoint) or `gaussian` (one point in
     /// collision, one free: the free one).
@@ -73,8 +75,11 @@ pub struct PlannerArgs {
     pub gamma: f64,
     /// RRT*: do not propagate cost changes to descendants after a rewire (the bug the
     /// tutorial warns about, for teaching: their recorded costs go stale).
-    #[arg(long)]
+    #[arg(long, overrides_with = "propagate")]
     pub no_propagate: bool,
+    /// RRT*: propagate cost changes after a rewire (the default; as recorded command lines write it).
+    #[arg(long, hide = true)]
+    pub propagate: bool,
     /// Grid A*: cell size in world units (`--max-iter` bounds the expansions) [default: the
     /// map's `[grid]` cell size, else 0.1].
     #[arg(long)]
@@ -152,6 +157,10 @@ pub enum ControlSetArg {
 impl PlannerArgs {
     /// The run these options describe on `map` with `seed`; errors name the option.
     pub fn spec(&self, map: &Map, seed: u64) -> Result<RunSpec, InputError> {
+        use rrtrace::run::{
+            ConnectParams, ControlSetKind, GridSpec, KinoSpec, NarrowSampling, PlannerSpec, RoadmapParams, SamplerSpec,
+            StarParams, TreeParams,
+        };
         let resolution = self.resolution.unwrap_or_else(|| map.grid.as_ref().map_or(0.1, |g| g.resolution));
         let max_iter = self.max_iter.unwrap_or_else(|| {
             let size = map.bounds.size();
@@ -162,54 +171,57 @@ impl PlannerArgs {
                 _ => DEFAULT_MAX_ITER,
             }
         });
+        let (step, goal_bias, explore) = (self.step, self.goal_bias, self.explore && !self.no_explore);
+        let star = StarParams { step, goal_bias, gamma: self.gamma, propagate: !self.no_propagate };
+        let roadmap = RoadmapParams { prm_nodes: self.prm_nodes, k: self.k, prm_radius: self.prm_radius };
+        let planner = match self.planner {
+            PlannerKind::Rrt => PlannerSpec::Rrt(TreeParams { step, goal_bias, explore }),
+            PlannerKind::LazyRrt => PlannerSpec::LazyRrt(TreeParams { step, goal_bias, explore }),
+            PlannerKind::RrtConnect => PlannerSpec::RrtConnect(ConnectParams { step, goal_bias }),
+            PlannerKind::RrtStar => PlannerSpec::RrtStar(star),
+            PlannerKind::InformedRrtStar => PlannerSpec::InformedRrtStar(star),
+            PlannerKind::Astar => PlannerSpec::Astar(GridSpec { resolution }),
+            PlannerKind::Prm => PlannerSpec::Prm(roadmap),
+            PlannerKind::LazyPrm => PlannerSpec::LazyPrm(roadmap),
+            PlannerKind::KinoRrt => PlannerSpec::KinoRrt(KinoSpec {
+                goal_bias,
+                duration: self.duration,
+                controls: self.controls,
+                control_set: match self.control_set {
+                    ControlSetArg::Random => ControlSetKind::Random,
+                    ControlSetArg::Fixed => ControlSetKind::Fixed,
+                },
+                regret_nodes: self.regret_nodes,
+                metric: self.metric,
+            }),
+        };
+        let narrow =
+            NarrowSampling { sampler_sigma: self.sampler_sigma.unwrap_or(2.0 * step), sampler_mix: self.sampler_mix };
+        match (&self.v_max, &self.a_max) {
+            (Some(_), None) => return Err(InputError("--v-max: needs --a-max too".into())),
+            (None, Some(_)) => return Err(InputError("--a-max: needs --v-max too".into())),
+            _ => {}
+        }
         let spec = RunSpec {
-            planner: self.planner,
+            planner,
             rng: self.rng,
             seed,
-            params: RrtParams {
-                step: self.step,
-                goal_bias: self.goal_bias,
-                max_iter,
-                time_limit: self.time_limit,
-                explore: self.explore,
-                nn: self.nn,
-                sampler: {
-                    use rrtrace::planner::sampler::Sampler;
-                    let (sigma, mix) = (self.sampler_sigma.unwrap_or(2.0 * self.step), self.sampler_mix);
-                    match self.sampler {
-                        SamplerArg::Uniform => Sampler::Uniform,
-                        SamplerArg::Bridge => Sampler::Bridge { sigma, mix },
-                        SamplerArg::Gaussian => Sampler::Gaussian { sigma, mix },
-                    }
-                },
-            },
             goal_tol: self.goal_tol.unwrap_or(map.goal_tolerance),
+            max_iter,
+            time_limit: self.time_limit,
+            nn: self.nn,
+            sampler: match self.sampler {
+                SamplerArg::Uniform => SamplerSpec::Uniform,
+                SamplerArg::Bridge => SamplerSpec::Bridge(narrow),
+                SamplerArg::Gaussian => SamplerSpec::Gaussian(narrow),
+            },
             shortcut: self.shortcut,
             shortcut_seed: self.shortcut_seed,
-            gamma: self.gamma,
-            propagate: !self.no_propagate,
-            resolution,
-            prm_nodes: self.prm_nodes,
-            k: self.k,
-            prm_radius: self.prm_radius,
             edge_check: self.edge_check,
             edge_resolution: self.edge_resolution,
             rotation_weight: self.rotation_weight,
-            metric: self.metric,
-            duration: self.duration,
-            controls: match self.control_set {
-                ControlSetArg::Random => rrtrace::planner::kino_rrt::ControlSet::Random(self.controls),
-                ControlSetArg::Fixed => rrtrace::planner::kino_rrt::ControlSet::Fixed,
-            },
-            regret_nodes: self.regret_nodes,
-            timing: match (&self.v_max, &self.a_max) {
-                (Some(v), Some(a)) => {
-                    Some(rrtrace::postprocess::timing::Limits { v_max: v.0.clone(), a_max: a.0.clone() })
-                }
-                (None, None) => None,
-                (Some(_), None) => return Err(InputError("--v-max: needs --a-max too".into())),
-                (None, Some(_)) => return Err(InputError("--a-max: needs --v-max too".into())),
-            },
+            v_max: self.v_max.as_ref().map(|v| v.0.clone()),
+            a_max: self.a_max.as_ref().map(|a| a.0.clone()),
             trajectory_dt: self.trajectory_dt,
             replan: None,
         };
@@ -278,6 +290,78 @@ impl EndpointArgs {
     }
 }
 
+/// `plan --spec PATH`: the map, the command line to record (a recording repeated on its own
+/// map records its own, so the new file is the same bytes), and the spec, from a spec file
+/// (with `--map`; keys it leaves out take `plan`'s defaults for its planner on that map) or
+/// a recording (its embedded map unless `--map` is given). Planner flags beside `--spec` are
+/// refused: the spec holds every parameter.
+fn spec_from(path: &Path, args: &PlanArgs) -> anyhow::Result<(Map, Option<Vec<String>>, RunSpec)> {
+    #[derive(clap::Parser, Debug)]
+    struct Defaults {
+        #[command(flatten)]
+        planner: PlannerArgs,
+    }
+    let mut defaults = <Defaults as clap::Parser>::parse_from(["rrtrace"]).planner;
+    if format!("{:?}", args.planner) != format!("{defaults:?}") {
+        return Err(InputError(
+            "--spec: takes no planner flags (the spec holds every parameter: edit it instead)".into(),
+        )
+        .into());
+    }
+    let shown = path.display().to_string();
+    let is_recording = std::fs::read(path).map(|b| b.starts_with(b"\x89MCAP")).unwrap_or(false);
+    let bad = |e: rrtrace::planner::ParamError| InputError(format!("{shown}: parameter `{}`: {}", e.name, e.message));
+    let map_given = || -> anyhow::Result<Map> {
+        let m = args
+            .map
+            .as_ref()
+            .ok_or_else(|| InputError(format!("--map: a spec file ({shown}) needs the map it runs on")))?;
+        load_map_with(m, &args.endpoints.endpoints())
+    };
+    let (map, command_line, spec) = if is_recording {
+        let header = rrtrace::read::McapEvents::open(path)?.header().clone();
+        let spec = RunSpec::from_header(&header).map_err(bad)?;
+        match &args.map {
+            Some(_) => (map_given()?, None, spec),
+            None => (
+                load_map_text(&header.map_source, &format!("{shown} (embedded map.toml)"))?,
+                Some(header.command_line),
+                spec,
+            ),
+        }
+    } else {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading spec file {shown}"))?;
+        let mut value: serde_json::Value = if path.extension().is_some_and(|e| e == "json") {
+            serde_json::from_str(&text).map_err(|e| InputError(format!("{shown}: not JSON: {e}")))?
+        } else {
+            let t: toml::Value = toml::from_str(&text).map_err(|e| InputError(format!("{shown}: not TOML: {e}")))?;
+            serde_json::to_value(t).map_err(|e| InputError(format!("{shown}: {e}")))?
+        };
+        let map = map_given()?;
+        let Some(given) = value.as_object_mut() else {
+            return Err(InputError(format!("{shown}: must be a table of parameters")).into());
+        };
+        let planner = given.get("planner").and_then(|p| p.as_str()).unwrap_or("rrt");
+        defaults.planner = PlannerKind::from_name(planner)
+            .ok_or_else(|| InputError(format!("{shown}: parameter `planner`: unknown planner {planner:?}")))?;
+        let mut merged = serde_json::to_value(defaults.spec(&map, 0)?).unwrap_or_default();
+        if let Some(m) = merged.as_object_mut() {
+            if given.contains_key("sampler") {
+                m.remove("sampler_sigma");
+                m.remove("sampler_mix");
+            }
+            for (k, v) in given.iter() {
+                // TOML has no null: `"none"` unsets an option.
+                let v = if v.as_str() == Some("none") { serde_json::Value::Null } else { v.clone() };
+                m.insert(k.clone(), v);
+            }
+        }
+        (map, None, RunSpec::from_json(&merged).map_err(bad)?)
+    };
+    spec.validate().map_err(bad)?;
+    Ok((map, command_line, spec))
+}
+
 /// Parses map text (e.g. embedded in a recording) and checks it as [`load_map`] does.
 pub fn load_map_text(text: &str, origin: &str) -> anyhow::Result<Map> {
     checked(Map::parse(text, origin)?)
@@ -305,14 +389,19 @@ pub fn scenario<'m>(map: &'m Map, spec: &RunSpec) -> anyhow::Result<Scenario<'m>
 )]
 pub struct PlanArgs {
     /// Map file: rrtrace TOML, a ROS map_server `.yaml` or a MovingAI `.map` (these two need
-    /// `--start` and `--goal`).
-    #[arg(long)]
-    pub map: PathBuf,
+    /// `--start` and `--goal`). With `--spec RECORDING`: the recording's embedded map if not given.
+    #[arg(long, required_unless_present = "spec")]
+    pub map: Option<PathBuf>,
     #[command(flatten)]
     pub endpoints: EndpointArgs,
     /// Random seed (logged in every recording).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, conflicts_with = "spec")]
     pub seed: u64,
+    /// Repeat a run from its spec instead of planner flags: a spec file (TOML, or JSON by its
+    /// `.json` extension, with the keys a recording's `params` has) or a recording (`.mcap`:
+    /// its header's parameters, and its embedded map unless `--map` is given).
+    #[arg(long, value_name = "FILE|RECORDING")]
+    pub spec: Option<PathBuf>,
     #[command(flatten)]
     pub planner: PlannerArgs,
     #[command(flatten)]
@@ -327,14 +416,25 @@ pub struct PlanArgs {
 
 /// Runs `plan`; returns the exit code (0 solved, 3 no solution).
 pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
-    let map = load_map_with(&args.map, &args.endpoints.endpoints())?;
-    let spec = args.planner.spec(&map, args.seed)?;
+    let (map, command_line, spec) = match &args.spec {
+        Some(path) => spec_from(path, args)?,
+        None => {
+            let path = args.map.as_ref().ok_or_else(|| InputError("--map: required".into()))?;
+            let map = load_map_with(path, &args.endpoints.endpoints())?;
+            let spec = args.planner.spec(&map, args.seed)?;
+            (map, None, spec)
+        }
+    };
     let scenario = scenario(&map, &spec)?;
     // Refused before any file is created (grid A* for an arm: the cell count).
     rrtrace::run::check_supported(&scenario, &spec)
         .map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
-    let mut command_line = spec.command_line(&args.map.display().to_string());
-    command_line.extend(args.endpoints.words());
+    let command_line = command_line.unwrap_or_else(|| {
+        let map_arg = args.map.as_ref().map_or(String::new(), |m| m.display().to_string());
+        let mut c = spec.command_line(&map_arg);
+        c.extend(args.endpoints.words());
+        c
+    });
     let header = spec.header(&scenario, command_line);
     let files = args.recording.create(&header, &map, args.rrd_voronoi_every.unwrap_or(0))?;
     let mut counts = CountingSink::default();
@@ -499,13 +599,13 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
     let result = &out.result;
     let path = result.path();
     let files = args.recording.files();
-    let name = spec.planner.name();
+    let name = spec.kind().name();
     if args.json {
         let events: serde_json::Map<String, serde_json::Value> =
             EventKind::ALL.iter().map(|k| (k.name().to_string(), serde_json::json!(counts.get(*k)))).collect();
         let json = serde_json::json!({
             "planner": name,
-            "map": args.map.display().to_string(),
+            "map": args.map.as_ref().or(args.spec.as_ref()).map(|p| p.display().to_string()),
             "seed": spec.seed,
             "rng": spec.rng.name(),
             "solved": path.is_some(),
@@ -530,7 +630,7 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
         return Ok(());
     }
     match (path, out.path_length()) {
-        (Some(p), Some(l)) if spec.planner == PlannerKind::KinoRrt => println!(
+        (Some(p), Some(l)) if spec.kind() == PlannerKind::KinoRrt => println!(
             "{name}: solved in {} iterations, {} nodes; a trajectory through {} nodes, duration {l:.2} s",
             result.iterations,
             result.nodes,
@@ -563,7 +663,7 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
             t.limits.a_max
         );
     }
-    if spec.planner.is_anytime() {
+    if spec.kind().is_anytime() {
         if let (Some(first), Some(best)) = (result.first_solution_iteration, result.best_cost) {
             println!(
                 "  first solution at iteration {first}, best cost {best:.4} after {} improvements",

@@ -37,8 +37,11 @@ pub struct ReplanArgs {
     #[arg(long, default_value_t = ReplanParams::DEFAULT.max_time)]
     pub max_time: f64,
     /// Replan from the robot to the goal every time (no repair of the blocked stretch only).
-    #[arg(long)]
+    #[arg(long, overrides_with = "warm_start")]
     pub no_warm_start: bool,
+    /// Repair only the blocked stretch (the default; as recorded command lines write it).
+    #[arg(long, hide = true)]
+    pub warm_start: bool,
     #[command(flatten)]
     pub recording: RecordingArgs,
     /// Print one JSON object (every cycle, the collisions) instead of the table.
@@ -78,7 +81,7 @@ pub fn run(args: &ReplanArgs) -> anyhow::Result<u8> {
     if args.json {
         println!("{}", serde_json::to_string(&out)?);
     } else {
-        print_table(&out, spec.planner == PlannerKind::Astar);
+        print_table(&out, spec.kind() == PlannerKind::Astar);
         for f in args.recording.files() {
             println!("  wrote {f}");
         }

@@ -6,10 +6,9 @@ use super::{InputError, EXIT_OK};
 use clap::Args;
 use rrtrace::bench::{median, run_grid, Config};
 use rrtrace::map::Map;
-use rrtrace::planner::sampler::Sampler;
 use rrtrace::render::{line_plot, write_picture, LineSeries};
 use rrtrace::rng::RngKind;
-use rrtrace::run::{PlannerKind, RunSpec};
+use rrtrace::run::{NarrowSampling, PlannerKind, RunSpec, SamplerSpec};
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -154,21 +153,29 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
         let mut configs = Vec::new();
         let mut labels = Vec::new();
         for (&planner, &sampler) in args.planners.iter().flat_map(|p| args.samplers.iter().map(move |s| (p, s))) {
-            let mut spec = RunSpec::defaults(&map);
-            spec.planner = planner;
-            spec.prm_nodes = args.prm_nodes;
-            let (sigma, mix) = (args.sampler_sigma.unwrap_or(2.0 * args.step), args.sampler_mix);
-            spec.params.sampler = match sampler {
-                super::plan::SamplerArg::Uniform => Sampler::Uniform,
-                super::plan::SamplerArg::Bridge => Sampler::Bridge { sigma, mix },
-                super::plan::SamplerArg::Gaussian => Sampler::Gaussian { sigma, mix },
+            let mut spec = RunSpec::for_planner(&map, planner);
+            let narrow = NarrowSampling {
+                sampler_sigma: args.sampler_sigma.unwrap_or(2.0 * args.step),
+                sampler_mix: args.sampler_mix,
             };
-            labels.push((planner.name().to_string(), spec.params.sampler.name().to_string()));
+            spec.sampler = match sampler {
+                super::plan::SamplerArg::Uniform => SamplerSpec::Uniform,
+                super::plan::SamplerArg::Bridge => SamplerSpec::Bridge(narrow),
+                super::plan::SamplerArg::Gaussian => SamplerSpec::Gaussian(narrow),
+            };
+            labels.push((planner.name().to_string(), spec.sampler.sampler().name().to_string()));
             spec.rng = args.rng;
-            spec.params.max_iter = args.max_iter;
-            spec.params.step = args.step;
-            spec.params.goal_bias = args.goal_bias;
+            spec.max_iter = args.max_iter;
             spec.shortcut = 0;
+            // Each applies where the planner has it (PRM has no step, RRT no milestones).
+            for (key, value) in [
+                ("step", args.step.to_string()),
+                ("goal_bias", args.goal_bias.to_string()),
+                ("prm_nodes", args.prm_nodes.to_string()),
+            ] {
+                spec.set(key, &value)
+                    .map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
+            }
             spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
             configs.push(Config { label: vec![("width".into(), width.to_string())], spec, with_planner: true });
         }

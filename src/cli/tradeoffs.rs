@@ -56,9 +56,11 @@ pub fn run(args: &TradeoffsArgs) -> anyhow::Result<u8> {
         let configs: Vec<Config> = planners
             .iter()
             .map(|&planner| {
-                let mut spec = RunSpec { planner, ..RunSpec::defaults(&map) };
-                spec.params.max_iter = if planner == PlannerKind::Astar { 10_000_000 } else { args.budget };
-                spec.resolution = args.resolution;
+                let mut spec = RunSpec::for_planner(&map, planner);
+                spec.max_iter = if planner == PlannerKind::Astar { 10_000_000 } else { args.budget };
+                if let rrtrace::run::PlannerSpec::Astar(grid) = &mut spec.planner {
+                    grid.resolution = args.resolution;
+                }
                 Config { label: vec![], spec, with_planner: true }
             })
             .collect();

@@ -16,8 +16,10 @@ fn car_map(name: &str) -> (Map, CarSpec) {
 }
 
 fn kino(map: &Map, metric: CarMetric, seed: u64, max_iter: u64) -> RunSpec {
-    let mut spec = RunSpec { planner: PlannerKind::KinoRrt, seed, metric: Some(metric), ..RunSpec::defaults(map) };
-    spec.params.max_iter = max_iter;
+    let mut spec = RunSpec { seed, max_iter, ..RunSpec::for_planner(map, PlannerKind::KinoRrt) };
+    if let rrtrace::run::PlannerSpec::KinoRrt(k) = &mut spec.planner {
+        k.metric = Some(metric);
+    }
     spec
 }
 
@@ -157,7 +159,7 @@ fn car_paths_resimulate_respect_the_limits_and_stay_free() {
 fn the_fixed_control_set_tries_its_nine_controls() {
     let (map, car) = car_map("car_uturn");
     let mut spec = kino(&map, CarMetric::Weighted, 0, 5000);
-    spec.controls = rrtrace::planner::kino_rrt::ControlSet::Fixed;
+    spec.set("control_set", "fixed").unwrap();
     let scenario = spec.scenario(&map).unwrap();
     let mut sink = RecordedSink::default();
     let out = execute_in(&scenario, &spec, &mut sink).unwrap();

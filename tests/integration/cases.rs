@@ -75,10 +75,10 @@ fn crafted(base: &[u8]) -> Vec<(&'static str, Vec<u8>)> {
         }),
     ));
     out.push((
-        "format_version_5.mcap",
+        "format_version_6.mcap",
         edit(&mut |item| {
             if let Item::Metadata { name: "rrtrace", entries } = item {
-                entries.insert("format_version".into(), "5".into());
+                entries.insert("format_version".into(), "6".into());
             }
             true
         }),

@@ -225,12 +225,25 @@ fn a_recording_written_before_the_planner_family_still_reads_and_verifies() {
     // must decode to the same events, and to the same header but for what format 2 added.
     let old = root().join("tests/golden/tutorial_session1.mcap");
     let (a, b) = (read_mcap(&old).unwrap(), read_mcap(root().join("recordings/tutorial.mcap")).unwrap());
-    assert_eq!(a.events, b.events);
+    // The same events but for `run_started`'s parameters: from format 5 they are the whole
+    // run spec, before it the planner's own list (which `verify` compares against).
+    let without_params = |events: &[Event<Vec<f64>>]| -> Vec<Event<Vec<f64>>> {
+        let mut events = events.to_vec();
+        if let Some(Event::RunStarted(r)) = events.first_mut() {
+            r.params = serde_json::Value::Null;
+        }
+        events
+    };
+    assert_eq!(without_params(&a.events), without_params(&b.events));
+    assert_eq!(a.header.params["step"], b.header.params["step"]);
     assert_eq!((a.header.format_version, b.header.format_version), (1, rrtrace::event::FORMAT_VERSION));
     assert!(a.header.space_info.is_none() && b.header.space_info.as_ref().is_some_and(|i| i.dimension == 2));
     let strip = |h: &rrtrace::recording::RunHeader| rrtrace::recording::RunHeader {
         format_version: 0,
         space_info: None,
+        // Format 5 records the whole run spec, and the command line made from it.
+        params: serde_json::Value::Null,
+        command_line: Vec::new(),
         ..h.clone()
     };
     assert_eq!(strip(&a.header), strip(&b.header));

@@ -95,7 +95,7 @@ fn rrt_connect_needs_fewer_iterations_than_rrt_on_the_tutorial_map() {
         .into_iter()
         .map(|planner| Config {
             label: vec![],
-            spec: RunSpec { planner, shortcut: 0, ..RunSpec::defaults(&map) },
+            spec: RunSpec { shortcut: 0, ..RunSpec::for_planner(&map, planner) },
             with_planner: true,
         })
         .collect();
@@ -114,11 +114,10 @@ fn rrt_star_python_medians_are_the_tutorials() {
     for (budget, want) in [(500, "13.97"), (1000, "13.91"), (3000, "13.82"), (6000, "13.60")] {
         let costs: Vec<f64> = (0..5)
             .map(|seed| {
-                let mut spec = RunSpec::defaults(&map);
-                spec.planner = PlannerKind::RrtStar;
+                let mut spec = RunSpec::for_planner(&map, PlannerKind::RrtStar);
                 spec.rng = RngKind::Python;
                 spec.seed = seed;
-                spec.params.max_iter = budget;
+                spec.max_iter = budget;
                 spec.shortcut = 0;
                 rrtrace::run::execute(&map, &spec, &mut ()).unwrap().result.best_cost.unwrap()
             })

@@ -95,10 +95,13 @@ fn runs_out_rows_are_as_wide_as_the_header_for_every_planner() {
         assert!(matches!(out.status.code(), Some(0)), "{}", show(&out));
         let lines = csv_lines(&csv);
         let count = planners.split(',').count();
-        assert_eq!(lines.len(), 1 + count * 2 * 2, "{map}: {lines:?}");
+        // Grid A* and the PRMs draw no goal samples: their goal_bias=0.2 cell is the same run
+        // as their 0.05 one, so it is skipped.
+        let biased: Vec<&str> = planners.split(',').filter(|p| !matches!(*p, "astar" | "prm" | "lazy-prm")).collect();
+        assert_eq!(lines.len(), 1 + (count + biased.len()) * 2, "{map}: {lines:?}");
         assert!(lines.iter().all(|l| l.len() == lines[0].len()), "{map}: {lines:?}");
         // The planner names the configuration when several are compared.
-        for planner in planners.split(',') {
+        for planner in biased {
             let name = if count > 1 { format!("{planner} goal_bias=0.2") } else { "goal_bias=0.2".to_string() };
             assert!(lines.iter().any(|l| l[1] == planner && l[0] == name), "{planner}: {lines:?}");
         }

@@ -32,4 +32,5 @@ mod reference;
 mod replan;
 mod robots;
 mod samplers;
+mod spec;
 mod timing;

@@ -42,7 +42,7 @@ fn thin_wall_tunnelling_over_100_seeds() {
         for seed in 0..100 {
             let mut spec = RunSpec::defaults(&m);
             spec.seed = seed;
-            spec.params.step = 2.0;
+            spec.set("step", "2").unwrap();
             spec.shortcut = 0;
             spec.edge_check = check;
             spec.edge_resolution = resolution;
@@ -201,7 +201,7 @@ fn rotation_weight_decides_success_on_the_doorway() {
         for seed in 0..100 {
             let mut spec = RunSpec::defaults(&m);
             spec.seed = seed;
-            spec.params.max_iter = 3000;
+            spec.max_iter = 3000;
             spec.shortcut = 0;
             spec.rotation_weight = Some(w);
             let out = rrtrace::run::execute(&m, &spec, &mut ()).unwrap();

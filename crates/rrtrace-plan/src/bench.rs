@@ -35,8 +35,8 @@ impl Config {
             .collect::<Vec<_>>()
             .join(" ");
         match (self.with_planner, params.is_empty()) {
-            (_, true) => self.spec.planner.name().to_string(),
-            (true, false) => format!("{} {params}", self.spec.planner.name()),
+            (_, true) => self.spec.kind().name().to_string(),
+            (true, false) => format!("{} {params}", self.spec.kind().name()),
             (false, false) => params,
         }
     }
@@ -106,9 +106,7 @@ pub fn expand_grid(axes: &[GridAxis], mut build: impl FnMut(&[(String, String)])
                 continue;
             }
         };
-        let same = |(other, _): &&(RunSpec, String)| {
-            other.planner == spec.planner && other.rng == spec.rng && other.params_json() == spec.params_json()
-        };
+        let same = |(other, _): &&(RunSpec, String)| other.to_json() == spec.to_json();
         if let Some((_, earlier)) = seen.iter().find(same) {
             let reason = format!("no effect: the same run as {earlier}");
             grid.skipped.push(SkippedCell { cell: text, reason });
@@ -350,7 +348,7 @@ pub fn runs_csv(configs: &[Config], axes: &[GridAxis], rows: &[RunRow]) -> Strin
     out.push('\n');
     for r in rows {
         let c = &configs[r.config];
-        let mut line = vec![csv_field(&c.name()), c.spec.planner.name().to_string(), r.seed.to_string()];
+        let mut line = vec![csv_field(&c.name()), c.spec.kind().name().to_string(), r.seed.to_string()];
         // An axis with one value is not in the label: every configuration has that value.
         line.extend(
             axes.iter().map(|a| csv_field(c.value(&a.key).or(a.values.first().map(|v| v.as_str())).unwrap_or(""))),
@@ -373,18 +371,12 @@ mod tests {
         assert_eq!(median(&[]), None);
     }
 
-    /// A cell builder as the CLI's, on numbers only: `goal_bias` and `step` set on the tutorial's run.
+    /// A cell builder through [`RunSpec::set`] on the tutorial's run.
     fn numeric_cells(map: &Map) -> impl FnMut(&[(String, String)]) -> Result<RunSpec, String> + '_ {
         |cell| {
             let mut spec = RunSpec::defaults(map);
             for (k, v) in cell {
-                let v: f64 = v.parse().map_err(|_| format!("{v} is not a number"))?;
-                match k.as_str() {
-                    "goal_bias" => spec.params.goal_bias = v,
-                    "step" => spec.params.step = v,
-                    "gamma" => spec.gamma = v,
-                    other => return Err(format!("unknown {other}")),
-                }
+                spec.set(k, v).map_err(|e| e.to_string())?;
             }
             spec.validate().map_err(|e| e.to_string())?;
             Ok(spec)

@@ -20,3 +20,4 @@ pub mod postprocess;
 pub mod replan;
 pub mod run;
 pub mod scenario;
+pub mod spec;

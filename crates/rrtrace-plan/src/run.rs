@@ -6,14 +6,13 @@
 use crate::collision::MotionChecker;
 use crate::map::{Map, RobotSpec};
 use crate::nn::NnKind;
-use crate::planner::kino_rrt::{ControlSet, KinoRrtParams};
+use crate::planner::kino_rrt::ControlSet;
 use crate::planner::sampler::Sampler;
-use crate::postprocess::timing::Limits;
 
 /// The time-parameterised trajectory's default sampling interval, seconds.
 pub const DEFAULT_TRAJECTORY_DT: f64 = 0.01;
-use crate::planner::{plan_rrt, ParamError, PlanResult, Problem, RrtParams};
-use crate::postprocess::{shortcut, shortcut_seed_for};
+use crate::planner::{plan_rrt, ParamError, PlanResult, Problem};
+use crate::postprocess::shortcut;
 use crate::recording::{fnv1a_hex, RunHeader, VERSION};
 use crate::rng::{ChaChaSource, PlannerRng, PythonRandom, RngKind};
 use crate::scenario::{EdgeCheck, Scenario};
@@ -73,6 +72,19 @@ impl PlannerKind {
         PlannerKind::Prm,
     ];
 
+    /// Every planner, kinodynamic RRT and the lazy ones included.
+    pub const EVERY: [PlannerKind; 9] = [
+        PlannerKind::Rrt,
+        PlannerKind::RrtConnect,
+        PlannerKind::RrtStar,
+        PlannerKind::InformedRrtStar,
+        PlannerKind::Astar,
+        PlannerKind::Prm,
+        PlannerKind::KinoRrt,
+        PlannerKind::LazyRrt,
+        PlannerKind::LazyPrm,
+    ];
+
     /// Whether the planner builds a roadmap (takes `prm_nodes`, `k`, `prm_radius`).
     pub fn is_prm(self) -> bool {
         matches!(self, PlannerKind::Prm | PlannerKind::LazyPrm)
@@ -85,10 +97,7 @@ impl PlannerKind {
 
     /// The planner called `name` (as in files and on the command line).
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL
-            .into_iter()
-            .chain([PlannerKind::KinoRrt, PlannerKind::LazyRrt, PlannerKind::LazyPrm])
-            .find(|k| k.name() == name)
+        Self::EVERY.into_iter().find(|k| k.name() == name)
     }
 
     /// Whether the planner runs to its budget (anytime) rather than stopping at a first path.
@@ -97,57 +106,10 @@ impl PlannerKind {
     }
 }
 
-/// Every input of a run besides the map.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunSpec {
-    /// The planner.
-    pub planner: PlannerKind,
-    /// The random source.
-    pub rng: RngKind,
-    /// The seed.
-    pub seed: u64,
-    /// Planner parameters.
-    pub params: RrtParams,
-    /// Goal tolerance (the map's unless overridden).
-    pub goal_tol: f64,
-    /// Shortcut attempts (0: none).
-    pub shortcut: u32,
-    /// Shortcut seed (resolved: see [`RunSpec::resolved_shortcut_seed`]).
-    pub shortcut_seed: Option<u64>,
-    /// RRT* near-set constant.
-    pub gamma: f64,
-    /// RRT* cost propagation after a rewire.
-    pub propagate: bool,
-    /// Grid A* cell size.
-    pub resolution: f64,
-    /// PRM milestones.
-    pub prm_nodes: u64,
-    /// PRM neighbours per milestone.
-    pub k: u32,
-    /// PRM connection radius (instead of `k`).
-    pub prm_radius: Option<f64>,
-    /// How edges are checked.
-    pub edge_check: EdgeCheck,
-    /// The discrete check's resolution (space metric).
-    pub edge_resolution: Option<f64>,
-    /// SE(2) metric: workspace length per radian (default: the footprint's radius; the car's
-    /// weighted metric: its turning radius).
-    pub rotation_weight: Option<f64>,
-    /// The car's metric (default: Reeds-Shepp if it reverses, else Dubins).
-    pub metric: Option<CarMetric>,
-    /// Kinodynamic RRT: how long each candidate control is simulated, seconds.
-    pub duration: f64,
-    /// Kinodynamic RRT: the candidate controls of a steer.
-    pub controls: ControlSet,
-    /// Kinodynamic RRT: nodes metric regret compares with (0: none).
-    pub regret_nodes: u32,
-    /// Smoothing with time parameterisation of the solution under these limits (`None`: off).
-    pub timing: Option<Limits>,
-    /// The time-parameterised trajectory's sampling interval, seconds.
-    pub trajectory_dt: f64,
-    /// `rrtrace replan`: follow the path among moving obstacles and replan (`None`: plan once).
-    pub replan: Option<ReplanParams>,
-}
+pub use crate::spec::{
+    ConnectParams, ControlSetKind, GridSpec, KinoSpec, NarrowSampling, PlannerSpec, RoadmapParams, RunSpec,
+    SamplerSpec, SetOutcome, StarParams, TreeParams,
+};
 
 /// How `rrtrace replan` runs (see [`crate::replan`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -194,112 +156,30 @@ impl ReplanParams {
 }
 
 impl RunSpec {
-    /// The tutorial's defaults on `map`: RRT, step 0.5, goal bias 0.05, 5000 iterations,
-    /// 200 shortcut attempts.
-    pub fn defaults(map: &Map) -> Self {
-        RunSpec {
-            planner: PlannerKind::Rrt,
-            rng: RngKind::Chacha,
-            seed: 0,
-            params: RrtParams::default(),
-            goal_tol: map.goal_tolerance,
-            shortcut: 200,
-            shortcut_seed: None,
-            gamma: 6.0,
-            propagate: true,
-            resolution: 0.1,
-            prm_nodes: 500,
-            k: 10,
-            prm_radius: None,
-            edge_check: EdgeCheck::Certified,
-            edge_resolution: None,
-            rotation_weight: None,
-            metric: None,
-            duration: 1.0,
-            controls: ControlSet::Random(8),
-            regret_nodes: 16,
-            timing: None,
-            trajectory_dt: DEFAULT_TRAJECTORY_DT,
-            replan: None,
-        }
-    }
-
-    /// Shortcut attempts this run makes: none for kinodynamic RRT (a straight shortcut is not
-    /// a trajectory the car can drive).
-    pub fn effective_shortcut(&self) -> u32 {
-        if self.planner == PlannerKind::KinoRrt {
-            0
-        } else {
-            self.shortcut
-        }
-    }
-
-    /// The kinodynamic RRT parameters of this run.
-    pub fn kino_params(&self) -> KinoRrtParams {
-        KinoRrtParams {
-            goal_bias: self.params.goal_bias,
-            max_iter: self.params.max_iter,
-            time_limit: self.params.time_limit,
-            nn: self.params.nn,
-            duration: self.duration,
-            controls: self.controls,
-            regret_nodes: self.regret_nodes,
-            sampler: self.params.sampler,
-        }
-    }
-
     /// The scenario this run plans in: `map`'s robot with this run's edge check and metric.
     pub fn scenario<'m>(&self, map: &'m Map) -> Result<Scenario<'m>, crate::scenario::ScenarioError> {
         Ok(Scenario::new(map, self.edge_check, self.edge_resolution, self.rotation_weight)?
-            .with_car_metric(self.metric))
-    }
-
-    /// The RRT* parameters of this run (the radius form follows the random source: the
-    /// tutorial's `n + 1` form in python mode).
-    pub fn star_params(&self) -> crate::planner::RrtStarParams {
-        crate::planner::RrtStarParams {
-            base: self.params.clone(),
-            gamma: self.gamma,
-            propagate: self.propagate,
-            radius_form: match self.rng {
-                RngKind::Python => crate::planner::rrt_star::RadiusForm::Tutorial,
-                RngKind::Chacha => crate::planner::rrt_star::RadiusForm::Standard,
-            },
-            informed: self.planner == PlannerKind::InformedRrtStar,
-        }
-    }
-
-    /// The shortcut seed: as given, else 0 in python mode (the tutorial's `shortcut(path,
-    /// seed=0)`), else derived from the run seed.
-    pub fn resolved_shortcut_seed(&self) -> u64 {
-        self.shortcut_seed.unwrap_or(match self.rng {
-            RngKind::Python => 0,
-            RngKind::Chacha => shortcut_seed_for(self.seed),
-        })
+            .with_car_metric(self.metric()))
     }
 
     /// Checks the parameters; errors name the parameter.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.params.validate()?;
-        if self.planner.is_star() {
+        self.rrt_params().validate()?;
+        if self.kind().is_star() {
             self.star_params().validate()?;
         }
-        if self.planner.is_prm() {
-            crate::planner::prm::PrmParams {
-                nodes: self.prm_nodes,
-                k: self.k,
-                radius: self.prm_radius,
-                max_draws: self.params.max_iter,
-                sampler: self.params.sampler,
-                lazy: false,
-                time_limit: self.params.time_limit,
-            }
-            .validate()?;
+        if self.kind().is_prm() {
+            self.prm_params().validate()?;
         }
         if let Some(r) = &self.replan {
             r.validate()?;
         }
-        if let Some(l) = &self.timing {
+        match (&self.v_max, &self.a_max) {
+            (Some(_), None) => return Err(ParamError::new("a_max", "needed with v_max")),
+            (None, Some(_)) => return Err(ParamError::new("v_max", "needed with a_max")),
+            _ => {}
+        }
+        if let Some(l) = &self.timing() {
             l.for_axes(l.v_max.len().max(l.a_max.len()).max(1)).map_err(|e| ParamError::new("v_max", e.to_string()))?;
             if !(self.trajectory_dt.is_finite() && self.trajectory_dt > 0.0) {
                 return Err(ParamError::new(
@@ -308,175 +188,42 @@ impl RunSpec {
                 ));
             }
         }
-        if self.planner == PlannerKind::Astar && !(self.resolution.is_finite() && self.resolution > 0.0) {
-            return Err(ParamError::new("resolution", format!("must be a finite number > 0, got {}", self.resolution)));
+        let resolution = self.resolution();
+        if self.kind() == PlannerKind::Astar && !(resolution.is_finite() && resolution > 0.0) {
+            return Err(ParamError::new("resolution", format!("must be a finite number > 0, got {resolution}")));
         }
         if !(self.goal_tol.is_finite() && self.goal_tol > 0.0) {
             return Err(ParamError::new("goal_tol", format!("must be a finite number > 0, got {}", self.goal_tol)));
         }
-        if self.planner == PlannerKind::KinoRrt {
-            if !(self.duration.is_finite() && self.duration > 0.0) {
+        if let PlannerSpec::KinoRrt(k) = &self.planner {
+            if !(k.duration.is_finite() && k.duration > 0.0) {
                 return Err(ParamError::new(
                     "duration",
-                    format!("must be a finite number of seconds > 0, got {}", self.duration),
+                    format!("must be a finite number of seconds > 0, got {}", k.duration),
                 ));
             }
-            if let ControlSet::Random(k) = self.controls {
-                let most = crate::planner::kino_rrt::MAX_CONTROLS;
-                if !(1..=most).contains(&k) {
-                    return Err(ParamError::new("controls", format!("must be in 1..={most}, got {k}")));
-                }
+            let most = crate::planner::kino_rrt::MAX_CONTROLS;
+            if k.control_set == ControlSetKind::Random && !(1..=most).contains(&k.controls) {
+                return Err(ParamError::new("controls", format!("must be in 1..={most}, got {}", k.controls)));
             }
         }
         Ok(())
     }
 
-    /// The parameters as recorded (`params` of the header and of `run_started`).
-    pub fn params_json(&self) -> serde_json::Value {
-        let mut v = serde_json::json!({
-            "step": self.params.step,
-            "goal_bias": self.params.goal_bias,
-            "goal_tol": self.goal_tol,
-            "max_iter": self.params.max_iter,
-            "time_limit": self.params.time_limit,
-            "explore": self.params.explore,
-            "nn": self.params.nn,
-            "shortcut": self.effective_shortcut(),
-            "shortcut_seed": self.resolved_shortcut_seed(),
-        });
-        if let Some(o) = v.as_object_mut() {
-            if self.planner.is_star() {
-                o.insert("gamma".into(), self.gamma.into());
-                o.insert("propagate".into(), self.propagate.into());
-            }
-            if self.planner == PlannerKind::Astar {
-                o.insert("resolution".into(), self.resolution.into());
-            }
-            if self.planner.is_prm() {
-                o.insert("prm_nodes".into(), self.prm_nodes.into());
-                o.insert("k".into(), self.k.into());
-                if let Some(r) = self.prm_radius {
-                    o.insert("prm_radius".into(), r.into());
-                }
-            }
-            // Recorded only when not the default, so point-robot recordings keep their bytes.
-            if let Some(l) = &self.timing {
-                o.insert("v_max".into(), l.v_max.clone().into());
-                o.insert("a_max".into(), l.a_max.clone().into());
-                o.insert("trajectory_dt".into(), self.trajectory_dt.into());
-            }
-            if let Some(r) = &self.replan {
-                o.insert("replan".into(), serde_json::to_value(r).unwrap_or_default());
-            }
-            if let Some((sigma, mix)) = self.params.sampler.sigma_mix() {
-                o.insert("sampler".into(), self.params.sampler.name().into());
-                o.insert("sampler_sigma".into(), sigma.into());
-                o.insert("sampler_mix".into(), mix.into());
-            }
-            if self.edge_check != EdgeCheck::Certified {
-                o.insert("edge_check".into(), self.edge_check.name().into());
-            }
-            if let Some(r) = self.edge_resolution {
-                o.insert("edge_resolution".into(), r.into());
-            }
-            if let Some(w) = self.rotation_weight {
-                o.insert("rotation_weight".into(), w.into());
-            }
-            if self.planner == PlannerKind::KinoRrt {
-                if let Some(m) = self.metric {
-                    o.insert("metric".into(), m.name().into());
-                }
-                o.insert("duration".into(), self.duration.into());
-                o.insert("controls".into(), serde_json::to_value(self.controls).unwrap_or_default());
-                o.insert("regret_nodes".into(), self.regret_nodes.into());
-            }
-        }
-        v
-    }
-
-    /// The canonical command that reproduces this run (`map` as the user gave it). Recorded
-    /// instead of the raw argv, so output paths and display flags (`--json`) never change a
-    /// recording's bytes.
+    /// The canonical command that reproduces this run (`map` as the user gave it), made from
+    /// the serialised spec: each key its flag (`goal_bias` is `--goal-bias`), a list joined by
+    /// commas, a bool `--key` or `--no-key`, an unset option left out. Recorded instead of the
+    /// raw argv, so output paths and display flags (`--json`) never change a recording's bytes.
     pub fn command_line(&self, map: &str) -> Vec<String> {
-        let mut c: Vec<String> =
-            ["rrtrace", "plan", "--map", map, "--planner", self.planner.name()].map(String::from).to_vec();
-        let mut arg = |k: &str, v: String| {
-            c.push(format!("--{k}"));
-            c.push(v);
-        };
-        arg("seed", self.seed.to_string());
-        arg("rng", self.rng.name().to_string());
-        arg("step", self.params.step.to_string());
-        arg("goal-bias", self.params.goal_bias.to_string());
-        arg("goal-tol", self.goal_tol.to_string());
-        arg("max-iter", self.params.max_iter.to_string());
-        if let Some(t) = self.params.time_limit {
-            arg("time-limit", t.to_string());
-        }
-        arg("nn", if self.params.nn == NnKind::Linear { "linear" } else { "kd-tree" }.to_string());
-        arg("shortcut", self.effective_shortcut().to_string());
-        arg("shortcut-seed", self.resolved_shortcut_seed().to_string());
-        if self.planner == PlannerKind::Astar {
-            arg("resolution", self.resolution.to_string());
-        }
-        if self.planner.is_prm() {
-            arg("prm-nodes", self.prm_nodes.to_string());
-            arg("k", self.k.to_string());
-            if let Some(r) = self.prm_radius {
-                arg("prm-radius", r.to_string());
-            }
-        }
-        if self.planner.is_star() {
-            arg("gamma", self.gamma.to_string());
-            if !self.propagate {
-                c.push("--no-propagate".into());
-            }
-        }
-        if let Some(l) = &self.timing {
-            let list = |v: &[f64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
-            c.extend(["--v-max".into(), list(&l.v_max), "--a-max".into(), list(&l.a_max)]);
-            c.extend(["--trajectory-dt".into(), self.trajectory_dt.to_string()]);
-        }
-        if let Some((sigma, mix)) = self.params.sampler.sigma_mix() {
-            c.extend(["--sampler".into(), self.params.sampler.name().to_string()]);
-            c.extend(["--sampler-sigma".into(), sigma.to_string()]);
-            c.extend(["--sampler-mix".into(), mix.to_string()]);
-        }
-        if self.edge_check != EdgeCheck::Certified {
-            c.push("--edge-check".into());
-            c.push(self.edge_check.name().to_string());
-        }
-        if let Some(r) = self.edge_resolution {
-            c.push("--edge-resolution".into());
-            c.push(r.to_string());
-        }
-        if let Some(w) = self.rotation_weight {
-            c.push("--rotation-weight".into());
-            c.push(w.to_string());
-        }
-        if self.planner == PlannerKind::KinoRrt {
-            if let Some(m) = self.metric {
-                c.extend(["--metric".into(), m.name().to_string()]);
-            }
-            c.extend(["--duration".into(), self.duration.to_string()]);
-            match self.controls {
-                ControlSet::Random(k) => c.extend(["--controls".into(), k.to_string()]),
-                ControlSet::Fixed => c.extend(["--control-set".into(), "fixed".to_string()]),
-            }
-            c.extend(["--regret-nodes".into(), self.regret_nodes.to_string()]);
-        }
-        if self.params.explore {
-            c.push("--explore".into());
-        }
-        if let Some(r) = &self.replan {
-            c[1] = "replan".into();
-            arg_pairs(
-                &mut c,
-                &[("speed", r.speed), ("cycle", r.cycle), ("horizon", r.horizon), ("max-time", r.max_time)],
-            );
-            if !r.warm_start {
-                c.push("--no-warm-start".into());
-            }
+        let command = if self.replan.is_some() { "replan" } else { "plan" };
+        let mut c: Vec<String> = ["rrtrace", command, "--map", map].map(String::from).to_vec();
+        let v = self.to_json();
+        let Some(o) = v.as_object() else { return c };
+        let mut keys: Vec<&String> = o.keys().collect();
+        let order = |k: &String| crate::spec::KEYS.iter().position(|x| *x == k.as_str()).unwrap_or(usize::MAX);
+        keys.sort_by_key(|k| order(k));
+        for k in keys {
+            push_flag(&mut c, k, &o[k]);
         }
         c
     }
@@ -488,12 +235,12 @@ impl RunSpec {
         RunHeader {
             rrtrace_version: VERSION.to_string(),
             format_version: crate::event::FORMAT_VERSION,
-            planner: self.planner.name().to_string(),
+            planner: self.kind().name().to_string(),
             space: info.name.clone(),
             space_info: Some(info),
             rng: self.rng.name().to_string(),
             seed: self.seed,
-            params: self.params_json(),
+            params: self.recorded_params(scenario.derived_edge_step()),
             map_name: map.name.clone(),
             map_hash: fnv1a_hex(map.source.as_bytes()),
             map_source: map.source.clone(),
@@ -501,14 +248,33 @@ impl RunSpec {
         }
     }
 
-    /// Rebuilds a spec from a recording's header (for `verify`).
+    /// Rebuilds a spec from a recording's header (for `verify`, `plan --spec`): the
+    /// serialised spec its parameters are (format 5 on), or, for older recordings, the
+    /// hand-written parameter list they carry.
     pub fn from_header(h: &RunHeader) -> Result<Self, ParamError> {
+        if h.format_version >= 5 {
+            let spec = RunSpec::from_json(&h.params)?;
+            if spec.kind().name() != h.planner {
+                return Err(ParamError::new(
+                    "planner",
+                    format!("the header names {} but its parameters {}", h.planner, spec.kind().name()),
+                ));
+            }
+            return Ok(spec);
+        }
+        Self::from_legacy_header(h)
+    }
+
+    /// A spec from the parameters of a recording before format 5 (a hand-written list whose
+    /// keys depended on the planner; missing ones had their defaults).
+    fn from_legacy_header(h: &RunHeader) -> Result<Self, ParamError> {
         let p = &h.params;
         let f =
             |k: &str| p.get(k).and_then(|v| v.as_f64()).ok_or_else(|| ParamError::new(k, "missing from the recording"));
         let u =
             |k: &str| p.get(k).and_then(|v| v.as_u64()).ok_or_else(|| ParamError::new(k, "missing from the recording"));
-        let Some(planner) = PlannerKind::from_name(&h.planner) else {
+        let of = |k: &str| p.get(k).and_then(|v| v.as_f64());
+        let Some(kind) = PlannerKind::from_name(&h.planner) else {
             return Err(ParamError::new("planner", format!("unknown planner {:?}", h.planner)));
         };
         let rng = match h.rng.as_str() {
@@ -517,64 +283,88 @@ impl RunSpec {
             other => return Err(ParamError::new("rng", format!("unknown random source {other:?}"))),
         };
         let nn: NnKind = serde_json::from_value(p.get("nn").cloned().unwrap_or_default()).unwrap_or_default();
+        let (step, goal_bias) = (f("step")?, f("goal_bias")?);
+        let explore = p.get("explore").and_then(|v| v.as_bool()).unwrap_or(false);
+        let star = StarParams {
+            step,
+            goal_bias,
+            gamma: of("gamma").unwrap_or(6.0),
+            propagate: p.get("propagate").and_then(|v| v.as_bool()).unwrap_or(true),
+        };
+        let roadmap = RoadmapParams {
+            prm_nodes: p.get("prm_nodes").and_then(|v| v.as_u64()).unwrap_or(500),
+            k: p.get("k").and_then(|v| v.as_u64()).unwrap_or(10).min(u64::from(u32::MAX)) as u32,
+            prm_radius: of("prm_radius"),
+        };
+        let (controls, control_set) = match p.get("controls") {
+            None => (8, ControlSetKind::Random),
+            Some(c) => match serde_json::from_value(c.clone())
+                .map_err(|e| ParamError::new("controls", format!("not a control set: {e}")))?
+            {
+                ControlSet::Random(k) => (k, ControlSetKind::Random),
+                ControlSet::Fixed => (8, ControlSetKind::Fixed),
+            },
+        };
+        let planner = match kind {
+            PlannerKind::Rrt => PlannerSpec::Rrt(TreeParams { step, goal_bias, explore }),
+            PlannerKind::LazyRrt => PlannerSpec::LazyRrt(TreeParams { step, goal_bias, explore }),
+            PlannerKind::RrtConnect => PlannerSpec::RrtConnect(ConnectParams { step, goal_bias }),
+            PlannerKind::RrtStar => PlannerSpec::RrtStar(star),
+            PlannerKind::InformedRrtStar => PlannerSpec::InformedRrtStar(star),
+            PlannerKind::Astar => PlannerSpec::Astar(GridSpec { resolution: of("resolution").unwrap_or(0.1) }),
+            PlannerKind::Prm => PlannerSpec::Prm(roadmap),
+            PlannerKind::LazyPrm => PlannerSpec::LazyPrm(roadmap),
+            PlannerKind::KinoRrt => PlannerSpec::KinoRrt(KinoSpec {
+                goal_bias,
+                duration: of("duration").unwrap_or(1.0),
+                controls,
+                control_set,
+                regret_nodes: p.get("regret_nodes").and_then(|v| v.as_u64()).unwrap_or(16).min(u64::from(u32::MAX))
+                    as u32,
+                metric: match p.get("metric").and_then(|v| v.as_str()) {
+                    None => None,
+                    Some(name) => Some(
+                        CarMetric::from_name(name)
+                            .ok_or_else(|| ParamError::new("metric", format!("unknown metric {name:?}")))?,
+                    ),
+                },
+            }),
+        };
+        let sampler = match p.get("sampler").and_then(|v| v.as_str()) {
+            None => Sampler::Uniform,
+            Some(name) => Sampler::from_name(name, f("sampler_sigma")?, f("sampler_mix")?)
+                .ok_or_else(|| ParamError::new("sampler", format!("unknown sampler {name:?}")))?,
+        };
+        let list = |k: &str| -> Result<Option<Vec<f64>>, ParamError> {
+            p.get(k)
+                .map(|v| {
+                    serde_json::from_value(v.clone())
+                        .map_err(|e| ParamError::new(k, format!("not a list of numbers: {e}")))
+                })
+                .transpose()
+        };
         Ok(RunSpec {
             planner,
             rng,
             seed: h.seed,
-            params: RrtParams {
-                step: f("step")?,
-                goal_bias: f("goal_bias")?,
-                max_iter: u("max_iter")?,
-                time_limit: p.get("time_limit").and_then(|v| v.as_f64()),
-                explore: p.get("explore").and_then(|v| v.as_bool()).unwrap_or(false),
-                nn,
-                sampler: match p.get("sampler").and_then(|v| v.as_str()) {
-                    None => Sampler::Uniform,
-                    Some(name) => Sampler::from_name(name, f("sampler_sigma")?, f("sampler_mix")?)
-                        .ok_or_else(|| ParamError::new("sampler", format!("unknown sampler {name:?}")))?,
-                },
-            },
             goal_tol: f("goal_tol")?,
-            shortcut: u("shortcut")? as u32,
+            max_iter: u("max_iter")?,
+            time_limit: of("time_limit"),
+            nn,
+            sampler: SamplerSpec::of(&sampler),
+            shortcut: u("shortcut")?.min(u64::from(u32::MAX)) as u32,
             shortcut_seed: Some(u("shortcut_seed")?),
-            gamma: p.get("gamma").and_then(|v| v.as_f64()).unwrap_or(6.0),
-            propagate: p.get("propagate").and_then(|v| v.as_bool()).unwrap_or(true),
-            resolution: p.get("resolution").and_then(|v| v.as_f64()).unwrap_or(0.1),
-            prm_nodes: p.get("prm_nodes").and_then(|v| v.as_u64()).unwrap_or(500),
-            k: p.get("k").and_then(|v| v.as_u64()).unwrap_or(10) as u32,
-            prm_radius: p.get("prm_radius").and_then(|v| v.as_f64()),
             edge_check: match p.get("edge_check").and_then(|v| v.as_str()) {
                 None | Some("certified") => EdgeCheck::Certified,
                 Some("discrete") => EdgeCheck::Discrete,
                 Some("derived") => EdgeCheck::Derived,
                 Some(other) => return Err(ParamError::new("edge_check", format!("unknown edge check {other:?}"))),
             },
-            edge_resolution: p.get("edge_resolution").and_then(|v| v.as_f64()),
-            rotation_weight: p.get("rotation_weight").and_then(|v| v.as_f64()),
-            metric: match p.get("metric").and_then(|v| v.as_str()) {
-                None => None,
-                Some(name) => Some(
-                    CarMetric::from_name(name)
-                        .ok_or_else(|| ParamError::new("metric", format!("unknown metric {name:?}")))?,
-                ),
-            },
-            duration: p.get("duration").and_then(|v| v.as_f64()).unwrap_or(1.0),
-            controls: match p.get("controls") {
-                None => ControlSet::Random(8),
-                Some(c) => serde_json::from_value(c.clone())
-                    .map_err(|e| ParamError::new("controls", format!("not a control set: {e}")))?,
-            },
-            regret_nodes: p.get("regret_nodes").and_then(|v| v.as_u64()).unwrap_or(16).min(u64::from(u32::MAX)) as u32,
-            timing: match (p.get("v_max"), p.get("a_max")) {
-                (Some(v), Some(a)) => Some(Limits {
-                    v_max: serde_json::from_value(v.clone())
-                        .map_err(|e| ParamError::new("v_max", format!("not a list of numbers: {e}")))?,
-                    a_max: serde_json::from_value(a.clone())
-                        .map_err(|e| ParamError::new("a_max", format!("not a list of numbers: {e}")))?,
-                }),
-                _ => None,
-            },
-            trajectory_dt: p.get("trajectory_dt").and_then(|v| v.as_f64()).unwrap_or(DEFAULT_TRAJECTORY_DT),
+            edge_resolution: of("edge_resolution"),
+            rotation_weight: of("rotation_weight"),
+            v_max: list("v_max")?,
+            a_max: list("a_max")?,
+            trajectory_dt: of("trajectory_dt").unwrap_or(DEFAULT_TRAJECTORY_DT),
             replan: match p.get("replan") {
                 None => None,
                 Some(r) => Some(
@@ -583,6 +373,29 @@ impl RunSpec {
                 ),
             },
         })
+    }
+}
+
+/// Appends the flag of `key` with `value` to the command line `c` (an object's keys each
+/// their own flag).
+fn push_flag(c: &mut Vec<String>, key: &str, value: &serde_json::Value) {
+    use serde_json::Value as V;
+    let flag = format!("--{}", key.replace('_', "-"));
+    match value {
+        V::Null => {}
+        V::Bool(true) => c.push(flag),
+        V::Bool(false) => c.push(format!("--no-{}", key.replace('_', "-"))),
+        V::Number(n) => c.extend([flag, n.to_string()]),
+        V::String(s) => c.extend([flag, s.clone()]),
+        V::Array(items) => {
+            let joined = items.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(",");
+            c.extend([flag, joined]);
+        }
+        V::Object(o) => {
+            for (k, v) in o {
+                push_flag(c, k, v);
+            }
+        }
     }
 }
 
@@ -617,13 +430,6 @@ impl RecordedChecks {
             edge_resolution: p.get("edge_resolution").and_then(|v| v.as_f64()),
             rotation_weight: p.get("rotation_weight").and_then(|v| v.as_f64()),
         })
-    }
-}
-
-fn arg_pairs(c: &mut Vec<String>, pairs: &[(&str, f64)]) {
-    for (k, v) in pairs {
-        c.push(format!("--{k}"));
-        c.push(v.to_string());
     }
 }
 
@@ -675,13 +481,18 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Ru
 /// Runs `spec` in an already built scenario.
 pub fn execute_in<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -> Result<RunOutput, ParamError> {
     spec.validate()?;
+    // `run_started` carries the run's parameters as the header does: the spec serialised.
+    let on = EventSink::<Vec<f64>>::enabled(sink);
+    let params = if on { Some(spec.recorded_params(scenario.derived_edge_step())) } else { None };
+    let mut sink = crate::sink::WithParams { inner: sink, params };
+    let sink = &mut sink;
     let map = scenario.map;
-    if spec.planner == PlannerKind::Astar {
+    if spec.kind() == PlannerKind::Astar {
         let mut out = grid_astar(scenario, spec, sink)?;
         time_parameterise(scenario, spec, &mut out, sink)?;
         return Ok(out);
     }
-    if spec.planner == PlannerKind::KinoRrt {
+    if spec.kind() == PlannerKind::KinoRrt {
         return kino_rrt(scenario, spec, sink);
     }
     check_supported(scenario, spec)?;
@@ -703,7 +514,7 @@ fn time_parameterise<S: RunSink>(
     sink: &mut S,
 ) -> Result<(), ParamError> {
     use crate::postprocess::timing;
-    let Some(limits) = &spec.timing else { return Ok(()) };
+    let Some(limits) = &spec.timing() else { return Ok(()) };
     let Some(path) = out.shortcut_path.clone().or_else(|| out.result.path().map(|p| p.to_vec())) else {
         return Ok(());
     };
@@ -820,17 +631,17 @@ pub fn grid_cells(scenario: &Scenario<'_>, resolution: f64) -> f64 {
 /// disk robots (for others the error names the number of cells a grid would need).
 pub fn check_supported(scenario: &Scenario<'_>, spec: &RunSpec) -> Result<(), ParamError> {
     let car = matches!(scenario.map.robot, RobotSpec::Car(_));
-    if car && spec.planner != PlannerKind::KinoRrt {
+    if car && spec.kind() != PlannerKind::KinoRrt {
         return Err(ParamError::new(
             "planner",
             format!(
                 "{} joins states by straight lines, which a car cannot drive (it cannot move sideways); \
                  the car plans with `--planner kino-rrt`, whose edges are simulated trajectories",
-                spec.planner.name()
+                spec.kind().name()
             ),
         ));
     }
-    if spec.timing.is_some() && !matches!(scenario.map.robot, RobotSpec::Point | RobotSpec::Disk { .. }) {
+    if spec.v_max.is_some() && !matches!(scenario.map.robot, RobotSpec::Point | RobotSpec::Disk { .. }) {
         return Err(ParamError::new(
             "v_max",
             format!(
@@ -840,7 +651,7 @@ pub fn check_supported(scenario: &Scenario<'_>, spec: &RunSpec) -> Result<(), Pa
             ),
         ));
     }
-    if !car && spec.planner == PlannerKind::KinoRrt {
+    if !car && spec.kind() == PlannerKind::KinoRrt {
         return Err(ParamError::new(
             "planner",
             format!(
@@ -849,12 +660,12 @@ pub fn check_supported(scenario: &Scenario<'_>, spec: &RunSpec) -> Result<(), Pa
             ),
         ));
     }
-    if spec.planner != PlannerKind::Astar || matches!(scenario.map.robot, RobotSpec::Point | RobotSpec::Disk { .. }) {
+    if spec.kind() != PlannerKind::Astar || matches!(scenario.map.robot, RobotSpec::Point | RobotSpec::Disk { .. }) {
         return Ok(());
     }
     let info = scenario.info();
-    let cells = grid_cells(scenario, spec.resolution);
-    let per = (std::f64::consts::TAU / spec.resolution).ceil();
+    let cells = grid_cells(scenario, spec.resolution());
+    let per = (std::f64::consts::TAU / spec.resolution()).ceil();
     Err(ParamError::new(
         "planner",
         format!(
@@ -864,7 +675,7 @@ pub fn check_supported(scenario: &Scenario<'_>, spec: &RunSpec) -> Result<(), Pa
             scenario.map.robot.kind(),
             info.dimension,
             info.coordinates.join(", "),
-            spec.resolution,
+            spec.resolution(),
             100f64.powi(info.dimension as i32)
         ),
     ))
@@ -878,10 +689,10 @@ fn grid_astar<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S)
         _ => 0.0,
     };
     let params = crate::planner::grid_astar::GridParams {
-        resolution: spec.resolution,
-        max_expansions: spec.params.max_iter,
+        resolution: spec.resolution(),
+        max_expansions: spec.max_iter,
         robot_radius,
-        time_limit: spec.params.time_limit,
+        time_limit: spec.time_limit,
     };
     let (start, goal) = ([map.start[0], map.start[1]], [map.goal[0], map.goal[1]]);
     let started = Instant::now();
@@ -954,7 +765,7 @@ fn kino_rrt<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -
         goal,
         spec.goal_tol,
         &params,
-        spec.params_json(),
+        spec.to_json(),
         rng.as_mut(),
         sink,
     )?;
@@ -1036,24 +847,15 @@ where
     S: EventSink<Sp::State>,
 {
     let started = Instant::now();
-    let result = match spec.planner {
-        PlannerKind::Rrt => plan_rrt(problem, &spec.params, rng, sink)?,
-        PlannerKind::RrtConnect => crate::planner::plan_rrt_connect(problem, &spec.params, rng, sink)?,
+    let result = match spec.kind() {
+        PlannerKind::Rrt => plan_rrt(problem, &spec.rrt_params(), rng, sink)?,
+        PlannerKind::RrtConnect => crate::planner::plan_rrt_connect(problem, &spec.rrt_params(), rng, sink)?,
         PlannerKind::RrtStar | PlannerKind::InformedRrtStar => {
             crate::planner::plan_rrt_star(problem, &spec.star_params(), rng, sink)?
         }
-        PlannerKind::LazyRrt => crate::planner::rrt::plan_lazy(problem, &spec.params, rng, sink)?,
+        PlannerKind::LazyRrt => crate::planner::rrt::plan_lazy(problem, &spec.rrt_params(), rng, sink)?,
         PlannerKind::Prm | PlannerKind::LazyPrm => {
-            let params = crate::planner::prm::PrmParams {
-                nodes: spec.prm_nodes,
-                k: spec.k,
-                radius: spec.prm_radius,
-                max_draws: spec.params.max_iter,
-                sampler: spec.params.sampler,
-                lazy: spec.planner == PlannerKind::LazyPrm,
-                time_limit: spec.params.time_limit,
-            };
-            crate::planner::prm::plan(problem.space, problem.checker, queries, &params, rng, sink)?
+            crate::planner::prm::plan(problem.space, problem.checker, queries, &spec.prm_params(), rng, sink)?
         }
         PlannerKind::Astar | PlannerKind::KinoRrt => {
             return Err(ParamError::new("planner", "grid A* and kino-rrt run outside the sampling planners' dispatch"));

@@ -229,6 +229,15 @@ impl<'m> Scenario<'m> {
         Ok(sc)
     }
 
+    /// The workspace distance between checked states `--edge-check derived` chose from the
+    /// map's obstacles and the robot (`None` for the other checks): recorded with the run.
+    pub fn derived_edge_step(&self) -> Option<f64> {
+        match self.mode {
+            EdgeMode::Derived(step) => Some(step),
+            _ => None,
+        }
+    }
+
     /// The certified scenario of `map` (the default edge check and rotation weight).
     pub fn certified(map: &'m Map) -> Result<Self, ScenarioError> {
         Self::new(map, EdgeCheck::Certified, None, None)

@@ -29,7 +29,11 @@ fn is_start_tree(t: &TreeId) -> bool {
 /// 4: events are batched by default: one `/planner/events` message (`rrtrace.Events`) per
 /// log time, holding that iteration's events in order (see [`EventKind::batch_field`]);
 /// the per-kind topics of version 3 are an option. The events themselves are unchanged.
-pub const FORMAT_VERSION: u32 = 4;
+/// 5: the header's `params` and `run_started`'s `params` are one value, the typed run spec
+/// serialised with every default (the planner's and sampler's own parameters under their tags
+/// `planner` and `sampler`), plus `derived_edge_step` when `--edge-check derived` chose one.
+/// Before 5 they were two hand-written lists that differed. The events are unchanged.
+pub const FORMAT_VERSION: u32 = 5;
 
 /// The oldest format version this build reads (1: point robots only, no `space_info`).
 pub const MIN_FORMAT_VERSION: u32 = 1;

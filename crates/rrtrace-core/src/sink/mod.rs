@@ -117,6 +117,38 @@ impl<Q, S: EventSink<Q>> EventSink<Q> for Option<S> {
     }
 }
 
+/// A sink that records `run_started` with the given parameters instead of the planner's own
+/// (a run records the parameters of its whole spec, the same value its header carries; `None`
+/// passes every event through).
+#[derive(Debug)]
+pub struct WithParams<S> {
+    /// Where the events go.
+    pub inner: S,
+    /// The parameters `run_started` carries.
+    pub params: Option<serde_json::Value>,
+}
+
+impl<Q: Clone, S: EventSink<Q>> EventSink<Q> for WithParams<S> {
+    #[inline(always)]
+    fn enabled(&self) -> bool {
+        self.inner.enabled()
+    }
+    fn record(&mut self, event: &Event<Q>) {
+        match (event, &self.params) {
+            (Event::RunStarted(r), Some(params)) => {
+                let mut r = r.clone();
+                r.params = params.clone();
+                self.inner.record(&Event::RunStarted(r));
+            }
+            _ => self.inner.record(event),
+        }
+    }
+    #[inline(always)]
+    fn stop_requested(&self) -> bool {
+        self.inner.stop_requested()
+    }
+}
+
 /// Collects events in memory (tests, small runs).
 #[derive(Debug, Clone, Default)]
 pub struct VecSink<Q>(pub Vec<Event<Q>>);

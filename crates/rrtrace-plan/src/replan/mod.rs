@@ -283,7 +283,7 @@ fn plan_rrt(
     let Ok(scenario) = Scenario::new(&m, spec.edge_check, spec.edge_resolution, spec.rotation_weight) else {
         return (None, 0);
     };
-    let inner = RunSpec { seed, shortcut_seed: None, timing: None, replan: None, ..spec.clone() };
+    let inner = RunSpec { seed, shortcut_seed: None, v_max: None, a_max: None, replan: None, ..spec.clone() };
     match execute_in(&scenario, &inner, &mut ()) {
         Ok(out) => {
             let path = out.shortcut_path.clone().or_else(|| out.result.path().map(|p| p.to_vec()));
@@ -327,10 +327,10 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
     rp.validate()?;
     spec.validate()?;
     let body = Body::of(&map.robot)?;
-    let lpa_mode = spec.planner == PlannerKind::Astar;
+    let lpa_mode = spec.kind() == PlannerKind::Astar;
     if !(lpa_mode
         || matches!(
-            spec.planner,
+            spec.kind(),
             PlannerKind::Rrt
                 | PlannerKind::RrtConnect
                 | PlannerKind::RrtStar
@@ -340,7 +340,7 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
     {
         return Err(ParamError::new(
             "planner",
-            format!("replanning runs the RRT family or (astar) LPA*, not {}", spec.planner.name()),
+            format!("replanning runs the RRT family or (astar) LPA*, not {}", spec.kind().name()),
         ));
     }
     let space = Point2Space::new(map.bounds);
@@ -431,7 +431,7 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
         if lpa_mode {
             // The prediction on the coarse grid (the snapshot alone if the robot is inside it).
             let rasterise = |p: &Prediction| {
-                Grid::inflated(&ObstacleWorld::new(&p.obstacles), &map.bounds, spec.resolution, body.radius())
+                Grid::inflated(&ObstacleWorld::new(&p.obstacles), &map.bounds, spec.resolution(), body.radius())
             };
             let mut grid = rasterise(&prediction);
             if grid.blocked[cell_index(&grid, q)] {
