@@ -282,8 +282,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
         write_picture(&rrtrace::render::line_plot(&title, "iteration", "best cost", &series, None), path)?;
     }
     if let Some(path) = &args.runs_out {
-        std::fs::write(path, runs_csv(&configs, &axes, &rows))
-            .with_context(|| format!("writing {}", path.display()))?;
+        std::fs::write(path, runs_csv(&configs, &rows)).with_context(|| format!("writing {}", path.display()))?;
     }
     if let Some(path) = &args.plot {
         let series: Vec<BoxSeries> = configs

@@ -41,29 +41,46 @@ fn a_grid_over_a_sampler_and_an_edge_check_runs_each_valid_cell_and_lists_the_ot
     let configs: Vec<&str> = stdout.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
     assert_eq!(configs, ["sampler=uniform edge_check=discrete", "sampler=bridge edge_check=discrete"], "{stdout}");
     let lines = csv_lines(&csv);
-    assert_eq!(
-        lines[0],
-        [
-            "config",
-            "planner",
-            "seed",
-            "sampler",
-            "edge_check",
-            "edge_resolution",
-            "solved",
-            "iterations",
-            "nodes",
-            "path_length",
-            "shortcut_length",
-            "seconds",
-            "first_iteration",
-            "first_seconds",
-            "best_cost"
-        ]
-    );
+    // config, planner, seed, every parameter of the spec (the axes among them), the results.
+    assert_eq!(lines[0][..3], ["config", "planner", "seed"]);
+    let column = |key: &str| lines[0].iter().position(|h| h == key).unwrap_or_else(|| panic!("no {key}: {lines:?}"));
+    for key in [
+        "sampler",
+        "sampler_sigma",
+        "sampler_mix",
+        "edge_check",
+        "edge_resolution",
+        "step",
+        "max_iter",
+        "derived_edge_step",
+    ]
+    .iter()
+    .filter(|k| **k != "derived_edge_step")
+    {
+        column(key);
+    }
+    assert!(!lines[0].iter().any(|h| h == "gamma" || h == "prm_nodes"), "no planner here has them: {lines:?}");
+    let tail = [
+        "solved",
+        "iterations",
+        "nodes",
+        "path_length",
+        "shortcut_length",
+        "seconds",
+        "first_iteration",
+        "first_seconds",
+        "best_cost",
+    ];
+    assert_eq!(lines[0][lines[0].len() - tail.len()..], tail);
     assert_eq!(lines.len(), 1 + 2 * 3);
     assert!(lines.iter().all(|l| l.len() == lines[0].len()), "{lines:?}");
-    assert_eq!(lines[4][..6], ["sampler=bridge edge_check=discrete", "rrt", "0", "bridge", "discrete", "0.25"]);
+    let row = &lines[4];
+    assert_eq!(row[..3], ["sampler=bridge edge_check=discrete", "rrt", "0"]);
+    assert_eq!(
+        (&*row[column("sampler")], &*row[column("edge_check")], &*row[column("edge_resolution")]),
+        ("bridge", "discrete", "0.25")
+    );
+    assert_eq!(lines[1][column("sampler_sigma")], "", "the uniform sampler has no sigma");
 }
 
 #[test]

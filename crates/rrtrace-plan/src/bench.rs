@@ -336,28 +336,44 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-/// The `bench --runs-out` CSV: `config,planner,seed`, one column per grid axis but the planner
-/// (the value the run's configuration gives it), then [`RUN_COLUMNS`]; one line per run.
-pub fn runs_csv(configs: &[Config], axes: &[GridAxis], rows: &[RunRow]) -> String {
-    // The planner has its own column.
-    let axes: Vec<&GridAxis> = axes.iter().filter(|a| a.key != "planner").collect();
+/// The `bench --runs-out` CSV: `config,planner,seed`, then one column per parameter of the
+/// run spec that any configuration has (in the spec's key order: the grid's axes among them,
+/// each under its key; empty where a configuration's planner or sampler has no such
+/// parameter), then [`RUN_COLUMNS`]; one line per run. Header and rows come from the same
+/// serialised specs, so they cannot disagree.
+pub fn runs_csv(configs: &[Config], rows: &[RunRow]) -> String {
+    let specs: Vec<serde_json::Value> = configs.iter().map(|c| c.spec.to_json()).collect();
+    let keys: Vec<&str> = crate::spec::KEYS
+        .iter()
+        .copied()
+        .filter(|k| *k != "planner" && *k != "seed" && specs.iter().any(|s| s.get(*k).is_some()))
+        .collect();
     let mut header = vec!["config", "planner", "seed"];
-    header.extend(axes.iter().map(|a| a.key.as_str()));
+    header.extend(&keys);
     header.extend(RUN_COLUMNS.iter().map(|(name, _)| *name));
     let mut out = header.join(",");
     out.push('\n');
     for r in rows {
-        let c = &configs[r.config];
+        let (c, spec) = (&configs[r.config], &specs[r.config]);
         let mut line = vec![csv_field(&c.name()), c.spec.kind().name().to_string(), r.seed.to_string()];
-        // An axis with one value is not in the label: every configuration has that value.
-        line.extend(
-            axes.iter().map(|a| csv_field(c.value(&a.key).or(a.values.first().map(|v| v.as_str())).unwrap_or(""))),
-        );
+        line.extend(keys.iter().map(|k| csv_field(&spec_cell(spec.get(*k)))));
         line.extend(RUN_COLUMNS.iter().map(|(_, cell)| cell(r)));
         out.push_str(&line.join(","));
         out.push('\n');
     }
     out
+}
+
+/// A spec value as a CSV cell: a name as it is, a number or bool as JSON writes it, a list
+/// joined by `;`, an object as JSON, nothing for `null` or a parameter the run does not have.
+fn spec_cell(v: Option<&serde_json::Value>) -> String {
+    use serde_json::Value as V;
+    match v {
+        None | Some(V::Null) => String::new(),
+        Some(V::String(s)) => s.clone(),
+        Some(V::Array(items)) => items.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(";"),
+        Some(other) => other.to_string(),
+    }
 }
 
 #[cfg(test)]
@@ -427,12 +443,22 @@ mod tests {
         let axes = [axis("goal_bias", &["0", "0.2"]), axis("step", &["0.5"])];
         let grid = expand_grid(&axes, numeric_cells(&map));
         let rows = run_grid(&map, &grid.configs, &[0, 1], 2, &|| {}).unwrap();
-        let csv = runs_csv(&grid.configs, &axes, &rows);
+        let csv = runs_csv(&grid.configs, &rows);
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines.len(), 5);
         let width = lines[0].split(',').count();
-        assert_eq!(width, 3 + axes.len() + RUN_COLUMNS.len());
+        // Every parameter of the spec but the planner and seed, which have their own columns.
+        let parameters = grid.configs[0].spec.to_json().as_object().unwrap().len() - 2;
+        assert_eq!(width, 3 + parameters + RUN_COLUMNS.len());
         assert!(lines.iter().all(|l| l.split(',').count() == width), "{csv}");
-        assert!(lines[1].starts_with("goal_bias=0,rrt,0,0,0.5,"), "{csv}");
+        let header: Vec<&str> = lines[0].split(',').collect();
+        let row: Vec<&str> = lines[1].split(',').collect();
+        let cell = |key: &str| row[header.iter().position(|h| *h == key).unwrap()];
+        assert_eq!(row[..3], ["goal_bias=0", "rrt", "0"], "{csv}");
+        assert_eq!(
+            (cell("goal_bias"), cell("step"), cell("sampler"), cell("max_iter")),
+            ("0", "0.5", "uniform", "5000")
+        );
+        assert_eq!(cell("time_limit"), "", "an unset option is an empty cell");
     }
 }
