@@ -44,19 +44,7 @@ fn a_grid_over_a_sampler_and_an_edge_check_runs_each_valid_cell_and_lists_the_ot
     // config, planner, seed, every parameter of the spec (the axes among them), the results.
     assert_eq!(lines[0][..3], ["config", "planner", "seed"]);
     let column = |key: &str| lines[0].iter().position(|h| h == key).unwrap_or_else(|| panic!("no {key}: {lines:?}"));
-    for key in [
-        "sampler",
-        "sampler_sigma",
-        "sampler_mix",
-        "edge_check",
-        "edge_resolution",
-        "step",
-        "max_iter",
-        "derived_edge_step",
-    ]
-    .iter()
-    .filter(|k| **k != "derived_edge_step")
-    {
+    for key in ["sampler", "sampler_sigma", "sampler_mix", "edge_check", "edge_resolution", "step", "max_iter"] {
         column(key);
     }
     assert!(!lines[0].iter().any(|h| h == "gamma" || h == "prm_nodes"), "no planner here has them: {lines:?}");

@@ -285,11 +285,14 @@ impl RunSpec {
         let nn: NnKind = serde_json::from_value(p.get("nn").cloned().unwrap_or_default()).unwrap_or_default();
         let (step, goal_bias) = (f("step")?, f("goal_bias")?);
         let explore = p.get("explore").and_then(|v| v.as_bool()).unwrap_or(false);
+        // Parameters added since format 5 were not in older recordings: their defaults.
+        #[allow(clippy::needless_update)]
         let star = StarParams {
             step,
             goal_bias,
             gamma: of("gamma").unwrap_or(6.0),
             propagate: p.get("propagate").and_then(|v| v.as_bool()).unwrap_or(true),
+            ..StarParams::default()
         };
         let roadmap = RoadmapParams {
             prm_nodes: p.get("prm_nodes").and_then(|v| v.as_u64()).unwrap_or(500),

@@ -414,14 +414,14 @@ impl RunSpec {
     /// The RRT* parameters of this run (the radius form follows the random source: the
     /// tutorial's `n + 1` form in python mode).
     pub fn star_params(&self) -> crate::planner::RrtStarParams {
-        let (gamma, propagate) = match &self.planner {
-            PlannerSpec::RrtStar(p) | PlannerSpec::InformedRrtStar(p) => (p.gamma, p.propagate),
-            _ => (6.0, true),
+        let star = match &self.planner {
+            PlannerSpec::RrtStar(p) | PlannerSpec::InformedRrtStar(p) => p.clone(),
+            _ => StarParams::default(),
         };
         crate::planner::RrtStarParams {
             base: self.rrt_params(),
-            gamma,
-            propagate,
+            gamma: star.gamma,
+            propagate: star.propagate,
             radius_form: match self.rng {
                 RngKind::Python => crate::planner::rrt_star::RadiusForm::Tutorial,
                 RngKind::Chacha => crate::planner::rrt_star::RadiusForm::Standard,
