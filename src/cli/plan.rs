@@ -77,6 +77,9 @@ pub struct PlannerArgs {
     /// tutorial warns about, for teaching: their recorded costs go stale).
     #[arg(long, overrides_with = "propagate")]
     pub no_propagate: bool,
+    /// RRT*: the near-set radius never exceeds this many steps (the tutorial caps it at 2 steps).
+    #[arg(long, default_value_t = 2.0)]
+    pub radius_cap: f64,
     /// RRT*: propagate cost changes after a rewire (the default; as recorded command lines write it).
     #[arg(long, hide = true)]
     pub propagate: bool,
@@ -172,7 +175,13 @@ impl PlannerArgs {
             }
         });
         let (step, goal_bias, explore) = (self.step, self.goal_bias, self.explore && !self.no_explore);
-        let star = StarParams { step, goal_bias, gamma: self.gamma, propagate: !self.no_propagate };
+        let star = StarParams {
+            step,
+            goal_bias,
+            gamma: self.gamma,
+            propagate: !self.no_propagate,
+            radius_cap: self.radius_cap,
+        };
         let roadmap = RoadmapParams { prm_nodes: self.prm_nodes, k: self.k, prm_radius: self.prm_radius };
         let planner = match self.planner {
             PlannerKind::Rrt => PlannerSpec::Rrt(TreeParams { step, goal_bias, explore }),

@@ -125,3 +125,53 @@ fn the_step_the_derived_check_chose_is_recorded() {
     let out = rrtrace(&["verify", a.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
 }
+
+/// `radius_cap`, added in three places (the spec, the flag, the planner), reaches the planner,
+/// the recording, a spec file and a grid axis with nothing else touched.
+#[test]
+fn a_parameter_added_in_three_places_reaches_the_planner_the_recording_and_the_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.mcap");
+    let out = rrtrace(&[
+        "plan",
+        "--map",
+        "maps/tutorial.toml",
+        "--planner",
+        "rrt-star",
+        "--max-iter",
+        "400",
+        "--radius-cap",
+        "0.5",
+        "--mcap",
+        a.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let rec = read_mcap(&a).unwrap();
+    assert_eq!(rec.header.params["radius_cap"], 0.5);
+    let radii: Vec<f64> =
+        rec.events.iter().filter_map(|e| if let Event::NearSet(n) = e { Some(n.radius) } else { None }).collect();
+    assert!(!radii.is_empty() && radii.iter().all(|&r| r <= 0.25 + 1e-12), "capped at 0.5 steps of 0.5: {radii:?}");
+    let out = rrtrace(&["verify", a.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let csv = dir.path().join("runs.csv");
+    let out = rrtrace(&[
+        "bench",
+        "--map",
+        "maps/tutorial.toml",
+        "--planners",
+        "rrt-star",
+        "--seeds",
+        "0..1",
+        "--max-iter",
+        "200",
+        "--set",
+        "radius_cap=1,2",
+        "--runs-out",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    let at = lines[0].iter().position(|h| *h == "radius_cap").expect("a radius_cap column");
+    assert_eq!([lines[1][at], lines[2][at]], ["1.0", "2.0"], "{text}");
+}

@@ -140,11 +140,13 @@ pub struct StarParams {
     pub gamma: f64,
     /// Update descendants' costs after a rewire (off only to show the bug).
     pub propagate: bool,
+    /// The near-set radius never exceeds this many steps (the tutorial's 2).
+    pub radius_cap: f64,
 }
 
 impl Default for StarParams {
     fn default() -> Self {
-        StarParams { step: 0.5, goal_bias: 0.05, gamma: 6.0, propagate: true }
+        StarParams { step: 0.5, goal_bias: 0.05, gamma: 6.0, propagate: true, radius_cap: 2.0 }
     }
 }
 
@@ -422,6 +424,7 @@ impl RunSpec {
             base: self.rrt_params(),
             gamma: star.gamma,
             propagate: star.propagate,
+            radius_cap: star.radius_cap,
             radius_form: match self.rng {
                 RngKind::Python => crate::planner::rrt_star::RadiusForm::Tutorial,
                 RngKind::Chacha => crate::planner::rrt_star::RadiusForm::Standard,
@@ -610,6 +613,7 @@ pub(crate) const KEYS: &[&str] = &[
     "explore",
     "gamma",
     "propagate",
+    "radius_cap",
     "resolution",
     "prm_nodes",
     "k",

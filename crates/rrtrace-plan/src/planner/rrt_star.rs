@@ -44,6 +44,9 @@ pub struct RrtStarParams {
     pub propagate: bool,
     /// Which radius formula.
     pub radius_form: RadiusForm,
+    /// The radius never exceeds this many steps (the tutorial's 2).
+    #[serde(default = "two_steps")]
+    pub radius_cap: f64,
     /// Informed RRT* (Gammell et al. 2014): once a solution exists, sample the ellipse of
     /// states that could improve it, and prune nodes that cannot.
     pub informed: bool,
@@ -56,6 +59,7 @@ impl Default for RrtStarParams {
             gamma: 6.0,
             propagate: true,
             radius_form: RadiusForm::Standard,
+            radius_cap: 2.0,
             informed: false,
         }
     }
@@ -68,12 +72,15 @@ impl RrtStarParams {
         if !(self.gamma.is_finite() && self.gamma > 0.0) {
             return Err(ParamError::new("gamma", format!("must be a finite number > 0, got {}", self.gamma)));
         }
+        if !(self.radius_cap.is_finite() && self.radius_cap > 0.0) {
+            return Err(ParamError::new("radius_cap", format!("must be a finite number > 0, got {}", self.radius_cap)));
+        }
         Ok(())
     }
 
     /// The near-set radius with `n` nodes in a `d`-dimensional space.
     pub fn radius(&self, n: usize, d: usize) -> f64 {
-        let cap = 2.0 * self.base.step;
+        let cap = self.radius_cap * self.base.step;
         let n = match self.radius_form {
             RadiusForm::Standard => n as f64,
             RadiusForm::Tutorial => (n + 1) as f64,
@@ -90,12 +97,17 @@ impl RrtStarParams {
             o.insert("gamma".into(), self.gamma.into());
             o.insert("propagate".into(), self.propagate.into());
             o.insert("radius_form".into(), serde_json::to_value(self.radius_form).unwrap_or_default());
+            o.insert("radius_cap".into(), self.radius_cap.into());
             if self.informed {
                 o.insert("informed".into(), true.into());
             }
         }
         v
     }
+}
+
+fn two_steps() -> f64 {
+    2.0
 }
 
 /// The tree with children lists (for propagation) and pruned flags.
