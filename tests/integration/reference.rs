@@ -207,7 +207,14 @@ fn bench_writes_runs_and_plots() {
     }
     let rows = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(rows.lines().count(), 21, "header + 2 configs x 10 seeds");
-    assert!(rows.lines().next().unwrap().starts_with("config,planner,seed,goal_bias,solved"));
+    let header = rows.lines().next().unwrap();
+    assert!(header.starts_with("config,planner,seed,rng,step,goal_bias,"), "{header}");
+    assert!(
+        header.ends_with(
+            ",solved,iterations,nodes,path_length,shortcut_length,seconds,first_iteration,first_seconds,best_cost"
+        ),
+        "{header}"
+    );
     let png = std::fs::read(&png).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     assert!(std::fs::read_to_string(&svg).unwrap().contains("goal_bias=0.2"));
