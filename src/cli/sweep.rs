@@ -68,6 +68,11 @@ pub struct SweepArgs {
     /// and W wide, starting and ending along x).
     #[arg(long, default_value = "point")]
     pub robot: String,
+    /// Any run-spec parameter by its key (a `plan` flag's snake_case), as `bench --set`:
+    /// `KEY=V1,V2,...`, each value a configuration of its own, with every planner and sampler.
+    /// A value with no effect on a planner (its run already in the sweep) is skipped.
+    #[arg(long = "set", value_name = "KEY=V1,V2,...")]
+    pub set: Vec<String>,
 }
 
 /// The corridor map of the family: a 10 x 10 world, a wall band across the middle with one
@@ -119,6 +124,8 @@ pub struct SweepRow {
     pub planner: String,
     /// Sampler.
     pub sampler: String,
+    /// The `--set` values of this configuration (`edge_check=derived gamma=4`; empty without `--set`).
+    pub config: String,
     /// Corridor width.
     pub width: f64,
     /// Runs.
@@ -141,6 +148,12 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
         return Err(InputError(format!("--length: must be in (0, 6), got {}", args.length)).into());
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let axes = args
+        .set
+        .iter()
+        .map(|a| rrtrace::bench::GridAxis::parse(a).map_err(|e| InputError(format!("--set: {e}"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    let cells = rrtrace::bench::cells(&axes);
     let mut rows = Vec::new();
     for &width in &args.widths {
         let text = corridor_map_for(width, args.length, &args.robot)
@@ -152,7 +165,8 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
         }
         let mut configs = Vec::new();
         let mut labels = Vec::new();
-        for (&planner, &sampler) in args.planners.iter().flat_map(|p| args.samplers.iter().map(move |s| (p, s))) {
+        let combos = args.planners.iter().flat_map(|p| args.samplers.iter().map(move |s| (p, s)));
+        for ((&planner, &sampler), cell) in combos.flat_map(|ps| cells.iter().map(move |c| (ps, c))) {
             let mut spec = RunSpec::for_planner(&map, planner);
             let narrow = NarrowSampling {
                 sampler_sigma: args.sampler_sigma.unwrap_or(2.0 * args.step),
@@ -163,7 +177,6 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
                 super::plan::SamplerArg::Bridge => SamplerSpec::Bridge(narrow),
                 super::plan::SamplerArg::Gaussian => SamplerSpec::Gaussian(narrow),
             };
-            labels.push((planner.name().to_string(), spec.sampler.sampler().name().to_string()));
             spec.rng = args.rng;
             spec.max_iter = args.max_iter;
             spec.shortcut = 0;
@@ -176,6 +189,17 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
                 spec.set(key, &value)
                     .map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
             }
+            for (key, value) in cell {
+                spec.set(key, value).map_err(|e| InputError(format!("--set {key}={value}: {}", e.message)))?;
+            }
+            let label = cell.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ");
+            if configs.iter().any(|c: &Config| c.spec == spec) {
+                if width == args.widths[0] {
+                    eprintln!("skipped {} {label}: no effect (the same run as another configuration)", planner.name());
+                }
+                continue;
+            }
+            labels.push((planner.name().to_string(), spec.sampler.sampler().name().to_string(), label));
             spec.validate().map_err(|e| InputError(format!("--{}: {}", e.name.replace('_', "-"), e.message)))?;
             configs.push(Config { label: vec![("width".into(), width.to_string())], spec, with_planner: true });
         }
@@ -187,13 +211,14 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
             );
             break;
         }
-        for (c, (planner, sampler)) in labels.iter().enumerate() {
+        for (c, (planner, sampler, config)) in labels.iter().enumerate() {
             let mine: Vec<_> = runs.iter().filter(|r| r.config == c).collect();
             let solved: Vec<f64> = mine.iter().filter(|r| r.solved).map(|r| r.iterations as f64).collect();
             let seconds: Vec<f64> = mine.iter().map(|r| r.seconds).collect();
             rows.push(SweepRow {
                 planner: planner.clone(),
                 sampler: sampler.clone(),
+                config: config.clone(),
                 width,
                 runs: mine.len(),
                 success_rate: solved.len() as f64 / mine.len().max(1) as f64,
@@ -215,18 +240,25 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
             args.length
         );
         println!(
-            "  {:<14} {:<9} {:>6} {:>8} {:>18} {:>12}",
-            "planner", "sampler", "width", "success", "median iterations", "median time"
+            "  {:<14} {:<9} {:>6} {:>8} {:>18} {:>12}{}",
+            "planner",
+            "sampler",
+            "width",
+            "success",
+            "median iterations",
+            "median time",
+            if axes.is_empty() { "" } else { "  config" }
         );
         for r in &rows {
             println!(
-                "  {:<14} {:<9} {:>6} {:>7.0}% {:>18} {:>10.1}ms",
+                "  {:<14} {:<9} {:>6} {:>7.0}% {:>18} {:>10.1}ms{}",
                 r.planner,
                 r.sampler,
                 r.width,
                 100.0 * r.success_rate,
                 r.iterations_median.map_or("-".into(), |m| format!("{m:.0}")),
-                1e3 * r.seconds_median
+                1e3 * r.seconds_median,
+                if r.config.is_empty() { String::new() } else { format!("  {}", r.config) }
             );
         }
     }
@@ -234,8 +266,11 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
         let mut series: Vec<LineSeries> = Vec::new();
         for r in &rows {
             // One line per planner (and sampler, when several are compared).
-            let label =
+            let mut label =
                 if args.samplers.len() > 1 { format!("{} {}", r.planner, r.sampler) } else { r.planner.clone() };
+            if !r.config.is_empty() {
+                label = format!("{label} {}", r.config);
+            }
             match series.iter_mut().find(|s| s.label == label) {
                 Some(s) => s.points.push((r.width, r.success_rate)),
                 None => series.push(LineSeries { label, points: vec![(r.width, r.success_rate)] }),

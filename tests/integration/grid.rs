@@ -142,3 +142,37 @@ fn a_grid_value_plan_refuses_is_refused_with_plans_message_and_a_switch_takes_tr
     assert_eq!(rows[1][3], "400", "{stdout}");
     assert_ne!(rows[0][3], "400", "{stdout}");
 }
+
+#[test]
+fn sweep_takes_any_parameter_as_an_axis_and_skips_values_without_effect() {
+    let out = rrtrace(&[
+        "sweep",
+        "--planners",
+        "rrt,prm",
+        "--widths",
+        "1",
+        "--seeds",
+        "0..2",
+        "--max-iter",
+        "300",
+        "--set",
+        "goal_bias=0.05,0.3",
+        "--set",
+        "edge_check=certified,derived",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    let configs: Vec<(&str, &str)> =
+        rows.iter().map(|r| (r["planner"].as_str().unwrap(), r["config"].as_str().unwrap())).collect();
+    // RRT: every cell; PRM has no goal bias, so its goal_bias=0.3 cells are skipped and listed.
+    assert_eq!(configs.len(), 4 + 2, "{configs:?}");
+    assert!(configs.contains(&("rrt", "goal_bias=0.3 edge_check=derived")), "{configs:?}");
+    assert!(!configs.iter().any(|(p, c)| *p == "prm" && c.contains("goal_bias=0.3")), "{configs:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.lines().filter(|l| l.starts_with("skipped prm goal_bias=0.3")).count(), 2, "{stderr}");
+    let out = rrtrace(&["sweep", "--widths", "1", "--seeds", "0..1", "--set", "colour=red"]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown parameter \"colour\""), "{}", show(&out));
+}

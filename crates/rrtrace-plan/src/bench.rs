@@ -76,11 +76,9 @@ pub struct Grid {
     pub skipped: Vec<SkippedCell>,
 }
 
-/// The cartesian product of `axes` (first axis varying slowest). `build` turns one cell's
-/// `(key, value)` pairs into its run, or says why the cell cannot run; a cell whose run
-/// records the same planner, random source and parameters as an earlier cell's is skipped as
-/// having no effect. Labels name the axes with more than one value.
-pub fn expand_grid(axes: &[GridAxis], mut build: impl FnMut(&[(String, String)]) -> Result<RunSpec, String>) -> Grid {
+/// The cells of the cartesian product of `axes`, first axis varying slowest: each the
+/// `(key, value)` pairs it sets (one empty cell for no axes).
+pub fn cells(axes: &[GridAxis]) -> Vec<Vec<(String, String)>> {
     let mut cells: Vec<Vec<(String, String)>> = vec![Vec::new()];
     for axis in axes {
         cells = cells
@@ -94,6 +92,32 @@ pub fn expand_grid(axes: &[GridAxis], mut build: impl FnMut(&[(String, String)])
             })
             .collect();
     }
+    cells
+}
+
+impl GridAxis {
+    /// `KEY=V1,V2,...`, the key a run-spec parameter (its flag's kebab-case is accepted too).
+    pub fn parse(s: &str) -> Result<GridAxis, String> {
+        let (key, values) = s.split_once('=').ok_or_else(|| format!("expected KEY=V1,V2,..., got {s:?}"))?;
+        let key = key.trim().replace('-', "_");
+        let known = crate::spec::known_keys();
+        if !known.contains(&key.as_str()) {
+            return Err(format!("unknown parameter {key:?}; use one of {}", known.join(", ")));
+        }
+        let values: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
+        if values.iter().any(|v| v.is_empty()) {
+            return Err(format!("{key}: an empty value in {s:?}"));
+        }
+        Ok(GridAxis { key, values })
+    }
+}
+
+/// The cartesian product of `axes` (first axis varying slowest). `build` turns one cell's
+/// `(key, value)` pairs into its run, or says why the cell cannot run; a cell whose run
+/// records the same planner, random source and parameters as an earlier cell's is skipped as
+/// having no effect. Labels name the axes with more than one value.
+pub fn expand_grid(axes: &[GridAxis], mut build: impl FnMut(&[(String, String)]) -> Result<RunSpec, String>) -> Grid {
+    let cells = cells(axes);
     let varies = |key: &str| axes.iter().any(|a| a.key == key && a.values.len() > 1);
     let mut grid = Grid { configs: Vec::new(), skipped: Vec::new() };
     let mut seen: Vec<(RunSpec, String)> = Vec::new();
