@@ -62,17 +62,7 @@ impl PlannerKind {
         }
     }
 
-    /// Every geometric planner (kinodynamic RRT, for the car alone, is not among them).
-    pub const ALL: [PlannerKind; 6] = [
-        PlannerKind::Rrt,
-        PlannerKind::RrtConnect,
-        PlannerKind::RrtStar,
-        PlannerKind::InformedRrtStar,
-        PlannerKind::Astar,
-        PlannerKind::Prm,
-    ];
-
-    /// Every planner, kinodynamic RRT and the lazy ones included.
+    /// Every planner: the six geometric ones (`ALL`) first, then kinodynamic RRT and the lazy ones.
     pub const EVERY: [PlannerKind; 9] = [
         PlannerKind::Rrt,
         PlannerKind::RrtConnect,
@@ -84,6 +74,13 @@ impl PlannerKind {
         PlannerKind::LazyRrt,
         PlannerKind::LazyPrm,
     ];
+
+    /// Every geometric planner, each in its eager form (kinodynamic RRT, for the car alone, is
+    /// not among them): the first six of [`EVERY`](Self::EVERY).
+    pub const ALL: [PlannerKind; 6] = {
+        let e = Self::EVERY;
+        [e[0], e[1], e[2], e[3], e[4], e[5]]
+    };
 
     /// Whether the planner builds a roadmap (takes `prm_nodes`, `k`, `prm_radius`).
     pub fn is_prm(self) -> bool {
