@@ -378,7 +378,9 @@ pub fn runs_csv(configs: &[Config], rows: &[RunRow]) -> String {
     let mut out = header.join(",");
     out.push('\n');
     for r in rows {
-        let (c, spec) = (&configs[r.config], &specs[r.config]);
+        let c = &configs[r.config];
+        // The run's own seed (and so the shortcut seed derived from it), not the configuration's.
+        let spec = RunSpec { seed: r.seed, ..c.spec.clone() }.to_json();
         let mut line = vec![csv_field(&c.name()), c.spec.kind().name().to_string(), r.seed.to_string()];
         line.extend(keys.iter().map(|k| csv_field(&spec_cell(spec.get(*k)))));
         line.extend(RUN_COLUMNS.iter().map(|(_, cell)| cell(r)));
@@ -481,8 +483,12 @@ mod tests {
         assert_eq!(row[..3], ["goal_bias=0", "rrt", "0"], "{csv}");
         assert_eq!(
             (cell("goal_bias"), cell("step"), cell("sampler"), cell("max_iter")),
-            ("0", "0.5", "uniform", "5000")
+            ("0.0", "0.5", "uniform", "5000")
         );
         assert_eq!(cell("time_limit"), "", "an unset option is an empty cell");
+        let row2: Vec<&str> = lines[2].split(',').collect();
+        let at = header.iter().position(|h| *h == "shortcut_seed").unwrap();
+        assert_eq!(row2[2], "1");
+        assert_eq!(row2[at], crate::postprocess::shortcut_seed_for(1).to_string(), "the run's own shortcut seed");
     }
 }
