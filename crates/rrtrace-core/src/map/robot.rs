@@ -248,53 +248,7 @@ impl RawRobot {
             }
             "polygon" => {
                 unused("radius", self.radius.is_some())?;
-                let Some(p) = &self.points else {
-                    return v.err(span, "robot.points", "a polygon robot needs `points` (its footprint)");
-                };
-                let points = p.get_ref();
-                if points.len() < 3 || points.len() > MAX_POLYGON_POINTS {
-                    return v.err(
-                        p.span(),
-                        "robot.points",
-                        format!("a footprint needs 3 to {MAX_POLYGON_POINTS} vertices, got {}", points.len()),
-                    );
-                }
-                for (i, q) in points.iter().enumerate() {
-                    if !q.iter().all(|c| c.is_finite() && c.abs() <= 1e6) {
-                        return v.err(
-                            p.span(),
-                            format!("robot.points[{i}]"),
-                            format!("must be finite numbers within ±1e6, got {q:?}"),
-                        );
-                    }
-                }
-                if let Some((i, j)) = super::obstacle::self_intersection(points) {
-                    return v.err(p.span(), "robot.points", format!("the footprint's edges {i} and {j} cross"));
-                }
-                if !is_convex(points) {
-                    return v.err(
-                        p.span(),
-                        "robot.points",
-                        "the footprint must be convex (split a non-convex robot into convex parts: not supported yet)",
-                    );
-                }
-                let area: f64 = (0..points.len())
-                    .map(|i| {
-                        let (a, b) = (points[i], points[(i + 1) % points.len()]);
-                        a[0] * b[1] - b[0] * a[1]
-                    })
-                    .sum();
-                if area == 0.0 {
-                    return v.err(p.span(), "robot.points", "the footprint has zero area");
-                }
-                // The collision checker builds the footprint as parry's convex hull: a polygon
-                // it cannot build (too thin to have a hull) is refused here, not later.
-                let verts: Vec<parry2d_f64::math::Vector> =
-                    points.iter().map(|q| parry2d_f64::math::Vector::new(q[0], q[1])).collect();
-                if parry2d_f64::shape::ConvexPolygon::from_convex_hull(&verts).is_none() {
-                    return v.err(p.span(), "robot.points", "the footprint is too thin to have a convex hull");
-                }
-                Ok(RobotSpec::Polygon { points: points.clone() })
+                self.polygon(v, span)
             }
             "arm" => {
                 unused("radius", self.radius.is_some())?;
@@ -367,6 +321,60 @@ impl RawRobot {
                 format!("unknown robot kind {other:?} (expected point, disk, polygon, arm or car)"),
             ),
         }
+    }
+}
+
+impl RawRobot {
+    /// A polygon robot's footprint: 3 to [`MAX_POLYGON_POINTS`] finite vertices, simple,
+    /// convex, with area and a convex hull parry can build.
+    fn polygon(&self, v: &Validator<'_>, span: Range<usize>) -> Result<RobotSpec, MapError> {
+        let Some(p) = &self.points else {
+            return v.err(span, "robot.points", "a polygon robot needs `points` (its footprint)");
+        };
+        let points = p.get_ref();
+        if points.len() < 3 || points.len() > MAX_POLYGON_POINTS {
+            return v.err(
+                p.span(),
+                "robot.points",
+                format!("a footprint needs 3 to {MAX_POLYGON_POINTS} vertices, got {}", points.len()),
+            );
+        }
+        for (i, q) in points.iter().enumerate() {
+            if !q.iter().all(|c| c.is_finite() && c.abs() <= 1e6) {
+                return v.err(
+                    p.span(),
+                    format!("robot.points[{i}]"),
+                    format!("must be finite numbers within ±1e6, got {q:?}"),
+                );
+            }
+        }
+        if let Some((i, j)) = super::obstacle::self_intersection(points) {
+            return v.err(p.span(), "robot.points", format!("the footprint's edges {i} and {j} cross"));
+        }
+        if !is_convex(points) {
+            return v.err(
+                p.span(),
+                "robot.points",
+                "the footprint must be convex (split a non-convex robot into convex parts: not supported yet)",
+            );
+        }
+        let area: f64 = (0..points.len())
+            .map(|i| {
+                let (a, b) = (points[i], points[(i + 1) % points.len()]);
+                a[0] * b[1] - b[0] * a[1]
+            })
+            .sum();
+        if area == 0.0 {
+            return v.err(p.span(), "robot.points", "the footprint has zero area");
+        }
+        // The collision checker builds the footprint as parry's convex hull: a polygon
+        // it cannot build (too thin to have a hull) is refused here, not later.
+        let verts: Vec<parry2d_f64::math::Vector> =
+            points.iter().map(|q| parry2d_f64::math::Vector::new(q[0], q[1])).collect();
+        if parry2d_f64::shape::ConvexPolygon::from_convex_hull(&verts).is_none() {
+            return v.err(p.span(), "robot.points", "the footprint is too thin to have a convex hull");
+        }
+        Ok(RobotSpec::Polygon { points: points.clone() })
     }
 }
 

@@ -162,155 +162,24 @@ impl Validator {
 
     /// Checks one event (in file order) and, if it passes, takes it into the model.
     pub fn check(&mut self, e: &Event<Vec<f64>>) -> Result<(), Violation> {
-        self.events += 1;
-        let it = e.iteration();
-        if !self.started && !matches!(e, Event::RunStarted(_)) {
-            return Err(bad("(kind)", "the first event must be run_started"));
-        }
-        if it < self.iteration {
-            return Err(bad("iteration", format!("{it} goes back (the previous event was at {})", self.iteration)));
-        }
-        if it > self.events {
-            return Err(bad(
-                "iteration",
-                format!("{it} runs ahead of the file: only {} events read (every iteration has one)", self.events),
-            ));
-        }
-        if let Some(t) = e.replan_time() {
-            Self::finite("time", t)?;
-            if self.finished_path.is_none() {
-                return Err(bad("(kind)", format!("a {} event before finished", e.kind().name())));
-            }
-            if self.replan_done {
-                return Err(bad("(kind)", format!("a {} event after replan_finished", e.kind().name())));
-            }
-            if t < self.replan_time {
-                return Err(bad(
-                    "time",
-                    format!("{t} goes back (the previous replan event was at {})", self.replan_time),
-                ));
-            }
-            self.replan_time = t;
-        } else if self.finished_path.is_some() && e.shortcut_step().is_none() {
-            return Err(bad("(kind)", format!("a {} event after finished", e.kind().name())));
-        }
-        self.iteration = it;
+        self.order(e)?;
         // Anything that refers to nodes can only refer to those added so far.
         let any_list = self.nodes.max(self.cells) + 2;
         match e {
-            Event::RunStarted(r) => {
-                if self.started {
-                    return Err(bad("(kind)", "a second run_started"));
-                }
-                self.started = true;
-                for (field, s) in [("planner", &r.planner), ("space", &r.space), ("rng", &r.rng)] {
-                    if s.len() > MAX_NAME_LEN {
-                        return Err(bad(field, format!("is {} bytes long (at most {MAX_NAME_LEN})", s.len())));
-                    }
-                }
-                self.state("start", &r.start)?;
-                self.state("goal", &r.goal)?;
-            }
+            Event::RunStarted(r) => self.run_started(r)?,
             Event::Sample(s) => {
                 Self::tree(s.tree)?;
                 self.state("state", &s.state)?;
             }
-            Event::ReplanCycle(c) => {
-                if c.cycle != self.replan_cycles {
-                    return Err(bad(
-                        "cycle",
-                        format!(
-                            "{} is out of order: cycles are numbered densely, the next is {}",
-                            c.cycle, self.replan_cycles
-                        ),
-                    ));
-                }
-                self.replan_cycles += 1;
-                self.state("robot", &c.robot)?;
-                for (k, o) in c.obstacles.iter().enumerate() {
-                    for x in o.offset.iter().chain(&o.velocity) {
-                        Self::finite(&format!("obstacles[{k}]"), *x)?;
-                    }
-                }
-                if let Some(p) = c.contact {
-                    self.point("contact", &p)?;
-                }
-                if c.blocked_segment.is_some() != c.stale {
-                    return Err(bad("blocked_segment", "is given exactly when the path is stale"));
-                }
-                // The points come from the message itself: its length bounds them.
-                self.path("path", &c.path, u64::MAX)?;
-            }
+            Event::ReplanCycle(c) => self.replan_cycle(c)?,
             Event::RobotCollided(c) => self.state("robot", &c.robot)?,
-            Event::ReplanFinished(f) => {
-                if f.cycles != self.replan_cycles {
-                    return Err(bad(
-                        "cycles",
-                        format!("says {} cycles, the file has {}", f.cycles, self.replan_cycles),
-                    ));
-                }
-                Self::finite("travelled", f.travelled)?;
-                if let Some(t) = f.baseline_first_collision {
-                    Self::finite("baseline_first_collision", t)?;
-                }
-                self.replan_done = true;
-            }
+            Event::ReplanFinished(f) => self.replan_finished(f)?,
             Event::LazyEdge(l) => {
                 self.node("from", l.from)?;
                 self.node("to", l.to)?;
             }
-            Event::TimedTrajectory(t) => {
-                let n = t.waypoints.len();
-                if t.segment_durations.len() + 1 != n || t.half_blends.len() != n {
-                    return Err(bad(
-                        "segment_durations",
-                        format!(
-                            "{} segments and {} blends for {n} waypoints",
-                            t.segment_durations.len(),
-                            t.half_blends.len()
-                        ),
-                    ));
-                }
-                let m = t.times.len();
-                if t.positions.len() != m || t.velocities.len() != m || t.accelerations.len() != m {
-                    return Err(bad("positions", format!("samples of unequal lengths for {m} times")));
-                }
-                for (field, xs) in [
-                    ("v_max", &t.v_max),
-                    ("a_max", &t.a_max),
-                    ("segment_durations", &t.segment_durations),
-                    ("half_blends", &t.half_blends),
-                    ("times", &t.times),
-                ] {
-                    for x in xs.iter() {
-                        Self::finite(field, *x)?;
-                    }
-                }
-                Self::finite("duration", t.duration)?;
-                Self::finite("stop_and_go_duration", t.stop_and_go_duration)?;
-                // The points come from the message itself: its length bounds them.
-                self.path("waypoints", &t.waypoints, u64::MAX)?;
-                self.path("positions", &t.positions, u64::MAX)?;
-                for v in t.velocities.iter().chain(&t.accelerations) {
-                    for x in v {
-                        Self::finite("velocities", *x)?;
-                    }
-                }
-            }
-            Event::SamplerTries(t) => {
-                Self::tree(t.tree)?;
-                if t.sampler.len() > MAX_NAME_LEN {
-                    return Err(bad("sampler", format!("is {} bytes long (at most {MAX_NAME_LEN})", t.sampler.len())));
-                }
-                if t.tries == 0 || t.rejected.len() as u64 > u64::from(t.tries) {
-                    return Err(bad(
-                        "tries",
-                        format!("{} tries cannot have {} rejected points", t.tries, t.rejected.len()),
-                    ));
-                }
-                // The points come from the message itself: its length bounds them.
-                self.path("rejected", &t.rejected, u64::MAX)?;
-            }
+            Event::TimedTrajectory(t) => self.timed_trajectory(t)?,
+            Event::SamplerTries(t) => self.sampler_tries(t)?,
             Event::Nearest(n) => {
                 Self::tree(n.tree)?;
                 self.node("node", n.node)?;
@@ -333,21 +202,7 @@ impl Validator {
                     self.point("contact", &c)?;
                 }
             }
-            Event::NodeAdded(a) => {
-                Self::tree(a.tree)?;
-                if u64::from(a.node) != self.nodes {
-                    return Err(bad(
-                        "node",
-                        format!("{} is out of order: node ids are dense, the next is {}", a.node, self.nodes),
-                    ));
-                }
-                if let Some(p) = a.parent {
-                    self.node("parent", p)?;
-                }
-                self.state("state", &a.state)?;
-                Self::finite("cost", a.cost)?;
-                self.nodes += 1;
-            }
+            Event::NodeAdded(a) => self.node_added(a)?,
             Event::GoalReached(g) => self.node("node", g.node)?,
             Event::Finished(f) => {
                 let counted = if self.grid.is_some() { self.cells } else { self.nodes };
@@ -426,65 +281,238 @@ impl Validator {
                 self.state("from", &m.from)?;
                 self.state("to", &m.to)?;
             }
-            Event::ControlsSampled(c) => {
-                self.node("from", c.from)?;
-                Self::finite("duration", c.duration)?;
-                let n = c.controls.len();
-                if c.ends.len() != n || c.scores.len() != n {
-                    return Err(bad(
-                        "ends",
-                        format!("{} ends and {} scores for {n} controls", c.ends.len(), c.scores.len()),
-                    ));
-                }
-                if c.chosen as usize >= n {
-                    return Err(bad("chosen", format!("{} is not one of the {n} controls", c.chosen)));
-                }
-                for (k, u) in c.controls.iter().enumerate() {
-                    self.point(&format!("controls[{k}]"), u)?;
-                }
-                // The states come from the message itself: its length bounds them.
-                self.path("ends", &c.ends, u64::MAX)?;
-            }
-            Event::TrajectorySimulated(t) => {
-                self.node("from", t.from)?;
-                self.point("control", &t.control)?;
-                Self::finite("duration", t.duration)?;
-                Self::finite("dt", t.dt)?;
-                if t.states.is_empty() {
-                    return Err(bad("states", "is empty (state 0 is the node's own)"));
-                }
-                if let Some(k) = t.first_collision {
-                    if k as usize >= t.states.len() {
-                        return Err(bad("first_collision", format!("{k} is not one of {} states", t.states.len())));
-                    }
-                }
-                self.path("states", &t.states, u64::MAX)?;
-            }
+            Event::ControlsSampled(c) => self.controls_sampled(c)?,
+            Event::TrajectorySimulated(t) => self.trajectory_simulated(t)?,
             Event::MetricRegret(r) => {
                 self.node("chosen", r.chosen)?;
                 self.node("best", r.best)?;
             }
-            Event::PathTrajectory(p) => {
-                if p.times.len() != p.states.len() {
-                    return Err(bad("times", format!("{} times for {} states", p.times.len(), p.states.len())));
-                }
-                if p.controls.len() != p.durations.len() {
-                    return Err(bad(
-                        "durations",
-                        format!("{} durations for {} controls", p.durations.len(), p.controls.len()),
-                    ));
-                }
-                for (k, t) in p.times.iter().enumerate() {
-                    Self::finite(&format!("times[{k}]"), *t)?;
-                }
-                self.path("states", &p.states, u64::MAX)?;
-            }
+            Event::PathTrajectory(p) => self.path_trajectory(p)?,
             Event::QueryResult(q) => {
                 self.node("start_node", q.start_node)?;
                 self.node("goal_node", q.goal_node)?;
                 self.path("path", &q.path, any_list)?;
             }
         }
+        Ok(())
+    }
+}
+
+/// The rules of the kinds with more than a few fields.
+impl Validator {
+    /// The rules of where an event may stand: `run_started` first, iterations never going back
+    /// nor running ahead of the events read, replanning events after `finished` in time order,
+    /// nothing else after `finished` but shortcutting.
+    fn order(&mut self, e: &Event<Vec<f64>>) -> Result<(), Violation> {
+        self.events += 1;
+        let it = e.iteration();
+        if !self.started && !matches!(e, Event::RunStarted(_)) {
+            return Err(bad("(kind)", "the first event must be run_started"));
+        }
+        if it < self.iteration {
+            return Err(bad("iteration", format!("{it} goes back (the previous event was at {})", self.iteration)));
+        }
+        if it > self.events {
+            return Err(bad(
+                "iteration",
+                format!("{it} runs ahead of the file: only {} events read (every iteration has one)", self.events),
+            ));
+        }
+        if let Some(t) = e.replan_time() {
+            Self::finite("time", t)?;
+            if self.finished_path.is_none() {
+                return Err(bad("(kind)", format!("a {} event before finished", e.kind().name())));
+            }
+            if self.replan_done {
+                return Err(bad("(kind)", format!("a {} event after replan_finished", e.kind().name())));
+            }
+            if t < self.replan_time {
+                return Err(bad(
+                    "time",
+                    format!("{t} goes back (the previous replan event was at {})", self.replan_time),
+                ));
+            }
+            self.replan_time = t;
+        } else if self.finished_path.is_some() && e.shortcut_step().is_none() {
+            return Err(bad("(kind)", format!("a {} event after finished", e.kind().name())));
+        }
+        self.iteration = it;
+        Ok(())
+    }
+
+    /// The rules of `run_started`.
+    fn run_started(&mut self, r: &crate::event::RunStarted<Vec<f64>>) -> Result<(), Violation> {
+        if self.started {
+            return Err(bad("(kind)", "a second run_started"));
+        }
+        self.started = true;
+        for (field, s) in [("planner", &r.planner), ("space", &r.space), ("rng", &r.rng)] {
+            if s.len() > MAX_NAME_LEN {
+                return Err(bad(field, format!("is {} bytes long (at most {MAX_NAME_LEN})", s.len())));
+            }
+        }
+        self.state("start", &r.start)?;
+        self.state("goal", &r.goal)?;
+        Ok(())
+    }
+
+    /// The rules of `replan_cycle`.
+    fn replan_cycle(&mut self, c: &crate::event::ReplanCycle<Vec<f64>>) -> Result<(), Violation> {
+        if c.cycle != self.replan_cycles {
+            return Err(bad(
+                "cycle",
+                format!("{} is out of order: cycles are numbered densely, the next is {}", c.cycle, self.replan_cycles),
+            ));
+        }
+        self.replan_cycles += 1;
+        self.state("robot", &c.robot)?;
+        for (k, o) in c.obstacles.iter().enumerate() {
+            for x in o.offset.iter().chain(&o.velocity) {
+                Self::finite(&format!("obstacles[{k}]"), *x)?;
+            }
+        }
+        if let Some(p) = c.contact {
+            self.point("contact", &p)?;
+        }
+        if c.blocked_segment.is_some() != c.stale {
+            return Err(bad("blocked_segment", "is given exactly when the path is stale"));
+        }
+        // The points come from the message itself: its length bounds them.
+        self.path("path", &c.path, u64::MAX)?;
+        Ok(())
+    }
+
+    /// The rules of `replan_finished`.
+    fn replan_finished(&mut self, f: &crate::event::ReplanFinished) -> Result<(), Violation> {
+        if f.cycles != self.replan_cycles {
+            return Err(bad("cycles", format!("says {} cycles, the file has {}", f.cycles, self.replan_cycles)));
+        }
+        Self::finite("travelled", f.travelled)?;
+        if let Some(t) = f.baseline_first_collision {
+            Self::finite("baseline_first_collision", t)?;
+        }
+        self.replan_done = true;
+        Ok(())
+    }
+
+    /// The rules of `timed_trajectory`.
+    fn timed_trajectory(&mut self, t: &crate::event::TimedTrajectory<Vec<f64>>) -> Result<(), Violation> {
+        let n = t.waypoints.len();
+        if t.segment_durations.len() + 1 != n || t.half_blends.len() != n {
+            return Err(bad(
+                "segment_durations",
+                format!("{} segments and {} blends for {n} waypoints", t.segment_durations.len(), t.half_blends.len()),
+            ));
+        }
+        let m = t.times.len();
+        if t.positions.len() != m || t.velocities.len() != m || t.accelerations.len() != m {
+            return Err(bad("positions", format!("samples of unequal lengths for {m} times")));
+        }
+        for (field, xs) in [
+            ("v_max", &t.v_max),
+            ("a_max", &t.a_max),
+            ("segment_durations", &t.segment_durations),
+            ("half_blends", &t.half_blends),
+            ("times", &t.times),
+        ] {
+            for x in xs.iter() {
+                Self::finite(field, *x)?;
+            }
+        }
+        Self::finite("duration", t.duration)?;
+        Self::finite("stop_and_go_duration", t.stop_and_go_duration)?;
+        // The points come from the message itself: its length bounds them.
+        self.path("waypoints", &t.waypoints, u64::MAX)?;
+        self.path("positions", &t.positions, u64::MAX)?;
+        for v in t.velocities.iter().chain(&t.accelerations) {
+            for x in v {
+                Self::finite("velocities", *x)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The rules of `sampler_tries`.
+    fn sampler_tries(&mut self, t: &crate::event::SamplerTries<Vec<f64>>) -> Result<(), Violation> {
+        Self::tree(t.tree)?;
+        if t.sampler.len() > MAX_NAME_LEN {
+            return Err(bad("sampler", format!("is {} bytes long (at most {MAX_NAME_LEN})", t.sampler.len())));
+        }
+        if t.tries == 0 || t.rejected.len() as u64 > u64::from(t.tries) {
+            return Err(bad("tries", format!("{} tries cannot have {} rejected points", t.tries, t.rejected.len())));
+        }
+        // The points come from the message itself: its length bounds them.
+        self.path("rejected", &t.rejected, u64::MAX)?;
+        Ok(())
+    }
+
+    /// The rules of `node_added`.
+    fn node_added(&mut self, a: &crate::event::NodeAdded<Vec<f64>>) -> Result<(), Violation> {
+        Self::tree(a.tree)?;
+        if u64::from(a.node) != self.nodes {
+            return Err(bad(
+                "node",
+                format!("{} is out of order: node ids are dense, the next is {}", a.node, self.nodes),
+            ));
+        }
+        if let Some(p) = a.parent {
+            self.node("parent", p)?;
+        }
+        self.state("state", &a.state)?;
+        Self::finite("cost", a.cost)?;
+        self.nodes += 1;
+        Ok(())
+    }
+
+    /// The rules of `controls_sampled`.
+    fn controls_sampled(&mut self, c: &crate::event::ControlsSampled<Vec<f64>>) -> Result<(), Violation> {
+        self.node("from", c.from)?;
+        Self::finite("duration", c.duration)?;
+        let n = c.controls.len();
+        if c.ends.len() != n || c.scores.len() != n {
+            return Err(bad("ends", format!("{} ends and {} scores for {n} controls", c.ends.len(), c.scores.len())));
+        }
+        if c.chosen as usize >= n {
+            return Err(bad("chosen", format!("{} is not one of the {n} controls", c.chosen)));
+        }
+        for (k, u) in c.controls.iter().enumerate() {
+            self.point(&format!("controls[{k}]"), u)?;
+        }
+        // The states come from the message itself: its length bounds them.
+        self.path("ends", &c.ends, u64::MAX)?;
+        Ok(())
+    }
+
+    /// The rules of `trajectory_simulated`.
+    fn trajectory_simulated(&mut self, t: &crate::event::TrajectorySimulated<Vec<f64>>) -> Result<(), Violation> {
+        self.node("from", t.from)?;
+        self.point("control", &t.control)?;
+        Self::finite("duration", t.duration)?;
+        Self::finite("dt", t.dt)?;
+        if t.states.is_empty() {
+            return Err(bad("states", "is empty (state 0 is the node's own)"));
+        }
+        if let Some(k) = t.first_collision {
+            if k as usize >= t.states.len() {
+                return Err(bad("first_collision", format!("{k} is not one of {} states", t.states.len())));
+            }
+        }
+        self.path("states", &t.states, u64::MAX)?;
+        Ok(())
+    }
+
+    /// The rules of `path_trajectory`.
+    fn path_trajectory(&mut self, p: &crate::event::PathTrajectory<Vec<f64>>) -> Result<(), Violation> {
+        if p.times.len() != p.states.len() {
+            return Err(bad("times", format!("{} times for {} states", p.times.len(), p.states.len())));
+        }
+        if p.controls.len() != p.durations.len() {
+            return Err(bad("durations", format!("{} durations for {} controls", p.durations.len(), p.controls.len())));
+        }
+        for (k, t) in p.times.iter().enumerate() {
+            Self::finite(&format!("times[{k}]"), *t)?;
+        }
+        self.path("states", &p.states, u64::MAX)?;
         Ok(())
     }
 }

@@ -329,7 +329,9 @@ impl SceneTracker {
         f
     }
 
-    fn apply<Q: State>(&mut self, event: &Event<Q>) {
+    /// What a robot with a body adds to the frame: its outline where it stands (nearest,
+    /// steer), the configuration of every node, and ghosts along the solution.
+    fn apply_body<Q: State>(&mut self, event: &Event<Q>) {
         let body = self.view.has_body();
         match event {
             Event::Nearest(e) if body => {
@@ -364,6 +366,10 @@ impl SceneTracker {
             }
             _ => {}
         }
+    }
+
+    fn apply<Q: State>(&mut self, event: &Event<Q>) {
+        self.apply_body(event);
         let view = &self.view;
         let xy = |q: &Q| view.point(q.coords());
         let f = &mut self.frame;

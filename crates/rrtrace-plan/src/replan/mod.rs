@@ -327,22 +327,7 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
     rp.validate()?;
     spec.validate()?;
     let body = Body::of(&map.robot)?;
-    let lpa_mode = spec.kind() == PlannerKind::Astar;
-    if !(lpa_mode
-        || matches!(
-            spec.kind(),
-            PlannerKind::Rrt
-                | PlannerKind::RrtConnect
-                | PlannerKind::RrtStar
-                | PlannerKind::InformedRrtStar
-                | PlannerKind::LazyRrt
-        ))
-    {
-        return Err(ParamError::new(
-            "planner",
-            format!("replanning runs the RRT family or (astar) LPA*, not {}", spec.kind().name()),
-        ));
-    }
+    let lpa_mode = replans_with_lpa(spec)?;
     let space = Point2Space::new(map.bounds);
     let goal = xy(&map.goal);
     let truth = Truth::new(map, body);
@@ -370,26 +355,8 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
     let cycle_steps = u64::from(SIM_STEPS_PER_CYCLE);
     let dt = rp.cycle / SIM_STEPS_PER_CYCLE as f64;
     let max_steps = (rp.max_time / dt).ceil() as u64;
-    let mut baseline: Vec<(f64, [f64; 2], u32)> = Vec::new();
-    if let Some(p) = &first_path {
-        let mut path = p.clone();
-        let mut touching = false;
-        for step in 1..=max_steps {
-            if path.len() < 2 {
-                break;
-            }
-            advance(&mut path, rp.speed * dt);
-            let t = step as f64 * dt;
-            match truth.hit(path[0], t) {
-                Some(o) if !touching => {
-                    baseline.push((t, path[0], o));
-                    touching = true;
-                }
-                Some(_) => {}
-                None => touching = false,
-            }
-        }
-    }
+    let baseline =
+        first_path.as_ref().map_or_else(Vec::new, |p| baseline_collisions(p, &truth, rp.speed, dt, max_steps));
     let mut pending = baseline.iter().peekable();
     let mut flush = |sink: &mut S, upto: f64| {
         while let Some((t, q, o)) = pending.next_if(|b| b.0 <= upto) {
@@ -429,77 +396,35 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
         let mut costs = None;
         let action;
         if lpa_mode {
-            // The prediction on the coarse grid (the snapshot alone if the robot is inside it).
-            let rasterise = |p: &Prediction| {
-                Grid::inflated(&ObstacleWorld::new(&p.obstacles), &map.bounds, spec.resolution(), body.radius())
-            };
-            let mut grid = rasterise(&prediction);
-            if grid.blocked[cell_index(&grid, q)] {
-                grid = rasterise(&Prediction::at(map, t, 0.0));
-            }
-            let l = lpa.get_or_insert_with(|| lpa::Lpa::new(grid.clone(), q, goal));
-            l.move_robot(q);
-            l.update_cells(&grid.blocked);
-            work = l.compute();
-            let (scratch, scratch_cost) = lpa::astar_expansions(&l.grid, q, goal);
-            scratch_work = Some(scratch);
-            costs = Some((l.cost(), scratch_cost));
-            match lpa_path(l, q, goal) {
+            let l = lpa_cycle(&mut lpa, map, spec, body, &prediction, (q, goal, t));
+            work = l.work;
+            scratch_work = Some(l.scratch_work);
+            costs = Some(l.costs);
+            action = match l.path {
                 // Nothing expanded: the search is unchanged, and so is the way from here.
-                Some(_) if work == 0 && path.len() >= 2 && cycle > 0 => action = ReplanAction::Keep,
-                Some(p) if p[1..] == path.get(1..).unwrap_or(&[])[..] && cycle > 0 => action = ReplanAction::Keep,
+                Some(_) if work == 0 && path.len() >= 2 && cycle > 0 => ReplanAction::Keep,
+                Some(p) if p[1..] == path.get(1..).unwrap_or(&[])[..] && cycle > 0 => ReplanAction::Keep,
                 Some(p) => {
                     path = p;
-                    action = ReplanAction::Lpa;
+                    ReplanAction::Lpa
                 }
                 None => {
                     path.clear();
-                    action = ReplanAction::Wait;
+                    ReplanAction::Wait
                 }
-            }
+            };
         } else if cycle == 0 {
             work = first_work;
             action = if path.is_empty() { ReplanAction::Wait } else { ReplanAction::Replan };
         } else if !stale {
             action = ReplanAction::Keep;
         } else {
-            let seed = spec.seed.wrapping_add(u64::from(cycle));
-            // The robot inside the prediction: plan in the snapshot alone.
-            let here = if truth_free(body, &world, &space, q) { prediction } else { Prediction::at(map, t, 0.0) };
-            let here_world = ObstacleWorld::new(&here.obstacles);
-            let mut done = None;
-            if rp.warm_start {
-                if let Some((j, _)) = blocked {
-                    // The first waypoint after the blocked segment whose remainder is free.
-                    let resume = (j + 1..path.len().saturating_sub(1)).find(|&m| {
-                        first_blocked(body, &here_world, &space, &path[m..]).is_none()
-                            && truth_free(body, &here_world, &space, path[m])
-                    });
-                    if let Some(m) = resume {
-                        let (p, w) = plan_rrt(map, &here, spec, seed, q, path[m]);
-                        work += w;
-                        if let Some(mut p) = p {
-                            p.extend_from_slice(&path[m + 1..]);
-                            done = Some((p, ReplanAction::Repair));
-                        }
-                    }
-                }
-            }
-            if done.is_none() {
-                let (p, w) = plan_rrt(map, &here, spec, seed, q, goal);
-                work += w;
-                done = p.map(|p| (p, ReplanAction::Replan));
-            }
-            match done {
-                Some((p, a)) => {
-                    path = p;
-                    action = a;
-                }
-                None => {
-                    path.clear();
-                    action = ReplanAction::Wait;
-                }
-            }
+            let world = (body, &world, &space);
+            let blocked_at = blocked.as_ref().map(|b| b.0);
+            let (p, a, w) = rrt_replan(map, spec, &rp, world, prediction, (blocked_at, &path), (q, goal, t, cycle));
+            path = p;
+            action = a;
+            work = w;
         }
         if cycle > 0 && matches!(action, ReplanAction::Repair | ReplanAction::Replan | ReplanAction::Lpa) {
             replans += 1;
@@ -615,6 +540,132 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
         }),
     );
     Ok(out)
+}
+
+/// Whether `spec` replans with LPA* (grid A*'s incremental form) rather than the RRT family;
+/// an error for the planners replanning does not run.
+fn replans_with_lpa(spec: &RunSpec) -> Result<bool, ParamError> {
+    match spec.kind() {
+        PlannerKind::Astar => Ok(true),
+        PlannerKind::Rrt
+        | PlannerKind::RrtConnect
+        | PlannerKind::RrtStar
+        | PlannerKind::InformedRrtStar
+        | PlannerKind::LazyRrt => Ok(false),
+        other => Err(ParamError::new(
+            "planner",
+            format!("replanning runs the RRT family or (astar) LPA*, not {}", other.name()),
+        )),
+    }
+}
+
+/// The baseline: `first_path` followed at `speed`, never replanned, in steps of `dt` up to
+/// `max_steps`: when, where and into which obstacle the robot touches one (once per contact).
+fn baseline_collisions(
+    first_path: &[[f64; 2]],
+    truth: &Truth<'_>,
+    speed: f64,
+    dt: f64,
+    max_steps: u64,
+) -> Vec<(f64, [f64; 2], u32)> {
+    let mut baseline = Vec::new();
+    let mut path = first_path.to_vec();
+    let mut touching = false;
+    for step in 1..=max_steps {
+        if path.len() < 2 {
+            break;
+        }
+        advance(&mut path, speed * dt);
+        let t = step as f64 * dt;
+        match truth.hit(path[0], t) {
+            Some(o) if !touching => {
+                baseline.push((t, path[0], o));
+                touching = true;
+            }
+            Some(_) => {}
+            None => touching = false,
+        }
+    }
+    baseline
+}
+
+/// The RRT family's answer to a stale path in cycle `cycle` at time `t`, the robot at `q`:
+/// with warm start, a repair of the blocked stretch (segment `blocked_at`) to the first free
+/// waypoint after it; else, or if that fails, a new plan to `goal`. The robot inside the
+/// prediction plans in the snapshot alone. Returns the path (empty: wait), the action and the
+/// planners' iterations.
+fn rrt_replan(
+    map: &Map,
+    spec: &RunSpec,
+    rp: &ReplanParams,
+    (body, world, space): (Body, &ObstacleWorld, &Point2Space),
+    prediction: Prediction,
+    (blocked_at, path): (Option<usize>, &[[f64; 2]]),
+    (q, goal, t, cycle): ([f64; 2], [f64; 2], f64, u32),
+) -> (Vec<[f64; 2]>, ReplanAction, u64) {
+    let seed = spec.seed.wrapping_add(u64::from(cycle));
+    let here = if truth_free(body, world, space, q) { prediction } else { Prediction::at(map, t, 0.0) };
+    let here_world = ObstacleWorld::new(&here.obstacles);
+    let mut work = 0;
+    if let (true, Some(j)) = (rp.warm_start, blocked_at) {
+        // The first waypoint after the blocked segment whose remainder is free.
+        let resume = (j + 1..path.len().saturating_sub(1)).find(|&m| {
+            first_blocked(body, &here_world, space, &path[m..]).is_none()
+                && truth_free(body, &here_world, space, path[m])
+        });
+        if let Some(m) = resume {
+            let (p, w) = plan_rrt(map, &here, spec, seed, q, path[m]);
+            work += w;
+            if let Some(mut p) = p {
+                p.extend_from_slice(&path[m + 1..]);
+                return (p, ReplanAction::Repair, work);
+            }
+        }
+    }
+    let (p, w) = plan_rrt(map, &here, spec, seed, q, goal);
+    work += w;
+    match p {
+        Some(p) => (p, ReplanAction::Replan, work),
+        None => (Vec::new(), ReplanAction::Wait, work),
+    }
+}
+
+/// One LPA* cycle's search.
+struct LpaCycle {
+    /// Cells LPA* expanded this cycle.
+    work: u64,
+    /// Cells A* from scratch expands on the same grid.
+    scratch_work: u64,
+    /// LPA*'s cost and A*'s from scratch.
+    costs: (f64, f64),
+    /// LPA*'s path from the robot, if any.
+    path: Option<Vec<[f64; 2]>>,
+}
+
+/// LPA*'s cycle at time `t`, the robot at `q`: the prediction on the coarse grid (the snapshot
+/// alone if the robot is inside it), the search moved to the robot and updated with the
+/// cells that changed, and A* from scratch on the same grid to compare.
+fn lpa_cycle(
+    lpa: &mut Option<lpa::Lpa>,
+    map: &Map,
+    spec: &RunSpec,
+    body: Body,
+    prediction: &Prediction,
+    (q, goal, t): ([f64; 2], [f64; 2], f64),
+) -> LpaCycle {
+    let rasterise = |p: &Prediction| {
+        Grid::inflated(&ObstacleWorld::new(&p.obstacles), &map.bounds, spec.resolution(), body.radius())
+    };
+    let mut grid = rasterise(prediction);
+    if grid.blocked[cell_index(&grid, q)] {
+        grid = rasterise(&Prediction::at(map, t, 0.0));
+    }
+    let l = lpa.get_or_insert_with(|| lpa::Lpa::new(grid.clone(), q, goal));
+    l.move_robot(q);
+    l.update_cells(&grid.blocked);
+    let work = l.compute();
+    let (scratch_work, scratch_cost) = lpa::astar_expansions(&l.grid, q, goal);
+    LpaCycle { work, scratch_work, costs: (l.cost(), scratch_cost), path: lpa_path(l, q, goal) }
 }
 
 fn cell_index(grid: &Grid, q: [f64; 2]) -> usize {

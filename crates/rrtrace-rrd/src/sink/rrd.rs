@@ -447,43 +447,9 @@ impl RrdSink {
         }
     }
 
-    fn log_frame(&mut self, f: &Frame) {
-        // The gathered rows go to the SDK every SEND_EVERY iterations (or sooner once
-        // SEND_AT_INSTANCES are waiting), after the file writer has written the window
-        // before: memory stays bounded by what two windows log.
-        if f.iteration >= self.next_send || self.columns.buffered() >= SEND_AT_INSTANCES {
-            self.next_send = f.iteration + SEND_EVERY;
-            let r = self.rec.flush_blocking();
-            self.check(r);
-            for chunk in self.columns.drain() {
-                self.send(chunk);
-            }
-        }
-        self.clock.set_sequence(ITERATION_TIMELINE, f.iteration as i64);
-        let mut draws = Vec::new();
-        let tracker = &self.tracker;
-        for c in &f.tree {
-            self.tree_blocks.update(c, &mut draws, &|k| tracker.build_chunk(k));
-        }
-        for d in draws.drain(..) {
-            self.goal_tree_seen |= !d.chunk.goal_segments.is_empty() || !d.chunk.goal_points.is_empty();
-            self.log_tree_part(&d.entity, &d.chunk, self.goal_tree_seen);
-        }
-        if let Some(c) = &f.fresh {
-            // The tree's newest edges, not yet in their chunk's entity (cleared when empty).
-            self.goal_fresh_seen |= !c.goal_segments.is_empty() || !c.goal_points.is_empty();
-            self.log_tree_part("world/tree/fresh", c, self.goal_fresh_seen);
-        }
-        if let Some(c) = &f.rejected_fresh {
-            self.log_strips("world/rejected/fresh", seg_iter(&c.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
-        }
-        for c in &f.rejected {
-            // Rejected edges are only ever appended: a finished block never changes.
-            self.rejected_blocks.update(c, &mut draws, &|_| Chunk::default());
-        }
-        for d in draws {
-            self.log_strips(&d.entity, seg_iter(&d.chunk.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
-        }
+    /// The iteration's highlights: the sample, the nearest node, the sampler's rejected tries,
+    /// contacts, the steer and the rejected edges, and (robots with a body) its outlines.
+    fn log_highlights(&mut self, f: &Frame) {
         // The iteration's highlights: two entities, replaced every iteration (empty when unused).
         let mut points: Vec<[f32; 2]> = Vec::new();
         let mut colors: Vec<Color> = Vec::new();
@@ -552,6 +518,46 @@ impl RrdSink {
                 );
             }
         }
+    }
+
+    fn log_frame(&mut self, f: &Frame) {
+        // The gathered rows go to the SDK every SEND_EVERY iterations (or sooner once
+        // SEND_AT_INSTANCES are waiting), after the file writer has written the window
+        // before: memory stays bounded by what two windows log.
+        if f.iteration >= self.next_send || self.columns.buffered() >= SEND_AT_INSTANCES {
+            self.next_send = f.iteration + SEND_EVERY;
+            let r = self.rec.flush_blocking();
+            self.check(r);
+            for chunk in self.columns.drain() {
+                self.send(chunk);
+            }
+        }
+        self.clock.set_sequence(ITERATION_TIMELINE, f.iteration as i64);
+        let mut draws = Vec::new();
+        let tracker = &self.tracker;
+        for c in &f.tree {
+            self.tree_blocks.update(c, &mut draws, &|k| tracker.build_chunk(k));
+        }
+        for d in draws.drain(..) {
+            self.goal_tree_seen |= !d.chunk.goal_segments.is_empty() || !d.chunk.goal_points.is_empty();
+            self.log_tree_part(&d.entity, &d.chunk, self.goal_tree_seen);
+        }
+        if let Some(c) = &f.fresh {
+            // The tree's newest edges, not yet in their chunk's entity (cleared when empty).
+            self.goal_fresh_seen |= !c.goal_segments.is_empty() || !c.goal_points.is_empty();
+            self.log_tree_part("world/tree/fresh", c, self.goal_fresh_seen);
+        }
+        if let Some(c) = &f.rejected_fresh {
+            self.log_strips("world/rejected/fresh", seg_iter(&c.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
+        }
+        for c in &f.rejected {
+            // Rejected edges are only ever appended: a finished block never changes.
+            self.rejected_blocks.update(c, &mut draws, &|_| Chunk::default());
+        }
+        for d in draws {
+            self.log_strips(&d.entity, seg_iter(&d.chunk.segments), [rgba(palette::REJECTED)], [0.01], 15.0);
+        }
+        self.log_highlights(f);
         if let Some(path) = &f.path {
             self.log(
                 "world/path",

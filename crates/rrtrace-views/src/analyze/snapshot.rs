@@ -242,36 +242,7 @@ impl Snapshot {
                 self.current.rejected_curve = curve.clone();
                 self.rejected_curves.push(curve);
             }
-            Event::NodeAdded(a) => {
-                let node = SnapNode {
-                    at: xy(&a.state),
-                    parent: a.parent,
-                    cost: a.cost,
-                    added_at: a.iteration,
-                    tree: a.tree,
-                    pruned: false,
-                };
-                let id = a.node as usize;
-                if id >= self.nodes.len() {
-                    self.nodes.resize(id + 1, node.clone());
-                }
-                self.nodes[id] = node;
-                if let Some((f, pts)) = self.pending_curve.take() {
-                    if Some(f) == a.parent {
-                        if id >= self.curves.len() {
-                            self.curves.resize(id + 1, Vec::new());
-                        }
-                        self.curves[id] = pts;
-                    }
-                }
-                if body {
-                    if id >= self.node_states.len() {
-                        self.node_states.resize(id + 1, Vec::new());
-                    }
-                    self.node_states[id] = a.state.clone();
-                }
-                self.current.added = Some(a.node);
-            }
+            Event::NodeAdded(a) => self.node_added(a),
             Event::GoalReached(g) => {
                 self.solved_at.get_or_insert(g.iteration);
                 self.path = self.branch(g.node);
@@ -352,43 +323,86 @@ impl Snapshot {
                     }
                 }
             }
-            Event::BestCost(b) => {
-                self.solved_at.get_or_insert(b.iteration);
-                let mut path = self.branch(b.node);
-                if let Some((_, goal)) = self.start_goal {
-                    path.push(goal);
-                }
-                self.path = path;
-                if body {
-                    let mut states = self.branch_states(b.node);
-                    if let Some((_, goal)) = &self.start_goal_states {
-                        states.push(goal.clone());
-                    }
-                    self.path_states = states;
-                }
-            }
-            Event::TreesJoined(j) => {
-                self.solved_at.get_or_insert(j.iteration);
-                let mut path = self.branch(j.start_node);
-                let mut back = self.branch(j.goal_node);
-                back.reverse();
-                if path.last() == back.first() {
-                    back.remove(0);
-                }
-                path.extend(back);
-                self.path = path;
-                if body {
-                    let mut states = self.branch_states(j.start_node);
-                    let mut back = self.branch_states(j.goal_node);
-                    back.reverse();
-                    if states.last() == back.first() {
-                        back.remove(0);
-                    }
-                    states.extend(back);
-                    self.path_states = states;
-                }
-            }
+            Event::BestCost(b) => self.best_cost(b),
+            Event::TreesJoined(j) => self.trees_joined(j),
             _ => {}
+        }
+    }
+
+    /// What `node_added` changes.
+    fn node_added(&mut self, a: &crate::event::NodeAdded<Vec<f64>>) {
+        let body = self.view.has_body();
+        let view = &self.view;
+        let xy = |q: &[f64]| view.point(q);
+        let node = SnapNode {
+            at: xy(&a.state),
+            parent: a.parent,
+            cost: a.cost,
+            added_at: a.iteration,
+            tree: a.tree,
+            pruned: false,
+        };
+        let id = a.node as usize;
+        if id >= self.nodes.len() {
+            self.nodes.resize(id + 1, node.clone());
+        }
+        self.nodes[id] = node;
+        if let Some((f, pts)) = self.pending_curve.take() {
+            if Some(f) == a.parent {
+                if id >= self.curves.len() {
+                    self.curves.resize(id + 1, Vec::new());
+                }
+                self.curves[id] = pts;
+            }
+        }
+        if body {
+            if id >= self.node_states.len() {
+                self.node_states.resize(id + 1, Vec::new());
+            }
+            self.node_states[id] = a.state.clone();
+        }
+        self.current.added = Some(a.node);
+    }
+
+    /// What `best_cost` changes.
+    fn best_cost(&mut self, b: &crate::event::BestCost) {
+        let body = self.view.has_body();
+        self.solved_at.get_or_insert(b.iteration);
+        let mut path = self.branch(b.node);
+        if let Some((_, goal)) = self.start_goal {
+            path.push(goal);
+        }
+        self.path = path;
+        if body {
+            let mut states = self.branch_states(b.node);
+            if let Some((_, goal)) = &self.start_goal_states {
+                states.push(goal.clone());
+            }
+            self.path_states = states;
+        }
+    }
+
+    /// What `trees_joined` changes.
+    fn trees_joined(&mut self, j: &crate::event::TreesJoined) {
+        let body = self.view.has_body();
+        self.solved_at.get_or_insert(j.iteration);
+        let mut path = self.branch(j.start_node);
+        let mut back = self.branch(j.goal_node);
+        back.reverse();
+        if path.last() == back.first() {
+            back.remove(0);
+        }
+        path.extend(back);
+        self.path = path;
+        if body {
+            let mut states = self.branch_states(j.start_node);
+            let mut back = self.branch_states(j.goal_node);
+            back.reverse();
+            if states.last() == back.first() {
+                back.remove(0);
+            }
+            states.extend(back);
+            self.path_states = states;
         }
     }
 

@@ -158,165 +158,13 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
     let legend_h = if layers.legend { 68.0 + 16.0 * caption_lines } else { 0.0 };
     let (w, h) = ((bw * scale).max(1.0) + 2.0 * m, bh * scale + 2.0 * m + legend_h);
     let mut svg = Svg::new(w.round() as u32, h.round() as u32);
-    let px = |p: [f64; 2]| [m + (p[0] - b.min[0]) * scale, m + (b.max[1] - p[1]) * scale];
     let k = scale / 40.0; // line widths grow with the picture
-    let lw = |x: f64| (x * k).max(0.6);
+    let pen = Pen { b, m, scale, k };
+    let px = |p: [f64; 2]| pen.px(p);
+    let lw = |x: f64| pen.lw(x);
 
-    if layers.voronoi && !snap.nodes.is_empty() {
-        let sites = snap.live_positions();
-        let area = bw * bh;
-        let cells = voronoi::cells(&sites, &b);
-        let max_share = cells.iter().map(|c| voronoi::signed_area(c).abs() / area).fold(0.0, f64::max).max(1e-12);
-        for c in &cells {
-            if c.len() < 3 {
-                continue;
-            }
-            let t = (voronoi::signed_area(c).abs() / area / max_share).sqrt();
-            let pts: Vec<[f64; 2]> = c.iter().map(|&p| px(p)).collect();
-            svg.poly(&pts, true, &css([0.55, 0.35, 0.85, 0.05 + 0.45 * t]), &css([0.45, 0.3, 0.7, 0.55]), lw(0.6));
-        }
-    }
-    if layers.world {
-        svg.rect(px([b.min[0], b.max[1]]), px([b.max[0], b.min[1]]), "none", &css(palette::BOUNDS), lw(1.2));
-        let fill = css(palette::OBSTACLE);
-        for o in &map.obstacles {
-            match o {
-                Obstacle::Circle { center, radius } => svg.circle(px(*center), radius * scale, &fill, "none", 0.0),
-                Obstacle::Rect { min, max } => svg.rect(px([min[0], max[1]]), px([max[0], min[1]]), &fill, "none", 0.0),
-                Obstacle::Polygon { points } => {
-                    let pts: Vec<[f64; 2]> = points.iter().map(|&p| px(p)).collect();
-                    svg.poly(&pts, true, &fill, "none", 0.0);
-                }
-                Obstacle::Segment { a, b } => svg.line(px(*a), px(*b), &fill, lw(2.5)),
-            }
-        }
-    }
-    // Over the obstacles: rejections sit on their borders, and samples inside them count too.
-    if let Some(kind) = layers.heatmap {
-        let points: Vec<[f64; 2]> = match kind {
-            HeatmapKind::Samples => snap.samples.iter().map(|s| s.0).collect(),
-            HeatmapKind::Rejections => snap.rejected.iter().map(|r| r.2.unwrap_or(r.1)).collect(),
-            HeatmapKind::Nodes => snap.live_positions(),
-        };
-        let cols = frame.heatmap_cells.max(1);
-        let rows = ((cols as f64) * bh / bw).round().clamp(1.0, 4096.0) as usize;
-        let hm = Heatmap::from_points(points, &b, cols, rows);
-        let max = hm.max().max(1) as f64;
-        let (cw, ch) = (bw / cols as f64, bh / rows as f64);
-        for r in 0..rows {
-            for c in 0..cols {
-                let n = hm.counts[r * cols + c];
-                if n == 0 {
-                    continue;
-                }
-                let t = (n as f64 / max).sqrt();
-                let lo = [b.min[0] + c as f64 * cw, b.min[1] + (r + 1) as f64 * ch];
-                let hi = [b.min[0] + (c + 1) as f64 * cw, b.min[1] + r as f64 * ch];
-                // Yellow (few) to deep red (many).
-                let col = css([1.0, 0.85 - 0.75 * t, 0.2 - 0.2 * t, 0.15 + 0.6 * t]);
-                svg.rect(px(lo), px(hi), &col, "none", 0.0);
-            }
-        }
-    }
-    if let (Some(e), true) = (&snap.ellipse, layers.path) {
-        let pts: Vec<[f64; 2]> = (0..96)
-            .map(|k| {
-                let a = k as f64 / 96.0 * std::f64::consts::TAU;
-                let (x, y) = (e.axes[0] * a.cos(), e.axes[1] * a.sin());
-                let (s, c) = e.angle.sin_cos();
-                px([e.centre[0] + c * x - s * y, e.centre[1] + s * x + c * y])
-            })
-            .collect();
-        svg.poly(&pts, true, &css([0.1, 0.8, 0.3, 0.07]), &css(palette::INFORMED), lw(1.6));
-    }
-    if layers.samples {
-        for p in &snap.sampler_rejects {
-            svg.circle(px(*p), lw(1.0), &css(palette::SAMPLER_REJECT), "none", 0.0);
-        }
-        for (s, goal) in &snap.samples {
-            let c = if *goal { css(palette::GOAL) } else { css([0.85, 0.6, 0.0, 0.55]) };
-            svg.circle(px(*s), lw(1.3), &c, "none", 0.0);
-        }
-    }
-    if layers.rejected {
-        let c = css(palette::REJECTED);
-        if snap.rejected.len() > LARGE_TREE {
-            svg.segments(
-                snap.rejected.iter().map(|(a, to, contact)| (px(*a), px(contact.unwrap_or(*to)))),
-                palette::REJECTED,
-                lw(1.0),
-            );
-        } else {
-            for (k, (a, to, contact)) in snap.rejected.iter().enumerate() {
-                match snap.rejected_curves.get(k).filter(|c| !c.is_empty()) {
-                    Some(curve) => {
-                        let pts: Vec<[f64; 2]> = std::iter::once(*a).chain(curve.iter().copied()).map(px).collect();
-                        svg.poly(&pts, false, "none", &c, lw(1.0));
-                    }
-                    None => svg.line(px(*a), px(contact.unwrap_or(*to)), &c, lw(1.0)),
-                }
-            }
-        }
-    }
-    if let (true, Some(res)) = (layers.tree, snap.grid_resolution) {
-        let h = res / 2.0;
-        for c in &snap.expanded {
-            svg.rect(px([c[0] - h, c[1] + h]), px([c[0] + h, c[1] - h]), &css(palette::EXPANDED), "none", 0.0);
-        }
-    }
-    if layers.tree {
-        let col = css([0.25, 0.55, 0.95, 0.55]);
-        for &(a, b) in &snap.roadmap {
-            if let (Some(a), Some(b)) = (snap.nodes.get(a as usize), snap.nodes.get(b as usize)) {
-                svg.line(px(a.at), px(b.at), &col, lw(1.0));
-            }
-        }
-    }
-    if layers.path {
-        for p in snap.query_paths.iter().skip(1).filter(|p| p.len() >= 2) {
-            let pts: Vec<[f64; 2]> = p.iter().map(|&q| px(q)).collect();
-            svg.poly(&pts, false, "none", &css(palette::QUERY), lw(2.8));
-        }
-    }
-    if layers.tree && snap.nodes.len() > LARGE_TREE {
-        // A large tree: edges batched into a few paths per tree, no node dots (at this density
-        // they would only cover the edges).
-        for tree in 0..2u8 {
-            let edges = snap
-                .nodes
-                .iter()
-                .filter(|n| !n.pruned && n.tree.min(1) == tree)
-                .filter_map(|n| n.parent.and_then(|p| snap.nodes.get(p as usize)).map(|p| (px(p.at), px(n.at))));
-            svg.segments(edges, TREE_COLORS[usize::from(tree)], lw(1.0));
-        }
-    } else if layers.tree {
-        for (id, n) in snap.nodes.iter().enumerate().filter(|(_, n)| !n.pruned) {
-            let col = css(TREE_COLORS[usize::from(n.tree.min(1))]);
-            if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
-                match snap.curves.get(id).filter(|c| !c.is_empty()) {
-                    // A simulated edge: its trajectory, not the chord.
-                    Some(curve) => {
-                        let pts: Vec<[f64; 2]> = std::iter::once(p.at).chain(curve.iter().copied()).map(px).collect();
-                        svg.poly(&pts, false, "none", &col, lw(1.4));
-                    }
-                    None => svg.line(px(p.at), px(n.at), &col, lw(1.4)),
-                }
-            }
-        }
-        if let crate::map::RobotSpec::Car(car) = &snap.view.robot {
-            // Heading arrows: a car's node is a pose (and a speed), not a point.
-            let len = car.length * 0.3;
-            for (id, n) in snap.nodes.iter().enumerate().filter(|(_, n)| !n.pruned) {
-                if let Some(q) = snap.node_states.get(id).filter(|q| q.len() >= 3) {
-                    let (s, c) = crate::angle::sin_cos(q[2]);
-                    svg.line(px(n.at), px([n.at[0] + len * c, n.at[1] + len * s]), &css([0.1, 0.3, 0.7, 0.8]), lw(1.0));
-                }
-            }
-        }
-        for n in snap.nodes.iter().filter(|n| !n.pruned) {
-            svg.circle(px(n.at), lw(1.9), &css(TREE_COLORS[usize::from(n.tree.min(1))]), "none", 0.0);
-        }
-    }
+    draw_ground(&mut svg, map, snap, layers, frame, pen);
+    draw_tree(&mut svg, snap, layers, pen);
     if layers.path && snap.path.len() >= 2 {
         let pts: Vec<[f64; 2]> = snap.path.iter().map(|&p| px(p)).collect();
         svg.poly(&pts, false, "none", &css(palette::PATH), lw(3.6));
@@ -530,5 +378,196 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
         }
         svg.text([x + 21.0, y + 1.0], 12.0, "start", "#333", label);
         x += item_w;
+    }
+}
+
+/// World to picture: the bounds, the margin and the scale, and line widths that grow with it.
+#[derive(Debug, Clone, Copy)]
+struct Pen {
+    b: crate::map::Bounds,
+    m: f64,
+    scale: f64,
+    k: f64,
+}
+
+impl Pen {
+    /// The pixel of world point `p` (y up in the world, down in the picture).
+    fn px(&self, p: [f64; 2]) -> [f64; 2] {
+        [self.m + (p[0] - self.b.min[0]) * self.scale, self.m + (self.b.max[1] - p[1]) * self.scale]
+    }
+    /// A line width of `x` at the picture's scale, never thinner than 0.6 px.
+    fn lw(&self, x: f64) -> f64 {
+        (x * self.k).max(0.6)
+    }
+}
+
+/// Under the tree: Voronoi cells, the world, the heatmap, the informed ellipse, samples and
+/// rejected edges.
+fn draw_ground(svg: &mut Svg, map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, pen: Pen) {
+    let (b, scale) = (pen.b, pen.scale);
+    let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
+    let px = |p: [f64; 2]| pen.px(p);
+    let lw = |x: f64| pen.lw(x);
+    if layers.voronoi && !snap.nodes.is_empty() {
+        let sites = snap.live_positions();
+        let area = bw * bh;
+        let cells = voronoi::cells(&sites, &b);
+        let max_share = cells.iter().map(|c| voronoi::signed_area(c).abs() / area).fold(0.0, f64::max).max(1e-12);
+        for c in &cells {
+            if c.len() < 3 {
+                continue;
+            }
+            let t = (voronoi::signed_area(c).abs() / area / max_share).sqrt();
+            let pts: Vec<[f64; 2]> = c.iter().map(|&p| px(p)).collect();
+            svg.poly(&pts, true, &css([0.55, 0.35, 0.85, 0.05 + 0.45 * t]), &css([0.45, 0.3, 0.7, 0.55]), lw(0.6));
+        }
+    }
+    if layers.world {
+        svg.rect(px([b.min[0], b.max[1]]), px([b.max[0], b.min[1]]), "none", &css(palette::BOUNDS), lw(1.2));
+        let fill = css(palette::OBSTACLE);
+        for o in &map.obstacles {
+            match o {
+                Obstacle::Circle { center, radius } => svg.circle(px(*center), radius * scale, &fill, "none", 0.0),
+                Obstacle::Rect { min, max } => svg.rect(px([min[0], max[1]]), px([max[0], min[1]]), &fill, "none", 0.0),
+                Obstacle::Polygon { points } => {
+                    let pts: Vec<[f64; 2]> = points.iter().map(|&p| px(p)).collect();
+                    svg.poly(&pts, true, &fill, "none", 0.0);
+                }
+                Obstacle::Segment { a, b } => svg.line(px(*a), px(*b), &fill, lw(2.5)),
+            }
+        }
+    }
+    // Over the obstacles: rejections sit on their borders, and samples inside them count too.
+    if let Some(kind) = layers.heatmap {
+        let points: Vec<[f64; 2]> = match kind {
+            HeatmapKind::Samples => snap.samples.iter().map(|s| s.0).collect(),
+            HeatmapKind::Rejections => snap.rejected.iter().map(|r| r.2.unwrap_or(r.1)).collect(),
+            HeatmapKind::Nodes => snap.live_positions(),
+        };
+        let cols = frame.heatmap_cells.max(1);
+        let rows = ((cols as f64) * bh / bw).round().clamp(1.0, 4096.0) as usize;
+        let hm = Heatmap::from_points(points, &b, cols, rows);
+        let max = hm.max().max(1) as f64;
+        let (cw, ch) = (bw / cols as f64, bh / rows as f64);
+        for r in 0..rows {
+            for c in 0..cols {
+                let n = hm.counts[r * cols + c];
+                if n == 0 {
+                    continue;
+                }
+                let t = (n as f64 / max).sqrt();
+                let lo = [b.min[0] + c as f64 * cw, b.min[1] + (r + 1) as f64 * ch];
+                let hi = [b.min[0] + (c + 1) as f64 * cw, b.min[1] + r as f64 * ch];
+                // Yellow (few) to deep red (many).
+                let col = css([1.0, 0.85 - 0.75 * t, 0.2 - 0.2 * t, 0.15 + 0.6 * t]);
+                svg.rect(px(lo), px(hi), &col, "none", 0.0);
+            }
+        }
+    }
+    if let (Some(e), true) = (&snap.ellipse, layers.path) {
+        let pts: Vec<[f64; 2]> = (0..96)
+            .map(|k| {
+                let a = k as f64 / 96.0 * std::f64::consts::TAU;
+                let (x, y) = (e.axes[0] * a.cos(), e.axes[1] * a.sin());
+                let (s, c) = e.angle.sin_cos();
+                px([e.centre[0] + c * x - s * y, e.centre[1] + s * x + c * y])
+            })
+            .collect();
+        svg.poly(&pts, true, &css([0.1, 0.8, 0.3, 0.07]), &css(palette::INFORMED), lw(1.6));
+    }
+    if layers.samples {
+        for p in &snap.sampler_rejects {
+            svg.circle(px(*p), lw(1.0), &css(palette::SAMPLER_REJECT), "none", 0.0);
+        }
+        for (s, goal) in &snap.samples {
+            let c = if *goal { css(palette::GOAL) } else { css([0.85, 0.6, 0.0, 0.55]) };
+            svg.circle(px(*s), lw(1.3), &c, "none", 0.0);
+        }
+    }
+    if layers.rejected {
+        let c = css(palette::REJECTED);
+        if snap.rejected.len() > LARGE_TREE {
+            svg.segments(
+                snap.rejected.iter().map(|(a, to, contact)| (px(*a), px(contact.unwrap_or(*to)))),
+                palette::REJECTED,
+                lw(1.0),
+            );
+        } else {
+            for (k, (a, to, contact)) in snap.rejected.iter().enumerate() {
+                match snap.rejected_curves.get(k).filter(|c| !c.is_empty()) {
+                    Some(curve) => {
+                        let pts: Vec<[f64; 2]> = std::iter::once(*a).chain(curve.iter().copied()).map(px).collect();
+                        svg.poly(&pts, false, "none", &c, lw(1.0));
+                    }
+                    None => svg.line(px(*a), px(contact.unwrap_or(*to)), &c, lw(1.0)),
+                }
+            }
+        }
+    }
+}
+
+/// The tree: grid A*'s expanded cells, the roadmap, other queries' paths, and the tree's edges
+/// and nodes (batched when large).
+fn draw_tree(svg: &mut Svg, snap: &Snapshot, layers: &Layers, pen: Pen) {
+    let px = |p: [f64; 2]| pen.px(p);
+    let lw = |x: f64| pen.lw(x);
+    if let (true, Some(res)) = (layers.tree, snap.grid_resolution) {
+        let h = res / 2.0;
+        for c in &snap.expanded {
+            svg.rect(px([c[0] - h, c[1] + h]), px([c[0] + h, c[1] - h]), &css(palette::EXPANDED), "none", 0.0);
+        }
+    }
+    if layers.tree {
+        let col = css([0.25, 0.55, 0.95, 0.55]);
+        for &(a, b) in &snap.roadmap {
+            if let (Some(a), Some(b)) = (snap.nodes.get(a as usize), snap.nodes.get(b as usize)) {
+                svg.line(px(a.at), px(b.at), &col, lw(1.0));
+            }
+        }
+    }
+    if layers.path {
+        for p in snap.query_paths.iter().skip(1).filter(|p| p.len() >= 2) {
+            let pts: Vec<[f64; 2]> = p.iter().map(|&q| px(q)).collect();
+            svg.poly(&pts, false, "none", &css(palette::QUERY), lw(2.8));
+        }
+    }
+    if layers.tree && snap.nodes.len() > LARGE_TREE {
+        // A large tree: edges batched into a few paths per tree, no node dots (at this density
+        // they would only cover the edges).
+        for tree in 0..2u8 {
+            let edges = snap
+                .nodes
+                .iter()
+                .filter(|n| !n.pruned && n.tree.min(1) == tree)
+                .filter_map(|n| n.parent.and_then(|p| snap.nodes.get(p as usize)).map(|p| (px(p.at), px(n.at))));
+            svg.segments(edges, TREE_COLORS[usize::from(tree)], lw(1.0));
+        }
+    } else if layers.tree {
+        for (id, n) in snap.nodes.iter().enumerate().filter(|(_, n)| !n.pruned) {
+            let col = css(TREE_COLORS[usize::from(n.tree.min(1))]);
+            if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
+                match snap.curves.get(id).filter(|c| !c.is_empty()) {
+                    // A simulated edge: its trajectory, not the chord.
+                    Some(curve) => {
+                        let pts: Vec<[f64; 2]> = std::iter::once(p.at).chain(curve.iter().copied()).map(px).collect();
+                        svg.poly(&pts, false, "none", &col, lw(1.4));
+                    }
+                    None => svg.line(px(p.at), px(n.at), &col, lw(1.4)),
+                }
+            }
+        }
+        if let crate::map::RobotSpec::Car(car) = &snap.view.robot {
+            // Heading arrows: a car's node is a pose (and a speed), not a point.
+            let len = car.length * 0.3;
+            for (id, n) in snap.nodes.iter().enumerate().filter(|(_, n)| !n.pruned) {
+                if let Some(q) = snap.node_states.get(id).filter(|q| q.len() >= 3) {
+                    let (s, c) = crate::angle::sin_cos(q[2]);
+                    svg.line(px(n.at), px([n.at[0] + len * c, n.at[1] + len * s]), &css([0.1, 0.3, 0.7, 0.8]), lw(1.0));
+                }
+            }
+        }
+        for n in snap.nodes.iter().filter(|n| !n.pruned) {
+            svg.circle(px(n.at), lw(1.9), &css(TREE_COLORS[usize::from(n.tree.min(1))]), "none", 0.0);
+        }
     }
 }
