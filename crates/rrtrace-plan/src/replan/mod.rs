@@ -374,17 +374,13 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
     };
 
     let mut lpa: Option<lpa::Lpa> = None;
-    let mut q = xy(&map.start);
+    let mut drive = Drive { q: xy(&map.start), ..Drive::default() };
     let mut path: Vec<[f64; 2]> = first_path.clone().unwrap_or_default();
     let mut reports = Vec::new();
-    let (mut collisions, mut replans, mut travelled) = (0u32, 0u32, 0.0f64);
-    let mut touching = false;
-    let mut arrival = None;
-    let mut step: u64 = 0;
+    let mut replans = 0u32;
     let mut cycle: u32 = 0;
-    let mut last_time = 0.0f64;
     loop {
-        let t = step as f64 * dt;
+        let (q, t) = (drive.q, drive.step as f64 * dt);
         let started = if cycle == 0 { t0 } else { Instant::now() };
         let prediction = Prediction::at(map, t, rp.horizon);
         let prediction_source = prediction.source.clone();
@@ -431,86 +427,18 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
         }
         let seconds = started.elapsed().as_secs_f64();
         flush(sink, t);
-        last_time = last_time.max(t);
-        let (blocked_segment, contact, blocked_by) = match &blocked {
-            Some((j, c)) => {
-                (Some(*j as u32), c.contact, c.obstacle.and_then(|i| prediction_source.get(i as usize).copied()))
-            }
-            None => (None, None, None),
-        };
-        let stale = blocked_segment.is_some();
-        emit(
-            sink,
-            Event::ReplanCycle(ReplanCycle {
-                iteration: last_iteration,
-                cycle,
-                time: t,
-                robot: q,
-                obstacles: poses(map, t),
-                stale,
-                blocked_segment,
-                contact,
-                blocked_by,
-                action,
-                work,
-                scratch_work,
-                path: path.clone(),
-            }),
-        );
-        reports.push(CycleReport {
-            cycle,
-            time: t,
-            stale,
-            action: action.name(),
-            work,
-            scratch_work,
-            seconds,
-            path_length: length(&path),
-            grid_costs: costs,
-        });
+        drive.last_time = drive.last_time.max(t);
+        let done = CycleDone { cycle, time: t, robot: q, action, work, scratch_work, costs, seconds };
+        reports.push(record_cycle(sink, map, last_iteration, &done, (&blocked, &prediction_source), &path));
         cycle += 1;
         // Move until the next cycle (waiting without a path), checking the body as it goes.
-        let mut arrived = false;
-        for _ in 0..cycle_steps {
-            if step >= max_steps {
-                break;
-            }
-            step += 1;
-            let t = step as f64 * dt;
-            if path.len() >= 2 {
-                travelled += advance(&mut path, rp.speed * dt);
-                q = path[0];
-            }
-            match truth.hit(q, t) {
-                Some(o) if !touching => {
-                    flush(sink, t);
-                    last_time = last_time.max(t);
-                    emit(
-                        sink,
-                        Event::RobotCollided(RobotCollided {
-                            iteration: last_iteration,
-                            time: t,
-                            robot: q,
-                            obstacle: o,
-                            baseline: false,
-                        }),
-                    );
-                    collisions += 1;
-                    touching = true;
-                }
-                Some(_) => {}
-                None => touching = false,
-            }
-            if path.len() == 1 && (q[0] - goal[0]).hypot(q[1] - goal[1]) <= spec.goal_tol {
-                arrival = Some(t);
-                arrived = true;
-                break;
-            }
-        }
-        if arrived || step >= max_steps {
+        let limits = (rp.speed, dt, cycle_steps, max_steps);
+        let arrived = drive.cycle(&mut path, &truth, limits, (goal, spec.goal_tol), last_iteration, sink, &mut flush);
+        if arrived || drive.step >= max_steps {
             break;
         }
     }
+    let Drive { step, travelled, collisions, arrival, last_time, .. } = drive;
     let end = step as f64 * dt;
     flush(sink, f64::INFINITY);
     let last = baseline.last().map_or(end, |b| b.0.max(end)).max(last_time);
@@ -666,6 +594,139 @@ fn lpa_cycle(
     let work = l.compute();
     let (scratch_work, scratch_cost) = lpa::astar_expansions(&l.grid, q, goal);
     LpaCycle { work, scratch_work, costs: (l.cost(), scratch_cost), path: lpa_path(l, q, goal) }
+}
+
+/// The robot's simulation between replanning cycles.
+#[derive(Debug, Default)]
+struct Drive {
+    /// Where the robot is.
+    q: [f64; 2],
+    /// Simulated steps so far.
+    step: u64,
+    /// Distance travelled.
+    travelled: f64,
+    /// Whether the robot touches an obstacle now (a contact is counted once).
+    touching: bool,
+    /// Contacts so far.
+    collisions: u32,
+    /// When the robot reached the goal.
+    arrival: Option<f64>,
+    /// The latest time an event was recorded at.
+    last_time: f64,
+}
+
+impl Drive {
+    /// Moves along `path` until the next cycle (`steps` steps of `dt` at `speed`, never past
+    /// `max_steps`; waiting without a path), checking the body against `truth` as it goes:
+    /// each new contact is recorded after the baseline's up to then (`flush`). Returns whether
+    /// the robot arrived within `goal_tol` of `goal`.
+    #[allow(clippy::too_many_arguments)]
+    fn cycle<S: RunSink>(
+        &mut self,
+        path: &mut Vec<[f64; 2]>,
+        truth: &Truth<'_>,
+        (speed, dt, steps, max_steps): (f64, f64, u64, u64),
+        (goal, goal_tol): ([f64; 2], f64),
+        last_iteration: u64,
+        sink: &mut S,
+        flush: &mut impl FnMut(&mut S, f64),
+    ) -> bool {
+        for _ in 0..steps {
+            if self.step >= max_steps {
+                break;
+            }
+            self.step += 1;
+            let t = self.step as f64 * dt;
+            if path.len() >= 2 {
+                self.travelled += advance(path, speed * dt);
+                self.q = path[0];
+            }
+            let q = self.q;
+            match truth.hit(q, t) {
+                Some(o) if !self.touching => {
+                    flush(sink, t);
+                    self.last_time = self.last_time.max(t);
+                    emit(
+                        sink,
+                        Event::RobotCollided(RobotCollided {
+                            iteration: last_iteration,
+                            time: t,
+                            robot: q,
+                            obstacle: o,
+                            baseline: false,
+                        }),
+                    );
+                    self.collisions += 1;
+                    self.touching = true;
+                }
+                Some(_) => {}
+                None => self.touching = false,
+            }
+            if path.len() == 1 && (q[0] - goal[0]).hypot(q[1] - goal[1]) <= goal_tol {
+                self.arrival = Some(t);
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// What a replanning cycle decided, for its event and its report.
+struct CycleDone {
+    cycle: u32,
+    time: f64,
+    robot: [f64; 2],
+    action: ReplanAction,
+    work: u64,
+    scratch_work: Option<u64>,
+    costs: Option<(f64, f64)>,
+    seconds: f64,
+}
+
+/// Records `done`'s `replan_cycle` event (the blocked segment of the path as it was, with the
+/// map obstacle behind the predicted one that blocks it) and returns its report.
+fn record_cycle<S: RunSink>(
+    sink: &mut S,
+    map: &Map,
+    last_iteration: u64,
+    done: &CycleDone,
+    (blocked, source): (&Option<(usize, Collision)>, &[u32]),
+    path: &[[f64; 2]],
+) -> CycleReport {
+    let (blocked_segment, contact, blocked_by) = match blocked {
+        Some((j, c)) => (Some(*j as u32), c.contact, c.obstacle.and_then(|i| source.get(i as usize).copied())),
+        None => (None, None, None),
+    };
+    let stale = blocked_segment.is_some();
+    emit(
+        sink,
+        Event::ReplanCycle(ReplanCycle {
+            iteration: last_iteration,
+            cycle: done.cycle,
+            time: done.time,
+            robot: done.robot,
+            obstacles: poses(map, done.time),
+            stale,
+            blocked_segment,
+            contact,
+            blocked_by,
+            action: done.action,
+            work: done.work,
+            scratch_work: done.scratch_work,
+            path: path.to_vec(),
+        }),
+    );
+    CycleReport {
+        cycle: done.cycle,
+        time: done.time,
+        stale,
+        action: done.action.name(),
+        work: done.work,
+        scratch_work: done.scratch_work,
+        seconds: done.seconds,
+        path_length: length(path),
+        grid_costs: done.costs,
+    }
 }
 
 fn cell_index(grid: &Grid, q: [f64; 2]) -> usize {
