@@ -136,17 +136,32 @@ fn cell_spec(base: &PlannerArgs, cell: &[(String, String)], map: &rrtrace::map::
     let flags = planner_flags();
     let mut argv: Vec<String> = Vec::new();
     let mut switches_off: Vec<String> = Vec::new();
+    let has = |long: &str| flags.get_arguments().any(|a| a.get_long() == Some(long));
     for (key, value) in cell {
         let long = key.replace('_', "-");
         let takes_value = flags
             .get_arguments()
             .find(|a| a.get_long() == Some(long.as_str()))
             .is_some_and(|a| a.get_action().takes_values());
-        match (takes_value, value.as_str()) {
-            (true, _) => argv.extend([format!("--{long}"), value.clone()]),
-            (false, "true") => argv.push(format!("--{long}")),
-            (false, "false") => switches_off.push(key.clone()),
-            (false, other) => return Err(format!("{key}: a switch takes true or false, got {other:?}")),
+        // A switch and its negation (`propagate` and `no_propagate`) are one parameter: either
+        // name, true or false, sets it, and the other is turned off.
+        let twin = match long.strip_prefix("no-") {
+            Some(positive) => positive.to_string(),
+            None => format!("no-{long}"),
+        };
+        let twin = (!takes_value && has(&twin)).then(|| twin.replace('-', "_"));
+        match (takes_value, value.as_str(), twin) {
+            (true, _, _) => argv.extend([format!("--{long}"), value.clone()]),
+            (false, "true", twin) => {
+                argv.push(format!("--{long}"));
+                switches_off.extend(twin);
+            }
+            (false, "false", Some(twin)) => {
+                argv.push(format!("--{}", twin.replace('_', "-")));
+                switches_off.push(key.clone());
+            }
+            (false, "false", None) => switches_off.push(key.clone()),
+            (false, other, _) => return Err(format!("{key}: a switch takes true or false, got {other:?}")),
         }
     }
     let mut matches = flags.try_get_matches_from(&argv).map_err(|e| {

@@ -176,3 +176,25 @@ fn sweep_takes_any_parameter_as_an_axis_and_skips_values_without_effect() {
     assert_eq!(out.status.code(), Some(2), "{}", show(&out));
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown parameter \"colour\""), "{}", show(&out));
 }
+
+#[test]
+fn a_switch_and_its_negation_are_one_grid_axis() {
+    // `propagate=false` turns propagation off whatever the bench's own flags say, as
+    // `no_propagate=true` does; RRT*'s stale costs then show in the path length.
+    let run = |extra: &[&str], set: &str| -> Vec<String> {
+        let mut args = vec!["bench", "--map", "maps/tutorial.toml", "--planners", "rrt-star", "--seeds", "0..2"];
+        args.extend(["--max-iter", "300", "--format", "csv", "--set", set]);
+        args.extend(extra);
+        let out = rrtrace(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let at = header.iter().position(|h| *h == "path_length_median").unwrap();
+        text.lines().skip(1).map(|l| l.split(',').nth(at).unwrap().to_string()).collect()
+    };
+    let by_key = run(&[], "propagate=true,false");
+    assert_eq!(by_key.len(), 2);
+    assert_ne!(by_key[0], by_key[1], "propagation on and off are different runs");
+    assert_eq!(run(&[], "no_propagate=false,true"), by_key);
+    assert_eq!(run(&["--no-propagate"], "propagate=true,false"), by_key);
+}
