@@ -318,7 +318,12 @@ fn spec_from(path: &Path, args: &PlanArgs) -> anyhow::Result<(Map, Option<Vec<St
         .into());
     }
     let shown = path.display().to_string();
-    let is_recording = std::fs::read(path).map(|b| b.starts_with(b"\x89MCAP")).unwrap_or(false);
+    // A recording by its magic bytes: only the first five are read (a recording can be large).
+    let is_recording = {
+        use std::io::Read;
+        let mut magic = [0u8; 5];
+        std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut magic)).is_ok() && &magic == b"\x89MCAP"
+    };
     let bad = |e: rrtrace::planner::ParamError| InputError(format!("{shown}: parameter `{}`: {}", e.name, e.message));
     let map_given = || -> anyhow::Result<Map> {
         let m = args
