@@ -73,7 +73,7 @@ pub fn replay(data: &[u8]) {
     let _ = scene.finish();
     if let Ok(map) = map {
         let frame = Frame { width: 64, margin: 2, heatmap_cells: 8 };
-        let layers = Layers { voronoi: snap.nodes.len() < 2_000, ..Layers::default() };
+        let layers = Layers { voronoi: snap.node_count() < 2_000, ..Layers::default() };
         let _ = draw(&map, &snap, &layers, &frame, "fuzz").to_string();
     }
 }

@@ -208,7 +208,7 @@ fn caption(h: &RunHeader, snap: &Snapshot) -> String {
         h.rng,
         h.seed,
         snap.iteration,
-        snap.nodes.len(),
+        snap.node_count(),
         snap.rejected.len()
     )
 }
@@ -254,7 +254,7 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
             "wrote {} (configuration space, iteration {}, {} nodes)",
             args.out.display(),
             snap.iteration,
-            snap.nodes.len()
+            snap.node_count()
         );
         return Ok(super::inspect::partial_exit(reader).unwrap_or(EXIT_OK));
     }
@@ -299,7 +299,7 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
         svg.width(),
         svg.height(),
         snap.iteration,
-        snap.nodes.len()
+        snap.node_count()
     );
     Ok(super::inspect::partial_exit(reader).unwrap_or(EXIT_OK))
 }

@@ -2,10 +2,12 @@
 
 mod mcap;
 mod record_check;
+pub mod replay;
 pub mod rewrite;
 pub mod validate;
 
 pub use self::mcap::{read_mcap, read_mcap_partial, ChunkCounts, McapEvents, Recording};
+pub use self::replay::{replay, Observer, TreeState};
 
 /// A recording could not be read.
 #[derive(Debug, thiserror::Error)]

@@ -4,6 +4,7 @@
 
 use crate::collision::MotionChecker;
 use crate::event::{Event, NodeId};
+use crate::read::{replay, TreeState};
 use crate::scenario::Scenario;
 use crate::space::{State, StateSpace};
 use serde::Serialize;
@@ -66,8 +67,6 @@ where
     // A recording's header may claim another dimension than its embedded map's robot has:
     // states of the wrong length are skipped, never handed to the checker.
     let state = |c: &[f64]| if c.len() == space.dimension() { Sp::State::from_coords(c) } else { None };
-    // Node states by id: bounded by the file (the reader checked ids are dense).
-    let mut nodes: Vec<Option<Sp::State>> = Vec::new();
     let check =
         |report: &mut EdgeReport, it: u64, kind: EdgeKind, ids: (NodeId, NodeId), a: &Sp::State, b: &Sp::State| {
             report.edges_checked += 1;
@@ -86,41 +85,30 @@ where
                 segment: [pa, pb],
             });
         };
-    for e in events {
-        match &e {
-            Event::NodeAdded(n) => {
-                let Some(q) = state(&n.state) else { continue };
-                let id = n.node as usize;
-                if nodes.len() <= id {
-                    nodes.resize(id + 1, None);
-                }
-                if let Some(Some(p)) = n.parent.and_then(|p| nodes.get(p as usize)) {
-                    let p = p.clone();
-                    check(&mut report, n.iteration, EdgeKind::Tree, (n.parent.unwrap_or(0), n.node), &p, &q);
-                }
-                nodes[id] = Some(q);
-            }
-            Event::Rewired(r) => {
-                if let (Some(Some(a)), Some(Some(b))) = (nodes.get(r.new_parent as usize), nodes.get(r.node as usize)) {
-                    let (a, b) = (a.clone(), b.clone());
-                    check(&mut report, r.iteration, EdgeKind::Rewire, (r.new_parent, r.node), &a, &b);
-                }
-            }
-            Event::RoadmapEdge(r) => {
-                if let (Some(Some(a)), Some(Some(b))) = (nodes.get(r.a as usize), nodes.get(r.b as usize)) {
-                    let (a, b) = (a.clone(), b.clone());
-                    check(&mut report, r.iteration, EdgeKind::Roadmap, (r.a, r.b), &a, &b);
-                }
-            }
-            Event::ShortcutFinished(s) => {
-                let path: Vec<Sp::State> = s.path.iter().filter_map(|q| state(q)).collect();
-                for (k, w) in path.windows(2).enumerate() {
-                    check(&mut report, s.iteration, EdgeKind::Shortcut, (k as NodeId, k as NodeId + 1), &w[0], &w[1]);
-                }
-            }
-            _ => {}
+    // An accepted edge between two nodes of the tree (as the replay holds them).
+    let edge = |report: &mut EdgeReport, tree: &TreeState, it: u64, kind: EdgeKind, (a, b): (NodeId, NodeId)| {
+        let (Some(qa), Some(qb)) = (tree.node(a), tree.node(b)) else { return };
+        if let (Some(qa), Some(qb)) = (state(&qa.state), state(&qb.state)) {
+            check(report, it, kind, (a, b), &qa, &qb);
         }
-    }
+    };
+    let mut scan_event = |e: &Event<Vec<f64>>, tree: &TreeState| match e {
+        Event::NodeAdded(n) => {
+            if let Some(p) = tree.node(n.node).and_then(|node| node.parent) {
+                edge(&mut report, tree, n.iteration, EdgeKind::Tree, (p, n.node));
+            }
+        }
+        Event::Rewired(r) => edge(&mut report, tree, r.iteration, EdgeKind::Rewire, (r.new_parent, r.node)),
+        Event::RoadmapEdge(r) => edge(&mut report, tree, r.iteration, EdgeKind::Roadmap, (r.a, r.b)),
+        Event::ShortcutFinished(s) => {
+            let path: Vec<Sp::State> = s.path.iter().filter_map(|q| state(q)).collect();
+            for (k, w) in path.windows(2).enumerate() {
+                check(&mut report, s.iteration, EdgeKind::Shortcut, (k as NodeId, k as NodeId + 1), &w[0], &w[1]);
+            }
+        }
+        _ => {}
+    };
+    replay(events, &mut [&mut scan_event]);
     report
 }
 

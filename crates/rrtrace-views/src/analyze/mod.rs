@@ -10,7 +10,7 @@ pub mod voronoi;
 pub use snapshot::{CurrentStep, SamplerCost, SnapNode, Snapshot, TunnelEdge};
 
 use crate::event::{Event, EventKind, OutcomeKind};
-use crate::read::Recording;
+use crate::read::{replay, Recording, TreeState};
 use crate::recording::RunHeader;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -73,36 +73,23 @@ pub fn summarise(rec: &Recording) -> RecordingSummary {
 pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Event<Vec<f64>>>) -> RecordingSummary {
     // Counted by kind (no string per event), named at the end.
     let mut by_kind = vec![0u64; EventKind::ALL.len()];
-    let (mut outcome, mut path_length, mut shortcut_length, mut first) = (None, None, None, None);
-    let (mut iterations, mut invalid_motions) = (0, 0u64);
+    let (mut shortcut_length, mut iterations, mut invalid_motions) = (None, 0, 0u64);
     let (mut regret_n, mut regret_sum, mut regret_max, mut regret_pos) = (0u64, 0.0f64, 0.0f64, 0u64);
     let mut sampler: Option<SamplerCost> = None;
     let mut timed = None;
-    let mut lazy: Option<[u64; 3]> = None;
     let (mut replan, mut stale) = (None, 0u32);
-    for e in events {
+    let mut count = |e: &Event<Vec<f64>>, _: &TreeState| {
         if let Some(n) = by_kind.get_mut(e.kind() as usize) {
             *n += 1;
         }
         match e {
             Event::Sample(s) => iterations = iterations.max(s.iteration),
-            Event::GoalReached(g) if first.is_none() => first = Some(g.iteration),
-            Event::TreesJoined(g) if first.is_none() => first = Some(g.iteration),
-            Event::BestCost(g) if first.is_none() => first = Some(g.iteration),
-            Event::Finished(f) => {
-                outcome = Some(f.outcome);
-                path_length = f.path_length;
-                iterations = f.iteration;
-            }
+            Event::Finished(f) => iterations = f.iteration,
             Event::ShortcutFinished(s) => shortcut_length = Some(s.length),
             Event::MotionChecked(m) if !m.valid => invalid_motions += 1,
-            Event::LazyEdge(l) => {
-                let c = lazy.get_or_insert([0; 3]);
-                c[l.status as usize] += 1;
-            }
             Event::TimedTrajectory(t) => timed = Some((t.duration, t.stop_and_go_duration)),
             Event::ReplanCycle(c) => stale += u32::from(c.stale),
-            Event::ReplanFinished(f) => replan = Some(f),
+            Event::ReplanFinished(f) => replan = Some(f.clone()),
             Event::SamplerTries(t) => {
                 let c =
                     sampler.get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
@@ -122,7 +109,8 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
             }
             _ => {}
         }
-    }
+    };
+    let tree = replay(events, &mut [&mut count]);
     let regret = (regret_n > 0).then(|| RegretSummary {
         iterations: regret_n,
         mean: regret_sum / regret_n as f64,
@@ -139,16 +127,17 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         (0, _) => (0.0, "steps"),
         (s, _) => (rejected as f64 / s as f64, "steps"),
     };
+    let lazy = (counts.get("lazy_edge").copied().unwrap_or(0) > 0).then(|| tree.lazy_counts());
     RecordingSummary {
         header: header.clone(),
-        outcome,
+        outcome: tree.ending().map(|f| f.outcome),
         iterations,
-        nodes: counts.get("node_added").copied().unwrap_or(0),
+        nodes: tree.len() as u64,
         rejection_rate,
         rejection_of,
         counts,
-        first_solution_iteration: first,
-        path_length,
+        first_solution_iteration: tree.first_solution(),
+        path_length: tree.ending().and_then(|f| f.path_length),
         shortcut_length,
         regret,
         sampler,
@@ -197,15 +186,14 @@ pub struct NodeLife {
 /// The life of node `id`, or `None` if no such node was added.
 pub fn node_life(events: impl IntoIterator<Item = Event<Vec<f64>>>, id: u32) -> Option<NodeLife> {
     let mut life: Option<NodeLife> = None;
-    let mut path: Vec<Vec<f64>> = Vec::new();
-    for e in events {
-        match e {
-            Event::NodeAdded(n) if n.node == id => {
+    let mut follow = |e: &Event<Vec<f64>>, tree: &TreeState| {
+        if let Event::NodeAdded(n) = e {
+            if n.node == id && tree.node(id).is_some() {
                 life = Some(NodeLife {
                     node: id,
                     added_at: n.iteration,
                     parent: n.parent,
-                    state: n.state,
+                    state: n.state.clone(),
                     cost: n.cost,
                     tree: n.tree,
                     changes: Vec::new(),
@@ -214,48 +202,37 @@ pub fn node_life(events: impl IntoIterator<Item = Event<Vec<f64>>>, id: u32) -> 
                     nearest_in: Vec::new(),
                     rejected: Vec::new(),
                     on_path: false,
-                })
+                });
+                return;
             }
-            Event::NodeAdded(n) if n.parent == Some(id) => {
-                if let Some(l) = life.as_mut() {
-                    l.children.push((n.node, n.iteration));
-                }
-            }
+        }
+        let Some(l) = life.as_mut() else { return };
+        match e {
+            Event::NodeAdded(n) if n.parent == Some(id) => l.children.push((n.node, n.iteration)),
             Event::Rewired(r) => {
-                if let Some(l) = life.as_mut() {
-                    if r.node == id {
-                        l.changes.push((r.iteration, Some(r.new_parent), r.new_cost));
-                    }
-                    if r.new_parent == id {
-                        l.children.push((r.node, r.iteration));
-                    }
-                    if r.old_parent == id {
-                        l.lost_children.push((r.node, r.iteration));
-                    }
+                if r.node == id {
+                    l.changes.push((r.iteration, Some(r.new_parent), r.new_cost));
+                }
+                if r.new_parent == id {
+                    l.children.push((r.node, r.iteration));
+                }
+                if r.old_parent == id {
+                    l.lost_children.push((r.node, r.iteration));
                 }
             }
-            Event::CostsPropagated(c) => {
-                if let (Some(l), Some(k)) = (life.as_mut(), c.nodes.iter().position(|&k| k == id)) {
-                    let parent = l.changes.last().map_or(l.parent, |x| x.1);
-                    l.changes.push((c.iteration, parent, c.costs[k]));
+            Event::CostsPropagated(c) if c.nodes.contains(&id) => {
+                if let Some(n) = tree.node(id) {
+                    l.changes.push((c.iteration, n.parent, n.cost));
                 }
             }
-            Event::Nearest(n) if n.node == id => {
-                if let Some(l) = life.as_mut() {
-                    l.nearest_in.push(n.iteration);
-                }
-            }
-            Event::EdgeRejected(r) if r.from == id => {
-                if let Some(l) = life.as_mut() {
-                    l.rejected.push((r.iteration, r.obstacle));
-                }
-            }
-            Event::Finished(f) => path = f.path,
+            Event::Nearest(n) if n.node == id => l.nearest_in.push(n.iteration),
+            Event::EdgeRejected(r) if r.from == id => l.rejected.push((r.iteration, r.obstacle)),
             _ => {}
         }
-    }
+    };
+    let tree = replay(events, &mut [&mut follow]);
     life.map(|mut l| {
-        l.on_path = path.contains(&l.state);
+        l.on_path = tree.ending().is_some_and(|f| f.path.contains(&l.state));
         l
     })
 }

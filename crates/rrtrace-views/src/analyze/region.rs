@@ -2,6 +2,7 @@
 
 use crate::event::Event;
 use crate::map::Bounds;
+use crate::read::{replay, TreeState};
 use serde::Serialize;
 
 /// An axis-aligned rectangle `[x0, x1] x [y0, y1]`.
@@ -90,14 +91,14 @@ pub fn region_report(
     window: u64,
 ) -> RegionReport {
     let window = window.max(1);
-    let mut nodes: Vec<[f64; 2]> = Vec::new();
     let mut rep = RegionReport { rect: Some(rect), ..RegionReport::default() };
     let bw = (bounds.max[0] - bounds.min[0]) * (bounds.max[1] - bounds.min[1]);
     let (ix0, ix1) = (rect.min[0].max(bounds.min[0]), rect.max[0].min(bounds.max[0]));
     let (iy0, iy1) = (rect.min[1].max(bounds.min[1]), rect.max[1].min(bounds.max[1]));
     rep.area_fraction = ((ix1 - ix0).max(0.0) * (iy1 - iy0).max(0.0)) / bw;
     let mut last_it = 0;
-    for e in events {
+    let node_at = |tree: &TreeState, id| tree.node(id).map(|n| xy(&n.state));
+    let mut count = |e: &Event<Vec<f64>>, tree: &TreeState| {
         let it = e.iteration();
         last_it = last_it.max(it);
         let w = (it.saturating_sub(1) / window) as usize;
@@ -115,38 +116,29 @@ pub fn region_report(
                 }
             }
         };
-        match &e {
+        match e {
             Event::Sample(s) if rect.contains(xy(&s.state)) => bump(|c| c.samples += 1),
-            Event::Nearest(n) if nodes.get(n.node as usize).is_some_and(|&p| rect.contains(p)) => {
-                bump(|c| c.nearest += 1)
-            }
+            Event::Nearest(n) if node_at(tree, n.node).is_some_and(|p| rect.contains(p)) => bump(|c| c.nearest += 1),
             Event::EdgeRejected(r) => {
-                let from = nodes.get(r.from as usize).copied().unwrap_or([f64::NAN; 2]);
+                let from = node_at(tree, r.from).unwrap_or([f64::NAN; 2]);
                 let hit = r.contact.unwrap_or(xy(&r.to));
                 if rect.meets_segment(from, hit) {
                     bump(|c| c.rejected += 1);
                 }
             }
-            Event::NodeAdded(a) => {
-                let p = xy(&a.state);
-                let id = a.node as usize;
-                if id >= nodes.len() {
-                    nodes.resize(id + 1, p);
+            Event::NodeAdded(a) if rect.contains(xy(&a.state)) => {
+                if a.iteration > 0 {
+                    bump(|c| c.extensions += 1);
                 }
-                nodes[id] = p;
-                if rect.contains(p) {
-                    if a.iteration > 0 {
-                        bump(|c| c.extensions += 1);
-                    }
-                    rep.first_entered.get_or_insert(a.iteration);
-                }
+                rep.first_entered.get_or_insert(a.iteration);
             }
             _ => {}
         }
         if let Event::Sample(_) = e {
             rep.samples_total += 1;
         }
-    }
+    };
+    replay(events, &mut [&mut count]);
     if let Some(last) = rep.windows.last_mut() {
         last.to = last.to.min(last_it);
     }

@@ -1,7 +1,10 @@
-//! The world as it stood at an iteration: events replayed into a tree, the rejected edges so
-//! far, every sample so far and the iteration's own steps. Renders and analyses start here.
+//! The world as it stood at an iteration, as drawn: the replayed tree
+//! ([`crate::read::TreeState`], the one fold of a recording) with each node's drawn position,
+//! the rejected edges so far, every sample so far and the iteration's own steps. Renders and
+//! analyses start here.
 
 use crate::event::{Event, NodeId};
+use crate::read::TreeState;
 use crate::scenario::View;
 
 /// An edge that passes through an obstacle, as drawn: its ends and where it crosses.
@@ -10,8 +13,8 @@ pub type TunnelEdge = ([[f64; 2]; 2], [f64; 2]);
 /// A rejected edge as drawn: from, to, and the contact point when known.
 pub type RejectedEdge = ([f64; 2], [f64; 2], Option<[f64; 2]>);
 
-/// One tree node as it stands.
-#[derive(Debug, Clone, PartialEq)]
+/// One tree node as it stands, as drawn (built from the tree and the drawn position).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SnapNode {
     /// Position (the first two coordinates of the state).
     pub at: [f64; 2],
@@ -88,8 +91,10 @@ impl SamplerCost {
 pub struct Snapshot {
     /// The iteration it stands at.
     pub iteration: u64,
-    /// Tree nodes by id.
-    pub nodes: Vec<SnapNode>,
+    /// The tree, roadmap and solution after the events applied (the one fold).
+    pub tree: TreeState,
+    /// Each node's position as drawn (the view's point of its state), by id.
+    drawn: Vec<[f64; 2]>,
     /// Rejected edges so far: (from, to, contact).
     pub rejected: Vec<RejectedEdge>,
     /// Every sample so far (heatmaps), with whether it was goal-biased.
@@ -100,12 +105,8 @@ pub struct Snapshot {
     pub path: Vec<[f64; 2]>,
     /// The shortcut path, once the run has finished.
     pub shortcut: Vec<[f64; 2]>,
-    /// Iteration the goal was first reached.
-    pub solved_at: Option<u64>,
     /// Start and goal, from `run_started`.
     pub start_goal: Option<([f64; 2], [f64; 2])>,
-    /// Roadmap edges so far (PRM).
-    pub roadmap: Vec<(NodeId, NodeId)>,
     /// Answered queries' paths (PRM), by query index.
     pub query_paths: Vec<Vec<[f64; 2]>>,
     /// Cells expanded so far (grid A*), by centre, and the cell size.
@@ -116,8 +117,6 @@ pub struct Snapshot {
     pub ellipse: Option<crate::event::EllipseChanged>,
     /// How configurations are drawn (the recording's robot).
     pub view: View,
-    /// Full configurations, kept only for robots with a body (to draw them): by node id.
-    pub node_states: Vec<Vec<f64>>,
     /// Start and goal configurations (robots with a body).
     pub start_goal_states: Option<(Vec<f64>, Vec<f64>)>,
     /// The path's configurations (robots with a body).
@@ -185,12 +184,13 @@ impl Snapshot {
         s
     }
 
-    /// Applies one event (in file order).
+    /// Applies one event (in file order): the tree takes it in, then what is drawn.
     pub fn apply(&mut self, e: &Event<Vec<f64>>) {
         if e.iteration() != self.iteration {
             self.iteration = e.iteration();
             self.current = CurrentStep::default();
         }
+        self.tree.apply(e);
         let body = self.view.has_body();
         let view = &self.view;
         let xy = |q: &[f64]| view.point(q);
@@ -243,13 +243,7 @@ impl Snapshot {
                 self.rejected_curves.push(curve);
             }
             Event::NodeAdded(a) => self.node_added(a),
-            Event::GoalReached(g) => {
-                self.solved_at.get_or_insert(g.iteration);
-                self.path = self.branch(g.node);
-                if body {
-                    self.path_states = self.branch_states(g.node);
-                }
-            }
+            Event::GoalReached(_) | Event::BestCost(_) | Event::TreesJoined(_) => self.solution_changed(),
             Event::PathTrajectory(t) => {
                 self.path = t.states.iter().map(|q| xy(q)).collect();
                 if body {
@@ -267,10 +261,6 @@ impl Snapshot {
                     }
                 }
             }
-            Event::LazyEdge(l) if l.status == crate::event::LazyStatus::Removed => {
-                // A lazy roadmap edge found in collision leaves the roadmap (drawn as rejected).
-                self.roadmap.retain(|&(a, b)| !((a, b) == (l.from, l.to) || (b, a) == (l.from, l.to)));
-            }
             Event::TimedTrajectory(t) => {
                 self.timed_path = t.positions.iter().map(|q| xy(q)).collect();
                 self.timed = Some(t.clone());
@@ -285,21 +275,13 @@ impl Snapshot {
                     self.shortcut_states = s.path.clone();
                 }
             }
-            Event::Rewired(r) => {
-                if let Some(n) = self.nodes.get_mut(r.node as usize) {
-                    n.parent = Some(r.new_parent);
-                    n.cost = r.new_cost;
-                }
-                self.current.rewired.push(r.node);
-            }
+            Event::Rewired(r) => self.current.rewired.push(r.node),
             Event::EllipseChanged(e) => self.ellipse = Some(e.clone()),
             Event::NearSet(n) => self.current.near = Some((n.radius, n.nodes.clone())),
             Event::GridBuilt(g) => self.grid_resolution = Some(g.resolution),
-            Event::RoadmapEdge(r) => self.roadmap.push((r.a, r.b)),
             Event::QueryResult(q) => {
                 let path: Vec<[f64; 2]> = q.path.iter().map(|p| xy(p)).collect();
                 if q.query == 0 && !path.is_empty() {
-                    self.solved_at.get_or_insert(q.iteration);
                     self.path = path.clone();
                     self.path_length = q.cost;
                     if body {
@@ -309,44 +291,18 @@ impl Snapshot {
                 self.query_paths.push(path);
             }
             Event::CellExpanded(c) => self.expanded.push(c.at),
-            Event::NodesPruned(p) => {
-                for &k in &p.nodes {
-                    if let Some(n) = self.nodes.get_mut(k as usize) {
-                        n.pruned = true;
-                    }
-                }
-            }
-            Event::CostsPropagated(c) => {
-                for (&k, &cost) in c.nodes.iter().zip(&c.costs) {
-                    if let Some(n) = self.nodes.get_mut(k as usize) {
-                        n.cost = cost;
-                    }
-                }
-            }
-            Event::BestCost(b) => self.best_cost(b),
-            Event::TreesJoined(j) => self.trees_joined(j),
             _ => {}
         }
     }
 
-    /// What `node_added` changes.
+    /// What `node_added` draws: the node's position, and the trajectory into it.
     fn node_added(&mut self, a: &crate::event::NodeAdded<Vec<f64>>) {
-        let body = self.view.has_body();
-        let view = &self.view;
-        let xy = |q: &[f64]| view.point(q);
-        let node = SnapNode {
-            at: xy(&a.state),
-            parent: a.parent,
-            cost: a.cost,
-            added_at: a.iteration,
-            tree: a.tree,
-            pruned: false,
-        };
-        let id = a.node as usize;
-        if id >= self.nodes.len() {
-            self.nodes.resize(id + 1, node.clone());
+        // The tree ignores an id out of order (an unchecked stream): so does the drawing.
+        if self.tree.len() != self.drawn.len() + 1 {
+            return;
         }
-        self.nodes[id] = node;
+        self.drawn.push(self.view.point(&a.state));
+        let id = a.node as usize;
         if let Some((f, pts)) = self.pending_curve.take() {
             if Some(f) == a.parent {
                 if id >= self.curves.len() {
@@ -355,60 +311,72 @@ impl Snapshot {
                 self.curves[id] = pts;
             }
         }
-        if body {
-            if id >= self.node_states.len() {
-                self.node_states.resize(id + 1, Vec::new());
-            }
-            self.node_states[id] = a.state.clone();
-        }
         self.current.added = Some(a.node);
     }
 
-    /// What `best_cost` changes.
-    fn best_cost(&mut self, b: &crate::event::BestCost) {
-        let body = self.view.has_body();
-        self.solved_at.get_or_insert(b.iteration);
-        let mut path = self.branch(b.node);
-        if let Some((_, goal)) = self.start_goal {
+    /// The solution changed (`goal_reached`, `best_cost`, `trees_joined`): redraw its path.
+    fn solution_changed(&mut self) {
+        let Some((ids, to_goal)) = self.tree.solution_nodes() else { return };
+        let mut path: Vec<[f64; 2]> = Vec::with_capacity(ids.len() + 1);
+        for (k, &id) in ids.iter().enumerate() {
+            let parent = self.tree.node(id).and_then(|n| n.parent);
+            // A simulated edge is drawn as its trajectory (which ends at the node).
+            match self.curves.get(id as usize).filter(|c| !c.is_empty() && k > 0 && parent == Some(ids[k - 1])) {
+                Some(c) => path.extend_from_slice(c),
+                None => {
+                    let p = self.node_at(id);
+                    if path.last() != Some(&p) {
+                        path.push(p);
+                    }
+                }
+            }
+        }
+        if let (true, Some((_, goal))) = (to_goal, self.start_goal) {
             path.push(goal);
         }
         self.path = path;
-        if body {
-            let mut states = self.branch_states(b.node);
-            if let Some((_, goal)) = &self.start_goal_states {
-                states.push(goal.clone());
-            }
-            self.path_states = states;
+        if self.view.has_body() {
+            self.path_states = self.tree.solution_states();
         }
     }
 
-    /// What `trees_joined` changes.
-    fn trees_joined(&mut self, j: &crate::event::TreesJoined) {
-        let body = self.view.has_body();
-        self.solved_at.get_or_insert(j.iteration);
-        let mut path = self.branch(j.start_node);
-        let mut back = self.branch(j.goal_node);
-        back.reverse();
-        if path.last() == back.first() {
-            back.remove(0);
-        }
-        path.extend(back);
-        self.path = path;
-        if body {
-            let mut states = self.branch_states(j.start_node);
-            let mut back = self.branch_states(j.goal_node);
-            back.reverse();
-            if states.last() == back.first() {
-                back.remove(0);
-            }
-            states.extend(back);
-            self.path_states = states;
-        }
+    /// Node `id` as drawn, if it was added.
+    pub fn node(&self, id: NodeId) -> Option<SnapNode> {
+        let (n, &at) = (self.tree.node(id)?, self.drawn.get(id as usize)?);
+        Some(SnapNode { at, parent: n.parent, cost: n.cost, added_at: n.added_at, tree: n.tree, pruned: n.pruned })
+    }
+
+    /// Every node as drawn, by id (pruned ones included: ids stay indices).
+    pub fn nodes(&self) -> impl Iterator<Item = SnapNode> + '_ {
+        (0..self.drawn.len() as NodeId).filter_map(|k| self.node(k))
+    }
+
+    /// Nodes added so far.
+    pub fn node_count(&self) -> usize {
+        self.drawn.len()
+    }
+
+    /// The roadmap's edges still in it (PRM; lazy PRM drops those found in collision), by ends.
+    pub fn roadmap(&self) -> impl Iterator<Item = (NodeId, NodeId)> + '_ {
+        self.tree.roadmap().iter().filter(|l| l.live()).map(|l| (l.a, l.b))
+    }
+
+    /// Iteration the goal was first reached.
+    pub fn solved_at(&self) -> Option<u64> {
+        self.tree.first_solution()
+    }
+
+    /// Node `id`'s configuration (robots with a body draw it), if it was added.
+    pub fn node_state(&self, id: NodeId) -> Option<&[f64]> {
+        self.tree.node(id).map(|n| n.state.as_slice())
     }
 
     /// The robot's outline at node `id` (empty if unknown, or for a point robot).
     pub fn outline_at(&self, id: NodeId) -> Vec<[f64; 2]> {
-        self.node_states.get(id as usize).map_or_else(Vec::new, |q| self.view.outline(q))
+        match self.node_state(id) {
+            Some(q) if self.view.has_body() => self.view.outline(q),
+            _ => Vec::new(),
+        }
     }
 
     /// Outlines of the robot along the planner's path (the shortcut path when there is no
@@ -429,57 +397,19 @@ impl Snapshot {
         picks.into_iter().map(|i| self.view.outline(&states[i])).collect()
     }
 
-    /// Position of node `id` (the origin if unknown).
+    /// Position of node `id` as drawn (the origin if unknown).
     pub fn node_at(&self, id: NodeId) -> [f64; 2] {
-        self.nodes.get(id as usize).map_or([0.0, 0.0], |n| n.at)
+        self.drawn.get(id as usize).copied().unwrap_or([0.0, 0.0])
     }
 
-    /// The branch from the root to node `id`, root first.
-    pub fn branch(&self, id: NodeId) -> Vec<[f64; 2]> {
-        let mut out = Vec::new();
-        let mut cur = Some(id);
-        let mut steps = 0;
-        while let Some(i) = cur {
-            let Some(n) = self.nodes.get(i as usize) else { break };
-            // A simulated edge is drawn as its trajectory (which ends at the node).
-            match self.curves.get(i as usize).filter(|c| !c.is_empty() && n.parent.is_some()) {
-                Some(c) => out.extend(c.iter().rev()),
-                None => out.push(n.at),
-            }
-            cur = n.parent;
-            steps += 1;
-            if steps > self.nodes.len() {
-                break; // a cycle in a corrupt recording: stop rather than loop
-            }
-        }
-        out.reverse();
-        out
-    }
-
-    /// The configurations from the root to node `id`, root first (robots with a body).
-    pub fn branch_states(&self, id: NodeId) -> Vec<Vec<f64>> {
-        let mut out = Vec::new();
-        let mut cur = Some(id);
-        while let Some(i) = cur {
-            let (Some(n), Some(q)) = (self.nodes.get(i as usize), self.node_states.get(i as usize)) else { break };
-            out.push(q.clone());
-            cur = n.parent;
-            if out.len() > self.nodes.len() {
-                break;
-            }
-        }
-        out.reverse();
-        out
-    }
-
-    /// Node positions, by id (pruned nodes included: ids stay indices).
+    /// Node positions as drawn, by id (pruned nodes included: ids stay indices).
     pub fn positions(&self) -> Vec<[f64; 2]> {
-        self.nodes.iter().map(|n| n.at).collect()
+        self.drawn.clone()
     }
 
     /// Positions of the nodes still in the tree (not pruned).
     pub fn live_positions(&self) -> Vec<[f64; 2]> {
-        self.nodes.iter().filter(|n| !n.pruned).map(|n| n.at).collect()
+        self.tree.live().filter_map(|(k, _)| self.drawn.get(k as usize).copied()).collect()
     }
 }
 
@@ -503,11 +433,13 @@ mod tests {
             add(2, 2, Some(1), 2.0),
         ];
         let s = Snapshot::at(events.clone(), 1);
-        assert_eq!(s.nodes.len(), 2);
+        assert_eq!(s.node_count(), 2);
         assert_eq!(s.samples.len(), 1);
         assert_eq!(s.current.sample, Some([1.0, 1.0]));
         assert_eq!(s.current.added, Some(1));
+        assert_eq!(s.node(1).map(|n| n.at), Some([1.0, 0.0]));
         let s = Snapshot::at(events, 5);
-        assert_eq!(s.branch(2), vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]);
+        assert_eq!(s.tree.branch(2), vec![0, 1, 2]);
+        assert_eq!(s.node_count(), 3);
     }
 }

@@ -6,9 +6,9 @@
 //! probability proportional to its cell's area" holds by construction for uniform samples;
 //! goal-biased samples break it. [`analyze_run`] measures both.
 
-use crate::analyze::Snapshot;
-use crate::event::Event;
+use crate::event::{Event, NodeId};
 use crate::map::Bounds;
+use crate::read::{replay, TreeState};
 use serde::Serialize;
 
 pub use crate::geometry::{cell, cells, signed_area, Polygon};
@@ -84,54 +84,57 @@ pub fn analyze_run(
     full_every: u64,
 ) -> Vec<Selection> {
     let area = (bounds.max[0] - bounds.min[0]) * (bounds.max[1] - bounds.min[1]);
-    let mut snap = Snapshot::default();
+    let xy = |q: &[f64]| [q.first().copied().unwrap_or(0.0), q.get(1).copied().unwrap_or(0.0)];
     let mut out = Vec::new();
     let mut measured_iteration = None;
-    for e in events {
+    // The iteration of the last sample, and whether it was the goal.
+    let mut last_sample: Option<(u64, bool)> = None;
+    let mut measure = |e: &Event<Vec<f64>>, tree: &TreeState| {
         // The node extended: the first nearest-node query of an iteration (RRT-Connect's later
         // ones aim at the other tree's new node, not at a sample); for planners we did not
         // write, which report no nearest query, the tree node at either end of the
         // iteration's first motion check (OMPL checks nearest -> new, or new -> nearest in
-        // RRTConnect's goal tree).
-        let extended = match &e {
-            Event::Nearest(n) => Some((n.iteration, n.node as usize, n.tree)),
+        // RRTConnect's goal tree). Neither event changes the tree: it stands as the search saw it.
+        let extended = match e {
+            Event::Sample(s) => {
+                last_sample = Some((s.iteration, s.goal_biased));
+                None
+            }
+            Event::Nearest(n) => Some((n.iteration, n.node, n.tree)),
             Event::MotionChecked(m) if measured_iteration != Some(m.iteration) => {
-                let at = |q: &[f64]| snap.nodes.iter().position(|s| !s.pruned && q == s.at.as_slice());
-                at(&m.from).or_else(|| at(&m.to)).map(|k| (m.iteration, k, snap.nodes[k].tree))
+                let at =
+                    |q: &[f64]| tree.live().find(|(_, n)| q.get(..2) == n.state.get(..2)).map(|(k, n)| (k, n.tree));
+                at(&m.from).or_else(|| at(&m.to)).map(|(k, t)| (m.iteration, k, t))
             }
             _ => None,
         };
-        if let Some((iteration, node, tree)) = extended {
-            if measured_iteration != Some(iteration) && (full_every <= 1 || iteration % full_every == 0) {
-                measured_iteration = Some(iteration);
-                // The cells of the searched tree's live nodes, as the search saw them.
-                let ids: Vec<usize> =
-                    (0..snap.nodes.len()).filter(|&k| snap.nodes[k].tree == tree && !snap.nodes[k].pruned).collect();
-                let sites: Vec<[f64; 2]> = ids.iter().map(|&k| snap.nodes[k].at).collect();
-                if let Some(i) = ids.iter().position(|&k| k == node) {
-                    let all = cells(&sites, bounds);
-                    let shares: Vec<f64> = all.iter().map(|c| signed_area(c).abs() / area).collect();
-                    let mut sorted = shares.clone();
-                    sorted.sort_by(f64::total_cmp);
-                    let median = sorted[sorted.len() / 2];
-                    let frontier = all.iter().filter(|c| touches_border(c, bounds)).count();
-                    out.push(Selection {
-                        iteration,
-                        nodes: sites.len(),
-                        share: shares[i],
-                        expected_if_proportional: shares.iter().map(|s| s * s).sum(),
-                        goal_biased: snap.current.goal_biased && snap.current.sample.is_some(),
-                        frontier: touches_border(&all[i], bounds),
-                        frontier_fraction: frontier as f64 / sites.len() as f64,
-                        above_median: shares[i] > median,
-                    });
-                }
-            }
+        let Some((iteration, node, searched)) = extended else { return };
+        if measured_iteration == Some(iteration) || !(full_every <= 1 || iteration % full_every == 0) {
+            return;
         }
-        // `apply` resets the current step on a new iteration, so the sample flag above was
-        // read after this iteration's sample and before its nodes were added.
-        snap.apply(&e);
-    }
+        measured_iteration = Some(iteration);
+        // The cells of the searched tree's live nodes.
+        let ids: Vec<NodeId> = tree.live().filter(|(_, n)| n.tree == searched).map(|(k, _)| k).collect();
+        let Some(i) = ids.iter().position(|&k| k == node) else { return };
+        let sites: Vec<[f64; 2]> = ids.iter().filter_map(|&k| tree.node(k)).map(|n| xy(&n.state)).collect();
+        let all = cells(&sites, bounds);
+        let shares: Vec<f64> = all.iter().map(|c| signed_area(c).abs() / area).collect();
+        let mut sorted = shares.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        let frontier = all.iter().filter(|c| touches_border(c, bounds)).count();
+        out.push(Selection {
+            iteration,
+            nodes: sites.len(),
+            share: shares[i],
+            expected_if_proportional: shares.iter().map(|s| s * s).sum(),
+            goal_biased: last_sample.is_some_and(|(it, goal)| goal && it == iteration),
+            frontier: touches_border(&all[i], bounds),
+            frontier_fraction: frontier as f64 / sites.len() as f64,
+            above_median: shares[i] > median,
+        });
+    };
+    replay(events, &mut [&mut measure]);
     out
 }
 

@@ -121,9 +121,9 @@ pub fn draw_cspace(
     let seam = |a: [f64; 2], b: [f64; 2]| {
         (0..2).any(|k| axes.wraps[k] && (a[k] - b[k]).abs() > (axes.hi[k] - axes.lo[k]) / 2.0)
     };
-    for (id, node) in snap.nodes.iter().enumerate().filter(|(_, n)| !n.pruned) {
-        let (Some(q), Some(p)) = (snap.node_states.get(id), node.parent) else { continue };
-        let Some(pq) = snap.node_states.get(p as usize) else { continue };
+    for (_, node) in snap.tree.live() {
+        let Some(p) = node.parent else { continue };
+        let (q, Some(pq)) = (&node.state, snap.node_state(p)) else { continue };
         let (a, b) = (axes.project(pq), axes.project(q));
         if !seam(a, b) {
             svg.line(px(a), px(b), &css(palette::TREE), 1.0);

@@ -182,7 +182,7 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
     }
     if layers.current {
         let cur = &snap.current;
-        if let (Some(n), Some(s)) = (cur.nearest.and_then(|n| snap.nodes.get(n as usize)), cur.sample) {
+        if let (Some(n), Some(s)) = (cur.nearest.and_then(|n| snap.node(n)), cur.sample) {
             svg.line(px(n.at), px(s), &css([0.6, 0.2, 0.9, 0.6]), lw(1.0));
         }
         if let Some((a, to, contact)) = cur.rejected {
@@ -198,16 +198,16 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         }
         if let (Some((r, near)), Some(s)) = (&cur.near, cur.steer) {
             svg.circle(px(s), r * scale, "none", &css(palette::NEAREST), lw(1.0));
-            for n in near.iter().filter_map(|&k| snap.nodes.get(k as usize)) {
+            for n in near.iter().filter_map(|&k| snap.node(k)) {
                 svg.circle(px(n.at), lw(3.0), "none", &css([0.6, 0.2, 0.9, 0.7]), lw(1.0));
             }
         }
-        for n in cur.rewired.iter().filter_map(|&k| snap.nodes.get(k as usize)) {
-            if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
+        for n in cur.rewired.iter().filter_map(|&k| snap.node(k)) {
+            if let Some(p) = n.parent.and_then(|p| snap.node(p)) {
                 svg.line(px(p.at), px(n.at), &css(palette::REWIRED), lw(2.4));
             }
         }
-        if let Some(n) = cur.nearest.and_then(|n| snap.nodes.get(n as usize)) {
+        if let Some(n) = cur.nearest.and_then(|n| snap.node(n)) {
             svg.circle(px(n.at), lw(4.0), "none", &css(palette::NEAREST), lw(1.8));
         }
         if let Some(s) = cur.steer {
@@ -252,7 +252,7 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
             if let Some(n) = snap.current.nearest {
                 outline(&mut svg, &snap.outline_at(n), "rgba(120,40,200,0.12)", &css(palette::NEAREST), lw(1.4));
             }
-            if let Some(q) = snap.current.added.and_then(|n| snap.node_states.get(n as usize)) {
+            if let Some(q) = snap.current.added.and_then(|n| snap.node_state(n)) {
                 outline(&mut svg, &view.outline(q), "rgba(40,160,60,0.15)", &css(palette::PATH), lw(1.4));
             } else if let Some(q) = &snap.steer_state {
                 outline(&mut svg, &view.outline(q), "none", &css(palette::REJECTED_NOW), lw(1.4));
@@ -280,7 +280,7 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
 }
 
 fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: f64, caption: &str) {
-    let snap_has_goal_tree = snap.nodes.iter().any(|n| n.tree == 1);
+    let snap_has_goal_tree = snap.nodes().any(|n| n.tree == 1);
     let snap_has_rewires = !snap.current.rewired.is_empty();
     let mut items: Vec<(&str, String, &str)> = Vec::new(); // (label, colour, glyph)
     if layers.world {
@@ -408,7 +408,7 @@ fn draw_ground(svg: &mut Svg, map: &Map, snap: &Snapshot, layers: &Layers, frame
     let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
     let px = |p: [f64; 2]| pen.px(p);
     let lw = |x: f64| pen.lw(x);
-    if layers.voronoi && !snap.nodes.is_empty() {
+    if layers.voronoi && snap.node_count() > 0 {
         let sites = snap.live_positions();
         let area = bw * bh;
         let cells = voronoi::cells(&sites, &b);
@@ -519,8 +519,8 @@ fn draw_tree(svg: &mut Svg, snap: &Snapshot, layers: &Layers, pen: Pen) {
     }
     if layers.tree {
         let col = css([0.25, 0.55, 0.95, 0.55]);
-        for &(a, b) in &snap.roadmap {
-            if let (Some(a), Some(b)) = (snap.nodes.get(a as usize), snap.nodes.get(b as usize)) {
+        for (a, b) in snap.roadmap() {
+            if let (Some(a), Some(b)) = (snap.node(a), snap.node(b)) {
                 svg.line(px(a.at), px(b.at), &col, lw(1.0));
             }
         }
@@ -531,21 +531,20 @@ fn draw_tree(svg: &mut Svg, snap: &Snapshot, layers: &Layers, pen: Pen) {
             svg.poly(&pts, false, "none", &css(palette::QUERY), lw(2.8));
         }
     }
-    if layers.tree && snap.nodes.len() > LARGE_TREE {
+    if layers.tree && snap.node_count() > LARGE_TREE {
         // A large tree: edges batched into a few paths per tree, no node dots (at this density
         // they would only cover the edges).
         for tree in 0..2u8 {
             let edges = snap
-                .nodes
-                .iter()
+                .nodes()
                 .filter(|n| !n.pruned && n.tree.min(1) == tree)
-                .filter_map(|n| n.parent.and_then(|p| snap.nodes.get(p as usize)).map(|p| (px(p.at), px(n.at))));
+                .filter_map(|n| n.parent.and_then(|p| snap.node(p)).map(|p| (px(p.at), px(n.at))));
             svg.segments(edges, TREE_COLORS[usize::from(tree)], lw(1.0));
         }
     } else if layers.tree {
-        for (id, n) in snap.nodes.iter().enumerate().filter(|(_, n)| !n.pruned) {
+        for (id, n) in snap.nodes().enumerate().filter(|(_, n)| !n.pruned) {
             let col = css(TREE_COLORS[usize::from(n.tree.min(1))]);
-            if let Some(p) = n.parent.and_then(|p| snap.nodes.get(p as usize)) {
+            if let Some(p) = n.parent.and_then(|p| snap.node(p)) {
                 match snap.curves.get(id).filter(|c| !c.is_empty()) {
                     // A simulated edge: its trajectory, not the chord.
                     Some(curve) => {
@@ -559,14 +558,14 @@ fn draw_tree(svg: &mut Svg, snap: &Snapshot, layers: &Layers, pen: Pen) {
         if let crate::map::RobotSpec::Car(car) = &snap.view.robot {
             // Heading arrows: a car's node is a pose (and a speed), not a point.
             let len = car.length * 0.3;
-            for (id, n) in snap.nodes.iter().enumerate().filter(|(_, n)| !n.pruned) {
-                if let Some(q) = snap.node_states.get(id).filter(|q| q.len() >= 3) {
+            for (id, n) in snap.nodes().enumerate().filter(|(_, n)| !n.pruned) {
+                if let Some(q) = snap.node_state(id as crate::event::NodeId).filter(|q| q.len() >= 3) {
                     let (s, c) = crate::angle::sin_cos(q[2]);
                     svg.line(px(n.at), px([n.at[0] + len * c, n.at[1] + len * s]), &css([0.1, 0.3, 0.7, 0.8]), lw(1.0));
                 }
             }
         }
-        for n in snap.nodes.iter().filter(|n| !n.pruned) {
+        for n in snap.nodes().filter(|n| !n.pruned) {
             svg.circle(px(n.at), lw(1.9), &css(TREE_COLORS[usize::from(n.tree.min(1))]), "none", 0.0);
         }
     }
