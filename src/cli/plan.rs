@@ -456,7 +456,7 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let output = execute_in(&scenario, &spec, &mut sink)?;
     let (sinks, _) = sink;
     Recordings::finish(sinks, &files.files)?;
-    report(args, &spec, &output, &counts)?;
+    report(args, &spec, &output, &counts, scenario.derived_edge_step())?;
     if output.result.interrupted {
         eprintln!(
             "interrupted at iteration {}: the recordings are complete up to there (outcome `interrupted`)",
@@ -609,7 +609,15 @@ impl Recordings {
     }
 }
 
-fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSink) -> anyhow::Result<()> {
+/// Prints the run's outcome, paths and counts (`derived_step`: the step a derived edge check
+/// chose, printed beside the seed).
+fn report(
+    args: &PlanArgs,
+    spec: &RunSpec,
+    out: &RunOutput,
+    counts: &CountingSink,
+    derived_step: Option<f64>,
+) -> anyhow::Result<()> {
     let result = &out.result;
     let path = result.path();
     let files = args.recording.files();
@@ -690,8 +698,9 @@ fn report(args: &PlanArgs, spec: &RunSpec, out: &RunOutput, counts: &CountingSin
         println!("  query {i}: {:?} -> {:?}: {answer}", q.start, q.goal);
     }
     let rejected = counts.get(EventKind::EdgeRejected);
+    let check = derived_step.map_or(String::new(), |s| format!(", derived edge check with step {s:.4}"));
     println!(
-        "  seed {} ({}), {rejected} edges rejected, planning {:.3} s",
+        "  seed {} ({}), {rejected} edges rejected{check}, planning {:.3} s",
         spec.seed,
         spec.rng.name(),
         out.planning_seconds

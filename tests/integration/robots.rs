@@ -21,7 +21,7 @@ const CHECKS: &[(&str, EdgeCheck, Option<f64>)] = &[
     ("discrete, resolution 0.5", EdgeCheck::Discrete, Some(0.5)),
     ("discrete, resolution 0.25", EdgeCheck::Discrete, Some(0.25)),
     ("discrete, resolution 0.1", EdgeCheck::Discrete, Some(0.1)),
-    ("derived (0.01 here)", EdgeCheck::Derived, None),
+    ("derived", EdgeCheck::Derived, None),
     ("certified", EdgeCheck::Certified, None),
 ];
 
@@ -72,6 +72,72 @@ fn thin_wall_tunnelling_over_100_seeds() {
         assert_eq!((r.1, r.2, r.3), (0, 0, 0), "{}: no accepted edge passes through the wall", r.0);
     }
     crate::cases::check_reference_section("tunnelling-table", &table);
+}
+
+/// The derived check is sound where the old rule (the smallest obstacle feature as the step)
+/// was not: a disc through a 0.28 slot in a 2-thick wall (`maps/slot.toml`) and a box turning
+/// past zero-width fences (`maps/fences.toml`), plain RRT with shortcutting, 100 seeds per
+/// check; every accepted edge (tree and shortcut) re-checked with the certified checker, and
+/// every solved run's final path (shortcut included). A coarse discrete check tunnels and
+/// calls colliding paths solved; derived and certified never do. The table is the
+/// reference's (re-bless with `RRTRACE_BLESS=1`).
+#[test]
+fn derived_check_is_sound_on_a_slot_and_fences_over_100_seeds() {
+    let mut table = String::from(
+        "| map | edge check | runs solved | runs with a tunnel | tunnelling edges | accepted edges | solved runs whose final path collides |\n|---|---|---|---|---|---|---|\n",
+    );
+    let mut sound = Vec::new();
+    for (name, coarse) in [("slot", 1.5), ("fences", 1.0)] {
+        let m = map(name);
+        let certified = Scenario::certified(&m).unwrap();
+        let coarse_label = format!("discrete, resolution {coarse}");
+        let checks = [
+            (coarse_label.as_str(), EdgeCheck::Discrete, Some(coarse)),
+            ("derived", EdgeCheck::Derived, None),
+            ("certified", EdgeCheck::Certified, None),
+        ];
+        for (label, check, resolution) in checks {
+            let (mut solved, mut runs_with, mut tunnels, mut edges, mut bad) = (0, 0, 0, 0, 0);
+            let mut step = None;
+            for seed in 0..100 {
+                let mut spec = RunSpec::defaults(&m);
+                spec.seed = seed;
+                spec.edge_check = check;
+                spec.edge_resolution = resolution;
+                let scenario = spec.scenario(&m).unwrap();
+                step = scenario.derived_edge_step();
+                let mut sink = RecordedSink::default();
+                let out = execute_in(&scenario, &spec, &mut sink).unwrap();
+                let report = find_tunnels(&scenario, sink.0);
+                edges += report.edges_checked;
+                tunnels += report.tunnels.len();
+                runs_with += usize::from(!report.tunnels.is_empty());
+                let Some(raw) = out.result.path() else { continue };
+                solved += 1;
+                let path = out.shortcut_path.as_deref().unwrap_or(raw);
+                let collides = rrtrace::with_problem!(&certified, |_s, checker| path.windows(2).any(|w| {
+                    let (a, b) = (rrtrace::space::State::from_coords(&w[0]), rrtrace::space::State::from_coords(&w[1]));
+                    !rrtrace::collision::MotionChecker::motion_free(&checker, &a.unwrap(), &b.unwrap())
+                }));
+                bad += usize::from(collides);
+            }
+            let label = step.map_or(label.to_string(), |s| format!("{label} (step {s:.3})"));
+            table.push_str(&format!(
+                "| {name} | {label} | {solved} / 100 | {runs_with} / 100 | {tunnels} | {edges} | {bad} / {solved} |\n"
+            ));
+            sound.push((name, label, check, solved, runs_with, bad));
+        }
+    }
+    eprintln!("{table}");
+    for (name, label, check, solved, runs_with, bad) in &sound {
+        if *check == EdgeCheck::Discrete {
+            assert!(*runs_with > 0, "{name}: a coarse discrete check tunnels: {sound:?}");
+        } else {
+            assert_eq!((*runs_with, *bad), (0, 0), "{name}, {label}: no accepted edge passes through an obstacle");
+            assert!(*solved >= 30, "{name}, {label}: solves a fair share of seeds: {sound:?}");
+        }
+    }
+    crate::cases::check_reference_section("derived-table", &table);
 }
 
 /// An SE(2) bar 1.6 long must turn to pass a doorway 1.0 tall: RRT-Connect and RRT* solve it,

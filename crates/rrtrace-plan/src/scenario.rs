@@ -172,6 +172,7 @@ impl<'m> Scenario<'m> {
             )
             .into());
         }
+        let world = ObstacleWorld::new(&map.obstacles);
         let mode = match edge_check {
             EdgeCheck::Certified => EdgeMode::Certified,
             EdgeCheck::Discrete => match edge_resolution {
@@ -201,20 +202,10 @@ impl<'m> Scenario<'m> {
                     .into())
                 }
             },
-            EdgeCheck::Derived => match derived_step(&map.obstacles, robot_thickness(&map.robot)) {
-                Some(step) => EdgeMode::Derived(step),
-                None => {
-                    return Err(ParamError::new(
-                        "edge_check",
-                        format!(
-                            "no resolution can be derived: the map has zero-thickness walls and a {} robot has no \
-                             thickness; use `--edge-check certified`",
-                            map.robot.kind()
-                        ),
-                    )
-                    .into())
-                }
-            },
+            EdgeCheck::Derived => {
+                let bounds = [map.bounds.min, map.bounds.max];
+                EdgeMode::Derived(derived_step(&map.obstacles, &world, bounds, robot_thickness(&map.robot)))
+            }
         };
         let rotation_weight = rotation_weight.unwrap_or_else(|| default_rotation_weight(&map.robot));
         if !(rotation_weight.is_finite() && rotation_weight > 0.0) {
@@ -224,7 +215,7 @@ impl<'m> Scenario<'m> {
             )
             .into());
         }
-        let sc = Scenario { map, world: ObstacleWorld::new(&map.obstacles), mode, rotation_weight, car_metric: None };
+        let sc = Scenario { map, world, mode, rotation_weight, car_metric: None };
         sc.check_configurations()?;
         Ok(sc)
     }

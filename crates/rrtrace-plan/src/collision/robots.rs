@@ -377,8 +377,10 @@ pub enum EdgeMode {
     Certified,
     /// States every `resolution` (in the space's metric) along the edge, each checked alone.
     Discrete(f64),
-    /// States such that no point of the robot moves more than this (workspace units) between
-    /// two checked states.
+    /// Checkpoints such that no point of the robot moves more than this (workspace units)
+    /// between two of them, each measured for clearance: the edge passes when the clearance
+    /// at every checkpoint covers the motion to its neighbours (see
+    /// [`RobotChecker::checkpoints_cover`]). Sound: it never accepts an edge that touches.
     Derived(f64),
 }
 
@@ -412,22 +414,32 @@ pub fn obstacle_feature(o: &Obstacle) -> f64 {
     }
 }
 
-/// The `derived` check's step: no robot point moves more than the smallest obstacle feature
-/// between checked states (the tutorial's rule). A zero-thickness wall has no width, so for it
-/// the step is a twentieth of the robot's own thickness: successive copies of the robot then
-/// overlap so much that a wall passing between them would have to cut less than 0.2 % of the
-/// robot's radius. `None` when that is 0 too (a point, or an arm of bare segments, among walls).
-pub fn derived_step(obstacles: &[Obstacle], robot_thickness: f64) -> Option<f64> {
-    let step = obstacles
-        .iter()
-        .map(|o| match obstacle_feature(o) {
-            f if f > 0.0 => f,
-            _ => robot_thickness / 20.0,
-        })
-        .fold(f64::INFINITY, f64::min);
-    // With no obstacles any step is safe; use the robot's size so checks stay cheap.
-    let step = if step.is_infinite() { robot_thickness.max(1.0) } else { step };
-    (step > 0.0 && step.is_finite()).then_some(step)
+/// The `derived` check's step: the most any point of the robot moves between two
+/// checkpoints. The check measures clearance at each checkpoint (see
+/// [`RobotChecker::checkpoints_cover`]), so it is sound whatever the step; the step decides
+/// what it can pass. An edge passes when the clearances at neighbouring checkpoints add up to
+/// the step, so a robot `robot_thickness` across can cross a gap `g` wide only if the step is
+/// below `g - robot_thickness`: the step is a quarter of the free width of the narrowest gap
+/// the robot fits through (between two obstacles, or an obstacle and a side of the bounds),
+/// so an edge up to three eighths of that width off the gap's middle still passes. It is never more
+/// than the tutorial's rule, the smallest obstacle feature (a disc's diameter, a rectangle's
+/// shorter side; walls have none), nor, with no feature and no gap, a twentieth of the
+/// bounds' diagonal.
+pub fn derived_step(obstacles: &[Obstacle], world: &ObstacleWorld, bounds: [[f64; 2]; 2], robot_thickness: f64) -> f64 {
+    let diagonal = (bounds[1][0] - bounds[0][0]).hypot(bounds[1][1] - bounds[0][1]);
+    let fallback = if diagonal.is_finite() && diagonal > 0.0 { diagonal / 20.0 } else { 1.0 };
+    let feature = obstacles.iter().map(obstacle_feature).filter(|f| *f > 0.0).fold(f64::INFINITY, f64::min);
+    let feature = if feature.is_finite() { feature } else { fallback };
+    let thickness = robot_thickness.max(0.0);
+    let step = match world.narrowest_gap(bounds, thickness, thickness + 4.0 * feature) {
+        Some(gap) => ((gap - thickness) / 4.0).min(feature),
+        None => feature,
+    };
+    if step.is_finite() && step > 0.0 {
+        step
+    } else {
+        fallback
+    }
 }
 
 /// A body plus its space's local paths, checked in a chosen [`EdgeMode`].
@@ -463,24 +475,60 @@ impl<Sp: StateSpace, B: Body<Sp::State>> RobotChecker<'_, Sp, B> {
         Some((t, last))
     }
 
-    /// The parameters of the states a discrete check looks at (`k / n`, `k = 1..=n`).
+    /// The parameters of the states a discrete or derived check looks at (`k / n`).
     fn discrete_steps(&self, a: &Sp::State, b: &Sp::State) -> Option<u64> {
         let n = match self.mode {
             EdgeMode::Certified => return None,
             EdgeMode::Discrete(res) => (self.space.distance(a, b) / res).ceil(),
             EdgeMode::Derived(step) => (self.body.sweep_bound(a, b) / step).ceil(),
         };
-        // Bounded: a tiny resolution (or obstacle feature) read from a file costs at most
-        // MAX_DISCRETE_STEPS state checks per edge.
+        // Bounded: a tiny resolution (or step) read from a file costs at most
+        // MAX_DISCRETE_STEPS state checks per edge (a derived check then rejects an edge its
+        // checkpoints cannot cover, rather than accept it).
         Some(n.clamp(1.0, MAX_DISCRETE_STEPS) as u64)
     }
 
+    /// The derived check of `a`-`b` at the `n + 1` checkpoints `t_k = k / n`: the first
+    /// parameter it cannot vouch for (with the obstacle nearest there), or `None` if the
+    /// checkpoints cover the motion.
+    ///
+    /// At each checkpoint the body's [`Body::safe_step`] gives a parameter radius `r_k`
+    /// within which, either way along the local path, no point of the body can reach an
+    /// obstacle (its clearance over how fast its points move: the bound conservative
+    /// advancement relies on). The motion is free when those intervals cover `[0, 1]`:
+    /// `r_k + r_{k+1} >= 1 / n` for every pair of neighbours, and no checkpoint touches.
+    /// Unlike a plain state check this never accepts an edge that clips a corner or jumps a
+    /// wall between checkpoints; unlike advancement its cost is fixed (`n + 1` clearance
+    /// queries), and it rejects edges whose clearance is too small for the step.
+    pub fn checkpoints_cover(&self, a: &Sp::State, b: &Sp::State, n: u64) -> Option<(f64, Option<u32>)> {
+        let gap = 1.0 / n as f64;
+        let mut prev: Option<(f64, f64)> = None; // (t, r) of the previous checkpoint
+        for k in 0..=n {
+            let t = k as f64 * gap;
+            let q = self.space.interpolate(a, b, t);
+            let (r, c, near) = self.body.safe_step(&q, a, b, t);
+            if c <= CONTACT_TOLERANCE {
+                return Some((t, near));
+            }
+            if let Some((t0, r0)) = prev {
+                // Not covered: the first parameter no checkpoint vouches for.
+                if r0 + r < gap * (1.0 + 1e-9) {
+                    return Some(((t0 + r0).min(t), near));
+                }
+            }
+            prev = Some((t, r));
+        }
+        None
+    }
+
     /// The first colliding parameter of the motion under this checker's mode, with the
-    /// obstacle there when known.
+    /// obstacle there when known (for a derived check: the first parameter it cannot vouch
+    /// for, which may be free).
     fn first_colliding_t(&self, a: &Sp::State, b: &Sp::State) -> Option<(f64, Option<u32>)> {
-        match self.discrete_steps(a, b) {
-            None => self.advance(a, b),
-            Some(n) => (1..=n).find_map(|k| {
+        match (self.mode, self.discrete_steps(a, b)) {
+            (_, None) => self.advance(a, b),
+            (EdgeMode::Derived(_), Some(n)) => self.checkpoints_cover(a, b, n),
+            (_, Some(n)) => (1..=n).find_map(|k| {
                 let t = k as f64 / n as f64;
                 self.body.collision_at(&self.space.interpolate(a, b, t)).map(|c| (t, c.obstacle))
             }),
@@ -618,5 +666,139 @@ mod tests {
         // Sweeping up from along +x hits the wall.
         assert!(!checker.motion_free(&vec![0.0, 0.0, 0.0], &vec![1.4, 0.0, 0.0]));
         assert!(checker.motion_free(&vec![0.0, 0.0, 0.0], &vec![0.5, 0.0, 0.0]));
+    }
+
+    /// Draws `tries` random motions from `draw`; for each the derived check calls free, a
+    /// dense sampling (every 1/4000 of the motion, and the exact test where the body has one)
+    /// finds no contact. Returns (derived free, plain state checks at the same step free but
+    /// colliding): the second shows the world does trap a check that only looks at states.
+    fn derived_is_sound<Sp, B>(
+        sp: &Sp,
+        body: impl Fn() -> B,
+        step: f64,
+        tries: usize,
+        mut draw: impl FnMut(&mut ChaChaSource) -> (Sp::State, Sp::State),
+    ) -> (usize, usize)
+    where
+        Sp: StateSpace,
+        B: Body<Sp::State>,
+    {
+        let derived = RobotChecker { space: sp, body: body(), mode: EdgeMode::Derived(step) };
+        let plain = RobotChecker { space: sp, body: body(), mode: EdgeMode::Discrete(step) };
+        let mut rng = ChaChaSource::new(11);
+        let (mut free, mut fooled) = (0, 0);
+        let collides = |a: &Sp::State, b: &Sp::State| {
+            derived.body.exact_motion_free(a, b) == Some(false)
+                || (0..=4000).any(|k| !derived.state_free(&sp.interpolate(a, b, k as f64 / 4000.0)))
+        };
+        for _ in 0..tries {
+            let (a, b) = draw(&mut rng);
+            if !derived.state_free(&a) {
+                continue;
+            }
+            let truly_collides = collides(&a, &b);
+            if derived.motion_free(&a, &b) {
+                free += 1;
+                assert!(!truly_collides, "derived accepted {a:?} -> {b:?}, which collides");
+            }
+            // The same states checked one by one, `step` apart in the space's metric.
+            let n = (derived.body.sweep_bound(&a, &b) / step).ceil().max(1.0) as u64;
+            let states_free = (1..=n).all(|k| plain.state_free(&sp.interpolate(&a, &b, k as f64 / n as f64)));
+            fooled += usize::from(states_free && truly_collides);
+        }
+        (free, fooled)
+    }
+
+    #[test]
+    fn derived_never_accepts_a_motion_that_clips_a_corner_or_jumps_a_wall() {
+        // A disc past the corners of a slot (0.28 tall through a 2-wide wall) and through
+        // zero-width fences, with the step the old rule took (the smallest feature, 2.0).
+        let slot = [
+            Obstacle::Rect { min: [4.0, 0.0], max: [6.0, 4.86] },
+            Obstacle::Rect { min: [4.0, 5.14], max: [6.0, 10.0] },
+            Obstacle::Segment { a: [8.0, 0.0], b: [8.0, 10.0] },
+        ];
+        let w = ObstacleWorld::new(&slot);
+        let sp = Point2Space::new(B);
+        let (free, fooled) = derived_is_sound(
+            &sp,
+            || DiskRobot { world: &w, radius: 0.1 },
+            2.0,
+            3000,
+            |rng| {
+                let a = [rng.uniform(2.5, 9.5), rng.uniform(3.5, 6.5)];
+                let len = rng.uniform(0.5, 6.0);
+                let th = rng.uniform(-3.2, 3.2);
+                (a, [a[0] + len * th.cos(), a[1] + len * th.sin()])
+            },
+        );
+        assert!(free > 100 && fooled > 100, "free {free}, states alone fooled {fooled}");
+        // A point among walls (no thickness: the old rule had no step to offer).
+        let (free, fooled) = derived_is_sound(
+            &sp,
+            || PointRobot { world: &w },
+            1.0,
+            2000,
+            |rng| {
+                let a = [rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5)];
+                (a, [rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5)])
+            },
+        );
+        assert!(free > 100 && fooled > 20, "free {free}, states alone fooled {fooled}");
+    }
+
+    #[test]
+    fn derived_is_sound_for_rotating_polygons_and_arm_links() {
+        let fences = [
+            Obstacle::Segment { a: [5.0, 0.0], b: [5.0, 4.0] },
+            Obstacle::Segment { a: [5.0, 6.0], b: [5.0, 10.0] },
+            Obstacle::Circle { center: [2.0, 7.0], radius: 0.5 },
+        ];
+        let w = ObstacleWorld::new(&fences);
+        let sp = Se2Space::new(B, 1.0);
+        let pts = [[-1.0, -0.1], [1.0, -0.1], [1.0, 0.1], [-1.0, 0.1]];
+        let bar = || PolygonRobot::new(&w, &pts).expect("a convex bar");
+        let (free, fooled) = derived_is_sound(&sp, bar, 1.0, 1500, |rng| {
+            let a = sp.sample_uniform(rng);
+            (a, [a[0] + rng.uniform(-3.0, 3.0), a[1] + rng.uniform(-3.0, 3.0), rng.uniform(-3.1, 3.1)])
+        });
+        assert!(free > 50 && fooled > 10, "bar: free {free}, states alone fooled {fooled}");
+        // A 3-link arm sweeping past a thin wall; long motions (shortcut edges) included.
+        let wall = ObstacleWorld::new(&[Obstacle::Segment { a: [0.5, 2.0], b: [3.0, 2.0] }]);
+        let arm = ArmSpec {
+            base: [0.0, 0.0],
+            links: vec![1.0, 1.0, 1.0],
+            link_radius: 0.05,
+            self_collision: true,
+            limits: None,
+        };
+        let sp = JointSpace::new(arm.clone());
+        let robot = || ArmRobot { world: &wall, arm: arm.clone() };
+        let (free, fooled) = derived_is_sound(&sp, robot, 1.5, 1500, |rng| {
+            let q = |rng: &mut ChaChaSource| (0..3).map(|_| rng.uniform(-3.1, 3.1)).collect::<Vec<f64>>();
+            (q(rng), q(rng))
+        });
+        assert!(free > 20 && fooled > 10, "arm: free {free}, states alone fooled {fooled}");
+    }
+
+    #[test]
+    fn the_derived_step_comes_from_the_narrowest_gap_the_robot_fits() {
+        let bounds = [[0.0, 0.0], [10.0, 10.0]];
+        let slot = [
+            Obstacle::Rect { min: [4.0, 0.0], max: [6.0, 4.86] },
+            Obstacle::Rect { min: [4.0, 5.14], max: [6.0, 10.0] },
+        ];
+        let w = ObstacleWorld::new(&slot);
+        // A disc 0.2 across in a 0.28 gap: a quarter of the 0.08 free width.
+        assert!((derived_step(&slot, &w, bounds, 0.2) - 0.02).abs() < 1e-9);
+        // Too wide for the slot: the slot does not count; the next gap, 4.0 between the wall
+        // and the bounds' left side, does (a quarter of 4.0 - 0.3).
+        assert!((derived_step(&slot, &w, bounds, 0.3) - 0.925).abs() < 1e-9);
+        // A robot too wide for every gap (the widest, 5.14, lies above the lower wall): the
+        // smallest feature, 2.0.
+        assert!((derived_step(&slot, &w, bounds, 5.2) - 2.0).abs() < 1e-9);
+        // No obstacles: a twentieth of the diagonal.
+        let none = ObstacleWorld::new(&[]);
+        assert!((derived_step(&[], &none, bounds, 0.2) - 200f64.sqrt() / 20.0).abs() < 1e-9);
     }
 }

@@ -30,6 +30,8 @@ fn v(p: [f64; 2]) -> Vector {
 /// A map's obstacles, ready for queries. Obstacle ids are map-file indices.
 pub struct ObstacleWorld {
     parts: Vec<Part>,
+    /// A point of each obstacle (inside it, or on it for a segment).
+    probes: Vec<[f64; 2]>,
     bvh: Bvh,
 }
 
@@ -76,7 +78,24 @@ impl ObstacleWorld {
             })
             .collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &aabbs);
-        ObstacleWorld { parts, bvh }
+        let probes = obstacles
+            .iter()
+            .map(|o| match o {
+                Obstacle::Circle { center, .. } => *center,
+                Obstacle::Rect { min, max } => [(min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0],
+                Obstacle::Segment { a, .. } => *a,
+                Obstacle::Polygon { points } => {
+                    let n = points.len().max(1) as f64;
+                    let (x, y) = points.iter().fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
+                    if is_convex(points) {
+                        [x / n, y / n]
+                    } else {
+                        points.first().copied().unwrap_or([0.0, 0.0])
+                    }
+                }
+            })
+            .collect();
+        ObstacleWorld { parts, probes, bvh }
     }
 
     /// Number of obstacles.
@@ -197,6 +216,39 @@ impl ObstacleWorld {
                 if d <= 0.0 {
                     break;
                 }
+            }
+        }
+        best
+    }
+
+    /// The narrowest gap wider than `wider_than` and at most `up_to`: the distance between
+    /// two obstacles, or between an obstacle and a side of `bounds` (`[min, max]`), that a
+    /// robot `wider_than` across could pass through. Pairs farther apart than `up_to` are not
+    /// looked at (the broad phase bounds the work). `None` when no gap is in that range.
+    pub fn narrowest_gap(&self, bounds: [[f64; 2]; 2], wider_than: f64, up_to: f64) -> Option<f64> {
+        let [lo, hi] = bounds;
+        let sides = [[lo, [hi[0], lo[1]]], [[hi[0], lo[1]], hi], [hi, [lo[0], hi[1]]], [[lo[0], hi[1]], lo]];
+        let sides: Vec<Segment> = sides.iter().map(|[a, b]| Segment::new(v(*a), v(*b))).collect();
+        let mut best: Option<f64> = None;
+        let mut consider = |d: f64| {
+            if d > wider_than && d <= up_to && best.is_none_or(|b| d < b) {
+                best = Some(d);
+            }
+        };
+        for (i, part) in self.parts.iter().enumerate() {
+            let probe = self.probes[i];
+            let (shape, pose): (&dyn Shape, Pose) = match part {
+                Part::Circle { center, ball, .. } => (ball, Pose::from_translation(v(*center))),
+                Part::Convex { shape, pose } => (shape.as_ref(), *pose),
+                Part::Concave { boundary, .. } => (boundary, Pose::IDENTITY),
+            };
+            let aabb = shape.compute_aabb(&pose).loosened(up_to.max(0.0));
+            for j in self.candidates_in(&aabb).into_iter().filter(|&j| j > i) {
+                consider(self.shape_distance(j, shape, &pose, probe));
+            }
+            for side in &sides {
+                let d = parry2d_f64::query::distance(&pose, shape, &Pose::IDENTITY, side).map_or(0.0, |d| d.distance);
+                consider(d);
             }
         }
         best
