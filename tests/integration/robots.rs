@@ -25,6 +25,24 @@ const CHECKS: &[(&str, EdgeCheck, Option<f64>)] = &[
     ("certified", EdgeCheck::Certified, None),
 ];
 
+/// Runs `spec` on `m` and re-checks every accepted edge with the certified checker.
+fn run_and_recheck(m: &Map, spec: &RunSpec) -> (rrtrace::run::RunOutput, rrtrace::analyze::edges::EdgeReport) {
+    let scenario = spec.scenario(m).unwrap();
+    let mut sink = RecordedSink::default();
+    let out = execute_in(&scenario, spec, &mut sink).unwrap();
+    let report = find_tunnels(&scenario, sink.0);
+    (out, report)
+}
+
+/// Whether some segment of `path` collides, by the certified checker of `m`.
+fn path_collides(m: &Map, path: &[Vec<f64>]) -> bool {
+    let certified = Scenario::certified(m).unwrap();
+    rrtrace::with_problem!(&certified, |_s, checker| path.windows(2).any(|w| {
+        let (a, b) = (rrtrace::space::State::from_coords(&w[0]), rrtrace::space::State::from_coords(&w[1]));
+        !rrtrace::collision::MotionChecker::motion_free(&checker, &a.unwrap(), &b.unwrap())
+    }))
+}
+
 /// The tutorial's thin-wall regression test: RRT with a step of 2 on `maps/thin_wall.toml`
 /// (a disc of radius 0.1, a zero-thickness wall), 100 seeds per edge check; every accepted
 /// edge re-checked with the certified checker. Coarse discrete checks tunnel; the derived
@@ -46,21 +64,13 @@ fn thin_wall_tunnelling_over_100_seeds() {
             spec.shortcut = 0;
             spec.edge_check = check;
             spec.edge_resolution = resolution;
-            let scenario = spec.scenario(&m).unwrap();
-            let mut sink = RecordedSink::default();
-            let out = execute_in(&scenario, &spec, &mut sink).unwrap();
-            let report = find_tunnels(&scenario, sink.0);
+            let (out, report) = run_and_recheck(&m, &spec);
             edges += report.edges_checked;
             tunnels += report.tunnels.len();
             runs_with += usize::from(!report.tunnels.is_empty());
             // A solved path with a tunnelling edge goes through the wall.
             if let Some(path) = out.result.path() {
-                let certified = Scenario::certified(&m).unwrap();
-                let through = rrtrace::with_problem!(&certified, |_s, checker| path.windows(2).any(|w| {
-                    let (a, b) = (rrtrace::space::State::from_coords(&w[0]), rrtrace::space::State::from_coords(&w[1]));
-                    !rrtrace::collision::MotionChecker::motion_free(&checker, &a.unwrap(), &b.unwrap())
-                }));
-                bad_paths += usize::from(through);
+                bad_paths += usize::from(path_collides(&m, path));
             }
         }
         table.push_str(&format!("| {label} | {runs_with} / 100 | {tunnels} | {edges} | {bad_paths} |\n"));
@@ -89,7 +99,6 @@ fn derived_check_is_sound_on_a_slot_and_fences_over_100_seeds() {
     let mut sound = Vec::new();
     for (name, coarse) in [("slot", 1.5), ("fences", 1.0)] {
         let m = map(name);
-        let certified = Scenario::certified(&m).unwrap();
         let coarse_label = format!("discrete, resolution {coarse}");
         let checks = [
             (coarse_label.as_str(), EdgeCheck::Discrete, Some(coarse)),
@@ -104,22 +113,14 @@ fn derived_check_is_sound_on_a_slot_and_fences_over_100_seeds() {
                 spec.seed = seed;
                 spec.edge_check = check;
                 spec.edge_resolution = resolution;
-                let scenario = spec.scenario(&m).unwrap();
-                step = scenario.derived_edge_step();
-                let mut sink = RecordedSink::default();
-                let out = execute_in(&scenario, &spec, &mut sink).unwrap();
-                let report = find_tunnels(&scenario, sink.0);
+                step = spec.scenario(&m).unwrap().derived_edge_step();
+                let (out, report) = run_and_recheck(&m, &spec);
                 edges += report.edges_checked;
                 tunnels += report.tunnels.len();
                 runs_with += usize::from(!report.tunnels.is_empty());
                 let Some(raw) = out.result.path() else { continue };
                 solved += 1;
-                let path = out.shortcut_path.as_deref().unwrap_or(raw);
-                let collides = rrtrace::with_problem!(&certified, |_s, checker| path.windows(2).any(|w| {
-                    let (a, b) = (rrtrace::space::State::from_coords(&w[0]), rrtrace::space::State::from_coords(&w[1]));
-                    !rrtrace::collision::MotionChecker::motion_free(&checker, &a.unwrap(), &b.unwrap())
-                }));
-                bad += usize::from(collides);
+                bad += usize::from(path_collides(&m, out.shortcut_path.as_deref().unwrap_or(raw)));
             }
             let label = step.map_or(label.to_string(), |s| format!("{label} (step {s:.3})"));
             table.push_str(&format!(
