@@ -334,11 +334,11 @@ fn print_summary(
             writeln!(out, "{}", serde_json::to_string(&j)?)?;
         }
         Format::Csv => {
-            writeln!(out, "config,runs,success_rate,iterations_median,iterations_min,iterations_max,nodes_median,path_length_median,shortcut_length_median,seconds_median")?;
+            writeln!(out, "config,runs,success_rate,iterations_median,iterations_min,iterations_max,nodes_median,path_length_median,shortcut_length_median,collides_rate,seconds_median")?;
             for r in s {
                 writeln!(
                     out,
-                    "{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{}",
                     r.config,
                     r.runs,
                     r.success_rate,
@@ -348,6 +348,7 @@ fn print_summary(
                     r.nodes_median,
                     r.path_length_median.map_or(String::new(), |v| v.to_string()),
                     r.shortcut_length_median.map_or(String::new(), |v| v.to_string()),
+                    r.collides_rate,
                     r.seconds_median
                 )?;
             }
@@ -356,10 +357,11 @@ fn print_summary(
             let w = s.iter().map(|r| r.config.len()).max().unwrap_or(7).max(7);
             writeln!(
                 out,
-                "{:<w$}  {:>5}  {:>7}  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9}  {:>8}  {:>9}  {:>9}",
+                "{:<w$}  {:>5}  {:>7}  {:>8}  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9}  {:>8}  {:>9}  {:>9}",
                 "config",
                 "runs",
                 "success",
+                "collides",
                 "iter med",
                 "min",
                 "max",
@@ -374,10 +376,11 @@ fn print_summary(
             for r in s {
                 writeln!(
                     out,
-                    "{:<w$}  {:>5}  {:>6.1}%  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9.3}  {:>8}  {:>9}  {:>9}",
+                    "{:<w$}  {:>5}  {:>6.1}%  {:>7.1}%  {:>9}  {:>6}  {:>6}  {:>7}  {:>8}  {:>9}  {:>9.3}  {:>8}  {:>9}  {:>9}",
                     r.config,
                     r.runs,
                     r.success_rate * 100.0,
+                    r.collides_rate * 100.0,
                     fmt_med(r.iterations_median),
                     r.iterations_min,
                     r.iterations_max,

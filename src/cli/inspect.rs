@@ -122,7 +122,34 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
         h.format_version,
         h.command_line.join(" ")
     );
-    println!("  outcome    {}", s.outcome.map_or("none recorded (run cut short)", |o| o.name()));
+    match &s.path_checks {
+        Some(c) if c.collides() => println!(
+            "  outcome    path_collides: the planner reported {}, but the certified check finds {} of {} checked paths colliding",
+            s.outcome.map_or("nothing", |o| o.name()),
+            c.colliding_paths,
+            c.paths
+        ),
+        _ => println!("  outcome    {}", s.outcome.map_or("none recorded (run cut short)", |o| o.name())),
+    }
+    if let Some(c) = &s.path_checks {
+        println!(
+            "  certified re-check: {} paths, {} colliding segments, smallest clearance {}",
+            c.paths,
+            c.colliding_segments,
+            c.min_clearance.map_or("-".into(), |m| format!("{m:.4}"))
+        );
+        for (path, query, hit) in &c.first {
+            let (segment, obstacle, contact) = (hit.segment, hit.obstacle, hit.contact);
+            let which = match path {
+                rrtrace::event::CheckedPath::Query => format!("query {query}'s path"),
+                rrtrace::event::CheckedPath::Shortcut => "shortcut path".to_string(),
+                _ => "planner's path".to_string(),
+            };
+            let hit = obstacle.map_or("itself".to_string(), |o| format!("obstacle {o}"));
+            let at = contact.map_or(String::new(), |p| format!(" at ({:.3}, {:.3})", p[0], p[1]));
+            println!("    {which}, segment {segment}: hits {hit}{at}");
+        }
+    }
     println!(
         "  iterations {}, nodes {}, first solution at {}",
         s.iterations,

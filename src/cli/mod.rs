@@ -27,6 +27,9 @@ pub const EXIT_FAILURE: u8 = 1;
 pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code: no solution within the budget (recordings still written).
 pub const EXIT_NO_SOLUTION: u8 = 3;
+/// `plan` with an edge check that is not certified: the path found collides under the
+/// certified check (outcome `path_collides`; recordings are still written).
+pub const EXIT_PATH_COLLIDES: u8 = 4;
 /// Exit code: stopped by SIGINT or SIGTERM (128 + SIGINT); the recordings were completed.
 pub const EXIT_INTERRUPTED: u8 = 130;
 
@@ -39,7 +42,7 @@ pub struct Cli {
     pub command: Command,
 }
 
-const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success; diff: identical; verify: reproduced)\n  1  any other failure (I/O, internal; diff: different; verify: not reproduced)\n  2  bad command line or input (map file, parameters)\n  3  no solution within the budget (recordings are still written)\n  130  interrupted (SIGINT/SIGTERM): the run stopped at the next iteration and its recordings were completed; a second signal exits at once";
+const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success; diff: identical; verify: reproduced)\n  1  any other failure (I/O, internal; diff: different; verify: not reproduced)\n  2  bad command line or input (map file, parameters)\n  3  no solution within the budget (recordings are still written)\n  4  plan: the path found collides under the certified check (the run's own edge check was discrete or derived; outcome `path_collides`, recordings are still written)\n  130  interrupted (SIGINT/SIGTERM): the run stopped at the next iteration and its recordings were completed; a second signal exits at once";
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]

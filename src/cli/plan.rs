@@ -1,7 +1,7 @@
 //! `rrtrace plan`: run a planner on a map and write recordings.
 
 use super::output::PartialFile;
-use super::{InputError, EXIT_INTERRUPTED, EXIT_NO_SOLUTION, EXIT_OK};
+use super::{InputError, EXIT_INTERRUPTED, EXIT_NO_SOLUTION, EXIT_OK, EXIT_PATH_COLLIDES};
 use anyhow::Context;
 use clap::Args;
 use rrtrace::event::EventKind;
@@ -428,7 +428,8 @@ pub struct PlanArgs {
     pub json: bool,
 }
 
-/// Runs `plan`; returns the exit code (0 solved, 3 no solution).
+/// Runs `plan`; returns the exit code (0 solved, 3 no solution, 4 the path collides under the
+/// certified check).
 pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     let (map, command_line, spec) = match &args.spec {
         Some(path) => spec_from(path, args)?,
@@ -464,7 +465,13 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
         );
         return Ok(EXIT_INTERRUPTED);
     }
-    Ok(if output.result.path().is_some() { EXIT_OK } else { EXIT_NO_SOLUTION })
+    Ok(if output.path_collides() {
+        EXIT_PATH_COLLIDES
+    } else if output.result.path().is_some() {
+        EXIT_OK
+    } else {
+        EXIT_NO_SOLUTION
+    })
 }
 
 /// How an MCAP log is written (`plan`, `replan`, `convert`, `record`).
@@ -630,8 +637,13 @@ fn report(
             "map": args.map.as_ref().or(args.spec.as_ref()).map(|p| p.display().to_string()),
             "seed": spec.seed,
             "rng": spec.rng.name(),
-            "solved": path.is_some(),
-            "outcome": result.outcome_kind().name(),
+            "solved": out.solved(),
+            "outcome": out.outcome_name(),
+            "min_clearance": out.min_clearance,
+            "path_checks": out.certified.iter().map(|c| serde_json::json!({
+                "path": c.path, "query": c.query, "segments": c.segments,
+                "colliding": c.colliding, "min_clearance": c.min_clearance,
+            })).collect::<Vec<_>>(),
             "iterations": result.iterations,
             "nodes": result.nodes,
             "path": path,
@@ -651,16 +663,18 @@ fn report(
         println!("{}", serde_json::to_string(&json)?);
         return Ok(());
     }
+    // A path the certified check rejects was found, not a solution.
+    let solved = if out.path_collides() { "found a path (outcome path_collides)" } else { "solved" };
     match (path, out.path_length()) {
         (Some(p), Some(l)) if spec.kind() == PlannerKind::KinoRrt => println!(
-            "{name}: solved in {} iterations, {} nodes; a trajectory through {} nodes, duration {l:.2} s",
+            "{name}: {solved} in {} iterations, {} nodes; a trajectory through {} nodes, duration {l:.2} s",
             result.iterations,
             result.nodes,
             p.len()
         ),
         (Some(p), Some(l)) => {
             println!(
-                "{name}: solved in {} iterations, {} nodes; path of {} waypoints, length {l:.2}",
+                "{name}: {solved} in {} iterations, {} nodes; path of {} waypoints, length {l:.2}",
                 result.iterations,
                 result.nodes,
                 p.len()
@@ -696,6 +710,33 @@ fn report(
     for (i, q) in result.queries.iter().enumerate().skip(1) {
         let answer = q.cost.map_or("no path".to_string(), |c| format!("cost {c:.2}"));
         println!("  query {i}: {:?} -> {:?}: {answer}", q.start, q.goal);
+    }
+    if let Some(c) = out.min_clearance {
+        println!("  smallest clearance along the final path: {c:.4}");
+    }
+    for c in out.certified.iter().filter(|c| !c.colliding.is_empty()) {
+        let which = match c.path {
+            rrtrace::event::CheckedPath::Query => format!("query {}'s path", c.query),
+            p => format!(
+                "the {} path",
+                if p == rrtrace::event::CheckedPath::Shortcut { "shortcut" } else { "planner's" }
+            ),
+        };
+        let segments: Vec<String> = c
+            .colliding
+            .iter()
+            .map(|s| {
+                let obstacle = s.obstacle.map_or("itself".to_string(), |o| format!("obstacle {o}"));
+                let at = s.contact.map_or(String::new(), |p| format!(" at ({:.3}, {:.3})", p[0], p[1]));
+                format!("segment {} hits {obstacle}{at}", s.segment)
+            })
+            .collect();
+        println!(
+            "  NOT SOLVED: the certified check finds {which} colliding ({} of {} segments): {}",
+            c.colliding.len(),
+            c.segments,
+            segments.join("; ")
+        );
     }
     let rejected = counts.get(EventKind::EdgeRejected);
     let check = derived_step.map_or(String::new(), |s| format!(", derived edge check with step {s:.4}"));

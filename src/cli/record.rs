@@ -83,11 +83,19 @@ fn record(input: impl BufRead, name: &str, args: &RecordArgs) -> anyhow::Result<
     if let Some(e) = bad_line {
         return Err(InputError(format!("{e} (the recordings keep the {written} events before it)")).into());
     }
+    // Complete: it ends with `finished` or with what comes after it (shortcutting, the timed
+    // trajectory, the certified re-check of the paths, the end of replanning).
+    use rrtrace::event::EventKind as K;
     let complete = matches!(
         events.last_kind(),
-        Some(rrtrace::event::EventKind::Finished)
-            | Some(rrtrace::event::EventKind::ShortcutAttempt)
-            | Some(rrtrace::event::EventKind::ShortcutFinished)
+        Some(
+            K::Finished
+                | K::ShortcutAttempt
+                | K::ShortcutFinished
+                | K::TimedTrajectory
+                | K::PathChecked
+                | K::ReplanFinished
+        )
     );
     if !complete {
         return Err(InputError(format!(

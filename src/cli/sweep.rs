@@ -132,6 +132,8 @@ pub struct SweepRow {
     pub runs: usize,
     /// Fraction solved within the budget.
     pub success_rate: f64,
+    /// Runs whose path the certified checker finds colliding / runs (not counted as solved).
+    pub collides_rate: f64,
     /// Median iterations of the solved runs.
     pub iterations_median: Option<f64>,
     /// Median planning time of all runs, seconds (machine-dependent).
@@ -222,6 +224,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
                 width,
                 runs: mine.len(),
                 success_rate: solved.len() as f64 / mine.len().max(1) as f64,
+                collides_rate: mine.iter().filter(|r| r.path_collides).count() as f64 / mine.len().max(1) as f64,
                 iterations_median: median(&solved),
                 seconds_median: median(&seconds).unwrap_or(0.0),
             });
@@ -240,22 +243,24 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<u8> {
             args.length
         );
         println!(
-            "  {:<14} {:<9} {:>6} {:>8} {:>18} {:>12}{}",
+            "  {:<14} {:<9} {:>6} {:>8} {:>9} {:>18} {:>12}{}",
             "planner",
             "sampler",
             "width",
             "success",
+            "collides",
             "median iterations",
             "median time",
             if axes.is_empty() { "" } else { "  config" }
         );
         for r in &rows {
             println!(
-                "  {:<14} {:<9} {:>6} {:>7.0}% {:>18} {:>10.1}ms{}",
+                "  {:<14} {:<9} {:>6} {:>7.0}% {:>8.0}% {:>18} {:>10.1}ms{}",
                 r.planner,
                 r.sampler,
                 r.width,
                 100.0 * r.success_rate,
+                100.0 * r.collides_rate,
                 r.iterations_median.map_or("-".into(), |m| format!("{m:.0}")),
                 1e3 * r.seconds_median,
                 if r.config.is_empty() { String::new() } else { format!("  {}", r.config) }

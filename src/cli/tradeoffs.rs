@@ -84,9 +84,11 @@ pub fn run(args: &TradeoffsArgs) -> anyhow::Result<u8> {
     println!("|---|---|---|---|---|---|---|");
     for (m, s) in &table {
         println!(
-            "| {m} | {} | {:.0}% | {} | {} | {} | {} |",
+            "| {m} | {} | {:.0}%{} | {} | {} | {} | {} |",
             s.config,
             100.0 * s.success_rate,
+            // A run whose path collides is a failure; say how many, where there are any.
+            if s.collides_rate > 0.0 { format!(" ({:.0}% collide)", 100.0 * s.collides_rate) } else { String::new() },
             s.first_seconds_median.map_or("-".into(), |v| format!("{:.2}", v * 1e3)),
             s.first_iteration_median.map_or("-".into(), |v| format!("{v:.0}")),
             f2(s.shortcut_length_median),

@@ -101,6 +101,9 @@ for (const [index, recording] of recordings.entries()) {
         // rrtrace replan: every cycle and collision drawn at the last iteration.
         assert.equal(state.drawn.replan, events.filter(e => e.kind === "replan_cycle").length, "replanning cycles drawn");
         assert.equal(state.drawn.collisions, events.filter(e => e.kind === "robot_collided").length, "collisions drawn");
+        // A run whose check was not certified: every segment the certified re-check rejects.
+        const colliding = events.filter(e => e.kind === "path_checked").reduce((n, e) => n + e.colliding.length, 0);
+        assert.equal(state.drawn.pathCollisions, colliding, "colliding path segments drawn");
       }
       const title = await page.locator("#events-title").textContent();
       assert.equal(title, `Events of iteration ${k} (${events.filter(e => e.iteration === k).length})`);

@@ -125,6 +125,7 @@ fn validate_file(path: &std::path::Path, every: u32) -> (u64, u64, u64) {
                         let step = match kind.as_str() {
                             "shortcut_attempt" => ev["attempt"].as_u64().unwrap(),
                             "shortcut_finished" => ev["tries"].as_u64().unwrap() + 1,
+                            "timed_trajectory" | "path_checked" => ev["step"].as_u64().unwrap(),
                             _ => 0,
                         };
                         assert_eq!(header.log_time, it * 1_000_000 + step * 1_000, "{kind}");

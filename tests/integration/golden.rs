@@ -59,7 +59,10 @@ fn every_committed_recording_has_a_golden_test() {
 fn check(name: &str, map: &str, extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let (out, mcap, rrd) = plan_into(dir.path(), name, map, extra);
-    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    // The coarse discrete check's path goes through the wall: the certified re-check says so
+    // (exit 4, `path_collides`), and the recording is still written.
+    let want = if extra.contains(&"discrete") { 4 } else { 0 };
+    assert_eq!(out.status.code(), Some(want), "{}", show(&out));
     let golden_mcap = root().join("recordings").join(format!("{name}.mcap"));
     let golden_rrd = root().join("recordings").join(format!("{name}.rrd"));
     if blessing() {

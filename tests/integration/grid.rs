@@ -50,6 +50,7 @@ fn a_grid_over_a_sampler_and_an_edge_check_runs_each_valid_cell_and_lists_the_ot
     assert!(!lines[0].iter().any(|h| h == "gamma" || h == "prm_nodes"), "no planner here has them: {lines:?}");
     let tail = [
         "solved",
+        "path_collides",
         "iterations",
         "nodes",
         "path_length",
@@ -58,6 +59,7 @@ fn a_grid_over_a_sampler_and_an_edge_check_runs_each_valid_cell_and_lists_the_ot
         "first_iteration",
         "first_seconds",
         "best_cost",
+        "min_clearance",
     ];
     assert_eq!(lines[0][lines[0].len() - tail.len()..], tail);
     assert_eq!(lines.len(), 1 + 2 * 3);

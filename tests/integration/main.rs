@@ -34,3 +34,4 @@ mod robots;
 mod samplers;
 mod spec;
 mod timing;
+mod trust;

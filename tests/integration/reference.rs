@@ -211,7 +211,7 @@ fn bench_writes_runs_and_plots() {
     assert!(header.starts_with("config,planner,seed,rng,step,goal_bias,"), "{header}");
     assert!(
         header.ends_with(
-            ",solved,iterations,nodes,path_length,shortcut_length,seconds,first_iteration,first_seconds,best_cost"
+            ",solved,path_collides,iterations,nodes,path_length,shortcut_length,seconds,first_iteration,first_seconds,best_cost,min_clearance"
         ),
         "{header}"
     );

@@ -48,6 +48,8 @@ pub mod palette {
     pub const REJECTED_NOW: [f64; 4] = [1.0, 0.1, 0.1, 1.0];
     /// An accepted edge that passes through an obstacle (edge tunnelling).
     pub const TUNNEL: [f64; 4] = [0.85, 0.0, 0.25, 1.0];
+    /// A segment of a final path that the certified check finds colliding (`path_checked`).
+    pub const PATH_COLLIDES: [f64; 4] = [0.75, 0.0, 0.85, 1.0];
     /// The current sample.
     pub const SAMPLE: [f64; 4] = [1.0, 0.75, 0.0, 1.0];
     /// The nearest node.

@@ -150,8 +150,14 @@ pub struct RunRow {
     pub config: usize,
     /// The seed.
     pub seed: u64,
-    /// Whether a path was found.
+    /// Whether the problem was solved: a path was found and the certified checker finds
+    /// none of the run's paths colliding.
     pub solved: bool,
+    /// A path was found, but the certified checker finds it colliding (the run's own check
+    /// was not certified): counted as a failure.
+    pub path_collides: bool,
+    /// The final path's smallest clearance (solved runs and colliding ones: 0).
+    pub min_clearance: Option<f64>,
     /// Iterations used (the budget when unsolved).
     pub iterations: u64,
     /// Nodes in the tree.
@@ -192,8 +198,10 @@ pub struct Summary {
     pub config: String,
     /// Runs.
     pub runs: usize,
-    /// Solved runs / runs.
+    /// Solved runs / runs (a run whose path collides is not solved).
     pub success_rate: f64,
+    /// Runs whose path the certified checker finds colliding / runs.
+    pub collides_rate: f64,
     /// Median iterations over all runs (unsolved runs count at the budget).
     pub iterations_median: f64,
     /// Fewest iterations.
@@ -238,6 +246,11 @@ pub fn summarise(config: &Config, index: usize, rows: &[RunRow]) -> Summary {
         config: config.name(),
         runs: rows.len(),
         success_rate: if rows.is_empty() { 0.0 } else { solved.len() as f64 / rows.len() as f64 },
+        collides_rate: if rows.is_empty() {
+            0.0
+        } else {
+            rows.iter().filter(|r| r.path_collides).count() as f64 / rows.len() as f64
+        },
         iterations_median: median(&its).unwrap_or(0.0),
         iterations_min: rows.iter().map(|r| r.iterations).min().unwrap_or(0),
         iterations_max: rows.iter().map(|r| r.iterations).max().unwrap_or(0),
@@ -289,7 +302,9 @@ pub fn run_grid(
                         let row = execute_in(&scenarios[c], &spec, &mut ()).map(|out| RunRow {
                             config: c,
                             seed,
-                            solved: out.result.path().is_some(),
+                            solved: out.solved(),
+                            path_collides: out.path_collides(),
+                            min_clearance: out.min_clearance,
                             iterations: out.result.iterations,
                             nodes: out.result.nodes,
                             path_length: out.path_length(),
@@ -341,6 +356,7 @@ fn opt<T: ToString>(v: Option<T>) -> String {
 /// The per-run columns after `config`, `seed` and the grid's axes.
 pub const RUN_COLUMNS: &[RunColumn] = &[
     ("solved", |r| r.solved.to_string()),
+    ("path_collides", |r| r.path_collides.to_string()),
     ("iterations", |r| r.iterations.to_string()),
     ("nodes", |r| r.nodes.to_string()),
     ("path_length", |r| opt(r.path_length)),
@@ -349,6 +365,7 @@ pub const RUN_COLUMNS: &[RunColumn] = &[
     ("first_iteration", |r| opt(r.first_iteration)),
     ("first_seconds", |r| opt(r.first_seconds)),
     ("best_cost", |r| opt(r.best_cost)),
+    ("min_clearance", |r| opt(r.min_clearance)),
 ];
 
 /// A CSV field: quoted when it holds a comma, a quote or a line break.

@@ -448,9 +448,33 @@ pub struct RunOutput {
     pub planning_seconds: f64,
     /// The smoothed, time-parameterised solution (`--v-max`, `--a-max`).
     pub trajectory: Option<crate::postprocess::timing::Blended>,
+    /// The certified checker's verdict on each path the run produced, when its own edge
+    /// check was not certified (empty otherwise): the `path_checked` events it recorded.
+    pub certified: Vec<crate::event::PathChecked>,
+    /// The final path's smallest clearance (the shortcut path when there is one), for every
+    /// solved run (see [`crate::event::PathChecked::min_clearance`]).
+    pub min_clearance: Option<f64>,
 }
 
 impl RunOutput {
+    /// Whether the certified checker found a segment of one of the run's paths colliding:
+    /// the run did not solve the problem, whatever its planner believed.
+    pub fn path_collides(&self) -> bool {
+        self.certified.iter().any(|c| !c.colliding.is_empty())
+    }
+    /// Whether the run solved the problem: a path, and none the certified checker rejects.
+    pub fn solved(&self) -> bool {
+        self.result.path().is_some() && !self.path_collides()
+    }
+    /// The run's outcome as `plan`, `inspect` and `bench` name it: the planner's, except
+    /// `path_collides` for a solved run whose path the certified checker rejects.
+    pub fn outcome_name(&self) -> &'static str {
+        if self.path_collides() {
+            PATH_COLLIDES
+        } else {
+            self.result.outcome.kind().name()
+        }
+    }
     /// Raw path length.
     pub fn path_length(&self) -> Option<f64> {
         self.path_length
@@ -490,15 +514,100 @@ pub fn execute_in<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mu
     if spec.kind() == PlannerKind::Astar {
         let mut out = grid_astar(scenario, spec, sink)?;
         time_parameterise(scenario, spec, &mut out, sink)?;
+        certify_paths(scenario, spec, &mut out, sink);
         return Ok(out);
     }
     if spec.kind() == PlannerKind::KinoRrt {
+        // Not re-checked: its path's nodes are joined by simulated arcs, not by the straight
+        // local paths a re-check would follow (each arc piece was checked by the run's check).
         return kino_rrt(scenario, spec, sink);
     }
     check_supported(scenario, spec)?;
     let mut out = crate::with_problem!(scenario, |space, checker| run_in(&space, &checker, map, spec, sink))?;
     time_parameterise(scenario, spec, &mut out, sink)?;
+    certify_paths(scenario, spec, &mut out, sink);
     Ok(out)
+}
+
+/// The outcome of a solved run whose path the certified checker rejects (not an
+/// [`crate::event::OutcomeKind`]: `finished` records the planner's own verdict, and the
+/// `path_checked` events after it the certified one).
+pub const PATH_COLLIDES: &str = "path_collides";
+
+/// The certified checker goes over the run's paths: for a run whose check is not certified,
+/// each path (the planner's, the shortcut, every other roadmap query's), segment by segment,
+/// recorded as a `path_checked` event; for every solved run, the final path's smallest
+/// clearance.
+fn certify_paths<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, out: &mut RunOutput, sink: &mut S) {
+    use crate::event::{CheckedPath, PathChecked, PathCollision};
+    let recheck = scenario.mode != crate::collision::EdgeMode::Certified;
+    let mut paths: Vec<(CheckedPath, u32, &[Vec<f64>])> = Vec::new();
+    if recheck {
+        if let Some(p) = out.result.path() {
+            paths.push((CheckedPath::Planner, 0, p));
+        }
+        if let Some(p) = &out.shortcut_path {
+            paths.push((CheckedPath::Shortcut, 0, p.as_slice()));
+        }
+        for (k, q) in out.result.queries.iter().enumerate().skip(1) {
+            if let Some(p) = &q.path {
+                paths.push((CheckedPath::Query, k as u32, p.as_slice()));
+            }
+        }
+    }
+    let final_path = out.shortcut_path.as_deref().or(out.result.path());
+    let rebuilt;
+    let certified = if recheck {
+        rebuilt = scenario.recertified();
+        &rebuilt
+    } else {
+        scenario
+    };
+    let (checked, min_clearance) = crate::with_problem!(certified, |space, checker| {
+        let states =
+            |p: &[Vec<f64>]| -> Option<Vec<_>> { p.iter().map(|q| crate::space::State::from_coords(q)).collect() };
+        let clearance = |p: &[_]| {
+            p.windows(2)
+                .filter_map(|w| checker.motion_clearance(&w[0], &w[1]))
+                .fold(crate::collision::CLEARANCE_CUTOFF, f64::min)
+        };
+        let mut checked = Vec::new();
+        for (k, (which, query, p)) in paths.iter().enumerate() {
+            let Some(qs) = states(p) else { continue };
+            let colliding: Vec<PathCollision> = qs
+                .windows(2)
+                .enumerate()
+                .filter(|(_, w)| !checker.motion_free(&w[0], &w[1]))
+                .map(|(i, w)| {
+                    let hit = checker.first_collision(&w[0], &w[1]);
+                    PathCollision {
+                        segment: i as u32,
+                        obstacle: hit.and_then(|h| h.obstacle),
+                        contact: hit.and_then(|h| h.contact),
+                    }
+                })
+                .collect();
+            checked.push(PathChecked {
+                iteration: out.result.iterations,
+                step: spec.effective_shortcut() + 3 + k as u32,
+                path: *which,
+                query: *query,
+                segments: qs.len().saturating_sub(1) as u32,
+                min_clearance: if colliding.is_empty() { clearance(&qs) } else { 0.0 },
+                colliding,
+            });
+        }
+        let min_clearance = final_path.and_then(states).map(|qs| clearance(&qs));
+        for c in &checked {
+            let event: crate::event::Event<Vec<f64>> = crate::event::Event::PathChecked(c.clone());
+            if crate::planner::recording_on::<Vec<f64>, S>(sink) {
+                EventSink::<Vec<f64>>::record(sink, &event);
+            }
+        }
+        (checked, min_clearance)
+    });
+    out.certified = checked;
+    out.min_clearance = min_clearance;
 }
 
 /// The most samples a time-parameterised trajectory records (its `dt` grows to stay within).
@@ -731,6 +840,8 @@ fn grid_astar<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S)
         shortcut_length,
         planning_seconds,
         trajectory: None,
+        certified: Vec::new(),
+        min_clearance: None,
     })
 }
 
@@ -778,6 +889,8 @@ fn kino_rrt<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, sink: &mut S) -
         shortcut_length: None,
         planning_seconds,
         trajectory: None,
+        certified: Vec::new(),
+        min_clearance: None,
     })
 }
 
@@ -884,5 +997,7 @@ where
         shortcut_length,
         planning_seconds,
         trajectory: None,
+        certified: Vec::new(),
+        min_clearance: None,
     })
 }

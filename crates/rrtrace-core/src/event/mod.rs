@@ -682,6 +682,55 @@ pub struct RobotCollided<Q> {
     pub baseline: bool,
 }
 
+/// Which path of a run the certified checker went over (`path_checked`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CheckedPath {
+    /// The planner's path (`finished`'s).
+    Planner,
+    /// The shortcut path (`shortcut_finished`'s).
+    Shortcut,
+    /// A roadmap query's path (`query_result`'s, by `query`; query 0's is also `finished`'s).
+    Query,
+}
+
+/// A segment of a checked path that the certified checker finds colliding.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PathCollision {
+    /// The segment: from waypoint `segment` to waypoint `segment + 1`.
+    pub segment: u32,
+    /// The obstacle it first touches (`None`: the robot meets itself, or not known).
+    pub obstacle: Option<u32>,
+    /// The robot's reference point where it first touches.
+    pub contact: Option<[f64; 2]>,
+}
+
+/// After a run whose edge check is not certified (`--edge-check discrete` or `derived`), the
+/// certified checker went over one of the paths it produced, segment by segment. Any
+/// `colliding` segment means the run did not solve the problem, whatever `finished` says
+/// (the planner believed its own check): `inspect`, `plan`'s exit code and `bench` report it
+/// as `path_collides`. On the shortcut timeline, after the shortcut's and the timed
+/// trajectory's steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PathChecked {
+    /// The run's last iteration.
+    pub iteration: u64,
+    /// Position on the shortcut timeline.
+    pub step: u32,
+    /// Which path.
+    pub path: CheckedPath,
+    /// The query, for a roadmap query's path (0 otherwise).
+    pub query: u32,
+    /// Segments checked (waypoints less one).
+    pub segments: u32,
+    /// The segments that collide, in path order.
+    pub colliding: Vec<PathCollision>,
+    /// The smallest clearance found along the path (workspace units; 0 where it touches): the
+    /// robot's distance to the nearest obstacle at the states the certified check visited
+    /// (for a point or a disc, exactly along each segment).
+    pub min_clearance: f64,
+}
+
 /// `rrtrace replan` ended: reached the goal, or ran out of simulated time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ReplanFinished {
@@ -991,6 +1040,8 @@ events! {
     RobotCollided(RobotCollided<Q>) = "robot_collided";
     /// See [`ReplanFinished`].
     ReplanFinished(ReplanFinished) = "replan_finished";
+    /// See [`PathChecked`].
+    PathChecked(PathChecked) = "path_checked";
 }
 
 impl EventKind {
@@ -1195,6 +1246,7 @@ impl<Q> Event<Q> {
             Event::ShortcutAttempt(e) => Some(e.attempt),
             Event::ShortcutFinished(e) => Some(e.tries + 1),
             Event::TimedTrajectory(e) => Some(e.step),
+            Event::PathChecked(e) => Some(e.step),
             _ => None,
         }
     }
@@ -1262,7 +1314,9 @@ mod tests {
         assert_eq!(EventKind::RunStarted.batch_field(), 1);
         assert_eq!(EventKind::Sample.batch_field(), 2);
         assert_eq!(EventKind::NodeAdded.batch_field(), 7);
-        assert_eq!(EventKind::ReplanFinished.batch_field(), EventKind::ALL.len() as u32);
+        // New kinds go at the end: the ones before keep their numbers.
+        assert_eq!(EventKind::ReplanFinished.batch_field(), 38);
+        assert_eq!(EventKind::PathChecked.batch_field(), EventKind::ALL.len() as u32);
         for &k in EventKind::ALL {
             assert_eq!(EventKind::from_batch_field(k.batch_field()), Some(k));
             // `CountingSink` indexes by discriminant: it must be the position in ALL.

@@ -293,6 +293,7 @@ impl Validator {
                 self.node("goal_node", q.goal_node)?;
                 self.path("path", &q.path, any_list)?;
             }
+            Event::PathChecked(p) => self.path_checked(p, any_list)?,
         }
         Ok(())
     }
@@ -464,6 +465,37 @@ impl Validator {
         Ok(())
     }
 
+    /// The rules of `path_checked`: no more segments than a path of the file can have, each
+    /// colliding segment one of them, in order, with a finite contact.
+    fn path_checked(&mut self, p: &crate::event::PathChecked, any_list: u64) -> Result<(), Violation> {
+        if u64::from(p.segments) > any_list {
+            return Err(bad(
+                "segments",
+                format!("{} segments, more than the {any_list} the file can account for", p.segments),
+            ));
+        }
+        if p.colliding.len() > p.segments as usize {
+            return Err(bad("colliding", format!("lists {} segments of {}", p.colliding.len(), p.segments)));
+        }
+        let mut previous = None;
+        for (k, c) in p.colliding.iter().enumerate() {
+            if c.segment >= p.segments || previous.is_some_and(|s| c.segment <= s) {
+                return Err(bad(
+                    format!("colliding[{k}].segment"),
+                    format!("{} is not a later segment of {}", c.segment, p.segments),
+                ));
+            }
+            previous = Some(c.segment);
+            if let Some(at) = c.contact {
+                self.point(&format!("colliding[{k}].contact"), &at)?;
+            }
+        }
+        if p.min_clearance.is_nan() || p.min_clearance < 0.0 {
+            return Err(bad("min_clearance", format!("{} is not a clearance (a number >= 0)", p.min_clearance)));
+        }
+        Ok(())
+    }
+
     /// The rules of `controls_sampled`.
     fn controls_sampled(&mut self, c: &crate::event::ControlsSampled<Vec<f64>>) -> Result<(), Violation> {
         self.node("from", c.from)?;
@@ -557,6 +589,34 @@ mod tests {
         assert_eq!(v.check(&add(1, 1, Some(0), vec![0.5])).unwrap_err().field, "state");
         assert_eq!(v.check(&add(1, 1, Some(0), vec![0.5, f64::INFINITY])).unwrap_err().field, "state[1]");
         assert_eq!(v.check(&add(999, 1, Some(0), vec![0.5, 0.0])).unwrap_err().field, "iteration");
+    }
+
+    #[test]
+    fn a_path_check_lists_only_segments_the_file_can_have() {
+        use crate::event::{CheckedPath, Finished, OutcomeKind, PathChecked, PathCollision};
+        let mut v = Validator::new(&header());
+        v.check(&started()).unwrap();
+        v.check(&add(0, 0, None, vec![0.0, 0.0])).unwrap();
+        let path = vec![vec![0.0, 0.0], vec![1.0, 1.0]];
+        let finished = Finished { iteration: 0, outcome: OutcomeKind::Solved, nodes: 1, path, path_length: Some(1.4) };
+        v.check(&Event::Finished(finished)).unwrap();
+        let hit = |segment| PathCollision { segment, obstacle: Some(0), contact: Some([0.5, 0.5]) };
+        let check = |segments, colliding, min_clearance| {
+            Event::PathChecked(PathChecked {
+                iteration: 0,
+                step: 3,
+                path: CheckedPath::Planner,
+                query: 0,
+                segments,
+                colliding,
+                min_clearance,
+            })
+        };
+        v.check(&check(1, vec![hit(0)], 0.0)).unwrap();
+        assert_eq!(v.clone().check(&check(4_000_000_000, vec![], 0.0)).unwrap_err().field, "segments");
+        assert_eq!(v.clone().check(&check(2, vec![hit(1), hit(0)], 0.0)).unwrap_err().field, "colliding[1].segment");
+        assert_eq!(v.clone().check(&check(1, vec![hit(5)], 0.0)).unwrap_err().field, "colliding[0].segment");
+        assert_eq!(v.clone().check(&check(1, vec![], f64::NAN)).unwrap_err().field, "min_clearance");
     }
 
     #[test]

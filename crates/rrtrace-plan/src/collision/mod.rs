@@ -10,7 +10,7 @@ mod world;
 
 pub use robots::{
     derived_step, obstacle_feature, polygon_width, ArmRobot, Body, CarBody, DiskRobot, EdgeMode, PolygonRobot,
-    RobotChecker, CONTACT_TOLERANCE, MAX_ADVANCEMENT_STEPS, MAX_DISCRETE_STEPS,
+    RobotChecker, CLEARANCE_CUTOFF, CONTACT_TOLERANCE, MAX_ADVANCEMENT_STEPS, MAX_DISCRETE_STEPS,
 };
 pub use world::{ObstacleWorld, PointRobot};
 
@@ -41,6 +41,11 @@ pub trait MotionChecker<Q> {
         } else {
             Some(self.first_collision(q, q).unwrap_or(Collision { obstacle: None, contact: None }))
         }
+    }
+    /// The smallest clearance along the motion `a`-`b` (0 where it touches), when this checker
+    /// can measure one; `None` when it cannot.
+    fn motion_clearance(&self, _a: &Q, _b: &Q) -> Option<f64> {
+        None
     }
     /// Whether the local path a planner steered along is collision-free: `from`, then each
     /// state of `steered.via`, then `steered.state`, each consecutive pair a motion.
@@ -87,6 +92,9 @@ impl<Q, C: MotionChecker<Q>> MotionChecker<Q> for CountingChecker<'_, C> {
     }
     fn first_collision(&self, a: &Q, b: &Q) -> Option<Collision> {
         self.inner.first_collision(a, b)
+    }
+    fn motion_clearance(&self, a: &Q, b: &Q) -> Option<f64> {
+        self.inner.motion_clearance(a, b)
     }
     fn steered_free(&self, from: &Q, steered: &crate::space::Steered<Q>) -> bool {
         self.motions.set(self.motions.get() + 1 + steered.via.len() as u64);

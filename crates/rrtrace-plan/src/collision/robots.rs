@@ -23,6 +23,10 @@ pub const CONTACT_TOLERANCE: f64 = 1e-9;
 /// Steps after which conservative advancement gives up and reports a collision.
 pub const MAX_ADVANCEMENT_STEPS: usize = 10_000;
 
+/// Clearances reported along a path are measured up to this far (workspace units); a farther
+/// obstacle reports this.
+pub const CLEARANCE_CUTOFF: f64 = 1e3;
+
 /// The most states a discrete or derived check looks at on one edge (a resolution or an
 /// obstacle feature from a file cannot make one edge check take unbounded time).
 pub const MAX_DISCRETE_STEPS: f64 = 100_000.0;
@@ -63,6 +67,11 @@ pub trait Body<Q> {
     fn exact_first_collision(&self, _a: &Q, _b: &Q) -> Option<Option<Collision>> {
         None
     }
+    /// The exact smallest clearance along the motion `a`-`b` (below `cutoff`; else
+    /// `cutoff`), when the body has one.
+    fn exact_motion_clearance(&self, _a: &Q, _b: &Q, _cutoff: f64) -> Option<f64> {
+        None
+    }
 }
 
 fn v(p: [f64; 2]) -> Vector {
@@ -90,6 +99,10 @@ impl Body<[f64; 2]> for PointRobot<'_> {
     }
     fn exact_first_collision(&self, a: &[f64; 2], b: &[f64; 2]) -> Option<Option<Collision>> {
         Some(self.world.segment_first_hit(*a, *b))
+    }
+    fn exact_motion_clearance(&self, a: &[f64; 2], b: &[f64; 2], cutoff: f64) -> Option<f64> {
+        let segment = Capsule::new(v(*a), v(*b), 0.0);
+        Some(self.world.shape_clearance(&segment, &Pose::IDENTITY, *a, cutoff).0)
     }
 }
 
@@ -121,6 +134,11 @@ impl Body<[f64; 2]> for DiskRobot<'_> {
     fn exact_motion_free(&self, a: &[f64; 2], b: &[f64; 2]) -> Option<bool> {
         let capsule = Capsule::new(v(*a), v(*b), self.radius);
         Some(self.world.shape_free(&capsule, &Pose::IDENTITY, *a))
+    }
+    /// The capsule's distance to the obstacles is the disc's smallest clearance along the way.
+    fn exact_motion_clearance(&self, a: &[f64; 2], b: &[f64; 2], cutoff: f64) -> Option<f64> {
+        let capsule = Capsule::new(v(*a), v(*b), self.radius);
+        Some(self.world.shape_clearance(&capsule, &Pose::IDENTITY, *a, cutoff).0)
     }
 }
 
@@ -475,6 +493,28 @@ impl<Sp: StateSpace, B: Body<Sp::State>> RobotChecker<'_, Sp, B> {
         Some((t, last))
     }
 
+    /// The smallest clearance at the states conservative advancement visits along `a`-`b`
+    /// (0 once it touches): exact for bodies with an exact test (a point, a disc), else the
+    /// clearance measured at each visited state, which only bounds the minimum between them
+    /// from above. Clearances are measured up to `cutoff`.
+    pub fn swept_clearance(&self, a: &Sp::State, b: &Sp::State, cutoff: f64) -> f64 {
+        if let Some(c) = self.body.exact_motion_clearance(a, b, cutoff) {
+            return c.max(0.0);
+        }
+        let mut t = 0.0f64;
+        let mut least = cutoff;
+        for _ in 0..MAX_ADVANCEMENT_STEPS {
+            let q = self.space.interpolate(a, b, t);
+            let (dt, c, _) = self.body.safe_step(&q, a, b, t);
+            least = least.min(self.body.clearance(&q, cutoff).0.min(c.max(0.0)));
+            if c <= CONTACT_TOLERANCE || t >= 1.0 {
+                break;
+            }
+            t = (t + dt).min(1.0);
+        }
+        least.max(0.0)
+    }
+
     /// The parameters of the states a discrete or derived check looks at (`k / n`).
     fn discrete_steps(&self, a: &Sp::State, b: &Sp::State) -> Option<u64> {
         let n = match self.mode {
@@ -543,6 +583,10 @@ impl<Sp: StateSpace, B: Body<Sp::State>> MotionChecker<Sp::State> for RobotCheck
 
     fn state_collision(&self, q: &Sp::State) -> Option<Collision> {
         self.body.collision_at(q)
+    }
+
+    fn motion_clearance(&self, a: &Sp::State, b: &Sp::State) -> Option<f64> {
+        Some(self.swept_clearance(a, b, CLEARANCE_CUTOFF))
     }
 
     fn motion_free(&self, a: &Sp::State, b: &Sp::State) -> bool {

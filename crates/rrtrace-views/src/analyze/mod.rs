@@ -7,7 +7,7 @@ pub mod region;
 mod snapshot;
 pub mod voronoi;
 
-pub use snapshot::{CurrentStep, SamplerCost, SnapNode, Snapshot, TunnelEdge};
+pub use snapshot::{CollidingSegment, CurrentStep, SamplerCost, SnapNode, Snapshot, TunnelEdge};
 
 use crate::event::{Event, EventKind, OutcomeKind};
 use crate::read::{replay, Recording, TreeState};
@@ -49,6 +49,34 @@ pub struct RecordingSummary {
     pub lazy: Option<[u64; 3]>,
     /// `rrtrace replan`: how it ended, and the cycles that were stale.
     pub replan: Option<(crate::event::ReplanFinished, u32)>,
+    /// Runs whose check was not certified: what the certified checker found going over
+    /// their paths (`path_checked`), when the recording holds any.
+    pub path_checks: Option<PathChecks>,
+}
+
+/// What the `path_checked` events of a recording say.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct PathChecks {
+    /// Paths checked.
+    pub paths: u64,
+    /// Of those, paths with a colliding segment.
+    pub colliding_paths: u64,
+    /// Colliding segments over all paths.
+    pub colliding_segments: u64,
+    /// The first colliding segments, up to [`PathChecks::LISTED`]: (path, query, segment).
+    pub first: Vec<(crate::event::CheckedPath, u32, crate::event::PathCollision)>,
+    /// The smallest clearance over the paths.
+    pub min_clearance: Option<f64>,
+}
+
+impl PathChecks {
+    /// How many colliding segments the summary lists.
+    pub const LISTED: usize = 8;
+
+    /// Whether a checked path collides: the run did not solve the problem.
+    pub fn collides(&self) -> bool {
+        self.colliding_paths > 0
+    }
 }
 
 /// Metric regret over a recording (kinodynamic RRT's `metric_regret`).
@@ -78,6 +106,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
     let mut sampler: Option<SamplerCost> = None;
     let mut timed = None;
     let (mut replan, mut stale) = (None, 0u32);
+    let mut path_checks: Option<PathChecks> = None;
     let mut count = |e: &Event<Vec<f64>>, _: &TreeState| {
         if let Some(n) = by_kind.get_mut(e.kind() as usize) {
             *n += 1;
@@ -90,6 +119,15 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
             Event::TimedTrajectory(t) => timed = Some((t.duration, t.stop_and_go_duration)),
             Event::ReplanCycle(c) => stale += u32::from(c.stale),
             Event::ReplanFinished(f) => replan = Some(f.clone()),
+            Event::PathChecked(p) => {
+                let c = path_checks.get_or_insert_with(PathChecks::default);
+                c.paths += 1;
+                c.colliding_paths += u64::from(!p.colliding.is_empty());
+                c.colliding_segments += p.colliding.len() as u64;
+                let room = PathChecks::LISTED.saturating_sub(c.first.len());
+                c.first.extend(p.colliding.iter().take(room).map(|s| (p.path, p.query, s.clone())));
+                c.min_clearance = Some(c.min_clearance.map_or(p.min_clearance, |m| m.min(p.min_clearance)));
+            }
             Event::SamplerTries(t) => {
                 let c =
                     sampler.get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
@@ -144,6 +182,7 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         timed,
         lazy,
         replan: replan.map(|f| (f, stale)),
+        path_checks,
     }
 }
 

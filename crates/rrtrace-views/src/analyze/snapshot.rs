@@ -10,6 +10,9 @@ use crate::scenario::View;
 /// An edge that passes through an obstacle, as drawn: its ends and where it crosses.
 pub type TunnelEdge = ([[f64; 2]; 2], [f64; 2]);
 
+/// A path segment the certified re-check rejects, as drawn, with where it first touches.
+pub type CollidingSegment = ([[f64; 2]; 2], Option<[f64; 2]>);
+
 /// A rejected edge as drawn: from, to, and the contact point when known.
 pub type RejectedEdge = ([f64; 2], [f64; 2], Option<[f64; 2]>);
 
@@ -157,6 +160,9 @@ pub struct Snapshot {
     pub collisions: Vec<([f64; 2], bool)>,
     /// How replanning ended, once recorded.
     pub replan_end: Option<crate::event::ReplanFinished>,
+    /// Segments of the run's paths that the certified check finds colliding
+    /// (`path_checked`), as drawn, with where each first touches.
+    pub path_collisions: Vec<CollidingSegment>,
 }
 
 impl Snapshot {
@@ -291,8 +297,32 @@ impl Snapshot {
                 self.query_paths.push(path);
             }
             Event::CellExpanded(c) => self.expanded.push(c.at),
+            Event::PathChecked(p) => self.path_checked(p),
             _ => {}
         }
+    }
+
+    /// What `path_checked` draws: each colliding segment of the path it names.
+    fn path_checked(&mut self, p: &crate::event::PathChecked) {
+        use crate::event::CheckedPath;
+        let path = match p.path {
+            // The planner's path as `finished` recorded it (the drawn path may be a trajectory).
+            CheckedPath::Planner => self.query_paths.first().filter(|q| !q.is_empty()).unwrap_or(&self.path),
+            CheckedPath::Shortcut => &self.shortcut,
+            CheckedPath::Query => match self.query_paths.get(p.query as usize) {
+                Some(q) => q,
+                None => return,
+            },
+        };
+        let drawn: Vec<_> = p
+            .colliding
+            .iter()
+            .filter_map(|c| {
+                let i = c.segment as usize;
+                Some(([*path.get(i)?, *path.get(i + 1)?], c.contact))
+            })
+            .collect();
+        self.path_collisions.extend(drawn);
     }
 
     /// What `node_added` draws: the node's position, and the trajectory into it.

@@ -6,7 +6,7 @@
 const COLORS = {
   obstacle: "#5a6170", goal: "rgba(245,160,90,0.45)", start: "#1fa344", tree: "#3d85e0",
   goalTree: "#e8891c", rejected: "rgba(220,40,40,0.35)", sample: "#e0b000", path: "#1ec34a",
-  shortcut: "#18b8d0", current: "#8e3bd6", selected: "#d6249f", motionOk: "rgba(90,100,120,0.25)",
+  shortcut: "#18b8d0", pathCollides: "#bf00d9", current: "#8e3bd6", selected: "#d6249f", motionOk: "rgba(90,100,120,0.25)",
   motionBad: "rgba(220,40,40,0.6)", roadmap: "rgba(61,133,224,0.55)", cell: "rgba(120,170,240,0.35)",
   ellipse: "rgba(142,59,214,0.8)", pruned: "rgba(150,150,150,0.5)", current_bg: "rgba(142,59,214,0.15)",
   samplerReject: "rgba(115,115,128,0.8)", timed: "#bf1abf", moving: "140,89,38", robot: "#0d73d9",
@@ -62,7 +62,7 @@ class Model {
     this.path = []; this.shortcut = []; this.queryPaths = []; this.ellipse = null; this.best = null;
     this.start = null; this.goal = null; this.outcome = null;
     this.samplerRejects = []; this.lazyRemoved = []; this.timed = [];
-    this.replan = []; this.collisions = []; this.replanEnd = null;
+    this.replan = []; this.collisions = []; this.replanEnd = null; this.pathChecks = []; this.queryByIndex = new Map();
   }
   apply(e) {
     switch (e.kind) {
@@ -100,7 +100,9 @@ class Model {
       case "ellipse_changed": this.ellipse = e; break;
       case "best_cost": this.best = e.cost; break;
       case "goal_reached": this.best = this.best === null ? e.cost : this.best; break;
-      case "query_result": if (e.found) this.queryPaths.push(xyOf(e, "path")); break;
+      case "query_result":
+        if (e.found) { this.queryPaths.push(xyOf(e, "path")); this.queryByIndex.set(e.query, xyOf(e, "path") || []); }
+        break;
       case "finished": this.path = xyOf(e, "path") || []; this.outcome = e.outcome; break;
       case "shortcut_finished": this.shortcut = xyOf(e, "path") || []; break;
       case "sampler_tries":
@@ -111,6 +113,7 @@ class Model {
       case "replan_cycle": this.replan.push(e); break;
       case "robot_collided": if (finitePoint(e.robot)) this.collisions.push([e.robot, e.baseline]); break;
       case "replan_finished": this.replanEnd = e; break;
+      case "path_checked": this.pathChecks.push(e); break;
     }
   }
   // Replays to iteration k: forward from where it stands, or from the start to go back.
@@ -211,7 +214,7 @@ function start(page, meta, model) {
   }
 
   // What the last draw put on the canvas (for tests and the status line).
-  const drawn = { nodes: 0, edges: 0, rejected: 0, samples: 0, motions: 0, cells: 0, path: 0, replan: 0, collisions: 0 };
+  const drawn = { nodes: 0, edges: 0, rejected: 0, samples: 0, motions: 0, cells: 0, path: 0, replan: 0, collisions: 0, pathCollisions: 0 };
 
   function draw() {
     const t0 = performance.now();
@@ -303,6 +306,18 @@ function start(page, meta, model) {
       if (m.shortcut.length >= 2) { ctx.strokeStyle = COLORS.shortcut; ctx.lineWidth = 2.5; ctx.beginPath(); polyline(m.shortcut, false); ctx.stroke(); }
       if (m.timed.length >= 2) { ctx.strokeStyle = COLORS.timed; ctx.lineWidth = 1.8; ctx.beginPath(); polyline(m.timed, false); ctx.stroke(); }
       if (m.replan.length) drawReplanning(m);
+      // Segments the certified re-check rejects (a run whose own check was not certified).
+      drawn.pathCollisions = 0;
+      for (const c of m.pathChecks) {
+        const path = c.path === "shortcut" ? m.shortcut : c.path === "query" ? (m.queryByIndex.get(c.query) || []) : m.path;
+        for (const s of c.colliding || []) {
+          const a = path[s.segment], b = path[s.segment + 1];
+          if (!finitePoint(a) || !finitePoint(b)) continue;
+          ctx.strokeStyle = COLORS.pathCollides; ctx.lineWidth = 4; ctx.beginPath(); polyline([a, b], false); ctx.stroke();
+          if (finitePoint(s.contact)) ring(s.contact, 7, COLORS.pathCollides, 2.5);
+          drawn.pathCollisions++;
+        }
+      }
     }
     if (finitePoint(startXY)) { ctx.fillStyle = COLORS.start; ctx.beginPath(); ctx.arc(sx(startXY[0]), sy(startXY[1]), 6, 0, 2 * Math.PI); ctx.fill(); }
     if (layers.current) drawCurrent();
@@ -471,6 +486,10 @@ function start(page, meta, model) {
   window.addEventListener("resize", () => { layout(); draw(); });
 
   const outcome = model.events.find(e => e.kind === "finished");
+  // A solved run whose path the certified re-check rejects is `path_collides`, not solved.
+  if (outcome && model.events.some(e => e.kind === "path_checked" && (e.colliding || []).length > 0)) {
+    outcome.outcome = `path_collides (the planner reported ${outcome.outcome})`;
+  }
   $("subtitle").textContent = `${meta.source} · map ${h.map_name} · ${model.events.length} events · ` +
     `${model.capacity} nodes · iterations 0–${model.last}` + (outcome ? ` · ${outcome.outcome}` : " · no finished event (run cut short)") +
     ` · rrtrace ${h.rrtrace_version}, format ${h.format_version}`;

@@ -228,6 +228,15 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         svg.line(px(seg[0]), px(seg[1]), &css(palette::TUNNEL), lw(3.2));
         svg.circle(px(*crossing), lw(5.0), "none", &css(palette::TUNNEL), lw(2.0));
     }
+    // Path segments the certified check rejects (a run whose own check was not certified).
+    if layers.path {
+        for (seg, contact) in &snap.path_collisions {
+            svg.line(px(seg[0]), px(seg[1]), &css(palette::PATH_COLLIDES), lw(3.6));
+            if let Some(c) = contact {
+                svg.circle(px(*c), lw(5.5), "none", &css(palette::PATH_COLLIDES), lw(2.2));
+            }
+        }
+    }
     // The robot itself (disk, footprint, arm): ghosts along the path, the robot at this
     // iteration's nearest node and new state, and at start and goal.
     let view = &snap.view;
@@ -311,6 +320,9 @@ fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: 
     }
     if !snap.tunnels.is_empty() {
         items.push(("tunnels through an obstacle", css(palette::TUNNEL), "line"));
+    }
+    if layers.path && !snap.path_collisions.is_empty() {
+        items.push(("path collides (certified re-check)", css(palette::PATH_COLLIDES), "line"));
     }
     if (layers.current && !snap.current.sampler_rejects.is_empty())
         || (layers.samples && !snap.sampler_rejects.is_empty())

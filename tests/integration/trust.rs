@@ -1,0 +1,96 @@
+//! No run that collides is called solved: after a run whose edge check is not certified, the
+//! certified checker goes over its paths; a colliding one makes the run `path_collides`
+//! (exit 4), and every reader says so.
+
+use crate::common::{plan_into, rrtrace, show};
+use rrtrace::analyze::summarise;
+use rrtrace::event::{CheckedPath, Event};
+use rrtrace::read::read_mcap;
+
+/// A coarse discrete check on the slot: the planner believes it solved the problem, the
+/// certified re-check finds its paths through the wall; `plan`, `inspect`, `render` and
+/// `bench` all report `path_collides`. The derived check's run on the same seed is solved,
+/// with its paths re-checked clean and a smallest clearance above 0.
+#[test]
+fn a_run_whose_path_collides_is_not_called_solved() {
+    let dir = tempfile::tempdir().unwrap();
+    let coarse = ["--seed", "0", "--edge-check", "discrete", "--edge-resolution", "1.5"];
+    let (out, mcap, _) = plan_into(dir.path(), "coarse", "maps/slot.toml", &coarse);
+    assert_eq!(out.status.code(), Some(4), "{}", show(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("outcome path_collides") && stdout.contains("NOT SOLVED"), "{stdout}");
+    let rec = read_mcap(&mcap).unwrap();
+    let checks: Vec<_> = rec
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::PathChecked(p) => Some(p.clone()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(checks.iter().map(|c| c.path).collect::<Vec<_>>(), vec![CheckedPath::Planner, CheckedPath::Shortcut]);
+    assert!(checks.iter().all(|c| !c.colliding.is_empty() && c.min_clearance == 0.0), "{checks:?}");
+    // Every colliding segment names the wall it hits (obstacle 0 or 1) and where.
+    for c in checks.iter().flat_map(|c| &c.colliding) {
+        assert!(matches!(c.obstacle, Some(0 | 1)) && c.contact.is_some(), "{c:?}");
+    }
+    let summary = summarise(&rec);
+    assert!(summary.path_checks.as_ref().is_some_and(|c| c.collides()), "{summary:?}");
+    let inspect = rrtrace(&["inspect", mcap.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&inspect.stdout).contains("outcome    path_collides"), "{}", show(&inspect));
+    let png = dir.path().join("coarse.svg");
+    let render = rrtrace(&["render", mcap.to_str().unwrap(), "--out", png.to_str().unwrap()]);
+    assert!(render.status.success(), "{}", show(&render));
+    assert!(std::fs::read_to_string(&png).unwrap().contains("path collides (certified re-check)"));
+    // The same seed with the derived check: solved, re-checked clean.
+    let (out, mcap, _) =
+        plan_into(dir.path(), "derived", "maps/slot.toml", &["--seed", "0", "--edge-check", "derived"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let checks = summarise(&read_mcap(&mcap).unwrap()).path_checks.unwrap();
+    assert_eq!((checks.paths, checks.colliding_paths), (2, 0));
+    assert!(checks.min_clearance.is_some_and(|c| c > 0.0), "{checks:?}");
+    // A certified run records no re-check (nothing to re-check) but reports its clearance.
+    let (out, mcap, _) = plan_into(dir.path(), "certified", "maps/slot.toml", &["--seed", "0"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("smallest clearance along the final path"));
+    assert!(summarise(&read_mcap(&mcap).unwrap()).path_checks.is_none());
+}
+
+/// `bench` counts a colliding run as a failure, in a column of its own, and `--runs-out`
+/// marks it.
+#[test]
+fn bench_counts_colliding_runs_as_failures() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("runs.csv");
+    let out = rrtrace(&[
+        "bench",
+        "--map",
+        "maps/slot.toml",
+        "--seeds",
+        "0..10",
+        "--edge-check",
+        "discrete",
+        "--edge-resolution",
+        "1.5",
+        "--format",
+        "json",
+        "--runs-out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", show(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let config = &v["configs"][0];
+    let (success, collides) = (config["success_rate"].as_f64().unwrap(), config["collides_rate"].as_f64().unwrap());
+    assert!(collides >= 0.5 && success + collides <= 1.0, "{config}");
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let (solved, collide) = (
+        header.iter().position(|h| *h == "solved").unwrap(),
+        header.iter().position(|h| *h == "path_collides").unwrap(),
+    );
+    for line in rows.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert!(!(f[solved] == "true" && f[collide] == "true"), "a colliding run is not solved: {line}");
+    }
+    assert!(rows.lines().skip(1).any(|l| l.split(',').nth(collide) == Some("true")));
+}
