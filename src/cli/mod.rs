@@ -32,6 +32,30 @@ pub const EXIT_NO_SOLUTION: u8 = 3;
 pub const EXIT_PATH_COLLIDES: u8 = 4;
 /// Exit code: stopped by SIGINT or SIGTERM (128 + SIGINT); the recordings were completed.
 pub const EXIT_INTERRUPTED: u8 = 130;
+/// Exit code when stdout was closed early (`rrtrace ... | head`): what a Unix tool killed by
+/// SIGPIPE reports (128 + 13).
+pub const EXIT_STDOUT_CLOSED: i32 = 141;
+
+/// `rrtrace ... | head`: once stdout is closed, the next print ends the process quietly with
+/// [`EXIT_STDOUT_CLOSED`], as a Unix tool's SIGPIPE would, instead of a panic message (Rust
+/// ignores SIGPIPE, so `println!` panics on a closed pipe). Recordings being written stay as
+/// `NAME.partial`, readable up to their last complete chunk, as after any kill.
+fn quiet_on_closed_stdout() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        // EPIPE is error 32 (Linux, macOS); the OS's own wording may be translated.
+        if message.starts_with("failed printing to stdout") && message.contains("os error 32") {
+            std::process::exit(EXIT_STDOUT_CLOSED);
+        }
+        default(info)
+    }));
+}
 
 /// Sampling-based motion planners, fully instrumented: every step recorded to MCAP and Rerun .rrd.
 #[derive(Debug, Parser)]
@@ -42,7 +66,7 @@ pub struct Cli {
     pub command: Command,
 }
 
-const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success; diff: identical; verify: reproduced)\n  1  any other failure (I/O, internal; diff: different; verify: not reproduced)\n  2  bad command line or input (map file, parameters)\n  3  no solution within the budget (recordings are still written)\n  4  plan: the path found collides under the certified check (the run's own edge check was discrete or derived; outcome `path_collides`, recordings are still written)\n  130  interrupted (SIGINT/SIGTERM): the run stopped at the next iteration and its recordings were completed; a second signal exits at once";
+const EXIT_CODES_HELP: &str = "Exit codes:\n  0  solved (or success; diff: identical; verify: reproduced)\n  1  any other failure (I/O, internal; diff: different; verify: not reproduced)\n  2  bad command line or input (map file, parameters)\n  3  no solution within the budget (recordings are still written)\n  4  plan: the path found collides under the certified check (the run's own edge check was discrete or derived; outcome `path_collides`, recordings are still written)\n  130  interrupted (SIGINT/SIGTERM): the run stopped at the next iteration and its recordings were completed; a second signal exits at once\n  141  stdout was closed early (`rrtrace ... | head`): the output stops there, quietly";
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]
@@ -114,8 +138,15 @@ fn is_input_error(e: &anyhow::Error) -> bool {
     })
 }
 
+/// Whether `e` is a write to a pipe whose reader has gone (EPIPE), however it was wrapped.
+fn is_closed_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
+        || format!("{e:#}").contains("(os error 32)")
+}
+
 /// Parses arguments, runs the command and maps the result to an exit code.
 pub fn main_exit_code() -> ExitCode {
+    quiet_on_closed_stdout();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -158,6 +189,8 @@ pub fn main_exit_code() -> ExitCode {
     };
     match result {
         Ok(code) => ExitCode::from(code),
+        // Streaming to a closed pipe (`convert --events - | head`): stop quietly, as a print would.
+        Err(e) if is_closed_pipe(&e) => ExitCode::from(EXIT_STDOUT_CLOSED as u8),
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(if is_input_error(&e) { EXIT_BAD_INPUT } else { EXIT_FAILURE })

@@ -94,3 +94,35 @@ fn bench_counts_colliding_runs_as_failures() {
     }
     assert!(rows.lines().skip(1).any(|l| l.split(',').nth(collide) == Some("true")));
 }
+
+/// `rrtrace ... | head`: a command whose stdout is closed early stops quietly (exit 141, no
+/// panic message), whether it prints lines or streams a file to `-`. The outputs are far
+/// larger than a pipe's buffer, so the writes after the close do fail.
+#[test]
+fn no_command_panics_when_its_output_is_closed_early() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.mcap");
+    let big = big.to_str().unwrap();
+    let out = rrtrace(&["plan", "--map", "maps/tutorial.toml", "--explore", "--max-iter", "20000", "--mcap", big]);
+    assert!(out.status.success(), "{}", show(&out));
+    let commands: [&[&str]; 2] =
+        [&["analyze", "region", big, "--rect", "0,0,10,10", "--window", "1"], &["convert", big, "--events", "-"]];
+    for args in commands {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_rrtrace"))
+            .args(args)
+            .current_dir(crate::common::root())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Read one line, then close the pipe, as `head -1` does.
+        let mut first = String::new();
+        BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap();
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert_eq!(out.status.code(), Some(141), "{args:?}: {stderr}");
+    }
+}
