@@ -440,6 +440,9 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
             (map, None, spec)
         }
     };
+    if args.spec.is_none() {
+        warn_unread_flags(&map, &spec, std::env::args().skip(1));
+    }
     let scenario = scenario(&map, &spec)?;
     // Refused before any file is created (grid A* for an arm: the cell count).
     rrtrace::run::check_supported(&scenario, &spec)
@@ -472,6 +475,36 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<u8> {
     } else {
         EXIT_NO_SOLUTION
     })
+}
+
+/// The planner flags among `argv` that this run does not read (a parameter of another planner,
+/// or of a sampler not chosen): one warning each, naming who reads it. The run goes ahead.
+pub fn warn_unread_flags(map: &Map, spec: &RunSpec, argv: impl IntoIterator<Item = String>) -> Vec<String> {
+    let keys_of =
+        |s: &RunSpec| -> Vec<String> { s.to_json().as_object().map_or(Vec::new(), |o| o.keys().cloned().collect()) };
+    let mine = keys_of(spec);
+    let known = rrtrace_plan::spec::known_keys();
+    let mut warned = Vec::new();
+    for arg in argv {
+        let Some(flag) = arg.strip_prefix("--") else { continue };
+        let key = flag.split('=').next().unwrap_or(flag).replace('-', "_");
+        if !known.contains(&key.as_str()) || mine.contains(&key) || warned.contains(&key) {
+            continue;
+        }
+        let readers: Vec<&str> = PlannerKind::EVERY
+            .iter()
+            .filter(|&&k| keys_of(&RunSpec::for_planner(map, k)).contains(&key))
+            .map(|k| k.name())
+            .collect();
+        let who = if readers.is_empty() {
+            "a narrow-passage sampler reads it (--sampler bridge or gaussian)".to_string()
+        } else {
+            format!("read by --planner {}", readers.join(", "))
+        };
+        eprintln!("warning: --{} has no effect with --planner {}: {who}", key.replace('_', "-"), spec.kind().name());
+        warned.push(key);
+    }
+    warned
 }
 
 /// How an MCAP log is written (`plan`, `replan`, `convert`, `record`).

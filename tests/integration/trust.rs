@@ -126,3 +126,25 @@ fn no_command_panics_when_its_output_is_closed_early() {
         assert_eq!(out.status.code(), Some(141), "{args:?}: {stderr}");
     }
 }
+
+/// A flag that only another planner (or sampler) reads is not silently dropped: `plan` warns
+/// once for it, naming who reads it, and runs; a flag the planner reads draws no warning.
+#[test]
+fn a_flag_only_another_planner_reads_warns_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let extra = ["--seed", "0", "--gamma", "5", "--prm-nodes", "50", "--sampler-sigma", "0.2"];
+    let (out, _, _) = plan_into(dir.path(), "warned", "maps/tutorial.toml", &extra);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let warnings: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning:")).collect();
+    assert_eq!(warnings.len(), 3, "{stderr}");
+    assert!(warnings[0].contains("--gamma") && warnings[0].contains("rrt-star, informed-rrt-star"), "{stderr}");
+    assert!(warnings[2].contains("--sampler bridge or gaussian"), "{stderr}");
+    let (out, _, _) = plan_into(
+        dir.path(),
+        "read",
+        "maps/tutorial.toml",
+        &["--planner", "rrt-star", "--gamma", "5", "--max-iter", "50"],
+    );
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning:"), "{}", show(&out));
+}
