@@ -79,25 +79,7 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
         if args.json {
             println!("{}", serde_json::to_string(&life)?);
         } else {
-            let parent = life.parent.map_or("none (root)".to_string(), |p| p.to_string());
-            println!(
-                "node {id}: added at iteration {} from parent {parent}, state {:?}, cost {:.4}",
-                life.added_at, life.state, life.cost
-            );
-            if life.tree != 0 {
-                println!("  in the goal tree");
-            }
-            for (it, parent, cost) in &life.changes {
-                let p = parent.map_or("none".to_string(), |p| p.to_string());
-                println!("  iteration {it}: parent {p}, cost {cost:.4}");
-            }
-            println!("  on the final path: {}", if life.on_path { "yes" } else { "no" });
-            println!("  children ({}): {:?}", life.children.len(), life.children);
-            if !life.lost_children.is_empty() {
-                println!("  children lost to rewiring: {:?}", life.lost_children);
-            }
-            println!("  nearest node in {} iterations: {:?}", life.nearest_in.len(), life.nearest_in);
-            println!("  rejected edges from it ({}): {:?}", life.rejected.len(), life.rejected);
+            print!("{}", node_life_text(&life));
         }
         return Ok(EXIT_OK);
     }
@@ -195,6 +177,82 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
         println!("    {k:<18} {n}");
     }
     Ok(partial_exit(reader).unwrap_or(EXIT_OK))
+}
+
+/// At most this many items of a list, and rows of the table, in `inspect --node`'s text
+/// (`--json` has them all).
+const NODE_TEXT_LIMIT: usize = 12;
+
+/// `items` joined by ", ", the first [`NODE_TEXT_LIMIT`] of them and a count of the rest.
+fn some_of(items: impl ExactSizeIterator<Item = String>) -> String {
+    let n = items.len();
+    let mut shown: Vec<String> = items.take(NODE_TEXT_LIMIT).collect();
+    if n > NODE_TEXT_LIMIT {
+        shown.push(format!("and {} more", n - NODE_TEXT_LIMIT));
+    }
+    shown.join(", ")
+}
+
+/// `inspect --node N` as prose, then its parent and cost over time as a small table.
+pub fn node_life_text(life: &rrtrace::analyze::NodeLife) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let coords: Vec<String> = life.state.iter().map(|x| format!("{x:.4}")).collect();
+    let tree = if life.tree == 0 { "start tree" } else { "goal tree" };
+    let from = life.parent.map_or("as a root".to_string(), |p| format!("as a child of node {p}"));
+    let _ = writeln!(
+        out,
+        "Node {} ({tree}) was added at iteration {} {from}, at ({}), with cost {:.4}.",
+        life.node,
+        life.added_at,
+        coords.join(", "),
+        life.cost
+    );
+    let _ = writeln!(out, "It is {}on the final path.", if life.on_path { "" } else { "not " });
+    let times = |n: usize| if n == 1 { "once".to_string() } else { format!("{n} times") };
+    if life.nearest_in.is_empty() {
+        let _ = writeln!(out, "It was never the nearest node to a sample.");
+    } else {
+        let its = some_of(life.nearest_in.iter().map(|i| i.to_string()));
+        let label = if life.nearest_in.len() == 1 { "iteration" } else { "iterations" };
+        let _ = writeln!(out, "It was the nearest node {} ({label} {its}).", times(life.nearest_in.len()));
+    }
+    if !life.rejected.is_empty() {
+        let what = some_of(life.rejected.iter().map(|(i, o)| {
+            format!("iteration {i}: {}", o.map_or("the robot itself".to_string(), |o| format!("obstacle {o}")))
+        }));
+        let n = life.rejected.len();
+        let edges = if n == 1 { "1 edge from it was".to_string() } else { format!("{n} edges from it were") };
+        let _ = writeln!(out, "{edges} rejected ({what}).");
+    }
+    let kids = some_of(life.children.iter().map(|(c, i)| format!("node {c} at iteration {i}")));
+    let children = |n: usize| if n == 1 { "1 child".to_string() } else { format!("{n} children") };
+    match (life.children.len(), life.lost_children.len()) {
+        (0, _) => {
+            let _ = writeln!(out, "It has no children.");
+        }
+        (n, 0) => {
+            let _ = writeln!(out, "It gained {} ({kids}).", children(n));
+        }
+        (n, lost) => {
+            let gone = some_of(life.lost_children.iter().map(|(c, i)| format!("node {c} at iteration {i}")));
+            let _ = writeln!(out, "It gained {} ({kids}) and lost {lost} to rewiring ({gone}).", children(n));
+        }
+    }
+    let _ = writeln!(out, "\n  {:>9}  {:<14}  {:>6}  {:>10}", "iteration", "what", "parent", "cost");
+    let parent = |p: Option<u32>| p.map_or("-".to_string(), |p| p.to_string());
+    let _ = writeln!(out, "  {:>9}  {:<14}  {:>6}  {:>10.4}", life.added_at, "added", parent(life.parent), life.cost);
+    let mut before = life.parent;
+    for (k, (it, p, cost)) in life.changes.iter().enumerate() {
+        if k == NODE_TEXT_LIMIT {
+            let _ = writeln!(out, "  ... and {} more changes (--json lists them all)", life.changes.len() - k);
+            break;
+        }
+        let what = if *p != before { "rewired" } else { "cost updated" };
+        let _ = writeln!(out, "  {it:>9}  {what:<14}  {:>6}  {cost:>10.4}", parent(*p));
+        before = *p;
+    }
+    out
 }
 
 /// Arguments of `rrtrace diff`.

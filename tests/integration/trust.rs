@@ -148,3 +148,15 @@ fn a_flag_only_another_planner_reads_warns_once() {
     );
     assert!(!String::from_utf8_lossy(&out.stderr).contains("warning:"), "{}", show(&out));
 }
+
+/// `inspect --node N` reads as prose and a small table, not as Rust debug tuples.
+#[test]
+fn a_nodes_life_reads_as_prose_and_a_table() {
+    let out = rrtrace(&["inspect", "recordings/tutorial_rrt_star.mcap", "--node", "40"]);
+    assert!(out.status.success(), "{}", show(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.starts_with("Node 40 (start tree) was added at iteration 85 as a child of node 35"), "{text}");
+    assert!(text.contains("lost 1 to rewiring") && text.contains("  iteration  what"), "{text}");
+    assert!(text.lines().any(|l| l.contains("rewired") && l.contains("132")), "{text}");
+    assert!(!text.contains("Some(") && !text.contains("[("), "debug tuples: {text}");
+}
