@@ -597,7 +597,13 @@ fn certify_paths<S: RunSink>(scenario: &Scenario<'_>, spec: &RunSpec, out: &mut 
                 colliding,
             });
         }
-        let min_clearance = final_path.and_then(states).map(|qs| clearance(&qs));
+        // The final path was just measured when it was re-checked: measure it again only
+        // for a certified run.
+        let final_kind = if out.shortcut_path.is_some() { CheckedPath::Shortcut } else { CheckedPath::Planner };
+        let min_clearance = match checked.iter().find(|c: &&PathChecked| c.path == final_kind) {
+            Some(c) => Some(c.min_clearance),
+            None => final_path.and_then(states).map(|qs| clearance(&qs)),
+        };
         for c in &checked {
             let event: crate::event::Event<Vec<f64>> = crate::event::Event::PathChecked(c.clone());
             if crate::planner::recording_on::<Vec<f64>, S>(sink) {
