@@ -116,6 +116,13 @@ fn print_table(out: &rrtrace::replan::ReplanOutput, lpa: bool) {
         out.cycles.len(),
         ms.iter().copied().fold(0.0, f64::max)
     );
+    let rejected: u32 = out.cycles.iter().map(|c| c.rejected_paths).sum();
+    if rejected > 0 {
+        let cycles = out.cycles.iter().filter(|c| c.rejected_paths > 0).count();
+        println!(
+            "{rejected} path(s) found in {cycles} cycle(s) collided under the certified re-check and were not followed"
+        );
+    }
     if lpa {
         let (w, s): (u64, u64) = out
             .cycles

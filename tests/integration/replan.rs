@@ -87,6 +87,37 @@ fn replanning_avoids_the_collisions_of_the_first_path() {
     }
 }
 
+/// A coarse discrete check finds paths through the predicted obstacles: the certified re-check
+/// goes over each one, and the robot follows none that collides.
+#[test]
+fn a_coarse_check_s_colliding_cycle_paths_are_not_followed() {
+    let dir = tempfile::tempdir().unwrap();
+    let extra = ["--planner", "rrt", "--edge-check", "discrete", "--edge-resolution", "3", "--seed", "0"];
+    let (out, mcap, _) = replan(dir.path(), "coarse", &extra);
+    let cycles = out["cycles"].as_array().unwrap();
+    let rejected: u64 = cycles.iter().map(|c| c["rejected_paths"].as_u64().unwrap()).sum();
+    assert!(rejected >= 5, "a resolution of 3 crosses the cart's predicted copies: {out}");
+    let rec = rrtrace::read::read_mcap(&mcap).unwrap();
+    let map = Map::parse(&rec.header.map_source, "embedded").unwrap();
+    let space = Point2Space::new(map.bounds);
+    let mut recorded = 0;
+    for e in &rec.events {
+        let Event::ReplanCycle(c) = e else { continue };
+        recorded += u64::from(c.rejected_paths);
+        if c.action == ReplanAction::Wait {
+            continue;
+        }
+        let world = ObstacleWorld::new(&map.obstacles_at(c.time));
+        let checker = RobotChecker { space: &space, body: PointRobot { world: &world }, mode: EdgeMode::Certified };
+        for w in c.path.windows(2) {
+            let (a, b) = ([w[0][0], w[0][1]], [w[1][0], w[1][1]]);
+            assert!(checker.motion_free(&a, &b), "cycle {}: {a:?} -> {b:?} collides and was followed", c.cycle);
+        }
+    }
+    assert_eq!(recorded, rejected, "the recording counts what the command reports");
+    assert_eq!(rrtrace(&["verify", mcap.to_str().unwrap()]).status.code(), Some(0));
+}
+
 #[test]
 fn the_same_inputs_give_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();

@@ -20,6 +20,10 @@ fn is_start_tree(t: &TreeId) -> bool {
     *t == 0
 }
 
+fn is_zero(n: &u32) -> bool {
+    *n == 0
+}
+
 /// Version of the event schema written to files. Bump on any incompatible change.
 /// 2: the header describes the configuration space (`space_info`: dimension, coordinate
 /// names, wrapping) and states may be any robot's configuration, not only `[x, y]`.
@@ -664,6 +668,10 @@ pub struct ReplanCycle<Q> {
     pub scratch_work: Option<u64>,
     /// The path followed from here (empty: waiting).
     pub path: Vec<Q>,
+    /// Paths this cycle's planning found that the certified re-check rejected, so the robot
+    /// did not follow them (a check other than `certified` only; left out when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rejected_paths: u32,
 }
 
 /// In `rrtrace replan`'s simulation the robot touched an obstacle (the first step of each

@@ -21,6 +21,10 @@
 //! each contact is a collision. The same robot following its first path and never replanning is
 //! simulated too, for the collisions replanning avoided.
 //!
+//! With a check other than `certified`, every path a cycle's planner finds (the first plan's
+//! included) goes through the certified re-check as a run's final path does; one that collides
+//! is not followed (the robot waits or plans again), and its cycle's `rejected_paths` counts it.
+//!
 //! The first plan is recorded as a normal run (its own `iteration` timeline), then each cycle,
 //! collision and the end as events on the `time` timeline. Point and disk robots.
 
@@ -65,6 +69,8 @@ pub struct CycleReport {
     /// LPA*: its grid cost from the robot's cell to the goal's, and A*'s from scratch (equal
     /// but for rounding: LPA* sums integers).
     pub grid_costs: Option<(f64, f64)>,
+    /// Paths found this cycle that the certified re-check rejected (see `ReplanCycle`).
+    pub rejected_paths: u32,
 }
 
 /// What a replanning run did.
@@ -243,7 +249,8 @@ fn advance(path: &mut Vec<[f64; 2]>, mut d: f64) -> f64 {
 }
 
 fn length(path: &[[f64; 2]]) -> f64 {
-    path.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum()
+    // From +0: an empty sum of floats is -0, which prints as "-0.00".
+    path.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).fold(0.0, |a, b| a + b)
 }
 
 fn xy(q: &[f64]) -> [f64; 2] {
@@ -269,8 +276,20 @@ fn snapshot(map: &Map, prediction: &Prediction, start: [f64; 2], goal: [f64; 2])
     m
 }
 
-/// Plans `from` → `to` in `prediction` with the RRT family (unrecorded); the path and the
-/// iterations it took. `None` when the endpoints are blocked or no path was found.
+/// What one unrecorded plan of a cycle gave.
+struct CyclePlan {
+    /// The path, `None` when the endpoints are blocked, no path was found, or the one found
+    /// collides.
+    path: Option<Vec<[f64; 2]>>,
+    /// The planner's iterations.
+    iterations: u64,
+    /// The planner's path was found but the certified re-check rejected it.
+    rejected: bool,
+}
+
+/// Plans `from` → `to` in `prediction` with the RRT family (unrecorded). With a check other
+/// than `certified`, the run's own re-check goes over the path and one that collides is not
+/// taken.
 fn plan_rrt(
     map: &Map,
     prediction: &Prediction,
@@ -278,13 +297,15 @@ fn plan_rrt(
     seed: u64,
     from: [f64; 2],
     to: [f64; 2],
-) -> (Option<Vec<[f64; 2]>>, u64) {
+) -> CyclePlan {
     let m = snapshot(map, prediction, from, to);
+    let nothing = CyclePlan { path: None, iterations: 0, rejected: false };
     let Ok(scenario) = Scenario::new(&m, spec.edge_check, spec.edge_resolution, spec.rotation_weight) else {
-        return (None, 0);
+        return nothing;
     };
     let inner = RunSpec { seed, shortcut_seed: None, v_max: None, a_max: None, replan: None, ..spec.clone() };
     match execute_in(&scenario, &inner, &mut ()) {
+        Ok(out) if out.path_collides() => CyclePlan { path: None, iterations: out.result.iterations, rejected: true },
         Ok(out) => {
             let path = out.shortcut_path.clone().or_else(|| out.result.path().map(|p| p.to_vec()));
             let mut path: Option<Vec<[f64; 2]>> = path.map(|p| p.iter().map(|q| xy(q)).collect());
@@ -294,9 +315,9 @@ fn plan_rrt(
                     p.push(to);
                 }
             }
-            (path, out.result.iterations)
+            CyclePlan { path, iterations: out.result.iterations, rejected: false }
         }
-        Err(_) => (None, 0),
+        Err(_) => nothing,
     }
 }
 
@@ -344,10 +365,14 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
         .map_err(|e| ParamError::new("map", e.to_string()))?;
     let first = execute_in(&scenario0, spec, sink)?;
     let last_iteration = first.result.iterations;
+    // A first path the certified re-check rejects (its `path_checked` events say where) is
+    // not followed: the robot waits and plans again next cycle.
+    let first_rejected = first.path_collides();
     let first_path: Option<Vec<[f64; 2]>> = first
         .shortcut_path
         .clone()
         .or_else(|| first.result.path().map(|p| p.to_vec()))
+        .filter(|_| !first_rejected)
         .map(|p| p.iter().map(|q| xy(q)).collect());
     let first_work = first.result.iterations;
 
@@ -390,6 +415,7 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
         let mut work = 0;
         let mut scratch_work = None;
         let mut costs = None;
+        let mut rejected_paths = u32::from(cycle == 0 && first_rejected);
         let action;
         if lpa_mode {
             let l = lpa_cycle(&mut lpa, map, spec, body, &prediction, (q, goal, t));
@@ -417,10 +443,11 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
         } else {
             let world = (body, &world, &space);
             let blocked_at = blocked.as_ref().map(|b| b.0);
-            let (p, a, w) = rrt_replan(map, spec, &rp, world, prediction, (blocked_at, &path), (q, goal, t, cycle));
+            let (p, a, w, r) = rrt_replan(map, spec, &rp, world, prediction, (blocked_at, &path), (q, goal, t, cycle));
             path = p;
             action = a;
             work = w;
+            rejected_paths = r;
         }
         if cycle > 0 && matches!(action, ReplanAction::Repair | ReplanAction::Replan | ReplanAction::Lpa) {
             replans += 1;
@@ -428,7 +455,7 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
         let seconds = started.elapsed().as_secs_f64();
         flush(sink, t);
         drive.last_time = drive.last_time.max(t);
-        let done = CycleDone { cycle, time: t, robot: q, action, work, scratch_work, costs, seconds };
+        let done = CycleDone { cycle, time: t, robot: q, action, work, scratch_work, costs, seconds, rejected_paths };
         reports.push(record_cycle(sink, map, last_iteration, &done, (&blocked, &prediction_source), &path));
         cycle += 1;
         // Move until the next cycle (waiting without a path), checking the body as it goes.
@@ -530,11 +557,12 @@ fn rrt_replan(
     prediction: Prediction,
     (blocked_at, path): (Option<usize>, &[[f64; 2]]),
     (q, goal, t, cycle): ([f64; 2], [f64; 2], f64, u32),
-) -> (Vec<[f64; 2]>, ReplanAction, u64) {
+) -> (Vec<[f64; 2]>, ReplanAction, u64, u32) {
     let seed = spec.seed.wrapping_add(u64::from(cycle));
     let here = if truth_free(body, world, space, q) { prediction } else { Prediction::at(map, t, 0.0) };
     let here_world = ObstacleWorld::new(&here.obstacles);
     let mut work = 0;
+    let mut rejected = 0;
     if let (true, Some(j)) = (rp.warm_start, blocked_at) {
         // The first waypoint after the blocked segment whose remainder is free.
         let resume = (j + 1..path.len().saturating_sub(1)).find(|&m| {
@@ -542,19 +570,21 @@ fn rrt_replan(
                 && truth_free(body, &here_world, space, path[m])
         });
         if let Some(m) = resume {
-            let (p, w) = plan_rrt(map, &here, spec, seed, q, path[m]);
-            work += w;
-            if let Some(mut p) = p {
+            let repair = plan_rrt(map, &here, spec, seed, q, path[m]);
+            work += repair.iterations;
+            rejected += u32::from(repair.rejected);
+            if let Some(mut p) = repair.path {
                 p.extend_from_slice(&path[m + 1..]);
-                return (p, ReplanAction::Repair, work);
+                return (p, ReplanAction::Repair, work, rejected);
             }
         }
     }
-    let (p, w) = plan_rrt(map, &here, spec, seed, q, goal);
-    work += w;
-    match p {
-        Some(p) => (p, ReplanAction::Replan, work),
-        None => (Vec::new(), ReplanAction::Wait, work),
+    let plan = plan_rrt(map, &here, spec, seed, q, goal);
+    work += plan.iterations;
+    rejected += u32::from(plan.rejected);
+    match plan.path {
+        Some(p) => (p, ReplanAction::Replan, work, rejected),
+        None => (Vec::new(), ReplanAction::Wait, work, rejected),
     }
 }
 
@@ -681,6 +711,7 @@ struct CycleDone {
     scratch_work: Option<u64>,
     costs: Option<(f64, f64)>,
     seconds: f64,
+    rejected_paths: u32,
 }
 
 /// Records `done`'s `replan_cycle` event (the blocked segment of the path as it was, with the
@@ -714,6 +745,7 @@ fn record_cycle<S: RunSink>(
             work: done.work,
             scratch_work: done.scratch_work,
             path: path.to_vec(),
+            rejected_paths: done.rejected_paths,
         }),
     );
     CycleReport {
@@ -726,6 +758,7 @@ fn record_cycle<S: RunSink>(
         seconds: done.seconds,
         path_length: length(path),
         grid_costs: done.costs,
+        rejected_paths: done.rejected_paths,
     }
 }
 
