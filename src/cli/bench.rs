@@ -4,7 +4,7 @@ use super::plan::{load_map, PlannerArgs};
 use super::InputError;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use rrtrace::bench::{expand_grid, run_grid, runs_csv, summarise, GridAxis, RunRow, Summary};
+use rrtrace::bench::{expand_grid, run_grid_recording, runs_csv, summarise, GridAxis, RunRow, Summary};
 use rrtrace::render::{box_plot, write_picture, BoxSeries};
 use rrtrace::run::RunSpec;
 use std::io::{IsTerminal, Write};
@@ -51,6 +51,11 @@ pub struct BenchArgs {
     /// Draw a box plot of iterations per configuration (`.svg` or `.png`).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Record every run as MCAP in this directory (`<configuration>_seed<N>.mcap`, as `plan
+    /// --mcap` would write it), for `rrtrace compare DIR` and the other readers. Times then
+    /// include writing the recordings.
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it; times do.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -244,11 +249,17 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
     let total = (configs.len() * seeds.len()) as u64;
     let bar = std::io::stderr().is_terminal().then(|| indicatif::ProgressBar::new(total));
     let started = std::time::Instant::now();
-    let rows = run_grid(&map, &configs, &seeds, threads, &|| {
+    let record = args.record.as_ref().map(|dir| rrtrace::bench::RecordRuns {
+        dir: dir.clone(),
+        map_arg: args.map.display().to_string(),
+        options: rrtrace::sink::McapOptions::default(),
+    });
+    let progress = || {
         if let Some(b) = &bar {
             b.inc(1);
         }
-    })?;
+    };
+    let rows = run_grid_recording(&map, &configs, &seeds, threads, &progress, record.as_ref())?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -295,6 +306,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
             .collect();
         let title = format!("Median best cost vs iterations on {} ({} seeds)", map.name, seeds.len());
         write_picture(&rrtrace::render::line_plot(&title, "iteration", "best cost", &series, None), path)?;
+    }
+    if let Some(dir) = &args.record {
+        let n = rows.iter().filter(|r| r.recording.is_some()).count();
+        eprintln!("recorded {n} runs in {}", dir.display());
     }
     if let Some(path) = &args.runs_out {
         std::fs::write(path, runs_csv(&configs, &rows)).with_context(|| format!("writing {}", path.display()))?;

@@ -4,6 +4,7 @@
 mod analyze;
 mod bench;
 mod check;
+mod compare;
 mod html;
 mod inspect;
 mod output;
@@ -77,6 +78,9 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Show a recording's inputs, outcome and event counts; one iteration; one node's life.
     Inspect(inspect::InspectArgs),
+    /// Why some seeds fail: two groups of recordings side by side (by default one set split
+    /// by outcome): where the trees went, what stopped them, how close they came.
+    Compare(compare::CompareArgs),
     /// Compare two recordings event by event (exit 0 identical, 1 different).
     Diff(inspect::DiffArgs),
     /// Re-run a recording from its embedded inputs and compare (exit 0 reproduced, 1 not).
@@ -133,6 +137,8 @@ fn is_input_error(e: &anyhow::Error) -> bool {
             || c.is::<rrtrace::planner::ParamError>()
             || c.is::<rrtrace::scenario::ScenarioError>()
             || c.is::<rrtrace::read::ReadError>()
+            || c.downcast_ref::<rrtrace::bench::GridError>()
+                .is_some_and(|g| matches!(g, rrtrace::bench::GridError::Param(_)))
             || c.downcast_ref::<rrtrace::render::RenderError>()
                 .is_some_and(|r| matches!(r, rrtrace::render::RenderError::Format { .. }))
     })
@@ -169,6 +175,7 @@ pub fn main_exit_code() -> ExitCode {
         Command::Plan(args) => plan::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Inspect(args) => inspect::inspect(&args),
+        Command::Compare(args) => compare::run(&args),
         Command::Diff(args) => inspect::run_diff(&args),
         Command::Verify(args) => inspect::run_verify(&args),
         Command::Convert(args) => inspect::run_convert(&args),

@@ -11,6 +11,7 @@ mod budgets;
 mod car;
 mod cases;
 mod common;
+mod compare;
 mod debugger;
 mod encoding;
 mod family;

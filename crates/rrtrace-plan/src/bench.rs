@@ -7,7 +7,81 @@ use crate::map::Map;
 use crate::planner::ParamError;
 use crate::run::{execute_in, RunSpec};
 use serde::Serialize;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Where `bench --record DIR` writes every run's MCAP recording: one file per (configuration,
+/// seed), [`RecordRuns::file`], each written as `NAME.partial` and renamed once complete. The
+/// recordings are the ones `plan` writes for the same spec (same bytes, for the same command
+/// line), so each can be verified, rendered, inspected or compared.
+#[derive(Debug, Clone)]
+pub struct RecordRuns {
+    /// The directory (created if missing).
+    pub dir: PathBuf,
+    /// The map as the command line named it (it goes into each recording's command line).
+    pub map_arg: String,
+    /// How the MCAP logs are written.
+    pub options: crate::sink::McapOptions,
+}
+
+impl RecordRuns {
+    /// The recording of `config` with `seed`: `<configuration>_seed<N>.mcap`, the
+    /// configuration's name with `=` as `-` and spaces as `_` (`rrt_seed3.mcap`,
+    /// `sampler-bridge_edge_check-derived_seed3.mcap`).
+    pub fn file(&self, config: &Config, seed: u64) -> PathBuf {
+        self.dir.join(format!("{}_seed{seed}.mcap", file_slug(&config.name())))
+    }
+}
+
+/// A configuration's name as part of a file name.
+fn file_slug(name: &str) -> String {
+    name.chars()
+        .map(|c| match c {
+            '=' => '-',
+            ' ' => '_',
+            c if c.is_ascii_alphanumeric() || c == '.' || c == '-' || c == '_' => c,
+            _ => '_',
+        })
+        .collect()
+}
+
+/// A grid could not run: a configuration is invalid, or a recording could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum GridError {
+    /// A configuration's parameters are invalid (exit 2).
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// A recording could not be written (`bench --record`).
+    #[error("{path}: {message}")]
+    Record {
+        /// The file.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+}
+
+/// Runs `spec` in `scenario` recording into `path` (through `path.partial`).
+fn record_run(
+    scenario: &crate::scenario::Scenario<'_>,
+    spec: &RunSpec,
+    record: &RecordRuns,
+    path: &Path,
+) -> Result<crate::run::RunOutput, GridError> {
+    use crate::sink::RecordingSink;
+    let shown = path.display().to_string();
+    let failed = |message: String| GridError::Record { path: shown.clone(), message };
+    let mut partial = path.as_os_str().to_owned();
+    partial.push(".partial");
+    let partial = PathBuf::from(partial);
+    let header = spec.header(scenario, spec.command_line(&record.map_arg));
+    let mut sink = crate::sink::McapSink::create_with(&partial, &header, scenario.map, record.options)
+        .map_err(|e| failed(e.to_string()))?;
+    let out = execute_in(scenario, spec, &mut sink)?;
+    sink.finish().map_err(|e| failed(e.to_string()))?;
+    std::fs::rename(&partial, path).map_err(|e| failed(format!("cannot rename {}: {e}", partial.display())))?;
+    Ok(out)
+}
 
 /// One configuration of a grid: a base spec with some parameters set.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -177,6 +251,9 @@ pub struct RunRow {
     /// Every improvement of the solution: (iteration, cost).
     #[serde(skip)]
     pub improvements: Vec<(u64, f64)>,
+    /// The run's recording (`bench --record`).
+    #[serde(skip)]
+    pub recording: Option<PathBuf>,
 }
 
 impl RunRow {
@@ -277,6 +354,28 @@ pub fn run_grid(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunRow>, ParamError> {
+    run_grid_recording(map, configs, seeds, threads, progress, None).map_err(|e| match e {
+        GridError::Param(p) => p,
+        GridError::Record { path, message } => ParamError::new("record", format!("{path}: {message}")),
+    })
+}
+
+/// As [`run_grid`], each run also recorded as `record` says (when given). The times measured
+/// then include writing the recordings.
+pub fn run_grid_recording(
+    map: &Map,
+    configs: &[Config],
+    seeds: &[u64],
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+    record: Option<&RecordRuns>,
+) -> Result<Vec<RunRow>, GridError> {
+    if let Some(r) = record {
+        std::fs::create_dir_all(&r.dir).map_err(|e| GridError::Record {
+            path: r.dir.display().to_string(),
+            message: format!("cannot create the directory: {e}"),
+        })?;
+    }
     // One scenario per configuration (its edge check and metric may differ), shared by its runs.
     let scenarios =
         configs.iter().map(|c| c.spec.scenario(map)).collect::<Result<Vec<_>, _>>().map_err(|e| match e {
@@ -285,7 +384,7 @@ pub fn run_grid(
         })?;
     let jobs: Vec<(usize, u64)> = (0..configs.len()).flat_map(|c| seeds.iter().map(move |&s| (c, s))).collect();
     let next = AtomicUsize::new(0);
-    let mut slots: Vec<Option<Result<RunRow, ParamError>>> = vec![None; jobs.len()];
+    let mut slots: Vec<Option<Result<RunRow, GridError>>> = (0..jobs.len()).map(|_| None).collect();
     std::thread::scope(|scope| {
         let workers: Vec<_> = (0..threads.max(1))
             .map(|_| {
@@ -299,7 +398,12 @@ pub fn run_grid(
                         let Some(&(c, seed)) = jobs.get(k) else { break };
                         let mut spec = configs[c].spec.clone();
                         spec.seed = seed;
-                        let row = execute_in(&scenarios[c], &spec, &mut ()).map(|out| RunRow {
+                        let file = record.map(|r| r.file(&configs[c], seed));
+                        let out = match (record, &file) {
+                            (Some(r), Some(f)) => record_run(&scenarios[c], &spec, r, f),
+                            _ => execute_in(&scenarios[c], &spec, &mut ()).map_err(GridError::from),
+                        };
+                        let row = out.map(|out| RunRow {
                             config: c,
                             seed,
                             solved: out.solved(),
@@ -314,6 +418,7 @@ pub fn run_grid(
                             first_seconds: out.result.first_solution_seconds,
                             best_cost: out.result.best_cost,
                             improvements: out.result.improvements.clone(),
+                            recording: file.clone(),
                         });
                         if crate::interrupt::requested() {
                             break; // this run was cut short: left out of the results
@@ -340,7 +445,7 @@ pub fn run_grid(
         .filter_map(|s| match s {
             Some(row) => Some(row),
             None if interrupted => None,
-            None => Some(Err(ParamError::new("bench", "a worker thread panicked"))),
+            None => Some(Err(GridError::Param(ParamError::new("bench", "a worker thread panicked")))),
         })
         .collect()
 }

@@ -290,14 +290,7 @@ struct CyclePlan {
 /// Plans `from` → `to` in `prediction` with the RRT family (unrecorded). With a check other
 /// than `certified`, the run's own re-check goes over the path and one that collides is not
 /// taken.
-fn plan_rrt(
-    map: &Map,
-    prediction: &Prediction,
-    spec: &RunSpec,
-    seed: u64,
-    from: [f64; 2],
-    to: [f64; 2],
-) -> CyclePlan {
+fn plan_rrt(map: &Map, prediction: &Prediction, spec: &RunSpec, seed: u64, from: [f64; 2], to: [f64; 2]) -> CyclePlan {
     let m = snapshot(map, prediction, from, to);
     let nothing = CyclePlan { path: None, iterations: 0, rejected: false };
     let Ok(scenario) = Scenario::new(&m, spec.edge_check, spec.edge_resolution, spec.rotation_weight) else {

@@ -2,6 +2,7 @@
 //! Everything here works on a stream of decoded events (from [`crate::read::McapEvents`], or
 //! a [`crate::read::Recording`]'s vector), in one pass and bounded memory.
 
+pub mod compare;
 pub mod edges;
 pub mod region;
 mod snapshot;

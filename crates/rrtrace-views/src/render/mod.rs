@@ -1,6 +1,8 @@
 //! Pictures, headless: a small SVG builder, PNG output through resvg, and the plots.
 
 mod boxplot;
+pub mod colour;
+pub mod compare;
 pub mod cspace;
 mod gif;
 mod lineplot;

@@ -76,6 +76,19 @@ impl Svg {
         self.batches.push(SegmentBatch { at: self.body.len(), segments, colour, width });
     }
 
+    /// Draws `other` (another picture, its background left out) with its top-left corner at
+    /// `at`: for pictures made of panels.
+    pub fn embed(&mut self, other: &Svg, at: [f64; 2]) {
+        let _ = writeln!(self.body, r#"<g transform="translate({:.2},{:.2})">"#, at[0], at[1]);
+        for (markup, batch) in other.parts() {
+            self.body.push_str(markup);
+            if let Some(b) = batch {
+                let _ = write_batch(&mut self.body, b);
+            }
+        }
+        let _ = writeln!(self.body, "</g>");
+    }
+
     /// The markup and the segment batches, in drawing order.
     pub(crate) fn parts(&self) -> impl Iterator<Item = (&str, Option<&SegmentBatch>)> {
         let mut from = 0;
