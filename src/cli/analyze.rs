@@ -104,7 +104,8 @@ pub struct VoronoiArgs {
     /// Recordings (`.mcap`); statistics are pooled over all of them.
     #[arg(required = true)]
     pub recordings: Vec<PathBuf>,
-    /// Measure every K-th iteration only (all cells are computed at each measured one).
+    /// Measure every K-th iteration only (the diagram is kept up to date as nodes arrive, so
+    /// measuring every iteration is cheap).
     #[arg(long, default_value_t = 1)]
     pub every: u64,
     /// Also print one line per measured iteration.
@@ -130,7 +131,7 @@ pub fn run_voronoi(args: &VoronoiArgs) -> anyhow::Result<u8> {
     let mut per_run = Vec::new();
     for path in &args.recordings {
         let (mut reader, map) = open_with_map(path)?;
-        let sel = analyze_run(reader.by_ref(), &map.bounds, args.every);
+        let sel = analyze_run(super::output::ReadProgress::new(&mut reader, path), &map.bounds, args.every);
         reader.finish()?;
         let s = summarise(&sel);
         if args.per_iteration && !args.json {
@@ -190,10 +191,14 @@ pub fn run_voronoi(args: &VoronoiArgs) -> anyhow::Result<u8> {
 
 /// Arguments of `rrtrace analyze region`.
 #[derive(Debug, Args)]
-#[command(after_help = "Example:\n  rrtrace analyze region corridor.mcap --rect 4.6,3.5,5.4,6.5 --window 100")]
+#[command(
+    after_help = "Examples:\n  rrtrace analyze region corridor.mcap --rect 4.6,3.5,5.4,6.5 --window 100\n  rrtrace analyze region out/slot --rect 4.86,4,5.14,6   (every recording bench --record wrote, pooled)"
+)]
 pub struct RegionArgs {
-    /// Recording (`.mcap`).
-    pub recording: PathBuf,
+    /// Recordings (`.mcap`), or directories of them (`bench --record DIR`); with more than
+    /// one, the counts are pooled and each run gets a line.
+    #[arg(required = true)]
+    pub recordings: Vec<PathBuf>,
     /// The region: `x0,y0,x1,y1`.
     #[arg(long)]
     pub rect: String,
@@ -221,15 +226,119 @@ pub fn parse_rect(s: &str) -> Result<Rect, InputError> {
     Ok(Rect { min: [v[0], v[1]], max: [v[2], v[3]] })
 }
 
+/// `analyze region` over many runs: one line each, then the pooled counts.
+fn print_pooled(
+    args: &RegionArgs,
+    files: &[PathBuf],
+    reports: &[rrtrace::analyze::region::RegionReport],
+) -> anyhow::Result<u8> {
+    let pooled = rrtrace::analyze::region::pool(reports);
+    if args.json {
+        let runs: Vec<serde_json::Value> = files
+            .iter()
+            .zip(reports)
+            .map(|(f, r)| serde_json::json!({"recording": f.display().to_string(), "report": r}))
+            .collect();
+        println!("{}", serde_json::to_string(&serde_json::json!({"runs": runs, "pooled": pooled}))?);
+        return Ok(EXIT_OK);
+    }
+    let rect = pooled.rect.unwrap_or(Rect { min: [0.0; 2], max: [0.0; 2] });
+    println!(
+        "region [{}, {}] x [{}, {}] ({:.2}% of the bounds) over {} runs",
+        rect.min[0],
+        rect.max[0],
+        rect.min[1],
+        rect.max[1],
+        100.0 * pooled.area_fraction,
+        pooled.runs
+    );
+    println!(
+        "  {:>8} {:>10} {:>9} {:>8} {:>10} {:>9}  recording",
+        "entered", "iterations", "samples", "nearest", "extensions", "rejected"
+    );
+    for (f, r) in files.iter().zip(reports) {
+        let t = &r.total;
+        println!(
+            "  {:>8} {:>10} {:>9} {:>8} {:>10} {:>9}  {}",
+            r.first_entered.map_or("never".to_string(), |i| i.to_string()),
+            t.to,
+            t.samples,
+            t.nearest,
+            t.extensions,
+            t.rejected,
+            f.display()
+        );
+    }
+    let t = &pooled.total;
+    println!(
+        "  pooled: samples inside {} of {} ({:.2}%; uniform sampling puts {:.2}% there); nearest {}, extensions {}, rejected {}",
+        t.samples,
+        pooled.samples_total,
+        if pooled.samples_total == 0 { 0.0 } else { 100.0 * t.samples as f64 / pooled.samples_total as f64 },
+        100.0 * pooled.area_fraction,
+        t.nearest,
+        t.extensions,
+        t.rejected
+    );
+    println!(
+        "  the tree entered it in {} of {} runs{}",
+        pooled.entered,
+        pooled.runs,
+        match (pooled.first_entered_median, pooled.first_entered_min, pooled.first_entered_max) {
+            (Some(m), Some(lo), Some(hi)) => format!(", first at iteration {m} (median; {lo} to {hi})"),
+            _ => String::new(),
+        }
+    );
+    println!(
+        "  {:>13} {:>8} {:>8} {:>10} {:>9}  (summed over the runs still going)",
+        "iterations", "samples", "nearest", "extensions", "rejected"
+    );
+    for w in &pooled.windows {
+        println!(
+            "  {:>13} {:>8} {:>8} {:>10} {:>9}",
+            format!("{}-{}", w.from, w.to),
+            w.samples,
+            w.nearest,
+            w.extensions,
+            w.rejected
+        );
+    }
+    Ok(EXIT_OK)
+}
+
 /// Runs `analyze region`.
 pub fn run_region(args: &RegionArgs) -> anyhow::Result<u8> {
     let rect = parse_rect(&args.rect)?;
     if args.window == 0 {
         return Err(InputError("--window: must be at least 1".into()).into());
     }
-    let (mut reader, map) = open_with_map(&args.recording)?;
-    let rep = region_report(reader.by_ref(), rect, &map.bounds, args.window);
-    reader.finish()?;
+    let files = super::compare::expand(&args.recordings)?;
+    let mut reports = Vec::with_capacity(files.len());
+    let mut hash: Option<(String, &PathBuf)> = None;
+    for path in &files {
+        let (mut reader, map) = open_with_map(path)?;
+        let h = reader.header().map_hash.clone();
+        match &hash {
+            Some((first, name)) if *first != h => {
+                return Err(InputError(format!(
+                    "{}: recorded on another map than {}: pool runs of one map",
+                    path.display(),
+                    name.display()
+                ))
+                .into())
+            }
+            None => hash = Some((h, path)),
+            _ => {}
+        }
+        let rep = region_report(super::output::ReadProgress::new(&mut reader, path), rect, &map.bounds, args.window);
+        reader.finish()?;
+        reports.push(rep);
+    }
+    if files.len() > 1 {
+        return print_pooled(args, &files, &reports);
+    }
+    let rep = reports.remove(0);
+    let recording = &files[0];
     if args.json {
         println!("{}", serde_json::to_string(&rep)?);
         return Ok(EXIT_OK);
@@ -242,7 +351,7 @@ pub fn run_region(args: &RegionArgs) -> anyhow::Result<u8> {
         rect.min[1],
         rect.max[1],
         100.0 * rep.area_fraction,
-        args.recording.display()
+        recording.display()
     );
     println!(
         "  samples inside {} of {} ({:.2}%; uniform sampling puts {:.2}% there)",

@@ -47,7 +47,7 @@ pub struct CompareArgs {
 }
 
 /// The `.mcap` files `paths` name: files as given, directories' `.mcap` files sorted by name.
-fn expand(paths: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+pub fn expand(paths: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for p in paths {
         if p.is_dir() {
@@ -56,7 +56,7 @@ fn expand(paths: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|f| f.extension().is_some_and(|x| x == "mcap"))
                 .collect();
-            inside.sort();
+            inside.sort_by_key(|f| natural_key(f));
             if inside.is_empty() {
                 return Err(InputError(format!("{}: no .mcap recordings in this directory", p.display())).into());
             }
@@ -66,6 +66,26 @@ fn expand(paths: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
         }
     }
     Ok(out)
+}
+
+/// A file name as text and numbers, so that `seed2` sorts before `seed10`.
+fn natural_key(path: &std::path::Path) -> Vec<(String, u64)> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut out = Vec::new();
+    let (mut text, mut digits) = (String::new(), String::new());
+    for ch in name.chars() {
+        if ch.is_ascii_digit() {
+            digits.push(ch);
+        } else {
+            if !digits.is_empty() {
+                out.push((std::mem::take(&mut text), digits.parse().unwrap_or(u64::MAX)));
+                digits.clear();
+            }
+            text.push(ch);
+        }
+    }
+    out.push((text, digits.parse().unwrap_or(0)));
+    out
 }
 
 /// Reads and folds every file, checking they share one map (the first file's).

@@ -166,3 +166,66 @@ fn compare_against_another_set_and_refuses_mixed_maps() {
     assert_eq!(none.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&none.stderr).contains("no .mcap recordings in this directory"));
 }
+
+/// `analyze region` over a directory pools its runs: the pooled totals are the sums of each
+/// run's own report, and the entries are counted per run.
+#[test]
+fn analyze_region_pools_a_directory_of_recordings() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec_dir = dir.path().join("slot");
+    assert_eq!(bench_record(&rec_dir, &[]).status.code(), Some(0));
+    let rect = "4.86,4,5.14,6";
+    let pooled = rrtrace(&["analyze", "region", rec_dir.to_str().unwrap(), "--rect", rect, "--json"]);
+    assert_eq!(pooled.status.code(), Some(0), "{}", show(&pooled));
+    let p: Value = serde_json::from_slice(&pooled.stdout).unwrap();
+    let (mut samples, mut rejected, mut entered) = (0, 0, 0);
+    for s in 0..12 {
+        let f = rec_dir.join(format!("rrt_seed{s}.mcap"));
+        let one = rrtrace(&["analyze", "region", f.to_str().unwrap(), "--rect", rect, "--json"]);
+        let r: Value = serde_json::from_slice(&one.stdout).unwrap();
+        samples += r["total"]["samples"].as_u64().unwrap();
+        rejected += r["total"]["rejected"].as_u64().unwrap();
+        entered += u64::from(!r["first_entered"].is_null());
+    }
+    let pool = &p["pooled"];
+    assert_eq!(pool["runs"].as_u64(), Some(12));
+    assert_eq!(p["runs"].as_array().unwrap().len(), 12);
+    assert_eq!(
+        (pool["total"]["samples"].as_u64(), pool["total"]["rejected"].as_u64()),
+        (Some(samples), Some(rejected))
+    );
+    assert_eq!(pool["entered"].as_u64(), Some(entered));
+    let text = rrtrace(&["analyze", "region", rec_dir.to_str().unwrap(), "--rect", rect]);
+    let t = String::from_utf8_lossy(&text.stdout);
+    assert!(t.contains(&format!("the tree entered it in {entered} of 12 runs")), "{t}");
+}
+
+/// The Voronoi analysis, incremental, gives what every cell from scratch gives on a lazy RRT
+/// run, whose removed subtrees leave the diagram.
+#[test]
+fn incremental_voronoi_follows_lazy_rrt_removals() {
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("lazy.mcap");
+    let out =
+        rrtrace(&["plan", "--map", "maps/cluttered.toml", "--planner", "lazy-rrt", "--mcap", mcap.to_str().unwrap()]);
+    assert!(matches!(out.status.code(), Some(0 | 3)), "{}", show(&out));
+    let rec = read_mcap(&mcap).unwrap();
+    let removed =
+        rec.events.iter().any(|e| matches!(e, Event::LazyEdge(l) if l.status == rrtrace::event::LazyStatus::Removed));
+    assert!(removed, "the run removes edges");
+    let map = rrtrace::map::Map::parse(&rec.header.map_source, "lazy").unwrap();
+    use rrtrace::analyze::voronoi::{analyze_run, analyze_run_from_scratch};
+    // Every 5th iteration: from scratch is cubic in the run's size.
+    let fast = analyze_run(rec.events.iter().cloned(), &map.bounds, 5);
+    let slow = analyze_run_from_scratch(rec.events.iter().cloned(), &map.bounds, 5);
+    assert_eq!(fast.len(), slow.len());
+    for (a, b) in fast.iter().zip(&slow) {
+        assert_eq!(
+            (a.iteration, a.nodes, a.frontier, a.above_median),
+            (b.iteration, b.nodes, b.frontier, b.above_median)
+        );
+        assert!(
+            (a.share - b.share).abs() < 1e-9 && (a.expected_if_proportional - b.expected_if_proportional).abs() < 1e-9
+        );
+    }
+}

@@ -147,6 +147,72 @@ pub fn region_report(
     rep
 }
 
+/// Region reports of many runs pooled: counts summed (window by window), and how many runs
+/// entered the region and when.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct PooledRegion {
+    /// The region.
+    pub rect: Option<Rect>,
+    /// Runs pooled.
+    pub runs: usize,
+    /// Totals over every run.
+    pub total: RegionCounts,
+    /// Totals per window, summed over the runs that reached it.
+    pub windows: Vec<RegionCounts>,
+    /// Runs whose tree entered the region.
+    pub entered: usize,
+    /// The median iteration of first entry over those runs.
+    pub first_entered_median: Option<f64>,
+    /// The earliest first entry.
+    pub first_entered_min: Option<u64>,
+    /// The latest first entry.
+    pub first_entered_max: Option<u64>,
+    /// Fraction of the bounds' area the region covers.
+    pub area_fraction: f64,
+    /// Samples in all, over every run.
+    pub samples_total: u64,
+}
+
+/// Pools `reports` (one per run, same region and window).
+pub fn pool(reports: &[RegionReport]) -> PooledRegion {
+    let add = |a: &mut RegionCounts, b: &RegionCounts| {
+        a.samples += b.samples;
+        a.nearest += b.nearest;
+        a.extensions += b.extensions;
+        a.rejected += b.rejected;
+        a.to = a.to.max(b.to);
+    };
+    let mut out = PooledRegion {
+        rect: reports.first().and_then(|r| r.rect),
+        runs: reports.len(),
+        area_fraction: reports.first().map_or(0.0, |r| r.area_fraction),
+        ..PooledRegion::default()
+    };
+    out.total.from = 1;
+    for r in reports {
+        add(&mut out.total, &r.total);
+        out.samples_total += r.samples_total;
+        for (k, w) in r.windows.iter().enumerate() {
+            if out.windows.len() <= k {
+                out.windows.push(RegionCounts { from: w.from, to: w.to, ..Default::default() });
+            }
+            add(&mut out.windows[k], w);
+        }
+    }
+    let firsts: Vec<u64> = reports.iter().filter_map(|r| r.first_entered).collect();
+    out.entered = firsts.len();
+    out.first_entered_min = firsts.iter().copied().min();
+    out.first_entered_max = firsts.iter().copied().max();
+    let mut v: Vec<f64> = firsts.iter().map(|&i| i as f64).collect();
+    v.sort_by(f64::total_cmp);
+    out.first_entered_median = match v.len() {
+        0 => None,
+        n if n % 2 == 1 => Some(v[n / 2]),
+        n => Some((v[n / 2 - 1] + v[n / 2]) / 2.0),
+    };
+    out
+}
+
 /// Which events a heatmap counts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
@@ -208,6 +274,25 @@ mod tests {
         assert!(!r.meets_segment([0.0, 0.0], [0.0, 3.0]));
         assert!(!r.meets_segment([0.0, 2.5], [2.5, 3.5]));
         assert!(r.meets_segment([0.0, 0.0], [3.0, 3.0]));
+    }
+
+    #[test]
+    fn pooled_reports_sum_counts_and_count_entries() {
+        let w = |from, to, samples| RegionCounts { from, to, samples, nearest: 1, extensions: 0, rejected: 2 };
+        let a = RegionReport {
+            rect: None,
+            total: w(1, 20, 5),
+            windows: vec![w(1, 10, 2), w(11, 20, 3)],
+            first_entered: Some(12),
+            area_fraction: 0.1,
+            samples_total: 20,
+        };
+        let b = RegionReport { total: w(1, 10, 4), windows: vec![w(1, 10, 4)], first_entered: None, ..a.clone() };
+        let c = RegionReport { first_entered: Some(4), ..b.clone() };
+        let p = pool(&[a, b, c]);
+        assert_eq!((p.runs, p.entered, p.first_entered_median, p.first_entered_min), (3, 2, Some(8.0), Some(4)));
+        assert_eq!((p.total.samples, p.total.rejected, p.samples_total), (13, 6, 60));
+        assert_eq!(p.windows.iter().map(|w| w.samples).collect::<Vec<_>>(), vec![10, 3]);
     }
 
     #[test]

@@ -11,7 +11,7 @@ use crate::map::Bounds;
 use crate::read::{replay, TreeState};
 use serde::Serialize;
 
-pub use crate::geometry::{cell, cells, signed_area, Polygon};
+pub use crate::geometry::{cell, cells, signed_area, Polygon, VoronoiDiagram};
 
 /// Whether a cell touches the bounds' border (its node is on the frontier of the tree: the
 /// cell would be unbounded without the bounds).
@@ -73,15 +73,153 @@ pub struct VoronoiSummary {
     pub mean_share_goal_biased: Option<f64>,
 }
 
+/// The median of a multiset of non-negative numbers as sites come and go: the lower half and
+/// the upper half in two ordered sets, the median the upper half's least (`sorted[n / 2]`).
+#[derive(Debug, Default)]
+struct Median {
+    low: std::collections::BTreeSet<(u64, usize)>,
+    high: std::collections::BTreeSet<(u64, usize)>,
+}
+
+impl Median {
+    fn key(v: f64, k: usize) -> (u64, usize) {
+        // Non-negative floats order as their bits (+0 for -0).
+        ((v + 0.0).to_bits(), k)
+    }
+    fn insert(&mut self, v: f64, k: usize) {
+        let x = Self::key(v, k);
+        match self.high.first() {
+            Some(m) if x >= *m => self.high.insert(x),
+            None => self.high.insert(x),
+            _ => self.low.insert(x),
+        };
+        self.balance();
+    }
+    fn remove(&mut self, v: f64, k: usize) {
+        let x = Self::key(v, k);
+        if !self.low.remove(&x) {
+            self.high.remove(&x);
+        }
+        self.balance();
+    }
+    fn balance(&mut self) {
+        let n = self.low.len() + self.high.len();
+        while self.low.len() > n / 2 {
+            let Some(x) = self.low.pop_last() else { break };
+            self.high.insert(x);
+        }
+        while self.low.len() < n / 2 {
+            let Some(x) = self.high.pop_first() else { break };
+            self.low.insert(x);
+        }
+    }
+    fn median(&self) -> f64 {
+        self.high.first().map_or(0.0, |x| f64::from_bits(x.0))
+    }
+}
+
+/// One tree's Voronoi diagram and the figures a selection reads from it, kept up to date as
+/// nodes come and go: each change touches only the cells it changes.
+struct TreeCells {
+    diagram: VoronoiDiagram,
+    /// Area share of each site's cell, by node id.
+    share: Vec<f64>,
+    /// Whether each site's cell touches the border.
+    border: Vec<bool>,
+    sum_sq: f64,
+    frontier: usize,
+    median: Median,
+    changed: Vec<usize>,
+}
+
+impl TreeCells {
+    fn new(bounds: Bounds) -> Self {
+        TreeCells {
+            diagram: VoronoiDiagram::new(bounds),
+            share: Vec::new(),
+            border: Vec::new(),
+            sum_sq: 0.0,
+            frontier: 0,
+            median: Median::default(),
+            changed: Vec::new(),
+        }
+    }
+
+    /// Adds node `key` at `p`.
+    fn insert(&mut self, key: usize, p: [f64; 2], bounds: &Bounds, area: f64) {
+        let mut changed = std::mem::take(&mut self.changed);
+        self.diagram.insert(key, p, &mut changed);
+        self.changed = changed;
+        self.reaccount(bounds, area);
+    }
+
+    /// Takes node `key` out.
+    fn remove(&mut self, key: usize, bounds: &Bounds, area: f64) {
+        let mut changed = std::mem::take(&mut self.changed);
+        self.diagram.remove(key, &mut changed);
+        self.changed = changed;
+        self.reaccount(bounds, area);
+    }
+
+    /// Whether `k`'s figures are in the totals (a NaN share marks one that is not).
+    fn counted(&self, k: usize) -> bool {
+        self.share.get(k).is_some_and(|s| !s.is_nan())
+    }
+
+    /// Re-counts every changed cell: the old figures out (if counted), the new ones in.
+    fn reaccount(&mut self, bounds: &Bounds, area: f64) {
+        let changed = std::mem::take(&mut self.changed);
+        for &k in &changed {
+            if self.counted(k) {
+                let (s, b) = (self.share[k], self.border[k]);
+                self.sum_sq -= s * s;
+                self.frontier -= usize::from(b);
+                self.median.remove(s, k);
+                self.share[k] = f64::NAN;
+            }
+            if !self.diagram.contains(k) {
+                continue;
+            }
+            if self.share.len() <= k {
+                self.share.resize(k + 1, f64::NAN);
+                self.border.resize(k + 1, false);
+            }
+            let c = self.diagram.cell(k);
+            let (s, b) = (signed_area(c).abs() / area, touches_border(c, bounds));
+            self.share[k] = s;
+            self.border[k] = b;
+            self.sum_sq += s * s;
+            self.frontier += usize::from(b);
+            self.median.insert(s, k);
+        }
+        self.changed = changed;
+    }
+}
+
 /// Measures every selection of a run: the first `nearest` of each iteration (or, without one,
 /// the tree node its first `motion_checked` leaves from), against the cells
 /// of the searched tree's live nodes as they stood before that iteration's node was added.
-/// Only iterations that `full_every` divides are measured (each needs every cell, for the
-/// frontier and the median); `full_every = 1` measures them all.
+/// Only iterations that `full_every` divides are measured; `full_every = 1` measures them all.
+///
+/// Each tree's Voronoi diagram is kept up to date as nodes are added and pruned
+/// ([`VoronoiDiagram`]): a node's arrival re-computes only its neighbours' cells, and the
+/// figures a selection needs (the selected cell's share, the sum of squared shares, the
+/// frontier count, the median share) are kept with them, so a run costs about its number of
+/// nodes times a neighbourhood, not the cube of its size.
 pub fn analyze_run(
     events: impl IntoIterator<Item = Event<Vec<f64>>>,
     bounds: &Bounds,
     full_every: u64,
+) -> Vec<Selection> {
+    analyze_run_with_progress(events, bounds, full_every, &mut |_| {})
+}
+
+/// As [`analyze_run`], calling `progress` with each event's iteration.
+pub fn analyze_run_with_progress(
+    events: impl IntoIterator<Item = Event<Vec<f64>>>,
+    bounds: &Bounds,
+    full_every: u64,
+    progress: &mut dyn FnMut(u64),
 ) -> Vec<Selection> {
     let area = (bounds.max[0] - bounds.min[0]) * (bounds.max[1] - bounds.min[1]);
     let xy = |q: &[f64]| [q.first().copied().unwrap_or(0.0), q.get(1).copied().unwrap_or(0.0)];
@@ -89,7 +227,34 @@ pub fn analyze_run(
     let mut measured_iteration = None;
     // The iteration of the last sample, and whether it was the goal.
     let mut last_sample: Option<(u64, bool)> = None;
+    let mut trees = [TreeCells::new(*bounds), TreeCells::new(*bounds)];
     let mut measure = |e: &Event<Vec<f64>>, tree: &TreeState| {
+        progress(e.iteration());
+        match e {
+            Event::NodeAdded(a) => {
+                let live = tree.node(a.node).is_some_and(|n| !n.pruned);
+                if let (true, Some(t)) = (live, trees.get_mut(a.tree as usize)) {
+                    t.insert(a.node as usize, xy(&a.state), bounds, area);
+                }
+                return;
+            }
+            // Pruning (Informed RRT*) and lazy RRT's removed subtrees: every node the tree
+            // took out leaves its diagram.
+            Event::NodesPruned(_)
+            | Event::LazyEdge(crate::event::LazyEdge { status: crate::event::LazyStatus::Removed, .. }) => {
+                for t in trees.iter_mut() {
+                    let gone: Vec<usize> = (0..t.share.len())
+                        .filter(|&k| t.counted(k))
+                        .filter(|&k| t.diagram.contains(k) && tree.node(k as NodeId).is_none_or(|n| n.pruned))
+                        .collect();
+                    for k in gone {
+                        t.remove(k, bounds, area);
+                    }
+                }
+                return;
+            }
+            _ => {}
+        }
         // The node extended: the first nearest-node query of an iteration (RRT-Connect's later
         // ones aim at the other tree's new node, not at a sample); for planners we did not
         // write, which report no nearest query, the tree node at either end of the
@@ -113,7 +278,58 @@ pub fn analyze_run(
             return;
         }
         measured_iteration = Some(iteration);
-        // The cells of the searched tree's live nodes.
+        let Some(t) = trees.get(searched as usize) else { return };
+        let i = node as usize;
+        if !t.diagram.contains(i) || !t.counted(i) {
+            return;
+        }
+        let n = t.diagram.len();
+        out.push(Selection {
+            iteration,
+            nodes: n,
+            share: t.share[i],
+            expected_if_proportional: t.sum_sq,
+            goal_biased: last_sample.is_some_and(|(it, goal)| goal && it == iteration),
+            frontier: t.border[i],
+            frontier_fraction: t.frontier as f64 / n as f64,
+            above_median: t.share[i] > t.median.median(),
+        });
+    };
+    replay(events, &mut [&mut measure]);
+    out
+}
+
+/// The measurement as it was before the incremental diagram: every cell from scratch at each
+/// measured iteration (cubic in the run's size). Kept to check the incremental one against.
+pub fn analyze_run_from_scratch(
+    events: impl IntoIterator<Item = Event<Vec<f64>>>,
+    bounds: &Bounds,
+    full_every: u64,
+) -> Vec<Selection> {
+    let area = (bounds.max[0] - bounds.min[0]) * (bounds.max[1] - bounds.min[1]);
+    let xy = |q: &[f64]| [q.first().copied().unwrap_or(0.0), q.get(1).copied().unwrap_or(0.0)];
+    let mut out = Vec::new();
+    let mut measured_iteration = None;
+    let mut last_sample: Option<(u64, bool)> = None;
+    let mut measure = |e: &Event<Vec<f64>>, tree: &TreeState| {
+        let extended = match e {
+            Event::Sample(s) => {
+                last_sample = Some((s.iteration, s.goal_biased));
+                None
+            }
+            Event::Nearest(n) => Some((n.iteration, n.node, n.tree)),
+            Event::MotionChecked(m) if measured_iteration != Some(m.iteration) => {
+                let at =
+                    |q: &[f64]| tree.live().find(|(_, n)| q.get(..2) == n.state.get(..2)).map(|(k, n)| (k, n.tree));
+                at(&m.from).or_else(|| at(&m.to)).map(|(k, t)| (m.iteration, k, t))
+            }
+            _ => None,
+        };
+        let Some((iteration, node, searched)) = extended else { return };
+        if measured_iteration == Some(iteration) || !(full_every <= 1 || iteration % full_every == 0) {
+            return;
+        }
+        measured_iteration = Some(iteration);
         let ids: Vec<NodeId> = tree.live().filter(|(_, n)| n.tree == searched).map(|(k, _)| k).collect();
         let Some(i) = ids.iter().position(|&k| k == node) else { return };
         let sites: Vec<[f64; 2]> = ids.iter().filter_map(|&k| tree.node(k)).map(|n| xy(&n.state)).collect();
@@ -168,6 +384,35 @@ pub fn summarise(sel: &[Selection]) -> VoronoiSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The incremental measurement gives what every cell from scratch gave, on recordings of
+    /// one tree, two trees (RRT-Connect) and a pruned tree (Informed RRT*).
+    #[test]
+    fn incremental_selections_equal_those_from_scratch() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../recordings");
+        for name in ["tutorial.mcap", "tutorial_rrt_connect.mcap", "tutorial_informed_rrt_star.mcap", "corridor.mcap"] {
+            let rec = crate::read::read_mcap(dir.join(name)).unwrap();
+            let map = crate::map::Map::parse(&rec.header.map_source, name).unwrap();
+            let fast = analyze_run(rec.events.iter().cloned(), &map.bounds, 1);
+            let slow = analyze_run_from_scratch(rec.events.iter().cloned(), &map.bounds, 1);
+            assert_eq!(fast.len(), slow.len(), "{name}");
+            assert!(!fast.is_empty(), "{name}");
+            for (a, b) in fast.iter().zip(&slow) {
+                let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * (1.0 + y.abs());
+                assert_eq!(
+                    (a.iteration, a.nodes, a.goal_biased, a.frontier),
+                    (b.iteration, b.nodes, b.goal_biased, b.frontier),
+                    "{name}"
+                );
+                assert!(
+                    close(a.share, b.share) && close(a.expected_if_proportional, b.expected_if_proportional),
+                    "{name} {a:?} {b:?}"
+                );
+                assert!(close(a.frontier_fraction, b.frontier_fraction), "{name}");
+                assert_eq!(a.above_median, b.above_median, "{name} at {}", a.iteration);
+            }
+        }
+    }
 
     #[test]
     fn a_regular_grid_has_equal_square_cells() {
