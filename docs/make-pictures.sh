@@ -31,3 +31,6 @@ $r sweep --planners rrt,prm --samplers uniform,bridge,gaussian --widths 1,0.5,0.
 # Smoothing with time parameterisation: the timed path on the map and its limits over time.
 $r plan --map maps/cluttered.toml --seed 2 --max-iter 20000 --v-max 2,1 --a-max 1,0.5 --mcap target/timed.mcap > /dev/null
 $r render target/timed.mcap --width 600 --out docs/timed_cluttered.png --trajectory-plot docs/timed_cluttered_limits.png
+# Why some seeds fail: 40 seeds of plain RRT through the slot, failing against succeeding.
+rm -rf target/slot && $r bench --map maps/slot.toml --seeds 0..40 --record target/slot > /dev/null 2>&1
+$r compare target/slot --rect 4.86,4,5.14,6 --picture docs/slot_compare.png > /dev/null

@@ -72,7 +72,7 @@ pub fn replay(data: &[u8]) {
     }
     let _ = scene.finish();
     if let Ok(map) = map {
-        let frame = Frame { width: 64, margin: 2, heatmap_cells: 8 };
+        let frame = Frame { width: 64, margin: 2, heatmap_cells: 8, view: None };
         let layers = Layers { voronoi: snap.node_count() < 2_000, ..Layers::default() };
         let _ = draw(&map, &snap, &layers, &frame, "fuzz").to_string();
     }

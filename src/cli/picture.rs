@@ -37,6 +37,10 @@ pub struct PictureArgs {
     /// Heatmap cells across the width.
     #[arg(long, default_value_t = 40)]
     pub heatmap_cells: usize,
+    /// Draw only this part of the world, `x0,y0,x1,y1` (a zoom; lines keep the width they
+    /// have in the whole map's picture).
+    #[arg(long, value_name = "X0,Y0,X1,Y1")]
+    pub view: Option<String>,
 }
 
 impl PictureArgs {
@@ -88,7 +92,14 @@ impl PictureArgs {
         if self.margin > 2000 {
             return Err(InputError(format!("--margin: {} pixels is too large", self.margin)));
         }
-        Ok(Frame { width, margin: self.margin, heatmap_cells: self.heatmap_cells.clamp(1, 1000) })
+        let view = match &self.view {
+            Some(v) => {
+                let r = super::analyze::parse_rect(v).map_err(|e| InputError(e.0.replace("--rect", "--view")))?;
+                Some(rrtrace::map::Bounds { min: r.min, max: r.max })
+            }
+            None => None,
+        };
+        Ok(Frame { width, margin: self.margin, heatmap_cells: self.heatmap_cells.clamp(1, 1000), view })
     }
 }
 
@@ -220,7 +231,7 @@ fn tunnels(
     header: &RunHeader,
     map: &Map,
     upto: u64,
-) -> anyhow::Result<Vec<rrtrace::analyze::TunnelEdge>> {
+) -> anyhow::Result<Vec<rrtrace::analyze::edges::Tunnel>> {
     let checks = rrtrace::run::RecordedChecks::of(header)?;
     if checks.edge_check == Some(rrtrace::scenario::EdgeCheck::Certified) {
         return Ok(Vec::new());
@@ -230,7 +241,7 @@ fn tunnels(
     let mut reader = McapEvents::open(recording)?;
     let report =
         rrtrace::analyze::edges::find_tunnels(&scenario, reader.by_ref().take_while(|e| e.iteration() <= upto));
-    Ok(report.tunnels.into_iter().map(|t| (t.segment, t.crossing)).collect())
+    Ok(report.tunnels)
 }
 
 /// Runs `render`.
@@ -258,7 +269,22 @@ pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
         );
         return Ok(super::inspect::partial_exit(reader).unwrap_or(EXIT_OK));
     }
-    snap.tunnels = tunnels(&args.recording, &header, &map, snap.iteration)?;
+    let found = tunnels(&args.recording, &header, &map, snap.iteration)?;
+    // The footprint where each tunnelling edge first touches, from the edge's full states.
+    for t in &found {
+        use rrtrace::analyze::edges::EdgeKind;
+        let ends = match t.kind {
+            EdgeKind::Shortcut => {
+                (snap.shortcut_states.get(t.from as usize).cloned(), snap.shortcut_states.get(t.to as usize).cloned())
+            }
+            _ => (snap.node_state(t.from).map(<[f64]>::to_vec), snap.node_state(t.to).map(<[f64]>::to_vec)),
+        };
+        if let (Some(a), Some(b), true) = (ends.0, ends.1, snap.view.has_body()) {
+            let pose = snap.view.pose_near(&a, &b, t.crossing);
+            snap.collision_poses.push(pose);
+        }
+    }
+    snap.tunnels = found.into_iter().map(|t| (t.segment, t.crossing)).collect();
     if reader.error().is_some() {
         eprintln!("note: drawing what was read before the problem below");
     }

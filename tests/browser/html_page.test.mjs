@@ -142,6 +142,33 @@ for (const [index, recording] of recordings.entries()) {
       `iteration ${b}: ${want.nodes} nodes, ${seen[b].pixels} tree pixels; clicked node ${id} ` +
       `(${want.children[id]} children, ${want.rejections[id]} rejections)`);
 
+    // Zoom: the wheel over the clicked node zooms about it (the node stays under the cursor,
+    // its distance to its parent grows by the zoom), a drag pans, a double click shows all.
+    const parentId = want.parent[id];
+    const spread = async () => page.evaluate(([i, j]) => {
+      const p = window.rrtracePage, a = p.screenOf(i), b = j === null ? null : p.screenOf(j);
+      return { a, d: b ? Math.hypot(a.x - b.x, a.y - b.y) : null, view: p.view() };
+    }, [id, parentId]);
+    const before = await spread();
+    assert.equal(before.view.zoom, 1);
+    await page.mouse.move(where[id].x, where[id].y);
+    await page.mouse.wheel(0, -500);
+    await page.waitForFunction(() => window.rrtracePage.view().zoom > 1);
+    const zoomed = await spread();
+    assert.ok(Math.hypot(zoomed.a.x - where[id].x, zoomed.a.y - where[id].y) < 1.5, "the node stays under the cursor");
+    if (before.d !== null && before.d > 0) {
+      assert.ok(Math.abs(zoomed.d / before.d - zoomed.view.zoom) < 0.02 * zoomed.view.zoom, `spacing ${before.d} -> ${zoomed.d} at zoom ${zoomed.view.zoom}`);
+    }
+    await page.mouse.down(); await page.mouse.move(where[id].x + 40, where[id].y + 30, { steps: 4 }); await page.mouse.up();
+    const panned = await spread();
+    assert.ok(Math.abs(panned.a.x - where[id].x - 40) < 1.5 && Math.abs(panned.a.y - where[id].y - 30) < 1.5, "a drag pans the view");
+    assert.equal((await page.evaluate(() => window.rrtracePage.selected)).node, id, "a drag is not a click");
+    await page.mouse.dblclick(where[id].x, where[id].y);
+    assert.equal((await spread()).view.zoom, 1, "a double click shows the whole map again");
+    const boxed = await page.evaluate(() => window.rrtracePage.zoomTo(...window.rrtracePage.zoomProbe));
+    assert.ok(boxed.zoom >= 1.9, `zoomTo shows a quarter of the map: ${JSON.stringify(boxed)}`);
+    await page.evaluate(() => { const p = window.rrtracePage; p.zoomTo(...p.fullView); });
+
     // Replaying the whole run and drawing it, from iteration 0, five times.
     const [ms, drawMs] = await page.evaluate(() => {
       const p = window.rrtracePage, t = [], d = [];

@@ -249,6 +249,79 @@ fn heatmap_layer_has_one_cell_per_occupied_bin() {
     let occupied = hm.counts.iter().filter(|&&c| c > 0).count();
     assert!(occupied > 5);
     let drawn = text.lines().filter(|l| l.starts_with("<rect") && l.contains(r#"fill="rgba(255,"#)).count();
-    assert_eq!(drawn, occupied + 1, "one heatmap cell per occupied bin, plus the legend swatch");
+    let scale = rrtrace::render::colour::STEPS;
+    assert_eq!(
+        drawn,
+        occupied + 1 + scale,
+        "one heatmap cell per occupied bin, the legend swatch and the colour scale's steps"
+    );
     assert!(text.contains("rejection density"));
+    // The colour scale: its title and its ends (0 and the largest count).
+    assert!(text.contains("rejected edges (where they touched) per cell (40 x 40 cells)"), "the scale's title");
+    assert!(
+        text.contains(&format!(">{}</text>", hm.max())),
+        "the scale's upper end is the largest count, {}",
+        hm.max()
+    );
+}
+
+/// `render --view` draws a part of the world at the picture's width: the slot's two wall
+/// faces where the view puts them, nothing of the world outside it, and (for the disc whose
+/// coarse discrete path collides) the disc drawn where each colliding segment first touches.
+#[test]
+fn render_view_zooms_and_draws_the_footprint_at_colliding_segments() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mcap, png) = (dir.path().join("coarse.mcap"), dir.path().join("view.png"));
+    let p = rrtrace(&[
+        "plan",
+        "--map",
+        "maps/slot.toml",
+        "--seed",
+        "0",
+        "--edge-check",
+        "discrete",
+        "--edge-resolution",
+        "1.5",
+        "--mcap",
+        mcap.to_str().unwrap(),
+    ]);
+    assert_eq!(p.status.code(), Some(4), "{}", show(&p));
+    let args = ["render", mcap.to_str().unwrap(), "--view", "4,3.5,6,6.5", "--layers", "world,path", "--out"];
+    let out = rrtrace(&[&args[..], &[png.to_str().unwrap()]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let pm = resvg::tiny_skia::Pixmap::decode_png(&std::fs::read(&png).unwrap()).unwrap();
+    // 2 x 3 world units at 800 pixels across: 400 pixels a unit.
+    let (margin, scale) = (24.0, 400.0);
+    assert_eq!(pm.width(), 848);
+    let px = |p: [f64; 2]| (margin + (p[0] - 4.0) * scale, margin + (6.5 - p[1]) * scale);
+    let (x, y) = px([4.4, 5.0]);
+    assert!(close(pixel(&pm, x, y), palette::OBSTACLE, 2), "the left wall at (4.4, 5)");
+    let (x, y) = px([5.0, 4.2]);
+    assert!(!close(pixel(&pm, x, y), palette::OBSTACLE, 30), "the slot is free");
+    // The margins hold nothing of the world (the walls run past the view's sides).
+    let (_, y) = px([4.4, 5.0]);
+    assert_eq!(pixel(&pm, 4.0, y), [255, 255, 255], "outside the view is blank");
+    // The recording's colliding segments, and a disc outline drawn at each first contact.
+    let rec = read_mcap(&mcap).unwrap();
+    let contacts: Vec<[f64; 2]> = rec
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::PathChecked(c) => Some(c.colliding.iter().filter_map(|k| k.contact).collect::<Vec<_>>()),
+            _ => None,
+        })
+        .flatten()
+        .filter(|c| c[0] > 4.0 && c[0] < 6.0 && c[1] > 3.5 && c[1] < 6.5)
+        .collect();
+    assert!(!contacts.is_empty(), "a colliding segment touches inside the view");
+    let red = |c: [u8; 3]| close(c, palette::TUNNEL, 40);
+    for c in &contacts {
+        // The disc (radius 0.1, 40 px) is outlined around the contact's robot position.
+        let (cx, cy) = px(*c);
+        let ring = (0..32).any(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 32.0;
+            red(pixel(&pm, cx + 40.0 * a.cos(), cy + 40.0 * a.sin()))
+        });
+        assert!(ring, "no footprint outline around the contact at {c:?}");
+    }
 }

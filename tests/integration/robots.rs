@@ -288,7 +288,7 @@ fn rotation_weight_decides_success_on_the_doorway() {
     crate::cases::check_reference_section("rotation-weight", &table);
 }
 
-/// The configuration-space picture of a two-link arm (and of an SE(2) slice) renders; other
+/// The configuration-space picture of a two-link arm, an SE(2) slice and a disc renders; other
 /// robots are refused with exit 2.
 #[test]
 fn cspace_view_of_two_dof_spaces() {
@@ -304,6 +304,41 @@ fn cspace_view_of_two_dof_spaces() {
     let se2 = root().join("recordings/se2_doorway_rrt_connect.mcap").display().to_string();
     let out = rrtrace(&["render", &se2, "--cspace", "--heading", "0", "--out", &svg]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    // A disc: the plane with the obstacles grown by its radius, drawn exactly. On the thin
+    // wall (a zero-thickness segment at x = 5 from y = 0 to 8.8, radius 0.2) the picture is
+    // obstacle-coloured 0.15 beside the wall and free 0.25 beside it.
+    let disk = root().join("recordings/thin_wall_disk.mcap").display().to_string();
+    let png = dir.path().join("c.png");
+    let out = rrtrace(&["render", &disk, "--cspace", "--out", png.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let pm = resvg::tiny_skia::Pixmap::decode_png(&std::fs::read(&png).unwrap()).unwrap();
+    let map =
+        rrtrace::map::Map::parse(&std::fs::read_to_string(root().join("maps/thin_wall.toml")).unwrap(), "t").unwrap();
+    let r = match map.robot {
+        rrtrace::map::RobotSpec::Disk { radius } => radius,
+        _ => 0.2,
+    };
+    // The plot: 800 pixels square for the bounds, 48 pixels of margin.
+    let px = |x: f64, y: f64| {
+        let (b0, b1) = (map.bounds.min, map.bounds.max);
+        let c = pm
+            .pixel(
+                (48.0 + (x - b0[0]) / (b1[0] - b0[0]) * 800.0) as u32,
+                (48.0 + (b1[1] - y) / (b1[1] - b0[1]) * 800.0) as u32,
+            )
+            .unwrap();
+        [c.red(), c.green(), c.blue()]
+    };
+    let wall = |c: [u8; 3]| {
+        let o = rrtrace::sink::foxglove::palette::OBSTACLE;
+        (0..3).all(|k| (i32::from(c[k]) - (o[k] * 255.0).round() as i32).abs() <= 3)
+    };
+    let (x0, y) = match map.obstacles.first() {
+        Some(rrtrace::map::Obstacle::Segment { a, b }) => (a[0], (a[1] + b[1]) / 2.0),
+        other => panic!("thin_wall's first obstacle is a segment: {other:?}"),
+    };
+    assert!(wall(px(x0 + 0.75 * r, y)) && wall(px(x0 - 0.75 * r, y)), "within the radius of the wall: a C-obstacle");
+    assert!(!wall(px(x0 + 1.5 * r, y)) && !wall(px(x0 - 1.5 * r, y)), "beyond it: free");
     let arm7 = root().join("recordings/arm7_rrt.mcap").display().to_string();
     let out = rrtrace(&["render", &arm7, "--cspace", "--out", &svg]);
     assert_eq!(out.status.code(), Some(2), "{}", show(&out));

@@ -38,6 +38,9 @@ fn a_run_whose_path_collides_is_not_called_solved() {
     assert!(summary.path_checks.as_ref().is_some_and(|c| c.collides()), "{summary:?}");
     let inspect = rrtrace(&["inspect", mcap.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&inspect.stdout).contains("outcome    path_collides"), "{}", show(&inspect));
+    let json = rrtrace(&["inspect", mcap.to_str().unwrap(), "--json"]);
+    let j: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!((j["outcome"].as_str(), j["planner_outcome"].as_str()), (Some("path_collides"), Some("solved")), "{j}");
     let png = dir.path().join("coarse.svg");
     let render = rrtrace(&["render", mcap.to_str().unwrap(), "--out", png.to_str().unwrap()]);
     assert!(render.status.success(), "{}", show(&render));
@@ -159,4 +162,15 @@ fn a_nodes_life_reads_as_prose_and_a_table() {
     assert!(text.contains("lost 1 to rewiring") && text.contains("  iteration  what"), "{text}");
     assert!(text.lines().any(|l| l.contains("rewired") && l.contains("132")), "{text}");
     assert!(!text.contains("Some(") && !text.contains("[("), "debug tuples: {text}");
+}
+
+/// The `.rrd` names its recording (Rerun's viewer lists it by that name, not `<unknown>`).
+#[test]
+fn the_rrd_names_its_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, _, rrd) = plan_into(dir.path(), "named", "maps/tutorial.toml", &["--seed", "4"]);
+    assert_eq!(out.status.code(), Some(0), "{}", show(&out));
+    let rows = rrtrace::read::rrd_content(&rrd).unwrap();
+    let named = rows.iter().find(|r| r.starts_with("/__properties")).expect("a properties row");
+    assert!(named.contains("rrt on tutorial, seed 4 (chacha)"), "{named}");
 }

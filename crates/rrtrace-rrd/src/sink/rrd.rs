@@ -166,6 +166,11 @@ pub fn default_blueprint(kinodynamic: bool) -> Blueprint {
     )
 }
 
+/// The name Rerun's viewer lists a recording under: `rrt on tutorial, seed 0 (chacha)`.
+pub fn recording_name(header: &RunHeader) -> String {
+    format!("{} on {}, seed {} ({})", header.planner, header.map_name, header.seed, header.rng)
+}
+
 impl RrdSink {
     /// Creates the file and logs the static world and the run description.
     pub fn create(path: impl AsRef<Path>, header: &RunHeader, map: &Map) -> Result<Self, SinkError> {
@@ -178,6 +183,9 @@ impl RrdSink {
             .save(path.as_ref())
             .map_err(|e| rrd_err(&e))?;
         rec.set_log_time_enabled(false);
+        // The viewer's recording list shows this name (else `<unknown>`); no start time is
+        // sent, so the file stays the same for the same inputs.
+        rec.send_recording_name(recording_name(header)).map_err(|e| rrd_err(&e))?;
         let mut sink = RrdSink {
             path: path_str,
             rec,

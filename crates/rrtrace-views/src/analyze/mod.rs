@@ -21,7 +21,14 @@ use std::collections::BTreeMap;
 pub struct RecordingSummary {
     /// The run's inputs.
     pub header: RunHeader,
-    /// Outcome (`None` if the recording has no `finished` event, e.g. a killed run).
+    /// The run's outcome as `plan` and `bench` name it: the planner's, or `path_collides` for
+    /// a run whose path the certified re-check rejects; `unfinished` without a `finished`
+    /// event (a killed run). In JSON: `outcome`.
+    #[serde(rename = "outcome")]
+    pub verdict: &'static str,
+    /// The planner's own outcome (`None` if the recording has no `finished` event, e.g. a
+    /// killed run). In JSON: `planner_outcome` (`outcome` is the verdict).
+    #[serde(rename = "planner_outcome")]
     pub outcome: Option<OutcomeKind>,
     /// Iterations recorded.
     pub iterations: u64,
@@ -167,9 +174,16 @@ pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Eve
         (s, _) => (rejected as f64 / s as f64, "steps"),
     };
     let lazy = (counts.get("lazy_edge").copied().unwrap_or(0) > 0).then(|| tree.lazy_counts());
+    let outcome = tree.ending().map(|f| f.outcome);
+    let verdict = match (&path_checks, outcome) {
+        (Some(c), _) if c.collides() => "path_collides",
+        (_, Some(o)) => o.name(),
+        (_, None) => "unfinished",
+    };
     RecordingSummary {
         header: header.clone(),
-        outcome: tree.ending().map(|f| f.outcome),
+        verdict,
+        outcome,
         iterations,
         nodes: tree.len() as u64,
         rejection_rate,

@@ -163,6 +163,9 @@ pub struct Snapshot {
     /// Segments of the run's paths that the certified check finds colliding
     /// (`path_checked`), as drawn, with where each first touches.
     pub path_collisions: Vec<CollidingSegment>,
+    /// The robot's configuration where each colliding path segment or tunnelling edge first
+    /// touches (robots with a body; drawn as its footprint there).
+    pub collision_poses: Vec<Vec<f64>>,
 }
 
 impl Snapshot {
@@ -323,6 +326,22 @@ impl Snapshot {
             })
             .collect();
         self.path_collisions.extend(drawn);
+        // The footprint where each segment first touches, from the path's full states.
+        let states = match p.path {
+            CheckedPath::Planner => &self.path_states,
+            CheckedPath::Shortcut => &self.shortcut_states,
+            CheckedPath::Query => return,
+        };
+        let poses: Vec<Vec<f64>> = p
+            .colliding
+            .iter()
+            .filter_map(|c| {
+                let i = c.segment as usize;
+                let (a, b) = (states.get(i)?, states.get(i + 1)?);
+                Some(self.view.pose_near(a, b, c.contact?))
+            })
+            .collect();
+        self.collision_poses.extend(poses);
     }
 
     /// What `node_added` draws: the node's position, and the trajectory into it.

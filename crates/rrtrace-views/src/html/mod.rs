@@ -69,6 +69,8 @@ struct Meta<'a> {
     source: &'a str,
     /// The iteration the page opens at (`None`: the last).
     initial_iteration: Option<u64>,
+    /// The part of the world the page opens on, `[lower-left, upper-right]` (`None`: all).
+    initial_view: Option<[[f64; 2]; 2]>,
 }
 
 /// Counts what passes through it.
@@ -121,7 +123,8 @@ fn append_points(e: &Event<Vec<f64>>, view: &View, out: &mut Vec<u8>) {
 
 /// Writes the page for a recording: its header, its map (the one it embeds) and its events, in
 /// file order. `source` names the recording in the page's title; the page opens at
-/// `initial_iteration` (`None`: the last).
+/// `initial_iteration` (`None`: the last), zoomed on `initial_view` (`[lower-left,
+/// upper-right]`; `None`: the whole map).
 pub fn write_page<W: Write>(
     out: W,
     header: &RunHeader,
@@ -129,6 +132,7 @@ pub fn write_page<W: Write>(
     events: impl IntoIterator<Item = Event<Vec<f64>>>,
     source: &str,
     initial_iteration: Option<u64>,
+    initial_view: Option<[[f64; 2]; 2]>,
 ) -> Result<PageStats, HtmlError> {
     let view = View::new(&map.robot);
     let projected = view.has_body() || map.start.len() != 2;
@@ -142,7 +146,7 @@ pub fn write_page<W: Write>(
         goal_outline: view.outline(&map.goal),
         outline_closed: view.outline_closed(),
     };
-    let meta = script_safe_json(&Meta { header, world, source, initial_iteration })
+    let meta = script_safe_json(&Meta { header, world, source, initial_iteration, initial_view })
         .map_err(|e| HtmlError::Encode { number: 0, message: e.to_string() })?;
     let mut out = Counting { inner: out, bytes: 0 };
     let (before_script, rest) = TEMPLATE.split_once("{{SCRIPT}}").unwrap_or((TEMPLATE, ""));

@@ -183,11 +183,29 @@ function start(page, meta, model) {
     canvas.width = Math.round(cssWidth * dpr); canvas.height = Math.round(cssHeight * dpr);
     canvas.style.width = cssWidth + "px"; canvas.style.height = cssHeight + "px";
     size = [cssWidth, cssHeight];
-    scale = Math.min((cssWidth - 2 * margin) / (hi[0] - lo[0]), (cssHeight - 2 * margin) / (hi[1] - lo[1]));
+    fitted = Math.min((cssWidth - 2 * margin) / (hi[0] - lo[0]), (cssHeight - 2 * margin) / (hi[1] - lo[1]));
+    scale = fitted * zoom;
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
   }
-  const sx = x => margin + (x - lo[0]) * scale;
-  const sy = y => size[1] - margin - (y - lo[1]) * scale;
+  // The view: `zoom` times the fitted scale, `pan` the world offset of the view's lower-left
+  // corner from the bounds'. The mouse wheel zooms about the cursor, a drag pans, a double
+  // click shows the whole map again.
+  let zoom = 1, pan = [0, 0], fitted = 1;
+  const sx = x => margin + (x - lo[0] - pan[0]) * scale;
+  const sy = y => size[1] - margin - (y - lo[1] - pan[1]) * scale;
+  const worldAt = (px, py) => [lo[0] + pan[0] + (px - margin) / scale, lo[1] + pan[1] + (size[1] - margin - py) / scale];
+  function zoomAbout(px, py, factor) {
+    const w = worldAt(px, py);
+    zoom = Math.min(1e4, Math.max(1, zoom * factor));
+    scale = fitted * zoom;
+    pan = [w[0] - lo[0] - (px - margin) / scale, w[1] - lo[1] - (size[1] - margin - py) / scale];
+    if (zoom === 1) pan = [0, 0];
+  }
+  function zoomTo(x0, y0, x1, y1) {
+    zoom = Math.min(1e4, Math.max(1, Math.min((hi[0] - lo[0]) / (x1 - x0), (hi[1] - lo[1]) / (y1 - y0))));
+    scale = fitted * zoom;
+    pan = [x0 - lo[0], y0 - lo[1]];
+  }
 
   function polyline(points, closed) {
     let first = true;
@@ -468,7 +486,29 @@ function start(page, meta, model) {
     return best;
   }
 
-  canvas.addEventListener("click", ev => { selected = nodeAt(ev.clientX, ev.clientY); draw(); showNode(); });
+  let dragFrom = null, dragged = false;
+  canvas.addEventListener("click", ev => {
+    if (dragged) { dragged = false; return; }
+    selected = nodeAt(ev.clientX, ev.clientY); draw(); showNode();
+  });
+  canvas.addEventListener("wheel", ev => {
+    ev.preventDefault();
+    const r = canvas.getBoundingClientRect();
+    zoomAbout(ev.clientX - r.left, ev.clientY - r.top, Math.exp(-ev.deltaY / 500));
+    draw();
+  }, { passive: false });
+  canvas.addEventListener("mousedown", ev => { dragFrom = [ev.clientX, ev.clientY]; dragged = false; });
+  window.addEventListener("mousemove", ev => {
+    if (!dragFrom || zoom === 1) return;
+    const d = [ev.clientX - dragFrom[0], ev.clientY - dragFrom[1]];
+    if (Math.hypot(d[0], d[1]) < 3 && !dragged) return;
+    dragged = true;
+    pan = [pan[0] - d[0] / scale, pan[1] + d[1] / scale];
+    dragFrom = [ev.clientX, ev.clientY];
+    draw();
+  });
+  window.addEventListener("mouseup", () => { dragFrom = null; });
+  canvas.addEventListener("dblclick", () => { zoom = 1; pan = [0, 0]; scale = fitted; draw(); });
   scrub.addEventListener("input", () => setIteration(scrub.value));
   iterBox.addEventListener("change", () => setIteration(iterBox.value));
   $("play").addEventListener("click", () => {
@@ -497,6 +537,12 @@ function start(page, meta, model) {
   Object.assign(page, {
     last: model.last, events: model.events.length, drawn, setIteration,
     select(id) { selected = id; draw(); showNode(); return page.selected; },
+    // The view: zoom to a rectangle of the world, and what is shown now.
+    zoomTo(x0, y0, x1, y1) { zoomTo(x0, y0, x1, y1); draw(); return page.view(); },
+    view() { return { zoom, lo: worldAt(margin, size[1] - margin), hi: worldAt(size[0] - margin, margin) }; },
+    // The whole map, and its lower-left quarter (for trying zoomTo).
+    fullView: [lo[0], lo[1], hi[0], hi[1]],
+    zoomProbe: [lo[0], lo[1], (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2],
     // Where node `id` is drawn, in the page's CSS pixels (for clicking it).
     screenOf(id) {
       const r = canvas.getBoundingClientRect();
@@ -505,6 +551,7 @@ function start(page, meta, model) {
     setLayer(key, on) { const box = $("layer-" + key); if (box) { box.checked = on; layers[key] = on; draw(); } },
   });
   layout();
+  if (Array.isArray(meta.initial_view)) { const [a, b] = meta.initial_view; zoomTo(a[0], a[1], b[0], b[1]); }
   const initial = meta.initial_iteration;
   setIteration(Number.isFinite(initial) ? initial : model.last);
   page.ready = true;

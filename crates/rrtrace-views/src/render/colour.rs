@@ -21,10 +21,14 @@ pub fn diverging(t: f64) -> [f64; 4] {
     }
 }
 
+/// Colour steps a [`scale_bar`] is drawn with (one rectangle each).
+pub const STEPS: usize = 48;
+
 /// How a scale's colour follows its value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Scale {
-    /// [`sequential`], its colour at `(value / max)^0.5` (as the heatmaps draw it).
+    /// Counts from 0 to `max`, each coloured [`sequential`] at `(count / max)^0.5` (as the
+    /// heatmaps draw them): the bar is linear in the count.
     SqrtCounts,
     /// [`diverging`], linear from `-max` to `max`.
     Difference,
@@ -33,7 +37,6 @@ pub enum Scale {
 /// A horizontal colour bar at `at` (`width` x 12 pixels) with its title above, its ends and
 /// middle labelled below: `max` is the value at the right end.
 pub fn scale_bar(svg: &mut Svg, at: [f64; 2], width: f64, scale: Scale, max: f64, title: &str) {
-    const STEPS: usize = 48;
     let (x0, y0) = (at[0], at[1] + 14.0);
     svg.text([x0, at[1] + 8.0], 11.0, "start", "#333", title);
     let step = width / STEPS as f64;
@@ -47,13 +50,13 @@ pub fn scale_bar(svg: &mut Svg, at: [f64; 2], width: f64, scale: Scale, max: f64
     }
     svg.rect([x0, y0], [x0 + width, y0 + 12.0], "none", "#666", 0.6);
     let (lo, mid) = match scale {
-        Scale::SqrtCounts => (0.0, max / 4.0),
+        Scale::SqrtCounts => (0.0, max / 2.0),
         Scale::Difference => (-max, 0.0),
     };
     let label = |v: f64| {
         if v == 0.0 {
             "0".to_string()
-        } else if v.abs() >= 100.0 {
+        } else if v.abs() >= 100.0 || (v == v.round() && v.abs() >= 1.0) {
             format!("{v:.0}")
         } else if v.abs() >= 0.01 {
             format!("{v:.3}")

@@ -2,7 +2,8 @@
 //! C-obstacles rasterised (every cell whose centre configuration collides), and the tree and
 //! path drawn in configuration coordinates. For a two-link arm the axes are the joint angles;
 //! for an SE(2) body, a slice at a fixed heading (the axes are x and y: where the reference
-//! point can be with that heading).
+//! point can be with that heading); for a disc, the plane with the obstacles grown by its
+//! radius, drawn exactly ([`grown`]).
 
 use super::svg::{css, Svg};
 use crate::analyze::Snapshot;
@@ -18,7 +19,7 @@ pub const CSPACE_CELLS: usize = 160;
 
 /// Why a configuration-space picture cannot be drawn.
 #[derive(Debug, thiserror::Error)]
-#[error("the configuration-space view needs two coordinates (a two-link arm, or an SE(2) slice at a fixed heading); this {robot} robot has {dimension}")]
+#[error("the configuration-space view needs two coordinates (a two-link arm, a disc or point in the plane, or an SE(2) slice at a fixed heading); this {robot} robot has {dimension}")]
 pub struct NotTwoDof {
     /// The robot kind.
     pub robot: &'static str,
@@ -59,6 +60,13 @@ impl Axes {
                 wraps: [false, false],
                 heading: Some(heading),
             }),
+            RobotSpec::Point | RobotSpec::Disk { .. } => Ok(Axes {
+                names: ["x".into(), "y (where the centre can be: the obstacles grown by the radius)".into()],
+                lo: b.min,
+                hi: b.max,
+                wraps: [false, false],
+                heading: None,
+            }),
             other => Err(NotTwoDof { robot: other.kind(), dimension: other.dimension() }),
         }
     }
@@ -86,7 +94,16 @@ pub fn draw_cspace(
 ) -> Result<Svg, NotTwoDof> {
     let axes = Axes::of(scenario, heading)?;
     let n = CSPACE_CELLS;
-    let blocked: Vec<bool> = crate::with_problem!(scenario, |_space, checker| raster(&checker, &axes, n));
+    // A disc's (or a point's) C-obstacles are drawn exactly, not rasterised.
+    let radius = match &scenario.map.robot {
+        RobotSpec::Point => Some(0.0),
+        RobotSpec::Disk { radius } => Some(*radius),
+        _ => None,
+    };
+    let blocked: Vec<bool> = match radius {
+        Some(_) => vec![false; n * n],
+        None => crate::with_problem!(scenario, |_space, checker| raster(&checker, &axes, n)),
+    };
     let (m, size) = (48.0, width.max(64) as f64);
     let caption_lines = caption.lines().count().max(1) as f64;
     let mut svg = Svg::new((size + 2.0 * m) as u32, (size + 2.0 * m + 20.0 + 16.0 * caption_lines) as u32);
@@ -114,6 +131,18 @@ pub fn draw_cspace(
                 "none",
                 0.0,
             );
+        }
+    }
+    if let Some(r) = radius {
+        let fill = css(palette::OBSTACLE);
+        for piece in grown(&scenario.map.obstacles, r) {
+            let pts: Vec<[f64; 2]> = piece.iter().map(|&p| px(p)).collect();
+            svg.poly(&pts, true, &fill, "none", 0.0);
+        }
+        // The obstacles themselves, outlined inside their grown shapes.
+        for o in &scenario.map.obstacles {
+            let pts: Vec<[f64; 2]> = outline(o).iter().map(|&p| px(p)).collect();
+            svg.poly(&pts, !matches!(o, crate::map::Obstacle::Segment { .. }), "none", "white", 1.0);
         }
     }
     // A wrapping coordinate: an edge more than half the range long goes the other way round;
@@ -149,6 +178,83 @@ pub fn draw_cspace(
         svg.text([m, m + size + 34.0 + 16.0 * i as f64], 12.0, "start", "#222", line);
     }
     Ok(svg)
+}
+
+/// A disc of radius `r` about `c` as a polygon of `n` vertices.
+fn disc(c: [f64; 2], r: f64, n: usize) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            [c[0] + r * a.cos(), c[1] + r * a.sin()]
+        })
+        .collect()
+}
+
+/// An obstacle's outline (a circle as a 64-gon; a segment as its two ends).
+fn outline(o: &crate::map::Obstacle) -> Vec<[f64; 2]> {
+    use crate::map::Obstacle;
+    match o {
+        Obstacle::Circle { center, radius } => disc(*center, *radius, 64),
+        Obstacle::Rect { min, max } => vec![*min, [max[0], min[1]], *max, [min[0], max[1]]],
+        Obstacle::Polygon { points } => points.clone(),
+        Obstacle::Segment { a, b } => vec![*a, *b],
+    }
+}
+
+/// The obstacles grown by a disc of radius `r` (their Minkowski sums with it: the C-obstacles
+/// of a disc robot), as polygons whose union is the grown set: a circle grows to a circle, a
+/// rectangle to a rounded one, a polygon or segment to itself, a disc at each vertex and a
+/// band along each edge.
+pub fn grown(obstacles: &[crate::map::Obstacle], r: f64) -> Vec<Vec<[f64; 2]>> {
+    use crate::map::Obstacle;
+    let mut out = Vec::new();
+    let band = |a: [f64; 2], b: [f64; 2]| {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l = dx.hypot(dy).max(1e-300);
+        let (nx, ny) = (-dy / l * r, dx / l * r);
+        vec![[a[0] + nx, a[1] + ny], [b[0] + nx, b[1] + ny], [b[0] - nx, b[1] - ny], [a[0] - nx, a[1] - ny]]
+    };
+    for o in obstacles {
+        match o {
+            Obstacle::Circle { center, radius } => out.push(disc(*center, radius + r, 96)),
+            Obstacle::Rect { min, max } => {
+                // Corners' quarter arcs, counter-clockwise from the lower right.
+                let mut p = Vec::new();
+                for (c, from) in [
+                    ([max[0], min[1]], -0.5),
+                    ([max[0], max[1]], 0.0),
+                    ([min[0], max[1]], 0.5),
+                    ([min[0], min[1]], 1.0),
+                ] {
+                    for k in 0..=16 {
+                        let a = std::f64::consts::PI * (from + 0.5 * k as f64 / 16.0);
+                        p.push([c[0] + r * a.cos(), c[1] + r * a.sin()]);
+                    }
+                }
+                out.push(p);
+            }
+            Obstacle::Polygon { points } => {
+                out.push(points.clone());
+                for (i, &a) in points.iter().enumerate() {
+                    let b = points[(i + 1) % points.len()];
+                    if r > 0.0 {
+                        out.push(disc(a, r, 32));
+                        out.push(band(a, b));
+                    }
+                }
+            }
+            Obstacle::Segment { a, b } => {
+                if r > 0.0 {
+                    out.push(disc(*a, r, 32));
+                    out.push(disc(*b, r, 32));
+                    out.push(band(*a, *b));
+                } else {
+                    out.push(vec![*a, *b]);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Which raster cells' centre configurations collide, row-major from the low corner.

@@ -1,5 +1,6 @@
 //! The world and the tree at one iteration, as a picture: what `render` and `animate` draw.
 
+use super::colour;
 use super::svg::{css, Svg};
 use crate::analyze::region::{Heatmap, HeatmapKind};
 use crate::analyze::voronoi;
@@ -129,11 +130,13 @@ pub struct Frame {
     pub margin: u32,
     /// Heatmap cells across the width.
     pub heatmap_cells: usize,
+    /// The part of the world drawn (`None`: the map's bounds): a zoom for a bug report.
+    pub view: Option<crate::map::Bounds>,
 }
 
 impl Default for Frame {
     fn default() -> Self {
-        Frame { width: 800, margin: 24, heatmap_cells: 40 }
+        Frame { width: 800, margin: 24, heatmap_cells: 40, view: None }
     }
 }
 
@@ -148,29 +151,47 @@ const LARGE_TREE: usize = 20_000;
 
 /// Draws `snap` over `map`, with `caption` (one or more lines) above the legend.
 pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption: &str) -> Svg {
-    let b = map.bounds;
+    let b = frame.view.unwrap_or(map.bounds);
     let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
+    // Lines keep the width they have in the whole map's picture when zoomed in.
+    let map_scale = (frame.width as f64 / (map.bounds.max[0] - map.bounds.min[0]))
+        .min(MAX_HEIGHT / (map.bounds.max[1] - map.bounds.min[1]));
     // The height follows the bounds' aspect ratio, but never past MAX_HEIGHT pixels (a map's
     // bounds come from the file: a 1 x 10^6 map must not make a gigapixel picture).
     let scale = (frame.width as f64 / bw).min(MAX_HEIGHT / bh);
     let m = frame.margin as f64;
     let caption_lines = caption.lines().count().max(1) as f64;
-    let legend_h = if layers.legend { 68.0 + 16.0 * caption_lines } else { 0.0 };
+    let heat = layers.heatmap.map(|kind| heatmap(snap, kind, &map.bounds, frame.heatmap_cells));
+    let scale_h = if heat.is_some() { colour::SCALE_BAR_HEIGHT } else { 0.0 };
+    let legend_h = if layers.legend { 68.0 + 16.0 * caption_lines + scale_h } else { 0.0 };
     let (w, h) = ((bw * scale).max(1.0) + 2.0 * m, bh * scale + 2.0 * m + legend_h);
     let mut svg = Svg::new(w.round() as u32, h.round() as u32);
-    let k = scale / 40.0; // line widths grow with the picture
+    let k = scale.min(map_scale) / 40.0; // line widths grow with the picture
     let pen = Pen { b, m, scale, k };
     let px = |p: [f64; 2]| pen.px(p);
     let lw = |x: f64| pen.lw(x);
 
-    draw_ground(&mut svg, map, snap, layers, frame, pen);
+    draw_ground(&mut svg, map, snap, layers, heat.as_ref(), pen);
     draw_tree(&mut svg, snap, layers, pen);
+    // An arm's path and shortcut are the end effector's true curve (its waypoints' chords cross
+    // walls the arm never crosses); every other robot's local paths are straight.
+    let drawn_path = |drawn: &[[f64; 2]], states: &[Vec<f64>]| -> Vec<[f64; 2]> {
+        if matches!(map.robot, crate::map::RobotSpec::Arm(_)) && states.len() >= 2 {
+            let mut pts = vec![snap.view.point(&states[0])];
+            for w in states.windows(2) {
+                pts.extend(snap.view.curve(&w[0], &w[1], 24).into_iter().skip(1));
+            }
+            pts
+        } else {
+            drawn.to_vec()
+        }
+    };
     if layers.path && snap.path.len() >= 2 {
-        let pts: Vec<[f64; 2]> = snap.path.iter().map(|&p| px(p)).collect();
+        let pts: Vec<[f64; 2]> = drawn_path(&snap.path, &snap.path_states).into_iter().map(px).collect();
         svg.poly(&pts, false, "none", &css(palette::PATH), lw(3.6));
     }
     if layers.shortcut && snap.shortcut.len() >= 2 {
-        let pts: Vec<[f64; 2]> = snap.shortcut.iter().map(|&p| px(p)).collect();
+        let pts: Vec<[f64; 2]> = drawn_path(&snap.shortcut, &snap.shortcut_states).into_iter().map(px).collect();
         svg.poly(&pts, false, "none", &css(palette::SHORTCUT), lw(2.6));
     }
     if layers.shortcut && snap.timed_path.len() >= 2 {
@@ -252,6 +273,12 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         }
     };
     if view.has_body() {
+        // The footprint where a colliding path segment or a tunnelling edge first touches.
+        let mut hit = palette::TUNNEL;
+        hit[3] = 0.25;
+        for q in &snap.collision_poses {
+            outline(&mut svg, &view.outline(q), &css(hit), &css(palette::TUNNEL), lw(1.8));
+        }
         if layers.path {
             for g in snap.ghosts(24) {
                 outline(&mut svg, &g, "rgba(40,140,60,0.12)", "rgba(20,120,50,0.85)", lw(1.3));
@@ -282,10 +309,48 @@ pub fn draw(map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, caption:
         }
         svg.circle(px(goal), lw(2.5), &css([0.8, 0.35, 0.0, 1.0]), "none", 0.0);
     }
+    if frame.view.is_some() {
+        // A zoom: what lies outside the view is covered, then the view is framed.
+        let (x1, y1) = (m + bw * scale, m + bh * scale);
+        for (lo, hi) in [([0.0, 0.0], [w, m]), ([0.0, y1], [w, h]), ([0.0, 0.0], [m, y1]), ([x1, 0.0], [w, y1])] {
+            svg.rect(lo, hi, "white", "none", 0.0);
+        }
+        svg.rect([m, m], [x1, y1], "none", "#555", 1.0);
+    }
     if layers.legend {
         legend(&mut svg, layers, snap, [m, h - legend_h + 8.0], w - 2.0 * m, caption);
+        if let (Some(hm), Some(kind)) = (&heat, layers.heatmap) {
+            let what = match kind {
+                HeatmapKind::Samples => "samples",
+                HeatmapKind::Rejections => "rejected edges (where they touched)",
+                HeatmapKind::Nodes => "tree nodes",
+            };
+            let title = format!("{what} per cell ({} x {} cells)", hm.cols, hm.rows);
+            let width = (w - 2.0 * m).clamp(120.0, 360.0);
+            colour::scale_bar(
+                &mut svg,
+                [m, h - scale_h - 4.0],
+                width,
+                colour::Scale::SqrtCounts,
+                hm.max() as f64,
+                &title,
+            );
+        }
     }
     svg
+}
+
+/// The heatmap layer's counts: `cells` across the bounds, square-ish cells.
+fn heatmap(snap: &Snapshot, kind: HeatmapKind, b: &crate::map::Bounds, cells: usize) -> Heatmap {
+    let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
+    let points: Vec<[f64; 2]> = match kind {
+        HeatmapKind::Samples => snap.samples.iter().map(|s| s.0).collect(),
+        HeatmapKind::Rejections => snap.rejected.iter().map(|r| r.2.unwrap_or(r.1)).collect(),
+        HeatmapKind::Nodes => snap.live_positions(),
+    };
+    let cols = cells.max(1);
+    let rows = ((cols as f64) * bh / bw).round().clamp(1.0, 4096.0) as usize;
+    Heatmap::from_points(points, b, cols, rows)
 }
 
 fn legend(svg: &mut Svg, layers: &Layers, snap: &Snapshot, at: [f64; 2], width: f64, caption: &str) {
@@ -415,8 +480,8 @@ impl Pen {
 
 /// Under the tree: Voronoi cells, the world, the heatmap, the informed ellipse, samples and
 /// rejected edges.
-fn draw_ground(svg: &mut Svg, map: &Map, snap: &Snapshot, layers: &Layers, frame: &Frame, pen: Pen) {
-    let (b, scale) = (pen.b, pen.scale);
+fn draw_ground(svg: &mut Svg, map: &Map, snap: &Snapshot, layers: &Layers, heat: Option<&Heatmap>, pen: Pen) {
+    let (b, scale) = (map.bounds, pen.scale);
     let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
     let px = |p: [f64; 2]| pen.px(p);
     let lw = |x: f64| pen.lw(x);
@@ -450,15 +515,8 @@ fn draw_ground(svg: &mut Svg, map: &Map, snap: &Snapshot, layers: &Layers, frame
         }
     }
     // Over the obstacles: rejections sit on their borders, and samples inside them count too.
-    if let Some(kind) = layers.heatmap {
-        let points: Vec<[f64; 2]> = match kind {
-            HeatmapKind::Samples => snap.samples.iter().map(|s| s.0).collect(),
-            HeatmapKind::Rejections => snap.rejected.iter().map(|r| r.2.unwrap_or(r.1)).collect(),
-            HeatmapKind::Nodes => snap.live_positions(),
-        };
-        let cols = frame.heatmap_cells.max(1);
-        let rows = ((cols as f64) * bh / bw).round().clamp(1.0, 4096.0) as usize;
-        let hm = Heatmap::from_points(points, &b, cols, rows);
+    if let Some(hm) = heat {
+        let (cols, rows) = (hm.cols, hm.rows);
         let max = hm.max().max(1) as f64;
         let (cw, ch) = (bw / cols as f64, bh / rows as f64);
         for r in 0..rows {
@@ -467,12 +525,10 @@ fn draw_ground(svg: &mut Svg, map: &Map, snap: &Snapshot, layers: &Layers, frame
                 if n == 0 {
                     continue;
                 }
-                let t = (n as f64 / max).sqrt();
                 let lo = [b.min[0] + c as f64 * cw, b.min[1] + (r + 1) as f64 * ch];
                 let hi = [b.min[0] + (c + 1) as f64 * cw, b.min[1] + r as f64 * ch];
-                // Yellow (few) to deep red (many).
-                let col = css([1.0, 0.85 - 0.75 * t, 0.2 - 0.2 * t, 0.15 + 0.6 * t]);
-                svg.rect(px(lo), px(hi), &col, "none", 0.0);
+                // Yellow (few) to deep red (many): the legend's colour scale.
+                svg.rect(px(lo), px(hi), &css(colour::sequential((n as f64 / max).sqrt())), "none", 0.0);
             }
         }
     }
