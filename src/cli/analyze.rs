@@ -226,6 +226,20 @@ pub fn parse_rect(s: &str) -> Result<Rect, InputError> {
     Ok(Rect { min: [v[0], v[1]], max: [v[2], v[3]] })
 }
 
+/// The over-time table's rows of `analyze region`.
+fn print_windows(windows: &[rrtrace::analyze::region::RegionCounts]) {
+    for w in windows {
+        println!(
+            "  {:>13} {:>8} {:>8} {:>10} {:>9}",
+            format!("{}-{}", w.from, w.to),
+            w.samples,
+            w.nearest,
+            w.extensions,
+            w.rejected
+        );
+    }
+}
+
 /// `analyze region` over many runs: one line each, then the pooled counts.
 fn print_pooled(
     args: &RegionArgs,
@@ -293,16 +307,7 @@ fn print_pooled(
         "  {:>13} {:>8} {:>8} {:>10} {:>9}  (summed over the runs still going)",
         "iterations", "samples", "nearest", "extensions", "rejected"
     );
-    for w in &pooled.windows {
-        println!(
-            "  {:>13} {:>8} {:>8} {:>10} {:>9}",
-            format!("{}-{}", w.from, w.to),
-            w.samples,
-            w.nearest,
-            w.extensions,
-            w.rejected
-        );
-    }
+    print_windows(&pooled.windows);
     Ok(EXIT_OK)
 }
 
@@ -369,15 +374,6 @@ pub fn run_region(args: &RegionArgs) -> anyhow::Result<u8> {
         rep.first_entered.map_or("never".to_string(), |i| format!("iteration {i}"))
     );
     println!("  {:>13} {:>8} {:>8} {:>10} {:>9}", "iterations", "samples", "nearest", "extensions", "rejected");
-    for w in &rep.windows {
-        println!(
-            "  {:>13} {:>8} {:>8} {:>10} {:>9}",
-            format!("{}-{}", w.from, w.to),
-            w.samples,
-            w.nearest,
-            w.extensions,
-            w.rejected
-        );
-    }
+    print_windows(&rep.windows);
     Ok(EXIT_OK)
 }

@@ -196,6 +196,40 @@ impl TreeCells {
     }
 }
 
+/// The selection `e` makes, if it is one to measure: (iteration, node, tree searched). The
+/// node extended is the first nearest-node query of an iteration (RRT-Connect's later ones aim
+/// at the other tree's new node, not at a sample); for planners we did not write, which report
+/// no nearest query, the tree node at either end of the iteration's first motion check (OMPL
+/// checks nearest -> new, or new -> nearest in RRTConnect's goal tree). Neither event changes
+/// the tree: it stands as the search saw it. `last_sample` follows the samples; one selection
+/// per iteration is measured, on iterations `full_every` divides.
+fn selected(
+    e: &Event<Vec<f64>>,
+    tree: &TreeState,
+    last_sample: &mut Option<(u64, bool)>,
+    measured_iteration: &mut Option<u64>,
+    full_every: u64,
+) -> Option<(u64, NodeId, crate::event::TreeId)> {
+    let extended = match e {
+        Event::Sample(s) => {
+            *last_sample = Some((s.iteration, s.goal_biased));
+            None
+        }
+        Event::Nearest(n) => Some((n.iteration, n.node, n.tree)),
+        Event::MotionChecked(m) if *measured_iteration != Some(m.iteration) => {
+            let at = |q: &[f64]| tree.live().find(|(_, n)| q.get(..2) == n.state.get(..2)).map(|(k, n)| (k, n.tree));
+            at(&m.from).or_else(|| at(&m.to)).map(|(k, t)| (m.iteration, k, t))
+        }
+        _ => None,
+    };
+    let (iteration, node, searched) = extended?;
+    if *measured_iteration == Some(iteration) || !(full_every <= 1 || iteration % full_every == 0) {
+        return None;
+    }
+    *measured_iteration = Some(iteration);
+    Some((iteration, node, searched))
+}
+
 /// Measures every selection of a run: the first `nearest` of each iteration (or, without one,
 /// the tree node its first `motion_checked` leaves from), against the cells
 /// of the searched tree's live nodes as they stood before that iteration's node was added.
@@ -255,29 +289,11 @@ pub fn analyze_run_with_progress(
             }
             _ => {}
         }
-        // The node extended: the first nearest-node query of an iteration (RRT-Connect's later
-        // ones aim at the other tree's new node, not at a sample); for planners we did not
-        // write, which report no nearest query, the tree node at either end of the
-        // iteration's first motion check (OMPL checks nearest -> new, or new -> nearest in
-        // RRTConnect's goal tree). Neither event changes the tree: it stands as the search saw it.
-        let extended = match e {
-            Event::Sample(s) => {
-                last_sample = Some((s.iteration, s.goal_biased));
-                None
-            }
-            Event::Nearest(n) => Some((n.iteration, n.node, n.tree)),
-            Event::MotionChecked(m) if measured_iteration != Some(m.iteration) => {
-                let at =
-                    |q: &[f64]| tree.live().find(|(_, n)| q.get(..2) == n.state.get(..2)).map(|(k, n)| (k, n.tree));
-                at(&m.from).or_else(|| at(&m.to)).map(|(k, t)| (m.iteration, k, t))
-            }
-            _ => None,
-        };
-        let Some((iteration, node, searched)) = extended else { return };
-        if measured_iteration == Some(iteration) || !(full_every <= 1 || iteration % full_every == 0) {
+        let Some((iteration, node, searched)) =
+            selected(e, tree, &mut last_sample, &mut measured_iteration, full_every)
+        else {
             return;
-        }
-        measured_iteration = Some(iteration);
+        };
         let Some(t) = trees.get(searched as usize) else { return };
         let i = node as usize;
         if !t.diagram.contains(i) || !t.counted(i) {
@@ -312,24 +328,11 @@ pub fn analyze_run_from_scratch(
     let mut measured_iteration = None;
     let mut last_sample: Option<(u64, bool)> = None;
     let mut measure = |e: &Event<Vec<f64>>, tree: &TreeState| {
-        let extended = match e {
-            Event::Sample(s) => {
-                last_sample = Some((s.iteration, s.goal_biased));
-                None
-            }
-            Event::Nearest(n) => Some((n.iteration, n.node, n.tree)),
-            Event::MotionChecked(m) if measured_iteration != Some(m.iteration) => {
-                let at =
-                    |q: &[f64]| tree.live().find(|(_, n)| q.get(..2) == n.state.get(..2)).map(|(k, n)| (k, n.tree));
-                at(&m.from).or_else(|| at(&m.to)).map(|(k, t)| (m.iteration, k, t))
-            }
-            _ => None,
-        };
-        let Some((iteration, node, searched)) = extended else { return };
-        if measured_iteration == Some(iteration) || !(full_every <= 1 || iteration % full_every == 0) {
+        let Some((iteration, node, searched)) =
+            selected(e, tree, &mut last_sample, &mut measured_iteration, full_every)
+        else {
             return;
-        }
-        measured_iteration = Some(iteration);
+        };
         let ids: Vec<NodeId> = tree.live().filter(|(_, n)| n.tree == searched).map(|(k, _)| k).collect();
         let Some(i) = ids.iter().position(|&k| k == node) else { return };
         let sites: Vec<[f64; 2]> = ids.iter().filter_map(|&k| tree.node(k)).map(|n| xy(&n.state)).collect();

@@ -7,7 +7,7 @@ use super::svg::{css, Svg};
 use super::{line_plot, LineSeries};
 use crate::analyze::compare::Comparison;
 use crate::format::palette;
-use crate::map::{Map, Obstacle};
+use crate::map::Map;
 use crate::view::View;
 
 /// Draws `c` (made on `map`).
@@ -55,15 +55,7 @@ pub fn draw(map: &Map, c: &Comparison) -> Svg {
     fill[3] = 0.55;
     let fill = css(fill);
     for (k, o) in map.obstacles.iter().enumerate() {
-        match o {
-            Obstacle::Circle { center, radius } => svg.circle(px(*center), radius * scale, &fill, "none", 0.0),
-            Obstacle::Rect { min, max } => svg.rect(px([min[0], max[1]]), px([max[0], min[1]]), &fill, "none", 0.0),
-            Obstacle::Polygon { points } => {
-                let pts: Vec<[f64; 2]> = points.iter().map(|&p| px(p)).collect();
-                svg.poly(&pts, true, &fill, "none", 0.0);
-            }
-            Obstacle::Segment { a, b } => svg.line(px(*a), px(*b), &fill, 2.5),
-        }
+        super::scene::draw_obstacle(&mut svg, o, &px, scale, &fill, 2.5);
         // Each obstacle named by its index, as the rejections table names it.
         let (lo, hi) = o.aabb();
         let centre = px([(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]);

@@ -478,6 +478,27 @@ impl Pen {
     }
 }
 
+/// Fills obstacle `o` (world coordinates through `px`, `scale` pixels a unit; a segment as a
+/// line `segment_width` wide).
+pub(crate) fn draw_obstacle(
+    svg: &mut Svg,
+    o: &Obstacle,
+    px: &dyn Fn([f64; 2]) -> [f64; 2],
+    scale: f64,
+    fill: &str,
+    segment_width: f64,
+) {
+    match o {
+        Obstacle::Circle { center, radius } => svg.circle(px(*center), radius * scale, fill, "none", 0.0),
+        Obstacle::Rect { min, max } => svg.rect(px([min[0], max[1]]), px([max[0], min[1]]), fill, "none", 0.0),
+        Obstacle::Polygon { points } => {
+            let pts: Vec<[f64; 2]> = points.iter().map(|&p| px(p)).collect();
+            svg.poly(&pts, true, fill, "none", 0.0);
+        }
+        Obstacle::Segment { a, b } => svg.line(px(*a), px(*b), fill, segment_width),
+    }
+}
+
 /// Under the tree: Voronoi cells, the world, the heatmap, the informed ellipse, samples and
 /// rejected edges.
 fn draw_ground(svg: &mut Svg, map: &Map, snap: &Snapshot, layers: &Layers, heat: Option<&Heatmap>, pen: Pen) {
@@ -503,15 +524,7 @@ fn draw_ground(svg: &mut Svg, map: &Map, snap: &Snapshot, layers: &Layers, heat:
         svg.rect(px([b.min[0], b.max[1]]), px([b.max[0], b.min[1]]), "none", &css(palette::BOUNDS), lw(1.2));
         let fill = css(palette::OBSTACLE);
         for o in &map.obstacles {
-            match o {
-                Obstacle::Circle { center, radius } => svg.circle(px(*center), radius * scale, &fill, "none", 0.0),
-                Obstacle::Rect { min, max } => svg.rect(px([min[0], max[1]]), px([max[0], min[1]]), &fill, "none", 0.0),
-                Obstacle::Polygon { points } => {
-                    let pts: Vec<[f64; 2]> = points.iter().map(|&p| px(p)).collect();
-                    svg.poly(&pts, true, &fill, "none", 0.0);
-                }
-                Obstacle::Segment { a, b } => svg.line(px(*a), px(*b), &fill, lw(2.5)),
-            }
+            draw_obstacle(svg, o, &px, scale, &fill, lw(2.5));
         }
     }
     // Over the obstacles: rejections sit on their borders, and samples inside them count too.
