@@ -149,21 +149,29 @@ for (const [index, recording] of recordings.entries()) {
       const p = window.rrtracePage, a = p.screenOf(i), b = j === null ? null : p.screenOf(j);
       return { a, d: b ? Math.hypot(a.x - b.x, a.y - b.y) : null, view: p.view() };
     }, [id, parentId]);
+    // Aim at the node where it is drawn now, not where it was clicked.
     const before = await spread();
     assert.equal(before.view.zoom, 1);
-    await page.mouse.move(where[id].x, where[id].y);
+    // Mouse events carry whole pixels: aim at the pixel nearest the node, and expect the node to
+    // move away from that pixel by the zoom (it stays under the cursor to within a pixel's zoom).
+    const at = { x: Math.round(before.a.x), y: Math.round(before.a.y) };
+    await page.mouse.move(at.x, at.y);
     await page.mouse.wheel(0, -500);
     await page.waitForFunction(() => window.rrtracePage.view().zoom > 1);
     const zoomed = await spread();
-    assert.ok(Math.hypot(zoomed.a.x - where[id].x, zoomed.a.y - where[id].y) < 1.5, "the node stays under the cursor");
+    const aimed = { x: at.x + (before.a.x - at.x) * zoomed.view.zoom, y: at.y + (before.a.y - at.y) * zoomed.view.zoom };
+    assert.ok(Math.hypot(zoomed.a.x - aimed.x, zoomed.a.y - aimed.y) < 0.5,
+      `the node stays under the cursor: ${JSON.stringify(before.a)} -> ${JSON.stringify(zoomed.a)}, cursor at ${JSON.stringify(at)}, ` +
+      `zoom ${zoomed.view.zoom} (clicked at ${JSON.stringify(where[id])})`);
     if (before.d !== null && before.d > 0) {
       assert.ok(Math.abs(zoomed.d / before.d - zoomed.view.zoom) < 0.02 * zoomed.view.zoom, `spacing ${before.d} -> ${zoomed.d} at zoom ${zoomed.view.zoom}`);
     }
-    await page.mouse.down(); await page.mouse.move(where[id].x + 40, where[id].y + 30, { steps: 4 }); await page.mouse.up();
+    await page.mouse.down(); await page.mouse.move(at.x + 40, at.y + 30, { steps: 4 }); await page.mouse.up();
     const panned = await spread();
-    assert.ok(Math.abs(panned.a.x - where[id].x - 40) < 1.5 && Math.abs(panned.a.y - where[id].y - 30) < 1.5, "a drag pans the view");
+    assert.ok(Math.abs(panned.a.x - zoomed.a.x - 40) < 0.5 && Math.abs(panned.a.y - zoomed.a.y - 30) < 0.5,
+      `a drag pans the view: ${JSON.stringify(zoomed.a)} -> ${JSON.stringify(panned.a)}`);
     assert.equal((await page.evaluate(() => window.rrtracePage.selected)).node, id, "a drag is not a click");
-    await page.mouse.dblclick(where[id].x, where[id].y);
+    await page.mouse.dblclick(at.x, at.y);
     assert.equal((await spread()).view.zoom, 1, "a double click shows the whole map again");
     const boxed = await page.evaluate(() => window.rrtracePage.zoomTo(...window.rrtracePage.zoomProbe));
     assert.ok(boxed.zoom >= 1.9, `zoomTo shows a quarter of the map: ${JSON.stringify(boxed)}`);

@@ -524,6 +524,15 @@ function start(page, meta, model) {
     requestAnimationFrame(tick);
   }
   window.addEventListener("resize", () => { layout(); draw(); });
+  // The stage can change width without the window changing (a scrollbar, the side panel's
+  // content): fit again, keeping the zoom and the world point at the view's corner.
+  if (typeof ResizeObserver === "function") {
+    let stageWidth = $("stage").clientWidth;
+    new ResizeObserver(() => {
+      const w = $("stage").clientWidth;
+      if (w !== stageWidth) { stageWidth = w; layout(); draw(); }
+    }).observe($("stage"));
+  }
 
   const outcome = model.events.find(e => e.kind === "finished");
   // A solved run whose path the certified re-check rejects is `path_collides`, not solved.
