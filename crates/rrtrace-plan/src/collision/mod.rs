@@ -5,7 +5,9 @@
 //! ([`PointRobot`], [`DiskRobot`], [`PolygonRobot`], [`ArmRobot`]); a [`RobotChecker`] joins a
 //! body, its space's local paths and an [`EdgeMode`] (certified, discrete or derived).
 
+pub mod chain;
 mod robots;
+pub mod segment;
 mod world;
 
 pub use robots::{

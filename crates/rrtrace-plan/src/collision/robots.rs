@@ -15,7 +15,7 @@ use super::{Collision, MotionChecker, ObstacleWorld, PointRobot};
 use crate::map::{ArmSpec, Obstacle};
 use crate::space::StateSpace;
 use parry2d_f64::math::{Pose, Vector};
-use parry2d_f64::shape::{Ball, Capsule, ConvexPolygon, Segment, Shape};
+use parry2d_f64::shape::{Ball, Capsule, ConvexPolygon};
 
 /// Clearance at or below which a body counts as touching (conservative advancement).
 pub const CONTACT_TOLERANCE: f64 = 1e-9;
@@ -70,6 +70,14 @@ pub trait Body<Q> {
     /// The exact smallest clearance along the motion `a`-`b` (below `cutoff`; else
     /// `cutoff`), when the body has one.
     fn exact_motion_clearance(&self, _a: &Q, _b: &Q, _cutoff: f64) -> Option<f64> {
+        None
+    }
+    /// The body's own certified check of the motion `a`-`b`, when it has one better than
+    /// conservative advancement (an arm's per-link bisection): `Some(None)` when free, else
+    /// `Some(Some((t, obstacle)))`, a parameter it could not certify (touching there, or
+    /// too close to tell). With `earliest`, the earliest such parameter it can find, for an
+    /// explanation (slower).
+    fn certified_motion(&self, _a: &Q, _b: &Q, _earliest: bool) -> Option<Option<(f64, Option<u32>)>> {
         None
     }
 }
@@ -259,21 +267,11 @@ pub struct ArmRobot<'w> {
 }
 
 impl ArmRobot<'_> {
-    fn link_shape(&self, a: [f64; 2], b: [f64; 2]) -> Box<dyn Shape> {
-        if self.arm.link_radius > 0.0 {
-            Box::new(Capsule::new(v(a), v(b), self.arm.link_radius))
-        } else {
-            Box::new(Segment::new(v(a), v(b)))
-        }
-    }
-
     /// The clearance of link `k` (joints `p[k]`-`p[k + 1]`) when below `cutoff`: the distance
-    /// from its centre segment less the link radius (exact for a capsule, and cheaper than
-    /// parry's general capsule query).
+    /// from its centre segment less the link radius (exact for a capsule; closed forms).
     fn link_clearance(&self, p: &[[f64; 2]], k: usize, cutoff: f64) -> (f64, Option<u32>) {
-        let seg = Segment::new(v(p[k]), v(p[k + 1]));
         let r = self.arm.link_radius;
-        let (d, o) = self.world.shape_clearance(&seg, &Pose::IDENTITY, p[k], cutoff + r);
+        let (d, o) = self.world.segment_clearance(p[k], p[k + 1], cutoff + r);
         ((d - r).max(0.0).min(cutoff), o)
     }
 
@@ -293,6 +291,12 @@ impl ArmRobot<'_> {
         (0..=k).map(|i| self.turn(i, a, b).abs() * (self.arm.links[i..=k].iter().sum::<f64>() + r)).sum()
     }
 
+    /// How fast links `i < j` can close in on each other along `a`-`b`: only the joints
+    /// between them change their relative pose (see [`super::chain`]).
+    fn pair_sweep(&self, i: usize, j: usize, a: &[f64], b: &[f64]) -> f64 {
+        (i + 1..=j).map(|l| self.turn(l, a, b).abs() * self.arm.links[l..=j].iter().sum::<f64>()).sum()
+    }
+
     /// Pairs of links that may not touch (non-adjacent), when self-collision is on.
     fn self_pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
         let n = if self.arm.self_collision { self.arm.links.len() } else { 0 };
@@ -300,9 +304,11 @@ impl ArmRobot<'_> {
     }
 
     fn link_distance(&self, p: &[[f64; 2]], i: usize, j: usize) -> f64 {
-        let (a, b) = (Segment::new(v(p[i]), v(p[i + 1])), Segment::new(v(p[j]), v(p[j + 1])));
-        parry2d_f64::query::distance(&Pose::IDENTITY, &a, &Pose::IDENTITY, &b).map_or(0.0, |d| d.distance)
-            - 2.0 * self.arm.link_radius
+        super::segment::segment_segment_distance(p[i], p[i + 1], p[j], p[j + 1]) - 2.0 * self.arm.link_radius
+    }
+
+    fn turns(&self, a: &[f64], b: &[f64]) -> Vec<f64> {
+        (0..self.arm.links.len()).map(|i| self.turn(i, a, b)).collect()
     }
 }
 
@@ -311,8 +317,7 @@ impl Body<Vec<f64>> for ArmRobot<'_> {
         let p = self.arm.joint_positions(q);
         let tip = p.last().copied();
         for i in 0..self.arm.links.len() {
-            let shape = self.link_shape(p[i], p[i + 1]);
-            if let Some(obstacle) = self.world.shape_first_hit(shape.as_ref(), &Pose::IDENTITY, p[i]) {
+            if let Some(obstacle) = self.world.capsule_first_hit(p[i], p[i + 1], self.arm.link_radius) {
                 return Some(Collision { obstacle: Some(obstacle), contact: tip });
             }
         }
@@ -376,7 +381,7 @@ impl Body<Vec<f64>> for ArmRobot<'_> {
                 return (0.0, d, None);
             }
             clearance = clearance.min(d);
-            let m = sweeps[i] + sweeps[j];
+            let m = self.pair_sweep(i, j, a, b);
             if m > 0.0 {
                 step = step.min(d / m);
             }
@@ -385,6 +390,24 @@ impl Body<Vec<f64>> for ArmRobot<'_> {
     }
     fn thickness(&self) -> f64 {
         2.0 * self.arm.link_radius
+    }
+
+    /// Per-link bisection ([`super::chain`]); for an explanation, the earliest of 64 states
+    /// before the parameter it stopped at that collides.
+    fn certified_motion(&self, a: &Vec<f64>, b: &Vec<f64>, earliest: bool) -> Option<Option<(f64, Option<u32>)>> {
+        let turn = self.turns(a, b);
+        let found = super::chain::ChainEdge::new(&self.arm, self.world, a, turn.clone()).check();
+        let Some(contact) = found else { return Some(None) };
+        if !earliest {
+            return Some(Some((contact.t, contact.obstacle)));
+        }
+        const SCAN: usize = 64;
+        let first = (0..=SCAN).find_map(|s| {
+            let t = contact.t * s as f64 / SCAN as f64;
+            let q: Vec<f64> = a.iter().zip(&turn).map(|(x, d)| x + t * d).collect();
+            self.collision_at(&q).map(|c| (t, c.obstacle))
+        });
+        Some(Some(first.unwrap_or((contact.t, contact.obstacle))))
     }
 }
 
@@ -566,7 +589,7 @@ impl<Sp: StateSpace, B: Body<Sp::State>> RobotChecker<'_, Sp, B> {
     /// for, which may be free).
     fn first_colliding_t(&self, a: &Sp::State, b: &Sp::State) -> Option<(f64, Option<u32>)> {
         match (self.mode, self.discrete_steps(a, b)) {
-            (_, None) => self.advance(a, b),
+            (_, None) => self.body.certified_motion(a, b, false).unwrap_or_else(|| self.advance(a, b)),
             (EdgeMode::Derived(_), Some(n)) => self.checkpoints_cover(a, b, n),
             (_, Some(n)) => (1..=n).find_map(|k| {
                 let t = k as f64 / n as f64;
@@ -609,7 +632,14 @@ impl<Sp: StateSpace, B: Body<Sp::State>> MotionChecker<Sp::State> for RobotCheck
         }
         // The contact is the robot's reference point at the first colliding state (for the
         // certified check: where advancement came within tolerance of the obstacle).
-        let (t, obstacle) = self.first_colliding_t(a, b)?;
+        let earliest = match self.mode {
+            EdgeMode::Certified => self.body.certified_motion(a, b, true),
+            _ => None,
+        };
+        let (t, obstacle) = match earliest {
+            Some(found) => found?,
+            None => self.first_colliding_t(a, b)?,
+        };
         let q = self.space.interpolate(a, b, t);
         let obstacle = self.body.collision_at(&q).map_or(obstacle, |c| c.obstacle);
         Some(Collision { obstacle, contact: Some(self.space.workspace_point(&q)) })

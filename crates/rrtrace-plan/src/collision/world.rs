@@ -27,9 +27,41 @@ fn v(p: [f64; 2]) -> Vector {
     Vector::new(p[0], p[1])
 }
 
+/// An obstacle as the closed-form segment queries of [`super::segment`] see it.
+enum Primitive {
+    Disc { center: [f64; 2], radius: f64 },
+    Wall { a: [f64; 2], b: [f64; 2] },
+    /// A filled polygon (a rect's four corners, or the map's points).
+    Polygon { points: Vec<[f64; 2]> },
+}
+
+impl Primitive {
+    fn of(o: &Obstacle) -> Self {
+        match o {
+            Obstacle::Circle { center, radius } => Primitive::Disc { center: *center, radius: *radius },
+            Obstacle::Segment { a, b } => Primitive::Wall { a: *a, b: *b },
+            Obstacle::Rect { min, max } => {
+                Primitive::Polygon { points: vec![*min, [max[0], min[1]], *max, [min[0], max[1]]] }
+            }
+            Obstacle::Polygon { points } => Primitive::Polygon { points: points.clone() },
+        }
+    }
+
+    fn segment_distance(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
+        match self {
+            Primitive::Disc { center, radius } => super::segment::segment_disc_distance(a, b, *center, *radius),
+            Primitive::Wall { a: c, b: d } => super::segment::segment_segment_distance(a, b, *c, *d),
+            Primitive::Polygon { points } => super::segment::segment_polygon_distance(a, b, points),
+        }
+    }
+}
+
 /// A map's obstacles, ready for queries. Obstacle ids are map-file indices.
 pub struct ObstacleWorld {
     parts: Vec<Part>,
+    primitives: Vec<Primitive>,
+    /// Each obstacle's bounding box, `[min, max]`.
+    boxes: Vec<[[f64; 2]; 2]>,
     /// A point of each obstacle (inside it, or on it for a segment).
     probes: Vec<[f64; 2]>,
     bvh: Bvh,
@@ -95,7 +127,50 @@ impl ObstacleWorld {
                 }
             })
             .collect();
-        ObstacleWorld { parts, probes, bvh }
+        let primitives = obstacles.iter().map(Primitive::of).collect();
+        let boxes = obstacles
+            .iter()
+            .map(|o| {
+                let (lo, hi) = o.aabb();
+                [lo, hi]
+            })
+            .collect();
+        ObstacleWorld { parts, primitives, boxes, probes, bvh }
+    }
+
+    /// The distance from the segment `a`-`b` to the nearest obstacle, when below `cutoff` (0
+    /// when touching or inside), else `cutoff`; with the obstacle measured to (the lowest id
+    /// among equally near ones). Closed forms behind the BVH: what an arm's links ask.
+    pub fn segment_clearance(&self, a: [f64; 2], b: [f64; 2], cutoff: f64) -> (f64, Option<u32>) {
+        let cutoff = cutoff.max(0.0);
+        let (lo, hi) = ([a[0].min(b[0]), a[1].min(b[1])], [a[0].max(b[0]), a[1].max(b[1])]);
+        let query = Aabb::new(Vector::new(lo[0], lo[1]), Vector::new(hi[0], hi[1])).loosened(cutoff);
+        let mut best = (cutoff, None::<u32>);
+        for i in self.bvh.intersect_aabb(&query) {
+            let [blo, bhi] = self.boxes[i as usize];
+            // The gap between the two boxes bounds the distance from below.
+            let gx = (blo[0] - hi[0]).max(lo[0] - bhi[0]).max(0.0);
+            let gy = (blo[1] - hi[1]).max(lo[1] - bhi[1]).max(0.0);
+            if gx * gx + gy * gy > best.0 * best.0 {
+                continue;
+            }
+            let d = self.primitives[i as usize].segment_distance(a, b);
+            if d < best.0 || (d == best.0 && best.1.is_some_and(|j| i < j)) {
+                best = (d, Some(i));
+            }
+        }
+        best
+    }
+
+    /// The lowest-id obstacle within `radius` of the segment `a`-`b` (a capsule of that radius
+    /// touching it), if any.
+    pub fn capsule_first_hit(&self, a: [f64; 2], b: [f64; 2], radius: f64) -> Option<u32> {
+        let (lo, hi) = ([a[0].min(b[0]), a[1].min(b[1])], [a[0].max(b[0]), a[1].max(b[1])]);
+        let query = Aabb::new(Vector::new(lo[0], lo[1]), Vector::new(hi[0], hi[1])).loosened(radius.max(0.0));
+        self.bvh
+            .intersect_aabb(&query)
+            .filter(|&i| self.primitives[i as usize].segment_distance(a, b) <= radius)
+            .min()
     }
 
     /// Number of obstacles.
