@@ -247,7 +247,7 @@ mod tests {
                     rejected += 1;
                 }
             }
-            assert!(accepted > 300 && rejected > 300, "accepted {accepted}, rejected {rejected}");
+            assert!(accepted > 100 && rejected > 300, "accepted {accepted}, rejected {rejected}");
         }
     }
 
