@@ -27,9 +27,9 @@ pub enum Format {
     after_help = "Examples:\n  rrtrace bench --map maps/tutorial.toml --rng python --seeds 0..50 --set goal_bias=0,0.05,0.2,0.5\n  rrtrace bench --map maps/tutorial.toml --seeds 0..20 --runs-out runs.csv --plot iterations.svg\n  rrtrace bench --perf --map maps/tutorial.toml --perf-sizes 20000,200000,1000000"
 )]
 pub struct BenchArgs {
-    /// Map file (TOML).
-    #[arg(long)]
-    pub map: PathBuf,
+    /// Map file (TOML); not needed by `--perf-arm`, which makes its own.
+    #[arg(long, required_unless_present = "perf_arm")]
+    pub map: Option<PathBuf>,
     /// Seeds: `A..B` (B excluded), `A..=B`, or a comma list `1,5,9`.
     #[arg(long, default_value = "0..20")]
     pub seeds: String,
@@ -86,6 +86,28 @@ pub struct BenchArgs {
     /// slow moments do not land on one sink.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub perf_repeat: u32,
+    /// Print the arm table instead: OMPL's kinematic-chain benchmark (the horn) at each of
+    /// `--perf-arm-links`, RRT and RRT-Connect, certified and discrete at OMPL's resolution,
+    /// over `--seeds`, with OMPL's planners beside them when `benches/ompl/build.sh` has built
+    /// its harness (or `--ompl` names it).
+    #[arg(long)]
+    pub perf_arm: bool,
+    /// Chain lengths for `--perf-arm`.
+    #[arg(long, value_delimiter = ',', default_value = "7,15,25")]
+    pub perf_arm_links: Vec<usize>,
+    /// Seconds each `--perf-arm` run may plan (a run without a path counts at the limit).
+    #[arg(long, default_value_t = 60.0)]
+    pub perf_arm_limit: f64,
+    /// OMPL's chain harness for `--perf-arm` [default: target/ompl/chain_bench, when built].
+    #[arg(long)]
+    pub ompl: Option<PathBuf>,
+}
+
+impl BenchArgs {
+    /// The map file (`--map`; clap requires it except with `--perf-arm`).
+    fn map_path(&self) -> Result<&std::path::Path, InputError> {
+        self.map.as_deref().ok_or_else(|| InputError("--map: give the map to bench on".into()))
+    }
 }
 
 /// Parses `A..B`, `A..=B` or `a,b,c`.
@@ -203,10 +225,21 @@ fn fmt_med(v: f64) -> String {
 
 /// Runs `bench`.
 pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
+    if args.perf_arm {
+        let seeds = parse_seeds(&args.seeds)?;
+        return super::perf_arm::run(
+            &args.perf_arm_links,
+            &seeds,
+            args.perf_arm_limit,
+            args.ompl.as_deref(),
+            args.format == Format::Json,
+        );
+    }
+    let map_path = args.map_path()?;
     if args.perf {
-        load_map(&args.map)?;
+        load_map(map_path)?;
         return super::perf::run(
-            &args.map,
+            map_path,
             &args.perf_sizes,
             &args.perf_sinks,
             args.perf_repeat,
@@ -219,7 +252,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
             return Err(InputError(format!("--plot {}: use a .svg or .png file", p.display())).into());
         }
     }
-    let map = load_map(&args.map)?;
+    let map = load_map(map_path)?;
     let seeds = parse_seeds(&args.seeds)?;
     let mut axes = args.sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
     if !args.planners.is_empty() {
@@ -251,7 +284,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<u8> {
     let started = std::time::Instant::now();
     let record = args.record.as_ref().map(|dir| rrtrace::bench::RecordRuns {
         dir: dir.clone(),
-        map_arg: args.map.display().to_string(),
+        map_arg: map_path.display().to_string(),
         options: rrtrace::sink::McapOptions::default(),
     });
     let progress = || {

@@ -9,6 +9,7 @@ mod html;
 mod inspect;
 mod output;
 mod perf;
+mod perf_arm;
 mod picture;
 mod plan;
 mod record;

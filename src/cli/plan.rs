@@ -25,9 +25,10 @@ pub struct PlannerArgs {
     /// Random source: `chacha` (default) or `python` (CPython's random.Random stream).
     #[arg(long, value_enum, default_value = "chacha")]
     pub rng: RngKind,
-    /// Maximum step from the nearest node towards the sample.
-    #[arg(long, default_value_t = 0.5)]
-    pub step: f64,
+    /// Maximum step from the nearest node towards the sample [default: 0.5; for an arm, a
+    /// fifth of its joint space's extent, 0.2 * pi * sqrt(joints) without joint limits].
+    #[arg(long)]
+    pub step: Option<f64>,
     /// Probability of sampling the goal.
     #[arg(long, default_value_t = 0.05)]
     pub goal_bias: f64,
@@ -174,7 +175,8 @@ impl PlannerArgs {
                 _ => DEFAULT_MAX_ITER,
             }
         });
-        let (step, goal_bias, explore) = (self.step, self.goal_bias, self.explore && !self.no_explore);
+        let step = self.step.unwrap_or_else(|| rrtrace::run::default_step(map));
+        let (goal_bias, explore) = (self.goal_bias, self.explore && !self.no_explore);
         let star = StarParams {
             step,
             goal_bias,

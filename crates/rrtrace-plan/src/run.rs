@@ -104,8 +104,8 @@ impl PlannerKind {
 }
 
 pub use crate::spec::{
-    ConnectParams, ControlSetKind, GridSpec, KinoSpec, NarrowSampling, PlannerSpec, RoadmapParams, RunSpec,
-    SamplerSpec, SetOutcome, StarParams, TreeParams,
+    default_step, ConnectParams, ControlSetKind, GridSpec, KinoSpec, NarrowSampling, PlannerSpec, RoadmapParams,
+    RunSpec, SamplerSpec, SetOutcome, StarParams, TreeParams, DEFAULT_STEP,
 };
 
 /// How `rrtrace replan` runs (see [`crate::replan`]).

@@ -320,6 +320,16 @@ impl PlannerSpec {
         }
     }
 
+    /// Sets the tree step (planners without one ignore it).
+    pub fn set_step(&mut self, step: f64) {
+        match self {
+            PlannerSpec::Rrt(p) | PlannerSpec::LazyRrt(p) => p.step = step,
+            PlannerSpec::RrtConnect(p) => p.step = step,
+            PlannerSpec::RrtStar(p) | PlannerSpec::InformedRrtStar(p) => p.step = step,
+            _ => {}
+        }
+    }
+
     /// The goal bias (0 for planners that draw no goal samples).
     pub fn goal_bias(&self) -> f64 {
         match self {
@@ -332,11 +342,35 @@ impl PlannerSpec {
     }
 }
 
+/// The tree step a planner takes on `map` unless told otherwise: the tutorial's 0.5 for a
+/// robot in the plane, and for an arm a fifth of its joint space's extent (the largest
+/// distance between two configurations: `π` per wrapping joint, its range per limited one,
+/// combined as the metric does), as OMPL's planners take a fifth of the space's extent. A
+/// joint space's extent grows with the number of joints; a fixed step would not.
+pub fn default_step(map: &Map) -> f64 {
+    match &map.robot {
+        crate::map::RobotSpec::Arm(arm) => {
+            let extent = (0..arm.links.len())
+                .map(|i| match arm.limit(i) {
+                    Some([lo, hi]) => (hi - lo).powi(2),
+                    None => std::f64::consts::PI.powi(2),
+                })
+                .sum::<f64>()
+                .sqrt();
+            0.2 * extent
+        }
+        _ => DEFAULT_STEP,
+    }
+}
+
+/// The tutorial's step (`step = 0.5`).
+pub const DEFAULT_STEP: f64 = 0.5;
+
 impl RunSpec {
-    /// The tutorial's defaults on `map`: RRT, step 0.5, goal bias 0.05, 5000 iterations,
-    /// 200 shortcut attempts.
+    /// The tutorial's defaults on `map`: RRT, step 0.5 (an arm's: [`default_step`]), goal
+    /// bias 0.05, 5000 iterations, 200 shortcut attempts.
     pub fn defaults(map: &Map) -> Self {
-        Self::base(PlannerKind::Rrt, map.goal_tolerance)
+        Self::for_planner(map, PlannerKind::Rrt)
     }
 
     /// The defaults of `planner` with goal tolerance `goal_tol`.
@@ -362,9 +396,12 @@ impl RunSpec {
         }
     }
 
-    /// The defaults on `map` with `planner` and its default parameters.
+    /// The defaults on `map` with `planner` and its default parameters (the step of
+    /// [`default_step`]).
     pub fn for_planner(map: &Map, planner: PlannerKind) -> Self {
-        Self::base(planner, map.goal_tolerance)
+        let mut spec = Self::base(planner, map.goal_tolerance);
+        spec.planner.set_step(default_step(map));
+        spec
     }
 
     /// Which planner.

@@ -75,9 +75,8 @@ impl<'a> ChainEdge<'a> {
             prefix.push(prefix.last().copied().unwrap_or(0.0) + l);
         }
         // L(i..=k) = prefix[k + 1] - prefix[i].
-        let rate = |from: usize, to: usize| -> f64 {
-            (from..=to).map(|i| turn[i].abs() * (prefix[to + 1] - prefix[i])).sum()
-        };
+        let rate =
+            |from: usize, to: usize| -> f64 { (from..=to).map(|i| turn[i].abs() * (prefix[to + 1] - prefix[i])).sum() };
         let mut items: Vec<(Item, f64)> = (0..n).map(|k| (Item::Link(k as u16), rate(0, k))).collect();
         if arm.self_collision {
             for i in 0..n {
@@ -135,17 +134,50 @@ impl<'a> ChainEdge<'a> {
         }
     }
 
+    /// Whether the pose last computed (all joints) touches anything: `Some(obstacle)` (`None`
+    /// inside for a link touching another).
+    fn touching(&mut self) -> Option<Option<u32>> {
+        let (n, r) = (self.arm.links.len(), self.arm.link_radius);
+        self.queries += 1;
+        for k in 0..n {
+            if let Some(o) = self.world.capsule_first_hit(self.joints[k], self.joints[k + 1], r) {
+                return Some(Some(o));
+            }
+        }
+        for idx in n..self.items.len() {
+            if let (Item::Pair(i, j), _) = self.items[idx] {
+                let (i, j) = (i as usize, j as usize);
+                let (a, b, c, d) = (self.joints[i], self.joints[i + 1], self.joints[j], self.joints[j + 1]);
+                let meets = if r > 0.0 {
+                    segment_segment_distance(a, b, c, d) <= 2.0 * r + CONTACT_TOLERANCE
+                } else {
+                    super::segment::segments_intersect(a, b, c, d)
+                };
+                if meets {
+                    return Some(None);
+                }
+            }
+        }
+        None
+    }
+
     /// Checks the edge: `None` if certified free, else where it touches (or could not be
     /// certified).
     pub fn check(&mut self) -> Option<ChainContact> {
         let n_items = self.items.len();
         let n = self.arm.links.len();
-        // Both ends: the far end first (a new state is the likelier to collide).
+        // Both ends: the far end first, with a plain state check before any clearance (a new
+        // state is the likelier to collide, and most rejected edges are rejected here).
         let mut reach_end = vec![0.0; n_items];
         self.pose_at(1.0, n);
+        if let Some(obstacle) = self.touching() {
+            return Some(ChainContact { t: 1.0, obstacle });
+        }
+        // A clearance of half the rate at both ends covers the whole edge, so no end needs
+        // measuring farther.
         for idx in 0..n_items {
             let (item, rate) = self.items[idx];
-            let (c, o) = self.clearance(item, rate.max(2.0 * CONTACT_TOLERANCE));
+            let (c, o) = self.clearance(item, (rate / 2.0).max(2.0 * CONTACT_TOLERANCE));
             if c <= CONTACT_TOLERANCE {
                 return Some(ChainContact { t: 1.0, obstacle: o });
             }
@@ -155,7 +187,7 @@ impl<'a> ChainEdge<'a> {
         let mut queue: VecDeque<(f64, f64, u32)> = VecDeque::new();
         for idx in 0..n_items {
             let (item, rate) = self.items[idx];
-            let (c, o) = self.clearance(item, rate.max(2.0 * CONTACT_TOLERANCE));
+            let (c, o) = self.clearance(item, (rate / 2.0).max(2.0 * CONTACT_TOLERANCE));
             if c <= CONTACT_TOLERANCE {
                 return Some(ChainContact { t: 0.0, obstacle: o });
             }
@@ -198,13 +230,7 @@ mod tests {
     use crate::rng::{ChaChaSource, PlannerRng};
 
     fn arm(n: usize, self_collision: bool) -> ArmSpec {
-        ArmSpec {
-            base: [0.0, 0.0],
-            links: vec![1.0 / n as f64; n],
-            link_radius: 0.0,
-            self_collision,
-            limits: None,
-        }
+        ArmSpec { base: [0.0, 0.0], links: vec![1.0 / n as f64; n], link_radius: 0.0, self_collision, limits: None }
     }
 
     /// Dense sampling's verdict: the first colliding parameter among `samples + 1` states.
@@ -216,7 +242,10 @@ mod tests {
             let p = arm.joint_positions(&q);
             (0..n).any(|k| world.capsule_first_hit(p[k], p[k + 1], arm.link_radius).is_some())
                 || (arm.self_collision
-                    && (0..n).any(|i| (i + 2..n).any(|j| segment_segment_distance(p[i], p[i + 1], p[j], p[j + 1]) <= 2.0 * arm.link_radius)))
+                    && (0..n).any(|i| {
+                        (i + 2..n)
+                            .any(|j| segment_segment_distance(p[i], p[i + 1], p[j], p[j + 1]) <= 2.0 * arm.link_radius)
+                    }))
         })
     }
 
@@ -242,7 +271,10 @@ mod tests {
                 let verdict = ChainEdge::new(&arm, &world, &a, turn.clone()).check();
                 if verdict.is_none() {
                     accepted += 1;
-                    assert!(!sampled_collision(&arm, &world, &a, &turn, 4000), "accepted a colliding edge from {a:?} by {turn:?}");
+                    assert!(
+                        !sampled_collision(&arm, &world, &a, &turn, 4000),
+                        "accepted a colliding edge from {a:?} by {turn:?}"
+                    );
                 } else {
                     rejected += 1;
                 }

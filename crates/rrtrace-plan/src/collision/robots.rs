@@ -392,7 +392,7 @@ impl Body<Vec<f64>> for ArmRobot<'_> {
         2.0 * self.arm.link_radius
     }
 
-    /// Per-link bisection ([`super::chain`]); for an explanation, the earliest of 64 states
+    /// Per-link bisection ([`super::chain`]); for an explanation, the earliest of 16 states
     /// before the parameter it stopped at that collides.
     fn certified_motion(&self, a: &Vec<f64>, b: &Vec<f64>, earliest: bool) -> Option<Option<(f64, Option<u32>)>> {
         let turn = self.turns(a, b);
@@ -401,7 +401,7 @@ impl Body<Vec<f64>> for ArmRobot<'_> {
         if !earliest {
             return Some(Some((contact.t, contact.obstacle)));
         }
-        const SCAN: usize = 64;
+        const SCAN: usize = 16;
         let first = (0..=SCAN).find_map(|s| {
             let t = contact.t * s as f64 / SCAN as f64;
             let q: Vec<f64> = a.iter().zip(&turn).map(|(x, d)| x + t * d).collect();

@@ -18,13 +18,18 @@ fn cross(a: P, b: P) -> f64 {
     a[0] * b[1] - a[1] * b[0]
 }
 
-/// The distance from `p` to the segment `a`-`b`.
-pub fn point_segment_distance(p: P, a: P, b: P) -> f64 {
+/// The squared distance from `p` to the segment `a`-`b`.
+fn point_segment_distance2(p: P, a: P, b: P) -> f64 {
     let ab = sub(b, a);
     let l2 = dot(ab, ab);
     let t = if l2 > 0.0 { (dot(sub(p, a), ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
     let d = sub(p, [a[0] + t * ab[0], a[1] + t * ab[1]]);
-    dot(d, d).sqrt()
+    dot(d, d)
+}
+
+/// The distance from `p` to the segment `a`-`b`.
+pub fn point_segment_distance(p: P, a: P, b: P) -> f64 {
+    point_segment_distance2(p, a, b).sqrt()
 }
 
 /// Whether the closed segments `a`-`b` and `c`-`d` share a point (touching counts).
@@ -35,7 +40,7 @@ pub fn segments_intersect(a: P, b: P, c: P, d: P) -> bool {
         return true;
     }
     // Collinear or touching cases: an endpoint on the other segment.
-    let on = |p: P, q: P, r: P, o: f64| o == 0.0 && point_segment_distance(r, p, q) == 0.0;
+    let on = |p: P, q: P, r: P, o: f64| o == 0.0 && point_segment_distance2(r, p, q) == 0.0;
     on(a, b, c, d1) || on(a, b, d, d2) || on(c, d, a, d3) || on(c, d, b, d4)
 }
 
@@ -44,10 +49,11 @@ pub fn segment_segment_distance(a: P, b: P, c: P, d: P) -> f64 {
     if segments_intersect(a, b, c, d) {
         return 0.0;
     }
-    point_segment_distance(a, c, d)
-        .min(point_segment_distance(b, c, d))
-        .min(point_segment_distance(c, a, b))
-        .min(point_segment_distance(d, a, b))
+    point_segment_distance2(a, c, d)
+        .min(point_segment_distance2(b, c, d))
+        .min(point_segment_distance2(c, a, b))
+        .min(point_segment_distance2(d, a, b))
+        .sqrt()
 }
 
 /// The distance from the segment `a`-`b` to the filled polygon `points` (convex or not; 0 when
@@ -78,8 +84,8 @@ pub fn segment_disc_distance(a: P, b: P, center: P, radius: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use parry2d_f64::math::{Pose, Vector};
     use crate::rng::{ChaChaSource, PlannerRng};
+    use parry2d_f64::math::{Pose, Vector};
     use parry2d_f64::shape::{Ball, ConvexPolygon, Segment};
 
     fn v(p: P) -> Vector {
@@ -104,7 +110,8 @@ mod tests {
             assert!((segment_disc_distance(a, b, c, r) - want).abs() < 1e-9);
             let square = [c, [c[0] + 0.5, c[1]], [c[0] + 0.5, c[1] + 0.4], [c[0], c[1] + 0.4]];
             let poly = ConvexPolygon::from_convex_hull(&square.map(v)).unwrap();
-            let want = parry2d_f64::query::distance(&Pose::IDENTITY, &s1, &Pose::IDENTITY, &poly).unwrap().distance.max(0.0);
+            let want =
+                parry2d_f64::query::distance(&Pose::IDENTITY, &s1, &Pose::IDENTITY, &poly).unwrap().distance.max(0.0);
             assert!((segment_polygon_distance(a, b, &square) - want).abs() < 1e-9, "{a:?}-{b:?} to {square:?}");
         }
     }

@@ -29,10 +29,18 @@ fn v(p: [f64; 2]) -> Vector {
 
 /// An obstacle as the closed-form segment queries of [`super::segment`] see it.
 enum Primitive {
-    Disc { center: [f64; 2], radius: f64 },
-    Wall { a: [f64; 2], b: [f64; 2] },
+    Disc {
+        center: [f64; 2],
+        radius: f64,
+    },
+    Wall {
+        a: [f64; 2],
+        b: [f64; 2],
+    },
     /// A filled polygon (a rect's four corners, or the map's points).
-    Polygon { points: Vec<[f64; 2]> },
+    Polygon {
+        points: Vec<[f64; 2]>,
+    },
 }
 
 impl Primitive {
@@ -47,6 +55,15 @@ impl Primitive {
         }
     }
 
+    /// Whether the segment `a`-`b` comes within `radius` of it.
+    fn segment_within(&self, a: [f64; 2], b: [f64; 2], radius: f64) -> bool {
+        match self {
+            Primitive::Wall { a: c, b: d } if radius <= 0.0 => super::segment::segments_intersect(a, b, *c, *d),
+            _ => self.segment_distance(a, b) <= radius,
+        }
+    }
+
+    #[inline]
     fn segment_distance(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
         match self {
             Primitive::Disc { center, radius } => super::segment::segment_disc_distance(a, b, *center, *radius),
@@ -145,19 +162,46 @@ impl ObstacleWorld {
         let cutoff = cutoff.max(0.0);
         let (lo, hi) = ([a[0].min(b[0]), a[1].min(b[1])], [a[0].max(b[0]), a[1].max(b[1])]);
         let query = Aabb::new(Vector::new(lo[0], lo[1]), Vector::new(hi[0], hi[1])).loosened(cutoff);
-        let mut best = (cutoff, None::<u32>);
-        for i in self.bvh.intersect_aabb(&query) {
+        let gap = |i: u32| {
             let [blo, bhi] = self.boxes[i as usize];
-            // The gap between the two boxes bounds the distance from below.
             let gx = (blo[0] - hi[0]).max(lo[0] - bhi[0]).max(0.0);
             let gy = (blo[1] - hi[1]).max(lo[1] - bhi[1]).max(0.0);
-            if gx * gx + gy * gy > best.0 * best.0 {
-                continue;
-            }
+            (gx * gx + gy * gy).sqrt()
+        };
+        let mut best = (cutoff, None::<u32>);
+        let consider = |best: &mut (f64, Option<u32>), i: u32| {
             let d = self.primitives[i as usize].segment_distance(a, b);
             if d < best.0 || (d == best.0 && best.1.is_some_and(|j| i < j)) {
-                best = (d, Some(i));
+                *best = (d, Some(i));
             }
+        };
+        // The candidates nearest by their boxes first, so that the best distance falls fast
+        // and the gap between boxes (a lower bound) rules out the rest unmeasured.
+        const SORTED: usize = 48;
+        let mut near = [(0.0f64, 0u32); SORTED];
+        let mut count = 0;
+        for i in self.bvh.intersect_aabb(&query) {
+            let g = gap(i);
+            if g > best.0 {
+                continue;
+            }
+            if count == SORTED {
+                consider(&mut best, i);
+                continue;
+            }
+            let mut k = count;
+            while k > 0 && near[k - 1].0 > g {
+                near[k] = near[k - 1];
+                k -= 1;
+            }
+            near[k] = (g, i);
+            count += 1;
+        }
+        for &(g, i) in &near[..count] {
+            if g > best.0 {
+                break;
+            }
+            consider(&mut best, i);
         }
         best
     }
@@ -167,10 +211,7 @@ impl ObstacleWorld {
     pub fn capsule_first_hit(&self, a: [f64; 2], b: [f64; 2], radius: f64) -> Option<u32> {
         let (lo, hi) = ([a[0].min(b[0]), a[1].min(b[1])], [a[0].max(b[0]), a[1].max(b[1])]);
         let query = Aabb::new(Vector::new(lo[0], lo[1]), Vector::new(hi[0], hi[1])).loosened(radius.max(0.0));
-        self.bvh
-            .intersect_aabb(&query)
-            .filter(|&i| self.primitives[i as usize].segment_distance(a, b) <= radius)
-            .min()
+        self.bvh.intersect_aabb(&query).filter(|&i| self.primitives[i as usize].segment_within(a, b, radius)).min()
     }
 
     /// Number of obstacles.
