@@ -37,7 +37,9 @@ golden! {
         ["--seed", "0", "--step", "2", "--edge-check", "discrete", "--edge-resolution", "1"];
     golden_se2_doorway_rrt_connect: "se2_doorway_rrt_connect", "maps/se2_doorway.toml", ["--planner", "rrt-connect", "--seed", "0"];
     golden_arm7_rrt: "arm7_rrt", "maps/arm7.toml", ["--planner", "rrt", "--seed", "1"];
-    golden_arm7_rrt_connect: "arm7_rrt_connect", "maps/arm7.toml", ["--planner", "rrt-connect", "--seed", "0"];
+    // RRT-Connect at the arm's default step meets in one iteration on arm7: the golden keeps
+    // the tutorial's 0.5 so that its trees grow.
+    golden_arm7_rrt_connect: "arm7_rrt_connect", "maps/arm7.toml", ["--planner", "rrt-connect", "--seed", "0", "--step", "0.5"];
     // The car: kinodynamic RRT, edges simulated trajectories.
     golden_car_parking_kino: "car_parking_kino", "maps/car_parking.toml", ["--planner", "kino-rrt", "--metric", "weighted", "--seed", "1"];
 }
