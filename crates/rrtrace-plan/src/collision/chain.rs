@@ -175,24 +175,24 @@ impl<'a> ChainEdge<'a> {
         }
         // A clearance of half the rate at both ends covers the whole edge, so no end needs
         // measuring farther.
-        for idx in 0..n_items {
+        for (idx, reach) in reach_end.iter_mut().enumerate() {
             let (item, rate) = self.items[idx];
             let (c, o) = self.clearance(item, (rate / 2.0).max(2.0 * CONTACT_TOLERANCE));
             if c <= CONTACT_TOLERANCE {
                 return Some(ChainContact { t: 1.0, obstacle: o });
             }
-            reach_end[idx] = if rate > 0.0 { c / rate } else { f64::INFINITY };
+            *reach = if rate > 0.0 { c / rate } else { f64::INFINITY };
         }
         self.pose_at(0.0, n);
         let mut queue: VecDeque<(f64, f64, u32)> = VecDeque::new();
-        for idx in 0..n_items {
+        for (idx, reach) in reach_end.iter().enumerate() {
             let (item, rate) = self.items[idx];
             let (c, o) = self.clearance(item, (rate / 2.0).max(2.0 * CONTACT_TOLERANCE));
             if c <= CONTACT_TOLERANCE {
                 return Some(ChainContact { t: 0.0, obstacle: o });
             }
             let lo = if rate > 0.0 { c / rate } else { f64::INFINITY };
-            let hi = 1.0 - reach_end[idx];
+            let hi = 1.0 - reach;
             if lo < hi {
                 queue.push_back((lo, hi, idx as u32));
             }
