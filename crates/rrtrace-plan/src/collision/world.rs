@@ -27,56 +27,33 @@ fn v(p: [f64; 2]) -> Vector {
     Vector::new(p[0], p[1])
 }
 
-/// An obstacle as the closed-form segment queries of [`super::segment`] see it.
-enum Primitive {
-    Disc {
-        center: [f64; 2],
-        radius: f64,
-    },
-    Wall {
-        a: [f64; 2],
-        b: [f64; 2],
-    },
-    /// A filled polygon (a rect's four corners, or the map's points).
-    Polygon {
-        points: Vec<[f64; 2]>,
-    },
+/// Whether the segment `a`-`b` comes within `radius` of obstacle `o` (closed forms).
+fn segment_within(o: &Obstacle, a: [f64; 2], b: [f64; 2], radius: f64) -> bool {
+    match o {
+        Obstacle::Segment { a: c, b: d } if radius <= 0.0 => super::segment::segments_intersect(a, b, *c, *d),
+        _ => segment_distance(o, a, b) <= radius,
+    }
 }
 
-impl Primitive {
-    fn of(o: &Obstacle) -> Self {
-        match o {
-            Obstacle::Circle { center, radius } => Primitive::Disc { center: *center, radius: *radius },
-            Obstacle::Segment { a, b } => Primitive::Wall { a: *a, b: *b },
-            Obstacle::Rect { min, max } => {
-                Primitive::Polygon { points: vec![*min, [max[0], min[1]], *max, [min[0], max[1]]] }
-            }
-            Obstacle::Polygon { points } => Primitive::Polygon { points: points.clone() },
+/// The distance from the segment `a`-`b` to obstacle `o` (0 when they meet; closed forms).
+#[inline]
+fn segment_distance(o: &Obstacle, a: [f64; 2], b: [f64; 2]) -> f64 {
+    use super::segment::{segment_disc_distance, segment_polygon_distance, segment_segment_distance};
+    match o {
+        Obstacle::Circle { center, radius } => segment_disc_distance(a, b, *center, *radius),
+        Obstacle::Segment { a: c, b: d } => segment_segment_distance(a, b, *c, *d),
+        Obstacle::Rect { min, max } => {
+            segment_polygon_distance(a, b, &[*min, [max[0], min[1]], *max, [min[0], max[1]]])
         }
-    }
-
-    /// Whether the segment `a`-`b` comes within `radius` of it.
-    fn segment_within(&self, a: [f64; 2], b: [f64; 2], radius: f64) -> bool {
-        match self {
-            Primitive::Wall { a: c, b: d } if radius <= 0.0 => super::segment::segments_intersect(a, b, *c, *d),
-            _ => self.segment_distance(a, b) <= radius,
-        }
-    }
-
-    #[inline]
-    fn segment_distance(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
-        match self {
-            Primitive::Disc { center, radius } => super::segment::segment_disc_distance(a, b, *center, *radius),
-            Primitive::Wall { a: c, b: d } => super::segment::segment_segment_distance(a, b, *c, *d),
-            Primitive::Polygon { points } => super::segment::segment_polygon_distance(a, b, points),
-        }
+        Obstacle::Polygon { points } => segment_polygon_distance(a, b, points),
     }
 }
 
 /// A map's obstacles, ready for queries. Obstacle ids are map-file indices.
 pub struct ObstacleWorld {
     parts: Vec<Part>,
-    primitives: Vec<Primitive>,
+    /// The obstacles as the map gives them (for the closed-form segment queries).
+    obstacles: Vec<Obstacle>,
     /// Each obstacle's bounding box, `[min, max]`.
     boxes: Vec<[[f64; 2]; 2]>,
     /// A point of each obstacle (inside it, or on it for a segment).
@@ -144,7 +121,6 @@ impl ObstacleWorld {
                 }
             })
             .collect();
-        let primitives = obstacles.iter().map(Primitive::of).collect();
         let boxes = obstacles
             .iter()
             .map(|o| {
@@ -152,7 +128,7 @@ impl ObstacleWorld {
                 [lo, hi]
             })
             .collect();
-        ObstacleWorld { parts, primitives, boxes, probes, bvh }
+        ObstacleWorld { parts, obstacles: obstacles.to_vec(), boxes, probes, bvh }
     }
 
     /// The distance from the segment `a`-`b` to the nearest obstacle, when below `cutoff` (0
@@ -170,7 +146,7 @@ impl ObstacleWorld {
         };
         let mut best = (cutoff, None::<u32>);
         let consider = |best: &mut (f64, Option<u32>), i: u32| {
-            let d = self.primitives[i as usize].segment_distance(a, b);
+            let d = segment_distance(&self.obstacles[i as usize], a, b);
             if d < best.0 || (d == best.0 && best.1.is_some_and(|j| i < j)) {
                 *best = (d, Some(i));
             }
@@ -211,7 +187,7 @@ impl ObstacleWorld {
     pub fn capsule_first_hit(&self, a: [f64; 2], b: [f64; 2], radius: f64) -> Option<u32> {
         let (lo, hi) = ([a[0].min(b[0]), a[1].min(b[1])], [a[0].max(b[0]), a[1].max(b[1])]);
         let query = Aabb::new(Vector::new(lo[0], lo[1]), Vector::new(hi[0], hi[1])).loosened(radius.max(0.0));
-        self.bvh.intersect_aabb(&query).filter(|&i| self.primitives[i as usize].segment_within(a, b, radius)).min()
+        self.bvh.intersect_aabb(&query).filter(|&i| segment_within(&self.obstacles[i as usize], a, b, radius)).min()
     }
 
     /// Number of obstacles.
