@@ -11,7 +11,7 @@
 
 use super::InputError;
 use rrtrace::bench::{median, run_grid, Config};
-use rrtrace::map::Map;
+use rrtrace::map::{Map, MAX_ARM_LINKS};
 use rrtrace::run::{PlannerKind, RunSpec};
 use rrtrace::scenario::EdgeCheck;
 use std::f64::consts::PI;
@@ -122,8 +122,8 @@ fn ompl_cell(exe: &Path, links: usize, planner: &str, seeds: &[u64], limit: f64)
 
 /// Runs the table; returns the exit code.
 pub fn run(links: &[usize], seeds: &[u64], limit: f64, ompl: Option<&Path>, json: bool) -> anyhow::Result<u8> {
-    if links.is_empty() || links.iter().any(|&n| !(2..=200).contains(&n)) {
-        return Err(InputError("--perf-arm-links: give chain lengths from 2 to 200".into()).into());
+    if links.is_empty() || links.iter().any(|&n| !(2..=MAX_ARM_LINKS).contains(&n)) {
+        return Err(InputError(format!("--perf-arm-links: give chain lengths from 2 to {MAX_ARM_LINKS}")).into());
     }
     if !(limit.is_finite() && limit > 0.0) {
         return Err(InputError("--perf-arm-limit: give a time limit in seconds > 0".into()).into());
