@@ -57,7 +57,7 @@ fn run(map: &Map, seed: u64, mcap: &Path, rrd: &Path) -> anyhow::Result<EstRun> 
 
     let mut rng = ChaChaSource::new(seed);
     let (start, goal) = ([map.start[0], map.start[1]], [map.goal[0], map.goal[1]]);
-    rec.try_record(&E::RunStarted(RunStarted {
+    rec.try_record(&E::RunStarted(Box::new(RunStarted {
         iteration: 0,
         planner: header.planner.clone(),
         space: header.space.clone(),
@@ -66,7 +66,7 @@ fn run(map: &Map, seed: u64, mcap: &Path, rrd: &Path) -> anyhow::Result<EstRun> 
         params: header.params.clone(),
         start,
         goal,
-    }))?;
+    })))?;
     let mut nodes: Vec<[f64; 2]> = vec![start];
     let mut parent: Vec<Option<u32>> = vec![None];
     let mut cost: Vec<f64> = vec![0.0];

@@ -48,7 +48,7 @@ pub struct ReferenceDoctests;
 // (`rrtrace-rrd`), the analyses and pictures (`rrtrace-views`). Their modules appear here
 // under one path, so `rrtrace::event` is the core's event module.
 pub use rrtrace_core::{
-    angle, emit, event, format, geometry, interrupt, jsonl, map, nn, proto, recording, rng, space, view,
+    angle, emit, event, format, geometry, interrupt, jsonl, map, nn, proto, recording, rng, space, summary, view,
 };
 pub use rrtrace_plan::{bench, collision, planner, postprocess, replan, run, scenario, with_problem};
 pub use rrtrace_views::{analyze, html, render};

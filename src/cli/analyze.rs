@@ -117,7 +117,7 @@ pub struct VoronoiArgs {
 }
 
 fn open_with_map(path: &PathBuf) -> anyhow::Result<(McapEvents, Map)> {
-    let reader = McapEvents::open(path)?;
+    let reader = McapEvents::open_ahead(path)?;
     let map = Map::parse(&reader.header().map_source, &format!("{} (embedded map.toml)", path.display()))?;
     Ok((reader, map))
 }

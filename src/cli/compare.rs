@@ -98,7 +98,7 @@ fn fold_all(
 ) -> anyhow::Result<Vec<RunFigures>> {
     let mut runs = Vec::with_capacity(files.len());
     for f in files {
-        let mut reader = McapEvents::open(f)?;
+        let mut reader = McapEvents::open_ahead(f)?;
         let header = reader.header().clone();
         match map {
             None => {

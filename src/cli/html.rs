@@ -34,7 +34,7 @@ pub fn run(args: &HtmlArgs) -> anyhow::Result<u8> {
         .as_deref()
         .map(|v| super::analyze::parse_rect(v).map_err(|e| super::InputError(e.0.replace("--rect", "--view"))))
         .transpose()?;
-    let mut reader = McapEvents::open(&args.recording)?;
+    let mut reader = McapEvents::open_ahead(&args.recording)?;
     let header = reader.header().clone();
     let map = Map::parse(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
     let out = PartialFile::new(&args.out)?;

@@ -3,7 +3,9 @@
 use super::plan::{load_map_text, McapFormatArgs};
 use super::{EXIT_FAILURE, EXIT_OK};
 use clap::Args;
-use rrtrace::analyze::{diff_streams, event_line, iteration_events, node_life, same_event, summarise_stream, Diff};
+use rrtrace::analyze::{
+    diff_streams, event_line, iteration_events, node_life, same_event, summarise_stream, Diff, RecordingSummary,
+};
 use rrtrace::event::{Event, OutcomeKind};
 use rrtrace::read::{McapEvents, ReadError};
 use rrtrace::run::{execute, RunSpec};
@@ -41,11 +43,22 @@ pub struct InspectArgs {
     /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Fold every event for the summary instead of reading the file's summary record (a
+    /// finished recording's last record, trusted when the data section's CRC matches).
+    #[arg(long)]
+    pub scan: bool,
 }
 
 /// Runs `inspect`.
 pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
-    let mut reader = McapEvents::open(&args.recording)?;
+    let opened = McapEvents::open(&args.recording)?;
+    // A whole file's summary record answers without decoding the events; `--scan`, a file
+    // without one (older, or cut short) or one that fails its CRC folds the events.
+    let recorded = match (args.scan, args.iter, args.node) {
+        (false, None, None) => rrtrace::read::read_summary_record(&args.recording),
+        _ => None,
+    };
+    let mut reader = if recorded.is_some() { opened } else { opened.ahead()? };
     if let Some(n) = args.iter {
         let events = iteration_events(reader.by_ref(), n);
         if args.json {
@@ -84,16 +97,21 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
         return Ok(EXIT_OK);
     }
     let header = reader.header().clone();
-    let s = summarise_stream(&header, reader.by_ref());
+    let from_record = recorded.is_some();
+    let s = match recorded {
+        Some(run) => RecordingSummary { header, run },
+        None => summarise_stream(&header, reader.by_ref()),
+    };
+    let finish = |reader: McapEvents| if from_record { EXIT_OK } else { partial_exit(reader).unwrap_or(EXIT_OK) };
     if args.json {
         let mut v = serde_json::to_value(&s)?;
         if let (Some(err), Some(obj)) = (reader.error(), v.as_object_mut()) {
             obj.insert("partial".into(), serde_json::json!({ "error": err.to_string() }));
         }
         println!("{v}");
-        return Ok(partial_exit(reader).unwrap_or(EXIT_OK));
+        return Ok(finish(reader));
     }
-    let h = &s.header;
+    let (h, s) = (&s.header, &s.run);
     println!("recording {}", args.recording.display());
     println!("  map        {} (hash {})", h.map_name, h.map_hash);
     println!("  planner    {} on {}, rng {} seed {}", h.planner, h.space, h.rng, h.seed);
@@ -176,7 +194,7 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<u8> {
     for (k, n) in s.counts.iter().filter(|(_, n)| **n > 0) {
         println!("    {k:<18} {n}");
     }
-    Ok(partial_exit(reader).unwrap_or(EXIT_OK))
+    Ok(finish(reader))
 }
 
 /// At most this many items of a list, and rows of the table, in `inspect --node`'s text
@@ -289,7 +307,7 @@ fn print_diff(d: &Diff, names: (&str, &str), inputs_reported: bool) {
 
 /// Runs `diff`: exit 0 identical, 1 different (2 if a file is unreadable or cut short).
 pub fn run_diff(args: &DiffArgs) -> anyhow::Result<u8> {
-    let (mut a, mut b) = (McapEvents::open(&args.a)?, McapEvents::open(&args.b)?);
+    let (mut a, mut b) = (McapEvents::open_ahead(&args.a)?, McapEvents::open_ahead(&args.b)?);
     let (ha, hb) = (a.header().clone(), b.header().clone());
     let d = diff_streams(&ha, &hb, a.by_ref(), b.by_ref(), args.context, true);
     print_diff(&d, ("A", "B"), true);
@@ -337,7 +355,7 @@ impl<Q: serde::Serialize> EventSink<Q> for ChannelSink {
 /// Runs `verify`: exit 0 when the embedded inputs reproduce the recorded events, 1 otherwise.
 /// Streams both the recording and the replay: memory stays bounded for any length.
 pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
-    let reader = McapEvents::open(&args.recording)?;
+    let reader = McapEvents::open_ahead(&args.recording)?;
     let header = reader.header().clone();
     let map = load_map_text(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
     let mut spec = RunSpec::from_header(&header)?;
@@ -351,16 +369,28 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     // from the recording.
     let mut recorded_params = None;
     let mut recorded_end = None;
-    let mut first = McapEvents::open(&args.recording)?;
-    for e in first.by_ref() {
-        match e {
-            Event::RunStarted(r) if timed || legacy => recorded_params = Some(r.params),
-            Event::Finished(f) => recorded_end = Some((f.iteration, f.outcome)),
-            _ => {}
+    // A whole file's summary record says how it ended (one planner run: its `finished` is
+    // its last planner event), and the parameters are in its first event: no first pass.
+    let summary = rrtrace::read::read_summary_record(&args.recording).filter(|_| spec.replan.is_none());
+    if let Some(s) = &summary {
+        recorded_end = s.outcome.map(|o| (s.iterations, o));
+        if timed || legacy {
+            if let Some(Event::RunStarted(r)) = McapEvents::open(&args.recording)?.next() {
+                recorded_params = Some(r.params);
+            }
         }
-    }
-    if let Some(code) = partial_exit(first) {
-        return Ok(code);
+    } else {
+        let mut first = McapEvents::open_ahead(&args.recording)?;
+        for e in first.by_ref() {
+            match e {
+                Event::RunStarted(r) if timed || legacy => recorded_params = Some(r.params),
+                Event::Finished(f) => recorded_end = Some((f.iteration, f.outcome)),
+                _ => {}
+            }
+        }
+        if let Some(code) = partial_exit(first) {
+            return Ok(code);
+        }
     }
     let interrupted_at = match recorded_end {
         Some((it, OutcomeKind::Interrupted)) => Some(it),
@@ -460,7 +490,7 @@ pub fn run_convert(args: &ConvertArgs) -> anyhow::Result<u8> {
         )
         .into());
     }
-    let mut reader = McapEvents::open(&args.recording)?;
+    let mut reader = McapEvents::open_ahead(&args.recording)?;
     let header = reader.header().clone();
     let map =
         rrtrace::map::Map::parse(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;

@@ -238,7 +238,7 @@ fn tunnels(
     }
     let scenario =
         rrtrace::scenario::Scenario::new(map, rrtrace::scenario::EdgeCheck::Certified, None, checks.rotation_weight)?;
-    let mut reader = McapEvents::open(recording)?;
+    let mut reader = McapEvents::open_ahead(recording)?;
     let report =
         rrtrace::analyze::edges::find_tunnels(&scenario, reader.by_ref().take_while(|e| e.iteration() <= upto));
     Ok(report.tunnels)
@@ -248,7 +248,7 @@ fn tunnels(
 pub fn run_render(args: &RenderArgs) -> anyhow::Result<u8> {
     let layers = args.picture.layers()?;
     let frame = args.picture.frame(800)?;
-    let mut reader = McapEvents::open(&args.recording)?;
+    let mut reader = McapEvents::open_ahead(&args.recording)?;
     let header = reader.header().clone();
     let map = embedded_map(&header, &args.recording)?;
     let n = args.iter.unwrap_or(u64::MAX);
@@ -366,11 +366,12 @@ pub fn run_animate(args: &AnimateArgs) -> anyhow::Result<u8> {
     let layers = args.picture.layers()?;
     let frame = args.picture.frame(480)?;
     // First pass: the last iteration, to space the frames.
-    let mut count = McapEvents::open(&args.recording)?;
-    let last = count.by_ref().map(|e| e.iteration()).max().unwrap_or(0);
-    drop(count);
+    let last = match rrtrace::read::read_summary_record(&args.recording) {
+        Some(s) => s.iterations,
+        None => McapEvents::open_ahead(&args.recording)?.map(|e| e.iteration()).max().unwrap_or(0),
+    };
     let every = args.every.unwrap_or((last / 80).max(1));
-    let mut reader = McapEvents::open(&args.recording)?;
+    let mut reader = McapEvents::open_ahead(&args.recording)?;
     let header = reader.header().clone();
     let map = embedded_map(&header, &args.recording)?;
     let mut snap = Snapshot::new(rrtrace::scenario::View::new(&map.robot));

@@ -76,7 +76,7 @@ fn overlaps(rect: &[[f64; 2]; 4], min: [f64; 2], max: [f64; 2]) -> bool {
 
 fn trajectory(events: &[Event<Vec<f64>>]) -> Option<PathTrajectory<Vec<f64>>> {
     events.iter().find_map(|e| match e {
-        Event::PathTrajectory(t) => Some(t.clone()),
+        Event::PathTrajectory(t) => Some((**t).clone()),
         _ => None,
     })
 }

@@ -336,3 +336,92 @@ fn bench_perf_measures_every_sink_at_every_size() {
     let bad = rrtrace(&["bench", "--perf", "--map", "maps/tutorial.toml", "--perf-repeat", "0"]);
     assert_eq!(bad.status.code(), Some(2), "{}", show(&bad));
 }
+
+#[test]
+fn inspect_reads_the_summary_record_and_it_says_what_folding_the_events_says() {
+    use rrtrace::read::{read_summary_record, McapEvents};
+    let mut files: Vec<_> = std::fs::read_dir(root().join("recordings"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10, "{files:?}");
+    for path in &files {
+        let recorded = read_summary_record(path)
+            .unwrap_or_else(|| panic!("{}: a finished recording ends with its summary record", path.display()));
+        let mut reader = McapEvents::open(path).unwrap();
+        let header = reader.header().clone();
+        let folded = rrtrace::analyze::summarise_stream(&header, reader.by_ref()).run;
+        reader.finish().unwrap();
+        assert_eq!(recorded, folded, "{}", path.display());
+        assert!(recorded.counts.values().sum::<u64>() > 0, "{recorded:?}");
+        // The command prints the same from the record as from the events, text and JSON.
+        let p = path.to_str().unwrap();
+        for json in [false, true] {
+            let args = |scan: bool| {
+                let mut a = vec!["inspect", p];
+                a.extend(json.then_some("--json"));
+                a.extend(scan.then_some("--scan"));
+                a
+            };
+            let (fast, slow) = (rrtrace(&args(false)), rrtrace(&args(true)));
+            assert_eq!(fast.status.code(), Some(0), "{}", show(&fast));
+            assert_eq!(stdout(&fast), stdout(&slow), "{p} --json {json}");
+        }
+    }
+    // A damaged data section: the record is not trusted, and inspect reports the damage.
+    let dir = tempfile::tempdir().unwrap();
+    let bytes = std::fs::read(root().join("recordings/tutorial.mcap")).unwrap();
+    let bad = dir.path().join("bad.mcap");
+    let mut b = bytes.clone();
+    b[bytes.len() / 2] ^= 0x5a;
+    std::fs::write(&bad, &b).unwrap();
+    assert!(read_summary_record(&bad).is_none());
+    let out = rrtrace(&["inspect", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", show(&out));
+    // A copy edited record by record leaves the record out (its events may differ).
+    let copy = rrtrace::read::rewrite::rewrite_mcap(&bytes, Default::default(), |_| true).unwrap();
+    let copied = dir.path().join("copy.mcap");
+    std::fs::write(&copied, copy).unwrap();
+    assert!(read_summary_record(&copied).is_none());
+    assert_eq!(
+        stdout(&rrtrace(&["inspect", copied.to_str().unwrap()])),
+        stdout(&rrtrace(&["inspect", root().join("recordings/tutorial.mcap").to_str().unwrap()]))
+            .replace(root().join("recordings/tutorial.mcap").to_str().unwrap(), copied.to_str().unwrap())
+    );
+}
+
+#[test]
+fn reading_ahead_gives_the_same_events_and_stops_at_the_same_problem() {
+    use rrtrace::read::McapEvents;
+    let dir = tempfile::tempdir().unwrap();
+    let (out, full, _) = crate::common::plan_into(dir.path(), "walled", "maps/walled_goal.toml", &[]);
+    assert_eq!(out.status.code(), Some(3), "{}", show(&out));
+    let bytes = std::fs::read(&full).unwrap();
+    let damaged = dir.path().join("damaged.mcap");
+    let read_all = |reader: McapEvents| {
+        let mut reader = reader;
+        let events: Vec<_> = reader.by_ref().collect();
+        let read = reader.events_read();
+        (events, read, reader.finish().err().map(|e| e.to_string()))
+    };
+    let mut flipped = bytes.clone();
+    flipped[bytes.len() / 2] ^= 0x5a;
+    for (what, file) in [("whole", bytes.clone()), ("cut", bytes[..bytes.len() * 3 / 5].to_vec()), ("flipped", flipped)]
+    {
+        std::fs::write(&damaged, &file).unwrap();
+        let here = read_all(McapEvents::open(&damaged).unwrap());
+        let ahead = read_all(McapEvents::open_ahead(&damaged).unwrap());
+        assert!(here.0.len() > 1000, "{what}: {}", here.0.len());
+        assert_eq!(here.0, ahead.0, "{what}");
+        assert_eq!((here.1, &here.2), (ahead.1, &ahead.2), "{what}");
+        assert_eq!(here.2.is_some(), what != "whole", "{what}: {:?}", here.2);
+    }
+    // A reader left early has met no problem, and a dropped one stops its thread.
+    let mut early = McapEvents::open_ahead(&full).unwrap();
+    assert_eq!(early.by_ref().take(10).count(), 10);
+    assert_eq!(early.events_read(), 10);
+    assert!(early.error().is_none());
+    early.finish().unwrap();
+}

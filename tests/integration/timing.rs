@@ -15,7 +15,7 @@ fn timed(mcap: &std::path::Path) -> (Map, TimedTrajectory<Vec<f64>>) {
         .events
         .into_iter()
         .find_map(|e| match e {
-            Event::TimedTrajectory(t) => Some(t),
+            Event::TimedTrajectory(t) => Some(*t),
             _ => None,
         })
         .expect("a timed_trajectory event");

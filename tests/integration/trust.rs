@@ -35,7 +35,7 @@ fn a_run_whose_path_collides_is_not_called_solved() {
         assert!(matches!(c.obstacle, Some(0 | 1)) && c.contact.is_some(), "{c:?}");
     }
     let summary = summarise(&rec);
-    assert!(summary.path_checks.as_ref().is_some_and(|c| c.collides()), "{summary:?}");
+    assert!(summary.run.path_checks.as_ref().is_some_and(|c| c.collides()), "{summary:?}");
     let inspect = rrtrace(&["inspect", mcap.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&inspect.stdout).contains("outcome    path_collides"), "{}", show(&inspect));
     let json = rrtrace(&["inspect", mcap.to_str().unwrap(), "--json"]);
@@ -49,14 +49,14 @@ fn a_run_whose_path_collides_is_not_called_solved() {
     let (out, mcap, _) =
         plan_into(dir.path(), "derived", "maps/slot.toml", &["--seed", "0", "--edge-check", "derived"]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
-    let checks = summarise(&read_mcap(&mcap).unwrap()).path_checks.unwrap();
+    let checks = summarise(&read_mcap(&mcap).unwrap()).run.path_checks.unwrap();
     assert_eq!((checks.paths, checks.colliding_paths), (2, 0));
     assert!(checks.min_clearance.is_some_and(|c| c > 0.0), "{checks:?}");
     // A certified run records no re-check (nothing to re-check) but reports its clearance.
     let (out, mcap, _) = plan_into(dir.path(), "certified", "maps/slot.toml", &["--seed", "0"]);
     assert_eq!(out.status.code(), Some(0), "{}", show(&out));
     assert!(String::from_utf8_lossy(&out.stdout).contains("smallest clearance along the final path"));
-    assert!(summarise(&read_mcap(&mcap).unwrap()).path_checks.is_none());
+    assert!(summarise(&read_mcap(&mcap).unwrap()).run.path_checks.is_none());
 }
 
 /// `bench` counts a colliding run as a failure, in a column of its own, and `--runs-out`

@@ -38,7 +38,7 @@ fn rrt(map: &Map, seed: u64, out: &Path) -> Result<Option<u64>, Box<dyn std::err
     header.params = serde_json::json!({ "step": step, "goal_bias": goal_bias, "max_iter": max_iter });
     let mut rec = Recorder::builder(header.clone(), map).mcap(out).create()?;
     let (start, goal) = ([map.start[0], map.start[1]], [map.goal[0], map.goal[1]]);
-    rec.try_record(&E::RunStarted(RunStarted {
+    rec.try_record(&E::RunStarted(Box::new(RunStarted {
         iteration: 0,
         planner: header.planner.clone(),
         space: header.space.clone(),
@@ -47,7 +47,7 @@ fn rrt(map: &Map, seed: u64, out: &Path) -> Result<Option<u64>, Box<dyn std::err
         params: header.params.clone(),
         start,
         goal,
-    }))?;
+    })))?;
     rec.try_record(&E::NodeAdded(NodeAdded { iteration: 0, node: 0, parent: None, state: start, cost: 0.0, tree: 0 }))?;
     let (mut nodes, mut parent, mut cost) = (vec![start], vec![None::<usize>], vec![0.0]);
     let mut rng = ChaChaSource::new(seed);

@@ -14,6 +14,10 @@ pub const SCENE_TOPIC: &str = "/scene";
 /// Name of the metadata record holding the run header.
 pub const METADATA_NAME: &str = "rrtrace";
 
+/// Name of the MCAP metadata record that holds the run's summary (`inspect`'s figures),
+/// written after the last event of a finished run ([`crate::summary`]).
+pub const SUMMARY_METADATA_NAME: &str = "rrtrace.summary";
+
 /// Colours shared by the Foxglove scene, the .rrd view and the pictures (RGBA, 0..1).
 pub mod palette {
     /// Obstacles.

@@ -40,4 +40,5 @@ pub mod recording;
 pub mod rng;
 pub mod sink;
 pub mod space;
+pub mod summary;
 pub mod view;

@@ -15,10 +15,10 @@
 //! let path = dir.path().join("run.mcap");
 //! let mut rec = Recorder::builder(header, &map).mcap(&path).create().unwrap();
 //! let (start, goal) = ([map.start[0], map.start[1]], [map.goal[0], map.goal[1]]);
-//! rec.try_record(&Event::RunStarted(RunStarted {
+//! rec.try_record(&Event::RunStarted(Box::new(RunStarted {
 //!     iteration: 0, planner: "my_planner".into(), space: "point2".into(), rng: "external".into(),
 //!     seed: 7, params: serde_json::json!({}), start, goal,
-//! })).unwrap();
+//! }))).unwrap();
 //! rec.try_record(&Event::NodeAdded(NodeAdded { iteration: 0, node: 0, parent: None, state: start, cost: 0.0, tree: 0 }))
 //!     .unwrap();
 //! rec.try_record(&Event::Sample(Sample { iteration: 1, state: [1.0, 2.0], goal_biased: false, tree: 0 })).unwrap();

@@ -661,22 +661,23 @@ fn time_parameterise<S: RunSink>(
     let dt = spec.trajectory_dt.max(duration / MAX_TRAJECTORY_SAMPLES as f64);
     let (times, points) = timing::sample(&blended, dt);
     let xy = |q: &[f64]| [q[0], q[1]];
-    let event: crate::event::Event<[f64; 2]> = crate::event::Event::TimedTrajectory(crate::event::TimedTrajectory {
-        iteration: out.result.iterations,
-        step: spec.effective_shortcut() + 2,
-        v_max: limits.v_max.clone(),
-        a_max: limits.a_max.clone(),
-        waypoints: blended.waypoints.iter().map(|q| xy(q)).collect(),
-        segment_durations: blended.segment_durations.clone(),
-        half_blends: blended.half_blends.clone(),
-        duration,
-        stop_and_go_duration: blended.stop_and_go,
-        dt,
-        times,
-        positions: points.iter().map(|p| xy(&p.position)).collect(),
-        velocities: points.iter().map(|p| p.velocity.clone()).collect(),
-        accelerations: points.iter().map(|p| p.acceleration.clone()).collect(),
-    });
+    let event: crate::event::Event<[f64; 2]> =
+        crate::event::Event::TimedTrajectory(Box::new(crate::event::TimedTrajectory {
+            iteration: out.result.iterations,
+            step: spec.effective_shortcut() + 2,
+            v_max: limits.v_max.clone(),
+            a_max: limits.a_max.clone(),
+            waypoints: blended.waypoints.iter().map(|q| xy(q)).collect(),
+            segment_durations: blended.segment_durations.clone(),
+            half_blends: blended.half_blends.clone(),
+            duration,
+            stop_and_go_duration: blended.stop_and_go,
+            dt,
+            times,
+            positions: points.iter().map(|p| xy(&p.position)).collect(),
+            velocities: points.iter().map(|p| p.velocity.clone()).collect(),
+            accelerations: points.iter().map(|p| p.acceleration.clone()).collect(),
+        }));
     if crate::planner::recording_on::<[f64; 2], S>(sink) {
         EventSink::<[f64; 2]>::record(sink, &event);
     }

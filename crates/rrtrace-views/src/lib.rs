@@ -6,7 +6,7 @@
 
 // The lower layers' modules under their own names, so this crate's paths read as theirs.
 #[doc(no_inline)]
-pub use rrtrace_core::{angle, event, format, geometry, jsonl, map, read, recording, sink, space, view};
+pub use rrtrace_core::{angle, event, format, geometry, jsonl, map, read, recording, sink, space, summary, view};
 #[doc(no_inline)]
 pub use rrtrace_plan::{collision, planner, run, scenario, with_problem};
 

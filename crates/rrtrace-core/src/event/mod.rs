@@ -874,6 +874,9 @@ pub struct PathTrajectory<Q> {
 /// Declares the event enum, its kinds and the per-variant plumbing from one list, so adding a
 /// variant is one line here plus its payload struct. `Q` in a payload type is the state type;
 /// decoding and schemas use `Vec<f64>` for it.
+///
+/// The payloads of rare kinds that are large (the run's start, trajectories, replanning) are
+/// boxed, so the enum is 80 bytes, not 256: a reader moves millions of events.
 macro_rules! events {
     ($( $(#[$doc:meta])* $variant:ident($payload:ty) = $name:literal; )*) => {
         /// One planner step. Marked non-exhaustive: new planners add variants.
@@ -931,6 +934,9 @@ macro_rules! events {
             pub fn from_payload_proto(kind: EventKind, data: &[u8]) -> Result<Self, crate::proto::ProtoError> {
                 #[allow(dead_code)]
                 type Q = Vec<f64>;
+                if let Some(event) = hot::read_payload(kind, data) {
+                    return Ok(event);
+                }
                 Ok(match kind { $( EventKind::$variant => Event::$variant(crate::proto::decode::<$payload>(data)?), )* })
             }
         }
@@ -973,7 +979,7 @@ macro_rules! events {
 
 events! {
     /// See [`RunStarted`].
-    RunStarted(RunStarted<Q>) = "run_started";
+    RunStarted(Box<RunStarted<Q>>) = "run_started";
     /// See [`Sample`].
     Sample(Sample<Q>) = "sample";
     /// See [`Nearest`].
@@ -1029,25 +1035,25 @@ events! {
     /// See [`MotionChecked`].
     MotionChecked(MotionChecked<Q>) = "motion_checked";
     /// See [`ControlsSampled`].
-    ControlsSampled(ControlsSampled<Q>) = "controls_sampled";
+    ControlsSampled(Box<ControlsSampled<Q>>) = "controls_sampled";
     /// See [`TrajectorySimulated`].
-    TrajectorySimulated(TrajectorySimulated<Q>) = "trajectory_simulated";
+    TrajectorySimulated(Box<TrajectorySimulated<Q>>) = "trajectory_simulated";
     /// See [`MetricRegret`].
     MetricRegret(MetricRegret) = "metric_regret";
     /// See [`PathTrajectory`].
-    PathTrajectory(PathTrajectory<Q>) = "path_trajectory";
+    PathTrajectory(Box<PathTrajectory<Q>>) = "path_trajectory";
     /// See [`SamplerTries`].
     SamplerTries(SamplerTries<Q>) = "sampler_tries";
     /// See [`TimedTrajectory`].
-    TimedTrajectory(TimedTrajectory<Q>) = "timed_trajectory";
+    TimedTrajectory(Box<TimedTrajectory<Q>>) = "timed_trajectory";
     /// See [`LazyEdge`].
     LazyEdge(LazyEdge) = "lazy_edge";
     /// See [`ReplanCycle`].
-    ReplanCycle(ReplanCycle<Q>) = "replan_cycle";
+    ReplanCycle(Box<ReplanCycle<Q>>) = "replan_cycle";
     /// See [`RobotCollided`].
     RobotCollided(RobotCollided<Q>) = "robot_collided";
     /// See [`ReplanFinished`].
-    ReplanFinished(ReplanFinished) = "replan_finished";
+    ReplanFinished(Box<ReplanFinished>) = "replan_finished";
     /// See [`PathChecked`].
     PathChecked(PathChecked) = "path_checked";
 }

@@ -108,7 +108,7 @@ mod tests {
     #[test]
     fn events_round_trip_with_presence_signs_and_paths() {
         let events = vec![
-            Event::RunStarted(RunStarted {
+            Event::RunStarted(Box::new(RunStarted {
                 iteration: 0,
                 planner: "rrt".into(),
                 space: "point2".into(),
@@ -117,7 +117,7 @@ mod tests {
                 params: serde_json::json!({"step": 0.5, "nested": {"k": [1, 2]}}),
                 start: vec![0.0, -0.0],
                 goal: vec![9.5, 1e-300],
-            }),
+            })),
             Event::EdgeRejected(EdgeRejected {
                 iteration: 7,
                 from: 0,

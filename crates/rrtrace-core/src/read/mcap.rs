@@ -137,7 +137,7 @@ impl ChunkGuard {
 /// [`McapEvents::finish`] to learn which.
 pub struct McapEvents {
     path: String,
-    file: Box<dyn Read>,
+    file: Box<dyn Read + Send>,
     reader: LinearReader,
     guard: ChunkGuard,
     /// Bytes handed to the MCAP reader so far.
@@ -169,6 +169,27 @@ pub struct McapEvents {
     chunks: ChunkCounts,
     /// The batch message being read, if any (its data is `message`).
     batch: Option<Batch>,
+    /// Reading ahead on a thread of its own ([`McapEvents::ahead`]): this reader is then a
+    /// shell that hands out what the thread decoded, until it takes the thread's reader back.
+    ahead: Option<Box<Ahead>>,
+    /// Set by a reader working for [`Ahead`]: where it has read to, for the shell's
+    /// [`McapEvents::offset`].
+    shared_offset: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
+}
+
+/// Events decoded per hand-over from the read-ahead thread.
+const AHEAD_BATCH: usize = 4096;
+/// Hand-overs that may wait for the consumer: memory stays bounded (about 5 MB of events).
+const AHEAD_IN_FLIGHT: usize = 4;
+
+/// The consumer's side of a reader working on another thread.
+struct Ahead {
+    batches: std::sync::mpsc::Receiver<Vec<Event<Vec<f64>>>>,
+    current: std::vec::IntoIter<Event<Vec<f64>>>,
+    worker: std::thread::JoinHandle<McapEvents>,
+    /// Events handed out so far.
+    events: u64,
+    offset: std::sync::Arc<std::sync::atomic::AtomicU64>,
 }
 
 /// A batch message being read out one event at a time.
@@ -320,7 +341,7 @@ impl McapEvents {
     }
 
     /// As [`McapEvents::open`], from any byte source; `name` is used in messages.
-    pub fn from_reader(file: Box<dyn Read>, name: String) -> Result<Self, ReadError> {
+    pub fn from_reader(file: Box<dyn Read + Send>, name: String) -> Result<Self, ReadError> {
         let options = LinearReaderOptions::default()
             .with_prevalidate_chunk_crcs(true)
             .with_validate_data_section_crc(true)
@@ -349,6 +370,8 @@ impl McapEvents {
             reader_done: false,
             chunks: ChunkCounts::default(),
             batch: None,
+            ahead: None,
+            shared_offset: None,
         };
         loop {
             match me.step()? {
@@ -383,6 +406,99 @@ impl McapEvents {
         }
     }
 
+    /// As [`McapEvents::open`], decoding ahead on a thread of its own ([`McapEvents::ahead`]).
+    pub fn open_ahead(path: impl AsRef<Path>) -> Result<Self, ReadError> {
+        Self::open(path)?.ahead()
+    }
+
+    /// Moves the reading (file, inflating, decoding, checking) to a thread of its own, which
+    /// hands the events over in batches, at most a few batches ahead: the caller's own work
+    /// on each event overlaps the decoding. The events, their order, and where and how a
+    /// damaged file stops them are the same as reading on the caller's thread.
+    pub fn ahead(mut self) -> Result<Self, ReadError> {
+        if self.ahead.is_some() || self.done {
+            return Ok(self);
+        }
+        let offset = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(self.offset));
+        let mut shell = McapEvents {
+            path: self.path.clone(),
+            file: Box::new(std::io::empty()),
+            reader: LinearReader::new(),
+            guard: ChunkGuard::default(),
+            offset: self.offset,
+            records: self.records,
+            topics: BTreeMap::new(),
+            header: self.header.clone(),
+            events: self.events,
+            validator: Validator::new(&self.header),
+            error: None,
+            done: false,
+            held: None,
+            inflated: Vec::new(),
+            inflated_at: 0,
+            message: Vec::new(),
+            after: None,
+            reader_done: true,
+            chunks: ChunkCounts::default(),
+            batch: None,
+            ahead: None,
+            shared_offset: None,
+        };
+        self.shared_offset = Some(offset.clone());
+        let (tx, batches) = std::sync::mpsc::sync_channel::<Vec<Event<Vec<f64>>>>(AHEAD_IN_FLIGHT);
+        let path = self.path.clone();
+        let worker = std::thread::Builder::new()
+            .name("mcap-reader".into())
+            .spawn(move || {
+                let mut reader = self;
+                loop {
+                    let batch: Vec<_> = reader.by_ref().take(AHEAD_BATCH).collect();
+                    if let Some(at) = &reader.shared_offset {
+                        at.store(reader.offset, std::sync::atomic::Ordering::Relaxed);
+                    }
+                    if batch.is_empty() || tx.send(batch).is_err() {
+                        break;
+                    }
+                }
+                reader
+            })
+            .map_err(|error| ReadError::Io { path, error })?;
+        shell.ahead =
+            Some(Box::new(Ahead { batches, current: Vec::new().into_iter(), worker, events: shell.events, offset }));
+        Ok(shell)
+    }
+
+    /// The next event from the read-ahead thread; at the end, takes the thread's reader back
+    /// (with how reading ended).
+    fn next_ahead(&mut self) -> Option<Event<Vec<f64>>> {
+        let ahead = self.ahead.as_mut()?;
+        loop {
+            if let Some(e) = ahead.current.next() {
+                ahead.events += 1;
+                return Some(e);
+            }
+            match ahead.batches.recv() {
+                Ok(batch) => ahead.current = batch.into_iter(),
+                Err(_) => break,
+            }
+        }
+        let ahead = self.ahead.take()?;
+        match ahead.worker.join() {
+            Ok(mut reader) => {
+                reader.shared_offset = None;
+                *self = reader;
+            }
+            Err(_) => {
+                self.error = Some(ReadError::Io {
+                    path: self.path.clone(),
+                    error: std::io::Error::other("the read-ahead thread panicked"),
+                });
+            }
+        }
+        self.done = true;
+        None
+    }
+
     /// The run's inputs.
     pub fn header(&self) -> &RunHeader {
         &self.header
@@ -390,12 +506,18 @@ impl McapEvents {
 
     /// Bytes of the file consumed so far.
     pub fn offset(&self) -> u64 {
-        self.offset
+        match &self.ahead {
+            Some(a) => a.offset.load(std::sync::atomic::Ordering::Relaxed),
+            None => self.offset,
+        }
     }
 
     /// Events returned so far.
     pub fn events_read(&self) -> u64 {
-        self.events
+        match &self.ahead {
+            Some(a) => a.events,
+            None => self.events,
+        }
     }
 
     /// Chunks inflated and skipped so far.
@@ -832,6 +954,9 @@ impl Iterator for McapEvents {
     fn next(&mut self) -> Option<Self::Item> {
         if self.done {
             return None;
+        }
+        if self.ahead.is_some() {
+            return self.next_ahead();
         }
         match self.next_event() {
             Ok(Some(e)) => Some(e),

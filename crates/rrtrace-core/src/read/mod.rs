@@ -4,10 +4,12 @@ mod mcap;
 mod record_check;
 pub mod replay;
 pub mod rewrite;
+mod summary_record;
 pub mod validate;
 
 pub use self::mcap::{read_mcap, read_mcap_partial, ChunkCounts, McapEvents, Recording};
 pub use self::replay::{replay, Observer, TreeState};
+pub use self::summary_record::read_summary_record;
 
 /// A recording could not be read.
 #[derive(Debug, thiserror::Error)]

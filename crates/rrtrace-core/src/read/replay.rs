@@ -385,7 +385,7 @@ mod tests {
     }
 
     fn started() -> Event<Vec<f64>> {
-        Event::RunStarted(RunStarted {
+        Event::RunStarted(Box::new(RunStarted {
             iteration: 0,
             planner: "rrt_star".into(),
             space: "point2".into(),
@@ -394,7 +394,7 @@ mod tests {
             params: serde_json::Value::Null,
             start: vec![0.0, 0.0],
             goal: vec![9.0, 0.0],
-        })
+        }))
     }
 
     #[test]

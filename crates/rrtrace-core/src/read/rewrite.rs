@@ -2,7 +2,8 @@
 //! files of the bad-input tests and the fuzz seeds are made from real recordings.
 //!
 //! Everything in the data section is copied (header, schemas, channels, messages, metadata,
-//! attachments, with their ids); the summary is rebuilt by the writer.
+//! attachments, with their ids), except the `rrtrace.summary` record; the MCAP summary
+//! section is rebuilt by the writer.
 
 use mcap::records::Record;
 use mcap::{Attachment, McapError, WriteOptions};
@@ -101,6 +102,9 @@ pub fn rewrite_mcap(
                     }
                     // Not a match guard: the edit needs the record mutably.
                     #[allow(clippy::collapsible_match)]
+                    // The summary record describes the original events, which the edit may
+                    // change: it is left out, and readers fold the copy's events.
+                    Record::Metadata(m) if m.name == crate::format::SUMMARY_METADATA_NAME => {}
                     Record::Metadata(mut m) => {
                         if edit(Item::Metadata { name: &m.name, entries: &mut m.metadata }) {
                             w.write_metadata(&m)?;

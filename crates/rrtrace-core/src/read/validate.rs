@@ -559,7 +559,7 @@ mod tests {
     }
 
     fn started() -> Event<Vec<f64>> {
-        Event::RunStarted(RunStarted {
+        Event::RunStarted(Box::new(RunStarted {
             iteration: 0,
             planner: "rrt".into(),
             space: "point2".into(),
@@ -568,7 +568,7 @@ mod tests {
             params: serde_json::Value::Null,
             start: vec![0.0, 0.0],
             goal: vec![1.0, 1.0],
-        })
+        }))
     }
 
     fn add(iteration: u64, node: u32, parent: Option<u32>, state: Vec<f64>) -> Event<Vec<f64>> {

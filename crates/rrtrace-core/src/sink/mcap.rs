@@ -17,7 +17,9 @@ use crate::event::{
     FORMAT_VERSION,
 };
 pub use crate::format::{McapLayout, MessageEncoding};
-pub use crate::format::{EVENTS_TOPIC, MCAP_LIBRARY, MCAP_PROFILE, METADATA_NAME, SCENE_TOPIC, STATS_TOPIC};
+pub use crate::format::{
+    EVENTS_TOPIC, MCAP_LIBRARY, MCAP_PROFILE, METADATA_NAME, SCENE_TOPIC, STATS_TOPIC, SUMMARY_METADATA_NAME,
+};
 use crate::map::Map;
 use crate::recording::{RunHeader, VERSION};
 use crate::space::State;
@@ -94,6 +96,8 @@ pub struct McapSink {
     /// Messages encoded (and frames made) not yet handed to the writer thread.
     batch: Work,
     clock: LogClock,
+    /// What the run amounts to, written as the `rrtrace.summary` record when it finishes.
+    summary: crate::summary::SummaryFold,
 }
 
 /// Log times: an iteration at 1 ms each, shortcut steps 1 µs apart after the planner's last
@@ -129,11 +133,17 @@ impl LogClock {
 struct Work {
     messages: Vec<u8>,
     scene: Vec<(usize, SceneWork)>,
+    /// The run's summary record, sent with the last batch of a finished run.
+    summary: Option<BTreeMap<String, String>>,
 }
 
 impl Work {
+    fn with_capacity(bytes: usize) -> Self {
+        Work { messages: Vec::with_capacity(bytes), scene: Vec::new(), summary: None }
+    }
+
     fn is_empty(&self) -> bool {
-        self.messages.is_empty() && self.scene.is_empty()
+        self.messages.is_empty() && self.scene.is_empty() && self.summary.is_none()
     }
 }
 
@@ -254,12 +264,14 @@ impl WriterThread {
                 };
                 let mut lanes = Lanes::new(w, derived);
                 let mut error = None;
+                let mut summary = None;
                 for mut work in inbox {
                     if error.is_none() {
                         if let Err(e) = scene.write_work(&work, &mut lanes) {
                             error = Some(fail(e));
                         }
                     }
+                    summary = work.summary.take().or(summary);
                     work.messages.clear();
                     work.scene.clear();
                     let _ = give_back.try_send(work);
@@ -268,6 +280,10 @@ impl WriterThread {
                     return Err(e);
                 }
                 let mut w = lanes.finish().map_err(&fail)?;
+                if let Some(metadata) = summary {
+                    w.write_metadata(&Metadata { name: SUMMARY_METADATA_NAME.to_string(), metadata })
+                        .map_err(|e| fail(error_text(&e)))?;
+                }
                 w.finish().map_err(|e| fail(error_text(&e)))?;
                 let mut inner = w.into_inner();
                 std::io::Write::flush(&mut inner).map_err(|error| SinkError::Io { path: path.clone(), error })
@@ -508,8 +524,9 @@ impl McapSink {
             encoding,
             error: None,
             buffer: Vec::new(),
-            batch: Work { messages: Vec::with_capacity(BATCH + 4096), scene: Vec::new() },
+            batch: Work::with_capacity(BATCH + 4096),
             clock: LogClock::default(),
+            summary: crate::summary::SummaryFold::new(),
         };
         sink.send(SceneWork::Update(0, foxglove::world_update(map)));
         Ok(sink)
@@ -547,10 +564,7 @@ impl McapSink {
         let Some(writer) = &self.writer else {
             return;
         };
-        let next = writer
-            .spare
-            .try_recv()
-            .unwrap_or_else(|_| Work { messages: Vec::with_capacity(BATCH + 4096), scene: Vec::new() });
+        let next = writer.spare.try_recv().unwrap_or_else(|_| Work::with_capacity(BATCH + 4096));
         let full = std::mem::replace(&mut self.batch, next);
         self.scene_load = 0;
         if writer.batches.send(full).is_err() {
@@ -666,6 +680,7 @@ impl<Q: State> EventSink<Q> for McapSink {
             || self.writer.as_ref().is_some_and(|w| w.failed.load(std::sync::atomic::Ordering::Relaxed))
     }
     fn record(&mut self, event: &Event<Q>) {
+        self.summary.observe(event);
         let t = self.clock.time_of(event);
         if event.replan_time().is_some() {
             if let Some(frame) = self.tracker.finish() {
@@ -711,6 +726,7 @@ impl RecordingSink for McapSink {
             self.send_frame(frame);
         }
         self.flush_events();
+        self.batch.summary = std::mem::take(&mut self.summary).finish().to_record();
         if !self.batch.is_empty() && self.error.is_none() {
             self.send_batch();
         }

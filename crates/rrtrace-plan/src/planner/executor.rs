@@ -161,7 +161,7 @@ where
     F: FnOnce() -> serde_json::Value,
 {
     if recording_on(sink) {
-        sink.record(&Event::RunStarted(RunStarted {
+        sink.record(&Event::RunStarted(Box::new(RunStarted {
             iteration: 0,
             planner: header.planner.into(),
             space: header.space.into(),
@@ -170,7 +170,7 @@ where
             params: (header.params)(),
             start: header.start.clone(),
             goal: header.goal.clone(),
-        }));
+        })));
     }
     let clock = Instant::now();
     let deadline = budget.time_limit.map(|t| clock + Duration::from_secs_f64(t));

@@ -181,7 +181,7 @@ impl<'p, Mc: MotionChecker<[f64; 4]>, N: NearestNeighbors> Kino<'p, Mc, N> {
         let (space, params) = (self.problem.space, self.params);
         let (controls, ends, scores, chosen) = candidates;
         let end = *states.last().unwrap_or(&self.tree.states[near as usize]);
-        sink.record(&Event::ControlsSampled(ControlsSampled {
+        sink.record(&Event::ControlsSampled(Box::new(ControlsSampled {
             iteration: it,
             from: near,
             duration: params.duration,
@@ -189,12 +189,12 @@ impl<'p, Mc: MotionChecker<[f64; 4]>, N: NearestNeighbors> Kino<'p, Mc, N> {
             ends: ends.to_vec(),
             scores: scores.to_vec(),
             chosen: chosen as u32,
-        }));
+        })));
         sink.record(&Event::Steer(Steer { iteration: it, from: near, state: end, truncated: false, tree: 0 }));
         if params.regret_nodes > 0 {
             sink.record(&Event::MetricRegret(regret(it, space, &self.tree, near, ends, controls, sample, params)));
         }
-        sink.record(&Event::TrajectorySimulated(TrajectorySimulated {
+        sink.record(&Event::TrajectorySimulated(Box::new(TrajectorySimulated {
             iteration: it,
             from: near,
             control: controls[chosen],
@@ -204,7 +204,7 @@ impl<'p, Mc: MotionChecker<[f64; 4]>, N: NearestNeighbors> Kino<'p, Mc, N> {
             valid: failure.is_none(),
             first_collision: failure.map(|f| f.0),
             obstacle: failure.and_then(|f| f.1),
-        }));
+        })));
         if let Some((at, obstacle)) = failure {
             let hit = states[at as usize];
             sink.record(&Event::EdgeRejected(EdgeRejected {
@@ -300,7 +300,7 @@ impl<Mc: MotionChecker<[f64; 4]>, N: NearestNeighbors> StepPlanner<[f64; 4]> for
         let path = self.reached.map(|id| {
             let chain = chain_to(tree, id);
             if super::recording_on(cx.sink) {
-                cx.sink.record(&Event::PathTrajectory(path_trajectory(space, tree, &chain, cx.iteration())));
+                cx.sink.record(&Event::PathTrajectory(Box::new(path_trajectory(space, tree, &chain, cx.iteration()))));
             }
             let path: Vec<[f64; 4]> = chain.iter().map(|&k| tree.states[k as usize]).collect();
             (path, tree.cost[id as usize])

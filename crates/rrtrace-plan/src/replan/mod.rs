@@ -474,7 +474,7 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
     };
     emit(
         sink,
-        Event::ReplanFinished(ReplanFinished {
+        Event::ReplanFinished(Box::new(ReplanFinished {
             iteration: last_iteration,
             time: last,
             reached: out.reached,
@@ -485,7 +485,7 @@ pub fn execute<S: RunSink>(map: &Map, spec: &RunSpec, sink: &mut S) -> Result<Re
             travelled,
             baseline_collisions: out.baseline_collisions,
             baseline_first_collision: out.baseline_first_collision,
-        }),
+        })),
     );
     Ok(out)
 }
@@ -724,7 +724,7 @@ fn record_cycle<S: RunSink>(
     let stale = blocked_segment.is_some();
     emit(
         sink,
-        Event::ReplanCycle(ReplanCycle {
+        Event::ReplanCycle(Box::new(ReplanCycle {
             iteration: last_iteration,
             cycle: done.cycle,
             time: done.time,
@@ -739,7 +739,7 @@ fn record_cycle<S: RunSink>(
             scratch_work: done.scratch_work,
             path: path.to_vec(),
             rejected_paths: done.rejected_paths,
-        }),
+        })),
     );
     CycleReport {
         cycle: done.cycle,

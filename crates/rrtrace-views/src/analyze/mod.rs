@@ -8,96 +8,22 @@ pub mod region;
 mod snapshot;
 pub mod voronoi;
 
-pub use snapshot::{CollidingSegment, CurrentStep, SamplerCost, SnapNode, Snapshot, TunnelEdge};
+pub use crate::summary::{PathChecks, RegretSummary, RunSummary, SamplerCost};
+pub use snapshot::{CollidingSegment, CurrentStep, SnapNode, Snapshot, TunnelEdge};
 
-use crate::event::{Event, EventKind, OutcomeKind};
+use crate::event::Event;
 use crate::read::{replay, Recording, TreeState};
 use crate::recording::RunHeader;
 use serde::Serialize;
-use std::collections::BTreeMap;
 
-/// What `inspect` reports about a whole recording.
+/// What `inspect` reports about a whole recording: its inputs and what the run amounts to.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RecordingSummary {
     /// The run's inputs.
     pub header: RunHeader,
-    /// The run's outcome as `plan` and `bench` name it: the planner's, or `path_collides` for
-    /// a run whose path the certified re-check rejects; `unfinished` without a `finished`
-    /// event (a killed run). In JSON: `outcome`.
-    #[serde(rename = "outcome")]
-    pub verdict: &'static str,
-    /// The planner's own outcome (`None` if the recording has no `finished` event, e.g. a
-    /// killed run). In JSON: `planner_outcome` (`outcome` is the verdict).
-    #[serde(rename = "planner_outcome")]
-    pub outcome: Option<OutcomeKind>,
-    /// Iterations recorded.
-    pub iterations: u64,
-    /// Nodes added.
-    pub nodes: u64,
-    /// Events per kind.
-    pub counts: BTreeMap<String, u64>,
-    /// Rejected edges / steer attempts; for planners we did not write, which report motion
-    /// checks and no steps, invalid motion checks / motion checks.
-    pub rejection_rate: f64,
-    /// What `rejection_rate` is a share of: `"steps"` or `"motion checks"`.
-    pub rejection_of: &'static str,
-    /// Iteration at which the goal was first reached.
-    pub first_solution_iteration: Option<u64>,
-    /// Raw path length.
-    pub path_length: Option<f64>,
-    /// Shortcut path length.
-    pub shortcut_length: Option<f64>,
-    /// Kinodynamic planners: metric regret over the recording, when it holds any.
-    pub regret: Option<RegretSummary>,
-    /// Narrow-passage samplers: what the samples cost, when the recording holds any.
-    pub sampler: Option<SamplerCost>,
-    /// The time-parameterised trajectory's duration and the stop-at-every-waypoint one.
-    pub timed: Option<(f64, f64)>,
-    /// Lazy planners: edges deferred, checked late and free, checked late and removed.
-    pub lazy: Option<[u64; 3]>,
-    /// `rrtrace replan`: how it ended, and the cycles that were stale.
-    pub replan: Option<(crate::event::ReplanFinished, u32)>,
-    /// Runs whose check was not certified: what the certified checker found going over
-    /// their paths (`path_checked`), when the recording holds any.
-    pub path_checks: Option<PathChecks>,
-}
-
-/// What the `path_checked` events of a recording say.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct PathChecks {
-    /// Paths checked.
-    pub paths: u64,
-    /// Of those, paths with a colliding segment.
-    pub colliding_paths: u64,
-    /// Colliding segments over all paths.
-    pub colliding_segments: u64,
-    /// The first colliding segments, up to [`PathChecks::LISTED`]: (path, query, segment).
-    pub first: Vec<(crate::event::CheckedPath, u32, crate::event::PathCollision)>,
-    /// The smallest clearance over the paths.
-    pub min_clearance: Option<f64>,
-}
-
-impl PathChecks {
-    /// How many colliding segments the summary lists.
-    pub const LISTED: usize = 8;
-
-    /// Whether a checked path collides: the run did not solve the problem.
-    pub fn collides(&self) -> bool {
-        self.colliding_paths > 0
-    }
-}
-
-/// Metric regret over a recording (kinodynamic RRT's `metric_regret`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct RegretSummary {
-    /// Iterations measured.
-    pub iterations: u64,
-    /// Mean of `chosen_reach - best_reach`.
-    pub mean: f64,
-    /// The largest.
-    pub max: f64,
-    /// Share of iterations in which another node would have got closer.
-    pub positive_share: f64,
+    /// The figures (flattened into the same JSON object).
+    #[serde(flatten)]
+    pub run: RunSummary,
 }
 
 /// Summarises a recording.
@@ -105,100 +31,10 @@ pub fn summarise(rec: &Recording) -> RecordingSummary {
     summarise_stream(&rec.header, rec.events.iter().cloned())
 }
 
-/// Summarises a recording's event stream, in one pass.
+/// Summarises a recording's event stream, in one pass ([`crate::summary::SummaryFold`], the
+/// fold the MCAP sink writes as the file's summary record).
 pub fn summarise_stream(header: &RunHeader, events: impl IntoIterator<Item = Event<Vec<f64>>>) -> RecordingSummary {
-    // Counted by kind (no string per event), named at the end.
-    let mut by_kind = vec![0u64; EventKind::ALL.len()];
-    let (mut shortcut_length, mut iterations, mut invalid_motions) = (None, 0, 0u64);
-    let (mut regret_n, mut regret_sum, mut regret_max, mut regret_pos) = (0u64, 0.0f64, 0.0f64, 0u64);
-    let mut sampler: Option<SamplerCost> = None;
-    let mut timed = None;
-    let (mut replan, mut stale) = (None, 0u32);
-    let mut path_checks: Option<PathChecks> = None;
-    let mut count = |e: &Event<Vec<f64>>, _: &TreeState| {
-        if let Some(n) = by_kind.get_mut(e.kind() as usize) {
-            *n += 1;
-        }
-        match e {
-            Event::Sample(s) => iterations = iterations.max(s.iteration),
-            Event::Finished(f) => iterations = f.iteration,
-            Event::ShortcutFinished(s) => shortcut_length = Some(s.length),
-            Event::MotionChecked(m) if !m.valid => invalid_motions += 1,
-            Event::TimedTrajectory(t) => timed = Some((t.duration, t.stop_and_go_duration)),
-            Event::ReplanCycle(c) => stale += u32::from(c.stale),
-            Event::ReplanFinished(f) => replan = Some(f.clone()),
-            Event::PathChecked(p) => {
-                let c = path_checks.get_or_insert_with(PathChecks::default);
-                c.paths += 1;
-                c.colliding_paths += u64::from(!p.colliding.is_empty());
-                c.colliding_segments += p.colliding.len() as u64;
-                let room = PathChecks::LISTED.saturating_sub(c.first.len());
-                c.first.extend(p.colliding.iter().take(room).map(|s| (p.path, p.query, s.clone())));
-                c.min_clearance = Some(c.min_clearance.map_or(p.min_clearance, |m| m.min(p.min_clearance)));
-            }
-            Event::SamplerTries(t) => {
-                let c =
-                    sampler.get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
-                c.samples += 1;
-                c.tries += u64::from(t.tries);
-                c.state_checks += u64::from(t.state_checks);
-                c.fallbacks += u64::from(t.fallback);
-            }
-            Event::MetricRegret(r) => {
-                let x = r.chosen_reach - r.best_reach;
-                if x.is_finite() {
-                    regret_n += 1;
-                    regret_sum += x;
-                    regret_max = regret_max.max(x);
-                    regret_pos += u64::from(x > 0.0);
-                }
-            }
-            _ => {}
-        }
-    };
-    let tree = replay(events, &mut [&mut count]);
-    let regret = (regret_n > 0).then(|| RegretSummary {
-        iterations: regret_n,
-        mean: regret_sum / regret_n as f64,
-        max: regret_max,
-        positive_share: regret_pos as f64 / regret_n as f64,
-    });
-    let counts: BTreeMap<String, u64> =
-        EventKind::ALL.iter().zip(by_kind).map(|(k, n)| (k.name().to_string(), n)).collect();
-    let steer = counts.get("steer").copied().unwrap_or(0);
-    let rejected = counts.get("edge_rejected").copied().unwrap_or(0);
-    let motions = counts.get("motion_checked").copied().unwrap_or(0);
-    let (rejection_rate, rejection_of) = match (steer, motions) {
-        (0, m) if m > 0 => (invalid_motions as f64 / m as f64, "motion checks"),
-        (0, _) => (0.0, "steps"),
-        (s, _) => (rejected as f64 / s as f64, "steps"),
-    };
-    let lazy = (counts.get("lazy_edge").copied().unwrap_or(0) > 0).then(|| tree.lazy_counts());
-    let outcome = tree.ending().map(|f| f.outcome);
-    let verdict = match (&path_checks, outcome) {
-        (Some(c), _) if c.collides() => "path_collides",
-        (_, Some(o)) => o.name(),
-        (_, None) => "unfinished",
-    };
-    RecordingSummary {
-        header: header.clone(),
-        verdict,
-        outcome,
-        iterations,
-        nodes: tree.len() as u64,
-        rejection_rate,
-        rejection_of,
-        counts,
-        first_solution_iteration: tree.first_solution(),
-        path_length: tree.ending().and_then(|f| f.path_length),
-        shortcut_length,
-        regret,
-        sampler,
-        timed,
-        lazy,
-        replan: replan.map(|f| (f, stale)),
-        path_checks,
-    }
+    RecordingSummary { header: header.clone(), run: crate::summary::summarise_events(events) }
 }
 
 /// Every event of iteration `n`, in order (planner events only: shortcut events carry the

@@ -6,6 +6,7 @@
 use crate::event::{Event, NodeId};
 use crate::read::TreeState;
 use crate::scenario::View;
+use crate::summary::SamplerCost;
 
 /// An edge that passes through an obstacle, as drawn: its ends and where it crosses.
 pub type TunnelEdge = ([[f64; 2]; 2], [f64; 2]);
@@ -57,36 +58,6 @@ pub struct CurrentStep {
     pub rejected_curve: Vec<[f64; 2]>,
     /// Where this iteration's rejected sampler tries started (bridge / Gaussian samplers).
     pub sampler_rejects: Vec<[f64; 2]>,
-}
-
-/// What a narrow-passage sampler cost so far (`sampler_tries` events).
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
-pub struct SamplerCost {
-    /// The sampler's name.
-    pub sampler: String,
-    /// Samples it produced.
-    pub samples: u64,
-    /// Tries they took, accepted ones included.
-    pub tries: u64,
-    /// State collision checks the tries cost.
-    pub state_checks: u64,
-    /// Samples that fell back to a uniform draw.
-    pub fallbacks: u64,
-}
-
-impl SamplerCost {
-    /// One line: samples, tries and checks a sample, fallbacks.
-    pub fn summary(&self) -> String {
-        let n = self.samples.max(1) as f64;
-        format!(
-            "{} sampler: {} samples, {:.1} tries and {:.1} collision checks a sample, {} fell back to uniform",
-            self.sampler,
-            self.samples,
-            self.tries as f64 / n,
-            self.state_checks as f64 / n,
-            self.fallbacks
-        )
-    }
 }
 
 /// The state of a run after the events of iterations `0..=iteration`.
@@ -258,7 +229,7 @@ impl Snapshot {
                 if body {
                     self.path_states = t.states.clone();
                 }
-                self.trajectory = Some(t.clone());
+                self.trajectory = Some((**t).clone());
             }
             Event::Finished(f) if !f.path.is_empty() => {
                 self.path_length = f.path_length;
@@ -272,11 +243,11 @@ impl Snapshot {
             }
             Event::TimedTrajectory(t) => {
                 self.timed_path = t.positions.iter().map(|q| xy(q)).collect();
-                self.timed = Some(t.clone());
+                self.timed = Some((**t).clone());
             }
-            Event::ReplanCycle(c) => self.replan_cycles.push(c.clone()),
+            Event::ReplanCycle(c) => self.replan_cycles.push((**c).clone()),
             Event::RobotCollided(c) => self.collisions.push((xy(&c.robot), c.baseline)),
-            Event::ReplanFinished(f) => self.replan_end = Some(f.clone()),
+            Event::ReplanFinished(f) => self.replan_end = Some((**f).clone()),
             Event::ShortcutFinished(s) => {
                 self.shortcut = s.path.iter().map(|q| xy(q)).collect();
                 self.shortcut_length = Some(s.length);
