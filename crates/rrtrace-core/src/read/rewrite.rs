@@ -100,11 +100,11 @@ pub fn rewrite_mcap(
                             w.write_to_known_channel(&header, &data)?;
                         }
                     }
-                    // Not a match guard: the edit needs the record mutably.
-                    #[allow(clippy::collapsible_match)]
                     // The summary record describes the original events, which the edit may
                     // change: it is left out, and readers fold the copy's events.
                     Record::Metadata(m) if m.name == crate::format::SUMMARY_METADATA_NAME => {}
+                    // Not a match guard: the edit needs the record mutably.
+                    #[allow(clippy::collapsible_match)]
                     Record::Metadata(mut m) => {
                         if edit(Item::Metadata { name: &m.name, entries: &mut m.metadata }) {
                             w.write_metadata(&m)?;
