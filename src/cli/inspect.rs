@@ -328,6 +328,10 @@ pub struct VerifyArgs {
 /// Forwards a replay's events (as recorded) into a bounded channel.
 struct ChannelSink {
     tx: std::sync::mpsc::SyncSender<Event<Vec<f64>>>,
+    /// The recording's events are protobuf: each replayed event goes through the same
+    /// encoding (else JSON's).
+    protobuf: bool,
+    buffer: Vec<u8>,
     closed: bool,
     /// Stop once this iteration's events are out (replaying an interrupted run); the
     /// shortcutting after `finished` is replayed whole, as it ran.
@@ -336,12 +340,14 @@ struct ChannelSink {
     finished: bool,
 }
 
-impl<Q: serde::Serialize> EventSink<Q> for ChannelSink {
+impl<Q: rrtrace::space::State> EventSink<Q> for ChannelSink {
     fn record(&mut self, event: &Event<Q>) {
         // An event that cannot be encoded is left out: the comparison then shows it missing.
         self.last_iteration = event.iteration();
         self.finished |= matches!(event, Event::Finished(_));
-        if let Ok(e) = event.to_recorded() {
+        let recorded =
+            if self.protobuf { event.to_recorded_proto(&mut self.buffer).ok() } else { event.to_recorded().ok() };
+        if let Some(e) = recorded {
             self.closed |= self.tx.send(e).is_err();
         }
     }
@@ -355,7 +361,9 @@ impl<Q: serde::Serialize> EventSink<Q> for ChannelSink {
 /// Runs `verify`: exit 0 when the embedded inputs reproduce the recorded events, 1 otherwise.
 /// Streams both the recording and the replay: memory stays bounded for any length.
 pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
-    let reader = McapEvents::open_ahead(&args.recording)?;
+    let reader = McapEvents::open(&args.recording)?;
+    let protobuf = reader.encoding() == Some(rrtrace::format::MessageEncoding::Protobuf);
+    let reader = reader.ahead()?;
     let header = reader.header().clone();
     let map = load_map_text(&header.map_source, &format!("{} (embedded map.toml)", args.recording.display()))?;
     let mut spec = RunSpec::from_header(&header)?;
@@ -423,8 +431,15 @@ pub fn run_verify(args: &VerifyArgs) -> anyhow::Result<u8> {
     let mut reader = reader;
     let (d, replayed) = std::thread::scope(|scope| {
         let replay = scope.spawn(|| {
-            let mut sink =
-                ChannelSink { tx, closed: false, stop_after: interrupted_at, last_iteration: 0, finished: false };
+            let mut sink = ChannelSink {
+                tx,
+                protobuf,
+                buffer: Vec::new(),
+                closed: false,
+                stop_after: interrupted_at,
+                last_iteration: 0,
+                finished: false,
+            };
             if spec.replan.is_some() {
                 rrtrace::replan::execute(&map, &spec, &mut sink).map(|_| ()).map_err(anyhow::Error::from)
             } else {

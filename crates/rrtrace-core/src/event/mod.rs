@@ -1296,6 +1296,19 @@ impl<Q: Serialize> Event<Q> {
     }
 }
 
+impl<Q: crate::space::State> Event<Q> {
+    /// As [`Event::to_recorded`], by the protobuf encoding (what a protobuf MCAP file holds,
+    /// exactly as its reader decodes it), reusing `buffer`: several times faster for the
+    /// kinds a run emits most.
+    pub fn to_recorded_proto(&self, buffer: &mut Vec<u8>) -> Result<Event<Vec<f64>>, crate::proto::ProtoError> {
+        buffer.clear();
+        if !hot::write_payload(self, buffer) {
+            self.write_payload_proto(buffer)?;
+        }
+        Event::from_payload_proto(self.kind(), buffer)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

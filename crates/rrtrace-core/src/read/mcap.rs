@@ -499,6 +499,24 @@ impl McapEvents {
         None
     }
 
+    /// How the event messages seen so far are encoded (the channels come before the header,
+    /// so this is known on opening): `None` if there are none, or they differ.
+    pub fn encoding(&self) -> Option<crate::format::MessageEncoding> {
+        let mut found = None;
+        for c in self.topics.values().filter(|c| c.role != Role::Derived) {
+            let e = match c.encoding {
+                Ok(Encoding::Protobuf) => crate::format::MessageEncoding::Protobuf,
+                Ok(Encoding::Json) => crate::format::MessageEncoding::Json,
+                Err(_) => return None,
+            };
+            if found.is_some_and(|f| f != e) {
+                return None;
+            }
+            found = Some(e);
+        }
+        found
+    }
+
     /// The run's inputs.
     pub fn header(&self) -> &RunHeader {
         &self.header

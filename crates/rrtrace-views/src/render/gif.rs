@@ -9,6 +9,8 @@ pub struct GifWriter {
     path: String,
     encoder: Option<gif::Encoder<BufWriter<std::fs::File>>>,
     raster: Rasteriser,
+    /// The tree's coverage, kept from frame to frame (a growing tree is covered once).
+    masks: super::raster::SegmentMasks,
     size: (u16, u16),
     delay_cs: u16,
     frames: u32,
@@ -40,6 +42,7 @@ impl GifWriter {
             path: p,
             encoder: Some(encoder),
             raster: Rasteriser::new(),
+            masks: super::raster::SegmentMasks::default(),
             size: (w, h),
             delay_cs,
             frames: 0,
@@ -50,7 +53,10 @@ impl GifWriter {
     /// Appends one frame (an SVG of the writer's size); `hold` multiplies its display time.
     pub fn push(&mut self, svg: &Svg, hold: u16) -> Result<(), RenderError> {
         let p = self.path.clone();
-        let mut pixmap = self.raster.render(svg).map_err(|message| RenderError::Raster { path: p.clone(), message })?;
+        let mut pixmap = self
+            .raster
+            .render_frame(svg, &mut self.masks)
+            .map_err(|message| RenderError::Raster { path: p.clone(), message })?;
         if (pixmap.width(), pixmap.height()) != (u32::from(self.size.0), u32::from(self.size.1)) {
             return Err(RenderError::Gif { path: p, message: "frame size changed".into() });
         }

@@ -117,6 +117,31 @@ impl Rasteriser {
         Ok(pixmap)
     }
 
+    /// As [`Rasteriser::render`], for one frame of a sequence: the segment batches' coverage
+    /// is kept in `masks` and only what the previous frame did not hold is covered (the same
+    /// pixels as [`Rasteriser::render`]).
+    pub(crate) fn render_frame(
+        &self,
+        svg: &Svg,
+        masks: &mut raster::SegmentMasks,
+    ) -> Result<resvg::tiny_skia::Pixmap, String> {
+        let mut pixmap = resvg::tiny_skia::Pixmap::new(svg.width(), svg.height()).ok_or("empty picture")?;
+        pixmap.fill(resvg::tiny_skia::Color::WHITE);
+        let mut batch_index = 0;
+        for (k, (markup, batch)) in svg.parts().enumerate() {
+            if k == 0 || !markup.trim().is_empty() {
+                let doc = svg.document(markup, k == 0);
+                let tree = resvg::usvg::Tree::from_str(&doc, &self.options).map_err(|e| e.to_string())?;
+                resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
+            }
+            if let Some(b) = batch {
+                masks.stroke(batch_index, &mut pixmap, &b.segments, b.colour, b.width);
+                batch_index += 1;
+            }
+        }
+        Ok(pixmap)
+    }
+
     /// SVG text on a white background, at the SVG's size.
     pub fn pixmap(&self, svg: &str) -> Result<resvg::tiny_skia::Pixmap, String> {
         let tree = resvg::usvg::Tree::from_str(svg, &self.options).map_err(|e| e.to_string())?;

@@ -28,6 +28,68 @@ pub fn stroke_segments(pixmap: &mut Pixmap, segments: &[[f32; 4]], colour: [f64;
     composite(pixmap, &mask, colour);
 }
 
+/// A batch's coverage mask kept from one frame to the next ([`SegmentMasks`]).
+#[derive(Debug, Default)]
+struct KeptMask {
+    size: (usize, usize),
+    width: f64,
+    segments: Vec<[f32; 4]>,
+    mask: Vec<u8>,
+}
+
+/// The coverage masks of a sequence of frames' segment batches (an animation's tree), kept
+/// so that a batch holding the previous frame's segments and more is covered only for the
+/// new ones. Coverage adds (saturating), so the mask and the picture are the same as covering
+/// every segment again; a batch that is not such an extension (a rewired or pruned tree) is
+/// covered whole. Memory: the last frame's segments and one mask per batch.
+#[derive(Debug, Default)]
+pub(crate) struct SegmentMasks {
+    kept: Vec<KeptMask>,
+}
+
+impl SegmentMasks {
+    /// As [`stroke_segments`] for batch number `index` of a frame.
+    pub(crate) fn stroke(
+        &mut self,
+        index: usize,
+        pixmap: &mut Pixmap,
+        segments: &[[f32; 4]],
+        colour: [f64; 4],
+        width: f64,
+    ) {
+        let (w, h) = (pixmap.width() as usize, pixmap.height() as usize);
+        if w == 0 || h == 0 || segments.is_empty() {
+            return;
+        }
+        if self.kept.len() <= index {
+            self.kept.resize_with(index + 1, KeptMask::default);
+        }
+        let kept = &mut self.kept[index];
+        let extends = kept.size == (w, h)
+            && kept.width.to_bits() == width.to_bits()
+            && segments.len() >= kept.segments.len()
+            && segments[..kept.segments.len()] == kept.segments[..];
+        let from = if extends {
+            kept.segments.len()
+        } else {
+            kept.mask.clear();
+            kept.mask.resize(w * h, 0);
+            kept.segments.clear();
+            kept.size = (w, h);
+            kept.width = width;
+            0
+        };
+        let r = (width as f32 / 2.0).max(0.5);
+        for &s in &segments[from..] {
+            if s.iter().all(|v| v.is_finite()) {
+                cover(&mut kept.mask, w, h, s, r);
+            }
+        }
+        kept.segments.extend_from_slice(&segments[from..]);
+        composite(pixmap, &kept.mask, colour);
+    }
+}
+
 /// Merges one capsule's coverage into `mask` (`w` x `h`).
 fn cover(mask: &mut [u8], w: usize, h: usize, [ax, ay, bx, by]: [f32; 4], r: f32) {
     let reach = r + 0.5;
@@ -125,6 +187,29 @@ mod tests {
         assert_eq!(alpha_at(&p, 19, 5), 255);
         // Non-finite coordinates are skipped, not drawn or panicked on.
         stroke_segments(&mut p, &[[f32::NAN, 0.0, 5.0, 5.0], [f32::INFINITY, 1.0, 2.0, 3.0]], [0.0; 4], 2.0);
+    }
+
+    #[test]
+    fn kept_masks_give_the_pictures_stroking_every_segment_gives() {
+        let mut seed = 3u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32 * 60.0 - 5.0
+        };
+        let mut all: Vec<[f32; 4]> = Vec::new();
+        let mut masks = SegmentMasks::default();
+        let c = [0.1, 0.3, 0.8, 0.6];
+        for frame in 0..12 {
+            // Frames grow the batch, but frame 7 changes a segment in the middle (a rewire).
+            all.extend((0..40).map(|_| [next(), next(), next(), next()]));
+            if frame == 7 {
+                all[5] = [1.0, 1.0, 40.0, 30.0];
+            }
+            let (mut once, mut kept) = (Pixmap::new(50, 40).expect("pixmap"), Pixmap::new(50, 40).expect("pixmap"));
+            stroke_segments(&mut once, &all, c, 2.5);
+            masks.stroke(0, &mut kept, &all, c, 2.5);
+            assert_eq!(once.data(), kept.data(), "frame {frame}");
+        }
     }
 
     #[test]
