@@ -151,6 +151,9 @@ pub struct VoronoiDiagram {
     bounds: Bounds,
     sites: Vec<Option<[f64; 2]>>,
     cells: Vec<Polygon>,
+    /// Each cell's squared reach: the largest squared distance of a vertex from its site. A
+    /// new site farther than twice the reach cannot cut the cell, which is then left unread.
+    reach2: Vec<f64>,
     grid: SiteGrid,
     count: usize,
     scratch: Vec<usize>,
@@ -163,6 +166,7 @@ impl VoronoiDiagram {
             bounds,
             sites: Vec::new(),
             cells: Vec::new(),
+            reach2: Vec::new(),
             grid: SiteGrid::new(bounds, 0),
             count: 0,
             scratch: Vec::new(),
@@ -250,6 +254,13 @@ impl VoronoiDiagram {
         out
     }
 
+    /// Sets site `k`'s cell and its reach.
+    fn set_cell(&mut self, k: usize, cell: Polygon) {
+        let q = self.sites[k].unwrap_or([0.0, 0.0]);
+        self.reach2[k] = cell.iter().map(|v| (v[0] - q[0]).powi(2) + (v[1] - q[1]).powi(2)).fold(0.0, f64::max);
+        self.cells[k] = cell;
+    }
+
     /// Adds site `key` at `p` (replacing it if present); `changed` receives every key whose
     /// cell changed, `key`'s own first.
     pub fn insert(&mut self, key: usize, p: [f64; 2], changed: &mut Vec<usize>) {
@@ -261,6 +272,7 @@ impl VoronoiDiagram {
         if self.sites.len() <= key {
             self.sites.resize(key + 1, None);
             self.cells.resize(key + 1, Vec::new());
+            self.reach2.resize(key + 1, 0.0);
         }
         self.sites[key] = Some(p);
         self.count += 1;
@@ -272,7 +284,7 @@ impl VoronoiDiagram {
         let own = self.compute_cell(key);
         changed.push(key);
         let reach = own.iter().map(|v| (v[0] - p[0]).powi(2) + (v[1] - p[1]).powi(2)).fold(0.0, f64::max);
-        self.cells[key] = own;
+        self.set_cell(key, own);
         let radius = 2.0 * reach.sqrt();
         let mut near = std::mem::take(&mut self.scratch);
         self.grid.near(p, radius, &mut near);
@@ -281,14 +293,20 @@ impl VoronoiDiagram {
             if q == p {
                 // A younger twin loses its cell to the older site.
                 if j > key && !self.cells[j].is_empty() {
-                    self.cells[j].clear();
+                    self.set_cell(j, Vec::new());
                     changed.push(j);
                 }
                 continue;
             }
+            // Beyond twice the cell's reach (with a margin for rounding), the bisector passes
+            // every vertex on q's side: the cell stays as it is.
+            let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+            if d2 > 4.0 * self.reach2[j] * (1.0 + 1e-6) {
+                continue;
+            }
             let m = [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0];
             if let Some(cut) = clip_if_cut(&self.cells[j], m, [p[0] - q[0], p[1] - q[1]]) {
-                self.cells[j] = cut;
+                self.set_cell(j, cut);
                 changed.push(j);
             }
         }
@@ -300,6 +318,7 @@ impl VoronoiDiagram {
         changed.clear();
         let Some(Some(p)) = self.sites.get(key).copied() else { return };
         let old = std::mem::take(&mut self.cells[key]);
+        self.reach2[key] = 0.0;
         self.sites[key] = None;
         self.count -= 1;
         self.grid.remove(key, p);
@@ -315,7 +334,7 @@ impl VoronoiDiagram {
         for j in neighbours {
             let fresh = self.compute_cell(j);
             if fresh != self.cells[j] {
-                self.cells[j] = fresh;
+                self.set_cell(j, fresh);
                 changed.push(j);
             }
         }
