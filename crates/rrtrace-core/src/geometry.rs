@@ -222,7 +222,9 @@ impl VoronoiDiagram {
                 .filter_map(|&j| self.sites[j].map(|q| (d2(q), j)))
                 .filter(|(d, _)| *d <= r * r)
                 .collect();
-            others.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            // The keys are distinct (the key breaks ties), so an unstable sort gives the
+            // same order.
+            others.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let mut poly: Polygon = vec![lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]];
             let mut settled = false;
             for (dist2, j) in others {
