@@ -61,8 +61,11 @@ const browser = await chromium.launch({
 let failed = 0;
 for (const [k, rrd] of rrds.entries()) {
   const web = 19870 + 2 * k, grpc = web + 1;
+  // In a process group of its own: PyPI's `rerun` is a wrapper that starts the viewer as its
+  // child, and killing the wrapper alone would leave the server running.
   const server = spawn(rerun, ["--serve-web", "--web-viewer-port", String(web), "--port", String(grpc), rrd], {
     stdio: ["ignore", "ignore", "pipe"],
+    detached: true,
   });
   let log = "";
   server.stderr.on("data", d => { log += d; });
@@ -86,7 +89,11 @@ for (const [k, rrd] of rrds.entries()) {
     if (!ok) failed++;
     await page.close();
   } finally {
-    server.kill();
+    try {
+      process.kill(-server.pid, "SIGKILL");
+    } catch {
+      server.kill("SIGKILL");
+    }
   }
 }
 await browser.close();
