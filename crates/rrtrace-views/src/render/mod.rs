@@ -102,19 +102,7 @@ impl Rasteriser {
     /// segment batches directly (the same picture, without parsing and stroking 10^6
     /// segments as SVG paths).
     pub fn render(&self, svg: &Svg) -> Result<resvg::tiny_skia::Pixmap, String> {
-        let mut pixmap = resvg::tiny_skia::Pixmap::new(svg.width(), svg.height()).ok_or("empty picture")?;
-        pixmap.fill(resvg::tiny_skia::Color::WHITE);
-        for (k, (markup, batch)) in svg.parts().enumerate() {
-            if k == 0 || !markup.trim().is_empty() {
-                let doc = svg.document(markup, k == 0);
-                let tree = resvg::usvg::Tree::from_str(&doc, &self.options).map_err(|e| e.to_string())?;
-                resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
-            }
-            if let Some(b) = batch {
-                raster::stroke_segments(&mut pixmap, &b.segments, b.colour, b.width);
-            }
-        }
-        Ok(pixmap)
+        self.render_with(svg, None)
     }
 
     /// As [`Rasteriser::render`], for one frame of a sequence: the segment batches' coverage
@@ -124,6 +112,14 @@ impl Rasteriser {
         &self,
         svg: &Svg,
         masks: &mut raster::SegmentMasks,
+    ) -> Result<resvg::tiny_skia::Pixmap, String> {
+        self.render_with(svg, Some(masks))
+    }
+
+    fn render_with(
+        &self,
+        svg: &Svg,
+        mut masks: Option<&mut raster::SegmentMasks>,
     ) -> Result<resvg::tiny_skia::Pixmap, String> {
         let mut pixmap = resvg::tiny_skia::Pixmap::new(svg.width(), svg.height()).ok_or("empty picture")?;
         pixmap.fill(resvg::tiny_skia::Color::WHITE);
@@ -135,7 +131,10 @@ impl Rasteriser {
                 resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
             }
             if let Some(b) = batch {
-                masks.stroke(batch_index, &mut pixmap, &b.segments, b.colour, b.width);
+                match masks.as_deref_mut() {
+                    Some(m) => m.stroke(batch_index, &mut pixmap, &b.segments, b.colour, b.width),
+                    None => raster::stroke_segments(&mut pixmap, &b.segments, b.colour, b.width),
+                }
                 batch_index += 1;
             }
         }
