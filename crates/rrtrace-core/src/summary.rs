@@ -115,6 +115,15 @@ pub struct SamplerCost {
 }
 
 impl SamplerCost {
+    /// Adds one sample's `sampler_tries` to `cost` (started at the first).
+    pub fn count<Q>(cost: &mut Option<SamplerCost>, t: &crate::event::SamplerTries<Q>) {
+        let c = cost.get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
+        c.samples += 1;
+        c.tries += u64::from(t.tries);
+        c.state_checks += u64::from(t.state_checks);
+        c.fallbacks += u64::from(t.fallback);
+    }
+
     /// One line: samples, tries and checks a sample, fallbacks.
     pub fn summary(&self) -> String {
         let n = self.samples.max(1) as f64;
@@ -220,15 +229,7 @@ impl SummaryFold {
                 c.first.extend(p.colliding.iter().take(room).map(|s| (p.path, p.query, s.clone())));
                 c.min_clearance = Some(c.min_clearance.map_or(p.min_clearance, |m| m.min(p.min_clearance)));
             }
-            Event::SamplerTries(t) => {
-                let c = self
-                    .sampler
-                    .get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
-                c.samples += 1;
-                c.tries += u64::from(t.tries);
-                c.state_checks += u64::from(t.state_checks);
-                c.fallbacks += u64::from(t.fallback);
-            }
+            Event::SamplerTries(t) => SamplerCost::count(&mut self.sampler, t),
             Event::MetricRegret(r) => {
                 let x = r.chosen_reach - r.best_reach;
                 if x.is_finite() {

@@ -185,13 +185,7 @@ impl Snapshot {
                 let points: Vec<[f64; 2]> = t.rejected.iter().map(|q| xy(q)).collect();
                 self.sampler_rejects.extend_from_slice(&points);
                 self.current.sampler_rejects = points;
-                let c = self
-                    .sampler_cost
-                    .get_or_insert_with(|| SamplerCost { sampler: t.sampler.clone(), ..SamplerCost::default() });
-                c.samples += 1;
-                c.tries += u64::from(t.tries);
-                c.state_checks += u64::from(t.state_checks);
-                c.fallbacks += u64::from(t.fallback);
+                SamplerCost::count(&mut self.sampler_cost, t);
             }
             Event::Sample(s) => {
                 self.samples.push((xy(&s.state), s.goal_biased));
