@@ -54,11 +54,12 @@ pub fn run(args: &HtmlArgs) -> anyhow::Result<u8> {
     .with_context(|| out.partial.display().to_string())?;
     out.commit()?;
     println!(
-        "wrote {} ({} bytes: {} events, {} bytes of JSON before compression)",
+        "wrote {} ({} bytes: {} events, {} of them packed as numbers; {} bytes before compression)",
         args.out.display(),
         stats.page_bytes,
         stats.events,
-        stats.events_json_bytes
+        stats.events_packed,
+        stats.events_bytes
     );
     Ok(super::inspect::partial_exit(reader).unwrap_or(EXIT_OK))
 }

@@ -43,7 +43,27 @@ function expected(events, k) {
   return { nodes: parent.length, rejected, cells, parent, cost, tree, children, rejections };
 }
 
-const round4 = x => (Math.round(x * 1e4) / 1e4).toString();
+/// Why the page's event `got` is not the recorded `want` (null: it is): `_xy` aside, the same
+/// fields, integers equal and other numbers within 2^-20 of the value (or of 1).
+function differs(got, want, path = "") {
+  if (typeof want === "number" && typeof got === "number") {
+    if (Number.isInteger(want) && Number.isInteger(got) && Math.abs(want) > 1) return got === want ? null : `${path}: ${got} for ${want}`;
+    return Math.abs(got - want) <= Math.max(1, Math.abs(want)) / 1048576 ? null : `${path}: ${got} for ${want}`;
+  }
+  if (Array.isArray(want)) {
+    if (!Array.isArray(got) || got.length !== want.length) return `${path}: ${JSON.stringify(got)} for ${JSON.stringify(want)}`;
+    for (let k = 0; k < want.length; k++) { const d = differs(got[k], want[k], `${path}[${k}]`); if (d) return d; }
+    return null;
+  }
+  if (want !== null && typeof want === "object") {
+    if (got === null || typeof got !== "object") return `${path}: ${JSON.stringify(got)} for an object`;
+    const keys = o => Object.keys(o).filter(k => k !== "_xy").sort().join(",");
+    if (keys(got) !== keys(want)) return `${path}: fields ${keys(got)}, recorded ${keys(want)}`;
+    for (const k of Object.keys(want)) { const d = differs(got[k], want[k], `${path}.${k}`); if (d) return d; }
+    return null;
+  }
+  return got === want ? null : `${path}: ${JSON.stringify(got)} for ${JSON.stringify(want)}`;
+}
 
 // Pixels of the trees' colours (#3d85e0, #e8891c) or, for grid A*, of expanded cells, counted
 // on the page's canvas with the path and the iteration's highlights hidden (they cover edges).
@@ -82,6 +102,17 @@ for (const [index, recording] of recordings.entries()) {
     assert.equal(await page.evaluate(() => window.rrtracePage.error), null);
     // Self-contained: the page asked for nothing but itself.
     assert.deepEqual(requests, [url]);
+
+    // Every event as the page holds it is the recording's: the same fields, integers equal,
+    // other numbers to single precision (a point robot's distances and costs are derived, to
+    // a millionth).
+    for (let from = 0; from < events.length; from += 20000) {
+      const got = await page.evaluate(([a, b]) => window.rrtracePage.eventsAt(a, b), [from, from + 20000]);
+      got.forEach((g, k) => {
+        const why = differs(g, events[from + k]);
+        assert.equal(why, null, `event ${from + k}: ${why}\npage:     ${JSON.stringify(g)}\nrecorded: ${JSON.stringify(events[from + k])}`);
+      });
+    }
 
     const last = await page.evaluate(() => window.rrtracePage.last);
     assert.equal(last, Math.max(...events.map(e => e.iteration)));
@@ -135,7 +166,11 @@ for (const [index, recording] of recordings.entries()) {
     assert.equal(selected.node, id, panel);
     assert.match(panel, new RegExp(`^node ${id}\\b`));
     assert.match(panel, new RegExp(`parent     ${want.parent[id] === null ? "none \\(root\\)" : want.parent[id]}\\n`));
-    assert.match(panel, new RegExp(`cost       ${round4(want.cost[id]).replace(".", "\\.")}\\n`));
+    // The page holds costs to single precision (and derives a point robot's, to a millionth):
+    // the panel's four decimals may round the other way.
+    const shownCost = Number(panel.match(/\ncost +(\S+)\n/)[1]);
+    assert.ok(Math.abs(shownCost - want.cost[id]) <= 1e-4 + Math.max(1, Math.abs(want.cost[id])) / 1048576,
+      `cost ${shownCost} for ${want.cost[id]}`);
     assert.match(panel, new RegExp(`children   ${want.children[id]}\\b`));
     assert.match(panel, new RegExp(`rejections ${want.rejections[id]}\\n`));
     console.log(`${name}: iteration ${a}: ${seen[a].want.nodes} nodes, ${seen[a].pixels} tree pixels; ` +

@@ -5,14 +5,50 @@ use crate::common::{arg, golden_mcaps, root, rrtrace, show};
 use base64::Engine;
 use std::io::Read;
 
-/// The JSON Lines events a page holds (base64 of gzip in its `rrtrace-events` element).
+/// The page's description (its `rrtrace-meta` element).
+fn page_meta(page: &str) -> serde_json::Value {
+    let (_, rest) = page.split_once("id=\"rrtrace-meta\">").unwrap();
+    let (meta, _) = rest.split_once("</script>").unwrap();
+    serde_json::from_str(meta).unwrap()
+}
+
+/// The events a page holds (base64 of gzip of packed columns in its `rrtrace-events` element),
+/// as the page's script reads them.
 fn page_events(page: &str) -> Vec<serde_json::Value> {
     let (_, rest) = page.split_once("<script type=\"application/octet-stream\" id=\"rrtrace-events\">").unwrap();
     let (b64, _) = rest.split_once("</script>").unwrap();
     let gz = base64::engine::general_purpose::STANDARD.decode(b64.trim()).unwrap();
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(&gz[..]).read_to_string(&mut text).unwrap();
-    text.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    let mut bytes = Vec::new();
+    flate2::read::GzDecoder::new(&gz[..]).read_to_end(&mut bytes).unwrap();
+    let columns = &page_meta(page)["columns"];
+    assert_eq!(columns["format"], "rrtrace-page-columns-1");
+    let dim = columns["dim"].as_u64().unwrap() as usize;
+    rrtrace::html::columns::decode_events(&bytes, dim, columns["projected"].as_bool().unwrap()).unwrap()
+}
+
+/// Whether a page's event says what the recording's says: the same fields, integers equal, and
+/// other numbers to the page's single precision (a millionth, 2^-20, of the value or of 1).
+fn same_event(got: &serde_json::Value, want: &serde_json::Value) -> Result<(), String> {
+    use serde_json::Value;
+    match (got, want) {
+        (Value::Object(g), Value::Object(w)) => {
+            let keys =
+                |m: &serde_json::Map<String, Value>| m.keys().filter(|k| *k != "_xy").cloned().collect::<Vec<_>>();
+            if keys(g) != keys(w) {
+                return Err(format!("fields {:?}, recorded {:?}", keys(g), keys(w)));
+            }
+            w.iter().try_for_each(|(k, v)| same_event(&g[k], v).map_err(|e| format!("{k}: {e}")))
+        }
+        (Value::Array(g), Value::Array(w)) if g.len() == w.len() => {
+            g.iter().zip(w).enumerate().try_for_each(|(k, (g, w))| same_event(g, w).map_err(|e| format!("[{k}] {e}")))
+        }
+        (Value::Number(g), Value::Number(w)) if w.is_f64() || g.is_f64() => {
+            let (g, w) = (g.as_f64().unwrap(), w.as_f64().unwrap());
+            let ok = (g - w).abs() <= w.abs().max(1.0) / 1_048_576.0;
+            ok.then_some(()).ok_or_else(|| format!("{g} for {w}"))
+        }
+        _ => (got == want).then_some(()).ok_or_else(|| format!("{got} for {want}")),
+    }
 }
 
 #[test]
@@ -32,8 +68,17 @@ fn every_golden_recording_becomes_one_self_contained_page_with_all_its_events() 
         let events = page_events(&page);
         assert_eq!(events.len(), rec.events.len(), "{}", path.display());
         for (k, (got, e)) in events.iter().zip(&rec.events).enumerate() {
-            assert_eq!(got["kind"], e.kind().name(), "{}: event {k}", path.display());
-            assert_eq!(got["iteration"], e.iteration(), "{}: event {k}", path.display());
+            let want: serde_json::Value = serde_json::from_slice(&e.payload_json().unwrap()).unwrap();
+            let mut got = got.clone();
+            assert_eq!(
+                got.as_object_mut().unwrap().remove("kind").unwrap(),
+                e.kind().name(),
+                "{}: event {k}",
+                path.display()
+            );
+            if let Err(why) = same_event(&got, &want) {
+                panic!("{}: event {k} ({}): {why}\npage:     {got}\nrecorded: {want}", path.display(), e.kind().name());
+            }
         }
         checked += 1;
     }
@@ -70,10 +115,7 @@ fn a_hostile_recording_cannot_put_markup_into_its_page() {
     assert_eq!(page.matches("<script").count(), template_scripts);
     assert!(!page.contains("<!-- </script>") && !page.contains("<img"));
     // The header still reads back whole.
-    let (_, rest) = page.split_once("id=\"rrtrace-meta\">").unwrap();
-    let (meta, _) = rest.split_once("</script>").unwrap();
-    let meta: serde_json::Value = serde_json::from_str(meta).unwrap();
-    assert_eq!(meta["header"]["planner"], "evil</script>");
+    assert_eq!(page_meta(&page)["header"]["planner"], "evil</script>");
 }
 
 #[test]

@@ -1,12 +1,16 @@
 //! A recording as one self-contained web page (`rrtrace html`): the world, the tree at any
 //! iteration with a scrubber and a play button, layer toggles, the current iteration's events
 //! and a click-to-inspect node panel, drawn on a canvas by a script in the page. Nothing is
-//! fetched: the page holds the run's header and world as JSON and its events as gzip'd JSON
-//! Lines in base64, which the browser inflates with its built-in `DecompressionStream`.
+//! fetched: the page holds the run's header and world as JSON and its events packed in
+//! columns ([`columns`]: the hot kinds as numbers, the rest as JSON lines), gzip'd and in
+//! base64, which the browser inflates with its built-in `DecompressionStream`.
 //!
-//! The events are streamed from the reader through the compressor into the file, so writing a
-//! page holds no more than one event in memory. Every text from the recording reaches the page
-//! through `textContent`, never as markup: a hostile recording cannot inject script.
+//! The events are streamed from the reader through the packer and the compressor into the
+//! file, so writing a page holds no more than one block of events in memory. Every text from
+//! the recording reaches the page through `textContent`, never as markup: a hostile recording
+//! cannot inject script.
+
+pub mod columns;
 
 use crate::event::Event;
 use crate::map::Map;
@@ -26,8 +30,10 @@ const SCRIPT: &str = include_str!("page.js");
 pub struct PageStats {
     /// Events in the page.
     pub events: u64,
-    /// Their JSON Lines text, before compression.
-    pub events_json_bytes: u64,
+    /// Of those, the ones packed as numbers (the rest are JSON lines).
+    pub events_packed: u64,
+    /// The packed event stream, before compression.
+    pub events_bytes: u64,
     /// The whole page.
     pub page_bytes: u64,
 }
@@ -62,10 +68,24 @@ struct World<'a> {
     outline_closed: bool,
 }
 
+/// How the event stream is packed ([`columns`]).
+#[derive(Serialize)]
+struct Columns {
+    /// The stream's layout, for a script that reads it.
+    format: &'static str,
+    /// Numbers per state.
+    dim: usize,
+    /// Each packed state is followed by its workspace point.
+    projected: bool,
+    /// Kind names by kind byte.
+    kinds: Vec<&'static str>,
+}
+
 #[derive(Serialize)]
 struct Meta<'a> {
     header: &'a RunHeader,
     world: World<'a>,
+    columns: Columns,
     source: &'a str,
     /// The iteration the page opens at (`None`: the last).
     initial_iteration: Option<u64>,
@@ -121,6 +141,24 @@ fn append_points(e: &Event<Vec<f64>>, view: &View, out: &mut Vec<u8>) {
     }
 }
 
+/// Appends an event as a JSON line's object (its kind, its payload and, for robots whose
+/// states are not `[x, y]`, its workspace points), without the newline.
+fn json_line(e: &Event<Vec<f64>>, view: &View, projected: bool, line: &mut Vec<u8>) -> serde_json::Result<()> {
+    line.extend_from_slice(b"{\"kind\":\"");
+    line.extend_from_slice(e.kind().name().as_bytes());
+    line.extend_from_slice(b"\",");
+    let start = line.len();
+    e.write_payload_json(line)?;
+    // The payload is an object: drop its braces and close ours after the points.
+    line.remove(start);
+    line.pop();
+    if projected {
+        append_points(e, view, line);
+    }
+    line.push(b'}');
+    Ok(())
+}
+
 /// Writes the page for a recording: its header, its map (the one it embeds) and its events, in
 /// file order. `source` names the recording in the page's title; the page opens at
 /// `initial_iteration` (`None`: the last), zoomed on `initial_view` (`[lower-left,
@@ -146,7 +184,13 @@ pub fn write_page<W: Write>(
         goal_outline: view.outline(&map.goal),
         outline_closed: view.outline_closed(),
     };
-    let meta = script_safe_json(&Meta { header, world, source, initial_iteration, initial_view })
+    let columns = Columns {
+        format: "rrtrace-page-columns-1",
+        dim: map.start.len(),
+        projected,
+        kinds: crate::event::EventKind::ALL.iter().map(|k| k.name()).collect(),
+    };
+    let meta = script_safe_json(&Meta { header, world, columns, source, initial_iteration, initial_view })
         .map_err(|e| HtmlError::Encode { number: 0, message: e.to_string() })?;
     let mut out = Counting { inner: out, bytes: 0 };
     let (before_script, rest) = TEMPLATE.split_once("{{SCRIPT}}").unwrap_or((TEMPLATE, ""));
@@ -161,28 +205,28 @@ pub fn write_page<W: Write>(
     let mut stats = PageStats::default();
     {
         let b64 = base64::write::EncoderWriter::new(&mut out, &base64::engine::general_purpose::STANDARD);
-        let mut gz = flate2::write::GzEncoder::new(b64, flate2::Compression::new(6));
-        let mut line = Vec::with_capacity(256);
+        let gz = flate2::write::GzEncoder::new(b64, flate2::Compression::new(6));
+        let mut gz = Counting { inner: gz, bytes: 0 };
+        let mut packer = columns::ColumnWriter::new(map.start.len(), projected);
+        let point = |q: &[f64]| view.point(q);
         for e in events {
             stats.events += 1;
-            line.clear();
-            line.extend_from_slice(b"{\"kind\":\"");
-            line.extend_from_slice(e.kind().name().as_bytes());
-            line.extend_from_slice(b"\",");
-            let start = line.len();
-            e.write_payload_json(&mut line)
-                .map_err(|err| HtmlError::Encode { number: stats.events, message: err.to_string() })?;
-            // The payload is an object: drop its braces and close ours after the points.
-            line.remove(start);
-            line.pop();
-            if projected {
-                append_points(&e, &view, &mut line);
+            let number = stats.events;
+            let mut packed = true;
+            let full = packer
+                .push(&e, point, |line| {
+                    packed = false;
+                    json_line(&e, &view, projected, line)
+                })
+                .map_err(|err| HtmlError::Encode { number, message: err.to_string() })?;
+            stats.events_packed += u64::from(packed);
+            if full {
+                packer.write_block(&mut gz)?;
             }
-            line.extend_from_slice(b"}\n");
-            stats.events_json_bytes += line.len() as u64;
-            gz.write_all(&line)?;
         }
-        let mut b64 = gz.finish()?;
+        packer.write_block(&mut gz)?;
+        stats.events_bytes = gz.bytes;
+        let mut b64 = gz.inner.finish()?;
         b64.flush()?;
         b64.finish()?;
     }

@@ -22,11 +22,28 @@ const LAYERS = [
 function $(id) { return document.getElementById(id); }
 
 async function inflate(base64) {
-  const raw = atob(base64.trim());
-  const bytes = new Uint8Array(raw.length);
-  for (let i = 0; i < raw.length; i++) bytes[i] = raw.charCodeAt(i);
-  const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
-  return await new Response(stream).text();
+  const text = base64.trim();
+  let bytes;
+  if (typeof Uint8Array.fromBase64 === "function") bytes = Uint8Array.fromBase64(text);
+  else {
+    const raw = atob(text);
+    bytes = new Uint8Array(raw.length);
+    for (let i = 0; i < raw.length; i++) bytes[i] = raw.charCodeAt(i);
+  }
+  // Read chunk by chunk and joined here: Chromium 156's `Response.arrayBuffer()` of a 40 MB
+  // inflated stream was seen to come back short and zeroed.
+  const reader = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip")).getReader();
+  const chunks = [];
+  let total = 0;
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    chunks.push(value); total += value.length;
+  }
+  const out = new Uint8Array(total);
+  let at = 0;
+  for (const c of chunks) { out.set(c, at); at += c.length; }
+  return out;
 }
 
 function xyOf(e, field) {
@@ -39,20 +56,234 @@ function finitePoint(p) {
   return Array.isArray(p) && p.length >= 2 && Number.isFinite(p[0]) && Number.isFinite(p[1]);
 }
 
+// The packed event stream (crates/rrtrace-views/src/html/columns.rs): blocks of a kind byte
+// and an iteration step per event, LEB128 integers, f32 floats in four byte planes and JSON
+// lines. Five kinds are packed; the rest (and any packed kind with an odd state) are lines.
+const JSON_LINE = 0x80, FIRST = 1, SECOND = 2, THIRD = 4, FOURTH = 8, DERIVED = 16, TREE_SHIFT = 5;
+
+// The LEB128 integers in bytes[from, to), as numbers (exact below 2^53).
+function varints(bytes, from, to) {
+  let n = 0;
+  for (let k = from; k < to; k++) if (bytes[k] < 0x80) n++;
+  const out = new Float64Array(n);
+  let v = 0, scale = 1, j = 0;
+  for (let k = from; k < to; k++) {
+    const x = bytes[k];
+    if (x < 0x80) { out[j++] = v + x * scale; v = 0; scale = 1; } else { v += (x & 0x7f) * scale; scale *= 128; }
+  }
+  if (scale !== 1) throw new Error("page events: an integer cut short");
+  return out;
+}
+
+class Events {
+  constructor(bytes, columns) {
+    if (!columns || columns.format !== "rrtrace-page-columns-1") throw new Error("an event stream this page cannot read");
+    const names = columns.kinds, dim = columns.dim, projected = !!columns.projected;
+    this.names = names; this.dim = dim; this.projected = projected; this.shift = projected ? dim : 0;
+    const K = this.K = {};
+    for (const k of ["sample", "nearest", "steer", "node_added", "edge_rejected"]) K[k] = names.indexOf(k);
+    const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    // First pass: the blocks, and how many events of each kind there are.
+    const blocks = [], perKind = new Float64Array(256);
+    let total = 0, floats = 0;
+    for (let at = 0; at < bytes.length;) {
+      if (at + 20 > bytes.length) throw new Error(`page events cut short at byte ${at}`);
+      const w = k => view.getUint32(at + 4 * k, true);
+      const b = { n: w(0), steps: w(1), ints: w(2), floats: w(3), lines: w(4), kinds: at + 20 };
+      b.stepsAt = b.kinds + b.n; b.intsAt = b.stepsAt + b.steps; b.floatsAt = b.intsAt + b.ints;
+      b.linesAt = b.floatsAt + 4 * b.floats; b.end = b.linesAt + b.lines;
+      if (b.end > bytes.length) throw new Error(`page events: a block at byte ${at} runs past the end`);
+      for (let k = b.kinds; k < b.stepsAt; k++) perKind[bytes[k]]++;
+      total += b.n; floats += b.floats; blocks.push(b); at = b.end;
+    }
+    const count = k => perKind[K[k]] || 0;
+    this.n = total;
+    this.kind = new Uint8Array(total); this.iter = new Float64Array(total); this.slot = new Uint32Array(total);
+    const F = this.F = new Float32Array(floats), F8 = new Uint8Array(F.buffer);
+    const c = this.cols = {
+      sample: { state: new Int32Array(count("sample")), flags: new Uint16Array(count("sample")) },
+      nearest: { node: new Uint32Array(count("nearest")), flags: new Uint16Array(count("nearest")), distance: new Float64Array(count("nearest")) },
+      steer: { from: new Uint32Array(count("steer")), state: new Int32Array(count("steer")), flags: new Uint16Array(count("steer")) },
+      node_added: { node: new Uint32Array(count("node_added")), parent: new Uint32Array(count("node_added")),
+        state: new Int32Array(count("node_added")), cost: new Float64Array(count("node_added")), flags: new Uint16Array(count("node_added")) },
+      edge_rejected: { from: new Uint32Array(count("edge_rejected")), obstacle: new Uint32Array(count("edge_rejected")),
+        to: new Int32Array(count("edge_rejected")), contact: new Int32Array(count("edge_rejected")), flags: new Uint16Array(count("edge_rejected")) },
+    };
+    this.nodeEvents = count("node_added") + (perKind[K.node_added | JSON_LINE] || 0);
+    this.cold = []; this.coldAt = [];
+    const used = { sample: 0, nearest: 0, steer: 0, node_added: 0, edge_rejected: 0 };
+    // What an event may refer to instead of repeating it (as the writer's `Context`).
+    let iteration = 0, sampleAt = -1, nearest = -1, steerFrom = -1, steerAt = -1, nextNode = 0;
+    // A point robot's distances and costs are derived from the points the page holds.
+    const derive = dim === 2 && !projected;
+    const dx = new Float64Array(derive ? count("node_added") : 0), dy = new Float64Array(dx.length), dcost = new Float64Array(dx.length);
+    let derivedNodes = 0;
+    const decoder = new TextDecoder();
+    const kindOf = this.kind, iterOf = this.iter, slotOf = this.slot;
+    const KS = K.sample, KN = K.nearest, KT = K.steer, KA = K.node_added, KR = K.edge_rejected;
+    const stateLen = dim + (projected ? 2 : 0);
+    const fail = what => { throw new Error("page events: " + what); };
+    let i = 0, fbase = 0;
+    for (const b of blocks) {
+      // The block's floats: byte plane p of float k is at floatsAt + p * floats + k.
+      for (let p = 0; p < 4; p++) {
+        const from = b.floatsAt + p * b.floats;
+        for (let k = 0, o = 4 * fbase + p; k < b.floats; k++, o += 4) F8[o] = bytes[from + k];
+      }
+      // Its iteration steps and integers, read in one pass each (no closures in the loop
+      // below: V8 keeps variables a closure shares in a slower place).
+      const steps = varints(bytes, b.stepsAt, b.intsAt), I = varints(bytes, b.intsAt, b.floatsAt);
+      if (steps.length !== b.n) fail("iteration steps that do not match the events");
+      let ip = 0, fo = fbase, ln = b.linesAt;
+      const fend = fbase + b.floats, ni = I.length;
+      for (let e = 0; e < b.n; e++, i++) {
+        const kb = bytes[b.kinds + e], s = steps[e];
+        iteration = s % 2 === 0 ? iteration + s / 2 : iteration - (s + 1) / 2;
+        kindOf[i] = kb; iterOf[i] = iteration;
+        if (kb & JSON_LINE) {
+          let end = ln;
+          while (end < b.end && bytes[end] !== 10) end++;
+          const obj = JSON.parse(decoder.decode(bytes.subarray(ln, end)));
+          ln = end + 1;
+          slotOf[i] = this.cold.length; this.cold.push(obj); this.coldAt.push(i);
+          continue;
+        }
+        // Every packed event starts with an integer (its flags, or a nearest node's id); the
+        // integer reads are checked after the event, the float reads at the block's end.
+        if (ip >= ni) fail("integers cut short");
+        if (kb === KS) {
+          const j = slotOf[i] = used.sample++;
+          c.sample.flags[j] = I[ip++]; c.sample.state[j] = sampleAt = fo; fo += stateLen;
+        } else if (kb === KN) {
+          const j = slotOf[i] = used.nearest++;
+          const node = c.nearest.node[j] = nearest = I[ip++], flags = c.nearest.flags[j] = I[ip++];
+          if (flags & DERIVED) {
+            if (!derive || sampleAt < 0 || !(node < derivedNodes)) fail("a distance it cannot derive");
+            const u = F[sampleAt] - dx[node], v = F[sampleAt + 1] - dy[node];
+            c.nearest.distance[j] = Math.sqrt(u * u + v * v);
+          } else c.nearest.distance[j] = F[fo++];
+        } else if (kb === KT) {
+          const j = slotOf[i] = used.steer++;
+          const flags = c.steer.flags[j] = I[ip++];
+          if (!(flags & SECOND)) steerFrom = I[ip++];
+          else if (nearest < 0) fail("a steer from no nearest node");
+          else steerFrom = nearest;
+          c.steer.from[j] = steerFrom;
+          if (flags & THIRD) { if (sampleAt < 0) fail("a steer to no sample"); steerAt = sampleAt; }
+          else { steerAt = fo; fo += stateLen; }
+          c.steer.state[j] = steerAt;
+        } else if (kb === KA) {
+          const j = slotOf[i] = used.node_added++, a = c.node_added;
+          const flags = a.flags[j] = I[ip++];
+          const node = flags & THIRD ? nextNode : I[ip++];
+          a.node[j] = node;
+          let parent = -1;
+          if (flags & FIRST) {
+            if (flags & SECOND) { if (steerFrom < 0) fail("a parent from no steer"); parent = steerFrom; }
+            else parent = I[ip++];
+            a.parent[j] = parent;
+          }
+          let at;
+          if (flags & FOURTH) { if (steerAt < 0) fail("a node at no steer"); at = steerAt; }
+          else { at = fo; fo += stateLen; }
+          a.state[j] = at;
+          let cost;
+          if (flags & DERIVED) {
+            if (!derive || parent < 0 || !(parent < derivedNodes)) fail("a cost it cannot derive");
+            const u = F[at] - dx[parent], v = F[at + 1] - dy[parent];
+            cost = dcost[parent] + Math.sqrt(u * u + v * v);
+          } else cost = F[fo++];
+          a.cost[j] = cost;
+          if (derive && node === derivedNodes && derivedNodes < dx.length) {
+            dx[node] = F[at]; dy[node] = F[at + 1]; dcost[node] = cost; derivedNodes++;
+          }
+          nextNode = node + 1;
+        } else if (kb === KR) {
+          const j = slotOf[i] = used.edge_rejected++, r = c.edge_rejected;
+          const flags = r.flags[j] = I[ip++];
+          if (flags & FIRST) { if (steerFrom < 0) fail("a rejection from no steer"); r.from[j] = steerFrom; }
+          else r.from[j] = I[ip++];
+          if (flags & THIRD) r.obstacle[j] = I[ip++];
+          if (flags & SECOND) { if (steerAt < 0) fail("a rejection at no steer"); r.to[j] = steerAt; }
+          else { r.to[j] = fo; fo += stateLen; }
+          if (flags & FOURTH) { r.contact[j] = fo; fo += 2; } else r.contact[j] = -1;
+        } else fail(`a packed event of kind ${kb}`);
+        if (ip > ni) fail("integers cut short");
+      }
+      if (ip !== ni || fo !== fend) fail(fo > fend ? "floats cut short" : "a block longer than its events");
+      fbase = fend;
+    }
+  }
+  name(i) { return this.names[this.kind[i] & ~JSON_LINE] || "unknown"; }
+  // The event's JSON object for a JSON line, or null for a packed event.
+  coldEvent(i) { return this.kind[i] & JSON_LINE ? this.cold[this.slot[i]] : null; }
+  // Offset in F of a packed event's workspace point (its state's, or for a rejection its
+  // `to`'s), or -1.
+  pointAt(i) {
+    const kb = this.kind[i], j = this.slot[i], K = this.K, c = this.cols;
+    let at = -1;
+    if (kb === K.sample) at = c.sample.state[j];
+    else if (kb === K.steer) at = c.steer.state[j];
+    else if (kb === K.node_added) at = c.node_added.state[j];
+    else if (kb === K.edge_rejected) at = c.edge_rejected.to[j];
+    return at < 0 ? -1 : at + this.shift;
+  }
+  // The event's workspace point as [x, y] (packed or not), or null.
+  point(i) {
+    const e = this.coldEvent(i);
+    if (e) {
+      const field = e.kind === "edge_rejected" ? "to" : "state";
+      const p = xyOf(e, field);
+      return finitePoint(p) ? p : null;
+    }
+    const at = this.pointAt(i);
+    return at < 0 ? null : [this.F[at], this.F[at + 1]];
+  }
+  // The event as the recording's JSON (with `_xy` where the robot's states are not points);
+  // packed numbers are single precision.
+  object(i) {
+    const cold = this.coldEvent(i);
+    if (cold) return cold;
+    const kb = this.kind[i], j = this.slot[i], K = this.K, c = this.cols, F = this.F;
+    const vec = at => Array.from(F.subarray(at, at + this.dim));
+    const e = { kind: this.name(i), iteration: this.iter[i] };
+    let at = -1, flags = 0;
+    if (kb === K.sample) {
+      flags = c.sample.flags[j]; at = c.sample.state[j];
+      Object.assign(e, { state: vec(at), goal_biased: !!(flags & FIRST) });
+    } else if (kb === K.nearest) {
+      flags = c.nearest.flags[j];
+      Object.assign(e, { node: c.nearest.node[j], distance: c.nearest.distance[j] });
+    } else if (kb === K.steer) {
+      flags = c.steer.flags[j]; at = c.steer.state[j];
+      Object.assign(e, { from: c.steer.from[j], state: vec(at), truncated: !!(flags & FIRST) });
+    } else if (kb === K.node_added) {
+      const a = c.node_added; flags = a.flags[j]; at = a.state[j];
+      Object.assign(e, { node: a.node[j], parent: flags & FIRST ? a.parent[j] : null, state: vec(at), cost: a.cost[j] });
+    } else if (kb === K.edge_rejected) {
+      const r = c.edge_rejected; flags = r.flags[j]; at = r.to[j];
+      const k = r.contact[j];
+      Object.assign(e, { from: r.from[j], to: vec(at), obstacle: flags & THIRD ? r.obstacle[j] : null, contact: k < 0 ? null : [F[k], F[k + 1]] });
+    }
+    if (flags >> TREE_SHIFT) e.tree = flags >> TREE_SHIFT;
+    if (this.projected && at >= 0) e._xy = [F[at + this.dim], F[at + this.dim + 1]];
+    return e;
+  }
+}
+
 class Model {
   constructor(events) {
     this.events = events;
-    let nodes = 0;
-    for (const e of events) if (e.kind === "node_added") nodes++;
+    const nodes = events.nodeEvents;
     this.capacity = nodes;
     this.x = new Float64Array(nodes); this.y = new Float64Array(nodes);
     this.parent = new Int32Array(nodes); this.tree = new Uint8Array(nodes);
     this.cost = new Float64Array(nodes); this.addedAt = new Float64Array(nodes);
-    this.pruned = new Uint8Array(nodes);
+    this.pruned = new Uint8Array(nodes); this.nodeEvent = new Int32Array(nodes);
     this.last = 0;
-    for (const e of events) if (Number.isFinite(e.iteration)) this.last = Math.max(this.last, e.iteration);
-    // First event index of each iteration (events are in non-decreasing iteration order).
-    this.iterations = events.map(e => e.iteration);
+    for (let i = 0; i < events.n; i++) if (events.iter[i] > this.last) this.last = events.iter[i];
+    // Events are in non-decreasing iteration order.
+    this.iterations = events.iter;
     this.reset();
   }
   reset() {
@@ -64,24 +295,38 @@ class Model {
     this.samplerRejects = []; this.lazyRemoved = []; this.timed = [];
     this.replan = []; this.collisions = []; this.replanEnd = null; this.pathChecks = []; this.queryByIndex = new Map();
   }
-  apply(e) {
+  // Adds node `id` at (x, y) from event i.
+  addNode(i, id, x, y, parent, tree, cost) {
+    if (id !== this.n || id >= this.capacity) return; // the reader checked this; be safe anyway
+    const ok = Number.isFinite(x) && Number.isFinite(y);
+    this.x[id] = ok ? x : NaN; this.y[id] = ok ? y : NaN;
+    this.parent[id] = parent; this.tree[id] = tree; this.cost[id] = cost;
+    this.addedAt[id] = this.events.iter[i]; this.nodeEvent[id] = i;
+    this.n++;
+  }
+  // Applies event i: packed kinds from their columns, the rest from their JSON.
+  apply(i) {
+    const ev = this.events, kb = ev.kind[i], K = ev.K;
+    if (kb & JSON_LINE) { this.applyObject(i, ev.cold[ev.slot[i]]); return; }
+    if (kb === K.node_added) {
+      const a = ev.cols.node_added, j = ev.slot[i], flags = a.flags[j], at = a.state[j] + ev.shift;
+      this.addNode(i, a.node[j], ev.F[at], ev.F[at + 1], flags & FIRST ? a.parent[j] : -1, flags >> TREE_SHIFT, a.cost[j]);
+    } else if (kb === K.edge_rejected) this.rejected.push(i);
+    else if (kb === K.sample) this.samples.push(i);
+  }
+  applyObject(i, e) {
     switch (e.kind) {
       case "run_started": {
         const p = e._xy; if (p) { this.start = p[0]; this.goal = p[1]; } else { this.start = e.start; this.goal = e.goal; }
         break;
       }
       case "node_added": {
-        const id = e.node;
-        if (id !== this.n || id >= this.capacity) break; // the reader checked this; be safe anyway
-        const p = xyOf(e, "state");
-        this.x[id] = finitePoint(p) ? p[0] : NaN; this.y[id] = finitePoint(p) ? p[1] : NaN;
-        this.parent[id] = e.parent === null || e.parent === undefined ? -1 : e.parent;
-        this.tree[id] = e.tree || 0; this.cost[id] = e.cost; this.addedAt[id] = e.iteration;
-        this.n++;
+        const p = xyOf(e, "state"), ok = finitePoint(p);
+        this.addNode(i, e.node, ok ? p[0] : NaN, ok ? p[1] : NaN, e.parent === null || e.parent === undefined ? -1 : e.parent, e.tree || 0, e.cost);
         break;
       }
-      case "edge_rejected": this.rejected.push([e.from, xyOf(e, "to"), e.obstacle, e.iteration, e.tree || 0]); break;
-      case "sample": this.samples.push([xyOf(e, "state"), e.goal_biased]); break;
+      case "edge_rejected": this.rejected.push(i); break;
+      case "sample": this.samples.push(i); break;
       case "motion_checked": {
         const p = e._xy || [e.from, e.to];
         this.motions.push([p[0], p[1], e.valid]);
@@ -116,10 +361,16 @@ class Model {
       case "path_checked": this.pathChecks.push(e); break;
     }
   }
+  // A rejection's node (event i).
+  rejectedFrom(i) {
+    const ev = this.events, e = ev.coldEvent(i);
+    return e ? e.from : ev.cols.edge_rejected.from[ev.slot[i]];
+  }
   // Replays to iteration k: forward from where it stands, or from the start to go back.
   seek(k) {
     if (k < this.iteration) this.reset();
-    while (this.pos < this.events.length && this.iterations[this.pos] <= k) this.apply(this.events[this.pos++]);
+    const n = this.events.n;
+    while (this.pos < n && this.iterations[this.pos] <= k) this.apply(this.pos++);
     this.iteration = k;
   }
   // Index range of iteration k's events.
@@ -143,10 +394,17 @@ function rrtraceMain() {
   const h = meta.header, world = meta.world;
   document.title = `${h.planner} on ${h.map_name} · rrtrace`;
   $("title").textContent = `${h.planner} on ${h.map_name} (${h.space}), ${h.rng} seed ${h.seed}`;
-  inflate($("rrtrace-events").textContent).then(text => {
-    const events = [];
-    for (const line of text.split("\n")) if (line) events.push(JSON.parse(line));
-    start(page, meta, new Model(events));
+  // How long each step of opening the page took, in ms (the status line shows the total).
+  const t0 = performance.now(), loading = page.loading = {};
+  inflate($("rrtrace-events").textContent).then(bytes => {
+    const t1 = performance.now();
+    const events = new Events(bytes, meta.columns);
+    const t2 = performance.now();
+    const model = new Model(events);
+    Object.assign(loading, { inflate: t1 - t0, decode: t2 - t1, model: performance.now() - t2 });
+    start(page, meta, model);
+    Object.assign(loading, { first_view: performance.now() - t0 - loading.inflate - loading.decode - loading.model,
+      total: performance.now() - t0, script_started: t0, since_navigation: performance.now() });
   }).catch(err => { $("error").textContent = "cannot read the events: " + err; page.error = String(err); });
 }
 
@@ -263,9 +521,15 @@ function start(page, meta, model) {
     }
     if (layers.rejected) {
       ctx.strokeStyle = COLORS.rejected; ctx.lineWidth = 1; ctx.beginPath();
-      for (const [from, to] of m.rejected) {
-        if (from >= m.n || !finitePoint(to) || !Number.isFinite(m.x[from])) continue;
-        ctx.moveTo(sx(m.x[from]), sy(m.y[from])); ctx.lineTo(sx(to[0]), sy(to[1])); drawn.rejected++;
+      const ev = m.events, F = ev.F;
+      for (const i of m.rejected) {
+        const from = m.rejectedFrom(i);
+        if (!(from < m.n) || !Number.isFinite(m.x[from])) continue;
+        let tx, ty;
+        const at = ev.pointAt(i);
+        if (at >= 0) { tx = F[at]; ty = F[at + 1]; } else { const to = ev.point(i); if (!to) continue; [tx, ty] = to; }
+        if (!Number.isFinite(tx) || !Number.isFinite(ty)) continue;
+        ctx.moveTo(sx(m.x[from]), sy(m.y[from])); ctx.lineTo(sx(tx), sy(ty)); drawn.rejected++;
       }
       ctx.stroke();
     }
@@ -281,7 +545,10 @@ function start(page, meta, model) {
     }
     if (layers.samples) {
       ctx.fillStyle = COLORS.sample;
-      for (const [p] of m.samples) if (finitePoint(p)) { ctx.fillRect(sx(p[0]) - 1.5, sy(p[1]) - 1.5, 3, 3); drawn.samples++; }
+      for (const i of m.samples) {
+        const p = m.events.point(i);
+        if (finitePoint(p)) { ctx.fillRect(sx(p[0]) - 1.5, sy(p[1]) - 1.5, 3, 3); drawn.samples++; }
+      }
     }
     if (layers.tree) {
       if (m.roadmap.length) {
@@ -291,12 +558,22 @@ function start(page, meta, model) {
         }
         ctx.stroke();
       }
+      // Stroked and filled in batches: Chromium rasterises one path of a million segments
+      // far more slowly than a few hundred paths of a few thousand. What lies outside the
+      // view is left out (and still counted as drawn: it is in the picture, off the canvas).
+      const BATCH = 1024, [vw, vh] = size;
+      const off = (ax, ay, bx, by) => (ax < 0 && bx < 0) || (ax > vw && bx > vw) || (ay < 0 && by < 0) || (ay > vh && by > vh);
       for (const tree of [0, 1]) {
         ctx.strokeStyle = tree ? COLORS.goalTree : COLORS.tree; ctx.lineWidth = 1.2; ctx.beginPath();
+        let batch = 0;
         for (let i = 0; i < m.n; i++) {
           const p = m.parent[i];
           if (m.tree[i] !== tree || p < 0 || m.pruned[i] || !Number.isFinite(m.x[i])) continue;
-          ctx.moveTo(sx(m.x[p]), sy(m.y[p])); ctx.lineTo(sx(m.x[i]), sy(m.y[i])); drawn.edges++;
+          drawn.edges++;
+          const ax = sx(m.x[p]), ay = sy(m.y[p]), bx = sx(m.x[i]), by = sy(m.y[i]);
+          if (off(ax, ay, bx, by)) continue;
+          ctx.moveTo(ax, ay); ctx.lineTo(bx, by);
+          if (++batch === BATCH) { ctx.stroke(); ctx.beginPath(); batch = 0; }
         }
         ctx.stroke();
       }
@@ -305,10 +582,14 @@ function start(page, meta, model) {
       const dot = m.n > 20000 ? 1 : 2;
       for (const [group, color] of [[0, COLORS.tree], [1, COLORS.goalTree], [2, COLORS.pruned]]) {
         ctx.fillStyle = color; ctx.beginPath();
+        let batch = 0;
         for (let i = 0; i < m.n; i++) {
           if ((m.pruned[i] ? 2 : m.tree[i]) !== group || !Number.isFinite(m.x[i])) continue;
-          ctx.rect(sx(m.x[i]) - dot / 2, sy(m.y[i]) - dot / 2, dot, dot);
           drawn.nodes++;
+          const x = sx(m.x[i]), y = sy(m.y[i]);
+          if (x < -dot || y < -dot || x > vw + dot || y > vh + dot) continue;
+          ctx.rect(x - dot / 2, y - dot / 2, dot, dot);
+          if (++batch === BATCH) { ctx.fill(); ctx.beginPath(); batch = 0; }
         }
         ctx.fill();
       }
@@ -342,7 +623,7 @@ function start(page, meta, model) {
     if (selected >= 0 && selected < m.n) drawSelected(selected);
     page.frameMs = performance.now() - t0;
     $("status").textContent = `${m.n} nodes · ${drawn.rejected} rejected` + (m.best !== null ? ` · best ${m.best.toFixed(3)}` : "") +
-      (m.iteration >= m.last && m.outcome ? ` · ${m.outcome}` : "") + ` · drawn in ${page.frameMs.toFixed(1)} ms`;
+      (m.iteration >= m.last && m.outcome ? ` · ${m.outcomeShown || m.outcome}` : "") + ` · drawn in ${page.frameMs.toFixed(1)} ms`;
   }
 
   // rrtrace replan: the moving obstacles where each cycle saw them (faint: earlier), the
@@ -388,7 +669,7 @@ function start(page, meta, model) {
   function drawCurrent() {
     const m = model, [a, b] = m.range(m.iteration);
     for (let k = a; k < b; k++) {
-      const e = m.events[k];
+      const e = m.events.object(k);
       if (e.kind === "sample") ring(xyOf(e, "state"), 4, COLORS.sample, 2);
       else if (e.kind === "nearest" && e.node < m.n) ring([m.x[e.node], m.y[e.node]], 6, COLORS.current, 1.5);
       else if (e.kind === "steer") ring(xyOf(e, "state"), 3, COLORS.current, 2);
@@ -419,17 +700,21 @@ function start(page, meta, model) {
     if (id < 0 || id >= m.n) return null;
     const children = [];
     for (let i = 0; i < m.n; i++) if (m.parent[i] === id) children.push(i);
-    const rejections = m.rejected.filter(r => r[0] === id);
-    let added = null, rewires = 0;
-    for (let k = 0; k < m.pos; k++) {
-      const e = m.events[k];
-      if (e.kind === "node_added" && e.node === id) added = e;
-      else if (e.kind === "rewired" && (e.node === id || e.new_parent === id)) rewires++;
+    const ev = m.events;
+    const rejections = m.rejected.filter(i => m.rejectedFrom(i) === id).map(i => {
+      const e = ev.object(i);
+      return { iteration: e.iteration, to: ev.point(i), obstacle: e.obstacle };
+    });
+    const added = ev.object(m.nodeEvent[id]);
+    let rewires = 0;
+    for (let k = 0; k < ev.coldAt.length && ev.coldAt[k] < m.pos; k++) {
+      const e = ev.cold[k];
+      if (e.kind === "rewired" && (e.node === id || e.new_parent === id)) rewires++;
     }
     return {
       node: id, tree: m.tree[id], state: added ? added.state : null, added_at: m.addedAt[id],
       parent: m.parent[id] >= 0 ? m.parent[id] : null, cost: m.cost[id], children,
-      rejections: rejections.map(r => ({ iteration: r[3], to: r[1], obstacle: r[2] })), rewires,
+      rejections, rewires,
       pruned: !!m.pruned[id],
     };
   }
@@ -460,8 +745,10 @@ function start(page, meta, model) {
     $("events-title").textContent = `Events of iteration ${m.iteration} (${b - a})`;
     const lines = [];
     for (let k = a; k < Math.min(b, a + 300); k++) {
-      const { _xy, ...e } = m.events[k];
-      lines.push(JSON.stringify(e));
+      const { _xy, ...e } = m.events.object(k);
+      // Packed numbers are single precision: show the seven digits they hold.
+      const packed = !m.events.coldEvent(k);
+      lines.push(JSON.stringify(e, (key, v) => packed && typeof v === "number" && !Number.isInteger(v) ? Number(v.toPrecision(7)) : v));
     }
     if (b - a > 300) lines.push(`… ${b - a - 300} more`);
     $("events").textContent = lines.join("\n");
@@ -534,17 +821,23 @@ function start(page, meta, model) {
     }).observe($("stage"));
   }
 
-  const outcome = model.events.find(e => e.kind === "finished");
-  // A solved run whose path the certified re-check rejects is `path_collides`, not solved.
-  if (outcome && model.events.some(e => e.kind === "path_checked" && (e.colliding || []).length > 0)) {
-    outcome.outcome = `path_collides (the planner reported ${outcome.outcome})`;
+  const finished = model.events.cold.find(e => e.kind === "finished");
+  // A solved run whose path the certified re-check rejects is `path_collides`, not solved (the
+  // event itself still says what the planner reported).
+  let outcome = finished ? finished.outcome : null;
+  if (finished && model.events.cold.some(e => e.kind === "path_checked" && (e.colliding || []).length > 0)) {
+    outcome = `path_collides (the planner reported ${finished.outcome})`;
   }
-  $("subtitle").textContent = `${meta.source} · map ${h.map_name} · ${model.events.length} events · ` +
-    `${model.capacity} nodes · iterations 0–${model.last}` + (outcome ? ` · ${outcome.outcome}` : " · no finished event (run cut short)") +
+  model.outcomeShown = outcome;
+  $("subtitle").textContent = `${meta.source} · map ${h.map_name} · ${model.events.n} events · ` +
+    `${model.capacity} nodes · iterations 0–${model.last}` + (outcome ? ` · ${outcome}` : " · no finished event (run cut short)") +
     ` · rrtrace ${h.rrtrace_version}, format ${h.format_version}`;
 
   Object.assign(page, {
-    last: model.last, events: model.events.length, drawn, setIteration,
+    last: model.last, events: model.events.n, drawn, setIteration,
+    // Events `from` to `to` as the page holds them (the recording's JSON, packed numbers to
+    // single precision), for comparing with the recording.
+    eventsAt(from, to) { const out = []; for (let i = from; i < Math.min(to, model.events.n); i++) out.push(model.events.object(i)); return out; },
     select(id) { selected = id; draw(); showNode(); return page.selected; },
     // The view: zoom to a rectangle of the world, and what is shown now.
     zoomTo(x0, y0, x1, y1) { zoomTo(x0, y0, x1, y1); draw(); return page.view(); },
