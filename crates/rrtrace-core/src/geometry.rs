@@ -14,8 +14,15 @@ pub fn signed_area(p: &[[f64; 2]]) -> f64 {
 
 /// Clips a convex polygon to the half-plane `{x : (x - m) . d <= 0}`.
 fn clip(poly: &[[f64; 2]], m: [f64; 2], d: [f64; 2]) -> Polygon {
-    let side = |p: [f64; 2]| (p[0] - m[0]) * d[0] + (p[1] - m[1]) * d[1];
     let mut out = Vec::with_capacity(poly.len() + 1);
+    clip_into(poly, m, d, &mut out);
+    out
+}
+
+/// As [`clip`], into `out` (cleared first).
+fn clip_into(poly: &[[f64; 2]], m: [f64; 2], d: [f64; 2], out: &mut Polygon) {
+    out.clear();
+    let side = |p: [f64; 2]| (p[0] - m[0]) * d[0] + (p[1] - m[1]) * d[1];
     for i in 0..poly.len() {
         let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
         let (sa, sb) = (side(a), side(b));
@@ -27,7 +34,6 @@ fn clip(poly: &[[f64; 2]], m: [f64; 2], d: [f64; 2]) -> Polygon {
             out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
         }
     }
-    out
 }
 
 /// The cell of `sites[i]` within `bounds`. Sites at the same position as `sites[i]` with a
@@ -84,7 +90,8 @@ struct SiteGrid {
     cols: usize,
     rows: usize,
     size: [f64; 2],
-    buckets: Vec<Vec<usize>>,
+    /// Each bucket's sites with their positions (read with the key: no second lookup).
+    buckets: Vec<Vec<(usize, [f64; 2])>>,
 }
 
 impl SiteGrid {
@@ -116,19 +123,19 @@ impl SiteGrid {
 
     fn insert(&mut self, key: usize, p: [f64; 2]) {
         let (c, r) = self.bucket(p);
-        self.buckets[r * self.cols + c].push(key);
+        self.buckets[r * self.cols + c].push((key, p));
     }
 
     fn remove(&mut self, key: usize, p: [f64; 2]) {
         let (c, r) = self.bucket(p);
         let b = &mut self.buckets[r * self.cols + c];
-        if let Some(k) = b.iter().position(|&x| x == key) {
+        if let Some(k) = b.iter().position(|&(x, _)| x == key) {
             b.swap_remove(k);
         }
     }
 
-    /// Every key whose bucket meets the square of half-side `r` around `p`.
-    fn near(&self, p: [f64; 2], r: f64, out: &mut Vec<usize>) {
+    /// Every site (key and position) whose bucket meets the square of half-side `r` around `p`.
+    fn near(&self, p: [f64; 2], r: f64, out: &mut Vec<(usize, [f64; 2])>) {
         out.clear();
         let (c0, r0) = self.bucket([p[0] - r, p[1] - r]);
         let (c1, r1) = self.bucket([p[0] + r, p[1] + r]);
@@ -156,8 +163,13 @@ pub struct VoronoiDiagram {
     reach2: Vec<f64>,
     grid: SiteGrid,
     count: usize,
-    scratch: Vec<usize>,
+    scratch: Vec<(usize, [f64; 2])>,
+    /// Candidate sites of a cell being computed: squared distance, key, position.
+    by_distance: Vec<(f64, usize, [f64; 2])>,
 }
+
+/// How many of a cell's nearest candidate sites are put in order before the rest.
+const NEAREST_FIRST: usize = 10;
 
 impl VoronoiDiagram {
     /// An empty diagram over `bounds`.
@@ -170,6 +182,7 @@ impl VoronoiDiagram {
             grid: SiteGrid::new(bounds, 0),
             count: 0,
             scratch: Vec::new(),
+            by_distance: Vec::new(),
         }
     }
 
@@ -214,20 +227,32 @@ impl VoronoiDiagram {
         let d2 = |q: [f64; 2]| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
         let mut r = 2.0 * self.grid.size[0].max(self.grid.size[1]);
         let mut near = std::mem::take(&mut self.scratch);
+        let mut others = std::mem::take(&mut self.by_distance);
+        let mut spare = Polygon::new();
+        let by_distance =
+            |a: &(f64, usize, [f64; 2]), b: &(f64, usize, [f64; 2])| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
         let out = loop {
             self.grid.near(p, r, &mut near);
-            let mut others: Vec<(f64, usize)> = near
-                .iter()
-                .filter(|&&j| j != i)
-                .filter_map(|&j| self.sites[j].map(|q| (d2(q), j)))
-                .filter(|(d, _)| *d <= r * r)
-                .collect();
-            // The keys are distinct (the key breaks ties), so an unstable sort gives the
-            // same order.
-            others.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            others.clear();
+            others.extend(near.iter().filter(|&&(j, _)| j != i).map(|&(j, q)| (d2(q), j, q)).filter(|e| e.0 <= r * r));
+            // Nearest first (the keys are distinct: the key breaks ties, so the order is one).
+            // A cell is usually settled by its nearest few sites: those are put in order first,
+            // and the rest only if they are reached.
+            let mut ordered = others.len().min(NEAREST_FIRST);
+            if others.len() > NEAREST_FIRST {
+                others.select_nth_unstable_by(NEAREST_FIRST, by_distance);
+            }
+            others[..ordered].sort_unstable_by(by_distance);
             let mut poly: Polygon = vec![lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]];
             let mut settled = false;
-            for (dist2, j) in others {
+            let mut k = 0;
+            while k < others.len() {
+                if k == ordered {
+                    others[k..].sort_unstable_by(by_distance);
+                    ordered = others.len();
+                }
+                let (dist2, j, q) = others[k];
+                k += 1;
                 let reach = poly.iter().map(|&v| d2(v)).fold(0.0, f64::max);
                 if dist2 > 4.0 * reach {
                     settled = true;
@@ -240,8 +265,8 @@ impl VoronoiDiagram {
                     }
                     continue;
                 }
-                let q = self.sites[j].unwrap_or(p);
-                poly = clip(&poly, [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0], [q[0] - p[0], q[1] - p[1]]);
+                clip_into(&poly, [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0], [q[0] - p[0], q[1] - p[1]], &mut spare);
+                std::mem::swap(&mut poly, &mut spare);
                 if poly.is_empty() {
                     break;
                 }
@@ -253,6 +278,7 @@ impl VoronoiDiagram {
             r *= 2.0;
         };
         self.scratch = near;
+        self.by_distance = others;
         out
     }
 
@@ -290,8 +316,10 @@ impl VoronoiDiagram {
         let radius = 2.0 * reach.sqrt();
         let mut near = std::mem::take(&mut self.scratch);
         self.grid.near(p, radius, &mut near);
-        for &j in &near {
-            let Some(q) = self.sites[j].filter(|_| j != key) else { continue };
+        for &(j, q) in &near {
+            if j == key {
+                continue;
+            }
             if q == p {
                 // A younger twin loses its cell to the older site.
                 if j > key && !self.cells[j].is_empty() {
@@ -331,7 +359,7 @@ impl VoronoiDiagram {
         }
         let mut near = std::mem::take(&mut self.scratch);
         self.grid.near(p, 2.0 * reach.sqrt(), &mut near);
-        let neighbours: Vec<usize> = near.iter().copied().filter(|&j| self.sites[j].is_some()).collect();
+        let neighbours: Vec<usize> = near.iter().map(|&(j, _)| j).collect();
         self.scratch = near;
         for j in neighbours {
             let fresh = self.compute_cell(j);

@@ -73,45 +73,126 @@ pub struct VoronoiSummary {
     pub mean_share_goal_biased: Option<f64>,
 }
 
-/// The median of a multiset of non-negative numbers as sites come and go: the lower half and
-/// the upper half in two ordered sets, the median the upper half's least (`sorted[n / 2]`).
+/// A value in the median's sets: the value's bits (non-negative floats order as their bits)
+/// and the site's key, which makes every entry distinct.
+type MedianKey = (u64, usize);
+
+/// The median of a multiset of non-negative numbers as sites come and go (`sorted[n / 2]`).
+///
+/// Only the values near the median are kept in order: a band of ranks around it, split at the
+/// median into a lower and an upper ordered set. Values below the band and above it are only
+/// counted. When the median leaves the band (or the band grows to several times its width) the
+/// band is chosen again from all the values, in linear time: with a band of about n/64 values
+/// that happens rarely, and the ordered sets stay small enough to live in cache (a set of 10^6
+/// values, as the whole multiset was, costs a cache miss per level of every change).
 #[derive(Debug, Default)]
 struct Median {
-    low: std::collections::BTreeSet<(u64, usize)>,
-    high: std::collections::BTreeSet<(u64, usize)>,
+    /// Values below the band, and above it.
+    below: usize,
+    above: usize,
+    /// The band's least and greatest key (`None`: no band yet, every value is in the sets).
+    band: Option<(MedianKey, MedianKey)>,
+    low: std::collections::BTreeSet<MedianKey>,
+    high: std::collections::BTreeSet<MedianKey>,
+    /// How many times the band was chosen (for tests).
+    rebuilds: usize,
 }
 
+/// Values from which the median keeps a band rather than every value in order.
+const MEDIAN_BAND_FROM: usize = 4096;
+
 impl Median {
-    fn key(v: f64, k: usize) -> (u64, usize) {
+    fn key(v: f64, k: usize) -> MedianKey {
         // Non-negative floats order as their bits (+0 for -0).
         ((v + 0.0).to_bits(), k)
     }
+    fn len(&self) -> usize {
+        self.below + self.low.len() + self.high.len() + self.above
+    }
     fn insert(&mut self, v: f64, k: usize) {
         let x = Self::key(v, k);
-        match self.high.first() {
-            Some(m) if x >= *m => self.high.insert(x),
-            None => self.high.insert(x),
-            _ => self.low.insert(x),
-        };
-        self.balance();
+        match self.band {
+            Some((lo, _)) if x < lo => self.below += 1,
+            Some((_, hi)) if x > hi => self.above += 1,
+            _ => {
+                // Every lower value stays below every upper one (an empty upper set: any value
+                // may go low; `balance` moves the greatest up).
+                match self.high.first() {
+                    Some(m) if x >= *m => self.high.insert(x),
+                    _ => self.low.insert(x),
+                };
+            }
+        }
     }
     fn remove(&mut self, v: f64, k: usize) {
         let x = Self::key(v, k);
-        if !self.low.remove(&x) {
-            self.high.remove(&x);
+        match self.band {
+            Some((lo, _)) if x < lo => self.below -= 1,
+            Some((_, hi)) if x > hi => self.above -= 1,
+            _ => {
+                if !self.low.remove(&x) {
+                    self.high.remove(&x);
+                }
+            }
         }
-        self.balance();
     }
-    fn balance(&mut self) {
-        let n = self.low.len() + self.high.len();
-        while self.low.len() > n / 2 {
-            let Some(x) = self.low.pop_last() else { break };
+    /// Puts the median at the upper set's least again; `all` fills a vector with every value's
+    /// key, for when the band must be chosen again.
+    fn balance(&mut self, all: &dyn Fn(&mut Vec<MedianKey>)) {
+        let n = self.len();
+        let half = n / 2;
+        let band = self.low.len() + self.high.len();
+        let wide = band > 8 * Self::half_width(n) + 64;
+        if (self.band.is_none() && n >= MEDIAN_BAND_FROM) || (self.band.is_some() && wide) {
+            return self.rebuild(all);
+        }
+        while self.below + self.low.len() > half {
+            let Some(x) = self.low.pop_last() else { return self.rebuild(all) };
             self.high.insert(x);
         }
-        while self.low.len() < n / 2 {
-            let Some(x) = self.high.pop_first() else { break };
+        while self.below + self.low.len() < half {
+            let Some(x) = self.high.pop_first() else { return self.rebuild(all) };
             self.low.insert(x);
         }
+        if self.high.is_empty() && n > 0 {
+            self.rebuild(all);
+        }
+    }
+    fn half_width(n: usize) -> usize {
+        (n / 64).max(256)
+    }
+    /// Chooses the band again: the values ranked within a half-width of the median.
+    fn rebuild(&mut self, all: &dyn Fn(&mut Vec<MedianKey>)) {
+        self.rebuilds += 1;
+        let mut keys = Vec::with_capacity(self.len());
+        all(&mut keys);
+        let n = keys.len();
+        self.low.clear();
+        self.high.clear();
+        if n < MEDIAN_BAND_FROM {
+            *self = Median { rebuilds: self.rebuilds, ..Median::default() };
+            for &x in &keys {
+                self.high.insert(x);
+            }
+            let half = n / 2;
+            while self.low.len() < half {
+                let Some(x) = self.high.pop_first() else { break };
+                self.low.insert(x);
+            }
+            return;
+        }
+        let half = n / 2;
+        let w = Self::half_width(n);
+        let (a, b) = (half.saturating_sub(w), (half + w).min(n - 1));
+        keys.select_nth_unstable(a);
+        keys[a..].select_nth_unstable(b - a);
+        let band = &mut keys[a..=b];
+        band.sort_unstable();
+        self.band = Some((band[0], band[band.len() - 1]));
+        self.below = a;
+        self.above = n - 1 - b;
+        self.low.extend(band[..half - a].iter().copied());
+        self.high.extend(band[half - a..].iter().copied());
     }
     fn median(&self) -> f64 {
         self.high.first().map_or(0.0, |x| f64::from_bits(x.0))
@@ -192,6 +273,10 @@ impl TreeCells {
             self.frontier += usize::from(b);
             self.median.insert(s, k);
         }
+        let share = &self.share;
+        self.median.balance(&|keys| {
+            keys.extend(share.iter().enumerate().filter(|(_, s)| !s.is_nan()).map(|(k, &s)| Median::key(s, k)))
+        });
         self.changed = changed;
     }
 }
@@ -390,6 +475,51 @@ mod tests {
 
     /// The incremental measurement gives what every cell from scratch gave, on recordings of
     /// one tree, two trees (RRT-Connect) and a pruned tree (Informed RRT*).
+    /// Values come and go (most shrink a little, as cells do when sites arrive; new ones are
+    /// ever larger, so the median drifts out of its band): the median is always the sorted
+    /// values' `[n / 2]`, through many re-chosen bands.
+    #[test]
+    fn the_banded_median_is_the_sorted_values_middle() {
+        let mut seed = 3u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut m = Median::default();
+        let mut values: Vec<f64> = Vec::new(); // NaN: not in the multiset
+        for step in 0..60_000usize {
+            let k =
+                if values.is_empty() || next() < 0.4 { values.len() } else { (next() * values.len() as f64) as usize };
+            if k == values.len() {
+                values.push(f64::NAN);
+            }
+            if !values[k].is_nan() {
+                m.remove(values[k], k);
+            }
+            values[k] = match step % 7 {
+                0 => f64::NAN,                                                    // gone
+                1 => 0.25,                                                        // ties
+                _ if values[k].is_nan() => next() * (1.0 + step as f64 / 2000.0), // new, ever larger
+                _ => values[k] * (0.9 + 0.1 * next()),                            // shrinks
+            };
+            if !values[k].is_nan() {
+                m.insert(values[k], k);
+            }
+            let v = &values;
+            m.balance(&|keys| {
+                keys.extend(v.iter().enumerate().filter(|(_, s)| !s.is_nan()).map(|(k, &s)| Median::key(s, k)))
+            });
+            if step % 97 == 0 || step > 59_900 {
+                let mut sorted: Vec<f64> = values.iter().copied().filter(|s| !s.is_nan()).collect();
+                sorted.sort_by(f64::total_cmp);
+                let want = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+                assert_eq!(m.median(), want, "step {step}, {} values", sorted.len());
+                assert_eq!(m.len(), sorted.len());
+            }
+        }
+        assert!(m.band.is_some() && m.rebuilds > 3, "{} rebuilds", m.rebuilds);
+    }
+
     #[test]
     fn incremental_selections_equal_those_from_scratch() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../recordings");
