@@ -265,7 +265,13 @@ impl VoronoiDiagram {
                     }
                     continue;
                 }
-                clip_into(&poly, [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0], [q[0] - p[0], q[1] - p[1]], &mut spare);
+                let (m, d) = ([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0], [q[0] - p[0], q[1] - p[1]]);
+                // A bisector that passes every vertex on p's side leaves the polygon as it is
+                // (clipping would copy it unchanged): most far candidates are such.
+                if poly.iter().all(|v| (v[0] - m[0]) * d[0] + (v[1] - m[1]) * d[1] <= 0.0) {
+                    continue;
+                }
+                clip_into(&poly, m, d, &mut spare);
                 std::mem::swap(&mut poly, &mut spare);
                 if poly.is_empty() {
                     break;

@@ -82,7 +82,7 @@ type MedianKey = (u64, usize);
 /// Only the values near the median are kept in order: a band of ranks around it, split at the
 /// median into a lower and an upper ordered set. Values below the band and above it are only
 /// counted. When the median leaves the band (or the band grows to several times its width) the
-/// band is chosen again from all the values, in linear time: with a band of about n/64 values
+/// band is chosen again from all the values, in linear time: with a band of about n/8 values
 /// that happens rarely, and the ordered sets stay small enough to live in cache (a set of 10^6
 /// values, as the whole multiset was, costs a cache miss per level of every change).
 #[derive(Debug, Default)]
@@ -159,7 +159,7 @@ impl Median {
         }
     }
     fn half_width(n: usize) -> usize {
-        (n / 64).max(256)
+        (n / 16).max(256)
     }
     /// Chooses the band again: the values ranked within a half-width of the median.
     fn rebuild(&mut self, all: &dyn Fn(&mut Vec<MedianKey>)) {
