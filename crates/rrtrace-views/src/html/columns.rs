@@ -30,6 +30,9 @@ pub const BLOCK_EVENTS: usize = 65_536;
 /// The bit of a kind byte that marks a JSON line.
 pub const JSON_LINE: u8 = 0x80;
 
+// A kind's index must leave the JSON-line bit free.
+const _: () = assert!(EventKind::ALL.len() < JSON_LINE as usize);
+
 /// Bits of a packed event's flags. What each means depends on the kind:
 /// - sample: goal-biased;
 /// - steer: truncated, from the nearest node, at the sample;
