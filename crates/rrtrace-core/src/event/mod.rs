@@ -1097,7 +1097,8 @@ impl EventKind {
     /// position in [`EventKind::ALL`], from 1. Kinds are only ever appended to that list, so
     /// a number keeps its meaning across versions.
     pub fn batch_field(self) -> u32 {
-        EventKind::ALL.iter().position(|&k| k == self).map_or(0, |i| i as u32 + 1)
+        // The enum's variants and `ALL` come from one list, in one order (a test checks).
+        self as u32 + 1
     }
 
     /// The kind whose batch field number is `n`.

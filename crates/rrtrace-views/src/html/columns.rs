@@ -180,7 +180,8 @@ impl ColumnWriter {
         };
         varint(&mut self.iterations, step);
         self.context.iteration = iteration;
-        let kind = EventKind::ALL.iter().position(|&k| k == e.kind()).unwrap_or(0) as u8;
+        // The kind byte is the kind's place in `EventKind::ALL`.
+        let kind = (e.kind().batch_field() - 1) as u8;
         let dim = self.dim;
         let tree = |t: u8| u64::from(t) << flag::TREE_SHIFT;
         let packed = match e {
