@@ -12,7 +12,8 @@
 //! deepest zoom on any map that fits in `f32`.
 //!
 //! The stream is a sequence of blocks of at most [`BLOCK_EVENTS`] events, so writing a page
-//! holds one block in memory. A block is five little-endian `u32`s — events, bytes of
+//! holds one block in memory (and, for a point robot, each node's point and cost as the reader
+//! will hold them, 16 bytes a node, to derive from). A block is five little-endian `u32`s — events, bytes of
 //! iteration steps, bytes of integers, count of floats, bytes of JSON lines — then the kind
 //! bytes, the iteration steps, the integers, the floats as four byte planes (every float's
 //! lowest byte, then every float's second byte, ...: a plane of exponents compresses far

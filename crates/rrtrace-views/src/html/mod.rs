@@ -6,7 +6,8 @@
 //! base64, which the browser inflates with its built-in `DecompressionStream`.
 //!
 //! The events are streamed from the reader through the packer and the compressor into the
-//! file, so writing a page holds no more than one block of events in memory. Every text from
+//! file, so writing a page holds no more than one block of events in memory (and 16 bytes a
+//! node of a point robot's tree). Every text from
 //! the recording reaches the page through `textContent`, never as markup: a hostile recording
 //! cannot inject script.
 
