@@ -48,7 +48,7 @@ mod flag {
     pub const THIRD: u64 = 4;
     pub const FOURTH: u64 = 8;
     /// Nearest: the distance is left out, node added: the cost is left out; the reader
-    /// derives them ([`super::derive`]).
+    /// derives them (`derive`).
     pub const DERIVED: u64 = 16;
     /// The tree id sits above the flag bits.
     pub const TREE_SHIFT: u32 = 5;
