@@ -372,10 +372,10 @@ impl Cursor<'_> {
 /// tool compares with the recording. `dim` and `projected` are the page's `columns` fields.
 pub fn decode_events(bytes: &[u8], dim: usize, projected: bool) -> Result<Vec<Value>, ColumnError> {
     let mut out = Vec::new();
-    let mut context = Context::default();
+    // The writer's context, derivations included: the reader keeps exactly what it keeps.
+    let mut context = Context { derive: (dim == 2 && !projected).then(Derive::default), ..Context::default() };
     // The workspace points of the last sample and steer, for the events that share their state.
     let (mut sample_xy, mut steer_xy) = (None, None);
-    let mut derived = (dim == 2 && !projected).then(Derive::default);
     let mut at = 0;
     while at < bytes.len() {
         let offset = at;
@@ -446,7 +446,7 @@ pub fn decode_events(bytes: &[u8], dim: usize, projected: bool) -> Result<Vec<Va
                     if tree_of(flags) != 0 {
                         e.insert("tree".into(), json!(tree_of(flags)));
                     }
-                    if let Some(d) = &mut derived {
+                    if let Some(d) = &mut context.derive {
                         d.sample = Some(as_f32(&q));
                     }
                     context.sample = Some(q);
@@ -457,7 +457,10 @@ pub fn decode_events(bytes: &[u8], dim: usize, projected: bool) -> Result<Vec<Va
                     let node = ints.int().ok_or_else(short)?;
                     let flags = ints.int().ok_or_else(short)?;
                     let distance = if flags & flag::DERIVED != 0 {
-                        let d = derived.as_ref().ok_or_else(|| fail("a derived distance for a robot that has none"))?;
+                        let d = context
+                            .derive
+                            .as_ref()
+                            .ok_or_else(|| fail("a derived distance for a robot that has none"))?;
                         let at = usize::try_from(node)
                             .ok()
                             .and_then(|k| d.nodes.get(k))
@@ -512,14 +515,15 @@ pub fn decode_events(bytes: &[u8], dim: usize, projected: bool) -> Result<Vec<Va
                         state(&mut float)?
                     };
                     let cost = if flags & flag::DERIVED != 0 {
-                        let d = derived.as_ref().ok_or_else(|| fail("a derived cost for a robot that has none"))?;
+                        let d =
+                            context.derive.as_ref().ok_or_else(|| fail("a derived cost for a robot that has none"))?;
                         let at = parent.and_then(|p| usize::try_from(p).ok()).and_then(|k| d.nodes.get(k));
                         let &(at, parent_cost) = at.ok_or_else(|| fail("a cost from no parent"))?;
                         parent_cost + derive(as_f32(&q), at)
                     } else {
                         float().ok_or_else(short)?
                     };
-                    if let Some(d) = &mut derived {
+                    if let Some(d) = &mut context.derive {
                         if d.nodes.len() as u64 == node {
                             d.nodes.push((as_f32(&q), cost));
                         }
